@@ -1,0 +1,60 @@
+// Speed of the relative model and of the world simulation.
+#include <benchmark/benchmark.h>
+
+#include "coni/mpc/relative_model.hpp"
+#include "coni/sim/simulator.hpp"
+
+namespace {
+
+coni::mpc::StateVector sampleState() {
+  coni::mpc::RelativeState state;
+  state.p_N_m = {-1.0, 0.2, 2.0};
+  state.v_N_mps = {0.3, -0.1, 0.05};
+  state.q_NB = Eigen::Quaterniond(Eigen::AngleAxisd(0.2, Eigen::Vector3d(1, 2, 3).normalized()));
+  return state.toVector();
+}
+
+coni::mpc::FrameMotion sampleFrame() {
+  coni::mpc::FrameMotion frame;
+  frame.rate_N_radps = {0.05, -0.02, 0.7};
+  frame.angular_accel_N_radps2 = {0.01, 0.0, 0.1};
+  return frame;
+}
+
+void BM_DiscreteStep(benchmark::State& state) {
+  const auto x = sampleState();
+  const coni::mpc::InputVector u(9.9, 0.1, -0.2, 0.3);
+  const auto frame = sampleFrame();
+  for (auto _ : state) benchmark::DoNotOptimize(coni::mpc::discreteStep(x, u, frame, 0.1, static_cast<int>(state.range(0))));
+}
+BENCHMARK(BM_DiscreteStep)->Arg(1)->Arg(4);
+
+void BM_DiscreteStepWithJacobians(benchmark::State& state) {
+  const auto x = sampleState();
+  const coni::mpc::InputVector u(9.9, 0.1, -0.2, 0.3);
+  const auto frame = sampleFrame();
+  coni::mpc::StateJacobian A;
+  coni::mpc::InputJacobian B;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(coni::mpc::discreteStep(x, u, frame, 0.1, static_cast<int>(state.range(0)), &A, &B));
+    benchmark::DoNotOptimize(A.data());
+  }
+}
+BENCHMARK(BM_DiscreteStepWithJacobians)->Arg(1)->Arg(4);
+
+// One 10 ms control period of the world simulation (10 rate-loop steps, IMU samples).
+void BM_SimulatorControlPeriod(benchmark::State& state) {
+  coni::sim::SimulatorConfig config;
+  config.motion.type = state.range(0) == 0 ? "circle" : "deck";
+  coni::sim::Simulator simulator(config);
+  coni::mpc::Command hover;
+  for (auto _ : state) {
+    simulator.advance(hover, 0.01);
+    benchmark::DoNotOptimize(simulator.estimatedRelativeState());
+  }
+}
+BENCHMARK(BM_SimulatorControlPeriod)->Arg(0)->Arg(1);
+
+}  // namespace
+
+BENCHMARK_MAIN();

@@ -1,0 +1,21 @@
+#pragma once
+// The coni subcommands. Each takes its arguments (after the subcommand's name), writes its
+// report to `out`, and returns the exit code; bad input is thrown as InputError (exit 2).
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include "arguments.hpp"
+#include "coni/sim/simulator.hpp"
+
+namespace coni::cli {
+
+int modelCheckCommand(const std::vector<std::string>& arguments, std::ostream& out);
+int simConfigCommand(const std::vector<std::string>& arguments, std::ostream& out);
+
+// Options shared by every subcommand that runs the simulator.
+std::vector<Option> simulatorOptions();
+// The simulator config from --config, then --set, then the shorthands (--motion, --v, ...).
+sim::SimulatorConfig loadSimulatorConfig(const Arguments& arguments);
+
+}  // namespace coni::cli

@@ -1,0 +1,63 @@
+// coni: the command line. A thin layer over the libraries: parse, call, report.
+#include <cstring>
+#include <exception>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "coni/common/error.hpp"
+#include "commands.hpp"
+
+namespace {
+
+struct Subcommand {
+  const char* name;
+  const char* summary;
+  int (*run)(const std::vector<std::string>&, std::ostream&);
+};
+
+const Subcommand kSubcommands[] = {
+    {"model-check", "check the relative model against the world-frame simulation", coni::cli::modelCheckCommand},
+    {"sim-config", "print the simulator config (defaults, or a file checked and completed)", coni::cli::simConfigCommand},
+};
+
+void printUsage(std::ostream& out) {
+  out << "usage: coni SUBCOMMAND [options]    (coni SUBCOMMAND --help for its options)\n\n"
+         "CoNi-MPC toolkit: a quadrotor controlled in the non-inertial frame of a moving target.\n\n"
+         "subcommands:\n";
+  for (const Subcommand& sub : kSubcommands) {
+    std::string name = sub.name;
+    name.resize(14, ' ');
+    out << "  " << name << sub.summary << "\n";
+  }
+  out << "\nExit codes: 0 success, 1 a check failed, 2 bad input, 3 internal error.\n";
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2) {
+    std::cerr << "coni: missing subcommand (see coni --help)\n";
+    return 2;
+  }
+  if (std::strcmp(argv[1], "--help") == 0 || std::strcmp(argv[1], "-h") == 0) {
+    printUsage(std::cout);
+    return 0;
+  }
+  const std::string name = argv[1];
+  const std::vector<std::string> arguments(argv + 2, argv + argc);
+  for (const Subcommand& sub : kSubcommands) {
+    if (name != sub.name) continue;
+    try {
+      return sub.run(arguments, std::cout);
+    } catch (const coni::InputError& error) {
+      std::cerr << "coni " << name << ": " << error.what() << "\n";
+      return 2;
+    } catch (const std::exception& error) {
+      std::cerr << "coni " << name << ": internal error: " << error.what() << "\n";
+      return 3;
+    }
+  }
+  std::cerr << "coni: unknown subcommand '" << name << "' (see coni --help)\n";
+  return 2;
+}

@@ -1,0 +1,99 @@
+#include <cstdio>
+
+#include "coni/common/json.hpp"
+#include "coni/sim/model_check.hpp"
+#include "commands.hpp"
+
+namespace coni::cli {
+
+int modelCheckCommand(const std::vector<std::string>& argv, std::ostream& out) {
+  std::vector<Option> options = {
+      {"motion", "NAME", "still, circle, s-curve, random, deck, or all (default all)"},
+      {"seconds", "S", "simulated time per motion (default 10)"},
+      {"tolerance", "X", "largest error that passes, in m, m/s and rad (default 1e-6)"},
+      {"json", "", "print one JSON object"},
+  };
+  for (Option& option : simulatorOptions()) options.push_back(option);
+  Arguments arguments("coni model-check [--motion NAME|all] [--seconds S] [options]",
+                      "Checks the relative model (paper eqs. v_dot_imu, rotdot) against the world-frame\n"
+                      "simulation: the simulator flies smooth varying commands in ideal mode, the model is\n"
+                      "integrated alongside from the same relative state with the exact target IMU.\n"
+                      "Exit 0 when every error is within the tolerance, 1 otherwise.",
+                      options);
+  arguments.parse(argv);
+  if (arguments.helpRequested()) {
+    out << arguments.help();
+    return 0;
+  }
+  if (!arguments.positional().empty()) throw InputError("unexpected argument '" + arguments.positional()[0] + "'");
+  const double seconds = arguments.number("seconds", 10.0);
+  if (!(seconds > 0.0 && seconds <= 3600.0)) throw InputError("option '--seconds': must be in (0, 3600], got " + formatNumber(seconds));
+  const double tolerance = arguments.number("tolerance", 1e-6);
+  if (!(tolerance > 0.0)) throw InputError("option '--tolerance': must be > 0, got " + formatNumber(tolerance));
+
+  const std::string motion = arguments.text("motion", "all");
+  std::vector<std::string> motions;
+  if (motion == "all") {
+    motions = sim::motionTypes();
+  } else {
+    bool known = false;
+    for (const auto& name : sim::motionTypes()) known = known || name == motion;
+    if (!known) throw InputError("option '--motion': unknown motion '" + motion + "' (known: still, circle, s-curve, random, deck, all)");
+    motions = {motion};
+  }
+  sim::SimulatorConfig config = loadSimulatorConfig(arguments);
+
+  std::vector<sim::ModelCheckResult> results;
+  bool passed = true;
+  for (const std::string& name : motions) {
+    config.motion.type = name;
+    config.validate();
+    results.push_back(sim::runModelCheck(config, seconds));
+    const auto& r = results.back();
+    // Written as !(x <= tol) so that a NaN fails.
+    if (!(r.max_position_error_m <= tolerance) || !(r.max_velocity_error_mps <= tolerance) ||
+        !(r.max_attitude_error_rad <= tolerance))
+      passed = false;
+  }
+
+  if (arguments.has("json")) {
+    JsonWriter json;
+    json.beginObject();
+    const bool single = results.size() == 1;
+    auto write = [&](const sim::ModelCheckResult& r) {
+      json.value("motion", r.motion).value("seconds", r.seconds).value("step_s", r.step_s)
+          .value("steps", static_cast<std::int64_t>(r.steps))
+          .value("max_position_error_m", r.max_position_error_m)
+          .value("max_velocity_error_mps", r.max_velocity_error_mps)
+          .value("max_attitude_error_rad", r.max_attitude_error_rad);
+    };
+    if (single) {
+      write(results[0]);
+    } else {
+      json.beginArray("results");
+      for (const auto& r : results) {
+        json.beginObject();
+        write(r);
+        json.endObject();
+      }
+      json.endArray();
+    }
+    json.value("tolerance", tolerance).value("passed", passed).endObject();
+    out << json.text() << "\n";
+  } else {
+    char line[200];
+    std::snprintf(line, sizeof line, "%-8s  %9s  %22s  %24s  %24s\n", "motion", "seconds", "max_position_error_m",
+                  "max_velocity_error_mps", "max_attitude_error_rad");
+    out << line;
+    for (const auto& r : results) {
+      std::snprintf(line, sizeof line, "%-8s  %9.3f  %22.3e  %24.3e  %24.3e\n", r.motion.c_str(), r.seconds,
+                    r.max_position_error_m, r.max_velocity_error_mps, r.max_attitude_error_rad);
+      out << line;
+    }
+    out << (passed ? "passed" : "FAILED") << ": tolerance " << formatNumber(tolerance) << " (step "
+        << formatNumber(config.step_s) << " s)\n";
+  }
+  return passed ? 0 : 1;
+}
+
+}  // namespace coni::cli

@@ -1,0 +1,47 @@
+#include "coni/common/config.hpp"
+#include "commands.hpp"
+
+namespace coni::cli {
+
+std::vector<Option> simulatorOptions() {
+  return {
+      {"config", "FILE", "simulator YAML (coni sim-config prints every key with its default)"},
+      {"set", "KEY=VALUE", "override one key, e.g. --set motion.deck.roll_amplitude_rad=0.1", true},
+      {"seed", "N", "seed of every random draw (same seed, same run)"},
+      {"v", "MPS", "target speed: motion.speed_mps"},
+      {"omega", "RADPS", "target yaw rate: motion.yaw_rate_radps"},
+  };
+}
+
+sim::SimulatorConfig loadSimulatorConfig(const Arguments& arguments) {
+  std::vector<ConfigOverride> overrides;
+  for (const std::string& text : arguments.all("set")) overrides.push_back(parseConfigOverride(text));
+  // The shorthands are checked as numbers here so that their errors name the option.
+  if (arguments.has("seed")) overrides.push_back({"seed", std::to_string(arguments.wholeNumber("seed", 0))});
+  if (arguments.has("v")) overrides.push_back({"motion.speed_mps", formatNumber(arguments.number("v", 0.0))});
+  if (arguments.has("omega"))
+    overrides.push_back({"motion.yaw_rate_radps", formatNumber(arguments.number("omega", 0.0))});
+  sim::SimulatorConfig config;
+  loadConfig(arguments.text("config"), overrides, config);
+  return config;
+}
+
+int simConfigCommand(const std::vector<std::string>& argv, std::ostream& out) {
+  Arguments arguments("coni sim-config [--config FILE] [--set KEY=VALUE ...]",
+                      "Prints the simulator config as YAML with a comment on every key: the defaults, or a\n"
+                      "file with overrides applied, after checking it.",
+                      {{"config", "FILE", "simulator YAML to check and print in full"},
+                       {"set", "KEY=VALUE", "override one key", true}});
+  arguments.parse(argv);
+  if (arguments.helpRequested()) {
+    out << arguments.help();
+    return 0;
+  }
+  sim::SimulatorConfig config = loadSimulatorConfig(arguments);
+  YamlConfigWriter writer;
+  config.visit(writer);
+  out << writer.text();
+  return 0;
+}
+
+}  // namespace coni::cli

@@ -1,0 +1,137 @@
+#pragma once
+// Config structs in the style of Drake: in-class defaults, a visit() that names every field
+// with a one-line doc, a validate() that throws InputError naming field and value. One
+// visitor reads YAML (unknown keys are errors), another writes the documented defaults.
+//
+//   struct Gains {
+//     double kp = 2.0;
+//     void visit(ConfigVisitor& v) { v.field("kp", kp, "proportional gain (1/s)"); }
+//     void validate() const;
+//   };
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "coni/common/error.hpp"
+
+namespace coni {
+
+class ConfigVisitor {
+ public:
+  virtual ~ConfigVisitor() = default;
+  virtual void field(std::string_view name, double& value, std::string_view doc) = 0;
+  virtual void field(std::string_view name, int& value, std::string_view doc) = 0;
+  virtual void field(std::string_view name, std::uint64_t& value, std::string_view doc) = 0;
+  virtual void field(std::string_view name, bool& value, std::string_view doc) = 0;
+  virtual void field(std::string_view name, std::string& value, std::string_view doc) = 0;
+  virtual void field(std::string_view name, Eigen::Vector3d& value, std::string_view doc) = 0;
+
+  // A nested config struct: a YAML map under `name`.
+  template <class Config>
+  void section(std::string_view name, Config& config, std::string_view doc) {
+    if (enterSection(name, doc)) {
+      config.visit(*this);
+      leaveSection();
+    }
+  }
+
+ protected:
+  // Returns false when the section is absent and need not be visited.
+  virtual bool enterSection(std::string_view name, std::string_view doc) = 0;
+  virtual void leaveSection() = 0;
+};
+
+// Dotted path = YAML value, as given on the command line by --set (motion.speed_mps=1.0).
+struct ConfigOverride {
+  std::string path;
+  std::string value;
+};
+ConfigOverride parseConfigOverride(std::string_view text);  // throws InputError
+
+// Reads a YAML document into config structs. Fields absent from the document keep their
+// defaults; a key that no field visits is an error naming it, with the keys known there.
+class YamlConfigReader final : public ConfigVisitor {
+ public:
+  // `source` names the document in messages (a file name, "--set").
+  static YamlConfigReader fromFile(const std::string& path);
+  static YamlConfigReader fromString(const std::string& yaml_text, std::string source);
+  YamlConfigReader(YamlConfigReader&&) noexcept;
+  ~YamlConfigReader() override;
+
+  void applyOverrides(const std::vector<ConfigOverride>& overrides);
+  // Throws InputError for the first key that was never visited.
+  void finish();
+  const std::string& source() const;
+
+  void field(std::string_view name, double& value, std::string_view doc) override;
+  void field(std::string_view name, int& value, std::string_view doc) override;
+  void field(std::string_view name, std::uint64_t& value, std::string_view doc) override;
+  void field(std::string_view name, bool& value, std::string_view doc) override;
+  void field(std::string_view name, std::string& value, std::string_view doc) override;
+  void field(std::string_view name, Eigen::Vector3d& value, std::string_view doc) override;
+
+ protected:
+  bool enterSection(std::string_view name, std::string_view doc) override;
+  void leaveSection() override;
+
+ private:
+  struct Impl;
+  explicit YamlConfigReader(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+// Writes the visited values as commented YAML: the documented defaults of a config.
+class YamlConfigWriter final : public ConfigVisitor {
+ public:
+  std::string text() const { return text_; }
+
+  void field(std::string_view name, double& value, std::string_view doc) override;
+  void field(std::string_view name, int& value, std::string_view doc) override;
+  void field(std::string_view name, std::uint64_t& value, std::string_view doc) override;
+  void field(std::string_view name, bool& value, std::string_view doc) override;
+  void field(std::string_view name, std::string& value, std::string_view doc) override;
+  void field(std::string_view name, Eigen::Vector3d& value, std::string_view doc) override;
+
+ protected:
+  bool enterSection(std::string_view name, std::string_view doc) override;
+  void leaveSection() override;
+
+ private:
+  void line(std::string_view name, const std::string& value, std::string_view doc);
+  std::string text_;
+  int depth_ = 0;
+};
+
+// Reads `config` from a YAML file (or only defaults when path is empty), applies the
+// overrides, rejects unknown keys and validates. Every error names the source.
+template <class Config>
+void loadConfig(const std::string& path, const std::vector<ConfigOverride>& overrides, Config& config) {
+  YamlConfigReader reader = path.empty() ? YamlConfigReader::fromString("{}", "--set")
+                                         : YamlConfigReader::fromFile(path);
+  reader.applyOverrides(overrides);
+  config.visit(reader);
+  reader.finish();
+  try {
+    config.validate();
+  } catch (const InputError& error) {
+    throw InputError(reader.source() + ": " + error.what());
+  }
+}
+
+template <class Config>
+std::string defaultsAsYaml() {
+  Config config;
+  YamlConfigWriter writer;
+  config.visit(writer);
+  return writer.text();
+}
+
+// For validate(): throws InputError "field: must be <requirement>, got <value>".
+void requireField(bool condition, std::string_view field, std::string_view requirement, double value);
+
+}  // namespace coni

@@ -1,0 +1,18 @@
+#pragma once
+// The project's error type for bad input. The CLI prints what() as one line on stderr and
+// exits 2; libraries throw it and never print.
+#include <stdexcept>
+#include <string>
+
+namespace coni {
+
+// Input that a user can fix: a file, a field, a value. The message names all three.
+class InputError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// A number as it should read in an error message: shortest round-trip form, "nan", "inf".
+std::string formatNumber(double value);
+
+}  // namespace coni

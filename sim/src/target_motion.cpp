@@ -1,0 +1,262 @@
+#include "coni/sim/target_motion.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <stdexcept>
+
+#include "coni/common/physics.hpp"
+#include "coni/common/random.hpp"
+#include "coni/common/rotation.hpp"
+
+namespace coni::sim {
+namespace {
+
+constexpr double kTwoPi = 2.0 * std::numbers::pi;
+
+Jet sinusoid(double amplitude, double angular_frequency, double phase, const Jet& t) {
+  return amplitude * sin(angular_frequency * t + phase);
+}
+
+// 8-point Gauss-Legendre on [-1, 1]: exact for polynomials of degree 15.
+constexpr double kNodes[4] = {0.1834346424956498, 0.5255324099163290, 0.7966664774136267, 0.9602898564975363};
+constexpr double kWeights[4] = {0.3626837833783620, 0.3137066458778873, 0.2223810344533745, 0.1012285362903763};
+
+}  // namespace
+
+void SCurveConfig::visit(ConfigVisitor& v) {
+  v.field("heading_amplitude_rad", heading_amplitude_rad, "heading swings +- this about the initial yaw");
+  v.field("period_s", period_s, "period of the heading swing");
+  v.field("speed_amplitude_mps", speed_amplitude_mps, "speed = speed_mps + this * sin(2 pi t / speed_period_s)");
+  v.field("speed_period_s", speed_period_s, "period of the speed variation");
+}
+
+void SCurveConfig::validate(double speed_mps) const {
+  requireField(heading_amplitude_rad >= 0.0, "motion.s_curve.heading_amplitude_rad", ">= 0", heading_amplitude_rad);
+  requireField(period_s > 0.0, "motion.s_curve.period_s", "> 0", period_s);
+  requireField(speed_amplitude_mps >= 0.0 && speed_amplitude_mps <= speed_mps, "motion.s_curve.speed_amplitude_mps",
+               "in [0, motion.speed_mps] so that the speed stays >= 0", speed_amplitude_mps);
+  requireField(speed_period_s > 0.0, "motion.s_curve.speed_period_s", "> 0", speed_period_s);
+}
+
+void RandomMotionConfig::visit(ConfigVisitor& v) {
+  v.field("max_speed_mps", max_speed_mps, "speed stays in [0, max]");
+  v.field("max_accel_mps2", max_accel_mps2, "bound on |d speed/dt| after the ramp");
+  v.field("max_yaw_rate_radps", max_yaw_rate_radps, "bound on |yaw rate|");
+  v.field("max_yaw_accel_radps2", max_yaw_accel_radps2, "bound on |yaw acceleration|");
+  v.field("components", components, "number of sinusoids in speed and in heading");
+}
+
+void RandomMotionConfig::validate() const {
+  requireField(max_speed_mps >= 0.0, "motion.random.max_speed_mps", ">= 0", max_speed_mps);
+  requireField(max_accel_mps2 >= 0.0, "motion.random.max_accel_mps2", ">= 0", max_accel_mps2);
+  requireField(max_yaw_rate_radps >= 0.0, "motion.random.max_yaw_rate_radps", ">= 0", max_yaw_rate_radps);
+  requireField(max_yaw_accel_radps2 >= 0.0, "motion.random.max_yaw_accel_radps2", ">= 0", max_yaw_accel_radps2);
+  requireField(components >= 1 && components <= 32, "motion.random.components", "in [1, 32]", components);
+}
+
+void DeckConfig::visit(ConfigVisitor& v) {
+  v.field("roll_amplitude_rad", roll_amplitude_rad, "roll = this * sin(2 pi t / roll_period_s)");
+  v.field("roll_period_s", roll_period_s, "");
+  v.field("pitch_amplitude_rad", pitch_amplitude_rad, "pitch = this * sin(2 pi t / pitch_period_s + 1)");
+  v.field("pitch_period_s", pitch_period_s, "");
+  v.field("heave_amplitude_m", heave_amplitude_m, "height = this * sin(2 pi t / heave_period_s)");
+  v.field("heave_period_s", heave_period_s, "");
+}
+
+void DeckConfig::validate() const {
+  requireField(std::abs(roll_amplitude_rad) < 1.0, "motion.deck.roll_amplitude_rad", "within +-1 rad", roll_amplitude_rad);
+  requireField(std::abs(pitch_amplitude_rad) < 1.0, "motion.deck.pitch_amplitude_rad", "within +-1 rad", pitch_amplitude_rad);
+  requireField(roll_period_s > 0.0, "motion.deck.roll_period_s", "> 0", roll_period_s);
+  requireField(pitch_period_s > 0.0, "motion.deck.pitch_period_s", "> 0", pitch_period_s);
+  requireField(heave_period_s > 0.0, "motion.deck.heave_period_s", "> 0", heave_period_s);
+}
+
+void MotionConfig::visit(ConfigVisitor& v) {
+  v.field("type", type, "still, circle, s-curve, random or deck");
+  v.field("speed_mps", speed_mps, "v: circle and deck speed, s-curve mean speed");
+  v.field("yaw_rate_radps", yaw_rate_radps, "omega: circle and deck yaw rate (circle radius v/omega)");
+  v.field("ramp_s", ramp_s, "speed (and circle yaw rate) rise smoothly from rest over this time");
+  v.field("initial_position_W_m", initial_position_W_m, "target position at t = 0, in W");
+  v.field("initial_yaw_rad", initial_yaw_rad, "target heading at t = 0");
+  v.section("s_curve", s_curve, "type s-curve");
+  v.section("random", random, "type random (seeded by the simulation seed)");
+  v.section("deck", deck, "type deck: a circle that also rolls, pitches and heaves");
+}
+
+const std::vector<std::string>& motionTypes() {
+  static const std::vector<std::string> types = {"still", "circle", "s-curve", "random", "deck"};
+  return types;
+}
+
+void MotionConfig::validate() const {
+  bool known = false;
+  for (const auto& name : motionTypes()) known = known || name == type;
+  if (!known) throw InputError("motion.type: unknown motion '" + type + "' (known: still, circle, s-curve, random, deck)");
+  requireField(speed_mps >= 0.0, "motion.speed_mps", ">= 0", speed_mps);
+  requireField(ramp_s >= 0.0, "motion.ramp_s", ">= 0", ramp_s);
+  if (type == "s-curve") s_curve.validate(speed_mps);
+  if (type == "random") random.validate();
+  if (type == "deck") deck.validate();
+}
+
+mpc::FrameMotion TargetState::exactImu() const {
+  mpc::FrameMotion imu;
+  imu.specific_force_N_mps2 = q_WN.conjugate() * (acceleration_W_mps2 - gravity_W());
+  imu.rate_N_radps = rate_N_radps;
+  imu.angular_accel_N_radps2 = angular_accel_N_radps2;
+  return imu;
+}
+
+TargetMotion::TargetMotion(const MotionConfig& config, std::uint64_t seed) : config_(config) {
+  config_.validate();
+  const std::string& t = config_.type;
+  type_ = t == "still" ? Type::kStill : t == "circle" ? Type::kCircle : t == "s-curve" ? Type::kSCurve
+        : t == "random" ? Type::kRandom : Type::kDeck;
+  if (type_ == Type::kStill) config_.speed_mps = 0.0;
+  if (type_ == Type::kRandom) {
+    // Weights, frequencies and phases drawn once; amplitudes scaled so that every bound holds:
+    // sum |A_i| w_i bounds the rate and sum |A_i| w_i^2 its rate.
+    RandomStream random(deriveSeed(seed, 101));
+    const RandomMotionConfig& r = config_.random;
+    auto draw = [&](std::vector<Sinusoid>& out, double max_value, double max_rate, double max_rate_rate) {
+      double sum_weight = 0.0, sum_rate = 0.0, sum_rate_rate = 0.0;
+      for (int i = 0; i < r.components; ++i) {
+        const Sinusoid s{random.uniform(0.5, 1.0), random.uniform(0.05, 0.6), random.uniform(0.0, kTwoPi)};
+        sum_weight += s.amplitude;
+        sum_rate += s.amplitude * s.angular_frequency_radps;
+        sum_rate_rate += s.amplitude * s.angular_frequency_radps * s.angular_frequency_radps;
+        out.push_back(s);
+      }
+      double scale = std::min(max_rate / sum_rate, max_rate_rate / sum_rate_rate);
+      if (max_value > 0.0) scale = std::min(scale, max_value / sum_weight);
+      for (auto& s : out) s.amplitude *= scale;
+    };
+    random_mean_speed_mps_ = 0.5 * r.max_speed_mps;
+    draw(random_speed_, 0.5 * r.max_speed_mps, r.max_accel_mps2, std::numeric_limits<double>::infinity());
+    draw(random_heading_, 0.0, r.max_yaw_rate_radps, r.max_yaw_accel_radps2);
+  }
+  // Knots fall on the end of the ramp, where the ramp's third derivative jumps.
+  knot_step_s_ = config_.ramp_s > 0.0 ? config_.ramp_s / std::ceil(config_.ramp_s / 0.1) : 0.1;
+  knot_displacement_W_m_.push_back(Eigen::Vector2d::Zero());
+}
+
+Jet TargetMotion::ramp(const Jet& t) const {
+  if (config_.ramp_s <= 0.0 || t.value() >= config_.ramp_s) return Jet::constant(1.0);
+  const Jet tau = (1.0 / config_.ramp_s) * t;
+  const Jet tau3 = tau * tau * tau;
+  return tau3 * (10.0 * Jet::constant(1.0) + (-15.0) * tau + 6.0 * tau * tau);
+}
+
+Jet TargetMotion::rampIntegral(const Jet& t) const {
+  const double T = config_.ramp_s;
+  if (T <= 0.0) return t;
+  if (t.value() >= T) return t + (-0.5 * T);
+  const Jet tau = (1.0 / T) * t;
+  const Jet tau4 = tau * tau * tau * tau;
+  return T * (tau4 * (2.5 * Jet::constant(1.0) + (-3.0) * tau + tau * tau));
+}
+
+Jet TargetMotion::speed(const Jet& t) const {
+  switch (type_) {
+    case Type::kStill: return Jet::constant(0.0);
+    case Type::kCircle:
+    case Type::kDeck: return config_.speed_mps * ramp(t);
+    case Type::kSCurve: {
+      const SCurveConfig& s = config_.s_curve;
+      return ramp(t) * (sinusoid(s.speed_amplitude_mps, kTwoPi / s.speed_period_s, 0.0, t) + config_.speed_mps);
+    }
+    case Type::kRandom: {
+      Jet sum = Jet::constant(random_mean_speed_mps_);
+      for (const auto& s : random_speed_) sum = sum + sinusoid(s.amplitude, s.angular_frequency_radps, s.phase_rad, t);
+      return ramp(t) * sum;
+    }
+  }
+  return Jet::constant(0.0);
+}
+
+Jet TargetMotion::heading(const Jet& t) const {
+  Jet relative = Jet::constant(0.0);
+  switch (type_) {
+    case Type::kStill: break;
+    case Type::kCircle:
+    case Type::kDeck: relative = config_.yaw_rate_radps * rampIntegral(t); break;  // yaw rate = omega * ramp
+    case Type::kSCurve:
+      relative = sinusoid(config_.s_curve.heading_amplitude_rad, kTwoPi / config_.s_curve.period_s, 0.0, t);
+      break;
+    case Type::kRandom:
+      for (const auto& s : random_heading_)
+        relative = relative + sinusoid(s.amplitude, s.angular_frequency_radps, s.phase_rad, t) +
+                   (-s.amplitude * std::sin(s.phase_rad));
+      break;
+  }
+  return relative + config_.initial_yaw_rad;
+}
+
+Jet TargetMotion::roll(const Jet& t) const {
+  if (type_ != Type::kDeck) return Jet::constant(0.0);
+  return sinusoid(config_.deck.roll_amplitude_rad, kTwoPi / config_.deck.roll_period_s, 0.0, t);
+}
+
+Jet TargetMotion::pitch(const Jet& t) const {
+  if (type_ != Type::kDeck) return Jet::constant(0.0);
+  return sinusoid(config_.deck.pitch_amplitude_rad, kTwoPi / config_.deck.pitch_period_s, 1.0, t);
+}
+
+Jet TargetMotion::heave(const Jet& t) const {
+  if (type_ != Type::kDeck) return Jet::constant(0.0);
+  return sinusoid(config_.deck.heave_amplitude_m, kTwoPi / config_.deck.heave_period_s, 0.0, t);
+}
+
+Eigen::Vector2d TargetMotion::planarVelocity(double t_s) const {
+  const Jet t = Jet::constant(t_s);
+  const double u = speed(t).value(), psi = heading(t).value();
+  return {u * std::cos(psi), u * std::sin(psi)};
+}
+
+Eigen::Vector2d TargetMotion::planarDisplacement(double t_s) const {
+  auto integrate = [&](double a, double b) {
+    const double half = 0.5 * (b - a), centre = 0.5 * (a + b);
+    Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+    for (int i = 0; i < 4; ++i)
+      sum += kWeights[i] * (planarVelocity(centre - half * kNodes[i]) + planarVelocity(centre + half * kNodes[i]));
+    return Eigen::Vector2d(half * sum);
+  };
+  const std::size_t knot = static_cast<std::size_t>(std::floor(t_s / knot_step_s_));
+  while (knot_displacement_W_m_.size() <= knot) {
+    const std::size_t k = knot_displacement_W_m_.size();
+    knot_displacement_W_m_.push_back(knot_displacement_W_m_.back() +
+                                     integrate((k - 1) * knot_step_s_, k * knot_step_s_));
+  }
+  const double knot_time = knot * knot_step_s_;
+  return knot_displacement_W_m_[knot] + (t_s > knot_time ? integrate(knot_time, t_s) : Eigen::Vector2d::Zero());
+}
+
+TargetState TargetMotion::at(double t_s) const {
+  if (!(t_s >= 0.0) || !std::isfinite(t_s))
+    throw std::invalid_argument("TargetMotion::at: time must be finite and >= 0, got " + std::to_string(t_s));
+  const Jet t = Jet::time(t_s);
+  const Jet u = speed(t), psi = heading(t), phi = roll(t), theta = pitch(t), z = heave(t);
+  const Jet vx = u * cos(psi), vy = u * sin(psi);
+
+  TargetState state;
+  state.time_s = t_s;
+  const Eigen::Vector2d xy = planarDisplacement(t_s);
+  state.position_W_m = config_.initial_position_W_m + Eigen::Vector3d(xy.x(), xy.y(), z.value());
+  state.velocity_W_mps = {vx.d[0], vy.d[0], z.d[1]};
+  state.acceleration_W_mps2 = {vx.d[1], vy.d[1], z.d[2]};
+  state.q_WN = quaternionFromYawPitchRoll(psi.value(), theta.value(), phi.value());
+
+  // Body rate of R = Rz(psi) Ry(theta) Rx(phi), in N, as jets so that beta is exact.
+  const Jet dphi = phi.derivative(), dtheta = theta.derivative(), dpsi = psi.derivative();
+  const Jet sin_phi = sin(phi), cos_phi = cos(phi), sin_theta = sin(theta), cos_theta = cos(theta);
+  const Jet wx = dphi - sin_theta * dpsi;
+  const Jet wy = cos_phi * dtheta + sin_phi * cos_theta * dpsi;
+  const Jet wz = cos_phi * cos_theta * dpsi - sin_phi * dtheta;
+  state.rate_N_radps = {wx.d[0], wy.d[0], wz.d[0]};
+  state.angular_accel_N_radps2 = {wx.d[1], wy.d[1], wz.d[1]};
+  return state;
+}
+
+}  // namespace coni::sim

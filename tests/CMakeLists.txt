@@ -1,0 +1,16 @@
+include(GoogleTest)
+
+add_executable(coni_tests
+  test_rotation.cpp
+  test_config.cpp
+  test_jet.cpp
+  test_relative_model.cpp
+  test_target_motion.cpp
+  test_sensors.cpp
+  test_quadrotor.cpp
+  test_model_check.cpp)
+target_link_libraries(coni_tests PRIVATE coni_sim GTest::gtest_main)
+gtest_discover_tests(coni_tests DISCOVERY_TIMEOUT 60)
+
+# The command line as a user meets it: exit codes, one-line errors, --json.
+add_test(NAME cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:coni>)

@@ -1,0 +1,57 @@
+#!/usr/bin/env bash
+# The coni command line as a user meets it: help, exit codes, one-line errors, --json.
+set -u
+coni=$1
+failures=0
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+
+# expect CODE DESCRIPTION -- ARGS...: the exit code, and for errors exactly one stderr line.
+expect() {
+  local code=$1 what=$2
+  shift 3
+  "$coni" "$@" >"$work/out" 2>"$work/err"
+  local got=$?
+  local lines
+  lines=$(wc -l <"$work/err")
+  if [ "$got" != "$code" ]; then
+    echo "FAIL: $what: exit $got, expected $code ($(head -c 300 "$work/err"))"
+    failures=$((failures + 1))
+  elif [ "$code" = 2 ] && [ "$lines" != 1 ]; then
+    echo "FAIL: $what: $lines lines on stderr, expected one: $(cat "$work/err")"
+    failures=$((failures + 1))
+  else
+    echo "ok: $what${lines:+ }$( [ "$code" = 2 ] && cat "$work/err")"
+  fi
+}
+
+expect 0 "coni --help" -- --help
+expect 0 "model-check --help" -- model-check --help
+expect 0 "sim-config prints the defaults" -- sim-config
+expect 2 "no subcommand" --
+expect 2 "unknown subcommand" -- fly-to-the-moon
+expect 2 "unknown option" -- model-check --bogus
+expect 2 "unknown motion" -- model-check --motion spiral
+expect 2 "negative sigma" -- model-check --set estimate.position_m=-0.1
+expect 2 "negative seconds" -- model-check --seconds -1
+expect 2 "not a number" -- model-check --v fast
+expect 2 "missing file" -- model-check --config "$work/none.yaml"
+printf 'motion:\n  type: circle\n  speeed_mps: 1\n' >"$work/typo.yaml"
+expect 2 "unknown YAML key" -- model-check --config "$work/typo.yaml"
+grep -q "typo.yaml:3: unknown key 'motion.speeed_mps'" "$work/err" || { echo "FAIL: message names file, line, key: $(cat "$work/err")"; failures=$((failures + 1)); }
+printf 'motion: [1,\n' >"$work/broken.yaml"
+expect 2 "malformed YAML" -- model-check --config "$work/broken.yaml"
+
+expect 0 "model-check --json on the deck" -- model-check --motion deck --seconds 2 --json
+for key in max_position_error_m max_velocity_error_mps max_attitude_error_rad '"passed":true'; do
+  grep -q "$key" "$work/out" || { echo "FAIL: --json lacks $key: $(cat "$work/out")"; failures=$((failures + 1)); }
+done
+[ "$(wc -l <"$work/out")" = 1 ] || { echo "FAIL: --json is not one line"; failures=$((failures + 1)); }
+# A tolerance below round-off makes the check fail with exit 1: the exit code means something.
+expect 1 "model-check fails below round-off" -- model-check --motion circle --seconds 1 --tolerance 1e-20
+
+if [ "$failures" -gt 0 ]; then
+  echo "$failures CLI check(s) failed"
+  exit 1
+fi
+echo "all CLI checks passed"

@@ -32,6 +32,7 @@ find_package(benchmark CONFIG QUIET)
 coni_require(benchmark_FOUND "Google Benchmark" libbenchmark-dev)
 
 add_subdirectory(common)
+add_subdirectory(minco)
 add_subdirectory(mpc)
 add_subdirectory(sim)
 add_subdirectory(cli)

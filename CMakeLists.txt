@@ -33,6 +33,7 @@ coni_require(benchmark_FOUND "Google Benchmark" libbenchmark-dev)
 
 add_subdirectory(common)
 add_subdirectory(minco)
+add_subdirectory(flatness)
 add_subdirectory(mpc)
 add_subdirectory(sim)
 add_subdirectory(cli)

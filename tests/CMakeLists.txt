@@ -10,8 +10,9 @@ add_executable(coni_tests
   test_quadrotor.cpp
   test_model_check.cpp
   test_minco.cpp
-  test_planner.cpp)
-target_link_libraries(coni_tests PRIVATE coni_sim coni_minco GTest::gtest_main)
+  test_planner.cpp
+  test_flatness.cpp)
+target_link_libraries(coni_tests PRIVATE coni_sim coni_minco coni_flatness GTest::gtest_main)
 gtest_discover_tests(coni_tests DISCOVERY_TIMEOUT 60)
 
 # The command line as a user meets it: exit codes, one-line errors, --json.

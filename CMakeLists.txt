@@ -36,6 +36,7 @@ add_subdirectory(minco)
 add_subdirectory(flatness)
 add_subdirectory(mpc)
 add_subdirectory(sim)
+add_subdirectory(trajectories)
 add_subdirectory(cli)
 
 enable_testing()

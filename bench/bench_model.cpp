@@ -57,4 +57,4 @@ BENCHMARK(BM_SimulatorControlPeriod)->Arg(0)->Arg(1);
 
 }  // namespace
 
-BENCHMARK_MAIN();
+

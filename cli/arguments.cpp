@@ -1,5 +1,6 @@
 #include "arguments.hpp"
 
+#include <cctype>
 #include <charconv>
 #include <cmath>
 
@@ -23,11 +24,12 @@ void Arguments::parse(const std::vector<std::string>& arguments) {
       help_requested_ = true;
       continue;
     }
-    if (argument.rfind("--", 0) != 0 || argument.size() == 2) {
+    const bool short_option = argument.size() == 2 && argument[0] == '-' && std::isalpha(static_cast<unsigned char>(argument[1]));
+    if (!short_option && (argument.rfind("--", 0) != 0 || argument.size() == 2)) {
       positional_.push_back(argument);
       continue;
     }
-    std::string name = argument.substr(2), value;
+    std::string name = argument.substr(short_option ? 1 : 2), value;
     bool inline_value = false;
     if (const auto equals = name.find('='); equals != std::string::npos) {
       value = name.substr(equals + 1);
@@ -35,7 +37,7 @@ void Arguments::parse(const std::vector<std::string>& arguments) {
       inline_value = true;
     }
     const Option* option = find(name);
-    if (!option) throw InputError("unknown option '--" + name + "' (see --help)");
+    if (!option) throw InputError("unknown option '" + argument + "' (see --help)");
     if (option->value_name.empty()) {
       if (inline_value) throw InputError("option '--" + name + "' takes no value");
       value = "true";
@@ -52,7 +54,7 @@ void Arguments::parse(const std::vector<std::string>& arguments) {
 std::string Arguments::help() const {
   std::string text = "usage: " + usage_ + "\n\n" + summary_ + "\n\noptions:\n";
   for (const Option& option : options_) {
-    std::string left = "  --" + option.name + (option.value_name.empty() ? "" : " " + option.value_name);
+    std::string left = (option.name.size() == 1 ? "  -" : "  --") + option.name + (option.value_name.empty() ? "" : " " + option.value_name);
     if (left.size() < 28) left.resize(28, ' ');
     else left += "  ";
     text += left + option.help + "\n";

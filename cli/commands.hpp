@@ -12,6 +12,8 @@ namespace coni::cli {
 
 int modelCheckCommand(const std::vector<std::string>& arguments, std::ostream& out);
 int simConfigCommand(const std::vector<std::string>& arguments, std::ostream& out);
+int authorCommand(const std::vector<std::string>& arguments, std::ostream& out);
+int checkCommand(const std::vector<std::string>& arguments, std::ostream& out);
 
 // Options shared by every subcommand that runs the simulator.
 std::vector<Option> simulatorOptions();

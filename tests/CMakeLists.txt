@@ -11,8 +11,10 @@ add_executable(coni_tests
   test_model_check.cpp
   test_minco.cpp
   test_planner.cpp
-  test_flatness.cpp)
-target_link_libraries(coni_tests PRIVATE coni_sim coni_minco coni_flatness GTest::gtest_main)
+  test_flatness.cpp
+  test_trajectories.cpp)
+target_link_libraries(coni_tests PRIVATE coni_sim coni_minco coni_flatness coni_trajectories GTest::gtest_main)
+target_compile_definitions(coni_tests PRIVATE CONI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(coni_tests DISCOVERY_TIMEOUT 60)
 
 # The command line as a user meets it: exit codes, one-line errors, --json.

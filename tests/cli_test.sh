@@ -50,6 +50,29 @@ done
 # A tolerance below round-off makes the check fail with exit 1: the exit code means something.
 expect 1 "model-check fails below round-off" -- model-check --motion circle --seconds 1 --tolerance 1e-20
 
+# Authoring and checking, and their errors.
+specs=$(cd "$(dirname "$0")/../trajectories" && pwd)
+expect 0 "author the landing" -- author "$specs/landing.yaml" -o "$work/landing.csv" --set "start.position=[-3.3,0,2]"
+[ -s "$work/landing.csv" ] || { echo "FAIL: author wrote no file"; failures=$((failures + 1)); }
+expect 0 "check the landing" -- check "$work/landing.csv" --json
+grep -q '"feasible":true' "$work/out" || { echo "FAIL: check --json: $(cat "$work/out")"; failures=$((failures + 1)); }
+for key in max_speed_mps max_accel_mps2 thrust_min_mps2 thrust_max_mps2 max_rate_xy_radps max_rate_z_radps violations; do
+  grep -q "\"$key\"" "$work/out" || { echo "FAIL: check --json lacks $key"; failures=$((failures + 1)); }
+done
+expect 1 "check fails a speed limit below the reference's" -- check "$work/landing.csv" --max-speed 0.5
+grep -q "violation: max_speed_mps" "$work/out" || { echo "FAIL: the violation is not named: $(cat "$work/out")"; failures=$((failures + 1)); }
+expect 2 "author: fixed durations that do not match the waypoints" -- author "$specs/landing.yaml" -o "$work/bad.csv" --set time.mode=fixed --set "time.durations_s=[3]"
+expect 2 "author: a non-positive duration" -- author "$specs/landing.yaml" -o "$work/bad.csv" --set time.mode=fixed --set "time.durations_s=[3,0]"
+expect 2 "author: limits the start breaks" -- author "$specs/landing.yaml" -o "$work/bad.csv" --set "start.velocity=[3,0,0]"
+expect 2 "author: start equal to goal, zero time" -- author "$specs/landing.yaml" -o "$work/bad.csv" --set "waypoints=[]" --set "goal.position=[-4,0,2]"
+printf 'name: x\nstart: {position: [0, 0, 1}\n' >"$work/malformed.yaml"
+expect 2 "author: malformed YAML" -- author "$work/malformed.yaml" -o "$work/bad.csv"
+expect 2 "author: missing spec" -- author "$work/none.yaml" -o "$work/bad.csv"
+[ -e "$work/bad.csv" ] && { echo "FAIL: a failed author left $work/bad.csv behind"; failures=$((failures + 1)); }
+ls "$work" | grep -q '\.tmp\.' && { echo "FAIL: a temporary file was left behind"; failures=$((failures + 1)); }
+head -c 5000 "$work/landing.csv" >"$work/cut.csv"
+expect 2 "check: a reference cut off mid-row" -- check "$work/cut.csv"
+
 if [ "$failures" -gt 0 ]; then
   echo "$failures CLI check(s) failed"
   exit 1

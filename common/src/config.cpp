@@ -37,6 +37,17 @@ std::vector<std::string> splitPath(std::string_view path) {
   return parts;
 }
 
+// "[a, b, c]", built by appending (one long chain of + trips a GCC 12 false warning).
+std::string listText(const double* values, std::size_t count) {
+  std::string list = "[";
+  for (std::size_t i = 0; i < count; ++i) {
+    if (i > 0) list += ", ";
+    list += formatNumber(values[i]);
+  }
+  list += "]";
+  return list;
+}
+
 // Sets map[parts[i]][parts[i+1]]... = value, making maps on the way. Recursive on purpose:
 // assigning one YAML::Node variable to another overwrites the node it refers to.
 void setPath(YAML::Node map, const std::vector<std::string>& parts, std::size_t i, const YAML::Node& value) {
@@ -197,6 +208,28 @@ void YamlConfigReader::field(std::string_view name, Eigen::Vector3d& value, std:
   for (int i = 0; i < 3; ++i) value(i) = impl_->number(node[i], name);
 }
 
+void YamlConfigReader::field(std::string_view name, std::vector<double>& value, std::string_view) {
+  const YAML::Node node = impl_->lookup(name);
+  if (!node.IsDefined() || node.IsNull()) return;
+  if (!node.IsSequence()) impl_->fail(node, name, "expected a list of numbers, got " + scalarText(node));
+  value.clear();
+  for (std::size_t i = 0; i < node.size(); ++i) value.push_back(impl_->number(node[i], std::string(name) + "[" + std::to_string(i) + "]"));
+}
+
+void YamlConfigReader::field(std::string_view name, std::vector<Eigen::Vector3d>& value, std::string_view) {
+  const YAML::Node node = impl_->lookup(name);
+  if (!node.IsDefined() || node.IsNull()) return;
+  if (!node.IsSequence()) impl_->fail(node, name, "expected a list of [x, y, z] points, got " + scalarText(node));
+  value.clear();
+  for (std::size_t i = 0; i < node.size(); ++i) {
+    const std::string item = std::string(name) + "[" + std::to_string(i) + "]";
+    const YAML::Node point = node[i];
+    if (!point.IsSequence() || point.size() != 3)
+      impl_->fail(point, item, "expected a list of 3 numbers [x, y, z], got " + scalarText(point));
+    value.emplace_back(impl_->number(point[0], item), impl_->number(point[1], item), impl_->number(point[2], item));
+  }
+}
+
 bool YamlConfigReader::enterSection(std::string_view name, std::string_view) {
   const YAML::Node node = impl_->lookup(name);
   if (!node.IsDefined()) return false;
@@ -241,14 +274,22 @@ void YamlConfigWriter::field(std::string_view name, std::string& value, std::str
   line(name, value, doc);
 }
 void YamlConfigWriter::field(std::string_view name, Eigen::Vector3d& value, std::string_view doc) {
+  line(name, listText(value.data(), 3), doc);
+}
+void YamlConfigWriter::field(std::string_view name, std::vector<double>& value, std::string_view doc) {
+  line(name, listText(value.data(), value.size()), doc);
+}
+
+void YamlConfigWriter::field(std::string_view name, std::vector<Eigen::Vector3d>& value, std::string_view doc) {
   std::string list = "[";
-  for (int i = 0; i < 3; ++i) {
+  for (std::size_t i = 0; i < value.size(); ++i) {
     if (i > 0) list += ", ";
-    list += formatNumber(value(i));
+    list += listText(value[i].data(), 3);
   }
   list += "]";
   line(name, list, doc);
 }
+
 bool YamlConfigWriter::enterSection(std::string_view name, std::string_view doc) {
   line(name, "", doc);
   ++depth_;

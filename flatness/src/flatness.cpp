@@ -8,7 +8,7 @@
 
 namespace coni::flatness {
 
-void yawFor(const YawSpec& spec, const FlatOutput& flat, double previous_yaw_rad, double& yaw_rad,
+bool yawFor(const YawSpec& spec, const FlatOutput& flat, double previous_yaw_rad, double& yaw_rad,
             double& yaw_rate_radps) {
   const Eigen::Vector3d &position = flat.position, &velocity = flat.velocity, &acceleration = flat.acceleration;
   constexpr double kTiny = 1e-6;
@@ -17,34 +17,36 @@ void yawFor(const YawSpec& spec, const FlatOutput& flat, double previous_yaw_rad
   switch (spec.mode) {
     case YawMode::kConstant:
       yaw_rad = spec.constant_rad;
-      return;
+      return true;
     case YawMode::kVelocity: {
       const double planar = velocity.head<2>().squaredNorm();
       if (planar >= kTiny * kTiny) {
         yaw_rad = std::atan2(velocity.y(), velocity.x());
         yaw_rate_radps = (velocity.x() * acceleration.y() - velocity.y() * acceleration.x()) / planar;
-        return;
+        return true;
       }
       // v = a t + j t^2 / 2 + ...: the heading of v tends to that of a, its rate to half a x j / |a|^2.
       const double planar_accel = acceleration.head<2>().squaredNorm();
       if (planar_accel >= kTiny * kTiny) {
         yaw_rad = std::atan2(acceleration.y(), acceleration.x());
         yaw_rate_radps = 0.5 * (acceleration.x() * flat.jerk.y() - acceleration.y() * flat.jerk.x()) / planar_accel;
-        return;
+        return true;
       }
       // From rest with zero acceleration (a minimum-jerk start): v = j t^2 / 2 + ...
-      if (flat.jerk.head<2>().squaredNorm() >= kTiny * kTiny) yaw_rad = std::atan2(flat.jerk.y(), flat.jerk.x());
-      return;
+      if (flat.jerk.head<2>().squaredNorm() < kTiny * kTiny) return false;
+      yaw_rad = std::atan2(flat.jerk.y(), flat.jerk.x());
+      return true;
     }
     case YawMode::kFacePoint: {
       const Eigen::Vector3d d = spec.point_N_m - position, d_dot = -velocity;
       const double planar = d.head<2>().squaredNorm();
-      if (planar < kTiny * kTiny) return;
+      if (planar < kTiny * kTiny) return false;
       yaw_rad = std::atan2(d.y(), d.x());
       yaw_rate_radps = (d.x() * d_dot.y() - d.y() * d_dot.x()) / planar;
-      return;
+      return true;
     }
   }
+  return false;
 }
 
 FlatState flatToState(const FlatOutput& flat, double time_s, double min_thrust_mps2) {

@@ -48,8 +48,9 @@ void MinimumJerk::solve(const BoundaryState& head, const BoundaryState& tail, co
                                 std::to_string(m) + " pieces");
   pieces_ = m;
   durations_ = durations;
-  system_.resize(6 * m, 6, 6);
-  Eigen::MatrixXd b = Eigen::MatrixXd::Zero(6 * m, 3);
+  system_.resize(6 * m, 6, 6);  // reuses its storage when the size is unchanged
+  Eigen::MatrixX3d& b = coefficients_;  // the right-hand side, solved in place
+  b.setZero(6 * m, 3);
   BandedMatrix& A = system_;
 
   // Head: p(0), v(0), a(0).
@@ -90,7 +91,6 @@ void MinimumJerk::solve(const BoundaryState& head, const BoundaryState& tail, co
 
   A.factorizeLU();
   A.solve(b);
-  coefficients_ = b;
 }
 
 Trajectory MinimumJerk::trajectory() const {

@@ -1,5 +1,6 @@
 #include "coni/minco/planner.hpp"
 
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -23,15 +24,34 @@ struct SampledLimit {
   double fraction, bound;
 };
 
+// Every kind of limit once: its spec field, value, derivative order and axes.
+struct LimitKind {
+  const char* field;
+  double limit;
+  int order, axes;  // axes: 1 = x, 2 = y, 4 = z
+};
+
+std::array<LimitKind, 6> limitKinds(const Limits& l) {
+  return {{{"max_speed_mps", l.max_speed_mps, 1, 7},
+           {"max_accel_mps2", l.max_accel_mps2, 2, 7},
+           {"max_horizontal_speed_mps", l.max_horizontal_speed_mps, 1, 3},
+           {"max_vertical_speed_mps", l.max_vertical_speed_mps, 1, 4},
+           {"max_horizontal_accel_mps2", l.max_horizontal_accel_mps2, 2, 3},
+           {"max_vertical_accel_mps2", l.max_vertical_accel_mps2, 2, 4}}};
+}
+
+Eigen::Vector3d masked(const Eigen::Vector3d& v, int axes) {
+  return {(axes & 1) ? v.x() : 0.0, (axes & 2) ? v.y() : 0.0, (axes & 4) ? v.z() : 0.0};
+}
+
+const Extremum& extremumOf(const TrajectoryExtrema& e, int order, int axes) {
+  if (order == 1) return axes == 7 ? e.speed_mps : axes == 3 ? e.horizontal_speed_mps : e.vertical_speed_mps;
+  return axes == 7 ? e.accel_mps2 : axes == 3 ? e.horizontal_accel_mps2 : e.vertical_accel_mps2;
+}
+
 std::vector<SampledLimit> sampledLimits(int pieces, const Limits& limits, int samples) {
   std::vector<SampledLimit> out;
-  const struct {
-    double limit;
-    int order, axes;
-  } kinds[] = {{limits.max_speed_mps, 1, 7}, {limits.max_accel_mps2, 2, 7},
-               {limits.max_horizontal_speed_mps, 1, 3}, {limits.max_vertical_speed_mps, 1, 4},
-               {limits.max_horizontal_accel_mps2, 2, 3}, {limits.max_vertical_accel_mps2, 2, 4}};
-  for (const auto& kind : kinds) {
+  for (const LimitKind& kind : limitKinds(limits)) {
     if (kind.limit <= 0.0) continue;
     for (int piece = 0; piece < pieces; ++piece)
       for (int k = 0; k <= samples; ++k)
@@ -184,10 +204,6 @@ class AllocationProblem final : public Ipopt::TNLP {
     minco_.solve(head, tail, waypoints, durations_);
   }
 
-  Eigen::Vector3d masked(const Eigen::Vector3d& v, int axes) const {
-    return {(axes & 1) ? v.x() : 0.0, (axes & 2) ? v.y() : 0.0, (axes & 4) ? v.z() : 0.0};
-  }
-
   double sampledValue(const SampledLimit& s) const {
     const Eigen::Matrix<double, 6, 3> c = minco_.coefficients().middleRows<6>(6 * s.piece);
     return masked(evaluatePiece(c, s.fraction * durations_(s.piece), s.order), s.axes).squaredNorm();
@@ -223,44 +239,25 @@ std::string describe(const char* field, const Extremum& extremum, double limit) 
   return text;
 }
 
-// Largest ratio of a maximum to its limit on each piece (speed ratios, and the square root
-// of acceleration ratios, since stretching time by k divides them by k and k^2).
-Eigen::VectorXd stretchFactors(const Trajectory& trajectory, const Limits& limits) {
-  Eigen::VectorXd factors = Eigen::VectorXd::Ones(trajectory.pieces());
-  const struct {
-    double limit;
-    int order, axes;
-  } kinds[] = {{limits.max_speed_mps, 1, 7}, {limits.max_accel_mps2, 2, 7},
-               {limits.max_horizontal_speed_mps, 1, 3}, {limits.max_vertical_speed_mps, 1, 4},
-               {limits.max_horizontal_accel_mps2, 2, 3}, {limits.max_vertical_accel_mps2, 2, 4}};
-  for (int piece = 0; piece < trajectory.pieces(); ++piece) {
-    const Trajectory single({trajectory.durations()[piece]}, trajectory.pieceCoefficients(piece));
-    for (const auto& kind : kinds) {
-      if (kind.limit <= 0.0) continue;
-      const double ratio = maximumNorm(single, kind.order, kind.axes).value / kind.limit;
-      factors(piece) = std::max(factors(piece), kind.order == 1 ? ratio : std::sqrt(ratio));
-    }
+// The time stretch that would bring every maximum to its limit if the trajectory scaled
+// exactly: the largest speed ratio, or square root of an acceleration ratio (stretching
+// time by k divides speeds by k and accelerations by k^2).
+double stretchFactor(const Trajectory& trajectory, const Limits& limits) {
+  double factor = 1.0;
+  for (const LimitKind& kind : limitKinds(limits)) {
+    if (kind.limit <= 0.0) continue;
+    const double ratio = maximumNorm(trajectory, kind.order, kind.axes).value / kind.limit;
+    factor = std::max(factor, kind.order == 1 ? ratio : std::sqrt(ratio));
   }
-  return factors;
+  return factor;
 }
 
 void requireBoundaryWithinLimits(const BoundaryState& state, const char* which, const Limits& limits) {
-  const struct {
-    double limit;
-    const char* field;
-    Eigen::Vector3d value;
-  } checks[] = {
-      {limits.max_speed_mps, "max_speed_mps", state.velocity},
-      {limits.max_accel_mps2, "max_accel_mps2", state.acceleration},
-      {limits.max_horizontal_speed_mps, "max_horizontal_speed_mps", {state.velocity.x(), state.velocity.y(), 0.0}},
-      {limits.max_vertical_speed_mps, "max_vertical_speed_mps", {0.0, 0.0, state.velocity.z()}},
-      {limits.max_horizontal_accel_mps2, "max_horizontal_accel_mps2", {state.acceleration.x(), state.acceleration.y(), 0.0}},
-      {limits.max_vertical_accel_mps2, "max_vertical_accel_mps2", {0.0, 0.0, state.acceleration.z()}},
-  };
-  for (const auto& check : checks) {
-    if (check.limit > 0.0 && check.value.norm() > check.limit * (1.0 + kSlack))
-      throw InputError(std::string("limits.") + check.field + ": " + formatNumber(check.limit) + " is below the " +
-                       which + "'s " + formatNumber(check.value.norm()) + ": no trajectory can start or end there");
+  for (const LimitKind& kind : limitKinds(limits)) {
+    const double value = masked(kind.order == 1 ? state.velocity : state.acceleration, kind.axes).norm();
+    if (kind.limit > 0.0 && value > kind.limit * (1.0 + kSlack))
+      throw InputError(std::string("limits.") + kind.field + ": " + formatNumber(kind.limit) + " is below the " + which +
+                       "'s " + formatNumber(value) + ": no trajectory can start or end there");
   }
 }
 
@@ -276,20 +273,11 @@ const char* planStatusName(PlanStatus status) {
   return "unknown";
 }
 
-std::string firstViolation(const TrajectoryExtrema& e, const Limits& l) {
-  const struct {
-    const char* field;
-    const Extremum& extremum;
-    double limit;
-  } checks[] = {{"max_speed_mps", e.speed_mps, l.max_speed_mps},
-                {"max_accel_mps2", e.accel_mps2, l.max_accel_mps2},
-                {"max_horizontal_speed_mps", e.horizontal_speed_mps, l.max_horizontal_speed_mps},
-                {"max_vertical_speed_mps", e.vertical_speed_mps, l.max_vertical_speed_mps},
-                {"max_horizontal_accel_mps2", e.horizontal_accel_mps2, l.max_horizontal_accel_mps2},
-                {"max_vertical_accel_mps2", e.vertical_accel_mps2, l.max_vertical_accel_mps2}};
-  for (const auto& check : checks)
-    if (check.limit > 0.0 && check.extremum.value > check.limit * (1.0 + kSlack))
-      return describe(check.field, check.extremum, check.limit);
+std::string firstViolation(const TrajectoryExtrema& extrema, const Limits& limits) {
+  for (const LimitKind& kind : limitKinds(limits)) {
+    const Extremum& extremum = extremumOf(extrema, kind.order, kind.axes);
+    if (kind.limit > 0.0 && extremum.value > kind.limit * (1.0 + kSlack)) return describe(kind.field, extremum, kind.limit);
+  }
   return "";
 }
 
@@ -359,26 +347,21 @@ PlanResult planTrajectory(const PlanProblem& problem) {
   MinimumJerk minco;
   minco.solve(result.head, result.tail, result.waypoints, final_durations);
 
-  // Stretch pieces that break a limit between samples, until none does.
-  for (int round = 0; round < 200; ++round) {
+  // Stretch time until no limit is broken between the samples. All pieces by one factor: a
+  // piece's maxima also depend on its neighbours through the shared joint states, so
+  // stretching one piece alone can make it worse. With boundary states at rest (and the seam
+  // of a periodic trajectory slowed alike) the scaling is exact: speeds fall by 1/k and
+  // accelerations by 1/k^2, so one round usually suffices.
+  for (int round = 0; round < 100; ++round) {
     const std::string violation = firstViolation(trajectoryExtrema(minco.trajectory()), limits);
     if (violation.empty()) break;
     if (problem.time_mode != TimeMode::kOptimise)
       throw InputError(violation + (problem.time_mode == TimeMode::kFixed ? " with the fixed durations" : " within time.total_s"));
-    const Eigen::VectorXd factors = stretchFactors(minco.trajectory(), limits);
-    // A piece under its limits can still need time when a neighbour's boundary state forces it;
-    // after some rounds stretch everything by the largest factor.
-    // The small margin keeps a limit that Ipopt met to its tolerance from costing many rounds.
-    const double margin = 1.0 + 1e-6 * (1 << std::min(round, 20));
-    Eigen::VectorXd applied = factors;
-    for (int i = 0; i < pieces; ++i) applied(i) = round < 50 ? (factors(i) > 1.0 ? factors(i) * margin : 1.0)
-                                                            : std::max(factors.maxCoeff(), 1.0) * margin;
-    final_durations.array() *= applied.array();
+    const double factor = stretchFactor(minco.trajectory(), limits) * (1.0 + 1e-6);
+    final_durations *= factor;
     if (problem.periodic) {
-      // The seam's velocity and acceleration are the trajectory's own: slow them with its end pieces.
-      const double seam = std::max(applied(0), applied(pieces - 1));
-      result.head.velocity /= seam;
-      result.head.acceleration /= seam * seam;
+      result.head.velocity /= factor;
+      result.head.acceleration /= factor * factor;
       result.tail.velocity = result.head.velocity;
       result.tail.acceleration = result.head.acceleration;
     }

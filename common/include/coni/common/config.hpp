@@ -30,6 +30,8 @@ class ConfigVisitor {
   virtual void field(std::string_view name, bool& value, std::string_view doc) = 0;
   virtual void field(std::string_view name, std::string& value, std::string_view doc) = 0;
   virtual void field(std::string_view name, Eigen::Vector3d& value, std::string_view doc) = 0;
+  virtual void field(std::string_view name, std::vector<double>& value, std::string_view doc) = 0;
+  virtual void field(std::string_view name, std::vector<Eigen::Vector3d>& value, std::string_view doc) = 0;
 
   // A nested config struct: a YAML map under `name`.
   template <class Config>
@@ -74,6 +76,8 @@ class YamlConfigReader final : public ConfigVisitor {
   void field(std::string_view name, bool& value, std::string_view doc) override;
   void field(std::string_view name, std::string& value, std::string_view doc) override;
   void field(std::string_view name, Eigen::Vector3d& value, std::string_view doc) override;
+  void field(std::string_view name, std::vector<double>& value, std::string_view doc) override;
+  void field(std::string_view name, std::vector<Eigen::Vector3d>& value, std::string_view doc) override;
 
  protected:
   bool enterSection(std::string_view name, std::string_view doc) override;
@@ -96,6 +100,8 @@ class YamlConfigWriter final : public ConfigVisitor {
   void field(std::string_view name, bool& value, std::string_view doc) override;
   void field(std::string_view name, std::string& value, std::string_view doc) override;
   void field(std::string_view name, Eigen::Vector3d& value, std::string_view doc) override;
+  void field(std::string_view name, std::vector<double>& value, std::string_view doc) override;
+  void field(std::string_view name, std::vector<Eigen::Vector3d>& value, std::string_view doc) override;
 
  protected:
   bool enterSection(std::string_view name, std::string_view doc) override;

@@ -39,7 +39,8 @@ struct YawSpec {
 // from rest, the heading is the limit of v/|v|: the acceleration's (and its rate half of
 // a x j / |a|^2; from rest with no acceleration, the jerk's). Where the direction is undefined (at rest, right above the point) the
 // previous yaw is held with zero rate.
-void yawFor(const YawSpec& spec, const FlatOutput& flat, double previous_yaw_rad, double& yaw_rad,
+// Returns whether the yaw was defined there.
+bool yawFor(const YawSpec& spec, const FlatOutput& flat, double previous_yaw_rad, double& yaw_rad,
             double& yaw_rate_radps);
 
 // Throws InputError "thrust X m/s^2 at t = Y s is below Z" where |a - g| < min_thrust_mps2

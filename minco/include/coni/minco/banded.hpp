@@ -10,7 +10,7 @@ class BandedMatrix {
  public:
   BandedMatrix() = default;
   BandedMatrix(int size, int lower_bandwidth, int upper_bandwidth) { resize(size, lower_bandwidth, upper_bandwidth); }
-  void resize(int size, int lower_bandwidth, int upper_bandwidth);
+  void resize(int size, int lower_bandwidth, int upper_bandwidth);  // and zero; no allocation when unchanged
   void setZero() { band_.setZero(); }
   int size() const { return size_; }
   // Element (row, column); must lie within the band.

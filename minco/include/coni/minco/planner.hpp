@@ -40,7 +40,7 @@ struct PlanProblem {
   double total_duration_s = 0.0;     // kTotal
   double rho = 10.0;                 // weight of the total time against jerk energy
   Limits limits;
-  int samples_per_piece = 16;        // constraint samples on each piece (plus its ends)
+  int samples_per_piece = 8;         // constraint samples on each piece (plus its ends)
   int max_iterations = 500;
 };
 

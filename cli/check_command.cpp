@@ -1,0 +1,68 @@
+#include <cstdio>
+
+#include "coni/common/json.hpp"
+#include "coni/trajectories/check.hpp"
+#include "commands.hpp"
+
+namespace coni::cli {
+
+int checkCommand(const std::vector<std::string>& argv, std::ostream& out) {
+  Arguments arguments("coni check REF.csv [limits] [--json]",
+                      "Checks a reference file against the controller's limits: speed, acceleration, thrust\n"
+                      "range, roll/pitch and yaw rates. Thrust and rate limits default to the paper's bounds;\n"
+                      "speed and acceleration to those the reference was authored under. Exit 1 on any violation.",
+                      {{"max-speed", "MPS", "speed limit (default: the reference's own, else none)"},
+                       {"max-accel", "MPS2", "acceleration limit (default: the reference's own, else none)"},
+                       {"thrust-min", "MPS2", "lowest thrust (default 2)"},
+                       {"thrust-max", "MPS2", "highest thrust (default 20)"},
+                       {"max-rate-xy", "RADPS", "roll and pitch rate limit, per axis (default 3.14)"},
+                       {"max-rate-z", "RADPS", "yaw rate limit (default 3.14)"},
+                       {"json", "", "print one JSON object"}});
+  arguments.parse(argv);
+  if (arguments.helpRequested()) {
+    out << arguments.help();
+    return 0;
+  }
+  if (arguments.positional().size() != 1) throw InputError("expected one REF.csv (see --help)");
+  const Reference reference = readReference(arguments.positional()[0]);
+  trajectories::CheckLimits limits;
+  limits.max_speed_mps = arguments.number("max-speed", reference.max_speed_mps);
+  limits.max_accel_mps2 = arguments.number("max-accel", reference.max_accel_mps2);
+  limits.thrust_min_mps2 = arguments.number("thrust-min", limits.thrust_min_mps2);
+  limits.thrust_max_mps2 = arguments.number("thrust-max", limits.thrust_max_mps2);
+  limits.max_rate_xy_radps = arguments.number("max-rate-xy", limits.max_rate_xy_radps);
+  limits.max_rate_z_radps = arguments.number("max-rate-z", limits.max_rate_z_radps);
+  const trajectories::CheckReport report = trajectories::checkReference(reference, limits);
+
+  const std::pair<const char*, const trajectories::ValueAt*> rows[] = {
+      {"max_speed_mps", &report.max_speed_mps},         {"max_accel_mps2", &report.max_accel_mps2},
+      {"thrust_min_mps2", &report.thrust_min_mps2},     {"thrust_max_mps2", &report.thrust_max_mps2},
+      {"max_rate_xy_radps", &report.max_rate_xy_radps}, {"max_rate_z_radps", &report.max_rate_z_radps}};
+  if (arguments.has("json")) {
+    JsonWriter json;
+    json.beginObject().value("reference", arguments.positional()[0]).value("feasible", report.feasible());
+    for (const auto& [name, value] : rows) json.value(name, value->value);
+    json.beginObject("time_s");
+    for (const auto& [name, value] : rows) json.value(name, value->time_s);
+    json.endObject();
+    json.beginArray("violations");
+    for (const auto& v : report.violations)
+      json.beginObject().value("limit", v.limit).value("time_s", v.time_s).value("value", v.value).value("bound", v.bound).endObject();
+    json.endArray().endObject();
+    out << json.text() << "\n";
+  } else {
+    char line[200];
+    for (const auto& [name, value] : rows) {
+      std::snprintf(line, sizeof line, "%-18s %9.4f  at t = %.2f s\n", name, value->value, value->time_s);
+      out << line;
+    }
+    for (const auto& v : report.violations) {
+      std::snprintf(line, sizeof line, "violation: %s %.4g at t = %.3f s beyond %.4g\n", v.limit.c_str(), v.value, v.time_s, v.bound);
+      out << line;
+    }
+    out << (report.feasible() ? "feasible\n" : "INFEASIBLE\n");
+  }
+  return report.feasible() ? 0 : 1;
+}
+
+}  // namespace coni::cli

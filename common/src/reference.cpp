@@ -1,0 +1,178 @@
+#include "coni/common/reference.hpp"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "coni/common/error.hpp"
+#include "coni/common/files.hpp"
+
+namespace coni {
+namespace {
+
+constexpr int kColumns = 18;
+
+std::string trim(const std::string& text) {
+  const auto begin = text.find_first_not_of(" \t\r");
+  if (begin == std::string::npos) return "";
+  return text.substr(begin, text.find_last_not_of(" \t\r") - begin + 1);
+}
+
+double parseNumber(const std::string& text, const std::string& where, const std::string& what) {
+  double value = 0.0;
+  const std::string clean = trim(text);
+  const auto result = std::from_chars(clean.data(), clean.data() + clean.size(), value);
+  if (clean.empty() || result.ec != std::errc() || result.ptr != clean.data() + clean.size())
+    throw InputError(where + ": " + what + ": expected a number, got '" + clean + "'");
+  if (!std::isfinite(value)) throw InputError(where + ": " + what + ": value is not finite ('" + clean + "')");
+  return value;
+}
+
+}  // namespace
+
+std::string formatReference(const Reference& r) {
+  std::string out;
+  out += std::string("# format: ") + kReferenceFormat + "\n";
+  out += "# name: " + r.name + "\n";
+  out += "# frame: N\n";
+  out += "# sample_step_s: " + formatNumber(r.sample_step_s) + "\n";
+  out += std::string("# periodic: ") + (r.periodic ? "true" : "false") + "\n";
+  out += "# duration_s: " + formatNumber(r.duration_s) + "\n";
+  out += "# max_speed_mps: " + formatNumber(r.max_speed_mps) + "\n";
+  out += "# max_accel_mps2: " + formatNumber(r.max_accel_mps2) + "\n";
+  out += "# spec: " + r.spec + "\n";
+  out += std::string(kReferenceColumns) + "\n";
+  for (const ReferenceSample& s : r.samples) {
+    const double values[kColumns] = {s.t_s, s.p_N_m.x(), s.p_N_m.y(), s.p_N_m.z(), s.v_N_mps.x(), s.v_N_mps.y(),
+                                     s.v_N_mps.z(), s.q_NB.w(), s.q_NB.x(), s.q_NB.y(), s.q_NB.z(), s.a_N_mps2.x(),
+                                     s.a_N_mps2.y(), s.a_N_mps2.z(), s.thrust_mps2, s.rate_B_radps.x(),
+                                     s.rate_B_radps.y(), s.rate_B_radps.z()};
+    for (int i = 0; i < kColumns; ++i) {
+      if (i > 0) out += ',';
+      out += formatNumber(values[i]);
+    }
+    out += '\n';
+  }
+  return out;
+}
+
+void writeReference(const std::string& path, const Reference& reference) {
+  writeFileAtomically(path, formatReference(reference));
+}
+
+Reference readReference(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path + ": cannot open file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return parseReference(text.str(), path);
+}
+
+Reference parseReference(const std::string& text, const std::string& source) {
+  Reference reference;
+  bool have_format = false, have_frame = false, have_step = false, have_periodic = false, have_duration = false,
+       have_columns = false;
+  std::size_t position = 0;
+  int line_number = 0;
+  while (position < text.size()) {
+    ++line_number;
+    const std::size_t end = text.find('\n', position);
+    const std::string where = source + ":" + std::to_string(line_number);
+    if (end == std::string::npos)
+      throw InputError(where + ": the last line has no line end: the file was cut off mid-row");
+    const std::string line = trim(text.substr(position, end - position));
+    position = end + 1;
+    if (line.empty()) continue;
+    if (line[0] == '#') {
+      if (have_columns) throw InputError(where + ": a '#' line after the column header");
+      const std::size_t colon = line.find(':');
+      if (colon == std::string::npos) continue;  // a free comment
+      const std::string key = trim(line.substr(1, colon - 1)), value = trim(line.substr(colon + 1));
+      if (key == "format") {
+        if (value != kReferenceFormat)
+          throw InputError(where + ": format: expected '" + kReferenceFormat + "', got '" + value + "'");
+        have_format = true;
+      } else if (!have_format) {
+        throw InputError(where + ": the first header line must be '# format: " + kReferenceFormat + "'");
+      } else if (key == "name") {
+        reference.name = value;
+      } else if (key == "frame") {
+        if (value != "N") throw InputError(where + ": frame: expected 'N' (the target frame), got '" + value + "'");
+        have_frame = true;
+      } else if (key == "sample_step_s") {
+        reference.sample_step_s = parseNumber(value, where, "sample_step_s");
+        if (!(reference.sample_step_s > 0.0)) throw InputError(where + ": sample_step_s: must be > 0, got " + value);
+        have_step = true;
+      } else if (key == "periodic") {
+        if (value != "true" && value != "false")
+          throw InputError(where + ": periodic: expected true or false, got '" + value + "'");
+        reference.periodic = value == "true";
+        have_periodic = true;
+      } else if (key == "duration_s") {
+        reference.duration_s = parseNumber(value, where, "duration_s");
+        have_duration = true;
+      } else if (key == "max_speed_mps") {
+        reference.max_speed_mps = parseNumber(value, where, "max_speed_mps");
+      } else if (key == "max_accel_mps2") {
+        reference.max_accel_mps2 = parseNumber(value, where, "max_accel_mps2");
+      } else if (key == "spec") {
+        reference.spec = value;
+      } else {
+        throw InputError(where + ": unknown header key '" + key + "'");
+      }
+      continue;
+    }
+    if (!have_columns) {
+      if (!have_format) throw InputError(where + ": the first header line must be '# format: " + kReferenceFormat + "'");
+      const char* missing = !have_frame ? "frame" : !have_step ? "sample_step_s" : !have_periodic ? "periodic"
+                          : !have_duration ? "duration_s" : nullptr;
+      if (missing) throw InputError(where + ": header line '# " + std::string(missing) + ": ...' is missing");
+      std::string columns = line;
+      columns.erase(std::remove(columns.begin(), columns.end(), ' '), columns.end());
+      if (columns != kReferenceColumns)
+        throw InputError(where + ": columns: expected '" + kReferenceColumns + "', got '" + line + "'");
+      have_columns = true;
+      continue;
+    }
+    double values[kColumns];
+    int count = 0;
+    std::size_t field_start = 0;
+    while (true) {
+      const std::size_t comma = line.find(',', field_start);
+      const std::string field = line.substr(field_start, comma == std::string::npos ? std::string::npos : comma - field_start);
+      if (count < kColumns) values[count] = parseNumber(field, where, std::string("column ") + std::to_string(count + 1));
+      ++count;
+      if (comma == std::string::npos) break;
+      field_start = comma + 1;
+    }
+    if (count != kColumns)
+      throw InputError(where + ": expected " + std::to_string(kColumns) + " values, got " + std::to_string(count));
+    ReferenceSample s;
+    s.t_s = values[0];
+    s.p_N_m = {values[1], values[2], values[3]};
+    s.v_N_mps = {values[4], values[5], values[6]};
+    s.q_NB = Eigen::Quaterniond(values[7], values[8], values[9], values[10]);
+    s.a_N_mps2 = {values[11], values[12], values[13]};
+    s.thrust_mps2 = values[14];
+    s.rate_B_radps = {values[15], values[16], values[17]};
+    if (std::abs(s.q_NB.norm() - 1.0) > 1e-6)
+      throw InputError(where + ": quaternion (qw, qx, qy, qz) has norm " + formatNumber(s.q_NB.norm()) + ", expected 1");
+    if (!reference.samples.empty() && !(s.t_s > reference.samples.back().t_s))
+      throw InputError(where + ": t: " + formatNumber(s.t_s) + " does not increase (previous " +
+                       formatNumber(reference.samples.back().t_s) + ")");
+    reference.samples.push_back(s);
+  }
+  if (!have_columns) throw InputError(source + ": no column header: not a reference file");
+  if (reference.samples.empty()) throw InputError(source + ": no samples");
+  if (reference.samples.front().t_s != 0.0)
+    throw InputError(source + ": t: the first sample must be at 0, got " + formatNumber(reference.samples.front().t_s));
+  const double last = reference.samples.back().t_s;
+  if (reference.periodic ? !(last < reference.duration_s) : std::abs(last - reference.duration_s) > 1e-9)
+    throw InputError(source + ": duration_s: " + formatNumber(reference.duration_s) + " does not fit the last sample at t = " +
+                     formatNumber(last));
+  return reference;
+}
+
+}  // namespace coni

@@ -1,3 +1,3 @@
-add_library(coni_mpc src/relative_model.cpp)
+add_library(coni_mpc src/relative_model.cpp src/riccati_qp.cpp src/ocp.cpp)
 target_include_directories(coni_mpc PUBLIC include)
 target_link_libraries(coni_mpc PUBLIC coni_common)

@@ -12,7 +12,8 @@ add_executable(coni_tests
   test_minco.cpp
   test_planner.cpp
   test_flatness.cpp
-  test_trajectories.cpp)
+  test_trajectories.cpp
+  test_riccati_qp.cpp)
 target_link_libraries(coni_tests PRIVATE coni_sim coni_minco coni_flatness coni_trajectories GTest::gtest_main)
 target_compile_definitions(coni_tests PRIVATE CONI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(coni_tests DISCOVERY_TIMEOUT 60)

@@ -1,0 +1,94 @@
+#pragma once
+// CoNi-MPC's optimal control problem (the paper's eq. of the discretised problem): multiple
+// shooting over N stages of the relative model, a least-squares tracking cost, input bounds.
+//
+//   min  sum_k ||r(x_k) ||^2_W + ||u_k - u_ref,k||^2_R  +  ||r(x_N)||^2_{W_N}
+//   r(x) = [p - p_ref, v - v_ref, e_q],  e_q = 2 vec(q_ref^-1 (x) q), sign-fixed (docs/controller.md)
+#include <string>
+#include <vector>
+
+#include "coni/common/config.hpp"
+#include "coni/mpc/relative_model.hpp"
+#include "coni/mpc/riccati_qp.hpp"
+
+namespace coni::mpc {
+
+struct WeightsConfig {
+  Eigen::Vector3d position{500.0, 500.0, 500.0};  // on p - p_ref (1/m^2)
+  Eigen::Vector3d velocity{10.0, 10.0, 10.0};     // on v - v_ref
+  Eigen::Vector3d attitude{50.0, 50.0, 50.0};     // on the attitude error e_q
+  double thrust = 1.0;                            // on T - T_ref
+  double rate_xy = 10.0;                          // on wx, wy
+  double rate_z = 10.0;                           // on wz
+  double terminal_scale = 1.0;                    // Q_N = scale * Q
+  void visit(ConfigVisitor& v);
+  void validate() const;
+};
+
+struct ControllerConfig {
+  std::string solver = "rti";        // rti (one SQP iteration a step), sqp (converged), ipopt (reference optimum)
+  double horizon_s = 2.0;
+  double step_s = 0.1;
+  int substeps = 1;                  // RK4 steps per shooting interval
+  WeightsConfig weights;
+  double thrust_min_mps2 = 2.0;
+  double thrust_max_mps2 = 20.0;
+  double rate_max_xy_radps = 3.14;
+  double rate_max_z_radps = 3.14;
+  bool feedforward = false;          // u_ref from the reference's flatness T, w instead of hover
+  int qp_max_iterations = 100;       // active-set iterations per QP
+  int sqp_max_iterations = 50;       // solver sqp
+  double sqp_tolerance = 1e-9;       // solver sqp: max |du|, |dx| of a step
+  void visit(ConfigVisitor& v);
+  void validate() const;
+  int horizon() const;               // N = horizon_s / step_s
+  InputVector lowerBound() const { return {thrust_min_mps2, -rate_max_xy_radps, -rate_max_xy_radps, -rate_max_z_radps}; }
+  InputVector upperBound() const { return {thrust_max_mps2, rate_max_xy_radps, rate_max_xy_radps, rate_max_z_radps}; }
+};
+
+// The reference at one shooting node.
+struct StageReference {
+  Eigen::Vector3d p_N_m = Eigen::Vector3d::Zero();
+  Eigen::Vector3d v_N_mps = Eigen::Vector3d::Zero();
+  Eigen::Quaterniond q_NB = Eigen::Quaterniond::Identity();
+  InputVector u = Command{}.toVector();  // hover unless feed-forward
+};
+
+// A candidate solution: N + 1 states, N inputs.
+struct Trajectory {
+  std::vector<StateVector> x;
+  std::vector<InputVector> u;
+  void resize(int horizon);
+};
+
+using ResidualVector = Eigen::Matrix<double, 9, 1>;
+using ResidualJacobian = Eigen::Matrix<double, 9, kStateSize>;
+
+// The state residual r(x) and its Jacobian (the sign of e_q held fixed).
+void stateResidual(const StateVector& x, const StageReference& reference, ResidualVector& r, ResidualJacobian* J);
+
+class OptimalControlProblem {
+ public:
+  explicit OptimalControlProblem(const ControllerConfig& config);
+  int horizon() const { return N_; }
+  const ControllerConfig& config() const { return config_; }
+
+  // Frame motion over the horizon from the IMU: f held, Omega_k = Omega + beta t_k.
+  void setFrame(const FrameMotion& imu);
+  const FrameMotion& frame(int k) const { return frames_[k]; }
+
+  // The objective at a trajectory (its x need not satisfy the dynamics).
+  double cost(const Trajectory& trajectory, const std::vector<StageReference>& references) const;
+  // Gauss-Newton QP at `trajectory` with the initial state `x0`.
+  void linearise(const Trajectory& trajectory, const std::vector<StageReference>& references, const StateVector& x0,
+                 QpProblem& qp) const;
+  // max over k of |f(x_k, u_k) - x_{k+1}| and |x_0 - x0|.
+  double dynamicsResidual(const Trajectory& trajectory, const StateVector& x0) const;
+
+ private:
+  ControllerConfig config_;
+  int N_;
+  std::vector<FrameMotion> frames_;
+};
+
+}  // namespace coni::mpc

@@ -1,0 +1,155 @@
+#include "coni/mpc/ocp.hpp"
+
+#include <cmath>
+
+#include "coni/common/rotation.hpp"
+
+namespace coni::mpc {
+
+void WeightsConfig::visit(ConfigVisitor& v) {
+  v.field("position", position, "on p - p_ref, per axis");
+  v.field("velocity", velocity, "on v - v_ref, per axis");
+  v.field("attitude", attitude, "on the attitude error 2 vec(q_ref^-1 q), per axis");
+  v.field("thrust", thrust, "on T - T_ref");
+  v.field("rate_xy", rate_xy, "on wx and wy");
+  v.field("rate_z", rate_z, "on wz");
+  v.field("terminal_scale", terminal_scale, "terminal weight = this * state weight");
+}
+
+void WeightsConfig::validate() const {
+  for (int i = 0; i < 3; ++i) {
+    requireField(position(i) >= 0.0, "weights.position", ">= 0", position(i));
+    requireField(velocity(i) >= 0.0, "weights.velocity", ">= 0", velocity(i));
+    requireField(attitude(i) >= 0.0, "weights.attitude", ">= 0", attitude(i));
+  }
+  requireField(thrust > 0.0, "weights.thrust", "> 0 (the QP needs positive input weights)", thrust);
+  requireField(rate_xy > 0.0, "weights.rate_xy", "> 0", rate_xy);
+  requireField(rate_z > 0.0, "weights.rate_z", "> 0", rate_z);
+  requireField(terminal_scale >= 0.0, "weights.terminal_scale", ">= 0", terminal_scale);
+}
+
+void ControllerConfig::visit(ConfigVisitor& v) {
+  v.field("solver", solver, "rti (one SQP iteration per step), sqp (iterated to convergence) or ipopt");
+  v.field("horizon_s", horizon_s, "prediction horizon");
+  v.field("step_s", step_s, "shooting interval");
+  v.field("substeps", substeps, "RK4 steps per shooting interval");
+  v.section("weights", weights, "cost weights (the paper's authors' values by default)");
+  v.field("thrust_min_mps2", thrust_min_mps2, "");
+  v.field("thrust_max_mps2", thrust_max_mps2, "");
+  v.field("rate_max_xy_radps", rate_max_xy_radps, "bound on |wx|, |wy|");
+  v.field("rate_max_z_radps", rate_max_z_radps, "bound on |wz|");
+  v.field("feedforward", feedforward, "input reference from the reference's flatness T, w (else hover)");
+  v.field("qp_max_iterations", qp_max_iterations, "active-set iterations per QP");
+  v.field("sqp_max_iterations", sqp_max_iterations, "solver sqp: iterations per step");
+  v.field("sqp_tolerance", sqp_tolerance, "solver sqp: stop when a step moves no variable more than this");
+}
+
+void ControllerConfig::validate() const {
+  if (solver != "rti" && solver != "sqp" && solver != "ipopt")
+    throw InputError("solver: unknown solver '" + solver + "' (known: rti, sqp, ipopt)");
+  requireField(step_s > 0.0, "step_s", "> 0", step_s);
+  requireField(horizon_s >= step_s && horizon_s <= 200.0 * step_s, "horizon_s", "between 1 and 200 steps of step_s", horizon_s);
+  requireField(std::abs(horizon_s / step_s - std::round(horizon_s / step_s)) < 1e-9, "horizon_s",
+               "a whole number of step_s", horizon_s);
+  requireField(substeps >= 1 && substeps <= 100, "substeps", "in [1, 100]", substeps);
+  weights.validate();
+  requireField(thrust_min_mps2 >= 0.0 && thrust_min_mps2 < thrust_max_mps2, "thrust_min_mps2", "in [0, thrust_max_mps2)", thrust_min_mps2);
+  requireField(kGravity_mps2 > thrust_min_mps2 && kGravity_mps2 < thrust_max_mps2, "thrust_max_mps2", "above hover (9.81)", thrust_max_mps2);
+  requireField(rate_max_xy_radps > 0.0, "rate_max_xy_radps", "> 0", rate_max_xy_radps);
+  requireField(rate_max_z_radps > 0.0, "rate_max_z_radps", "> 0", rate_max_z_radps);
+  requireField(qp_max_iterations >= 0, "qp_max_iterations", ">= 0", qp_max_iterations);
+  requireField(sqp_max_iterations >= 1, "sqp_max_iterations", ">= 1", sqp_max_iterations);
+  requireField(sqp_tolerance > 0.0, "sqp_tolerance", "> 0", sqp_tolerance);
+}
+
+int ControllerConfig::horizon() const { return static_cast<int>(std::lround(horizon_s / step_s)); }
+
+void Trajectory::resize(int horizon) {
+  x.assign(horizon + 1, StateVector::Zero());
+  u.assign(horizon, InputVector::Zero());
+}
+
+void stateResidual(const StateVector& x, const StageReference& reference, ResidualVector& r, ResidualJacobian* J) {
+  const Eigen::Vector4d q = x.segment<4>(6);
+  const Eigen::Quaterniond ref_inverse = reference.q_NB.conjugate();
+  const Eigen::Matrix4d left = quaternionLeftMatrix(toWxyz(ref_inverse));
+  const Eigen::Vector4d error = left * q;  // q_ref^-1 (x) q
+  const double sign = error(0) < 0.0 ? -1.0 : 1.0;  // the shorter way round: q and -q are one attitude
+  r.segment<3>(0) = x.segment<3>(0) - reference.p_N_m;
+  r.segment<3>(3) = x.segment<3>(3) - reference.v_N_mps;
+  r.segment<3>(6) = 2.0 * sign * error.tail<3>();
+  if (J) {
+    J->setZero();
+    J->block<3, 3>(0, 0).setIdentity();
+    J->block<3, 3>(3, 3).setIdentity();
+    J->block<3, 4>(6, 6) = 2.0 * sign * left.bottomRows<3>();
+  }
+}
+
+OptimalControlProblem::OptimalControlProblem(const ControllerConfig& config)
+    : config_(config), N_(config.horizon()), frames_(N_ + 1) {
+  config_.validate();
+}
+
+void OptimalControlProblem::setFrame(const FrameMotion& imu) {
+  for (int k = 0; k <= N_; ++k) frames_[k] = frameAfter(imu, k * config_.step_s);
+}
+
+namespace {
+
+ResidualVector stateWeights(const WeightsConfig& w, double scale) {
+  ResidualVector weights;
+  weights << w.position, w.velocity, w.attitude;
+  return scale * weights;
+}
+
+InputVector inputWeights(const WeightsConfig& w) { return {w.thrust, w.rate_xy, w.rate_xy, w.rate_z}; }
+
+}  // namespace
+
+double OptimalControlProblem::cost(const Trajectory& t, const std::vector<StageReference>& references) const {
+  const ResidualVector W = stateWeights(config_.weights, 1.0), W_N = stateWeights(config_.weights, config_.weights.terminal_scale);
+  const InputVector R = inputWeights(config_.weights);
+  double total = 0.0;
+  ResidualVector r;
+  for (int k = 0; k <= N_; ++k) {
+    stateResidual(t.x[k], references[k], r, nullptr);
+    total += r.cwiseAbs2().dot(k < N_ ? W : W_N);
+    if (k < N_) total += (t.u[k] - references[k].u).cwiseAbs2().dot(R);
+  }
+  return total;
+}
+
+void OptimalControlProblem::linearise(const Trajectory& t, const std::vector<StageReference>& references,
+                                      const StateVector& x0, QpProblem& qp) const {
+  if (static_cast<int>(qp.stages.size()) != N_ + 1) qp.stages.resize(N_ + 1);
+  const ResidualVector W = stateWeights(config_.weights, 1.0), W_N = stateWeights(config_.weights, config_.weights.terminal_scale);
+  const InputVector R = inputWeights(config_.weights);
+  const InputVector lower = config_.lowerBound(), upper = config_.upperBound();
+  ResidualVector r;
+  ResidualJacobian J;
+  for (int k = 0; k <= N_; ++k) {
+    QpStage& s = qp.stages[k];
+    stateResidual(t.x[k], references[k], r, &J);
+    const ResidualVector& weights = k < N_ ? W : W_N;
+    // Gauss-Newton: the cost's Hessian 2 J'WJ and gradient 2 J'W r.
+    s.Q.noalias() = 2.0 * J.transpose() * weights.asDiagonal() * J;
+    s.q.noalias() = 2.0 * J.transpose() * weights.cwiseProduct(r);
+    if (k == N_) break;
+    s.R = (2.0 * R).asDiagonal();
+    s.r = 2.0 * R.cwiseProduct(t.u[k] - references[k].u);
+    s.lower = lower - t.u[k];
+    s.upper = upper - t.u[k];
+    s.d = discreteStep(t.x[k], t.u[k], frames_[k], config_.step_s, config_.substeps, &s.A, &s.B) - t.x[k + 1];
+  }
+  qp.dx0 = x0 - t.x[0];
+}
+
+double OptimalControlProblem::dynamicsResidual(const Trajectory& t, const StateVector& x0) const {
+  double worst = (t.x[0] - x0).cwiseAbs().maxCoeff();
+  for (int k = 0; k < N_; ++k)
+    worst = std::max(worst, (discreteStep(t.x[k], t.u[k], frames_[k], config_.step_s, config_.substeps) - t.x[k + 1]).cwiseAbs().maxCoeff());
+  return worst;
+}
+
+}  // namespace coni::mpc

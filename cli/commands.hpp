@@ -14,6 +14,7 @@ int modelCheckCommand(const std::vector<std::string>& arguments, std::ostream& o
 int simConfigCommand(const std::vector<std::string>& arguments, std::ostream& out);
 int authorCommand(const std::vector<std::string>& arguments, std::ostream& out);
 int checkCommand(const std::vector<std::string>& arguments, std::ostream& out);
+int flyCommand(const std::vector<std::string>& arguments, std::ostream& out);
 
 // Options shared by every subcommand that runs the simulator.
 std::vector<Option> simulatorOptions();

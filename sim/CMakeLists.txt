@@ -4,6 +4,7 @@ add_library(coni_sim
   src/quadrotor.cpp
   src/relative_estimate.cpp
   src/simulator.cpp
-  src/model_check.cpp)
+  src/model_check.cpp
+  src/closed_loop.cpp)
 target_include_directories(coni_sim PUBLIC include)
 target_link_libraries(coni_sim PUBLIC coni_mpc coni_common)

@@ -1,0 +1,152 @@
+#include <cstdio>
+#include <cmath>
+#include <memory>
+#include <sstream>
+
+#include "coni/common/json.hpp"
+#include "coni/sim/closed_loop.hpp"
+#include "commands.hpp"
+
+namespace coni::cli {
+namespace {
+
+Eigen::Vector3d parsePoint(const std::string& text) {
+  Eigen::Vector3d p;
+  std::stringstream stream(text);
+  std::string item;
+  int i = 0;
+  while (std::getline(stream, item, ',')) {
+    if (i >= 3) break;
+    char* end = nullptr;
+    p(i) = std::strtod(item.c_str(), &end);
+    if (item.empty() || *end != '\0' || !std::isfinite(p(i))) break;
+    ++i;
+  }
+  if (i != 3 || std::getline(stream, item, ','))
+    throw InputError("option '--point': expected X,Y,Z in metres in N, got '" + text + "'");
+  return p;
+}
+
+}  // namespace
+
+void writeFlightReport(const sim::FlightMetrics& m, bool json, std::ostream& out);
+
+int flyCommand(const std::vector<std::string>& argv, std::ostream& out) {
+  std::vector<Option> options = {
+      {"ref", "REF.csv", "fly a reference file (the fixed-plan scheme)"},
+      {"point", "X,Y,Z", "hold a point of N (the fixed-point scheme), level, yaw 0"},
+      {"motion", "NAME", "target motion: still, circle, s-curve, random, deck (default circle)"},
+      {"controller", "FILE", "controller YAML (coni controller-config prints every key)"},
+      {"duration", "S", "simulated time (default: 20 s for a point, the reference plus 5 s, or 3 laps)"},
+      {"o", "LOG.csv", "write the flight log"},
+      {"json", "", "print one JSON object"},
+  };
+  for (Option& option : simulatorOptions()) options.push_back(option);
+  Arguments arguments("coni fly (--ref REF.csv | --point X,Y,Z) [--motion NAME --v V --omega W] [options]",
+                      "Flies CoNi-MPC in closed loop against the world-frame simulation (rate loop, sensor noise\n"
+                      "and IMU filter on, 100 Hz control) and reports the paper's tracking error. --set keys\n"
+                      "starting with 'controller.' go to the controller config, the others to the simulator.",
+                      options);
+  arguments.parse(argv);
+  if (arguments.helpRequested()) {
+    out << arguments.help();
+    return 0;
+  }
+  if (!arguments.positional().empty()) throw InputError("unexpected argument '" + arguments.positional()[0] + "'");
+  if (arguments.has("ref") == arguments.has("point")) throw InputError("give exactly one of --ref REF.csv and --point X,Y,Z");
+
+  // Split --set between the controller and the simulator.
+  std::vector<ConfigOverride> controller_overrides;
+  Arguments simulator_arguments = arguments;
+  std::vector<std::string> simulator_sets;
+  for (const std::string& text : arguments.all("set")) {
+    ConfigOverride o = parseConfigOverride(text);
+    if (o.path.rfind("controller.", 0) == 0) {
+      o.path = o.path.substr(11);
+      controller_overrides.push_back(o);
+    } else {
+      simulator_sets.push_back(text);
+    }
+  }
+  std::vector<ConfigOverride> simulator_overrides;
+  for (const std::string& text : simulator_sets) simulator_overrides.push_back(parseConfigOverride(text));
+  if (arguments.has("seed")) simulator_overrides.push_back({"seed", std::to_string(arguments.wholeNumber("seed", 0))});
+  if (arguments.has("v")) simulator_overrides.push_back({"motion.speed_mps", formatNumber(arguments.number("v", 0.0))});
+  if (arguments.has("omega")) simulator_overrides.push_back({"motion.yaw_rate_radps", formatNumber(arguments.number("omega", 0.0))});
+  simulator_overrides.push_back({"motion.type", arguments.text("motion", "circle")});
+  sim::SimulatorConfig simulator_config;
+  loadConfig(arguments.text("config"), simulator_overrides, simulator_config);
+  mpc::ControllerConfig controller_config;
+  loadConfig(arguments.text("controller"), controller_overrides, controller_config);
+
+  sim::FlightOptions flight;
+  std::unique_ptr<mpc::ReferenceWindow> window;
+  if (arguments.has("point")) {
+    window = std::make_unique<mpc::FixedPointWindow>(parsePoint(arguments.text("point")));
+    flight.duration_s = 20.0;
+  } else {
+    Reference reference = readReference(arguments.text("ref"));
+    const bool on_pad = !reference.periodic && reference.samples.back().p_N_m.norm() < 0.05;
+    flight.duration_s = reference.periodic ? 3.0 * reference.duration_s : reference.duration_s + 5.0;
+    flight.stop_at_touchdown = on_pad;
+    window = std::make_unique<mpc::FixedPlanWindow>(std::move(reference));
+  }
+  flight.duration_s = arguments.number("duration", flight.duration_s);
+  if (!(flight.duration_s > 0.0 && flight.duration_s <= 3600.0))
+    throw InputError("option '--duration': must be in (0, 3600], got " + formatNumber(flight.duration_s));
+  flight.keep_log = arguments.has("o");
+  const sim::FlightResult result = sim::fly(simulator_config, controller_config, *window, flight);
+  if (arguments.has("o")) sim::writeFlightLog(arguments.text("o"), result.log);
+  writeFlightReport(result.metrics, arguments.has("json"), out);
+  return 0;
+}
+
+void writeFlightReport(const sim::FlightMetrics& m, bool json, std::ostream& out) {
+  if (json) {
+    JsonWriter w;
+    w.beginObject()
+        .value("steps", m.steps)
+        .value("mean_error_m", m.mean_error_m)
+        .value("max_error_m", m.max_error_m)
+        .value("mean_true_error_m", m.mean_true_error_m)
+        .value("max_true_error_m", m.max_true_error_m);
+    w.beginObject("solver_time_us")
+        .value("median", m.solver_time_median_us)
+        .value("p99", m.solver_time_p99_us)
+        .value("max", m.solver_time_max_us)
+        .endObject();
+    w.beginObject("status_counts");
+    for (int s = 0; s < mpc::kSolveStatusCount; ++s)
+      w.value(mpc::solveStatusName(static_cast<mpc::SolveStatus>(s)), m.status_counts[s]);
+    w.endObject().value("fallbacks", m.fallbacks);
+    if (m.ends_on_pad)
+      w.beginObject("touchdown")
+          .value("reached", m.touchdown.reached)
+          .value("time_s", m.touchdown.time_s)
+          .value("position_error_m", m.touchdown.position_error_m)
+          .value("relative_speed_mps", m.touchdown.relative_speed_mps)
+          .endObject();
+    w.endObject();
+    out << w.text() << "\n";
+    return;
+  }
+  char line[256];
+  std::snprintf(line, sizeof line, "steps %d: mean error e %.4f m (max %.4f), true %.4f m (max %.4f)\n", m.steps,
+                m.mean_error_m, m.max_error_m, m.mean_true_error_m, m.max_true_error_m);
+  out << line;
+  std::snprintf(line, sizeof line, "solver time: median %.1f us, p99 %.1f us, max %.1f us; fallbacks %d\n",
+                m.solver_time_median_us, m.solver_time_p99_us, m.solver_time_max_us, m.fallbacks);
+  out << line;
+  out << "status:";
+  for (int s = 0; s < mpc::kSolveStatusCount; ++s)
+    if (m.status_counts[s] > 0) out << " " << mpc::solveStatusName(static_cast<mpc::SolveStatus>(s)) << " " << m.status_counts[s];
+  out << "\n";
+  if (m.ends_on_pad) {
+    std::snprintf(line, sizeof line, "touchdown: %s at %.2f s, %.4f m from the pad centre, relative speed %.3f m/s\n",
+                  m.touchdown.reached ? "reached" : "NOT reached", m.touchdown.time_s, m.touchdown.position_error_m,
+                  m.touchdown.relative_speed_mps);
+    out << line;
+  }
+}
+
+}  // namespace coni::cli

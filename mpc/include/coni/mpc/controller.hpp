@@ -1,0 +1,76 @@
+#pragma once
+// The CoNi-MPC controller: each control step takes the newest relative estimate and target
+// IMU and returns the command (T, w). Solvers: "rti" (Gauss-Newton SQP real-time iteration:
+// one structured QP a step, warm-started by shifting the last solution; preparation then
+// feedback), "sqp" (the same SQP iterated to convergence) and "ipopt" (the whole NLP, as the
+// reference optimum). A step never throws and never returns a non-finite command: on any
+// failure it applies the shifted last good solution, or hover, and says so in its info.
+#include <string>
+#include <vector>
+
+#include "coni/mpc/ocp.hpp"
+#include "coni/mpc/riccati_qp.hpp"
+
+namespace coni::mpc {
+
+enum class SolveStatus {
+  kSolved,         // rti: the QP solved; sqp, ipopt: converged
+  kMaxIterations,  // sqp, ipopt: stopped at the iteration cap (its iterate is applied)
+  kQpFailed,       // the QP hit its iteration cap or failed: fallback
+  kNonFinite,      // a non-finite value appeared in the solution: fallback
+  kInvalidInput,   // a non-finite estimate, IMU or reference: fallback
+  kSolverFailed,   // ipopt failed, or an internal error: fallback
+};
+inline constexpr int kSolveStatusCount = 6;
+const char* solveStatusName(SolveStatus status);
+
+struct SolveInfo {
+  SolveStatus status = SolveStatus::kSolved;
+  bool fallback = false;       // the command is not this step's solution
+  int sqp_iterations = 0;
+  int qp_iterations = 0;       // active-set iterations, summed over SQP iterations
+  double cost = 0.0;           // the objective of the plan
+  double step_norm = 0.0;      // max |du|, |dx| of the last SQP step
+  double time_us = 0.0;        // wall time of the step
+};
+
+// The Ipopt backend (ocp_ipopt.cpp): solves the whole NLP from `guess`; returns false when
+// Ipopt fails. Exposed for the SQP-against-Ipopt test.
+bool solveWithIpopt(const OptimalControlProblem& ocp, const std::vector<StageReference>& references,
+                    const StateVector& x0, Trajectory& guess_and_solution, int& iterations, double tolerance = 1e-10);
+
+class Controller {
+ public:
+  explicit Controller(const ControllerConfig& config);  // throws InputError for an invalid config
+  int horizon() const { return ocp_.horizon(); }
+  const ControllerConfig& config() const { return ocp_.config(); }
+
+  // The step at time t_s: `references` holds N + 1 stage references at t_s + k step_s.
+  Command step(double t_s, const RelativeState& estimate, const FrameMotion& imu,
+               const std::vector<StageReference>& references, SolveInfo& info) noexcept;
+
+  // Split as the real-time iteration does: prepare() linearises at the shifted plan before
+  // the estimate is known; feedback() solves the QP once it is. step() calls both.
+  void prepare(double t_s, const FrameMotion& imu, const std::vector<StageReference>& references);
+  Command feedback(const RelativeState& estimate, SolveInfo& info);
+
+  const Trajectory& plan() const { return plan_; }
+  void reset() { have_plan_ = have_good_ = false; }
+
+ private:
+  void initialise(const StateVector& x0, const std::vector<StageReference>& references);
+  void shift(double elapsed_s);
+  Command fallback(double t_s, SolveInfo& info, SolveStatus status);
+  Command finish(const InputVector& u) const;
+
+  OptimalControlProblem ocp_;
+  QpProblem qp_;
+  RiccatiQpSolver qp_solver_;
+  QpSolution qp_solution_;
+  Trajectory plan_, good_plan_;
+  const std::vector<StageReference>* references_ = nullptr;
+  bool have_plan_ = false, have_good_ = false, prepared_ = false;
+  double plan_time_s_ = 0.0, good_time_s_ = 0.0, step_time_s_ = 0.0;
+};
+
+}  // namespace coni::mpc

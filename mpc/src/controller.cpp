@@ -1,0 +1,185 @@
+#include "coni/mpc/controller.hpp"
+
+#include <chrono>
+#include <cmath>
+
+namespace coni::mpc {
+
+const char* solveStatusName(SolveStatus status) {
+  switch (status) {
+    case SolveStatus::kSolved: return "solved";
+    case SolveStatus::kMaxIterations: return "max-iterations";
+    case SolveStatus::kQpFailed: return "qp-failed";
+    case SolveStatus::kNonFinite: return "non-finite";
+    case SolveStatus::kInvalidInput: return "invalid-input";
+    case SolveStatus::kSolverFailed: return "solver-failed";
+  }
+  return "unknown";
+}
+
+namespace {
+
+bool finite(const RelativeState& s) {
+  return s.p_N_m.allFinite() && s.v_N_mps.allFinite() && s.q_NB.coeffs().allFinite() && s.q_NB.norm() > 0.5;
+}
+bool finite(const FrameMotion& f) {
+  return f.specific_force_N_mps2.allFinite() && f.rate_N_radps.allFinite() && f.angular_accel_N_radps2.allFinite();
+}
+void normaliseAttitude(StateVector& x) {
+  const double norm = x.segment<4>(6).norm();
+  if (norm > 0.0) x.segment<4>(6) /= norm;
+}
+
+}  // namespace
+
+Controller::Controller(const ControllerConfig& config) : ocp_(config) {
+  const int N = ocp_.horizon();
+  qp_.stages.resize(N + 1);
+  qp_solver_.resize(N);
+  qp_solution_.resize(N);
+  plan_.resize(N);
+  good_plan_.resize(N);
+}
+
+void Controller::initialise(const StateVector& x0, const std::vector<StageReference>& references) {
+  const ControllerConfig& c = ocp_.config();
+  const int N = ocp_.horizon();
+  plan_.x[0] = x0;
+  for (int k = 0; k < N; ++k) {
+    plan_.u[k] = references[k].u.cwiseMax(c.lowerBound()).cwiseMin(c.upperBound());
+    plan_.x[k + 1] = discreteStep(plan_.x[k], plan_.u[k], ocp_.frame(k), c.step_s, c.substeps);
+  }
+  for (auto& a : qp_solution_.active) a = BoundSet{0, 0, 0, 0};
+  have_plan_ = true;
+}
+
+void Controller::shift(double elapsed_s) {
+  // The plan moves on by elapsed / step of a shooting interval (the controller runs faster
+  // than the interval): interpolate each node towards the next. Bounds are convex, so the
+  // shifted inputs stay feasible.
+  const ControllerConfig& c = ocp_.config();
+  const int N = ocp_.horizon();
+  double remaining = std::max(0.0, elapsed_s) / c.step_s;
+  while (remaining > 1e-12) {
+    const double s = std::min(1.0, remaining);
+    remaining -= s;
+    const StateVector beyond = discreteStep(plan_.x[N], plan_.u[N - 1], ocp_.frame(N), c.step_s, c.substeps);
+    for (int k = 0; k < N; ++k) {
+      plan_.x[k] = (1.0 - s) * plan_.x[k] + s * plan_.x[k + 1];
+      if (k + 1 < N) plan_.u[k] = (1.0 - s) * plan_.u[k] + s * plan_.u[k + 1];
+    }
+    plan_.x[N] = (1.0 - s) * plan_.x[N] + s * beyond;
+  }
+  for (auto& x : plan_.x) normaliseAttitude(x);
+}
+
+void Controller::prepare(double t_s, const FrameMotion& imu, const std::vector<StageReference>& references) {
+  ocp_.setFrame(imu);
+  references_ = &references;
+  step_time_s_ = t_s;
+  if (have_plan_) shift(t_s - plan_time_s_);
+  plan_time_s_ = t_s;
+  // Linearise at the shifted plan; the initial-state deviation is set in feedback().
+  if (have_plan_) ocp_.linearise(plan_, references, plan_.x[0], qp_);
+  prepared_ = true;
+}
+
+Command Controller::finish(const InputVector& u) const {
+  const ControllerConfig& c = ocp_.config();
+  const InputVector clamped = u.allFinite() ? InputVector(u.cwiseMax(c.lowerBound()).cwiseMin(c.upperBound()))
+                                            : Command{}.toVector();
+  return {clamped(0), clamped.tail<3>()};
+}
+
+Command Controller::fallback(double t_s, SolveInfo& info, SolveStatus status) {
+  info.status = status;
+  info.fallback = true;
+  if (!have_good_) {
+    have_plan_ = false;
+    return finish(Command{}.toVector());  // hover
+  }
+  // The last good plan, shifted to now; it also becomes the warm start again.
+  plan_ = good_plan_;
+  plan_time_s_ = good_time_s_;
+  shift(t_s - good_time_s_);
+  plan_time_s_ = t_s;
+  have_plan_ = true;
+  return finish(plan_.u[0]);
+}
+
+Command Controller::feedback(const RelativeState& estimate, SolveInfo& info) {
+  const ControllerConfig& c = ocp_.config();
+  const int N = ocp_.horizon();
+  const std::vector<StageReference>& references = *references_;
+  const StateVector x0 = estimate.toVector();
+  if (!have_plan_) {
+    initialise(x0, references);
+    ocp_.linearise(plan_, references, x0, qp_);
+  }
+  if (c.solver == "ipopt") {
+    int iterations = 0;
+    if (!solveWithIpopt(ocp_, references, x0, plan_, iterations)) return fallback(step_time_s_, info, SolveStatus::kSolverFailed);
+    info.sqp_iterations = iterations;
+  } else {
+    const int iterations = c.solver == "rti" ? 1 : c.sqp_max_iterations;
+    bool converged = false;
+    for (int iteration = 0; iteration < iterations && !converged; ++iteration) {
+      if (iteration > 0) ocp_.linearise(plan_, references, x0, qp_);
+      qp_.dx0 = x0 - plan_.x[0];
+      const QpStatus qp_status = qp_solver_.solve(qp_, qp_solution_, c.qp_max_iterations);
+      info.qp_iterations += qp_solution_.iterations;
+      info.sqp_iterations = iteration + 1;
+      if (qp_status == QpStatus::kNonFinite) return fallback(step_time_s_, info, SolveStatus::kNonFinite);
+      if (qp_status != QpStatus::kSolved) return fallback(step_time_s_, info, SolveStatus::kQpFailed);
+      double step = 0.0;
+      for (int k = 0; k <= N; ++k) {
+        plan_.x[k] += qp_solution_.dx[k];
+        step = std::max(step, qp_solution_.dx[k].cwiseAbs().maxCoeff());
+        if (k < N) {
+          plan_.u[k] += qp_solution_.du[k];
+          step = std::max(step, qp_solution_.du[k].cwiseAbs().maxCoeff());
+        }
+      }
+      info.step_norm = step;
+      if (!std::isfinite(step)) return fallback(step_time_s_, info, SolveStatus::kNonFinite);
+      converged = step < c.sqp_tolerance;
+    }
+    if (c.solver == "sqp" && !converged) info.status = SolveStatus::kMaxIterations;
+  }
+  for (int k = 0; k < N; ++k)  // the QP keeps inputs within bounds; clip its round-off
+    plan_.u[k] = plan_.u[k].cwiseMax(c.lowerBound()).cwiseMin(c.upperBound());
+  info.cost = ocp_.cost(plan_, references);
+  if (!std::isfinite(info.cost) || !plan_.u[0].allFinite()) return fallback(step_time_s_, info, SolveStatus::kNonFinite);
+  good_plan_ = plan_;
+  good_time_s_ = step_time_s_;
+  have_good_ = true;
+  return finish(plan_.u[0]);
+}
+
+Command Controller::step(double t_s, const RelativeState& estimate, const FrameMotion& imu,
+                         const std::vector<StageReference>& references, SolveInfo& info) noexcept {
+  const auto started = std::chrono::steady_clock::now();
+  info = SolveInfo{};
+  Command command;
+  try {
+    bool valid = finite(estimate) && finite(imu) && std::isfinite(t_s) &&
+                 static_cast<int>(references.size()) == ocp_.horizon() + 1;
+    for (const StageReference& r : references)
+      valid = valid && r.p_N_m.allFinite() && r.v_N_mps.allFinite() && r.q_NB.coeffs().allFinite() && r.u.allFinite();
+    if (!valid) {
+      command = fallback(t_s, info, SolveStatus::kInvalidInput);
+    } else {
+      prepare(t_s, imu, references);
+      command = feedback(estimate, info);
+    }
+  } catch (...) {
+    command = finish(Command{}.toVector());
+    info.status = SolveStatus::kSolverFailed;
+    info.fallback = true;
+    have_plan_ = false;
+  }
+  info.time_us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - started).count();
+  return command;
+}
+
+}  // namespace coni::mpc

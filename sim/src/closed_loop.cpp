@@ -1,0 +1,117 @@
+#include "coni/sim/closed_loop.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "coni/common/error.hpp"
+#include "coni/common/files.hpp"
+
+namespace coni::sim {
+
+FlightResult fly(SimulatorConfig simulator_config, const mpc::ControllerConfig& controller_config,
+                 const mpc::ReferenceWindow& window, const FlightOptions& options) {
+  requireField(options.duration_s > 0.0, "duration_s", "> 0", options.duration_s);
+  requireField(options.control_period_s >= simulator_config.step_s, "control_period_s", ">= the simulation step",
+               options.control_period_s);
+  const mpc::StageReference start = window.at(0.0, false);
+  simulator_config.initial_position_N_m = start.p_N_m;
+  Simulator simulator(simulator_config);
+  mpc::Controller controller(controller_config);
+  const int N = controller.horizon();
+  std::vector<mpc::StageReference> references(N + 1);
+
+  FlightResult result;
+  FlightMetrics& m = result.metrics;
+  std::vector<double> times_us;
+  const long steps = std::lround(options.duration_s / options.control_period_s);
+  times_us.reserve(steps);
+  if (options.keep_log) result.log.reserve(steps);
+  m.ends_on_pad = options.stop_at_touchdown;
+  for (long i = 0; i < steps; ++i) {
+    const double t = simulator.time_s();
+    const mpc::RelativeState truth = simulator.trueRelativeState();
+    const mpc::RelativeState estimate = simulator.estimatedRelativeState();
+    const mpc::FrameMotion imu = simulator.imu().filtered();
+    window.fill(t, controller_config.step_s, controller_config.feedforward, references);
+    mpc::SolveInfo info;
+    const mpc::Command command = controller.step(t, estimate, imu, references, info);
+
+    const double error = (estimate.p_N_m - references[0].p_N_m).norm();
+    const double true_error = (truth.p_N_m - references[0].p_N_m).norm();
+    ++m.steps;
+    m.mean_error_m += error;
+    m.max_error_m = std::max(m.max_error_m, error);
+    m.mean_true_error_m += true_error;
+    m.max_true_error_m = std::max(m.max_true_error_m, true_error);
+    times_us.push_back(info.time_us);
+    ++m.status_counts[static_cast<int>(info.status)];
+    m.fallbacks += info.fallback;
+    if (options.keep_log)
+      result.log.push_back({t, simulator.target(), simulator.quadrotor(), truth, estimate, imu, references[0], command, info,
+                            error, true_error});
+    if (options.stop_at_touchdown && truth.p_N_m.z() <= options.touchdown_height_m) {
+      m.touchdown = {true, t, truth.p_N_m.head<2>().norm(), truth.v_N_mps.norm()};
+      break;
+    }
+    simulator.advance(command, options.control_period_s);
+  }
+  if (options.stop_at_touchdown && !m.touchdown.reached) {
+    const mpc::RelativeState truth = simulator.trueRelativeState();
+    m.touchdown = {false, simulator.time_s(), truth.p_N_m.head<2>().norm(), truth.v_N_mps.norm()};
+  }
+  if (m.steps > 0) {
+    m.mean_error_m /= m.steps;
+    m.mean_true_error_m /= m.steps;
+    std::sort(times_us.begin(), times_us.end());
+    m.solver_time_median_us = times_us[times_us.size() / 2];
+    m.solver_time_p99_us = times_us[std::min(times_us.size() - 1, static_cast<std::size_t>(0.99 * times_us.size()))];
+    m.solver_time_max_us = times_us.back();
+  }
+  return result;
+}
+
+std::string formatFlightLog(const std::vector<FlightLogRow>& log) {
+  std::string out =
+      "t,target_w_px,target_w_py,target_w_pz,target_w_qw,target_w_qx,target_w_qy,target_w_qz,"
+      "target_w_vx,target_w_vy,target_w_vz,"
+      "quad_w_px,quad_w_py,quad_w_pz,quad_w_qw,quad_w_qx,quad_w_qy,quad_w_qz,quad_w_vx,quad_w_vy,quad_w_vz,"
+      "quad_b_wx,quad_b_wy,quad_b_wz,quad_thrust_mps2,"
+      "rel_true_px,rel_true_py,rel_true_pz,rel_true_vx,rel_true_vy,rel_true_vz,"
+      "rel_true_qw,rel_true_qx,rel_true_qy,rel_true_qz,"
+      "rel_est_px,rel_est_py,rel_est_pz,rel_est_vx,rel_est_vy,rel_est_vz,"
+      "rel_est_qw,rel_est_qx,rel_est_qy,rel_est_qz,"
+      "imu_n_fx,imu_n_fy,imu_n_fz,imu_n_wx,imu_n_wy,imu_n_wz,imu_n_betax,imu_n_betay,imu_n_betaz,"
+      "ref_px,ref_py,ref_pz,ref_vx,ref_vy,ref_vz,ref_qw,ref_qx,ref_qy,ref_qz,"
+      "cmd_thrust_mps2,cmd_wx,cmd_wy,cmd_wz,solver_status,solver_fallback,solver_time_us,sqp_iterations,"
+      "qp_iterations,e,e_true\n";
+  auto put = [&out](double value) {
+    out += formatNumber(value);
+    out += ',';
+  };
+  auto put3 = [&](const Eigen::Vector3d& v) { put(v.x()), put(v.y()), put(v.z()); };
+  auto put4 = [&](const Eigen::Quaterniond& q) { put(q.w()), put(q.x()), put(q.y()), put(q.z()); };
+  for (const FlightLogRow& r : log) {
+    put(r.t_s);
+    put3(r.target.position_W_m), put4(r.target.q_WN), put3(r.target.velocity_W_mps);
+    put3(r.quadrotor.position_W_m), put4(r.quadrotor.q_WB), put3(r.quadrotor.velocity_W_mps);
+    put3(r.quadrotor.rate_B_radps), put(r.quadrotor.thrust_mps2);
+    put3(r.truth.p_N_m), put3(r.truth.v_N_mps), put4(r.truth.q_NB);
+    put3(r.estimate.p_N_m), put3(r.estimate.v_N_mps), put4(r.estimate.q_NB);
+    put3(r.imu.specific_force_N_mps2), put3(r.imu.rate_N_radps), put3(r.imu.angular_accel_N_radps2);
+    put3(r.reference.p_N_m), put3(r.reference.v_N_mps), put4(r.reference.q_NB);
+    put(r.command.thrust_mps2), put3(r.command.rate_B_radps);
+    out += mpc::solveStatusName(r.info.status);
+    out += ',';
+    put(r.info.fallback ? 1.0 : 0.0), put(r.info.time_us), put(r.info.sqp_iterations), put(r.info.qp_iterations);
+    put(r.error_m);
+    out += formatNumber(r.true_error_m);
+    out += '\n';
+  }
+  return out;
+}
+
+void writeFlightLog(const std::string& path, const std::vector<FlightLogRow>& log) {
+  writeFileAtomically(path, formatFlightLog(log));
+}
+
+}  // namespace coni::sim

@@ -15,6 +15,7 @@ int simConfigCommand(const std::vector<std::string>& arguments, std::ostream& ou
 int authorCommand(const std::vector<std::string>& arguments, std::ostream& out);
 int checkCommand(const std::vector<std::string>& arguments, std::ostream& out);
 int flyCommand(const std::vector<std::string>& arguments, std::ostream& out);
+int paperTableCommand(const std::vector<std::string>& arguments, std::ostream& out);
 
 // Options shared by every subcommand that runs the simulator.
 std::vector<Option> simulatorOptions();

@@ -13,10 +13,16 @@ add_executable(coni_tests
   test_planner.cpp
   test_flatness.cpp
   test_trajectories.cpp
-  test_riccati_qp.cpp)
+  test_riccati_qp.cpp
+  test_controller.cpp)
 target_link_libraries(coni_tests PRIVATE coni_sim coni_minco coni_flatness coni_trajectories GTest::gtest_main)
 target_compile_definitions(coni_tests PRIVATE CONI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(coni_tests DISCOVERY_TIMEOUT 60)
 
 # The command line as a user meets it: exit codes, one-line errors, --json.
 add_test(NAME cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:coni>)
+
+# Counts every allocation in its process, so it is a program of its own.
+add_executable(coni_allocation_tests test_no_allocation.cpp)
+target_link_libraries(coni_allocation_tests PRIVATE coni_mpc GTest::gtest_main)
+gtest_discover_tests(coni_allocation_tests DISCOVERY_TIMEOUT 60)

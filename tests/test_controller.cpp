@@ -1,0 +1,210 @@
+// The controller: converged SQP against Ipopt on the same NLP, the fallback on failures,
+// the reference windows, and closed-loop tracking bounds against the world simulation.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "coni/common/rotation.hpp"
+#include "coni/mpc/controller.hpp"
+#include "coni/mpc/reference_window.hpp"
+#include "coni/sim/closed_loop.hpp"
+#include "coni/trajectories/spec.hpp"
+
+namespace coni::mpc {
+namespace {
+
+struct RandomCase {
+  RelativeState estimate;
+  FrameMotion imu;
+  std::vector<StageReference> references;
+};
+
+RandomCase randomCase(std::mt19937_64& engine, int horizon) {
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  RandomCase c;
+  c.estimate.p_N_m = {-1.0 + 0.5 * u(engine), 0.5 * u(engine), 2.0 + 0.3 * u(engine)};
+  c.estimate.v_N_mps = {0.5 * u(engine), 0.5 * u(engine), 0.2 * u(engine)};
+  c.estimate.q_NB = quaternionFromRotationVector({0.2 * u(engine), 0.2 * u(engine), 0.5 * u(engine)});
+  c.imu.rate_N_radps = {0.05 * u(engine), 0.05 * u(engine), 1.0 * u(engine)};
+  c.imu.specific_force_N_mps2 = {0.5 * u(engine), 0.5 * u(engine), 9.81};
+  c.references.resize(horizon + 1);
+  for (auto& r : c.references) r.p_N_m = {-1.0, 0.0, 2.0};
+  return c;
+}
+
+TEST(Controller, ConvergedSqpAgreesWithIpopt) {
+  std::mt19937_64 engine(41);
+  ControllerConfig config;
+  config.solver = "sqp";
+  config.sqp_tolerance = 1e-11;
+  for (int trial = 0; trial < 3; ++trial) {
+    Controller sqp(config);
+    const RandomCase c = randomCase(engine, sqp.horizon());
+    SolveInfo info;
+    const Command command = sqp.step(0.0, c.estimate, c.imu, c.references, info);
+    ASSERT_EQ(info.status, SolveStatus::kSolved) << trial;
+
+    OptimalControlProblem ocp(config);
+    ocp.setFrame(c.imu);
+    Trajectory guess;  // hover from the estimate: Ipopt starts from scratch, not from SQP's answer
+    guess.resize(ocp.horizon());
+    guess.x[0] = c.estimate.toVector();
+    for (int k = 0; k < ocp.horizon(); ++k) {
+      guess.u[k] = Command{}.toVector();
+      guess.x[k + 1] = discreteStep(guess.x[k], guess.u[k], ocp.frame(k), config.step_s, config.substeps);
+    }
+    int iterations = 0;
+    ASSERT_TRUE(solveWithIpopt(ocp, c.references, c.estimate.toVector(), guess, iterations, 1e-12)) << trial;
+    const double ipopt_cost = ocp.cost(guess, c.references);
+    EXPECT_LT((command.toVector() - guess.u[0]).cwiseAbs().maxCoeff(), 1e-4) << trial;
+    EXPECT_NEAR(info.cost, ipopt_cost, 1e-6 * ipopt_cost) << trial;
+  }
+}
+
+TEST(Controller, AFailedQpFallsBackToHoverAndThenToTheLastGoodPlan) {
+  ControllerConfig config;
+  Controller controller(config);
+  std::mt19937_64 engine(42);
+  RandomCase c = randomCase(engine, controller.horizon());
+  SolveInfo info;
+  // Good first step.
+  controller.step(0.0, c.estimate, c.imu, c.references, info);
+  ASSERT_EQ(info.status, SolveStatus::kSolved);
+  const InputVector u0 = controller.plan().u[0], u1 = controller.plan().u[1];
+  // A NaN in the estimate: the shifted last plan, finite, and said so.
+  RelativeState broken = c.estimate;
+  broken.p_N_m.x() = std::nan("");
+  const Command held = controller.step(0.01, broken, c.imu, c.references, info);
+  EXPECT_EQ(info.status, SolveStatus::kInvalidInput);
+  EXPECT_TRUE(info.fallback);
+  EXPECT_TRUE(held.toVector().allFinite());
+  // 10 ms into a 100 ms interval: 10 % of the way from u_0 to u_1 of the last good plan.
+  EXPECT_LT((held.toVector() - (0.9 * u0 + 0.1 * u1)).norm(), 1e-12);
+  EXPECT_GT((u1 - u0).norm(), 1e-3);  // so that the shift is visible
+
+  // An iteration cap of zero: the QP cannot solve; with no good plan yet, hover.
+  ControllerConfig capped = config;
+  capped.qp_max_iterations = 0;
+  Controller fresh(capped);
+  const Command hover = fresh.step(0.0, c.estimate, c.imu, c.references, info);
+  EXPECT_EQ(info.status, SolveStatus::kQpFailed);
+  EXPECT_TRUE(info.fallback);
+  EXPECT_EQ(hover.thrust_mps2, 9.81);
+  EXPECT_EQ(hover.rate_B_radps.norm(), 0.0);
+  // A NaN in the IMU, and a reference window of the wrong length: finite commands, no throw.
+  FrameMotion bad_imu = c.imu;
+  bad_imu.rate_N_radps.z() = INFINITY;
+  EXPECT_TRUE(fresh.step(0.01, c.estimate, bad_imu, c.references, info).toVector().allFinite());
+  EXPECT_EQ(info.status, SolveStatus::kInvalidInput);
+  std::vector<StageReference> short_window(3);
+  EXPECT_TRUE(fresh.step(0.02, c.estimate, c.imu, short_window, info).toVector().allFinite());
+  EXPECT_EQ(info.status, SolveStatus::kInvalidInput);
+}
+
+TEST(Controller, CommandsStayWithinTheBounds) {
+  ControllerConfig config;
+  Controller controller(config);
+  std::mt19937_64 engine(43);
+  RandomCase c = randomCase(engine, controller.horizon());
+  for (auto& r : c.references) r.p_N_m = {3.0, 3.0, 0.5};  // far away: saturating
+  SolveInfo info;
+  for (int i = 0; i < 20; ++i) {
+    const InputVector u = controller.step(0.01 * i, c.estimate, c.imu, c.references, info).toVector();
+    EXPECT_TRUE(((u - config.lowerBound()).array() >= 0.0).all() && ((config.upperBound() - u).array() >= 0.0).all());
+  }
+}
+
+TEST(ReferenceWindow, FixedPlanInterpolatesWrapsAndHolds) {
+  Reference reference;
+  reference.sample_step_s = 1.0;
+  reference.periodic = true;
+  reference.duration_s = 3.0;
+  for (int k = 0; k < 3; ++k) {
+    ReferenceSample s;
+    s.t_s = k;
+    s.p_N_m = {static_cast<double>(k), 0.0, 1.0};
+    s.q_NB = quaternionFromYawPitchRoll(0.3 * k, 0.0, 0.0);
+    reference.samples.push_back(s);
+  }
+  const FixedPlanWindow periodic(reference);
+  EXPECT_NEAR(periodic.at(0.5, false).p_N_m.x(), 0.5, 1e-15);
+  EXPECT_LT(rotationAngleBetween(periodic.at(1.5, false).q_NB, quaternionFromYawPitchRoll(0.45, 0.0, 0.0)), 1e-12);
+  EXPECT_NEAR(periodic.at(2.5, false).p_N_m.x(), 1.0, 1e-12);  // from the last sample (2) back to the first (0)
+  EXPECT_NEAR(periodic.at(3.25, false).p_N_m.x(), 0.25, 1e-12);  // the next lap
+  reference.periodic = false;
+  reference.duration_s = 2.0;
+  const FixedPlanWindow once(reference);
+  EXPECT_NEAR(once.at(7.0, false).p_N_m.x(), 2.0, 1e-15);  // holds the last sample
+  EXPECT_EQ(once.at(7.0, false).u, Command{}.toVector());  // hover input unless feed-forward
+}
+
+}  // namespace
+}  // namespace coni::mpc
+
+namespace coni::sim {
+namespace {
+
+// Closed-loop bounds. The estimate carries 0.025 m noise per axis, so the paper's e (on the
+// estimate) cannot fall below about 0.04 m; the bounds are on the true error, with margins of
+// about 2x over what these seeds give, and far below the paper's 0.30 m failure line.
+FlightMetrics flyPoint(const std::string& motion, double v, double omega, double seconds) {
+  SimulatorConfig config;
+  config.motion.type = motion;
+  config.motion.speed_mps = v;
+  config.motion.yaw_rate_radps = omega;
+  FlightOptions options;
+  options.duration_s = seconds;
+  options.keep_log = false;
+  return fly(config, mpc::ControllerConfig{}, mpc::FixedPointWindow({-1.0, 0.0, 2.0}), options).metrics;
+}
+
+TEST(ClosedLoop, HoldsTheFixedPointOverAStillTarget) {
+  const FlightMetrics m = flyPoint("still", 0.0, 0.0, 8.0);
+  EXPECT_LT(m.mean_true_error_m, 0.02);
+  EXPECT_EQ(m.fallbacks, 0);
+}
+
+TEST(ClosedLoop, FollowsACirclingTarget) {
+  const FlightMetrics m = flyPoint("circle", 1.0, 0.71, 8.0);
+  EXPECT_LT(m.mean_true_error_m, 0.04);
+  EXPECT_LT(m.max_true_error_m, 0.15);
+}
+
+TEST(ClosedLoop, FollowsARollingDeck) {
+  const FlightMetrics m = flyPoint("deck", 0.5, 0.3, 8.0);
+  EXPECT_LT(m.mean_true_error_m, 0.06);
+  EXPECT_LT(m.max_true_error_m, 0.15);
+}
+
+TEST(ClosedLoop, LandsWithinFiveCentimetresOfThePad) {
+  const auto authored = trajectories::author(
+      trajectories::loadSpec(std::string(CONI_SOURCE_DIR) + "/trajectories/landing.yaml", {}), "landing");
+  SimulatorConfig config;
+  config.motion.type = "still";
+  FlightOptions options;
+  options.duration_s = authored.reference.duration_s + 5.0;
+  options.stop_at_touchdown = true;
+  options.keep_log = false;
+  const FlightMetrics m = fly(config, mpc::ControllerConfig{}, mpc::FixedPlanWindow(authored.reference), options).metrics;
+  EXPECT_TRUE(m.touchdown.reached);
+  EXPECT_LT(m.touchdown.position_error_m, 0.05);
+  EXPECT_LT(m.touchdown.relative_speed_mps, 0.5);
+}
+
+TEST(ClosedLoop, SameSeedSameFlightBitForBit) {
+  auto run = [] {
+    SimulatorConfig config;
+    config.motion.type = "random";
+    FlightOptions options;
+    options.duration_s = 1.0;
+    const FlightResult r = fly(config, mpc::ControllerConfig{}, mpc::FixedPointWindow({-1.0, 0.0, 2.0}), options);
+    std::vector<double> out;
+    for (const auto& row : r.log) out.insert(out.end(), {row.command.thrust_mps2, row.command.rate_B_radps.x(), row.truth.p_N_m.y()});
+    return out;
+  };
+  EXPECT_EQ(run(), run());
+}
+
+}  // namespace
+}  // namespace coni::sim

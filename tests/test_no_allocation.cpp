@@ -1,0 +1,64 @@
+// The control step allocates nothing once the controller is built: every global operator new
+// in this program is counted, and a warm controller's steps must not call it.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <new>
+#include <string>
+
+#include "coni/mpc/controller.hpp"
+#include "coni/mpc/reference_window.hpp"
+
+namespace {
+std::atomic<long> allocations{0};
+}
+
+void* operator new(std::size_t size) {
+  ++allocations;
+  if (void* p = std::malloc(size ? size : 1)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+
+namespace coni::mpc {
+namespace {
+
+TEST(ControlStep, AllocatesNothing) {
+  {  // the counter sees allocations at all
+    const long probe = allocations.load();
+    std::string text(100, 'x');
+    volatile char c = text[50];
+    (void)c;
+    ASSERT_GT(allocations.load(), probe);
+  }
+  for (const char* solver : {"rti", "sqp"}) {
+    ControllerConfig config;
+    config.solver = solver;
+    Controller controller(config);
+    FixedPointWindow window({-1.0, 0.0, 2.0});
+    std::vector<StageReference> references(controller.horizon() + 1);
+    RelativeState estimate;
+    estimate.p_N_m = {-1.3, 0.2, 1.8};
+    FrameMotion imu;
+    imu.rate_N_radps = {0.0, 0.0, 0.7};
+    SolveInfo info;
+    window.fill(0.0, config.step_s, false, references);
+    controller.step(0.0, estimate, imu, references, info);  // warm up
+    const long before = allocations.load();
+    for (int i = 1; i <= 50; ++i) {
+      window.fill(0.01 * i, config.step_s, false, references);
+      estimate.p_N_m.x() += 0.001;
+      controller.step(0.01 * i, estimate, imu, references, info);
+    }
+    RelativeState broken = estimate;
+    broken.v_N_mps.y() = std::nan("");
+    controller.step(0.6, broken, imu, references, info);  // the fallback path too
+    EXPECT_EQ(allocations.load() - before, 0) << solver;
+    EXPECT_EQ(info.status, SolveStatus::kInvalidInput);
+  }
+}
+
+}  // namespace
+}  // namespace coni::mpc

@@ -8,6 +8,13 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 add_compile_options(-Wall -Wextra)
+# Tuning for the build machine (AVX2, FMA) makes the controller step about a third faster;
+# it is off by default because GCC 12 then warns (falsely) inside Eigen, and the binary
+# would not run on an older CPU. See README.
+option(CONI_NATIVE "tune the build for this machine's CPU (-march=native -mno-avx512f)" OFF)
+if(CONI_NATIVE)
+  add_compile_options(-march=native -mno-avx512f)
+endif()
 
 # Every dependency is a Debian package; scripts/setup installs them. A miss names the package.
 function(coni_require found what package)

@@ -6,7 +6,8 @@ add_executable(coni
   author_command.cpp
   check_command.cpp
   fly_command.cpp
-  paper_table_command.cpp)
+  paper_table_command.cpp
+  controller_config_command.cpp)
 target_link_libraries(coni PRIVATE coni_sim coni_trajectories)
 # Where the shipped specs are found when coni runs outside the source tree.
 target_compile_definitions(coni PRIVATE CONI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -22,6 +22,7 @@ const Subcommand kSubcommands[] = {
     {"fly", "fly CoNi-MPC in closed loop against a moving target", coni::cli::flyCommand},
     {"paper-table", "the paper's Table I in simulation, beside its real-world errors", coni::cli::paperTableCommand},
     {"model-check", "check the relative model against the world-frame simulation", coni::cli::modelCheckCommand},
+    {"controller-config", "print the controller config (defaults, or a file checked and completed)", coni::cli::controllerConfigCommand},
     {"sim-config", "print the simulator config (defaults, or a file checked and completed)", coni::cli::simConfigCommand},
 };
 
@@ -31,7 +32,7 @@ void printUsage(std::ostream& out) {
          "subcommands:\n";
   for (const Subcommand& sub : kSubcommands) {
     std::string name = sub.name;
-    name.resize(14, ' ');
+    name.resize(19, ' ');
     out << "  " << name << sub.summary << "\n";
   }
   out << "\nExit codes: 0 success, 1 a check failed, 2 bad input, 3 internal error.\n";

@@ -73,6 +73,24 @@ ls "$work" | grep -q '\.tmp\.' && { echo "FAIL: a temporary file was left behind
 head -c 5000 "$work/landing.csv" >"$work/cut.csv"
 expect 2 "check: a reference cut off mid-row" -- check "$work/cut.csv"
 
+# Flying.
+expect 0 "fly a fixed point over a circling target" -- fly --point -1,0,2 --motion circle --v 1 --omega 0.31 --duration 3 --json -o "$work/flight.csv"
+for key in mean_error_m max_error_m mean_true_error_m solver_time_us median p99 status_counts; do
+  grep -q "\"$key\"" "$work/out" || { echo "FAIL: fly --json lacks $key: $(cat "$work/out")"; failures=$((failures + 1)); }
+done
+[ "$(wc -l <"$work/flight.csv")" = 301 ] || { echo "FAIL: the flight log has $(wc -l <"$work/flight.csv") lines, expected 301"; failures=$((failures + 1)); }
+head -1 "$work/flight.csv" | grep -q "quad_w_px.*rel_est_px.*ref_px.*cmd_thrust_mps2.*solver_status.*,e,e_true" || { echo "FAIL: flight log header"; failures=$((failures + 1)); }
+expect 0 "fly the landing" -- fly --ref "$work/landing.csv" --motion still --json
+grep -q '"touchdown":{"reached":true' "$work/out" || { echo "FAIL: no touchdown: $(cat "$work/out")"; failures=$((failures + 1)); }
+expect 2 "fly: both --ref and --point" -- fly --ref "$work/landing.csv" --point 0,0,1
+expect 2 "fly: a malformed point" -- fly --point 1,2
+expect 2 "fly: an unknown solver" -- fly --point -1,0,2 --set controller.solver=magic
+expect 2 "fly: an unknown controller key" -- fly --point -1,0,2 --set controller.horizon=3
+expect 2 "fly: a reference cut off mid-row" -- fly --ref "$work/cut.csv"
+expect 0 "controller-config prints the defaults" -- controller-config
+expect 0 "paper-table" -- paper-table --json
+grep -q '"all_below_paper":true' "$work/out" || { echo "FAIL: a paper-table row is above the paper's error: $(cat "$work/out")"; failures=$((failures + 1)); }
+
 if [ "$failures" -gt 0 ]; then
   echo "$failures CLI check(s) failed"
   exit 1

@@ -133,7 +133,8 @@ void OptimalControlProblem::linearise(const Trajectory& t, const std::vector<Sta
     stateResidual(t.x[k], references[k], r, &J);
     const ResidualVector& weights = k < N_ ? W : W_N;
     // Gauss-Newton: the cost's Hessian 2 J'WJ and gradient 2 J'W r.
-    s.Q.noalias() = 2.0 * J.transpose() * weights.asDiagonal() * J;
+    const ResidualJacobian WJ = (2.0 * weights).asDiagonal() * J;
+    s.Q = J.transpose().lazyProduct(WJ);  // small fixed sizes: no blocked GEMM
     s.q.noalias() = 2.0 * J.transpose() * weights.cwiseProduct(r);
     if (k == N_) break;
     s.R = (2.0 * R).asDiagonal();

@@ -12,6 +12,20 @@ Eigen::Vector3d thrustDirection(const Eigen::Vector4d& q) {
   return {2.0 * (w * y + x * z), 2.0 * (y * z - w * x), w * w - x * x - y * y + z * z};
 }
 
+// fx X for the continuous Jacobian's structure: p_dot depends on v alone, v_dot on all, and
+// q_dot on q alone. Less than half the products of a dense 10 x 10 multiply, exactly.
+template <int Columns>
+Eigen::Matrix<double, kStateSize, Columns> timesDynamicsJacobian(const StateJacobian& fx,
+                                                                  const Eigen::Matrix<double, kStateSize, Columns>& X) {
+  Eigen::Matrix<double, kStateSize, Columns> out;
+  out.template topRows<3>() = X.template middleRows<3>(3);
+  out.template middleRows<3>(3) = fx.block<3, 3>(3, 0).lazyProduct(X.template topRows<3>()) +
+                                  fx.block<3, 3>(3, 3).lazyProduct(X.template middleRows<3>(3)) +
+                                  fx.block<3, 4>(3, 6).lazyProduct(X.template bottomRows<4>());
+  out.template bottomRows<4>() = fx.block<4, 4>(6, 6).lazyProduct(X.template bottomRows<4>());
+  return out;
+}
+
 }  // namespace
 
 StateVector RelativeState::toVector() const {
@@ -87,6 +101,8 @@ StateVector discreteStep(const StateVector& x, const InputVector& u, const Frame
       state = rk4Step(state, u, h, [&](double tau) { return tau == 0.0 ? start : (tau < h ? middle : end); });
     } else {
       // k_i = f(x + c_i h k_{i-1}); dk_i = F_x (I + c_i h dk_{i-1}/dx) and likewise for u.
+      // lazyProduct: for these small fixed sizes a plain loop beats the blocked GEMM kernel;
+      // timesDynamicsJacobian also skips the Jacobian's zero blocks.
       StateJacobian fx;
       InputJacobian fu;
       const StateVector x1 = state;
@@ -98,26 +114,31 @@ StateVector discreteStep(const StateVector& x, const InputVector& u, const Frame
       const StateVector x2 = state + 0.5 * h * k1;
       relativeDynamicsJacobians(x2, u, middle, fx, fu);
       const StateVector k2 = relativeDynamics(x2, u, middle);
-      const StateJacobian K2x = fx + 0.5 * h * fx * K1x;
-      const InputJacobian K2u = fu + 0.5 * h * fx * K1u;
+      const StateJacobian K2x = fx + 0.5 * h * timesDynamicsJacobian(fx, K1x);
+      const InputJacobian K2u = fu + 0.5 * h * timesDynamicsJacobian(fx, K1u);
 
       const StateVector x3 = state + 0.5 * h * k2;
       relativeDynamicsJacobians(x3, u, middle, fx, fu);
       const StateVector k3 = relativeDynamics(x3, u, middle);
-      const StateJacobian K3x = fx + 0.5 * h * fx * K2x;
-      const InputJacobian K3u = fu + 0.5 * h * fx * K2u;
+      const StateJacobian K3x = fx + 0.5 * h * timesDynamicsJacobian(fx, K2x);
+      const InputJacobian K3u = fu + 0.5 * h * timesDynamicsJacobian(fx, K2u);
 
       const StateVector x4 = state + h * k3;
       relativeDynamicsJacobians(x4, u, end, fx, fu);
       const StateVector k4 = relativeDynamics(x4, u, end);
-      const StateJacobian K4x = fx + h * fx * K3x;
-      const InputJacobian K4u = fu + h * fx * K3u;
+      const StateJacobian K4x = fx + h * timesDynamicsJacobian(fx, K3x);
+      const InputJacobian K4u = fu + h * timesDynamicsJacobian(fx, K3u);
 
       state += (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
       const StateJacobian step_A = StateJacobian::Identity() + (h / 6.0) * (K1x + 2.0 * K2x + 2.0 * K3x + K4x);
       const InputJacobian step_B = (h / 6.0) * (K1u + 2.0 * K2u + 2.0 * K3u + K4u);
-      total_B = step_A * total_B + step_B;
-      total_A = step_A * total_A;
+      if (s == 0) {  // one substep: the products with the identity and zero are skipped
+        total_A = step_A;
+        total_B = step_B;
+      } else {
+        total_B = (step_A.lazyProduct(total_B) + step_B).eval();  // lazy products alias: evaluate first
+        total_A = step_A.lazyProduct(total_A).eval();
+      }
     }
     start = end;
   }

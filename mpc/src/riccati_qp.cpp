@@ -31,9 +31,9 @@ void RiccatiQpSolver::solveWithWorkingSet(const QpProblem& problem, const std::v
     const QpStage& s = problem.stages[k];
     const StateMatrix& P = P_[k + 1];
     const StateVector& p = p_[k + 1];
-    const InputJacobian PB = P * s.B;
-    InputMatrix H = s.R + s.B.transpose() * PB;
-    FeedbackMatrix G = PB.transpose() * s.A;
+    const InputJacobian PB = P.lazyProduct(s.B);  // small fixed sizes: no blocked GEMM
+    InputMatrix H = s.R + s.B.transpose().lazyProduct(PB);
+    FeedbackMatrix G = PB.transpose().lazyProduct(s.A);
     InputVector g = s.r + s.B.transpose() * (P * s.d + p);
     // Inputs in the working set are fixed at their bounds: their rows become du_j = bound,
     // and their known values move to the free rows' right-hand side.
@@ -54,9 +54,10 @@ void RiccatiQpSolver::solveWithWorkingSet(const QpProblem& problem, const std::v
     k_[k] = -llt.solve(g);
     // The cost-to-go of the affine policy du = K dx + k, valid for any K and k (and so for
     // the fixed inputs): P = Q + K'RK + (A+BK)'P(A+BK), p likewise.
-    const StateMatrix closed = s.A + s.B * K_[k];
+    const StateMatrix closed = s.A + s.B.lazyProduct(K_[k]);
     const StateVector drift = s.B * k_[k] + s.d;
-    P_[k] = s.Q + K_[k].transpose() * s.R * K_[k] + closed.transpose() * P * closed;
+    const StateMatrix P_closed = P.lazyProduct(closed);
+    P_[k] = s.Q + K_[k].transpose().lazyProduct(s.R.lazyProduct(K_[k])) + closed.transpose().lazyProduct(P_closed);
     P_[k] = 0.5 * (P_[k] + P_[k].transpose()).eval();
     p_[k] = s.q + K_[k].transpose() * (s.R * k_[k] + s.r) + closed.transpose() * (P * drift + p);
   }

@@ -6,6 +6,7 @@
 #include "coni/common/json.hpp"
 #include "coni/sim/closed_loop.hpp"
 #include "commands.hpp"
+#include "scene_report.hpp"
 
 namespace coni::cli {
 namespace {
@@ -39,6 +40,7 @@ int flyCommand(const std::vector<std::string>& argv, std::ostream& out) {
       {"controller", "FILE", "controller YAML (coni controller-config prints every key)"},
       {"duration", "S", "simulated time (default: 20 s for a point, the reference plus 5 s, or 3 laps)"},
       {"o", "LOG.csv", "write the flight log"},
+      {"scene", "SCENE.yaml", "check the flown (true) path's clearance to a scene, ring crossings per lap"},
       {"json", "", "print one JSON object"},
   };
   for (Option& option : simulatorOptions()) options.push_back(option);
@@ -81,6 +83,7 @@ int flyCommand(const std::vector<std::string>& argv, std::ostream& out) {
 
   sim::FlightOptions flight;
   std::unique_ptr<mpc::ReferenceWindow> window;
+  double lap_period_s = 0.0;
   if (arguments.has("point")) {
     window = std::make_unique<mpc::FixedPointWindow>(parsePoint(arguments.text("point")));
     flight.duration_s = 20.0;
@@ -89,16 +92,35 @@ int flyCommand(const std::vector<std::string>& argv, std::ostream& out) {
     const bool on_pad = !reference.periodic && reference.samples.back().p_N_m.norm() < 0.05;
     flight.duration_s = reference.periodic ? 3.0 * reference.duration_s : reference.duration_s + 5.0;
     flight.stop_at_touchdown = on_pad;
+    if (reference.periodic) lap_period_s = reference.duration_s;
     window = std::make_unique<mpc::FixedPlanWindow>(std::move(reference));
   }
   flight.duration_s = arguments.number("duration", flight.duration_s);
   if (!(flight.duration_s > 0.0 && flight.duration_s <= 3600.0))
     throw InputError("option '--duration': must be in (0, 3600], got " + formatNumber(flight.duration_s));
-  flight.keep_log = arguments.has("o");
+  geometry::Scene scene;
+  if (arguments.has("scene")) scene = geometry::loadScene(arguments.text("scene"));
+  flight.keep_log = arguments.has("o") || arguments.has("scene");
   const sim::FlightResult result = sim::fly(simulator_config, controller_config, *window, flight);
   if (arguments.has("o")) sim::writeFlightLog(arguments.text("o"), result.log);
-  writeFlightReport(result.metrics, arguments.has("json"), out);
-  return 0;
+  if (!arguments.has("scene")) {
+    writeFlightReport(result.metrics, arguments.has("json"), out);
+    return 0;
+  }
+  std::vector<geometry::Pose> poses;
+  for (const auto& row : result.log) poses.push_back({row.t_s, row.truth.p_N_m, row.truth.q_NB});
+  if (arguments.has("json")) {
+    std::ostringstream report;
+    writeFlightReport(result.metrics, true, report);
+    std::string text = report.str();
+    text.erase(text.find_last_of('}'));  // reopen the object to add the scene
+    JsonWriter scene_json;
+    const auto failures = reportScene(scene, poses, lap_period_s, &scene_json, out);
+    out << text << "," << scene_json.text() << "}\n";
+    return failures.empty() ? 0 : 1;
+  }
+  writeFlightReport(result.metrics, false, out);
+  return reportScene(scene, poses, lap_period_s, nullptr, out).empty() ? 0 : 1;
 }
 
 void writeFlightReport(const sim::FlightMetrics& m, bool json, std::ostream& out) {

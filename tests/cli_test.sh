@@ -91,6 +91,27 @@ expect 0 "controller-config prints the defaults" -- controller-config
 expect 0 "paper-table" -- paper-table --json
 grep -q '"all_below_paper":true' "$work/out" || { echo "FAIL: a paper-table row is above the paper's error: $(cat "$work/out")"; failures=$((failures + 1)); }
 
+# Rings and clearance.
+expect 0 "author the figure-8" -- author "$specs/figure8.yaml" -o "$work/figure8.csv"
+expect 0 "check the figure-8 against the rings" -- check "$work/figure8.csv" --scene "$specs/rings.yaml" --json
+for key in '"crossed":true' min_clearance_m time_s contacts '"scene_passed":true'; do
+  grep -q "$key" "$work/out" || { echo "FAIL: check --scene --json lacks $key"; failures=$((failures + 1)); }
+done
+expect 1 "a 12 cm margin fails the figure-8" -- check "$work/figure8.csv" --scene "$specs/rings.yaml" --margin 0.12
+expect 1 "the landing misses every ring" -- check "$work/landing.csv" --scene "$specs/rings.yaml"
+grep -q "ring front: not crossed" "$work/out" || { echo "FAIL: a missed ring is not named: $(cat "$work/out")"; failures=$((failures + 1)); }
+expect 0 "fly the figure-8 over an S-curve through the rings" -- fly --ref "$work/figure8.csv" --motion s-curve --set motion.speed_mps=0.15 --set motion.s_curve.speed_amplitude_mps=0.19 --set motion.s_curve.speed_second_harmonic_mps=0.04 --scene "$specs/rings.yaml" -o "$work/rings-flight.csv" --json
+grep -q '"laps":\[{"lap":1,"rings_crossed":4},{"lap":2,"rings_crossed":4},{"lap":3,"rings_crossed":4}\]' "$work/out" || { echo "FAIL: three laps through four rings: $(grep -o '"laps".*' "$work/out")"; failures=$((failures + 1)); }
+grep -q '"contacts":\[\]' "$work/out" || { echo "FAIL: contacts in the ring flight"; failures=$((failures + 1)); }
+expect 0 "check a flight log against the rings" -- check "$work/rings-flight.csv" --scene "$specs/rings.yaml"
+expect 2 "check a flight log without a scene" -- check "$work/rings-flight.csv"
+sed '5s/,-\{0,1\}[0-9.e-]*,/,nan,/' "$work/rings-flight.csv" >"$work/nan-flight.csv"
+expect 2 "a NaN in a flight log" -- check "$work/nan-flight.csv" --scene "$specs/rings.yaml"
+printf 'name: bad\nrings:\n  - {name: r, centre_N_m: [0, 0, 1], normal_N: [0, 0, 0]}\n' >"$work/bad-scene.yaml"
+expect 2 "a ring with a zero normal" -- check "$work/figure8.csv" --scene "$work/bad-scene.yaml"
+printf 'name: bad\nrings:\n  - {name: r, centre: [0, 0, 1]}\n' >"$work/typo-scene.yaml"
+expect 2 "an unknown scene key" -- check "$work/figure8.csv" --scene "$work/typo-scene.yaml"
+
 if [ "$failures" -gt 0 ]; then
   echo "$failures CLI check(s) failed"
   exit 1

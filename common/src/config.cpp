@@ -117,6 +117,11 @@ struct YamlConfigReader::Impl {
         throw InputError(message);
       }
       if (entry.second.IsMap() && known.count(path)) checkUnknown(entry.second, path);
+      if (entry.second.IsSequence())
+        for (std::size_t i = 0; i < entry.second.size(); ++i) {
+          const std::string item = path + "[" + std::to_string(i) + "]";
+          if (entry.second[i].IsMap() && known.count(item)) checkUnknown(entry.second[i], item);
+        }
     }
   }
 };
@@ -245,6 +250,32 @@ bool YamlConfigReader::enterSection(std::string_view name, std::string_view) {
 
 void YamlConfigReader::leaveSection() { impl_->stack.pop_back(); }
 
+int YamlConfigReader::enterList(std::string_view name, std::string_view, int) {
+  const YAML::Node node = impl_->lookup(name);
+  if (!node.IsDefined()) return -1;
+  const std::string path = joinPath(impl_->stack.back().path, name);
+  if (node.IsNull()) {
+    impl_->stack.push_back({YAML::Node(YAML::NodeType::Sequence), path});
+    return 0;
+  }
+  if (!node.IsSequence()) impl_->fail(node, name, "expected a list, got " + scalarText(node));
+  impl_->stack.push_back({node, path});
+  return static_cast<int>(node.size());
+}
+
+void YamlConfigReader::enterItem(int index) {
+  const Impl::Frame list = impl_->stack.back();
+  const YAML::Node item = list.node[static_cast<std::size_t>(index)];
+  const std::string path = list.path + "[" + std::to_string(index) + "]";
+  if (!item.IsMap())
+    throw InputError(where(impl_->source, item.Mark()) + ": " + path + ": expected a map of keys, got " + scalarText(item));
+  impl_->known[path];
+  impl_->stack.push_back({item, path});
+}
+
+void YamlConfigReader::leaveItem() { impl_->stack.pop_back(); }
+void YamlConfigReader::leaveList() { impl_->stack.pop_back(); }
+
 ConfigOverride parseConfigOverride(std::string_view text) {
   const std::size_t equals = text.find('=');
   if (equals == std::string_view::npos || equals == 0)
@@ -253,7 +284,10 @@ ConfigOverride parseConfigOverride(std::string_view text) {
 }
 
 void YamlConfigWriter::line(std::string_view name, const std::string& value, std::string_view doc) {
-  text_ += std::string(2 * depth_, ' ') + std::string(name) + ": " + value;
+  std::string indent(2 * depth_, ' ');
+  if (item_start_ && indent.size() >= 2) indent.replace(indent.size() - 2, 2, "- ");
+  item_start_ = false;
+  text_ += indent + std::string(name) + ": " + value;
   if (!doc.empty()) text_ += "  # " + std::string(doc);
   text_ += "\n";
 }
@@ -296,6 +330,18 @@ bool YamlConfigWriter::enterSection(std::string_view name, std::string_view doc)
   return true;
 }
 void YamlConfigWriter::leaveSection() { --depth_; }
+
+int YamlConfigWriter::enterList(std::string_view name, std::string_view doc, int current_size) {
+  line(name, current_size == 0 ? "[]" : "", doc);
+  ++depth_;
+  return current_size;
+}
+void YamlConfigWriter::enterItem(int) {
+  ++depth_;
+  item_start_ = true;
+}
+void YamlConfigWriter::leaveItem() { --depth_; }
+void YamlConfigWriter::leaveList() { --depth_; }
 
 void requireField(bool condition, std::string_view field, std::string_view requirement, double value) {
   if (!condition)

@@ -2,9 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <fstream>
 
 #include "coni/common/error.hpp"
 #include "coni/common/files.hpp"
+#include "coni/common/rotation.hpp"
 
 namespace coni::sim {
 
@@ -13,8 +16,11 @@ FlightResult fly(SimulatorConfig simulator_config, const mpc::ControllerConfig& 
   requireField(options.duration_s > 0.0, "duration_s", "> 0", options.duration_s);
   requireField(options.control_period_s >= simulator_config.step_s, "control_period_s", ">= the simulation step",
                options.control_period_s);
+  // The quadrotor starts on the reference's first state: a lap is flown from speed, not from rest.
   const mpc::StageReference start = window.at(0.0, false);
   simulator_config.initial_position_N_m = start.p_N_m;
+  simulator_config.initial_velocity_N_mps = start.v_N_mps;
+  simulator_config.initial_rotation_N_rad = rotationVectorFromQuaternion(start.q_NB);
   Simulator simulator(simulator_config);
   mpc::Controller controller(controller_config);
   const int N = controller.horizon();
@@ -112,6 +118,71 @@ std::string formatFlightLog(const std::vector<FlightLogRow>& log) {
 
 void writeFlightLog(const std::string& path, const std::vector<FlightLogRow>& log) {
   writeFileAtomically(path, formatFlightLog(log));
+}
+
+bool looksLikeFlightLog(const std::string& path) {
+  std::ifstream in(path);
+  std::string first;
+  return std::getline(in, first) && first.rfind("t,target_w_px,", 0) == 0;
+}
+
+std::vector<LoggedPose> readFlightLogPoses(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path + ": cannot open file");
+  std::string line;
+  if (!std::getline(in, line)) throw InputError(path + ": empty file");
+  std::vector<std::string> names;
+  for (std::size_t start = 0;;) {
+    const std::size_t comma = line.find(',', start);
+    names.push_back(line.substr(start, comma == std::string::npos ? std::string::npos : comma - start));
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  const char* wanted[] = {"t", "rel_true_px", "rel_true_py", "rel_true_pz", "rel_true_qw", "rel_true_qx", "rel_true_qy", "rel_true_qz"};
+  std::size_t column[8];
+  for (int i = 0; i < 8; ++i) {
+    const auto it = std::find(names.begin(), names.end(), wanted[i]);
+    if (it == names.end()) throw InputError(path + ":1: column '" + wanted[i] + "' is missing: not a flight log");
+    column[i] = static_cast<std::size_t>(it - names.begin());
+  }
+  std::vector<LoggedPose> poses;
+  int line_number = 1;
+  std::vector<std::string> fields;
+  while (std::getline(in, line)) {
+    ++line_number;
+    if (line.empty()) continue;
+    if (in.eof()) throw InputError(path + ":" + std::to_string(line_number) + ": the last line has no line end: the file was cut off mid-row");
+    fields.clear();
+    for (std::size_t start = 0;;) {
+      const std::size_t comma = line.find(',', start);
+      fields.push_back(line.substr(start, comma == std::string::npos ? std::string::npos : comma - start));
+      if (comma == std::string::npos) break;
+      start = comma + 1;
+    }
+    if (fields.size() != names.size())
+      throw InputError(path + ":" + std::to_string(line_number) + ": expected " + std::to_string(names.size()) + " values, got " +
+                       std::to_string(fields.size()));
+    // Every value is checked, not only those read: a NaN anywhere means the log is not sound.
+    std::vector<double> numbers(fields.size(), 0.0);
+    for (std::size_t i = 0; i < fields.size(); ++i) {
+      if (names[i] == "solver_status") continue;
+      const std::string& text = fields[i];
+      char* end = nullptr;
+      numbers[i] = std::strtod(text.c_str(), &end);
+      if (text.empty() || *end != '\0' || !std::isfinite(numbers[i]))
+        throw InputError(path + ":" + std::to_string(line_number) + ": " + names[i] + ": expected a finite number, got '" + text + "'");
+    }
+    double v[8];
+    for (int i = 0; i < 8; ++i) v[i] = numbers[column[i]];
+    if (!poses.empty() && !(v[0] > poses.back().t_s))
+      throw InputError(path + ":" + std::to_string(line_number) + ": t: " + formatNumber(v[0]) + " does not increase");
+    const Eigen::Quaterniond q(v[4], v[5], v[6], v[7]);
+    if (std::abs(q.norm() - 1.0) > 1e-6)
+      throw InputError(path + ":" + std::to_string(line_number) + ": rel_true_q: norm " + formatNumber(q.norm()) + ", expected 1");
+    poses.push_back({v[0], {v[1], v[2], v[3]}, q});
+  }
+  if (poses.empty()) throw InputError(path + ": no rows");
+  return poses;
 }
 
 }  // namespace coni::sim

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "coni/common/rotation.hpp"
+
 namespace coni::sim {
 namespace {
 
@@ -15,7 +17,9 @@ const SimulatorConfig& validated(const SimulatorConfig& config) {
 void SimulatorConfig::visit(ConfigVisitor& v) {
   v.field("seed", seed, "every random draw of a run follows from it");
   v.field("step_s", step_s, "world integration step (RK4) and rate-loop period");
-  v.field("initial_position_N_m", initial_position_N_m, "quadrotor start relative to the target, in N, at rest in N");
+  v.field("initial_position_N_m", initial_position_N_m, "quadrotor start relative to the target, in N");
+  v.field("initial_velocity_N_mps", initial_velocity_N_mps, "its relative velocity dp/dt in N");
+  v.field("initial_rotation_N_rad", initial_rotation_N_rad, "rotation vector of its attitude q_NB");
   v.section("motion", motion, "the target's motion in W");
   v.section("quadrotor", quadrotor, "the agent's body and low-level rate loop");
   v.section("imu", imu, "the target IMU and its filter");
@@ -38,7 +42,9 @@ Simulator::Simulator(const SimulatorConfig& config)
     : config_(validated(config)),
       motion_(config.motion, deriveSeed(config.seed, 1)),
       target_(motion_.at(0.0)),
-      quadrotor_(config.quadrotor, worldStateFromRelative(target_, mpc::RelativeState{config.initial_position_N_m})),
+      quadrotor_(config.quadrotor,
+                 worldStateFromRelative(target_, mpc::RelativeState{config.initial_position_N_m, config.initial_velocity_N_mps,
+                                                                    quaternionFromRotationVector(config.initial_rotation_N_rad)})),
       imu_(config.imu, deriveSeed(config.seed, 2)),
       estimator_(config.estimate, deriveSeed(config.seed, 3)),
       imu_period_steps_(std::lround(1.0 / (config.imu.rate_hz * config.step_s))) {

@@ -28,15 +28,21 @@ constexpr double kWeights[4] = {0.3626837833783620, 0.3137066458778873, 0.222381
 void SCurveConfig::visit(ConfigVisitor& v) {
   v.field("heading_amplitude_rad", heading_amplitude_rad, "heading swings +- this about the initial yaw");
   v.field("period_s", period_s, "period of the heading swing");
-  v.field("speed_amplitude_mps", speed_amplitude_mps, "speed = speed_mps + this * sin(2 pi t / speed_period_s)");
+  v.field("speed_amplitude_mps", speed_amplitude_mps, "A in speed = speed_mps + A sin(x) - B cos(2x), x = 2 pi t / speed_period_s");
+  v.field("speed_second_harmonic_mps", speed_second_harmonic_mps, "B in the speed above");
   v.field("speed_period_s", speed_period_s, "period of the speed variation");
 }
 
 void SCurveConfig::validate(double speed_mps) const {
   requireField(heading_amplitude_rad >= 0.0, "motion.s_curve.heading_amplitude_rad", ">= 0", heading_amplitude_rad);
   requireField(period_s > 0.0, "motion.s_curve.period_s", "> 0", period_s);
-  requireField(speed_amplitude_mps >= 0.0 && speed_amplitude_mps <= speed_mps, "motion.s_curve.speed_amplitude_mps",
-               "in [0, motion.speed_mps] so that the speed stays >= 0", speed_amplitude_mps);
+  requireField(speed_amplitude_mps >= 0.0, "motion.s_curve.speed_amplitude_mps", ">= 0", speed_amplitude_mps);
+  // speed = v - B + A s + 2 B s^2 with s = sin(x) in [-1, 1]: its least value must be >= 0.
+  const double v = speed_mps, A = speed_amplitude_mps, B = speed_second_harmonic_mps;
+  auto at = [&](double s) { return v - B + A * s + 2.0 * B * s * s; };
+  double least = std::min(at(-1.0), at(1.0));
+  if (B > 0.0 && std::abs(A / (4.0 * B)) <= 1.0) least = std::min(least, at(-A / (4.0 * B)));
+  requireField(least >= -1e-12, "motion.s_curve.speed_amplitude_mps", "small enough that the speed stays >= 0 (least speed shown)", least);
   requireField(speed_period_s > 0.0, "motion.s_curve.speed_period_s", "> 0", speed_period_s);
 }
 
@@ -165,7 +171,9 @@ Jet TargetMotion::speed(const Jet& t) const {
     case Type::kDeck: return config_.speed_mps * ramp(t);
     case Type::kSCurve: {
       const SCurveConfig& s = config_.s_curve;
-      return ramp(t) * (sinusoid(s.speed_amplitude_mps, kTwoPi / s.speed_period_s, 0.0, t) + config_.speed_mps);
+      const double x_rate = kTwoPi / s.speed_period_s;
+      return ramp(t) * (sinusoid(s.speed_amplitude_mps, x_rate, 0.0, t) -
+                        s.speed_second_harmonic_mps * cos(2.0 * x_rate * t) + config_.speed_mps);
     }
     case Type::kRandom: {
       Jet sum = Jet::constant(random_mean_speed_mps_);

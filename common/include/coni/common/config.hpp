@@ -42,10 +42,29 @@ class ConfigVisitor {
     }
   }
 
+  // A list of config structs: a YAML sequence of maps under `name`.
+  template <class Item>
+  void list(std::string_view name, std::vector<Item>& items, std::string_view doc) {
+    const int count = enterList(name, doc, static_cast<int>(items.size()));
+    if (count < 0) return;  // absent: the default stays
+    items.resize(static_cast<std::size_t>(count));
+    for (int i = 0; i < count; ++i) {
+      enterItem(i);
+      items[static_cast<std::size_t>(i)].visit(*this);
+      leaveItem();
+    }
+    leaveList();
+  }
+
  protected:
   // Returns false when the section is absent and need not be visited.
   virtual bool enterSection(std::string_view name, std::string_view doc) = 0;
   virtual void leaveSection() = 0;
+  // Returns the number of items, or -1 when the list is absent.
+  virtual int enterList(std::string_view name, std::string_view doc, int current_size) = 0;
+  virtual void enterItem(int index) = 0;
+  virtual void leaveItem() = 0;
+  virtual void leaveList() = 0;
 };
 
 // Dotted path = YAML value, as given on the command line by --set (motion.speed_mps=1.0).
@@ -82,6 +101,10 @@ class YamlConfigReader final : public ConfigVisitor {
  protected:
   bool enterSection(std::string_view name, std::string_view doc) override;
   void leaveSection() override;
+  int enterList(std::string_view name, std::string_view doc, int current_size) override;
+  void enterItem(int index) override;
+  void leaveItem() override;
+  void leaveList() override;
 
  private:
   struct Impl;
@@ -106,11 +129,16 @@ class YamlConfigWriter final : public ConfigVisitor {
  protected:
   bool enterSection(std::string_view name, std::string_view doc) override;
   void leaveSection() override;
+  int enterList(std::string_view name, std::string_view doc, int current_size) override;
+  void enterItem(int index) override;
+  void leaveItem() override;
+  void leaveList() override;
 
  private:
   void line(std::string_view name, const std::string& value, std::string_view doc);
   std::string text_;
   int depth_ = 0;
+  bool item_start_ = false;  // the next line opens a list item: "- "
 };
 
 // Reads `config` from a YAML file (or only defaults when path is empty), applies the

@@ -58,7 +58,8 @@ struct FlightResult {
   std::vector<FlightLogRow> log;
 };
 
-// Flies `window` with the quadrotor starting at the window's first point (at rest in N).
+// Flies `window` with the quadrotor starting at the window's first point: its position,
+// velocity and attitude.
 // Throws InputError for invalid configs.
 FlightResult fly(SimulatorConfig simulator_config, const mpc::ControllerConfig& controller_config,
                  const mpc::ReferenceWindow& window, const FlightOptions& options);
@@ -66,5 +67,16 @@ FlightResult fly(SimulatorConfig simulator_config, const mpc::ControllerConfig& 
 // The log as CSV, and written atomically.
 std::string formatFlightLog(const std::vector<FlightLogRow>& log);
 void writeFlightLog(const std::string& path, const std::vector<FlightLogRow>& log);
+
+// The true relative poses of a flight log, for the clearance check. Throws InputError
+// "path:line: column: what" for a missing column, a malformed or non-finite value, or time
+// that does not increase.
+struct LoggedPose {
+  double t_s;
+  Eigen::Vector3d p_N_m;
+  Eigen::Quaterniond q_NB;
+};
+std::vector<LoggedPose> readFlightLogPoses(const std::string& path);
+bool looksLikeFlightLog(const std::string& path);  // its first line is a flight-log header
 
 }  // namespace coni::sim

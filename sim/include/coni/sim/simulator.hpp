@@ -15,7 +15,9 @@ namespace coni::sim {
 struct SimulatorConfig {
   std::uint64_t seed = 1;                    // every random draw of a run follows from it
   double step_s = 0.001;                     // world integration step (RK4) and rate-loop period
-  Eigen::Vector3d initial_position_N_m{-1.0, 0.0, 2.0};  // quadrotor start, relative to the target, at rest in N, level with it
+  Eigen::Vector3d initial_position_N_m{-1.0, 0.0, 2.0};  // quadrotor start, relative to the target
+  Eigen::Vector3d initial_velocity_N_mps = Eigen::Vector3d::Zero();  // its dp/dt in N
+  Eigen::Vector3d initial_rotation_N_rad = Eigen::Vector3d::Zero();  // rotation vector of its q_NB
   MotionConfig motion;
   QuadrotorConfig quadrotor;
   ImuConfig imu;

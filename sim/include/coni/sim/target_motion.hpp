@@ -21,7 +21,9 @@ namespace coni::sim {
 struct SCurveConfig {
   double heading_amplitude_rad = 0.5;  // heading swings +-this about the initial yaw
   double period_s = 16.0;              // of the heading swing; yaw rate alternates sinusoidally
-  double speed_amplitude_mps = 0.0;    // speed = speed_mps + this * sin(2 pi t / speed_period_s)
+  double speed_amplitude_mps = 0.0;    // speed = speed_mps + A sin(x) - B cos(2x), x = 2 pi t / speed_period_s
+  double speed_second_harmonic_mps = 0.0;  // B: with A = 0.19, B = 0.04 and speed_mps 0.15, the paper's
+                                           // ring run (mean 0.15 m/s, max 0.38 m/s, never reversing)
   double speed_period_s = 10.0;
   void visit(ConfigVisitor& v);
   void validate(double speed_mps) const;

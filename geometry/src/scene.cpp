@@ -1,0 +1,59 @@
+#include "coni/geometry/scene.hpp"
+
+#include <cmath>
+
+namespace coni::geometry {
+
+void RingConfig::visit(ConfigVisitor& v) {
+  v.field("name", name, "");
+  v.field("centre_N_m", centre_N_m, "centre of the opening, in N");
+  v.field("normal_N", normal_N, "axis through the opening, in N");
+  v.field("inner_diameter_m", inner_diameter_m, "diameter of the opening");
+  v.field("tube_thickness_m", tube_thickness_m, "diameter of the rim's tube");
+  v.field("required", required, "a path that does not pass through it fails the check");
+}
+
+void BoxConfig::visit(ConfigVisitor& v) {
+  v.field("name", name, "");
+  v.field("centre_N_m", centre_N_m, "in N");
+  v.field("size_m", size_m, "full edge lengths along the box's own axes");
+  v.field("rotation_N_rad", rotation_N_rad, "rotation vector from N's axes to the box's");
+}
+
+void BodyConfig::visit(ConfigVisitor& v) { v.field("size_m", size_m, "the quadrotor as a box in B: x, y, z edge lengths"); }
+
+void Scene::visit(ConfigVisitor& v) {
+  v.field("name", name, "");
+  v.list("rings", rings, "rings fixed to the target");
+  v.list("boxes", boxes, "boxes fixed to the target: the vehicle's body, posts, the pad");
+  v.section("body", body, "the quadrotor's body");
+  v.field("margin_m", margin_m, "a clearance below this fails the check");
+}
+
+void Scene::validate() const {
+  for (std::size_t i = 0; i < rings.size(); ++i) {
+    const RingConfig& r = rings[i];
+    const std::string at = "rings[" + std::to_string(i) + "]";
+    if (r.name.empty()) throw InputError(at + ".name: must be given");
+    requireField(r.normal_N.norm() > 1e-9, at + ".normal_N", "a non-zero vector", r.normal_N.norm());
+    requireField(r.inner_diameter_m > 0.0, at + ".inner_diameter_m", "> 0", r.inner_diameter_m);
+    requireField(r.tube_thickness_m >= 0.0, at + ".tube_thickness_m", ">= 0", r.tube_thickness_m);
+  }
+  for (std::size_t i = 0; i < boxes.size(); ++i) {
+    const BoxConfig& b = boxes[i];
+    const std::string at = "boxes[" + std::to_string(i) + "]";
+    if (b.name.empty()) throw InputError(at + ".name: must be given");
+    for (int k = 0; k < 3; ++k) requireField(b.size_m(k) > 0.0, at + ".size_m", "> 0 on each axis", b.size_m(k));
+  }
+  for (int k = 0; k < 3; ++k) requireField(body.size_m(k) > 0.0, "body.size_m", "> 0 on each axis", body.size_m(k));
+  requireField(margin_m >= 0.0, "margin_m", ">= 0", margin_m);
+}
+
+Scene loadScene(const std::string& path, const std::vector<ConfigOverride>& overrides) {
+  Scene scene;
+  loadConfig(path, overrides, scene);
+  for (RingConfig& ring : scene.rings) ring.normal_N.normalize();
+  return scene;
+}
+
+}  // namespace coni::geometry

@@ -18,9 +18,12 @@ int flyCommand(const std::vector<std::string>& arguments, std::ostream& out);
 int paperTableCommand(const std::vector<std::string>& arguments, std::ostream& out);
 int controllerConfigCommand(const std::vector<std::string>& arguments, std::ostream& out);
 
-// Options shared by every subcommand that runs the simulator.
-std::vector<Option> simulatorOptions();
-// The simulator config from --config, then --set, then the shorthands (--motion, --v, ...).
-sim::SimulatorConfig loadSimulatorConfig(const Arguments& arguments);
+// Options shared by every subcommand that runs the simulator; its YAML file comes with the
+// option named `file_option` ("config", or "sim-config" where --config is the controller's).
+std::vector<Option> simulatorOptions(const std::string& file_option = "config");
+// The simulator config from its file, then --set, then the shorthands (--seed, --v, --omega).
+// With `controller_overrides`, --set keys under "controller." go there instead (prefix removed).
+sim::SimulatorConfig loadSimulatorConfig(const Arguments& arguments, const std::string& file_option = "config",
+                                         std::vector<ConfigOverride>* controller_overrides = nullptr);
 
 }  // namespace coni::cli

@@ -36,15 +36,15 @@ int flyCommand(const std::vector<std::string>& argv, std::ostream& out) {
   std::vector<Option> options = {
       {"ref", "REF.csv", "fly a reference file (the fixed-plan scheme)"},
       {"point", "X,Y,Z", "hold a point of N (the fixed-point scheme), level, yaw 0"},
-      {"motion", "NAME", "target motion: still, circle, s-curve, random, deck (default circle)"},
-      {"controller", "FILE", "controller YAML (coni controller-config prints every key)"},
+      {"motion", "NAME", "target motion: still, circle, s-curve, random, deck (default: the simulator config's, still)"},
+      {"config", "CONTROLLER.yaml", "controller YAML (coni controller-config prints every key)"},
       {"duration", "S", "simulated time (default: 20 s for a point, the reference plus 5 s, or 3 laps)"},
       {"o", "LOG.csv", "write the flight log"},
       {"scene", "SCENE.yaml", "check the flown (true) path's clearance to a scene, ring crossings per lap"},
       {"json", "", "print one JSON object"},
   };
-  for (Option& option : simulatorOptions()) options.push_back(option);
-  Arguments arguments("coni fly (--ref REF.csv | --point X,Y,Z) [--motion NAME --v V --omega W] [options]",
+  for (Option& option : simulatorOptions("sim-config")) options.push_back(option);
+  Arguments arguments("coni fly (--ref REF.csv | --point X,Y,Z) [--motion NAME --v V --omega W] [--config CONTROLLER.yaml] [options]",
                       "Flies CoNi-MPC in closed loop against the world-frame simulation (rate loop, sensor noise\n"
                       "and IMU filter on, 100 Hz control) and reports the paper's tracking error. --set keys\n"
                       "starting with 'controller.' go to the controller config, the others to the simulator.",
@@ -57,29 +57,14 @@ int flyCommand(const std::vector<std::string>& argv, std::ostream& out) {
   if (!arguments.positional().empty()) throw InputError("unexpected argument '" + arguments.positional()[0] + "'");
   if (arguments.has("ref") == arguments.has("point")) throw InputError("give exactly one of --ref REF.csv and --point X,Y,Z");
 
-  // Split --set between the controller and the simulator.
   std::vector<ConfigOverride> controller_overrides;
-  Arguments simulator_arguments = arguments;
-  std::vector<std::string> simulator_sets;
-  for (const std::string& text : arguments.all("set")) {
-    ConfigOverride o = parseConfigOverride(text);
-    if (o.path.rfind("controller.", 0) == 0) {
-      o.path = o.path.substr(11);
-      controller_overrides.push_back(o);
-    } else {
-      simulator_sets.push_back(text);
-    }
+  sim::SimulatorConfig simulator_config = loadSimulatorConfig(arguments, "sim-config", &controller_overrides);
+  if (arguments.has("motion")) {
+    simulator_config.motion.type = arguments.text("motion");
+    simulator_config.validate();
   }
-  std::vector<ConfigOverride> simulator_overrides;
-  for (const std::string& text : simulator_sets) simulator_overrides.push_back(parseConfigOverride(text));
-  if (arguments.has("seed")) simulator_overrides.push_back({"seed", std::to_string(arguments.wholeNumber("seed", 0))});
-  if (arguments.has("v")) simulator_overrides.push_back({"motion.speed_mps", formatNumber(arguments.number("v", 0.0))});
-  if (arguments.has("omega")) simulator_overrides.push_back({"motion.yaw_rate_radps", formatNumber(arguments.number("omega", 0.0))});
-  simulator_overrides.push_back({"motion.type", arguments.text("motion", "circle")});
-  sim::SimulatorConfig simulator_config;
-  loadConfig(arguments.text("config"), simulator_overrides, simulator_config);
   mpc::ControllerConfig controller_config;
-  loadConfig(arguments.text("controller"), controller_overrides, controller_config);
+  loadConfig(arguments.text("config"), controller_overrides, controller_config);
 
   sim::FlightOptions flight;
   std::unique_ptr<mpc::ReferenceWindow> window;

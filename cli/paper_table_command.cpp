@@ -31,11 +31,11 @@ std::string defaultLandingSpec() {
 int paperTableCommand(const std::vector<std::string>& argv, std::ostream& out) {
   std::vector<Option> options = {
       {"landing", "SPEC.yaml", "the fixed-plan spec, started at (-r, 0, 2) (default trajectories/landing.yaml)"},
-      {"controller", "FILE", "controller YAML"},
+      {"config", "CONTROLLER.yaml", "controller YAML"},
       {"point-duration", "S", "simulated time of a fixed-point row (default 20)"},
       {"json", "", "print one JSON object"},
   };
-  for (Option& option : simulatorOptions()) options.push_back(option);
+  for (Option& option : simulatorOptions("sim-config")) options.push_back(option);
   Arguments arguments("coni paper-table [--json] [options]",
                       "Runs the twelve configurations of the paper's Table I in simulation: the target on a\n"
                       "circle of speed v and yaw rate omega; fixed point at (-r, 0, 2); fixed plan = the landing\n"
@@ -47,10 +47,11 @@ int paperTableCommand(const std::vector<std::string>& argv, std::ostream& out) {
     return 0;
   }
   if (!arguments.positional().empty()) throw InputError("unexpected argument '" + arguments.positional()[0] + "'");
-  sim::SimulatorConfig base = loadSimulatorConfig(arguments);
+  std::vector<ConfigOverride> controller_overrides;
+  sim::SimulatorConfig base = loadSimulatorConfig(arguments, "sim-config", &controller_overrides);
   base.motion.type = "circle";
   mpc::ControllerConfig controller;
-  loadConfig(arguments.text("controller"), {}, controller);
+  loadConfig(arguments.text("config"), controller_overrides, controller);
   const std::string landing = arguments.text("landing", defaultLandingSpec());
   const double point_duration = arguments.number("point-duration", 20.0);
   if (!(point_duration > 0.0)) throw InputError("option '--point-duration': must be > 0");

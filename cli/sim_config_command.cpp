@@ -3,9 +3,9 @@
 
 namespace coni::cli {
 
-std::vector<Option> simulatorOptions() {
+std::vector<Option> simulatorOptions(const std::string& file_option) {
   return {
-      {"config", "FILE", "simulator YAML (coni sim-config prints every key with its default)"},
+      {file_option, "FILE", "simulator YAML (coni sim-config prints every key with its default)"},
       {"set", "KEY=VALUE", "override one key, e.g. --set motion.deck.roll_amplitude_rad=0.1", true},
       {"seed", "N", "seed of every random draw (same seed, same run)"},
       {"v", "MPS", "target speed: motion.speed_mps"},
@@ -13,16 +13,25 @@ std::vector<Option> simulatorOptions() {
   };
 }
 
-sim::SimulatorConfig loadSimulatorConfig(const Arguments& arguments) {
+sim::SimulatorConfig loadSimulatorConfig(const Arguments& arguments, const std::string& file_option,
+                                         std::vector<ConfigOverride>* controller_overrides) {
   std::vector<ConfigOverride> overrides;
-  for (const std::string& text : arguments.all("set")) overrides.push_back(parseConfigOverride(text));
+  for (const std::string& text : arguments.all("set")) {
+    ConfigOverride o = parseConfigOverride(text);
+    if (controller_overrides && o.path.rfind("controller.", 0) == 0) {
+      o.path.erase(0, std::string("controller.").size());
+      controller_overrides->push_back(o);
+    } else {
+      overrides.push_back(o);
+    }
+  }
   // The shorthands are checked as numbers here so that their errors name the option.
   if (arguments.has("seed")) overrides.push_back({"seed", std::to_string(arguments.wholeNumber("seed", 0))});
   if (arguments.has("v")) overrides.push_back({"motion.speed_mps", formatNumber(arguments.number("v", 0.0))});
   if (arguments.has("omega"))
     overrides.push_back({"motion.yaw_rate_radps", formatNumber(arguments.number("omega", 0.0))});
   sim::SimulatorConfig config;
-  loadConfig(arguments.text("config"), overrides, config);
+  loadConfig(arguments.text(file_option), overrides, config);
   return config;
 }
 

@@ -51,6 +51,20 @@ void Arguments::parse(const std::vector<std::string>& arguments) {
   }
 }
 
+bool Arguments::parseOrHelp(const std::vector<std::string>& arguments, std::ostream& out, std::size_t positional_count,
+                            const std::string& what) {
+  parse(arguments);
+  if (help_requested_) {
+    out << help();
+    return false;
+  }
+  if (positional_.size() != positional_count) {
+    if (positional_count == 0) throw InputError("unexpected argument '" + positional_[0] + "'");
+    throw InputError("expected " + what + " (see --help)");
+  }
+  return true;
+}
+
 std::string Arguments::help() const {
   std::string text = "usage: " + usage_ + "\n\n" + summary_ + "\n\noptions:\n";
   for (const Option& option : options_) {

@@ -3,6 +3,7 @@
 // is an InputError), and printed as that subcommand's --help.
 #include <cstdint>
 #include <map>
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -20,6 +21,10 @@ class Arguments {
   Arguments(std::string usage, std::string summary, std::vector<Option> options);
   // Throws InputError for an unknown option, a missing value or a repeated single option.
   void parse(const std::vector<std::string>& arguments);
+  // parse(), then: on --help print the help to `out` and return false; otherwise require
+  // exactly `positional_count` positional arguments (`what` names them in the error).
+  bool parseOrHelp(const std::vector<std::string>& arguments, std::ostream& out, std::size_t positional_count = 0,
+                   const std::string& what = "");
 
   bool helpRequested() const { return help_requested_; }
   std::string help() const;

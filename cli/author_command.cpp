@@ -14,12 +14,7 @@ int authorCommand(const std::vector<std::string>& argv, std::ostream& out) {
                       {{"o", "REF.csv", "the reference file to write"},
                        {"set", "KEY=VALUE", "override a spec field, e.g. --set start.position=[-3.3,0,2]", true},
                        {"json", "", "print one JSON object"}});
-  arguments.parse(argv);
-  if (arguments.helpRequested()) {
-    out << arguments.help();
-    return 0;
-  }
-  if (arguments.positional().size() != 1) throw InputError("expected one SPEC.yaml (see --help)");
+  if (!arguments.parseOrHelp(argv, out, 1, "one SPEC.yaml")) return 0;
   if (!arguments.has("o")) throw InputError("option '-o REF.csv' is required");
   const std::string spec_path = arguments.positional()[0], output = arguments.text("o");
 

@@ -23,12 +23,7 @@ int checkCommand(const std::vector<std::string>& argv, std::ostream& out) {
                        {"max-rate-xy", "RADPS", "roll and pitch rate limit, per axis (default 3.14)"},
                        {"max-rate-z", "RADPS", "yaw rate limit (default 3.14)"},
                        {"json", "", "print one JSON object"}});
-  arguments.parse(argv);
-  if (arguments.helpRequested()) {
-    out << arguments.help();
-    return 0;
-  }
-  if (arguments.positional().size() != 1) throw InputError("expected one REF.csv or LOG.csv (see --help)");
+  if (!arguments.parseOrHelp(argv, out, 1, "one REF.csv or LOG.csv")) return 0;
   const std::string path = arguments.positional()[0];
   geometry::Scene scene;
   if (arguments.has("scene")) {

@@ -10,11 +10,7 @@ int controllerConfigCommand(const std::vector<std::string>& argv, std::ostream& 
                       "file with overrides applied, after checking it.",
                       {{"config", "FILE", "controller YAML to check and print in full"},
                        {"set", "KEY=VALUE", "override one key", true}});
-  arguments.parse(argv);
-  if (arguments.helpRequested()) {
-    out << arguments.help();
-    return 0;
-  }
+  if (!arguments.parseOrHelp(argv, out)) return 0;
   std::vector<ConfigOverride> overrides;
   for (const std::string& text : arguments.all("set")) overrides.push_back(parseConfigOverride(text));
   mpc::ControllerConfig config;

@@ -49,12 +49,7 @@ int flyCommand(const std::vector<std::string>& argv, std::ostream& out) {
                       "and IMU filter on, 100 Hz control) and reports the paper's tracking error. --set keys\n"
                       "starting with 'controller.' go to the controller config, the others to the simulator.",
                       options);
-  arguments.parse(argv);
-  if (arguments.helpRequested()) {
-    out << arguments.help();
-    return 0;
-  }
-  if (!arguments.positional().empty()) throw InputError("unexpected argument '" + arguments.positional()[0] + "'");
+  if (!arguments.parseOrHelp(argv, out)) return 0;
   if (arguments.has("ref") == arguments.has("point")) throw InputError("give exactly one of --ref REF.csv and --point X,Y,Z");
 
   std::vector<ConfigOverride> controller_overrides;

@@ -20,12 +20,7 @@ int modelCheckCommand(const std::vector<std::string>& argv, std::ostream& out) {
                       "integrated alongside from the same relative state with the exact target IMU.\n"
                       "Exit 0 when every error is within the tolerance, 1 otherwise.",
                       options);
-  arguments.parse(argv);
-  if (arguments.helpRequested()) {
-    out << arguments.help();
-    return 0;
-  }
-  if (!arguments.positional().empty()) throw InputError("unexpected argument '" + arguments.positional()[0] + "'");
+  if (!arguments.parseOrHelp(argv, out)) return 0;
   const double seconds = arguments.number("seconds", 10.0);
   if (!(seconds > 0.0 && seconds <= 3600.0)) throw InputError("option '--seconds': must be in (0, 3600], got " + formatNumber(seconds));
   const double tolerance = arguments.number("tolerance", 1e-6);

@@ -41,12 +41,7 @@ int paperTableCommand(const std::vector<std::string>& argv, std::ostream& out) {
                       "circle of speed v and yaw rate omega; fixed point at (-r, 0, 2); fixed plan = the landing\n"
                       "spec started at (-r, 0, 2). Prints our mean error e beside the paper's real-world one.",
                       options);
-  arguments.parse(argv);
-  if (arguments.helpRequested()) {
-    out << arguments.help();
-    return 0;
-  }
-  if (!arguments.positional().empty()) throw InputError("unexpected argument '" + arguments.positional()[0] + "'");
+  if (!arguments.parseOrHelp(argv, out)) return 0;
   std::vector<ConfigOverride> controller_overrides;
   sim::SimulatorConfig base = loadSimulatorConfig(arguments, "sim-config", &controller_overrides);
   base.motion.type = "circle";

@@ -41,11 +41,7 @@ int simConfigCommand(const std::vector<std::string>& argv, std::ostream& out) {
                       "file with overrides applied, after checking it.",
                       {{"config", "FILE", "simulator YAML to check and print in full"},
                        {"set", "KEY=VALUE", "override one key", true}});
-  arguments.parse(argv);
-  if (arguments.helpRequested()) {
-    out << arguments.help();
-    return 0;
-  }
+  if (!arguments.parseOrHelp(argv, out)) return 0;
   sim::SimulatorConfig config = loadSimulatorConfig(arguments);
   YamlConfigWriter writer;
   config.visit(writer);

@@ -30,7 +30,8 @@ Eigen::Vector3d parsePoint(const std::string& text) {
 
 }  // namespace
 
-void writeFlightReport(const sim::FlightMetrics& m, bool json, std::ostream& out);
+void writeFlightJson(const sim::FlightMetrics& m, JsonWriter& w);
+void writeFlightText(const sim::FlightMetrics& m, std::ostream& out);
 
 int flyCommand(const std::vector<std::string>& argv, std::ostream& out) {
   std::vector<Option> options = {
@@ -80,58 +81,50 @@ int flyCommand(const std::vector<std::string>& argv, std::ostream& out) {
     throw InputError("option '--duration': must be in (0, 3600], got " + formatNumber(flight.duration_s));
   geometry::Scene scene;
   if (arguments.has("scene")) scene = geometry::loadScene(arguments.text("scene"));
-  flight.keep_log = arguments.has("o") || arguments.has("scene");
+  flight.keep_log = arguments.has("o") || arguments.has("scene");  // the scene check reads the true poses
   const sim::FlightResult result = sim::fly(simulator_config, controller_config, *window, flight);
   if (arguments.has("o")) sim::writeFlightLog(arguments.text("o"), result.log);
-  if (!arguments.has("scene")) {
-    writeFlightReport(result.metrics, arguments.has("json"), out);
-    return 0;
-  }
   std::vector<geometry::Pose> poses;
   for (const auto& row : result.log) poses.push_back({row.t_s, row.truth.p_N_m, row.truth.q_NB});
+  bool scene_passed = true;
   if (arguments.has("json")) {
-    std::ostringstream report;
-    writeFlightReport(result.metrics, true, report);
-    std::string text = report.str();
-    text.erase(text.find_last_of('}'));  // reopen the object to add the scene
-    JsonWriter scene_json;
-    const auto failures = reportScene(scene, poses, lap_period_s, &scene_json, out);
-    out << text << "," << scene_json.text() << "}\n";
-    return failures.empty() ? 0 : 1;
+    JsonWriter json;
+    json.beginObject();
+    writeFlightJson(result.metrics, json);
+    if (arguments.has("scene")) scene_passed = reportScene(scene, poses, lap_period_s, &json, out).empty();
+    out << json.endObject().text() << "\n";
+  } else {
+    writeFlightText(result.metrics, out);
+    if (arguments.has("scene")) scene_passed = reportScene(scene, poses, lap_period_s, nullptr, out).empty();
   }
-  writeFlightReport(result.metrics, false, out);
-  return reportScene(scene, poses, lap_period_s, nullptr, out).empty() ? 0 : 1;
+  return scene_passed ? 0 : 1;
 }
 
-void writeFlightReport(const sim::FlightMetrics& m, bool json, std::ostream& out) {
-  if (json) {
-    JsonWriter w;
-    w.beginObject()
-        .value("steps", m.steps)
-        .value("mean_error_m", m.mean_error_m)
-        .value("max_error_m", m.max_error_m)
-        .value("mean_true_error_m", m.mean_true_error_m)
-        .value("max_true_error_m", m.max_true_error_m);
-    w.beginObject("solver_time_us")
-        .value("median", m.solver_time_median_us)
-        .value("p99", m.solver_time_p99_us)
-        .value("max", m.solver_time_max_us)
+void writeFlightJson(const sim::FlightMetrics& m, JsonWriter& w) {
+  w.value("steps", m.steps)
+      .value("mean_error_m", m.mean_error_m)
+      .value("max_error_m", m.max_error_m)
+      .value("mean_true_error_m", m.mean_true_error_m)
+      .value("max_true_error_m", m.max_true_error_m);
+  w.beginObject("solver_time_us")
+      .value("median", m.solver_time_median_us)
+      .value("p99", m.solver_time_p99_us)
+      .value("max", m.solver_time_max_us)
+      .endObject();
+  w.beginObject("status_counts");
+  for (int s = 0; s < mpc::kSolveStatusCount; ++s)
+    w.value(mpc::solveStatusName(static_cast<mpc::SolveStatus>(s)), m.status_counts[s]);
+  w.endObject().value("fallbacks", m.fallbacks);
+  if (m.ends_on_pad)
+    w.beginObject("touchdown")
+        .value("reached", m.touchdown.reached)
+        .value("time_s", m.touchdown.time_s)
+        .value("position_error_m", m.touchdown.position_error_m)
+        .value("relative_speed_mps", m.touchdown.relative_speed_mps)
         .endObject();
-    w.beginObject("status_counts");
-    for (int s = 0; s < mpc::kSolveStatusCount; ++s)
-      w.value(mpc::solveStatusName(static_cast<mpc::SolveStatus>(s)), m.status_counts[s]);
-    w.endObject().value("fallbacks", m.fallbacks);
-    if (m.ends_on_pad)
-      w.beginObject("touchdown")
-          .value("reached", m.touchdown.reached)
-          .value("time_s", m.touchdown.time_s)
-          .value("position_error_m", m.touchdown.position_error_m)
-          .value("relative_speed_mps", m.touchdown.relative_speed_mps)
-          .endObject();
-    w.endObject();
-    out << w.text() << "\n";
-    return;
-  }
+}
+
+void writeFlightText(const sim::FlightMetrics& m, std::ostream& out) {
   char line[256];
   std::snprintf(line, sizeof line, "steps %d: mean error e %.4f m (max %.4f), true %.4f m (max %.4f)\n", m.steps,
                 m.mean_error_m, m.max_error_m, m.mean_true_error_m, m.max_true_error_m);

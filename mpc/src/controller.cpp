@@ -1,5 +1,6 @@
 #include "coni/mpc/controller.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 
@@ -120,12 +121,15 @@ Command Controller::feedback(const RelativeState& estimate, SolveInfo& info) {
     int iterations = 0;
     if (!solveWithIpopt(ocp_, references, x0, plan_, iterations)) return fallback(step_time_s_, info, SolveStatus::kSolverFailed);
     info.sqp_iterations = iterations;
+    info.gap_norm = ocp_.dynamicsResidual(plan_, x0);
   } else {
     const int iterations = c.solver == "rti" ? 1 : c.sqp_max_iterations;
     bool converged = false;
     for (int iteration = 0; iteration < iterations && !converged; ++iteration) {
       if (iteration > 0) ocp_.linearise(plan_, references, x0, qp_);
       qp_.dx0 = x0 - plan_.x[0];
+      info.gap_norm = 0.0;
+      for (int k = 0; k < N; ++k) info.gap_norm = std::max(info.gap_norm, qp_.stages[k].d.cwiseAbs().maxCoeff());
       const QpStatus qp_status = qp_solver_.solve(qp_, qp_solution_, c.qp_max_iterations);
       info.qp_iterations += qp_solution_.iterations;
       info.sqp_iterations = iteration + 1;

@@ -89,7 +89,7 @@ std::string formatFlightLog(const std::vector<FlightLogRow>& log) {
       "imu_n_fx,imu_n_fy,imu_n_fz,imu_n_wx,imu_n_wy,imu_n_wz,imu_n_betax,imu_n_betay,imu_n_betaz,"
       "ref_px,ref_py,ref_pz,ref_vx,ref_vy,ref_vz,ref_qw,ref_qx,ref_qy,ref_qz,"
       "cmd_thrust_mps2,cmd_wx,cmd_wy,cmd_wz,solver_status,solver_fallback,solver_time_us,sqp_iterations,"
-      "qp_iterations,e,e_true\n";
+      "qp_iterations,solver_gap,e,e_true\n";
   auto put = [&out](double value) {
     out += formatNumber(value);
     out += ',';
@@ -109,6 +109,7 @@ std::string formatFlightLog(const std::vector<FlightLogRow>& log) {
     out += mpc::solveStatusName(r.info.status);
     out += ',';
     put(r.info.fallback ? 1.0 : 0.0), put(r.info.time_us), put(r.info.sqp_iterations), put(r.info.qp_iterations);
+    put(r.info.gap_norm);
     put(r.error_m);
     out += formatNumber(r.true_error_m);
     out += '\n';

@@ -31,6 +31,8 @@ struct SolveInfo {
   int qp_iterations = 0;       // active-set iterations, summed over SQP iterations
   double cost = 0.0;           // the objective of the plan
   double step_norm = 0.0;      // max |du|, |dx| of the last SQP step
+  double gap_norm = 0.0;       // max multiple-shooting gap |f(x_k, u_k) - x_k+1| where the last QP was built
+                               // (ipopt: at its solution)
   double time_us = 0.0;        // wall time of the step
 };
 

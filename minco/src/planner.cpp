@@ -104,7 +104,6 @@ class AllocationProblem final : public Ipopt::TNLP {
         best_z_(initial_z) {}
 
   const Eigen::VectorXd& solution() const { return best_z_; }
-  Ipopt::SolverReturn status() const { return status_; }
 
   bool get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index& nnz_jac_g, Ipopt::Index& nnz_h_lag,
                     IndexStyleEnum& index_style) override {
@@ -180,10 +179,9 @@ class AllocationProblem final : public Ipopt::TNLP {
     return true;
   }
 
-  void finalize_solution(Ipopt::SolverReturn status, Ipopt::Index n, const Ipopt::Number* z, const Ipopt::Number*,
+  void finalize_solution(Ipopt::SolverReturn, Ipopt::Index n, const Ipopt::Number* z, const Ipopt::Number*,
                          const Ipopt::Number*, Ipopt::Index, const Ipopt::Number*, const Ipopt::Number*, Ipopt::Number,
                          const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
-    status_ = status;
     const Eigen::Map<const Eigen::VectorXd> solution(z, n);
     if (solution.allFinite() && (solution.head(layout_.pieces()).array() > 0.0).all()) best_z_ = solution;
   }
@@ -229,7 +227,6 @@ class AllocationProblem final : public Ipopt::TNLP {
   Eigen::VectorXd best_z_, point_, durations_;
   bool has_point_ = false;
   MinimumJerk minco_;
-  Ipopt::SolverReturn status_ = Ipopt::UNASSIGNED;
 };
 
 std::string describe(const char* field, const Extremum& extremum, double limit) {

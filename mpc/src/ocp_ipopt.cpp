@@ -17,7 +17,9 @@ class OcpNlp final : public Ipopt::TNLP {
  public:
   OcpNlp(const OptimalControlProblem& ocp, const std::vector<StageReference>& references, const StateVector& x0,
          Trajectory& trajectory)
-      : ocp_(ocp), references_(references), x0_(x0), trajectory_(trajectory), N_(ocp.horizon()) {}
+      : ocp_(ocp), references_(references), x0_(x0), trajectory_(trajectory), N_(ocp.horizon()) {
+    scratch_.resize(N_);
+  }
 
   bool solved = false;
 
@@ -127,11 +129,8 @@ class OcpNlp final : public Ipopt::TNLP {
   StateVector x0_;
   Trajectory& trajectory_;
   int N_;
-  Trajectory scratch_{};
+  Trajectory scratch_;
   QpProblem qp_;
-
- public:
-  void prepareScratch() { scratch_.resize(N_); }
 };
 
 }  // namespace
@@ -139,7 +138,6 @@ class OcpNlp final : public Ipopt::TNLP {
 bool solveWithIpopt(const OptimalControlProblem& ocp, const std::vector<StageReference>& references, const StateVector& x0,
                     Trajectory& trajectory, int& iterations, double tolerance) {
   Ipopt::SmartPtr<OcpNlp> nlp = new OcpNlp(ocp, references, x0, trajectory);
-  nlp->prepareScratch();
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
   app->Options()->SetIntegerValue("print_level", 0);
   app->Options()->SetStringValue("sb", "yes");

@@ -3,6 +3,8 @@ include(GoogleTest)
 add_executable(coni_tests
   test_rotation.cpp
   test_config.cpp
+  test_files.cpp
+  test_round_trip.cpp
   test_jet.cpp
   test_relative_model.cpp
   test_target_motion.cpp

@@ -1,10 +1,6 @@
 #include <gtest/gtest.h>
 
-#include <cstdio>
-#include <fstream>
-
 #include "coni/common/config.hpp"
-#include "coni/common/files.hpp"
 #include "coni/sim/simulator.hpp"
 
 namespace coni {
@@ -100,15 +96,100 @@ TEST(Config, MissingFileAndSyntaxErrorsNameTheFile) {
   EXPECT_NE(errorOf("motion: [1,\n").find("YAML syntax error"), std::string::npos);
 }
 
-TEST(Files, AtomicWriteReplacesTheFileWhole) {
-  const std::string path = ::testing::TempDir() + "coni_atomic.txt";
-  writeFileAtomically(path, "first\n");
-  writeFileAtomically(path, "second\n");
-  std::ifstream in(path);
-  std::string content((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  EXPECT_EQ(content, "second\n");
-  std::remove(path.c_str());
-  EXPECT_THROW(writeFileAtomically("/nonexistent/dir/out.csv", "x"), InputError);
+// What yaml-cpp accepts and a config must not: each is an error naming file, line and key.
+TEST(Config, DuplicateKeysAreErrorsNamingBothLines) {
+  EXPECT_EQ(errorOf("seed: 1\nseed: 2\n"), "test.yaml:2: duplicate key 'seed' (first at line 1)");
+  EXPECT_EQ(errorOf("motion:\n  type: circle\n  type: deck\n"), "test.yaml:3: duplicate key 'motion.type' (first at line 2)");
+  EXPECT_EQ(errorOf("motion: {type: circle, type: deck}\n"), "test.yaml:1: duplicate key 'motion.type' (first at line 1)");
+  // Quoting does not make a key different.
+  EXPECT_NE(errorOf("seed: 1\n'seed': 2\n").find("duplicate key 'seed'"), std::string::npos);
+}
+
+TEST(Config, ASecondDocumentAndComplexKeysAreErrors) {
+  EXPECT_EQ(errorOf("seed: 1\n---\nseed: 2\n"), "test.yaml:3: a second YAML document (after '---'): one document expected");
+  EXPECT_NE(errorOf("seed: 1\n---\n").find("a second YAML document"), std::string::npos);
+  EXPECT_EQ(readText("---\nseed: 4\n...\n").seed, 4u);  // one document, with its markers
+  EXPECT_EQ(errorOf("? [a, b]\n: 1\n"), "test.yaml:1: a key must be a name, got a list (a complex '?' key)");
+  EXPECT_EQ(errorOf("motion:\n  ? {a: 1}\n  : 2\n"), "test.yaml:2: motion: a key must be a name, got a map (a complex '?' key)");
+  EXPECT_NE(errorOf("~: 1\n").find("a key must be a name, got nothing"), std::string::npos);
+}
+
+TEST(Config, NumbersThatOverflowOrAreNoNumbersAreRefused) {
+  EXPECT_EQ(errorOf("step_s: 1e400\n"), "test.yaml:1: step_s: out of the range of a double (magnitude 1e-308 to 1e308), got '1e400'");
+  EXPECT_NE(errorOf("step_s: -1e-400\n").find("out of the range of a double"), std::string::npos);
+  EXPECT_EQ(errorOf("step_s: .inf\n"), "test.yaml:1: step_s: expected a finite number, got '.inf'");
+  EXPECT_EQ(errorOf("step_s: 0x10\n"), "test.yaml:1: step_s: expected a number, got '0x10'");
+  EXPECT_EQ(errorOf("step_s: 1,5\n"), "test.yaml:1: step_s: expected a number, got '1,5'");
+  EXPECT_EQ(errorOf("step_s: ''\n"), "test.yaml:1: step_s: expected a number, got ''");
+  EXPECT_EQ(errorOf("seed: 18446744073709551616\n"),
+            "test.yaml:1: seed: out of range (at most 18446744073709551615), got '18446744073709551616'");
+  EXPECT_EQ(errorOf("motion:\n  random:\n    components: 3000000000\n"),
+            "test.yaml:3: motion.random.components: out of range (at most 2147483647), got '3000000000'");
+  EXPECT_EQ(errorOf("motion: {random: {components: 2.5}}\n"),
+            "test.yaml:1: motion.random.components: expected a whole number, got '2.5'");
+  // What is a number reads exactly: signs, exponents, a subnormal.
+  EXPECT_EQ(readText("motion: {speed_mps: +1.5e+0}\n").motion.speed_mps, 1.5);
+  EXPECT_EQ(readText("seed: +18446744073709551615\n").seed, 18446744073709551615u);
+  EXPECT_EQ(readText("initial_position_N_m: [-0.0, 4.9e-324, 1.7976931348623157e308]\n").initial_position_N_m,
+            Eigen::Vector3d(-0.0, 4.9e-324, 1.7976931348623157e308));
+}
+
+TEST(Config, ValuesFromSetAreNamedAsSuch) {
+  EXPECT_EQ(errorOf("motion: {type: circle}\n", {{"motion.speed_mps", "fast"}}),
+            "--set: motion.speed_mps: expected a number, got 'fast'");
+  EXPECT_EQ(errorOf("{}", {{"motion.speed_mps", ""}}), "--set motion.speed_mps: empty value");
+  EXPECT_EQ(errorOf("{}", {{"motion..speed_mps", "1"}}), "--set motion..speed_mps: a key with an empty part");
+  EXPECT_EQ(errorOf("{}", {{"motion", "{speed_mps: 1, speed_mps: 2}"}}), "--set motion: duplicate key 'speed_mps'");
+  EXPECT_EQ(errorOf("{}", {{"seed", "1\n---\n2"}}), "--set seed: a second YAML document (after '---'): one document expected");
+  EXPECT_EQ(errorOf("{}", {{"motion.typo", "1"}}).rfind("--set: unknown key 'motion.typo'", 0), 0u);
+}
+
+// validate() names a field; the loader says where that field was given.
+TEST(Config, ValidationErrorsNameTheLineOfTheField) {
+  auto load = [](const std::string& yaml, const std::vector<ConfigOverride>& overrides = {}) {
+    try {
+      SimulatorConfig config;
+      loadConfigText(yaml, "sim.yaml", overrides, config);
+    } catch (const InputError& error) {
+      return std::string(error.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(load("seed: 1\nmotion:\n  speed_mps: -1\n"), "sim.yaml:3: motion.speed_mps: must be >= 0, got -1");
+  EXPECT_EQ(load("seed: 1\n", {{"motion.speed_mps", "-1"}}), "--set: motion.speed_mps: must be >= 0, got -1");
+  EXPECT_EQ(load("quadrotor:\n  inertia_kgm2: [0.01, -1, 0.01]\n"),
+            "sim.yaml:2: quadrotor.inertia_kgm2: must be > 0 on each axis, got -1");
+}
+
+TEST(Config, RunawayDocumentsAreRefusedQuickly) {
+  // Nine aliases of nine aliases ...: a few hundred bytes that expand to 9^9 nodes.
+  std::string bomb = "a0: &a0 [x, x, x, x, x, x, x, x, x]\n";
+  for (int i = 1; i <= 9; ++i) {
+    const std::string index = std::to_string(i), previous = std::to_string(i - 1);
+    bomb += "a";
+    bomb += index;
+    bomb += ": &a";
+    bomb += index;
+    bomb += " [";
+    for (int k = 0; k < 9; ++k) {
+      bomb += k ? ", *a" : "*a";
+      bomb += previous;
+    }
+    bomb += "]\n";
+  }
+  EXPECT_NE(errorOf(bomb).find("more than 1000000 YAML nodes"), std::string::npos);
+  const std::string deep = "seed: " + std::string(200, '[') + std::string(200, ']') + "\n";
+  EXPECT_NE(errorOf(deep).find("test.yaml"), std::string::npos) << errorOf(deep);
+}
+
+TEST(Config, ADirectoryIsRefusedBeforeYamlReadsIt) {
+  const std::string folder = ::testing::TempDir();
+  try {
+    YamlConfigReader::fromFile(folder);
+    FAIL();
+  } catch (const InputError& error) {
+    EXPECT_EQ(std::string(error.what()), folder + ": is a directory, expected a file");
+  }
 }
 
 }  // namespace

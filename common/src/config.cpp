@@ -1,20 +1,29 @@
 #include "coni/common/config.hpp"
 
+#include <charconv>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <set>
 
 #include <yaml-cpp/yaml.h>
 
+#include "coni/common/files.hpp"
+
 namespace coni {
 namespace {
+
+// Budgets of a YAML document: aliases can make a small file a huge tree, and nesting this
+// deep is no config.
+constexpr long kMaxYamlNodes = 1000000;
+constexpr int kMaxYamlDepth = 64;
 
 std::string joinPath(const std::string& prefix, std::string_view name) {
   return prefix.empty() ? std::string(name) : prefix + "." + std::string(name);
 }
 
 std::string where(const std::string& source, const YAML::Mark& mark) {
-  if (mark.is_null()) return source;
+  if (mark.is_null() || mark.line < 0) return source;
   return source + ":" + std::to_string(mark.line + 1);
 }
 
@@ -59,6 +68,130 @@ void setPath(YAML::Node map, const std::vector<std::string>& parts, std::size_t 
   setPath(map[parts[i]], parts, i + 1, value);
 }
 
+// What yaml-cpp accepts silently and a config must not: a key given twice (yaml-cpp keeps
+// both, lookups find the first), a key that is a list or a map, runaway size or nesting.
+class DocumentChecker {
+ public:
+  DocumentChecker(std::string source, bool with_lines) : source_(std::move(source)), with_lines_(with_lines) {}
+  void check(const YAML::Node& node, const std::string& path, int depth) {
+    if (++nodes_ > kMaxYamlNodes)
+      throw InputError(source_ + ": more than " + std::to_string(kMaxYamlNodes) + " YAML nodes (aliases expanding?): refused");
+    if (depth > kMaxYamlDepth)
+      throw InputError(at(node) + ": nested deeper than " + std::to_string(kMaxYamlDepth) + " levels: refused");
+    if (node.IsSequence()) {
+      for (std::size_t i = 0; i < node.size(); ++i) check(node[i], path + "[" + std::to_string(i) + "]", depth + 1);
+    } else if (node.IsMap()) {
+      std::map<std::string, int> first_line;
+      for (const auto& entry : node) {
+        const YAML::Node& key = entry.first;
+        if (!key.IsScalar())
+          throw InputError(at(key) + ": " + (path.empty() ? "" : path + ": ") + "a key must be a name, got " +
+                           scalarText(key) + " (a complex '?' key)");
+        const std::string name = joinPath(path, key.Scalar());
+        const auto [first, inserted] = first_line.emplace(key.Scalar(), key.Mark().line + 1);
+        if (!inserted)
+          throw InputError(at(key) + ": duplicate key '" + name + "'" +
+                           (with_lines_ ? " (first at line " + std::to_string(first->second) + ")" : ""));
+        check(entry.second, name, depth + 1);
+      }
+    }
+  }
+
+ private:
+  std::string at(const YAML::Node& node) const { return with_lines_ ? where(source_, node.Mark()) : source_; }
+  std::string source_;
+  bool with_lines_;
+  long nodes_ = 0;
+};
+
+// One YAML document from `text`, checked by DocumentChecker; null when there is none.
+YAML::Node parseDocument(const std::string& text, const std::string& source, bool with_lines) {
+  std::vector<YAML::Node> documents;
+  try {
+    documents = YAML::LoadAll(text);
+  } catch (const YAML::ParserException& error) {
+    throw InputError((with_lines ? where(source, error.mark) : source) + ": YAML syntax error: " + error.msg);
+  } catch (const YAML::Exception& error) {
+    throw InputError(source + ": cannot read YAML: " + error.msg);
+  }
+  if (documents.size() > 1)
+    throw InputError((with_lines ? where(source, documents[1].Mark()) : source) +
+                     ": a second YAML document (after '---'): one document expected");
+  if (documents.empty()) return YAML::Node(YAML::NodeType::Null);
+  DocumentChecker(source, with_lines).check(documents[0], "", 0);
+  return documents[0];
+}
+
+// YAML 1.2 core-schema numbers, parsed strictly: a sign, digits, a fraction, an exponent.
+// Returns false for anything else; `out_of_range` for a magnitude a double cannot hold.
+bool parseDouble(std::string_view text, double& value, bool& out_of_range) {
+  out_of_range = false;
+  std::string_view digits = text;
+  if (!digits.empty() && digits[0] == '+') digits.remove_prefix(1);
+  const std::string_view body = !digits.empty() && digits[0] == '-' ? digits.substr(1) : digits;
+  if (body == ".inf" || body == ".Inf" || body == ".INF") {
+    value = digits[0] == '-' ? -std::numeric_limits<double>::infinity() : std::numeric_limits<double>::infinity();
+    return true;
+  }
+  if (body == ".nan" || body == ".NaN" || body == ".NAN") {
+    value = std::numeric_limits<double>::quiet_NaN();
+    return true;
+  }
+  if (body.empty() || !(std::isdigit(static_cast<unsigned char>(body[0])) || body[0] == '.')) return false;
+  const auto result = std::from_chars(digits.data(), digits.data() + digits.size(), value, std::chars_format::general);
+  if (result.ptr != digits.data() + digits.size()) return false;
+  if (result.ec == std::errc::result_out_of_range) {
+    out_of_range = true;
+    return false;
+  }
+  return result.ec == std::errc();
+}
+
+template <class Whole>
+bool parseWhole(std::string_view text, Whole& value, bool& out_of_range) {
+  out_of_range = false;
+  if (!text.empty() && text[0] == '+') text.remove_prefix(1);
+  if (text.empty() || text[0] == '+') return false;
+  const auto result = std::from_chars(text.data(), text.data() + text.size(), value, 10);
+  if (result.ptr != text.data() + text.size()) return false;
+  if (result.ec == std::errc::result_out_of_range) {
+    out_of_range = true;
+    return false;
+  }
+  return result.ec == std::errc();
+}
+
+// A string as YAML: plain when it cannot be read as anything else, double-quoted with
+// escapes otherwise (quotes, ': ', '#', newlines, leading blanks, null-like words).
+std::string yamlString(const std::string& text) {
+  bool plain = !text.empty() && text != "~" && text != "null" && text != "Null" && text != "NULL" &&
+               (std::isalnum(static_cast<unsigned char>(text[0])) || text[0] == '_' || text[0] == '/');
+  for (const char c : text)
+    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.' || c == '/' || c == '+')) plain = false;
+  if (plain) return text;
+  std::string quoted = "\"";
+  for (const char c : text) {
+    const auto byte = static_cast<unsigned char>(c);
+    switch (c) {
+      case '"': quoted += "\\\""; break;
+      case '\\': quoted += "\\\\"; break;
+      case '\n': quoted += "\\n"; break;
+      case '\t': quoted += "\\t"; break;
+      case '\r': quoted += "\\r"; break;
+      default:
+        if (byte < 0x20 || byte == 0x7f) {
+          static const char* hex = "0123456789abcdef";
+          quoted += "\\x";
+          quoted += hex[byte >> 4];
+          quoted += hex[byte & 15];
+        } else {
+          quoted += c;
+        }
+    }
+  }
+  return quoted + "\"";
+}
+
 }  // namespace
 
 struct YamlConfigReader::Impl {
@@ -71,6 +204,19 @@ struct YamlConfigReader::Impl {
   std::vector<Frame> stack;
   std::set<std::string> visited;                             // full paths of present keys read
   std::map<std::string, std::vector<std::string>> known;     // prefix -> names asked for
+  std::map<std::string, int> lines;                          // full path of a key read -> its line
+  std::vector<std::string> override_paths;                   // keys set by --set
+
+  // A value given by --set, or under one, has no line in the file: it is named "--set".
+  bool fromOverride(const std::string& path) const {
+    for (const std::string& o : override_paths)
+      if (path == o || (path.size() > o.size() && path.compare(0, o.size(), o) == 0 && (path[o.size()] == '.' || path[o.size()] == '[')))
+        return true;
+    return false;
+  }
+  std::string locate(const std::string& path, const YAML::Mark& mark) const {
+    return fromOverride(path) ? "--set" : where(source, mark);
+  }
 
   // The node for `name` in the current map; undefined when absent.
   YAML::Node lookup(std::string_view name) {
@@ -78,12 +224,30 @@ struct YamlConfigReader::Impl {
     known[frame.path].emplace_back(name);
     const YAML::Node& map = frame.node;
     YAML::Node child = map[std::string(name)];
-    if (child.IsDefined()) visited.insert(joinPath(frame.path, name));
+    if (child.IsDefined()) {
+      const std::string path = joinPath(frame.path, name);
+      visited.insert(path);
+      if (!child.Mark().is_null() && !fromOverride(path)) lines[path] = child.Mark().line + 1;
+    }
     return child;
   }
 
   [[noreturn]] void fail(const YAML::Node& node, std::string_view name, const std::string& what) {
-    throw InputError(where(source, node.Mark()) + ": " + joinPath(stack.back().path, name) + ": " + what);
+    const std::string path = joinPath(stack.back().path, name);
+    throw InputError(locate(path, node.Mark()) + ": " + path + ": " + what);
+  }
+
+  // Reads the field `name` with `read(node)` when it is present and not null; a yaml-cpp
+  // exception becomes an InputError naming the field.
+  template <class Read>
+  void present(std::string_view name, Read&& read) {
+    const YAML::Node node = lookup(name);
+    if (!node.IsDefined() || node.IsNull()) return;
+    try {
+      read(node);
+    } catch (const YAML::Exception& error) {
+      fail(node, name, "cannot read: " + error.msg);
+    }
   }
 
   template <class T>
@@ -97,17 +261,34 @@ struct YamlConfigReader::Impl {
   }
 
   double number(const YAML::Node& node, std::string_view name) {
-    const double value = scalar<double>(node, name, "a number");
+    if (!node.IsScalar()) fail(node, name, "expected a number, got " + scalarText(node));
+    double value = 0.0;
+    bool out_of_range = false;
+    if (!parseDouble(node.Scalar(), value, out_of_range))
+      fail(node, name, out_of_range ? "out of the range of a double (magnitude 1e-308 to 1e308), got " + scalarText(node)
+                                    : "expected a number, got " + scalarText(node));
     if (!std::isfinite(value)) fail(node, name, "expected a finite number, got " + scalarText(node));
+    return value;
+  }
+
+  template <class Whole>
+  Whole whole(const YAML::Node& node, std::string_view name, const char* expected) {
+    if (!node.IsScalar()) fail(node, name, std::string("expected ") + expected + ", got " + scalarText(node));
+    Whole value = 0;
+    bool out_of_range = false;
+    if (!parseWhole(node.Scalar(), value, out_of_range))
+      fail(node, name, out_of_range ? std::string("out of range (at most ") + std::to_string(std::numeric_limits<Whole>::max()) +
+                                          "), got " + scalarText(node)
+                                    : std::string("expected ") + expected + ", got " + scalarText(node));
     return value;
   }
 
   void checkUnknown(const YAML::Node& map, const std::string& prefix) {
     for (const auto& entry : map) {
-      const std::string key = entry.first.as<std::string>();
+      const std::string key = entry.first.Scalar();
       const std::string path = joinPath(prefix, key);
       if (!visited.count(path)) {
-        std::string message = where(source, entry.first.Mark()) + ": unknown key '" + path + "'";
+        std::string message = locate(path, entry.first.Mark()) + ": unknown key '" + path + "'";
         const auto names = known.find(prefix);
         if (names != known.end() && !names->second.empty()) {
           message += " (known here:";
@@ -137,102 +318,103 @@ YamlConfigReader::YamlConfigReader(YamlConfigReader&&) noexcept = default;
 YamlConfigReader::~YamlConfigReader() = default;
 
 YamlConfigReader YamlConfigReader::fromFile(const std::string& path) {
-  auto impl = std::make_unique<Impl>();
-  impl->source = path;
-  try {
-    impl->root = YAML::LoadFile(path);
-  } catch (const YAML::BadFile&) {
-    throw InputError(path + ": cannot open file");
-  } catch (const YAML::ParserException& error) {
-    throw InputError(where(path, error.mark) + ": YAML syntax error: " + error.msg);
-  }
-  return YamlConfigReader(std::move(impl));
+  // Read here, not by yaml-cpp: a directory or a device is refused before it sees it.
+  return fromString(readInputFile(path, kMaxYamlBytes), path);
 }
 
 YamlConfigReader YamlConfigReader::fromString(const std::string& yaml_text, std::string source) {
   auto impl = std::make_unique<Impl>();
   impl->source = std::move(source);
-  try {
-    impl->root = YAML::Load(yaml_text);
-  } catch (const YAML::ParserException& error) {
-    throw InputError(where(impl->source, error.mark) + ": YAML syntax error: " + error.msg);
-  }
+  impl->root = parseDocument(yaml_text, impl->source, true);
   return YamlConfigReader(std::move(impl));
 }
 
 const std::string& YamlConfigReader::source() const { return impl_->source; }
 
+std::string YamlConfigReader::locateMessage(const std::string& message) const {
+  const std::size_t colon = message.find(": ");
+  std::string field = message.substr(0, colon == std::string::npos ? 0 : colon);
+  if (field.empty() || field.find(' ') != std::string::npos) return impl_->source;
+  while (true) {
+    if (impl_->fromOverride(field)) return "--set";
+    const auto line = impl_->lines.find(field);
+    if (line != impl_->lines.end()) return impl_->source + ":" + std::to_string(line->second);
+    if (field.empty() || field.back() != ']') break;
+    field.erase(field.rfind('['));  // time.durations_s[1]: the line of time.durations_s
+  }
+  return impl_->source;
+}
+
 void YamlConfigReader::applyOverrides(const std::vector<ConfigOverride>& overrides) {
   for (const ConfigOverride& override_value : overrides) {
-    YAML::Node value;
-    try {
-      value = YAML::Load(override_value.value);
-    } catch (const YAML::ParserException& error) {
-      throw InputError("--set " + override_value.path + ": cannot parse value '" + override_value.value +
-                       "': " + error.msg);
-    }
-    setPath(impl_->root, splitPath(override_value.path), 0, value);
+    const std::vector<std::string> parts = splitPath(override_value.path);
+    for (const std::string& part : parts)
+      if (part.empty()) throw InputError("--set " + override_value.path + ": a key with an empty part");
+    if (override_value.value.find_first_not_of(" \t") == std::string::npos)
+      throw InputError("--set " + override_value.path + ": empty value");
+    const YAML::Node value = parseDocument(override_value.value, "--set " + override_value.path, false);
+    setPath(impl_->root, parts, 0, value);
+    impl_->override_paths.push_back(override_value.path);
   }
 }
 
 void YamlConfigReader::finish() { impl_->checkUnknown(impl_->root, ""); }
 
 void YamlConfigReader::field(std::string_view name, double& value, std::string_view) {
-  const YAML::Node node = impl_->lookup(name);
-  if (node.IsDefined() && !node.IsNull()) value = impl_->number(node, name);
+  impl_->present(name, [&](const YAML::Node& node) { value = impl_->number(node, name); });
 }
 
 void YamlConfigReader::field(std::string_view name, int& value, std::string_view) {
-  const YAML::Node node = impl_->lookup(name);
-  if (node.IsDefined() && !node.IsNull()) value = impl_->scalar<int>(node, name, "a whole number");
+  impl_->present(name, [&](const YAML::Node& node) { value = impl_->whole<int>(node, name, "a whole number"); });
 }
 
 void YamlConfigReader::field(std::string_view name, std::uint64_t& value, std::string_view) {
-  const YAML::Node node = impl_->lookup(name);
-  if (!node.IsDefined() || node.IsNull()) return;
-  if (node.IsScalar() && !node.Scalar().empty() && node.Scalar()[0] == '-')
-    impl_->fail(node, name, "expected a non-negative whole number, got " + scalarText(node));
-  value = impl_->scalar<std::uint64_t>(node, name, "a non-negative whole number");
+  impl_->present(name, [&](const YAML::Node& node) {
+    value = impl_->whole<std::uint64_t>(node, name, "a non-negative whole number");
+  });
 }
 
 void YamlConfigReader::field(std::string_view name, bool& value, std::string_view) {
-  const YAML::Node node = impl_->lookup(name);
-  if (node.IsDefined() && !node.IsNull()) value = impl_->scalar<bool>(node, name, "true or false");
+  impl_->present(name, [&](const YAML::Node& node) { value = impl_->scalar<bool>(node, name, "true or false"); });
 }
 
 void YamlConfigReader::field(std::string_view name, std::string& value, std::string_view) {
-  const YAML::Node node = impl_->lookup(name);
-  if (node.IsDefined() && !node.IsNull()) value = impl_->scalar<std::string>(node, name, "a string");
+  impl_->present(name, [&](const YAML::Node& node) { value = impl_->scalar<std::string>(node, name, "a string"); });
 }
 
 void YamlConfigReader::field(std::string_view name, Eigen::Vector3d& value, std::string_view) {
-  const YAML::Node node = impl_->lookup(name);
-  if (!node.IsDefined() || node.IsNull()) return;
-  if (!node.IsSequence() || node.size() != 3)
-    impl_->fail(node, name, "expected a list of 3 numbers [x, y, z], got " + scalarText(node));
-  for (int i = 0; i < 3; ++i) value(i) = impl_->number(node[i], name);
+  impl_->present(name, [&](const YAML::Node& node) {
+    if (!node.IsSequence() || node.size() != 3)
+      impl_->fail(node, name, "expected a list of 3 numbers [x, y, z], got " + scalarText(node));
+    Eigen::Vector3d read;
+    for (int i = 0; i < 3; ++i) read(i) = impl_->number(node[i], name);
+    value = read;
+  });
 }
 
 void YamlConfigReader::field(std::string_view name, std::vector<double>& value, std::string_view) {
-  const YAML::Node node = impl_->lookup(name);
-  if (!node.IsDefined() || node.IsNull()) return;
-  if (!node.IsSequence()) impl_->fail(node, name, "expected a list of numbers, got " + scalarText(node));
-  value.clear();
-  for (std::size_t i = 0; i < node.size(); ++i) value.push_back(impl_->number(node[i], std::string(name) + "[" + std::to_string(i) + "]"));
+  impl_->present(name, [&](const YAML::Node& node) {
+    if (!node.IsSequence()) impl_->fail(node, name, "expected a list of numbers, got " + scalarText(node));
+    std::vector<double> read;
+    for (std::size_t i = 0; i < node.size(); ++i)
+      read.push_back(impl_->number(node[i], std::string(name) + "[" + std::to_string(i) + "]"));
+    value = std::move(read);
+  });
 }
 
 void YamlConfigReader::field(std::string_view name, std::vector<Eigen::Vector3d>& value, std::string_view) {
-  const YAML::Node node = impl_->lookup(name);
-  if (!node.IsDefined() || node.IsNull()) return;
-  if (!node.IsSequence()) impl_->fail(node, name, "expected a list of [x, y, z] points, got " + scalarText(node));
-  value.clear();
-  for (std::size_t i = 0; i < node.size(); ++i) {
-    const std::string item = std::string(name) + "[" + std::to_string(i) + "]";
-    const YAML::Node point = node[i];
-    if (!point.IsSequence() || point.size() != 3)
-      impl_->fail(point, item, "expected a list of 3 numbers [x, y, z], got " + scalarText(point));
-    value.emplace_back(impl_->number(point[0], item), impl_->number(point[1], item), impl_->number(point[2], item));
-  }
+  impl_->present(name, [&](const YAML::Node& node) {
+    if (!node.IsSequence()) impl_->fail(node, name, "expected a list of [x, y, z] points, got " + scalarText(node));
+    std::vector<Eigen::Vector3d> read;
+    for (std::size_t i = 0; i < node.size(); ++i) {
+      const std::string item = std::string(name) + "[" + std::to_string(i) + "]";
+      const YAML::Node point = node[i];
+      if (!point.IsSequence() || point.size() != 3)
+        impl_->fail(point, item, "expected a list of 3 numbers [x, y, z], got " + scalarText(point));
+      read.emplace_back(impl_->number(point[0], item), impl_->number(point[1], item), impl_->number(point[2], item));
+    }
+    value = std::move(read);
+  });
 }
 
 bool YamlConfigReader::enterSection(std::string_view name, std::string_view) {
@@ -268,7 +450,8 @@ void YamlConfigReader::enterItem(int index) {
   const YAML::Node item = list.node[static_cast<std::size_t>(index)];
   const std::string path = list.path + "[" + std::to_string(index) + "]";
   if (!item.IsMap())
-    throw InputError(where(impl_->source, item.Mark()) + ": " + path + ": expected a map of keys, got " + scalarText(item));
+    throw InputError(impl_->locate(path, item.Mark()) + ": " + path + ": expected a map of keys, got " + scalarText(item));
+  if (!item.Mark().is_null() && !impl_->fromOverride(path)) impl_->lines[path] = item.Mark().line + 1;
   impl_->known[path];
   impl_->stack.push_back({item, path});
 }
@@ -305,7 +488,7 @@ void YamlConfigWriter::field(std::string_view name, bool& value, std::string_vie
   line(name, value ? "true" : "false", doc);
 }
 void YamlConfigWriter::field(std::string_view name, std::string& value, std::string_view doc) {
-  line(name, value, doc);
+  line(name, yamlString(value), doc);
 }
 void YamlConfigWriter::field(std::string_view name, Eigen::Vector3d& value, std::string_view doc) {
   line(name, listText(value.data(), 3), doc);

@@ -1,35 +1,255 @@
 #include "coni/common/files.hpp"
 
 #include <cerrno>
-#include <cstdio>
+#include <csignal>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
+#include <streambuf>
 
+#include <dirent.h>
+#include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include "coni/common/error.hpp"
 
 namespace coni {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr const char* kTemporaryTag = ".coni-tmp.";
+
+std::string reason() { return std::strerror(errno); }
+
+std::string megabytes(std::size_t bytes) { return std::to_string(bytes >> 20) + " MiB"; }
+
+// Closes a descriptor on every path out.
+struct Descriptor {
+  int fd = -1;
+  explicit Descriptor(int f) : fd(f) {}
+  Descriptor(const Descriptor&) = delete;
+  Descriptor& operator=(const Descriptor&) = delete;
+  ~Descriptor() {
+    if (fd >= 0) ::close(fd);
+  }
+};
+
+// An ostream buffer over a file descriptor that remembers the first write error.
+class DescriptorBuffer final : public std::streambuf {
+ public:
+  explicit DescriptorBuffer(int fd) : fd_(fd) { setp(buffer_, buffer_ + sizeof buffer_); }
+  int error() const { return error_; }
+  bool flushAll() { return drain() && error_ == 0; }
+
+ protected:
+  int_type overflow(int_type c) override {
+    if (!drain()) return traits_type::eof();
+    if (!traits_type::eq_int_type(c, traits_type::eof())) {
+      *pptr() = traits_type::to_char_type(c);
+      pbump(1);
+    }
+    return traits_type::not_eof(c);
+  }
+  int sync() override { return drain() ? 0 : -1; }
+  std::streamsize xsputn(const char* data, std::streamsize count) override {
+    if (count >= static_cast<std::streamsize>(sizeof buffer_)) {  // large blocks go straight out
+      if (!drain() || !writeAll(data, static_cast<std::size_t>(count))) return 0;
+      return count;
+    }
+    return std::streambuf::xsputn(data, count);
+  }
+
+ private:
+  bool drain() {
+    const std::size_t pending = static_cast<std::size_t>(pptr() - pbase());
+    setp(buffer_, buffer_ + sizeof buffer_);
+    return writeAll(buffer_, pending);
+  }
+  bool writeAll(const char* data, std::size_t count) {
+    if (error_ != 0) return false;
+    while (count > 0) {
+      const ssize_t written = ::write(fd_, data, count);
+      if (written < 0) {
+        if (errno == EINTR) continue;
+        error_ = errno;
+        return false;
+      }
+      data += written;
+      count -= static_cast<std::size_t>(written);
+    }
+    return true;
+  }
+  int fd_;
+  int error_ = 0;
+  char buffer_[1 << 16];
+};
+
+fs::path folderOf(const fs::path& path) {
+  const fs::path parent = path.parent_path();
+  return parent.empty() ? fs::path(".") : parent;
+}
+
+bool processIsAlive(long pid) {
+  if (pid <= 0) return false;
+  return ::kill(static_cast<pid_t>(pid), 0) == 0 || errno != ESRCH;  // EPERM: alive, not ours
+}
+
+// Removes ".NAME.coni-tmp.PID" beside `target` whose writer is gone (killed mid-write).
+void removeStaleTemporaries(const fs::path& target) {
+  std::string prefix = ".";  // appended: one chain of + trips a GCC 12 false warning
+  prefix += target.filename().string();
+  prefix += kTemporaryTag;
+  const fs::path folder = folderOf(target);
+  DIR* directory = ::opendir(folder.c_str());
+  if (!directory) return;
+  while (const dirent* entry = ::readdir(directory)) {
+    const std::string name = entry->d_name;
+    if (name.size() <= prefix.size() || name.compare(0, prefix.size(), prefix) != 0) continue;
+    const std::string digits = name.substr(prefix.size());
+    if (digits.size() > 10 || digits.find_first_not_of("0123456789") != std::string::npos) continue;
+    const long pid = std::stol(digits);
+    if (pid != static_cast<long>(::getpid()) && !processIsAlive(pid)) ::unlink((folder / name).c_str());
+  }
+  ::closedir(directory);
+}
+
+// What the writer renames over: the file itself, or the file a symbolic link points to (so
+// that the link survives).
+fs::path resolveTarget(const std::string& path) {
+  requireOutputPath(path);
+  struct stat link_status {};
+  if (::lstat(path.c_str(), &link_status) == 0 && S_ISLNK(link_status.st_mode)) {
+    std::error_code error;
+    const fs::path resolved = fs::canonical(path, error);
+    if (!error) return resolved;
+  }
+  return fs::path(path);
+}
+
+void syncFolder(const fs::path& folder) {
+  const Descriptor descriptor(::open(folder.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC));
+  if (descriptor.fd >= 0) ::fsync(descriptor.fd);  // best effort: the rename is already done
+}
+
+}  // namespace
+
+std::string temporaryPathFor(const std::string& path, long pid) {
+  const fs::path target(path);
+  std::string name = ".";
+  name += target.filename().string();
+  name += kTemporaryTag;
+  name += std::to_string(pid);
+  return (folderOf(target) / name).string();
+}
+
+namespace {
+
+// Opens an input and refuses what is no file to read: a directory, a device (/dev/zero would
+// be read until memory runs out). A FIFO (a pipe given as /dev/stdin) is allowed; it is
+// opened without blocking, so that one with no writer reads as empty instead of hanging.
+int openInput(const std::string& path, struct stat& status) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
+  if (fd < 0) throw InputError(path + (errno == ENOENT ? ": cannot open file" : ": cannot open file (" + reason() + ")"));
+  Descriptor descriptor(fd);
+  if (::fstat(fd, &status) != 0) throw InputError(path + ": cannot read (" + reason() + ")");
+  if (S_ISDIR(status.st_mode)) throw InputError(path + ": is a directory, expected a file");
+  if (S_ISCHR(status.st_mode) || S_ISBLK(status.st_mode)) throw InputError(path + ": is a device, expected a file");
+  const int flags = ::fcntl(fd, F_GETFL);
+  if (flags >= 0) ::fcntl(fd, F_SETFL, flags & ~O_NONBLOCK);
+  descriptor.fd = -1;
+  return fd;
+}
+
+}  // namespace
+
+void requireInputFile(const std::string& path) {
+  struct stat status {};
+  const Descriptor descriptor(openInput(path, status));
+}
+
+std::string readInputFile(const std::string& path, std::size_t max_bytes) {
+  struct stat status {};
+  const Descriptor descriptor(openInput(path, status));
+  const std::string too_large = path + ": larger than the limit of " + megabytes(max_bytes) + " for this kind of file";
+  if (S_ISREG(status.st_mode) && static_cast<std::size_t>(status.st_size) > max_bytes) throw InputError(too_large);
+  std::string content;
+  if (S_ISREG(status.st_mode)) content.reserve(static_cast<std::size_t>(status.st_size));
+  char buffer[1 << 16];
+  while (true) {
+    const ssize_t count = ::read(descriptor.fd, buffer, sizeof buffer);
+    if (count == 0) break;
+    if (count < 0) {
+      if (errno == EINTR) continue;
+      throw InputError(path + ": cannot read (" + reason() + ")");
+    }
+    if (content.size() + static_cast<std::size_t>(count) > max_bytes) throw InputError(too_large);
+    content.append(buffer, static_cast<std::size_t>(count));
+  }
+  return content;
+}
+
+void requireOutputPath(const std::string& path) {
+  if (path.empty()) throw InputError("output path is empty: expected a file name");
+  const fs::path target(path);
+  if (!target.has_filename() || target.filename() == "." || target.filename() == "..")
+    throw InputError(path + ": names a folder, expected a file name");
+  struct stat status {};
+  if (::stat(path.c_str(), &status) == 0) {
+    if (S_ISREG(status.st_mode)) return;
+    if (S_ISDIR(status.st_mode)) throw InputError(path + ": is a directory, expected a file name");
+    throw InputError(path + ": is not a regular file (a device, FIFO or socket): refused as an output");
+  }
+  if (errno != ENOENT) throw InputError(path + ": cannot write (" + reason() + ")");
+  const fs::path folder = folderOf(target);
+  if (::stat(folder.c_str(), &status) != 0 || !S_ISDIR(status.st_mode))
+    throw InputError(path + ": folder '" + folder.string() + "' does not exist");
+}
+
+void writeFileAtomically(const std::string& path, const std::function<void(std::ostream&)>& produce) {
+  const fs::path target = resolveTarget(path);
+  removeStaleTemporaries(target);
+  const std::string temporary = temporaryPathFor(target.string(), static_cast<long>(::getpid()));
+  struct stat old_status {};
+  const bool replacing = ::stat(target.c_str(), &old_status) == 0;
+
+  int fd = ::open(temporary.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+  if (fd < 0 && errno == EEXIST) {  // left by an earlier process that had our PID
+    ::unlink(temporary.c_str());
+    fd = ::open(temporary.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+  }
+  if (fd < 0) throw InputError(path + ": cannot write (" + reason() + ")");
+  Descriptor descriptor(fd);
+  auto fail = [&](const std::string& what) {
+    ::unlink(temporary.c_str());
+    throw InputError(path + ": " + what);
+  };
+  try {
+    DescriptorBuffer buffer(fd);
+    std::ostream out(&buffer);
+    produce(out);
+    out.flush();
+    if (!buffer.flushAll()) {
+      errno = buffer.error();
+      fail("write failed (" + reason() + ")");
+    }
+  } catch (...) {
+    ::unlink(temporary.c_str());
+    throw;
+  }
+  if (replacing) ::fchmod(fd, old_status.st_mode & 07777);
+  if (::fsync(fd) != 0 && errno != EINVAL) fail("write failed (" + reason() + ")");
+  if (::close(descriptor.fd) != 0) {
+    descriptor.fd = -1;
+    fail("write failed (" + reason() + ")");
+  }
+  descriptor.fd = -1;
+  if (::rename(temporary.c_str(), target.c_str()) != 0) fail("cannot rename into place (" + reason() + ")");
+  syncFolder(folderOf(target));
+}
 
 void writeFileAtomically(const std::string& path, const std::string& content) {
-  const std::string temporary = path + ".tmp." + std::to_string(::getpid());
-  {
-    std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
-    if (!out) throw InputError(path + ": cannot write (" + std::strerror(errno) + ")");
-    out << content;
-    out.flush();
-    if (!out) {
-      std::remove(temporary.c_str());
-      throw InputError(path + ": write failed");
-    }
-  }
-  std::error_code error;
-  std::filesystem::rename(temporary, path, error);
-  if (error) {
-    std::remove(temporary.c_str());
-    throw InputError(path + ": cannot rename into place (" + error.message() + ")");
-  }
+  writeFileAtomically(path, [&content](std::ostream& out) { out.write(content.data(), static_cast<std::streamsize>(content.size())); });
 }
 
 }  // namespace coni

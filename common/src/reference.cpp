@@ -3,8 +3,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
-#include <fstream>
-#include <sstream>
+#include <set>
 
 #include "coni/common/error.hpp"
 #include "coni/common/files.hpp"
@@ -20,14 +19,109 @@ std::string trim(const std::string& text) {
   return text.substr(begin, text.find_last_not_of(" \t\r") - begin + 1);
 }
 
+// The documented sane ranges of a reference (docs/reference-format.md): a relative
+// trajectory beyond them is no flight a quadrotor makes, and would only overflow later.
+constexpr double kMaxTime_s = 86400.0;
+constexpr double kMaxPosition_m = 1e4;
+constexpr double kMaxSpeed_mps = 1e3;
+constexpr double kMaxAccel_mps2 = 1e4;
+constexpr double kMaxThrust_mps2 = 1e4;
+constexpr double kMaxRate_radps = 1e3;
+
 double parseNumber(const std::string& text, const std::string& where, const std::string& what) {
   double value = 0.0;
   const std::string clean = trim(text);
   const auto result = std::from_chars(clean.data(), clean.data() + clean.size(), value);
+  if (!clean.empty() && result.ec == std::errc::result_out_of_range && result.ptr == clean.data() + clean.size())
+    throw InputError(where + ": " + what + ": out of the range of a double, got '" + clean + "'");
   if (clean.empty() || result.ec != std::errc() || result.ptr != clean.data() + clean.size())
     throw InputError(where + ": " + what + ": expected a number, got '" + clean + "'");
   if (!std::isfinite(value)) throw InputError(where + ": " + what + ": value is not finite ('" + clean + "')");
   return value;
+}
+
+void requireRange(double value, double low, double high, const std::string& where, const std::string& what) {
+  if (!(value >= low && value <= high))
+    throw InputError(where + ": " + what + ": must be in [" + formatNumber(low) + ", " + formatNumber(high) + "], got " +
+                     formatNumber(value));
+}
+
+void requireNorm(const Eigen::Vector3d& v, double bound, const std::string& where, const std::string& what) {
+  if (!(v.norm() <= bound))
+    throw InputError(where + ": " + what + ": norm " + formatNumber(v.norm()) + " beyond the sane bound " + formatNumber(bound));
+}
+
+// A header value is written as it is when it reads back the same, else double-quoted with
+// escapes (\\ \" \n \r \t \xHH), so that a name with a newline stays on its line.
+std::string headerValue(const std::string& text) {
+  bool plain = text.empty() || (text.front() != '"' && text.front() != ' ' && text.back() != ' ');
+  for (const char c : text)
+    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) plain = false;
+  if (plain) return text;
+  std::string quoted = "\"";
+  for (const char c : text) {
+    const auto byte = static_cast<unsigned char>(c);
+    switch (c) {
+      case '"': quoted += "\\\""; break;
+      case '\\': quoted += "\\\\"; break;
+      case '\n': quoted += "\\n"; break;
+      case '\r': quoted += "\\r"; break;
+      case '\t': quoted += "\\t"; break;
+      default:
+        if (byte < 0x20 || byte == 0x7f) {
+          static const char* hex = "0123456789abcdef";
+          quoted += "\\x";
+          quoted += hex[byte >> 4];
+          quoted += hex[byte & 15];
+        } else {
+          quoted += c;
+        }
+    }
+  }
+  return quoted + "\"";
+}
+
+int hexDigit(char c) {
+  if (c >= '0' && c <= '9') return c - '0';
+  if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+  if (c >= 'A' && c <= 'F') return c - 'A' + 10;
+  return -1;
+}
+
+// The inverse of headerValue (the line is already trimmed).
+std::string readHeaderValue(const std::string& value, const std::string& where, const std::string& key) {
+  if (value.empty() || value.front() != '"') return value;
+  auto bad = [&](const std::string& what) { return InputError(where + ": " + key + ": " + what + " in the quoted value"); };
+  std::string text;
+  for (std::size_t i = 1; i < value.size(); ++i) {
+    const char c = value[i];
+    if (c == '"') {
+      if (i + 1 != value.size()) throw bad("text after the closing quote");
+      return text;
+    }
+    if (c != '\\') {
+      text += c;
+      continue;
+    }
+    if (++i >= value.size()) break;
+    switch (value[i]) {
+      case '"': text += '"'; break;
+      case '\\': text += '\\'; break;
+      case 'n': text += '\n'; break;
+      case 'r': text += '\r'; break;
+      case 't': text += '\t'; break;
+      case 'x': {
+        const int high = i + 1 < value.size() ? hexDigit(value[i + 1]) : -1;
+        const int low = i + 2 < value.size() ? hexDigit(value[i + 2]) : -1;
+        if (high < 0 || low < 0) throw bad("a \\x escape without two hex digits");
+        text += static_cast<char>(high * 16 + low);
+        i += 2;
+        break;
+      }
+      default: throw bad(std::string("an unknown escape '\\") + value[i] + "'");
+    }
+  }
+  throw bad("no closing quote");
 }
 
 }  // namespace
@@ -35,14 +129,14 @@ double parseNumber(const std::string& text, const std::string& where, const std:
 std::string formatReference(const Reference& r) {
   std::string out;
   out += std::string("# format: ") + kReferenceFormat + "\n";
-  out += "# name: " + r.name + "\n";
+  out += "# name: " + headerValue(r.name) + "\n";
   out += "# frame: N\n";
   out += "# sample_step_s: " + formatNumber(r.sample_step_s) + "\n";
   out += std::string("# periodic: ") + (r.periodic ? "true" : "false") + "\n";
   out += "# duration_s: " + formatNumber(r.duration_s) + "\n";
   out += "# max_speed_mps: " + formatNumber(r.max_speed_mps) + "\n";
   out += "# max_accel_mps2: " + formatNumber(r.max_accel_mps2) + "\n";
-  out += "# spec: " + r.spec + "\n";
+  out += "# spec: " + headerValue(r.spec) + "\n";
   out += std::string(kReferenceColumns) + "\n";
   for (const ReferenceSample& s : r.samples) {
     const double values[kColumns] = {s.t_s, s.p_N_m.x(), s.p_N_m.y(), s.p_N_m.z(), s.v_N_mps.x(), s.v_N_mps.y(),
@@ -62,20 +156,15 @@ void writeReference(const std::string& path, const Reference& reference) {
   writeFileAtomically(path, formatReference(reference));
 }
 
-Reference readReference(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path + ": cannot open file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return parseReference(text.str(), path);
-}
+Reference readReference(const std::string& path) { return parseReference(readInputFile(path, kMaxCsvBytes), path); }
 
 Reference parseReference(const std::string& text, const std::string& source) {
   Reference reference;
   bool have_format = false, have_frame = false, have_step = false, have_periodic = false, have_duration = false,
        have_columns = false;
+  std::set<std::string> header_keys;
   std::size_t position = 0;
-  int line_number = 0;
+  long line_number = 0;
   while (position < text.size()) {
     ++line_number;
     const std::size_t end = text.find('\n', position);
@@ -90,6 +179,7 @@ Reference parseReference(const std::string& text, const std::string& source) {
       const std::size_t colon = line.find(':');
       if (colon == std::string::npos) continue;  // a free comment
       const std::string key = trim(line.substr(1, colon - 1)), value = trim(line.substr(colon + 1));
+      if (!header_keys.insert(key).second) throw InputError(where + ": header key '" + key + "' given twice");
       if (key == "format") {
         if (value != kReferenceFormat)
           throw InputError(where + ": format: expected '" + kReferenceFormat + "', got '" + value + "'");
@@ -97,13 +187,14 @@ Reference parseReference(const std::string& text, const std::string& source) {
       } else if (!have_format) {
         throw InputError(where + ": the first header line must be '# format: " + kReferenceFormat + "'");
       } else if (key == "name") {
-        reference.name = value;
+        reference.name = readHeaderValue(value, where, key);
       } else if (key == "frame") {
         if (value != "N") throw InputError(where + ": frame: expected 'N' (the target frame), got '" + value + "'");
         have_frame = true;
       } else if (key == "sample_step_s") {
         reference.sample_step_s = parseNumber(value, where, "sample_step_s");
-        if (!(reference.sample_step_s > 0.0)) throw InputError(where + ": sample_step_s: must be > 0, got " + value);
+        if (!(reference.sample_step_s > 0.0 && reference.sample_step_s <= 1.0))
+          throw InputError(where + ": sample_step_s: must be in (0, 1], got " + value);
         have_step = true;
       } else if (key == "periodic") {
         if (value != "true" && value != "false")
@@ -112,13 +203,17 @@ Reference parseReference(const std::string& text, const std::string& source) {
         have_periodic = true;
       } else if (key == "duration_s") {
         reference.duration_s = parseNumber(value, where, "duration_s");
+        if (!(reference.duration_s > 0.0 && reference.duration_s <= kMaxTime_s))
+          throw InputError(where + ": duration_s: must be in (0, " + formatNumber(kMaxTime_s) + "], got " + value);
         have_duration = true;
       } else if (key == "max_speed_mps") {
         reference.max_speed_mps = parseNumber(value, where, "max_speed_mps");
+        requireRange(reference.max_speed_mps, 0.0, kMaxSpeed_mps, where, "max_speed_mps");
       } else if (key == "max_accel_mps2") {
         reference.max_accel_mps2 = parseNumber(value, where, "max_accel_mps2");
+        requireRange(reference.max_accel_mps2, 0.0, kMaxAccel_mps2, where, "max_accel_mps2");
       } else if (key == "spec") {
-        reference.spec = value;
+        reference.spec = readHeaderValue(value, where, key);
       } else {
         throw InputError(where + ": unknown header key '" + key + "'");
       }
@@ -157,6 +252,12 @@ Reference parseReference(const std::string& text, const std::string& source) {
     s.a_N_mps2 = {values[11], values[12], values[13]};
     s.thrust_mps2 = values[14];
     s.rate_B_radps = {values[15], values[16], values[17]};
+    requireRange(s.t_s, 0.0, kMaxTime_s, where, "t");
+    requireNorm(s.p_N_m, kMaxPosition_m, where, "position (px, py, pz)");
+    requireNorm(s.v_N_mps, kMaxSpeed_mps, where, "velocity (vx, vy, vz)");
+    requireNorm(s.a_N_mps2, kMaxAccel_mps2, where, "acceleration (ax, ay, az)");
+    requireRange(s.thrust_mps2, 0.0, kMaxThrust_mps2, where, "T");
+    requireNorm(s.rate_B_radps, kMaxRate_radps, where, "body rate (wx, wy, wz)");
     if (std::abs(s.q_NB.norm() - 1.0) > 1e-6)
       throw InputError(where + ": quaternion (qw, qx, qy, qz) has norm " + formatNumber(s.q_NB.norm()) + ", expected 1");
     if (!reference.samples.empty() && !(s.t_s > reference.samples.back().t_s))

@@ -123,11 +123,14 @@ void writeFlightLog(const std::string& path, const std::vector<FlightLogRow>& lo
 
 bool looksLikeFlightLog(const std::string& path) {
   std::ifstream in(path);
-  std::string first;
-  return std::getline(in, first) && first.rfind("t,target_w_px,", 0) == 0;
+  std::string first(64, '\0');  // a bounded look: the file may have no line end at all
+  in.read(first.data(), static_cast<std::streamsize>(first.size()));
+  first.resize(static_cast<std::size_t>(in.gcount()));
+  return first.rfind("t,target_w_px,", 0) == 0;
 }
 
 std::vector<LoggedPose> readFlightLogPoses(const std::string& path) {
+  requireInputFile(path);  // a directory or a device is refused before it is read
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path + ": cannot open file");
   std::string line;

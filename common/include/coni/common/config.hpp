@@ -76,9 +76,12 @@ ConfigOverride parseConfigOverride(std::string_view text);  // throws InputError
 
 // Reads a YAML document into config structs. Fields absent from the document keep their
 // defaults; a key that no field visits is an error naming it, with the keys known there.
+// Stricter than YAML: one document, keys are names and unique, numbers fit a double (or
+// an int); each fault is named "file:line: key: what" (values from --set: "--set: key: what").
 class YamlConfigReader final : public ConfigVisitor {
  public:
-  // `source` names the document in messages (a file name, "--set").
+  // `source` names the document in messages (a file name, "--set"). A directory, or a
+  // file over kMaxYamlBytes, is refused before yaml-cpp reads it.
   static YamlConfigReader fromFile(const std::string& path);
   static YamlConfigReader fromString(const std::string& yaml_text, std::string source);
   YamlConfigReader(YamlConfigReader&&) noexcept;
@@ -88,6 +91,9 @@ class YamlConfigReader final : public ConfigVisitor {
   // Throws InputError for the first key that was never visited.
   void finish();
   const std::string& source() const;
+  // Where the field a validate() message starts with ("motion.speed_mps: must be ...") was
+  // given: "file:line", "--set", or the source alone when it kept its default.
+  std::string locateMessage(const std::string& message) const;
 
   void field(std::string_view name, double& value, std::string_view doc) override;
   void field(std::string_view name, int& value, std::string_view doc) override;
@@ -141,20 +147,35 @@ class YamlConfigWriter final : public ConfigVisitor {
   bool item_start_ = false;  // the next line opens a list item: "- "
 };
 
-// Reads `config` from a YAML file (or only defaults when path is empty), applies the
-// overrides, rejects unknown keys and validates. Every error names the source.
+// Reads the visited fields of `config` from `reader`, applies the overrides, rejects unknown
+// keys and validates; a validate() error is prefixed with where its field was given.
 template <class Config>
-void loadConfig(const std::string& path, const std::vector<ConfigOverride>& overrides, Config& config) {
-  YamlConfigReader reader = path.empty() ? YamlConfigReader::fromString("{}", "--set")
-                                         : YamlConfigReader::fromFile(path);
+void loadConfigFrom(YamlConfigReader& reader, const std::vector<ConfigOverride>& overrides, Config& config) {
   reader.applyOverrides(overrides);
   config.visit(reader);
   reader.finish();
   try {
     config.validate();
   } catch (const InputError& error) {
-    throw InputError(reader.source() + ": " + error.what());
+    throw InputError(reader.locateMessage(error.what()) + ": " + error.what());
   }
+}
+
+// Reads `config` from a YAML file (or only defaults when path is empty), applies the
+// overrides, rejects unknown keys and validates. Every error names the source.
+template <class Config>
+void loadConfig(const std::string& path, const std::vector<ConfigOverride>& overrides, Config& config) {
+  YamlConfigReader reader = path.empty() ? YamlConfigReader::fromString("{}", "--set")
+                                         : YamlConfigReader::fromFile(path);
+  loadConfigFrom(reader, overrides, config);
+}
+
+// The same from YAML text; `source` names it in messages (tests, fuzzing).
+template <class Config>
+void loadConfigText(const std::string& yaml_text, const std::string& source, const std::vector<ConfigOverride>& overrides,
+                    Config& config) {
+  YamlConfigReader reader = YamlConfigReader::fromString(yaml_text, source);
+  loadConfigFrom(reader, overrides, config);
 }
 
 template <class Config>

@@ -1,0 +1,271 @@
+// What a writer writes, its reader reads back: exactly (bit for bit for numbers, byte for
+// byte for names), for every format coni writes: the reference file, the flight log, and the
+// YAML of every config (simulator, controller, spec, scene), including names with quotes,
+// commas, newlines and other characters that a naive writer would break on.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <cstring>
+#include <random>
+
+#include "coni/common/config.hpp"
+#include "coni/common/files.hpp"
+#include "coni/common/reference.hpp"
+#include "coni/common/rotation.hpp"
+#include "coni/geometry/scene.hpp"
+#include "coni/mpc/ocp.hpp"
+#include "coni/sim/closed_loop.hpp"
+#include "coni/sim/simulator.hpp"
+#include "coni/trajectories/spec.hpp"
+
+namespace coni {
+namespace {
+
+const std::vector<std::string> kAwkwardNames = {
+    "plain",       "a\nb",           "quote\"d, with a comma", "'single'", " leading and trailing ", "tab\there",
+    "\"quoted\"",  "back\\slash\\n", "",                       "#hash",    "key: value # comment",  "- dash",
+    "[list]",      "{map}",          "null",                   "~",        "true",                  "1e5",
+    "\r\n\x01\x7f", "ünïcödé ✓",     "&anchor *alias !tag",    "%percent", "@at `tick`",            "trailing\\",
+};
+
+// Assigns random values of every kind to every field a config visits: numbers across the whole
+// range of a double (subnormal, huge, negative zero), whole numbers to their limits, awkward
+// strings, lists of random length.
+class Randomiser final : public ConfigVisitor {
+ public:
+  explicit Randomiser(std::uint64_t seed) : engine_(seed) {}
+  void field(std::string_view, double& value, std::string_view) override { value = number(); }
+  void field(std::string_view, int& value, std::string_view) override {
+    value = std::uniform_int_distribution<int>(std::numeric_limits<int>::min(), std::numeric_limits<int>::max())(engine_);
+  }
+  void field(std::string_view, std::uint64_t& value, std::string_view) override { value = engine_(); }
+  void field(std::string_view, bool& value, std::string_view) override { value = engine_() % 2 == 0; }
+  void field(std::string_view, std::string& value, std::string_view) override {
+    value = kAwkwardNames[engine_() % kAwkwardNames.size()];
+  }
+  void field(std::string_view, Eigen::Vector3d& value, std::string_view) override { value = {number(), number(), number()}; }
+  void field(std::string_view, std::vector<double>& value, std::string_view) override {
+    value.resize(engine_() % 4);
+    for (double& v : value) v = number();
+  }
+  void field(std::string_view, std::vector<Eigen::Vector3d>& value, std::string_view) override {
+    value.resize(engine_() % 4);
+    for (auto& v : value) v = {number(), number(), number()};
+  }
+
+ protected:
+  bool enterSection(std::string_view, std::string_view) override { return true; }
+  void leaveSection() override {}
+  int enterList(std::string_view, std::string_view, int) override { return static_cast<int>(engine_() % 3); }
+  void enterItem(int) override {}
+  void leaveItem() override {}
+  void leaveList() override {}
+
+ private:
+  double number() {
+    switch (engine_() % 6) {
+      case 0: return std::uniform_real_distribution<double>(-10.0, 10.0)(engine_);
+      case 1: return std::ldexp(std::uniform_real_distribution<double>(-1.0, 1.0)(engine_), static_cast<int>(engine_() % 2000) - 1000);
+      case 2: return -0.0;
+      case 3: return std::numeric_limits<double>::denorm_min() * static_cast<double>(engine_() % 1000 + 1);
+      case 4: return (engine_() % 2 ? 1 : -1) * std::numeric_limits<double>::max();
+      default: return static_cast<double>(static_cast<int>(engine_() % 2001) - 1000);
+    }
+  }
+  std::mt19937_64 engine_;
+};
+
+// An exact record of every value visited: numbers as hex floats, strings with their length.
+class Dump final : public ConfigVisitor {
+ public:
+  std::string text;
+  void field(std::string_view name, double& value, std::string_view) override { put(name, hex(value)); }
+  void field(std::string_view name, int& value, std::string_view) override { put(name, std::to_string(value)); }
+  void field(std::string_view name, std::uint64_t& value, std::string_view) override { put(name, std::to_string(value)); }
+  void field(std::string_view name, bool& value, std::string_view) override { put(name, value ? "true" : "false"); }
+  void field(std::string_view name, std::string& value, std::string_view) override {
+    put(name, std::to_string(value.size()) + ":" + value);
+  }
+  void field(std::string_view name, Eigen::Vector3d& value, std::string_view) override {
+    put(name, hex(value.x()) + " " + hex(value.y()) + " " + hex(value.z()));
+  }
+  void field(std::string_view name, std::vector<double>& value, std::string_view) override {
+    std::string all;
+    for (double v : value) all += hex(v) + " ";
+    put(name, all);
+  }
+  void field(std::string_view name, std::vector<Eigen::Vector3d>& value, std::string_view) override {
+    std::string all;
+    for (const auto& v : value) all += hex(v.x()) + " " + hex(v.y()) + " " + hex(v.z()) + "; ";
+    put(name, all);
+  }
+
+ protected:
+  bool enterSection(std::string_view name, std::string_view) override {
+    put(name, "{");
+    return true;
+  }
+  void leaveSection() override { text += "}\n"; }
+  int enterList(std::string_view name, std::string_view, int size) override {
+    put(name, "[" + std::to_string(size));
+    return size;
+  }
+  void enterItem(int) override { text += "- "; }
+  void leaveItem() override {}
+  void leaveList() override { text += "]\n"; }
+
+ private:
+  static std::string hex(double value) {
+    char buffer[64];
+    std::snprintf(buffer, sizeof buffer, "%a", value);
+    return buffer;
+  }
+  void put(std::string_view name, const std::string& value) { text += std::string(name) + "=" + value + "\n"; }
+};
+
+template <class Config>
+std::string dump(Config config) {
+  Dump d;
+  config.visit(d);
+  return d.text;
+}
+
+// Written as YAML, read back (without validate(): random values need not be sane), equal.
+template <class Config>
+void expectYamlRoundTrip(const char* what) {
+  for (std::uint64_t seed = 1; seed <= 40; ++seed) {
+    Config config;
+    Randomiser randomise(seed);
+    config.visit(randomise);
+    YamlConfigWriter writer;
+    config.visit(writer);
+    Config read;
+    YamlConfigReader reader = YamlConfigReader::fromString(writer.text(), what);
+    read.visit(reader);
+    reader.finish();
+    ASSERT_EQ(dump(read), dump(config)) << what << ", seed " << seed << ", written as:\n" << writer.text();
+  }
+}
+
+TEST(RoundTrip, EveryConfigWrittenAsYamlReadsBackExactly) {
+  expectYamlRoundTrip<sim::SimulatorConfig>("simulator config");
+  expectYamlRoundTrip<mpc::ControllerConfig>("controller config");
+  expectYamlRoundTrip<trajectories::TrajectorySpec>("trajectory spec");
+  expectYamlRoundTrip<geometry::Scene>("scene");
+}
+
+// The defaults as `coni sim-config` / `coni controller-config` print them load as a file and
+// validate: the printed config is one the reader accepts, not only one it parses.
+TEST(RoundTrip, PrintedDefaultsLoadAndValidate) {
+  sim::SimulatorConfig simulator;
+  EXPECT_NO_THROW(loadConfigText(defaultsAsYaml<sim::SimulatorConfig>(), "sim-config", {}, simulator));
+  EXPECT_EQ(dump(simulator), dump(sim::SimulatorConfig{}));
+  mpc::ControllerConfig controller;
+  EXPECT_NO_THROW(loadConfigText(defaultsAsYaml<mpc::ControllerConfig>(), "controller-config", {}, controller));
+  EXPECT_EQ(dump(controller), dump(mpc::ControllerConfig{}));
+}
+
+Reference randomReference(std::uint64_t seed, bool periodic) {
+  std::mt19937_64 engine(seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  Reference r;
+  r.name = kAwkwardNames[seed % kAwkwardNames.size()];
+  r.spec = kAwkwardNames[(seed + 7) % kAwkwardNames.size()] + " --set name=\"x, y\"";
+  r.sample_step_s = 0.01 + 0.001 * (seed % 7);
+  r.periodic = periodic;
+  r.max_speed_mps = 1.0 + u(engine) * 0.5;
+  r.max_accel_mps2 = periodic ? 0.0 : 2.0 + u(engine);
+  double t = 0.0;
+  for (int k = 0; k < 50; ++k) {
+    ReferenceSample s;
+    s.t_s = t;
+    s.p_N_m = Eigen::Vector3d(u(engine), u(engine), u(engine)) * 5.0;
+    s.v_N_mps = Eigen::Vector3d(u(engine), u(engine), u(engine)) / 3.0;
+    s.q_NB = quaternionFromRotationVector(Eigen::Vector3d(u(engine), u(engine), u(engine)));
+    s.a_N_mps2 = Eigen::Vector3d(u(engine), u(engine), u(engine)) * 1e-7;
+    s.thrust_mps2 = 9.81 + u(engine);
+    s.rate_B_radps = Eigen::Vector3d(u(engine), u(engine), u(engine)) * 3.0;
+    r.samples.push_back(s);
+    t += r.sample_step_s * (1.0 + 0.1 * u(engine));
+  }
+  r.duration_s = periodic ? t : r.samples.back().t_s;
+  return r;
+}
+
+TEST(RoundTrip, AReferenceFileReadsBackExactlyWithAwkwardNames) {
+  const std::string path = ::testing::TempDir() + "coni_round_trip_ref.csv";
+  for (std::uint64_t seed = 0; seed < 2 * kAwkwardNames.size(); ++seed) {
+    const Reference written = randomReference(seed, seed % 2 == 1);
+    writeReference(path, written);
+    const Reference read = readReference(path);
+    EXPECT_EQ(read.name, written.name) << "seed " << seed;
+    EXPECT_EQ(read.spec, written.spec) << "seed " << seed;
+    EXPECT_EQ(read.sample_step_s, written.sample_step_s);
+    EXPECT_EQ(read.periodic, written.periodic);
+    EXPECT_EQ(read.duration_s, written.duration_s);
+    EXPECT_EQ(read.max_speed_mps, written.max_speed_mps);
+    EXPECT_EQ(read.max_accel_mps2, written.max_accel_mps2);
+    ASSERT_EQ(read.samples.size(), written.samples.size());
+    for (std::size_t k = 0; k < read.samples.size(); ++k) {
+      const ReferenceSample &a = read.samples[k], &b = written.samples[k];
+      EXPECT_EQ(a.t_s, b.t_s);
+      EXPECT_EQ(a.p_N_m, b.p_N_m);
+      EXPECT_EQ(a.v_N_mps, b.v_N_mps);
+      EXPECT_EQ(a.q_NB.coeffs(), b.q_NB.coeffs());
+      EXPECT_EQ(a.a_N_mps2, b.a_N_mps2);
+      EXPECT_EQ(a.thrust_mps2, b.thrust_mps2);
+      EXPECT_EQ(a.rate_B_radps, b.rate_B_radps);
+    }
+    // The name stays on its header line: one line per row, ten header lines.
+    const std::string text = formatReference(written);
+    EXPECT_EQ(std::count(text.begin(), text.end(), '\n'), 10 + static_cast<long>(written.samples.size()));
+  }
+  std::remove(path.c_str());
+}
+
+TEST(RoundTrip, AFlightLogReadsBackExactly) {
+  std::mt19937_64 engine(3);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::vector<sim::FlightLogRow> log;
+  for (int k = 0; k < 40; ++k) {
+    sim::FlightLogRow row{};
+    row.t_s = 0.01 * k + 1e-17 * k;
+    auto vec = [&] {
+      const double scale = std::ldexp(1.0, static_cast<int>(engine() % 40) - 20);
+      Eigen::Vector3d v;
+      for (int i = 0; i < 3; ++i) v(i) = scale * u(engine);
+      return v;
+    };
+    row.target.position_W_m = vec();
+    row.target.q_WN = quaternionFromRotationVector(vec());
+    row.target.velocity_W_mps = vec();
+    row.quadrotor.position_W_m = vec();
+    row.quadrotor.q_WB = quaternionFromRotationVector(vec());
+    row.truth.p_N_m = vec();
+    row.truth.v_N_mps = vec();
+    row.truth.q_NB = quaternionFromRotationVector(vec());
+    row.estimate.p_N_m = vec();
+    row.estimate.q_NB = quaternionFromRotationVector(vec());
+    row.reference.q_NB = Eigen::Quaterniond::Identity();
+    row.info.status = static_cast<mpc::SolveStatus>(k % mpc::kSolveStatusCount);
+    row.info.fallback = k % 3 == 0;
+    row.info.time_us = std::abs(u(engine)) * 1e3;
+    row.error_m = std::abs(u(engine));
+    row.true_error_m = std::abs(u(engine));
+    log.push_back(row);
+  }
+  const std::string path = ::testing::TempDir() + "coni_round_trip_log.csv";
+  sim::writeFlightLog(path, log);
+  ASSERT_TRUE(sim::looksLikeFlightLog(path));
+  const std::vector<sim::LoggedPose> poses = sim::readFlightLogPoses(path);
+  ASSERT_EQ(poses.size(), log.size());
+  for (std::size_t k = 0; k < log.size(); ++k) {
+    EXPECT_EQ(poses[k].t_s, log[k].t_s);
+    EXPECT_EQ(poses[k].p_N_m, log[k].truth.p_N_m);
+    EXPECT_EQ(poses[k].q_NB.coeffs(), log[k].truth.q_NB.coeffs());
+  }
+  std::remove(path.c_str());
+}
+
+}  // namespace
+}  // namespace coni

@@ -15,6 +15,22 @@ option(CONI_NATIVE "tune the build for this machine's CPU (-march=native -mno-av
 if(CONI_NATIVE)
   add_compile_options(-march=native -mno-avx512f)
 endif()
+# The sanitizer stage of scripts/test (build-asan): every report is fatal. The fuzz build
+# (fuzz/, clang only, scripts/fuzz) also instruments for libFuzzer's coverage.
+option(CONI_SANITIZE "build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(CONI_FUZZ "build the libFuzzer targets of fuzz/ (clang; implies CONI_SANITIZE)" OFF)
+option(CONI_BENCH "build the benchmarks (bench/)" ON)
+if(CONI_SANITIZE OR CONI_FUZZ)
+  set(coni_sanitizers -fsanitize=address,undefined -fno-sanitize-recover=undefined)
+  add_compile_options(${coni_sanitizers} -fno-omit-frame-pointer)
+  add_link_options(${coni_sanitizers})
+endif()
+if(CONI_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "coni: CONI_FUZZ needs clang (libFuzzer): configure with -DCMAKE_CXX_COMPILER=clang++ (scripts/fuzz does)")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
 
 # Every dependency is a Debian package; scripts/setup installs them. A miss names the package.
 function(coni_require found what package)
@@ -49,4 +65,9 @@ add_subdirectory(cli)
 
 enable_testing()
 add_subdirectory(tests)
-add_subdirectory(bench)
+if(CONI_BENCH)
+  add_subdirectory(bench)
+endif()
+if(CONI_FUZZ)
+  add_subdirectory(fuzz)
+endif()

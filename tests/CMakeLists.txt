@@ -25,6 +25,16 @@ gtest_discover_tests(coni_tests DISCOVERY_TIMEOUT 60)
 
 # The command line as a user meets it: exit codes, one-line errors, --json.
 add_test(NAME cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:coni>)
+# What the CLI writes (configs, references, flight logs), the CLI reads back.
+add_test(NAME cli_round_trip COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/round_trip_cli.sh $<TARGET_FILE:coni>)
+
+# The adversarial run (docs/testing.md): a report, not yet blocking, so scripts/test leaves
+# its label out. Run it with: cd build && ctest -L adversarial --output-on-failure
+add_test(NAME adversarial COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/adversarial/run $<TARGET_FILE:coni>)
+set_tests_properties(adversarial PROPERTIES LABELS adversarial TIMEOUT 3600)
+if(CONI_SANITIZE OR CONI_FUZZ)  # the sanitizers reserve terabytes of address space: no ulimit -v
+  set_tests_properties(adversarial PROPERTIES ENVIRONMENT ADVERSARIAL_MEMORY_KIB=0)
+endif()
 
 # Counts every allocation in its process, so it is a program of its own.
 add_executable(coni_allocation_tests test_no_allocation.cpp)

@@ -106,7 +106,9 @@ TEST(Config, DuplicateKeysAreErrorsNamingBothLines) {
 }
 
 TEST(Config, ASecondDocumentAndComplexKeysAreErrors) {
-  EXPECT_EQ(errorOf("seed: 1\n---\nseed: 2\n"), "test.yaml:3: a second YAML document (after '---'): one document expected");
+  EXPECT_EQ(errorOf("seed: 1\n---\nseed: 2\n"), "test.yaml:2: a second YAML document (after '---'): one document expected");
+  // yaml-cpp yields empty documents without end on this (found by fuzz_spec): refused at once.
+  EXPECT_EQ(errorOf(",#A\x92"), "test.yaml:1: YAML syntax error: text the parser cannot read");
   EXPECT_NE(errorOf("seed: 1\n---\n").find("a second YAML document"), std::string::npos);
   EXPECT_EQ(readText("---\nseed: 4\n...\n").seed, 4u);  // one document, with its markers
   EXPECT_EQ(errorOf("? [a, b]\n: 1\n"), "test.yaml:1: a key must be a name, got a list (a complex '?' key)");
@@ -136,12 +138,16 @@ TEST(Config, NumbersThatOverflowOrAreNoNumbersAreRefused) {
 
 TEST(Config, ValuesFromSetAreNamedAsSuch) {
   EXPECT_EQ(errorOf("motion: {type: circle}\n", {{"motion.speed_mps", "fast"}}),
-            "--set: motion.speed_mps: expected a number, got 'fast'");
+            "--set motion.speed_mps: expected a number, got 'fast'");
+  // The key as the user typed it, also when a caller routed it elsewhere (fly's controller.*).
+  EXPECT_EQ(errorOf("{}", {{"motion.speed_mps", "fast", "controller.motion.speed_mps"}}),
+            "--set controller.motion.speed_mps: expected a number, got 'fast'");
+  EXPECT_EQ(errorOf("{}", {{"motion", "{speed_mps: fast}"}}), "--set motion: motion.speed_mps: expected a number, got 'fast'");
   EXPECT_EQ(errorOf("{}", {{"motion.speed_mps", ""}}), "--set motion.speed_mps: empty value");
   EXPECT_EQ(errorOf("{}", {{"motion..speed_mps", "1"}}), "--set motion..speed_mps: a key with an empty part");
   EXPECT_EQ(errorOf("{}", {{"motion", "{speed_mps: 1, speed_mps: 2}"}}), "--set motion: duplicate key 'speed_mps'");
   EXPECT_EQ(errorOf("{}", {{"seed", "1\n---\n2"}}), "--set seed: a second YAML document (after '---'): one document expected");
-  EXPECT_EQ(errorOf("{}", {{"motion.typo", "1"}}).rfind("--set: unknown key 'motion.typo'", 0), 0u);
+  EXPECT_EQ(errorOf("{}", {{"motion.typo", "1"}}).rfind("--set motion.typo: unknown key 'motion.typo'", 0), 0u);
 }
 
 // validate() names a field; the loader says where that field was given.
@@ -156,7 +162,9 @@ TEST(Config, ValidationErrorsNameTheLineOfTheField) {
     return std::string("no error");
   };
   EXPECT_EQ(load("seed: 1\nmotion:\n  speed_mps: -1\n"), "sim.yaml:3: motion.speed_mps: must be >= 0, got -1");
-  EXPECT_EQ(load("seed: 1\n", {{"motion.speed_mps", "-1"}}), "--set: motion.speed_mps: must be >= 0, got -1");
+  EXPECT_EQ(load("seed: 1\n", {{"motion.speed_mps", "-1"}}), "--set motion.speed_mps: must be >= 0, got -1");
+  EXPECT_EQ(load("seed: 1\n"), "no error");
+  EXPECT_EQ(load("{}", {{"motion", "{speed_mps: -1}"}}), "--set motion: motion.speed_mps: must be >= 0, got -1");
   EXPECT_EQ(load("quadrotor:\n  inertia_kgm2: [0.01, -1, 0.01]\n"),
             "sim.yaml:2: quadrotor.inertia_kgm2: must be > 0 on each axis, got -1");
 }

@@ -5,7 +5,9 @@
 #include <limits>
 #include <map>
 #include <set>
+#include <sstream>
 
+#include <yaml-cpp/eventhandler.h>
 #include <yaml-cpp/yaml.h>
 
 #include "coni/common/files.hpp"
@@ -104,22 +106,60 @@ class DocumentChecker {
   long nodes_ = 0;
 };
 
+// A first pass over the parser's events that stops at a second document. yaml-cpp's LoadAll
+// would collect them all, and on some garbage (",#A\x92") it yields empty documents without
+// end, at the same place, until memory runs out.
+class DocumentCounter final : public YAML::EventHandler {
+ public:
+  struct SecondDocument {
+    YAML::Mark mark;
+    bool progress;  // false: the parser started it where the first began
+  };
+  void OnDocumentStart(const YAML::Mark& mark) override {
+    if (++documents_ == 1) {
+      first_ = mark;
+      return;
+    }
+    throw SecondDocument{mark, mark.pos > first_.pos};
+  }
+  void OnDocumentEnd() override {}
+  void OnNull(const YAML::Mark&, YAML::anchor_t) override {}
+  void OnAlias(const YAML::Mark&, YAML::anchor_t) override {}
+  void OnScalar(const YAML::Mark&, const std::string&, YAML::anchor_t, const std::string&) override {}
+  void OnSequenceStart(const YAML::Mark&, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {}
+  void OnSequenceEnd() override {}
+  void OnMapStart(const YAML::Mark&, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {}
+  void OnMapEnd() override {}
+
+ private:
+  int documents_ = 0;
+  YAML::Mark first_;
+};
+
 // One YAML document from `text`, checked by DocumentChecker; null when there is none.
 YAML::Node parseDocument(const std::string& text, const std::string& source, bool with_lines) {
-  std::vector<YAML::Node> documents;
+  auto at = [&](const YAML::Mark& mark) { return with_lines ? where(source, mark) : source; };
+  YAML::Node document;
   try {
-    documents = YAML::LoadAll(text);
+    {
+      std::istringstream stream(text);
+      YAML::Parser parser(stream);
+      DocumentCounter counter;
+      while (parser.HandleNextDocument(counter)) {
+      }
+    }
+    document = YAML::Load(text);
+  } catch (const DocumentCounter::SecondDocument& second) {
+    if (!second.progress) throw InputError(at(second.mark) + ": YAML syntax error: text the parser cannot read");
+    throw InputError(at(second.mark) + ": a second YAML document (after '---'): one document expected");
   } catch (const YAML::ParserException& error) {
-    throw InputError((with_lines ? where(source, error.mark) : source) + ": YAML syntax error: " + error.msg);
+    throw InputError(at(error.mark) + ": YAML syntax error: " + error.msg);
   } catch (const YAML::Exception& error) {
     throw InputError(source + ": cannot read YAML: " + error.msg);
   }
-  if (documents.size() > 1)
-    throw InputError((with_lines ? where(source, documents[1].Mark()) : source) +
-                     ": a second YAML document (after '---'): one document expected");
-  if (documents.empty()) return YAML::Node(YAML::NodeType::Null);
-  DocumentChecker(source, with_lines).check(documents[0], "", 0);
-  return documents[0];
+  if (!document.IsDefined()) return YAML::Node(YAML::NodeType::Null);
+  DocumentChecker(source, with_lines).check(document, "", 0);
+  return document;
 }
 
 // YAML 1.2 core-schema numbers, parsed strictly: a sign, digits, a fraction, an exponent.
@@ -205,17 +245,24 @@ struct YamlConfigReader::Impl {
   std::set<std::string> visited;                             // full paths of present keys read
   std::map<std::string, std::vector<std::string>> known;     // prefix -> names asked for
   std::map<std::string, int> lines;                          // full path of a key read -> its line
-  std::vector<std::string> override_paths;                   // keys set by --set
+  struct SetKey {
+    std::string path, origin;
+  };
+  std::vector<SetKey> overrides;  // keys set by --set, the last one last
 
-  // A value given by --set, or under one, has no line in the file: it is named "--set".
-  bool fromOverride(const std::string& path) const {
-    for (const std::string& o : override_paths)
-      if (path == o || (path.size() > o.size() && path.compare(0, o.size(), o) == 0 && (path[o.size()] == '.' || path[o.size()] == '[')))
-        return true;
-    return false;
+  // A value given by --set, or under one, has no line in the file: it is named by its --set.
+  const SetKey* overrideOf(const std::string& path) const {
+    for (auto o = overrides.rbegin(); o != overrides.rend(); ++o) {
+      const std::string& p = o->path;
+      if (path == p || (path.size() > p.size() && path.compare(0, p.size(), p) == 0 && (path[p.size()] == '.' || path[p.size()] == '[')))
+        return &*o;
+    }
+    return nullptr;
   }
+  bool fromOverride(const std::string& path) const { return overrideOf(path) != nullptr; }
   std::string locate(const std::string& path, const YAML::Mark& mark) const {
-    return fromOverride(path) ? "--set" : where(source, mark);
+    const SetKey* o = overrideOf(path);
+    return o ? "--set " + o->origin : where(source, mark);
   }
 
   // The node for `name` in the current map; undefined when absent.
@@ -232,9 +279,15 @@ struct YamlConfigReader::Impl {
     return child;
   }
 
+  // "file:line: path", or "--set KEY" for the value of that --set (with the path below it).
+  std::string place(const std::string& path, const YAML::Mark& mark) const {
+    const SetKey* o = overrideOf(path);
+    if (!o) return where(source, mark) + ": " + path;
+    return "--set " + o->origin + (path == o->path ? "" : ": " + path);
+  }
+
   [[noreturn]] void fail(const YAML::Node& node, std::string_view name, const std::string& what) {
-    const std::string path = joinPath(stack.back().path, name);
-    throw InputError(locate(path, node.Mark()) + ": " + path + ": " + what);
+    throw InputError(place(joinPath(stack.back().path, name), node.Mark()) + ": " + what);
   }
 
   // Reads the field `name` with `read(node)` when it is present and not null; a yaml-cpp
@@ -331,30 +384,30 @@ YamlConfigReader YamlConfigReader::fromString(const std::string& yaml_text, std:
 
 const std::string& YamlConfigReader::source() const { return impl_->source; }
 
-std::string YamlConfigReader::locateMessage(const std::string& message) const {
+std::string YamlConfigReader::placeMessage(const std::string& message) const {
   const std::size_t colon = message.find(": ");
-  std::string field = message.substr(0, colon == std::string::npos ? 0 : colon);
-  if (field.empty() || field.find(' ') != std::string::npos) return impl_->source;
-  while (true) {
-    if (impl_->fromOverride(field)) return "--set";
-    const auto line = impl_->lines.find(field);
-    if (line != impl_->lines.end()) return impl_->source + ":" + std::to_string(line->second);
-    if (field.empty() || field.back() != ']') break;
-    field.erase(field.rfind('['));  // time.durations_s[1]: the line of time.durations_s
+  const std::string field = message.substr(0, colon == std::string::npos ? 0 : colon);
+  if (field.empty() || field.find(' ') != std::string::npos) return impl_->source + ": " + message;
+  for (std::string path = field;;) {
+    if (impl_->fromOverride(path)) return impl_->place(field, YAML::Mark::null_mark()) + message.substr(colon);
+    const auto line = impl_->lines.find(path);
+    if (line != impl_->lines.end()) return impl_->source + ":" + std::to_string(line->second) + ": " + message;
+    if (path.empty() || path.back() != ']') break;
+    path.erase(path.rfind('['));  // time.durations_s[1]: the line of time.durations_s
   }
-  return impl_->source;
+  return impl_->source + ": " + message;
 }
 
 void YamlConfigReader::applyOverrides(const std::vector<ConfigOverride>& overrides) {
   for (const ConfigOverride& override_value : overrides) {
     const std::vector<std::string> parts = splitPath(override_value.path);
+    const std::string label = "--set " + (override_value.origin.empty() ? override_value.path : override_value.origin);
     for (const std::string& part : parts)
-      if (part.empty()) throw InputError("--set " + override_value.path + ": a key with an empty part");
-    if (override_value.value.find_first_not_of(" \t") == std::string::npos)
-      throw InputError("--set " + override_value.path + ": empty value");
-    const YAML::Node value = parseDocument(override_value.value, "--set " + override_value.path, false);
+      if (part.empty()) throw InputError(label + ": a key with an empty part");
+    if (override_value.value.find_first_not_of(" \t") == std::string::npos) throw InputError(label + ": empty value");
+    const YAML::Node value = parseDocument(override_value.value, label, false);
     setPath(impl_->root, parts, 0, value);
-    impl_->override_paths.push_back(override_value.path);
+    impl_->overrides.push_back({override_value.path, override_value.origin.empty() ? override_value.path : override_value.origin});
   }
 }
 
@@ -463,7 +516,8 @@ ConfigOverride parseConfigOverride(std::string_view text) {
   const std::size_t equals = text.find('=');
   if (equals == std::string_view::npos || equals == 0)
     throw InputError("--set: expected key=value, got '" + std::string(text) + "'");
-  return {std::string(text.substr(0, equals)), std::string(text.substr(equals + 1))};
+  const std::string key(text.substr(0, equals));
+  return {key, std::string(text.substr(equals + 1)), key};
 }
 
 void YamlConfigWriter::line(std::string_view name, const std::string& value, std::string_view doc) {

@@ -69,15 +69,19 @@ class ConfigVisitor {
 
 // Dotted path = YAML value, as given on the command line by --set (motion.speed_mps=1.0).
 struct ConfigOverride {
+  ConfigOverride() = default;
+  ConfigOverride(std::string path_, std::string value_, std::string origin_ = {})
+      : path(std::move(path_)), value(std::move(value_)), origin(std::move(origin_)) {}
   std::string path;
   std::string value;
+  std::string origin;  // the key as the user gave it, for messages ("controller.horizon_s"); empty: path
 };
 ConfigOverride parseConfigOverride(std::string_view text);  // throws InputError
 
 // Reads a YAML document into config structs. Fields absent from the document keep their
 // defaults; a key that no field visits is an error naming it, with the keys known there.
 // Stricter than YAML: one document, keys are names and unique, numbers fit a double (or
-// an int); each fault is named "file:line: key: what" (values from --set: "--set: key: what").
+// an int); each fault is named "file:line: key: what" (values from --set: "--set key: what").
 class YamlConfigReader final : public ConfigVisitor {
  public:
   // `source` names the document in messages (a file name, "--set"). A directory, or a
@@ -91,9 +95,10 @@ class YamlConfigReader final : public ConfigVisitor {
   // Throws InputError for the first key that was never visited.
   void finish();
   const std::string& source() const;
-  // Where the field a validate() message starts with ("motion.speed_mps: must be ...") was
-  // given: "file:line", "--set", or the source alone when it kept its default.
-  std::string locateMessage(const std::string& message) const;
+  // A validate() message ("motion.speed_mps: must be ...") with where its field was given:
+  // "file:line: motion.speed_mps: ...", "--set motion.speed_mps: ...", or "file: ..." when
+  // the field kept its default.
+  std::string placeMessage(const std::string& message) const;
 
   void field(std::string_view name, double& value, std::string_view doc) override;
   void field(std::string_view name, int& value, std::string_view doc) override;
@@ -157,7 +162,7 @@ void loadConfigFrom(YamlConfigReader& reader, const std::vector<ConfigOverride>&
   try {
     config.validate();
   } catch (const InputError& error) {
-    throw InputError(reader.locateMessage(error.what()) + ": " + error.what());
+    throw InputError(reader.placeMessage(error.what()));
   }
 }
 

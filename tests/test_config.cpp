@@ -165,6 +165,8 @@ TEST(Config, ValidationErrorsNameTheLineOfTheField) {
   EXPECT_EQ(load("seed: 1\n", {{"motion.speed_mps", "-1"}}), "--set motion.speed_mps: must be >= 0, got -1");
   EXPECT_EQ(load("seed: 1\n"), "no error");
   EXPECT_EQ(load("{}", {{"motion", "{speed_mps: -1}"}}), "--set motion: motion.speed_mps: must be >= 0, got -1");
+  // A shorthand option named as the origin is named as such.
+  EXPECT_EQ(load("{}", {{"motion.speed_mps", "-1", "--v"}}), "--v: motion.speed_mps: must be >= 0, got -1");
   EXPECT_EQ(load("quadrotor:\n  inertia_kgm2: [0.01, -1, 0.01]\n"),
             "sim.yaml:2: quadrotor.inertia_kgm2: must be > 0 on each axis, got -1");
 }
@@ -186,8 +188,11 @@ TEST(Config, RunawayDocumentsAreRefusedQuickly) {
     bomb += "]\n";
   }
   EXPECT_NE(errorOf(bomb).find("more than 1000000 YAML nodes"), std::string::npos);
-  const std::string deep = "seed: " + std::string(200, '[') + std::string(200, ']') + "\n";
-  EXPECT_NE(errorOf(deep).find("test.yaml"), std::string::npos) << errorOf(deep);
+  for (const int depth : {200, 5000, 100000}) {  // ours, yaml-cpp's depth guard, and beyond
+    const std::string deep = "seed: " + std::string(depth, '[') + std::string(depth, ']') + "\n";
+    EXPECT_EQ(errorOf(deep).rfind("test.yaml:1: ", 0), 0u) << errorOf(deep);
+    EXPECT_NE(errorOf(deep).find("nested"), std::string::npos) << errorOf(deep);
+  }
 }
 
 TEST(Config, ADirectoryIsRefusedBeforeYamlReadsIt) {

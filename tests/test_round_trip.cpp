@@ -10,6 +10,7 @@
 
 #include "coni/common/config.hpp"
 #include "coni/common/files.hpp"
+#include "coni/common/json.hpp"
 #include "coni/common/reference.hpp"
 #include "coni/common/rotation.hpp"
 #include "coni/geometry/scene.hpp"
@@ -265,6 +266,17 @@ TEST(RoundTrip, AFlightLogReadsBackExactly) {
     EXPECT_EQ(poses[k].q_NB.coeffs(), log[k].truth.q_NB.coeffs());
   }
   std::remove(path.c_str());
+}
+
+// JSON carries names too (--json, the flight log's run line): quoted so that any bytes give
+// valid JSON, control characters escaped, valid UTF-8 kept, other bytes U+FFFD.
+TEST(RoundTrip, JsonQuotesAnyNameAsValidJson) {
+  EXPECT_EQ(jsonQuote("a\nb, \"q\"\\"), "\"a\\nb, \\\"q\\\"\\\\\"");
+  EXPECT_EQ(jsonQuote(std::string("\x01\x1f\0", 3)), "\"\\u0001\\u001f\\u0000\"");
+  EXPECT_EQ(jsonQuote("\xc3\xbcn\xe2\x9c\x93 \xf0\x9f\x9a\x81"), "\"\xc3\xbcn\xe2\x9c\x93 \xf0\x9f\x9a\x81\"");
+  // A lone continuation byte, a cut sequence, an overlong form, a surrogate, beyond U+10FFFF.
+  EXPECT_EQ(jsonQuote("\x80|\xe2\x9c|\xc0\xaf|\xed\xa0\x80|\xf4\x90\x80\x80"),
+            "\"\\ufffd|\\ufffd\\ufffd|\\ufffd\\ufffd|\\ufffd\\ufffd\\ufffd|\\ufffd\\ufffd\\ufffd\\ufffd\"");
 }
 
 }  // namespace

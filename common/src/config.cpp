@@ -7,6 +7,7 @@
 #include <set>
 #include <sstream>
 
+#include <yaml-cpp/depthguard.h>
 #include <yaml-cpp/eventhandler.h>
 #include <yaml-cpp/yaml.h>
 
@@ -152,6 +153,8 @@ YAML::Node parseDocument(const std::string& text, const std::string& source, boo
   } catch (const DocumentCounter::SecondDocument& second) {
     if (!second.progress) throw InputError(at(second.mark) + ": YAML syntax error: text the parser cannot read");
     throw InputError(at(second.mark) + ": a second YAML document (after '---'): one document expected");
+  } catch (const YAML::DeepRecursion& error) {
+    throw InputError(at(error.mark) + ": YAML nested too deeply: refused");
   } catch (const YAML::ParserException& error) {
     throw InputError(at(error.mark) + ": YAML syntax error: " + error.msg);
   } catch (const YAML::Exception& error) {
@@ -262,8 +265,10 @@ struct YamlConfigReader::Impl {
   bool fromOverride(const std::string& path) const { return overrideOf(path) != nullptr; }
   std::string locate(const std::string& path, const YAML::Mark& mark) const {
     const SetKey* o = overrideOf(path);
-    return o ? "--set " + o->origin : where(source, mark);
+    return o ? label(*o) : where(source, mark);
   }
+  // "--set KEY", or the option itself when a caller named one as the origin ("--v").
+  static std::string label(const SetKey& o) { return o.origin.rfind('-', 0) == 0 ? o.origin : "--set " + o.origin; }
 
   // The node for `name` in the current map; undefined when absent.
   YAML::Node lookup(std::string_view name) {
@@ -283,7 +288,8 @@ struct YamlConfigReader::Impl {
   std::string place(const std::string& path, const YAML::Mark& mark) const {
     const SetKey* o = overrideOf(path);
     if (!o) return where(source, mark) + ": " + path;
-    return "--set " + o->origin + (path == o->path ? "" : ": " + path);
+    const std::string named = label(*o);
+    return path == o->path && named.rfind("--set ", 0) == 0 ? named : named + ": " + path;
   }
 
   [[noreturn]] void fail(const YAML::Node& node, std::string_view name, const std::string& what) {
@@ -401,13 +407,14 @@ std::string YamlConfigReader::placeMessage(const std::string& message) const {
 void YamlConfigReader::applyOverrides(const std::vector<ConfigOverride>& overrides) {
   for (const ConfigOverride& override_value : overrides) {
     const std::vector<std::string> parts = splitPath(override_value.path);
-    const std::string label = "--set " + (override_value.origin.empty() ? override_value.path : override_value.origin);
+    const Impl::SetKey key{override_value.path, override_value.origin.empty() ? override_value.path : override_value.origin};
+    const std::string label = Impl::label(key);
     for (const std::string& part : parts)
       if (part.empty()) throw InputError(label + ": a key with an empty part");
     if (override_value.value.find_first_not_of(" \t") == std::string::npos) throw InputError(label + ": empty value");
     const YAML::Node value = parseDocument(override_value.value, label, false);
     setPath(impl_->root, parts, 0, value);
-    impl_->overrides.push_back({override_value.path, override_value.origin.empty() ? override_value.path : override_value.origin});
+    impl_->overrides.push_back(key);
   }
 }
 

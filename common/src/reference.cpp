@@ -47,8 +47,9 @@ void requireRange(double value, double low, double high, const std::string& wher
 }
 
 void requireNorm(const Eigen::Vector3d& v, double bound, const std::string& where, const std::string& what) {
-  if (!(v.norm() <= bound))
-    throw InputError(where + ": " + what + ": norm " + formatNumber(v.norm()) + " beyond the sane bound " + formatNumber(bound));
+  if (!(v.norm() <= bound))  // the values themselves: the norm of (1e308, 0, 0) is inf
+    throw InputError(where + ": " + what + ": (" + formatNumber(v.x()) + ", " + formatNumber(v.y()) + ", " +
+                     formatNumber(v.z()) + ") beyond the sane norm " + formatNumber(bound));
 }
 
 // A header value is written as it is when it reads back the same, else double-quoted with

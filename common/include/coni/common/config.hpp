@@ -74,7 +74,9 @@ struct ConfigOverride {
       : path(std::move(path_)), value(std::move(value_)), origin(std::move(origin_)) {}
   std::string path;
   std::string value;
-  std::string origin;  // the key as the user gave it, for messages ("controller.horizon_s"); empty: path
+  // For messages: the key as the user gave it ("controller.horizon_s", named "--set
+  // controller.horizon_s"), or the option that set it ("--v"); empty: the path.
+  std::string origin;
 };
 ConfigOverride parseConfigOverride(std::string_view text);  // throws InputError
 

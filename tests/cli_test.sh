@@ -35,12 +35,12 @@ expect 2 "unknown motion" -- model-check --motion spiral
 expect 2 "negative sigma" -- model-check --set estimate.position_m=-0.1
 expect 2 "negative seconds" -- model-check --seconds -1
 expect 2 "not a number" -- model-check --v fast
-expect 2 "missing file" -- model-check --config "$work/none.yaml"
+expect 2 "missing file" -- model-check --sim-config "$work/none.yaml"
 printf 'motion:\n  type: circle\n  speeed_mps: 1\n' >"$work/typo.yaml"
-expect 2 "unknown YAML key" -- model-check --config "$work/typo.yaml"
+expect 2 "unknown YAML key" -- model-check --sim-config "$work/typo.yaml"
 grep -q "typo.yaml:3: unknown key 'motion.speeed_mps'" "$work/err" || { echo "FAIL: message names file, line, key: $(cat "$work/err")"; failures=$((failures + 1)); }
 printf 'motion: [1,\n' >"$work/broken.yaml"
-expect 2 "malformed YAML" -- model-check --config "$work/broken.yaml"
+expect 2 "malformed YAML" -- model-check --sim-config "$work/broken.yaml"
 
 expect 0 "model-check --json on the deck" -- model-check --motion deck --seconds 2 --json
 for key in max_position_error_m max_velocity_error_mps max_attitude_error_rad '"passed":true'; do
@@ -78,17 +78,51 @@ expect 0 "fly a fixed point over a circling target" -- fly --point -1,0,2 --moti
 for key in mean_error_m max_error_m mean_true_error_m solver_time_us median p99 status_counts; do
   grep -q "\"$key\"" "$work/out" || { echo "FAIL: fly --json lacks $key: $(cat "$work/out")"; failures=$((failures + 1)); }
 done
-[ "$(wc -l <"$work/flight.csv")" = 301 ] || { echo "FAIL: the flight log has $(wc -l <"$work/flight.csv") lines, expected 301"; failures=$((failures + 1)); }
-head -1 "$work/flight.csv" | grep -q "quad_w_px.*rel_est_px.*ref_px.*cmd_thrust_mps2.*solver_status.*,e,e_true" || { echo "FAIL: flight log header"; failures=$((failures + 1)); }
+for key in '"inputs":{"scheme":"fixed-point"' '"reference":null' '"point_N_m":[-1,0,2]' '"motion":"circle"' '"v_mps":1' '"omega_radps":0.31' '"seed":1' '"simulator":{' '"controller":{' '"touchdown":null'; do
+  grep -qF "$key" "$work/out" || { echo "FAIL: fly --json does not echo $key: $(head -c 400 "$work/out")"; failures=$((failures + 1)); }
+done
+# Two header lines (format, run), the column row, 300 steps.
+[ "$(wc -l <"$work/flight.csv")" = 303 ] || { echo "FAIL: the flight log has $(wc -l <"$work/flight.csv") lines, expected 303"; failures=$((failures + 1)); }
+[ "$(head -1 "$work/flight.csv")" = "# format: coni-flight-log 1" ] || { echo "FAIL: flight log format line: $(head -1 "$work/flight.csv")"; failures=$((failures + 1)); }
+sed -n 2p "$work/flight.csv" | grep -q '^# run: {"inputs":{"scheme":"fixed-point".*"mean_error_m"' || { echo "FAIL: flight log run line"; failures=$((failures + 1)); }
+sed -n 3p "$work/flight.csv" | grep -q "quad_w_px.*rel_est_px.*ref_px.*cmd_thrust_mps2.*solver_status.*,e,e_true,est_stamp,faults,contact_force_n,wind_w_vx,wind_w_vy,wind_w_vz,cmd_delay_s$" || { echo "FAIL: flight log columns"; failures=$((failures + 1)); }
 expect 0 "fly the landing" -- fly --ref "$work/landing.csv" --motion still --json
-grep -q '"touchdown":{"reached":true' "$work/out" || { echo "FAIL: no touchdown: $(cat "$work/out")"; failures=$((failures + 1)); }
+grep -q '"touchdown":{"reached":true,"on_pad":true' "$work/out" || { echo "FAIL: no touchdown: $(cat "$work/out")"; failures=$((failures + 1)); }
+grep -q '"outcome":{"status":"landed"' "$work/out" || { echo "FAIL: the landing's outcome: $(cat "$work/out")"; failures=$((failures + 1)); }
+expect 1 "fly a landing over a fast circle: it does not land on the pad" -- fly --ref "$work/landing.csv" --motion circle --v 5 --omega 3
 expect 2 "fly: both --ref and --point" -- fly --ref "$work/landing.csv" --point 0,0,1
 expect 2 "fly: a malformed point" -- fly --point 1,2
 expect 2 "fly: an unknown solver" -- fly --point -1,0,2 --set controller.solver=magic
 expect 2 "fly: an unknown controller key" -- fly --point -1,0,2 --set controller.horizon=3
 expect 2 "fly: a reference cut off mid-row" -- fly --ref "$work/cut.csv"
+# Issue 13's edge cases: refused with the range named, never flown.
+expect 2 "fly: a fourth coordinate" -- fly --point 1,2,3,4
+expect 2 "fly: a point 1e308 away" -- fly --point 1e308,0,2
+expect 2 "fly: v 1e9" -- fly --point -1,0,2 --motion circle --v 1e9
+expect 2 "fly: omega 1e9" -- fly --point -1,0,2 --motion circle --omega 1e9
+expect 2 "fly: less than one control step" -- fly --point -1,0,2 --duration 0.001
+expect 2 "fly: a 1e-9 s step" -- fly --point -1,0,2 --set step_s=1e-9
+expect 2 "fly: an absurd ramp" -- fly --point -1,0,2 --motion circle --set motion.ramp_s=1e308
+expect 2 "fly: an IMU at 1e-300 Hz" -- fly --point -1,0,2 --set imu.rate_hz=1e-300
+expect 2 "fly: a mass of 1e308" -- fly --point -1,0,2 --set quadrotor.mass_kg=1e308
+expect 2 "fly: a deck rolling 0.9 rad" -- fly --point -1,0,2 --motion deck --set motion.deck.roll_amplitude_rad=0.9
+expect 2 "fly: a thrust bound the vehicle cannot give" -- fly --point -1,0,2 --set quadrotor.thrust_to_weight=1.2
+expect 2 "fly: an unknown profile" -- fly --point -1,0,2 --profile heroic
+expect 1 "fly: 0.3 s of estimate latency diverges" -- fly --point -1,0,2 --motion circle --set estimate.latency_s=0.3
+grep -q "outcome: diverged (FAILED)" "$work/out" || { echo "FAIL: the diverged flight does not say so: $(cat "$work/out")"; failures=$((failures + 1)); }
+expect 1 "fly: --fail-above below the flight's error" -- fly --point -1,0,2 --duration 2 --fail-above 0.001
+grep -q "FAILED: mean error e .* above --fail-above" "$work/out" || { echo "FAIL: --fail-above does not say so: $(cat "$work/out")"; failures=$((failures + 1)); }
+expect 0 "fly the realistic profile" -- fly --point -1,0,1 --motion circle --v 1 --omega 0.31 --duration 3 --profile realistic --json
+for key in '"profile":"realistic"' '"outcome":{"status":"completed"' '"faults":null' '"passed":true'; do
+  grep -qF "$key" "$work/out" || { echo "FAIL: fly --profile --json lacks $key: $(head -c 300 "$work/out")"; failures=$((failures + 1)); }
+done
+expect 0 "sim-config prints the realistic profile" -- sim-config --profile realistic
+grep -q "rotor_drag_B_per_s: \[0.544, 0.386, 0\]" "$work/out" || { echo "FAIL: sim-config --profile realistic: $(grep rotor_drag "$work/out")"; failures=$((failures + 1)); }
+expect 0 "fly a fault and recover" -- fly --point -1,0,2 --duration 6 --set faults.estimate_nan.start_s=2 --set faults.estimate_nan.duration_s=0.5 --json
+grep -q '"faults":{"first_start_s":2,"last_end_s":2.5,"fault_steps":50' "$work/out" || { echo "FAIL: the fault is not reported: $(grep -o '"faults":{[^}]*}' "$work/out")"; failures=$((failures + 1)); }
 expect 0 "controller-config prints the defaults" -- controller-config
 expect 0 "paper-table" -- paper-table --json
+grep -q '"scheme":"fixed-point"[^}]*"touchdown_error_m":null' "$work/out" || { echo "FAIL: a fixed-point row's touchdown is not null"; failures=$((failures + 1)); }
 grep -q '"all_below_paper":true' "$work/out" || { echo "FAIL: a paper-table row is above the paper's error: $(cat "$work/out")"; failures=$((failures + 1)); }
 
 # Rings and clearance.
@@ -105,7 +139,7 @@ grep -q '"laps":\[{"lap":1,"rings_crossed":4},{"lap":2,"rings_crossed":4},{"lap"
 grep -q '"contacts":\[\]' "$work/out" || { echo "FAIL: contacts in the ring flight"; failures=$((failures + 1)); }
 expect 0 "check a flight log against the rings" -- check "$work/rings-flight.csv" --scene "$specs/rings.yaml"
 expect 2 "check a flight log without a scene" -- check "$work/rings-flight.csv"
-sed '5s/,-\{0,1\}[0-9.e-]*,/,nan,/' "$work/rings-flight.csv" >"$work/nan-flight.csv"
+sed '7s/,-\{0,1\}[0-9.e-]*,/,nan,/' "$work/rings-flight.csv" >"$work/nan-flight.csv"
 expect 2 "a NaN in a flight log" -- check "$work/nan-flight.csv" --scene "$specs/rings.yaml"
 printf 'name: bad\nrings:\n  - {name: r, centre_N_m: [0, 0, 1], normal_N: [0, 0, 0]}\n' >"$work/bad-scene.yaml"
 expect 2 "a ring with a zero normal" -- check "$work/figure8.csv" --scene "$work/bad-scene.yaml"

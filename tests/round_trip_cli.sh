@@ -24,7 +24,7 @@ printf 'name: "line one\\nline two, \\"quoted\\", back\\\\slash"\nstart: {positi
 "$coni" author "$work/spec.yaml" -o "$work/ref.csv" >/dev/null || fail "author a spec with an awkward name"
 grep -qxF '# name: "line one\nline two, \"quoted\", back\\slash"' "$work/ref.csv" || fail "the name is not escaped on its line: $(grep '^# name' "$work/ref.csv")"
 "$coni" check "$work/ref.csv" >/dev/null || fail "check reads the reference back"
-"$coni" fly --ref "$work/ref.csv" --duration 1 -o "$work/log.csv" >/dev/null || fail "fly reads the reference back"
+"$coni" fly --ref "$work/ref.csv" -o "$work/log.csv" >/dev/null || fail "fly reads the reference back and lands"
 printf 'name: far\nboxes:\n  - {name: post, centre_N_m: [5, 5, 5], size_m: [1, 1, 1]}\n' >"$work/scene.yaml"
 "$coni" check "$work/log.csv" --scene "$work/scene.yaml" >/dev/null || fail "check reads the flight log back"
 ls -a "$work" | grep -q 'coni-tmp' && fail "a temporary file was left: $(ls -a "$work")"

@@ -1,3 +1,5 @@
+#include <cmath>
+
 #include <gtest/gtest.h>
 
 #include "coni/common/config.hpp"
@@ -52,9 +54,23 @@ TEST(Config, WrongTypesNameFieldAndValue) {
 }
 
 TEST(Config, InvalidValuesNameFieldAndValue) {
-  EXPECT_EQ(errorOf("estimate: {position_m: -0.1}\n"), "estimate.position_m: must be >= 0, got -0.1");
+  EXPECT_EQ(errorOf("estimate: {position_m: -0.1}\n"), "estimate.position_m: must be in [0, 10], got -0.1");
   EXPECT_NE(errorOf("motion: {type: spiral}\n").find("unknown motion 'spiral'"), std::string::npos);
   EXPECT_NE(errorOf("imu: {rate_hz: 300}\n").find("whole number of steps"), std::string::npos);
+}
+
+TEST(Config, AbsurdMagnitudesAreRefusedWithTheirRange) {
+  // Issue 13's accepted-but-nonsense and hanging values: each refused, the range named.
+  EXPECT_NE(errorOf("step_s: 1e-9\n").find("step_s: must be in [1e-4, 0.01]"), std::string::npos);
+  EXPECT_NE(errorOf("motion: {ramp_s: 1e308}\n").find("motion.ramp_s: must be in [0, 600]"), std::string::npos);
+  EXPECT_NE(errorOf("imu: {rate_hz: 1e-300}\n").find("imu.rate_hz: must be in [10, 2000]"), std::string::npos);
+  EXPECT_NE(errorOf("quadrotor: {mass_kg: 1e308}\n").find("quadrotor.mass_kg: must be in [0.05, 50]"), std::string::npos);
+  EXPECT_NE(errorOf("motion: {speed_mps: 1e9}\n").find("motion.speed_mps: must be in [0, 30]"), std::string::npos);
+  EXPECT_NE(errorOf("motion: {yaw_rate_radps: 1e9}\n").find("motion.yaw_rate_radps: must be within +-10"), std::string::npos);
+  EXPECT_NE(errorOf("motion: {deck: {roll_amplitude_rad: 0.9}}\n").find("within +-0.5 rad"), std::string::npos);
+  EXPECT_NE(errorOf("estimate: {rate_hz: 30}\n").find("whole number of steps"), std::string::npos);
+  EXPECT_NE(errorOf("contact: {enabled: true, stiffness_N_per_m: 1e5}\nstep_s: 0.01\nimu: {rate_hz: 100}\n").find("contact.stiffness_N_per_m"),
+            std::string::npos);
 }
 
 TEST(Config, OverridesReachNestedKeysAndCreateSections) {
@@ -129,11 +145,16 @@ TEST(Config, NumbersThatOverflowOrAreNoNumbersAreRefused) {
             "test.yaml:3: motion.random.components: out of range (at most 2147483647), got '3000000000'");
   EXPECT_EQ(errorOf("motion: {random: {components: 2.5}}\n"),
             "test.yaml:1: motion.random.components: expected a whole number, got '2.5'");
-  // What is a number reads exactly: signs, exponents, a subnormal.
+  // What is a number reads exactly: signs, exponents, a subnormal, the largest double (read
+  // without validate(), whose physical range would refuse it).
   EXPECT_EQ(readText("motion: {speed_mps: +1.5e+0}\n").motion.speed_mps, 1.5);
   EXPECT_EQ(readText("seed: +18446744073709551615\n").seed, 18446744073709551615u);
-  EXPECT_EQ(readText("initial_position_N_m: [-0.0, 4.9e-324, 1.7976931348623157e308]\n").initial_position_N_m,
-            Eigen::Vector3d(-0.0, 4.9e-324, 1.7976931348623157e308));
+  SimulatorConfig extreme;
+  YamlConfigReader reader = YamlConfigReader::fromString("initial_position_N_m: [-0.0, 4.9e-324, 1.7976931348623157e308]\n", "test.yaml");
+  extreme.visit(reader);
+  reader.finish();
+  EXPECT_EQ(extreme.initial_position_N_m, Eigen::Vector3d(-0.0, 4.9e-324, 1.7976931348623157e308));
+  EXPECT_TRUE(std::signbit(extreme.initial_position_N_m.x()));
 }
 
 TEST(Config, ValuesFromSetAreNamedAsSuch) {
@@ -161,14 +182,14 @@ TEST(Config, ValidationErrorsNameTheLineOfTheField) {
     }
     return std::string("no error");
   };
-  EXPECT_EQ(load("seed: 1\nmotion:\n  speed_mps: -1\n"), "sim.yaml:3: motion.speed_mps: must be >= 0, got -1");
-  EXPECT_EQ(load("seed: 1\n", {{"motion.speed_mps", "-1"}}), "--set motion.speed_mps: must be >= 0, got -1");
+  EXPECT_EQ(load("seed: 1\nmotion:\n  speed_mps: -1\n"), "sim.yaml:3: motion.speed_mps: must be in [0, 30], got -1");
+  EXPECT_EQ(load("seed: 1\n", {{"motion.speed_mps", "-1"}}), "--set motion.speed_mps: must be in [0, 30], got -1");
   EXPECT_EQ(load("seed: 1\n"), "no error");
-  EXPECT_EQ(load("{}", {{"motion", "{speed_mps: -1}"}}), "--set motion: motion.speed_mps: must be >= 0, got -1");
+  EXPECT_EQ(load("{}", {{"motion", "{speed_mps: -1}"}}), "--set motion: motion.speed_mps: must be in [0, 30], got -1");
   // A shorthand option named as the origin is named as such.
-  EXPECT_EQ(load("{}", {{"motion.speed_mps", "-1", "--v"}}), "--v: motion.speed_mps: must be >= 0, got -1");
+  EXPECT_EQ(load("{}", {{"motion.speed_mps", "-1", "--v"}}), "--v: motion.speed_mps: must be in [0, 30], got -1");
   EXPECT_EQ(load("quadrotor:\n  inertia_kgm2: [0.01, -1, 0.01]\n"),
-            "sim.yaml:2: quadrotor.inertia_kgm2: must be > 0 on each axis, got -1");
+            "sim.yaml:2: quadrotor.inertia_kgm2: must be in [1e-6, 10] on each axis, got -1");
 }
 
 TEST(Config, RunawayDocumentsAreRefusedQuickly) {

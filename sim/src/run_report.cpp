@@ -1,0 +1,104 @@
+#include "coni/sim/run_report.hpp"
+
+#include <cmath>
+
+#include "coni/common/config_json.hpp"
+
+namespace coni::sim {
+namespace {
+
+void textOrNull(JsonWriter& json, std::string_view key, const std::string& text) {
+  if (text.empty()) json.null(key);
+  else json.value(key, std::string_view(text));
+}
+
+}  // namespace
+
+void writeRunInputsJson(JsonWriter& json, const RunInputs& in) {
+  json.beginObject("inputs");
+  json.value("scheme", std::string_view(in.scheme));
+  textOrNull(json, "reference", in.reference_path);
+  textOrNull(json, "reference_name", in.reference_name);
+  if (in.point_N_m.allFinite())
+    json.beginArray("point_N_m").value("", in.point_N_m.x()).value("", in.point_N_m.y()).value("", in.point_N_m.z()).endArray();
+  else
+    json.null("point_N_m");
+  json.value("motion", std::string_view(in.simulator.motion.type))
+      .value("v_mps", in.simulator.motion.speed_mps)
+      .value("omega_radps", in.simulator.motion.yaw_rate_radps)
+      .value("seed", in.simulator.seed);
+  textOrNull(json, "profile", in.profile);
+  textOrNull(json, "scene", in.scene_path);
+  json.value("duration_s", in.duration_s);
+  writeConfigJson(json, "simulator", in.simulator);
+  writeConfigJson(json, "controller", in.controller);
+  json.endObject();
+}
+
+namespace {
+
+void numberOrNull(JsonWriter& json, std::string_view key, double value) {
+  if (std::isfinite(value)) json.value(key, value);
+  else json.null(key);
+}
+
+}  // namespace
+
+void writeFlightMetricsJson(JsonWriter& w, const FlightMetrics& m) {
+  w.beginObject("outcome")
+      .value("status", flightOutcomeName(m.outcome.outcome))
+      .value("succeeded", flightSucceeded(m.outcome.outcome))
+      .value("time_s", m.outcome.time_s);
+  textOrNull(w, "object", m.outcome.object);
+  w.value("reason", std::string_view(m.outcome.reason)).endObject();
+  w.beginArray("start_N_m").value("", m.start_N_m.x()).value("", m.start_N_m.y()).value("", m.start_N_m.z()).endArray();
+  w.value("steps", m.steps).value("estimate_steps", m.estimate_steps);
+  numberOrNull(w, "mean_error_m", m.mean_error_m);
+  numberOrNull(w, "max_error_m", m.max_error_m);
+  w.value("mean_true_error_m", m.mean_true_error_m).value("max_true_error_m", m.max_true_error_m);
+  w.beginObject("solver_time_us")
+      .value("median", m.solver_time_median_us)
+      .value("p99", m.solver_time_p99_us)
+      .value("max", m.solver_time_max_us)
+      .endObject();
+  w.beginObject("status_counts");
+  for (int s = 0; s < mpc::kSolveStatusCount; ++s)
+    w.value(mpc::solveStatusName(static_cast<mpc::SolveStatus>(s)), m.status_counts[s]);
+  w.endObject().value("fallbacks", m.fallbacks).value("mean_command_delay_s", m.mean_command_delay_s);
+  if (m.ends_on_pad || m.touchdown.reached)
+    w.beginObject("touchdown")
+        .value("reached", m.touchdown.reached)
+        .value("on_pad", m.touchdown.on_pad)
+        .value("time_s", m.touchdown.time_s)
+        .value("position_error_m", m.touchdown.position_error_m)
+        .value("relative_speed_mps", m.touchdown.relative_speed_mps)
+        .endObject();
+  else
+    w.null("touchdown");
+  const FaultRecovery& f = m.faults;
+  if (f.any) {
+    w.beginObject("faults")
+        .value("first_start_s", f.first_start_s)
+        .value("last_end_s", f.last_end_s)
+        .value("fault_steps", f.fault_steps);
+    numberOrNull(w, "nominal_true_error_m", f.nominal_true_error_m);
+    numberOrNull(w, "recovery_s", f.recovery_s);
+    w.value("worst_true_error_m", f.worst_true_error_m)
+        .value("commands_finite", f.commands_finite)
+        .value("max_command_bound_excess", f.max_command_deviation)
+        .endObject();
+  } else {
+    w.null("faults");
+  }
+}
+
+std::string runJson(const RunInputs& inputs, const FlightMetrics& metrics) {
+  JsonWriter json;
+  json.beginObject();
+  writeRunInputsJson(json, inputs);
+  writeFlightMetricsJson(json, metrics);
+  json.endObject();
+  return json.text();
+}
+
+}  // namespace coni::sim

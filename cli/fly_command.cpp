@@ -164,7 +164,9 @@ int flyCommand(const std::vector<std::string>& argv, std::ostream& out) {
   } else {
     writeFlightText(m, out);
     if (arguments.has("scene")) scene_passed = reportScene(scene, poses, lap_period_s, nullptr, out).empty();
-    if (!error_ok) {
+    if (!error_ok && !std::isfinite(m.mean_error_m)) {
+      out << "FAILED: mean error e not measurable: no finite estimate reached the controller\n";
+    } else if (!error_ok) {
       char line[200];
       std::snprintf(line, sizeof line, "FAILED: mean error e %.4f m above --fail-above %.2f m\n", m.mean_error_m, fail_above);
       out << line;
@@ -178,8 +180,12 @@ void writeFlightText(const sim::FlightMetrics& m, std::ostream& out) {
   std::snprintf(line, sizeof line, "outcome: %s%s at %.2f s: %s\n", sim::flightOutcomeName(m.outcome.outcome),
                 sim::flightSucceeded(m.outcome.outcome) ? "" : " (FAILED)", m.outcome.time_s, m.outcome.reason.c_str());
   out << line;
-  std::snprintf(line, sizeof line, "steps %d: mean error e %.4f m (max %.4f), true %.4f m (max %.4f)\n", m.steps,
-                m.mean_error_m, m.max_error_m, m.mean_true_error_m, m.max_true_error_m);
+  if (std::isfinite(m.mean_error_m))
+    std::snprintf(line, sizeof line, "steps %d: mean error e %.4f m (max %.4f), true %.4f m (max %.4f)\n", m.steps,
+                  m.mean_error_m, m.max_error_m, m.mean_true_error_m, m.max_true_error_m);
+  else  // no finite estimate reached the controller: e is not measurable (null in --json)
+    std::snprintf(line, sizeof line, "steps %d: mean error e n/a (no finite estimate), true %.4f m (max %.4f)\n", m.steps,
+                  m.mean_true_error_m, m.max_true_error_m);
   out << line;
   std::snprintf(line, sizeof line, "solver time: median %.1f us, p99 %.1f us, max %.1f us; fallbacks %d\n",
                 m.solver_time_median_us, m.solver_time_p99_us, m.solver_time_max_us, m.fallbacks);

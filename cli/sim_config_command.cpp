@@ -1,4 +1,5 @@
 #include "coni/common/config.hpp"
+#include "coni/common/error.hpp"
 #include "coni/sim/profiles.hpp"
 #include "commands.hpp"
 
@@ -27,10 +28,19 @@ sim::SimulatorConfig loadSimulatorConfig(const Arguments& arguments, std::vector
     }
   }
   // The shorthands are checked as numbers here so that their errors name the option.
-  if (arguments.has("seed")) overrides.push_back({"seed", std::to_string(arguments.wholeNumber("seed", 0))});
-  if (arguments.has("v")) overrides.push_back({"motion.speed_mps", formatNumber(arguments.number("v", 0.0))});
+  // Their range errors name the option too ("--v: motion.speed_mps: must be in [0, 30]").
+  if (arguments.has("seed")) overrides.push_back({"seed", std::to_string(arguments.wholeNumber("seed", 0)), "--seed"});
+  if (arguments.has("v")) overrides.push_back({"motion.speed_mps", formatNumber(arguments.number("v", 0.0)), "--v"});
   if (arguments.has("omega"))
-    overrides.push_back({"motion.yaw_rate_radps", formatNumber(arguments.number("omega", 0.0))});
+    overrides.push_back({"motion.yaw_rate_radps", formatNumber(arguments.number("omega", 0.0)), "--omega"});
+  // An empty name would silently mean the default profile, or no file.
+  for (const char* option : {"profile", "sim-config"})
+    if (arguments.has(option) && arguments.text(option).empty()) {
+      std::string message = "--";
+      message += option;
+      message += ": empty value";
+      throw InputError(message);
+    }
   return sim::loadSimulatorConfig(arguments.text("profile"), arguments.text("sim-config"), overrides);
 }
 

@@ -36,10 +36,10 @@ add_test(NAME cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_
 # What the CLI writes (configs, references, flight logs), the CLI reads back.
 add_test(NAME cli_round_trip COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/round_trip_cli.sh $<TARGET_FILE:coni>)
 
-# The adversarial run (docs/testing.md): a report, not yet blocking, so scripts/test leaves
-# its label out. Run it with: cd build && ctest -L adversarial --output-on-failure
+# The adversarial run (docs/testing.md): a gate of scripts/test's release stage (~2 min).
+# Alone: cd build && ctest -L adversarial --output-on-failure
 add_test(NAME adversarial COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/adversarial/run $<TARGET_FILE:coni>)
-set_tests_properties(adversarial PROPERTIES LABELS adversarial TIMEOUT 3600)
+set_tests_properties(adversarial PROPERTIES LABELS adversarial TIMEOUT 900)
 if(CONI_SANITIZE OR CONI_FUZZ)  # the sanitizers reserve terabytes of address space: no ulimit -v
   set_tests_properties(adversarial PROPERTIES ENVIRONMENT ADVERSARIAL_MEMORY_KIB=0)
 endif()

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "coni/common/error.hpp"
 #include "coni/mpc/reference_window.hpp"
 #include "coni/sim/closed_loop.hpp"
 
@@ -133,6 +134,27 @@ TEST(Outcome, FlyingIntoASceneObjectIsACollisionNamingIt) {
   scene.boxes[0].centre_N_m = {0.0, 1.0, 2.0};
   EXPECT_EQ(fly(config, mpc::ControllerConfig{}, mpc::FixedPointWindow({1.0, 0.0, 2.0}), options).metrics.outcome.outcome,
             FlightOutcome::kCompleted);
+}
+
+TEST(Outcome, AStartThatWouldBeIgnoredIsRefused) {
+  // start_from_reference replaces initial_*: one given with it is an error naming it, not a
+  // flight that silently starts elsewhere.
+  SimulatorConfig config;
+  config.initial_position_N_m = {5.0, 5.0, 5.0};
+  FlightOptions options;
+  options.duration_s = 0.1;
+  const mpc::FixedPointWindow window({1.0, 0.0, 2.0});
+  try {
+    fly(config, mpc::ControllerConfig{}, window, options);
+    ADD_FAILURE() << "an ignored initial_position_N_m was flown";
+  } catch (const InputError& error) {
+    EXPECT_EQ(std::string(error.what()).rfind("initial_position_N_m: given, but start_from_reference is true", 0), 0u) << error.what();
+  }
+  config.initial_position_N_m = SimulatorConfig{}.initial_position_N_m;
+  config.initial_velocity_N_mps = {0.0, 1.0, 0.0};
+  EXPECT_THROW(fly(config, mpc::ControllerConfig{}, window, options), InputError);
+  config.start_from_reference = false;  // there it is the start
+  EXPECT_NO_THROW(fly(config, mpc::ControllerConfig{}, window, options));
 }
 
 TEST(Outcome, DifferentSeedsOfFaultWindowsAtARateAreDrawnPerSeed) {

@@ -136,6 +136,18 @@ FlightResult fly(SimulatorConfig simulator_config, const mpc::ControllerConfig& 
   FlightResult result;
   FlightMetrics& m = result.metrics;
   if (simulator_config.start_from_reference) {
+    // A start the user gave would be replaced without a word: refused instead.
+    const SimulatorConfig defaults;
+    const auto given = [&](const Eigen::Vector3d& value, const Eigen::Vector3d& fallback, const char* field) {
+      if (value == fallback) return;
+      std::string message = field;  // appended, not '+': GCC 12 warns falsely (-Wrestrict) on the latter
+      message += ": given, but start_from_reference is true (the flight starts on the reference's first state): set "
+                 "start_from_reference=false to start there, or start_offset_N_m for a start away from the reference";
+      throw InputError(message);
+    };
+    given(simulator_config.initial_position_N_m, defaults.initial_position_N_m, "initial_position_N_m");
+    given(simulator_config.initial_velocity_N_mps, defaults.initial_velocity_N_mps, "initial_velocity_N_mps");
+    given(simulator_config.initial_rotation_N_rad, defaults.initial_rotation_N_rad, "initial_rotation_N_rad");
     // A lap is flown from speed, not from rest: the reference's first state.
     const mpc::StageReference start = window.at(0.0, false);
     simulator_config.initial_position_N_m = start.p_N_m;

@@ -117,8 +117,8 @@ struct FlightResult {
 };
 
 // Flies `window`. The quadrotor starts on the window's first point (its position, velocity
-// and attitude) when simulator_config.start_from_reference, else at the config's initial_*;
-// plus start_offset_N_m either way. The controller gets the newest relative measurement and
+// and attitude) when simulator_config.start_from_reference (an initial_* given then is refused:
+// it would be ignored), else at the config's initial_*; plus start_offset_N_m either way. The controller gets the newest relative measurement and
 // the filtered target IMU at each control step; its command applies after the configured
 // delay. The flight ends at its duration, at touchdown (stop_at_touchdown), or when it fails
 // (metrics.outcome). Throws InputError for invalid configs or options.

@@ -116,12 +116,15 @@ Linearisation randomLinearisation(std::mt19937_64& engine, const OptimalControlP
   return l;
 }
 
-OptimalControlProblem tightProblem(int substeps = 1) {
+// With `vz_bound`, the soft |v_z| bound at 0.05 m/s: the random trajectories exceed it at
+// some nodes and not at others.
+OptimalControlProblem tightProblem(int substeps = 1, bool vz_bound = false) {
   ControllerConfig config;
   config.rate_max_xy_radps = 0.6;  // tight, so that many bounds are active
   config.thrust_max_mps2 = 11.0;
   config.substeps = substeps;
   config.weights.terminal_scale = 3.0;
+  config.vz_bound = {vz_bound, 0.05, 3000.0};
   OptimalControlProblem ocp(config);
   FrameMotion frame;
   frame.rate_N_radps = {0.05, -0.1, 0.7};
@@ -135,7 +138,8 @@ TEST(FastKernels, TheQpBuildEqualsThePlainDenseOne) {
   forEachKernelIsa([&] {
     std::mt19937_64 engine(72);
     for (int substeps : {1, 3}) {
-      const OptimalControlProblem ocp = tightProblem(substeps);
+      const OptimalControlProblem ocp = tightProblem(substeps, substeps == 3);
+      int bound_nodes = 0;  // nodes where the soft |v_z| bound bites
       for (int trial = 0; trial < 5; ++trial) {
         const Linearisation l = randomLinearisation(engine, ocp);
         QpProblem fast, dense;
@@ -145,6 +149,7 @@ TEST(FastKernels, TheQpBuildEqualsThePlainDenseOne) {
         EXPECT_EQ(fast.dx0, dense.dx0);
         for (std::size_t k = 0; k < fast.stages.size(); ++k) {
           const QpStage &f = fast.stages[k], &d = dense.stages[k];
+          if (k + 1 < fast.stages.size()) bound_nodes += f.Q(5, 5) > 2.0 * ocp.config().weights.velocity.z() + 1.0;  // W_N is larger
           EXPECT_LT(relativeDifference(f.Q, d.Q), kRelative) << k;
           EXPECT_LT(relativeDifference(f.q, d.q), kRelative) << k;
           if (k + 1 == fast.stages.size()) break;
@@ -156,6 +161,11 @@ TEST(FastKernels, TheQpBuildEqualsThePlainDenseOne) {
           EXPECT_EQ(f.lower, d.lower);
           EXPECT_EQ(f.upper, d.upper);
         }
+      }
+      if (substeps == 3) {
+        EXPECT_GT(bound_nodes, 10);  // the bound's terms are compared where they exist
+      } else {
+        EXPECT_EQ(bound_nodes, 0);
       }
     }
   });
@@ -205,7 +215,7 @@ TEST(FastKernels, TheRiccatiActiveSetSolverEqualsThePlainOne) {
 
 // Both controllers in one closed loop (the fast one flies, the plain one sees the same
 // inputs): every step's command, plan and cost agree to 1e-12 relative.
-void compareInClosedLoop(const ReferenceWindow& window, const char* solver, int steps) {
+void compareInClosedLoop(const ReferenceWindow& window, const char* solver, int steps, bool vz_bound = false) {
   sim::SimulatorConfig sim_config;
   sim_config.motion.type = "circle";
   sim_config.motion.speed_mps = 1.0;
@@ -213,12 +223,13 @@ void compareInClosedLoop(const ReferenceWindow& window, const char* solver, int 
   sim_config.initial_position_N_m = window.at(0.0, false).p_N_m + Eigen::Vector3d(1.2, -0.8, 0.6);  // far: the bounds bite
   ControllerConfig config;
   config.solver = solver;
+  config.vz_bound = {vz_bound, 0.2, 2000.0};  // the start 0.6 m high descends faster than 0.2 m/s
   sim::Simulator simulator(sim_config);
   Controller fast(config);
   plain::Controller dense(config);
   std::vector<StageReference> references(fast.horizon() + 1);
   double worst_command = 0.0, worst_plan = 0.0, worst_cost = 0.0;
-  int qp_iterations = 0;
+  int qp_iterations = 0, bound_bites = 0;
   for (int i = 0; i < steps; ++i) {
     const double t = simulator.time_s();
     const RelativeState estimate = simulator.estimatedRelativeState();
@@ -232,7 +243,11 @@ void compareInClosedLoop(const ReferenceWindow& window, const char* solver, int 
     worst_command = std::max(worst_command, relativeDifference(command.toVector(), plain_command.toVector()));
     worst_plan = std::max({worst_plan, horizonDifference(fast.plan().x, dense.plan().x), horizonDifference(fast.plan().u, dense.plan().u)});
     worst_cost = std::max(worst_cost, std::abs(a.cost - b.cost) / b.cost);
+    for (const StateVector& x : fast.plan().x) bound_bites += vz_bound && std::abs(x(5)) > config.vz_bound.max_mps;
     simulator.advance(command, 0.01);
+  }
+  if (vz_bound) {
+    EXPECT_GT(bound_bites, 20);  // plan nodes beyond the bound: its terms are in the comparison
   }
   EXPECT_LT(worst_command, kRelative);
   EXPECT_LT(worst_plan, kRelative);
@@ -253,6 +268,12 @@ TEST(FastKernels, TheControllerFliesTheLandingAsThePlainOne) {
     const auto authored = trajectories::author(
         trajectories::loadSpec(std::string(CONI_SOURCE_DIR) + "/trajectories/landing.yaml", {}), "landing");
     compareInClosedLoop(FixedPlanWindow(authored.reference), "rti", 400);
+  });
+}
+
+TEST(FastKernels, TheSoftVerticalSpeedBoundFliesAsThePlainOne) {
+  forEachKernelIsa([&] {
+    compareInClosedLoop(FixedPointWindow({-1.0, 0.0, 2.0}), "rti", 300, true);
   });
 }
 

@@ -1,5 +1,6 @@
 #include "coni/mpc/ocp.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "coni/common/rotation.hpp"
@@ -29,6 +30,17 @@ void WeightsConfig::validate() const {
   requireField(terminal_scale >= 0.0 && terminal_scale <= 1e3, "weights.terminal_scale", "in [0, 1e3]", terminal_scale);
 }
 
+void VerticalSpeedBoundConfig::visit(ConfigVisitor& v) {
+  v.field("enabled", enabled, "penalise |v_z| above max_mps (the authors' state bound, soft)");
+  v.field("max_mps", max_mps, "the bound b on |v_z|; [0.05, 20] m/s");
+  v.field("weight", weight, "w of the penalty w max(0, |v_z| - b)^2 at every node; [1e-3, 1e7]");
+}
+
+void VerticalSpeedBoundConfig::validate() const {
+  requireField(max_mps >= 0.05 && max_mps <= 20.0, "vz_bound.max_mps", "in [0.05, 20] m/s", max_mps);
+  requireField(weight >= 1e-3 && weight <= 1e7, "vz_bound.weight", "in [1e-3, 1e7]", weight);
+}
+
 void ControllerConfig::visit(ConfigVisitor& v) {
   v.field("solver", solver, "rti (one SQP iteration per step), sqp (iterated to convergence) or ipopt");
   v.field("horizon_s", horizon_s, "prediction horizon: a whole number of step_s, 1 to 200 steps");
@@ -40,6 +52,7 @@ void ControllerConfig::visit(ConfigVisitor& v) {
   v.field("rate_max_xy_radps", rate_max_xy_radps, "bound on |wx|, |wy|; (0, 1e3]");
   v.field("rate_max_z_radps", rate_max_z_radps, "bound on |wz|; (0, 1e3]");
   v.field("feedforward", feedforward, "input reference from the reference's flatness T, w (else hover)");
+  v.section("vz_bound", vz_bound, "a soft bound on the vertical speed |v_z| (off in the paper)");
   v.field("qp_max_iterations", qp_max_iterations, "active-set iterations per QP; [0, 10000]");
   v.field("sqp_max_iterations", sqp_max_iterations, "solver sqp: iterations per step; [1, 1000]");
   v.field("sqp_tolerance", sqp_tolerance, "solver sqp: stop when a step moves no variable more than this; (1e-15, 1]");
@@ -58,6 +71,7 @@ void ControllerConfig::validate() const {
   requireField(horizon() * substeps <= 2000, "substeps", "at most 2000 RK4 steps over the horizon (horizon_s / step_s * substeps)",
                substeps);
   weights.validate();
+  vz_bound.validate();
   requireField(thrust_min_mps2 >= 0.0 && thrust_min_mps2 < kGravity_mps2, "thrust_min_mps2", "in [0, 9.81) (below hover)",
                thrust_min_mps2);
   requireField(thrust_max_mps2 > kGravity_mps2 && thrust_max_mps2 <= 1e3, "thrust_max_mps2", "in (9.81, 1e3] (above hover)",
@@ -112,6 +126,13 @@ ResidualVector stateWeights(const WeightsConfig& w, double scale) {
 
 InputVector inputWeights(const WeightsConfig& w) { return {w.thrust, w.rate_xy, w.rate_xy, w.rate_z}; }
 
+// The soft |v_z| bound's residual max(0, |v_z| - b) (0 when off) and its sign.
+double verticalSpeedExcess(const VerticalSpeedBoundConfig& bound, const StateVector& x, double& sign) {
+  const double vz = x(5);
+  sign = vz < 0.0 ? -1.0 : 1.0;
+  return bound.enabled ? std::max(0.0, std::abs(vz) - bound.max_mps) : 0.0;
+}
+
 }  // namespace
 
 double OptimalControlProblem::cost(const Trajectory& t, const std::vector<StageReference>& references) const {
@@ -123,6 +144,9 @@ double OptimalControlProblem::cost(const Trajectory& t, const std::vector<StageR
     stateResidual(t.x[k], references[k], r, nullptr);
     total += r.cwiseAbs2().dot(k < N_ ? W : W_N);
     if (k < N_) total += (t.u[k] - references[k].u).cwiseAbs2().dot(R);
+    double sign;
+    const double excess = verticalSpeedExcess(config_.vz_bound, t.x[k], sign);
+    total += config_.vz_bound.weight * excess * excess;
   }
   return total;
 }
@@ -148,6 +172,12 @@ void OptimalControlProblem::linearise(const Trajectory& t, const std::vector<Sta
     s.Q.block<4, 4>(6, 6) = Jq.transpose().lazyProduct(wq.asDiagonal() * Jq);
     s.q.head<6>() = 2.0 * weights.head<6>().cwiseProduct(r.head<6>());
     s.q.tail<4>() = Jq.transpose().lazyProduct(wq.cwiseProduct(r.tail<3>()));
+    double sign;
+    if (const double excess = verticalSpeedExcess(config_.vz_bound, t.x[k], sign); excess > 0.0) {
+      // The bound's residual has the Jacobian sign(v_z) on v_z: 2 w on Q's diagonal, 2 w excess sign on q.
+      s.Q(5, 5) += 2.0 * config_.vz_bound.weight;
+      s.q(5) += 2.0 * config_.vz_bound.weight * excess * sign;
+    }
     if (k == N_) break;
     s.R = (2.0 * R).asDiagonal();
     s.r = 2.0 * R.cwiseProduct(t.u[k] - references[k].u);

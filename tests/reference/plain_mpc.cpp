@@ -248,6 +248,16 @@ void linearise(const OptimalControlProblem& ocp, const Trajectory& t, const std:
     const ResidualJacobian WJ = (2.0 * weights).asDiagonal() * J;
     s.Q = J.transpose().lazyProduct(WJ);  // small fixed sizes: no blocked GEMM
     s.q.noalias() = 2.0 * J.transpose() * weights.cwiseProduct(r);
+    // The soft |v_z| bound as one more residual rho = |v_z| - b where positive, its Jacobian
+    // row sign(v_z) e_5: Q += 2 w J_b' J_b, q += 2 w J_b' rho, dense as the rest.
+    const VerticalSpeedBoundConfig& bound = config_.vz_bound;
+    if (bound.enabled && std::abs(t.x[k](5)) > bound.max_mps) {
+      Eigen::Matrix<double, 1, kStateSize> Jb = Eigen::Matrix<double, 1, kStateSize>::Zero();
+      Jb(5) = t.x[k](5) < 0.0 ? -1.0 : 1.0;
+      const double rho = std::abs(t.x[k](5)) - bound.max_mps;
+      s.Q += 2.0 * bound.weight * Jb.transpose() * Jb;
+      s.q += 2.0 * bound.weight * rho * Jb.transpose();
+    }
     if (k == N_) break;
     s.R = (2.0 * R).asDiagonal();
     s.r = 2.0 * R.cwiseProduct(t.u[k] - references[k].u);

@@ -2,7 +2,7 @@
 // CoNi-MPC's optimal control problem (the paper's eq. of the discretised problem): multiple
 // shooting over N stages of the relative model, a least-squares tracking cost, input bounds.
 //
-//   min  sum_k ||r(x_k) ||^2_W + ||u_k - u_ref,k||^2_R  +  ||r(x_N)||^2_{W_N}
+//   min  sum_k ||r(x_k) ||^2_W + ||u_k - u_ref,k||^2_R  +  ||r(x_N)||^2_{W_N}  [+ sum_k w_b max(0, |v_z,k| - b)^2]
 //   r(x) = [p - p_ref, v - v_ref, e_q],  e_q = 2 vec(q_ref^-1 (x) q), sign-fixed (docs/controller.md)
 #include <string>
 #include <vector>
@@ -25,6 +25,17 @@ struct WeightsConfig {
   void validate() const;
 };
 
+// The authors' |v_z| <= b state bound, soft: a one-sided penalty w max(0, |v_z| - b)^2 at
+// every node, one more least-squares residual, so that the Gauss-Newton structure stays (it
+// adds to Q and q on v_z alone, where the bound is exceeded).
+struct VerticalSpeedBoundConfig {
+  bool enabled = false;
+  double max_mps = 1.0;    // b, in [0.05, 20] m/s
+  double weight = 1e5;     // w, in [1e-3, 1e7] (s^2/m^2): against the position's 500, a 3 m step down held 5 % over b
+  void visit(ConfigVisitor& v);
+  void validate() const;
+};
+
 struct ControllerConfig {
   std::string solver = "rti";        // rti (one SQP iteration a step), sqp (converged), ipopt (reference optimum)
   double horizon_s = 2.0;
@@ -36,6 +47,7 @@ struct ControllerConfig {
   double rate_max_xy_radps = 3.14;
   double rate_max_z_radps = 3.14;
   bool feedforward = false;          // u_ref from the reference's flatness T, w instead of hover
+  VerticalSpeedBoundConfig vz_bound;
   int qp_max_iterations = 100;       // active-set iterations per QP
   int sqp_max_iterations = 50;       // solver sqp
   double sqp_tolerance = 1e-9;       // solver sqp: max |du|, |dx| of a step

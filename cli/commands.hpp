@@ -6,7 +6,7 @@
 #include <vector>
 
 #include "arguments.hpp"
-#include "coni/mpc/ocp.hpp"
+#include "coni/onboard/onboard_config.hpp"
 #include "coni/sim/simulator.hpp"
 
 namespace coni::cli {
@@ -25,9 +25,13 @@ int playbackCommand(const std::vector<std::string>& arguments, std::ostream& out
 std::vector<Option> simulatorOptions();
 // The simulator config from --profile, then --sim-config, then --set, then the shorthands (--seed, --v, --omega).
 // With `controller_overrides`, --set keys under "controller." go there instead (prefix removed).
+// Without --profile, `default_profile` (empty: the simulator's default, paper).
 sim::SimulatorConfig loadSimulatorConfig(const Arguments& arguments,
-                                         std::vector<ConfigOverride>* controller_overrides = nullptr);
-// The controller config from --controller-config and the given overrides.
-mpc::ControllerConfig loadControllerConfig(const Arguments& arguments, const std::vector<ConfigOverride>& overrides);
+                                         std::vector<ConfigOverride>* controller_overrides = nullptr,
+                                         const std::string& default_profile = "");
+// The controller options: --controller NAME (a preset: default, baseline) and --controller-config FILE.
+std::vector<Option> controllerOptions();
+// The controller config from --controller (the preset), then --controller-config, then the given overrides.
+onboard::OnboardConfig loadControllerConfig(const Arguments& arguments, const std::vector<ConfigOverride>& overrides);
 
 }  // namespace coni::cli

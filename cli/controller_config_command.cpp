@@ -1,19 +1,19 @@
 #include "coni/common/config.hpp"
-#include "coni/mpc/ocp.hpp"
 #include "commands.hpp"
 
 namespace coni::cli {
 
 int controllerConfigCommand(const std::vector<std::string>& argv, std::ostream& out) {
-  Arguments arguments("coni controller-config [--controller-config CONTROLLER.yaml] [--set KEY=VALUE ...]",
-                      "Prints the controller config as YAML with a comment on every key: the defaults, or a\n"
-                      "file with overrides applied, after checking it.",
-                      {{"controller-config", "CONTROLLER.yaml", "controller YAML to check and print in full"},
-                       {"set", "KEY=VALUE", "override one key", true}});
+  std::vector<Option> options = controllerOptions();
+  options.push_back({"set", "KEY=VALUE", "override one key (estimator.enabled=false, weights.position=[500,500,500])", true});
+  Arguments arguments("coni controller-config [--controller NAME] [--controller-config CONTROLLER.yaml] [--set KEY=VALUE ...]",
+                      "Prints the controller config as YAML with a comment on every key: a preset's (default\n"
+                      "'default'), with a file and overrides applied over it, after checking it.",
+                      options);
   if (!arguments.parseOrHelp(argv, out)) return 0;
   std::vector<ConfigOverride> overrides;
   for (const std::string& text : arguments.all("set")) overrides.push_back(parseConfigOverride(text));
-  mpc::ControllerConfig config = loadControllerConfig(arguments, overrides);
+  onboard::OnboardConfig config = loadControllerConfig(arguments, overrides);
   YamlConfigWriter writer;
   config.visit(writer);
   out << writer.text();

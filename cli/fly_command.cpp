@@ -57,7 +57,6 @@ int flyCommand(const std::vector<std::string>& argv, std::ostream& out) {
       {"ref", "REF.csv", "fly a reference file (the fixed-plan scheme)"},
       {"point", "X,Y,Z", "hold a point of N (the fixed-point scheme), level, yaw 0"},
       {"motion", "NAME", "target motion: still, circle, s-curve, random, deck (default: the simulator config's, still)"},
-      {"controller-config", "CONTROLLER.yaml", "controller YAML (coni controller-config prints every key)"},
       {"duration", "S", "simulated time (default: 20 s for a point, the reference plus 5 s, or 3 laps)"},
       {"o", "LOG.csv", "write the flight log"},
       {"scene", "SCENE.yaml", "check the flown (true) path's clearance to a scene, ring crossings per lap"},
@@ -66,8 +65,9 @@ int flyCommand(const std::vector<std::string>& argv, std::ostream& out) {
       {"force", "", "fly a reference that fails coni check against the controller's limits, or a thrust bound the vehicle cannot give"},
       {"playback", "FLIGHT.html", "write the flight's playback page (coni playback)"},
   };
+  for (Option& option : controllerOptions()) options.push_back(option);
   for (Option& option : simulatorOptions()) options.push_back(option);
-  Arguments arguments("coni fly (--ref REF.csv | --point X,Y,Z) [--motion NAME --v V --omega W] [--controller-config CONTROLLER.yaml] [options]",
+  Arguments arguments("coni fly (--ref REF.csv | --point X,Y,Z) [--motion NAME --v V --omega W] [--controller NAME] [--controller-config CONTROLLER.yaml] [options]",
                       "Flies CoNi-MPC in closed loop against the world-frame simulation (the profile's effects:\n"
                       "'paper' by default, the paper's sensor noise and IMU filter, 100 Hz control) and reports\n"
                       "the paper's tracking error and the flight's outcome. Exit 1 for a failed flight (diverged,\n"
@@ -84,7 +84,8 @@ int flyCommand(const std::vector<std::string>& argv, std::ostream& out) {
     simulator_config.motion.type = arguments.text("motion");
     simulator_config.validate();
   }
-  const mpc::ControllerConfig controller_config = loadControllerConfig(arguments, controller_overrides);
+  const onboard::OnboardConfig onboard_config = loadControllerConfig(arguments, controller_overrides);
+  const mpc::ControllerConfig& controller_config = onboard_config.mpc;
   const double fail_above = arguments.number("fail-above", 0.30);
   if (!(fail_above > 0.0 && fail_above <= 100.0))
     throw InputError("option '--fail-above': must be in (0, 100] m, got " + formatNumber(fail_above));
@@ -142,8 +143,9 @@ int flyCommand(const std::vector<std::string>& argv, std::ostream& out) {
   inputs.duration_s = flight.duration_s;
   inputs.profile = arguments.text("profile", sim::kDefaultSimulatorProfile);
   inputs.simulator = simulator_config;
-  inputs.controller = controller_config;
-  const sim::FlightResult result = sim::fly(simulator_config, controller_config, *window, flight);
+  inputs.controller_preset = arguments.text("controller", onboard::kDefaultControllerPreset);
+  inputs.controller = onboard_config;
+  const sim::FlightResult result = sim::fly(simulator_config, onboard_config, *window, flight);
   if (arguments.has("o")) sim::writeFlightLog(arguments.text("o"), result.log, sim::runJson(inputs, result.metrics));
   if (arguments.has("playback")) writeFlightPage(arguments.text("playback"), arguments.text("o", "coni fly"), result, inputs, scene);
   std::vector<geometry::Pose> poses;
@@ -192,6 +194,14 @@ void writeFlightText(const sim::FlightMetrics& m, std::ostream& out) {
     std::snprintf(line, sizeof line, "touchdown: %s at %.2f s, %.4f m from the pad centre, relative speed %.3f m/s\n",
                   !m.touchdown.reached ? "NOT reached" : m.touchdown.on_pad ? "reached" : "OFF THE PAD", m.touchdown.time_s,
                   m.touchdown.position_error_m, m.touchdown.relative_speed_mps);
+    out << line;
+  }
+  if (m.estimator.enabled) {
+    const auto& c = m.estimator.counts;
+    std::snprintf(line, sizeof line,
+                  "estimator: %d of %d steps on it, %ld measurements accepted, %ld rejected (%d outliers arrived), %ld resets\n",
+                  m.estimator.estimator_steps, m.steps, c.measurements_accepted, c.measurements_rejected,
+                  m.estimator.outliers_arrived, c.resets);
     out << line;
   }
   if (m.faults.any) {

@@ -1,122 +1,226 @@
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
+#include <sstream>
 
 #include "coni/common/config_json.hpp"
 #include "coni/common/json.hpp"
-#include "coni/sim/closed_loop.hpp"
-#include "coni/trajectories/spec.hpp"
+#include "coni/study/paper_table.hpp"
 #include "commands.hpp"
 #include "shipped_files.hpp"
 
 namespace coni::cli {
 namespace {
 
-// The paper's Table I: real-world mean tracking errors.
-struct PaperRow {
-  const char* scheme;
-  double r, v, omega, paper_error_m;
-};
-constexpr PaperRow kTable[] = {
-    {"fixed-point", 1.0, 1.0, 0.31, 0.13}, {"fixed-point", 1.0, 1.0, 0.71, 0.23}, {"fixed-point", 1.0, 0.3, 1.0, 0.13},
-    {"fixed-point", 1.0, 0.7, 1.0, 0.14},  {"fixed-point", 0.3, 1.0, 1.0, 0.11},  {"fixed-point", 0.7, 1.0, 1.0, 0.16},
-    {"fixed-plan", 4.0, 1.0, 0.31, 0.15},  {"fixed-plan", 4.0, 1.0, 0.71, 0.19},  {"fixed-plan", 4.0, 0.3, 1.0, 0.21},
-    {"fixed-plan", 4.0, 0.7, 1.0, 0.24},   {"fixed-plan", 3.3, 1.0, 1.0, 0.18},   {"fixed-plan", 3.7, 1.0, 1.0, 0.23},
-};
+// --rows 1,7,12: Table I's rows, numbered from 1 (fixed point 1-6, fixed plan 7-12).
+std::vector<std::size_t> parseRows(const std::string& text) {
+  std::vector<std::size_t> rows;
+  std::stringstream stream(text);
+  std::string item;
+  while (std::getline(stream, item, ',')) {
+    char* end = nullptr;
+    const long row = std::strtol(item.c_str(), &end, 10);
+    if (item.empty() || *end != '\0' || row < 1 || row > static_cast<long>(study::paperTableRows().size()))
+      throw InputError("option '--rows': expected row numbers 1 to 12 separated by commas, got '" + text + "'");
+    rows.push_back(static_cast<std::size_t>(row - 1));
+  }
+  if (rows.empty() || text.back() == ',') throw InputError("option '--rows': expected row numbers 1 to 12, got '" + text + "'");
+  return rows;
+}
 
+void numberOrNull(JsonWriter& json, std::string_view key, double value) {
+  if (std::isfinite(value)) json.value(key, value);
+  else json.null(key);
+}
+
+std::string meanSd(const study::SeedStatistics& s) {
+  char text[48];
+  if (!std::isfinite(s.mean)) return "-";
+  if (std::isfinite(s.sd)) std::snprintf(text, sizeof text, "%.4f +- %.4f", s.mean, s.sd);
+  else std::snprintf(text, sizeof text, "%.4f", s.mean);
+  return text;
+}
 
 }  // namespace
 
 int paperTableCommand(const std::vector<std::string>& argv, std::ostream& out) {
   std::vector<Option> options = {
+      {"seeds", "N", "flights per row and controller, seeds --seed, +1, ... (default 10): mean and sd over them"},
+      {"rows", "LIST", "Table I's rows to fly, numbered 1 to 12 (1-6 fixed point, 7-12 fixed plan), e.g. 1,7 (default all)"},
       {"landing", "SPEC.yaml", "the fixed-plan spec, started at (-r, 0, 2) (default: the shipped trajectories/landing.yaml)"},
-      {"controller-config", "CONTROLLER.yaml", "controller YAML"},
+      {"point-z", "M", "height of the fixed point (-r, 0, z) (default 1 m in the realistic profile, the paper's real flights; else 2 m)"},
       {"point-duration", "S", "simulated time of a fixed-point row (default 20)"},
+      {"jobs", "N", "threads (default: every CPU)"},
       {"json", "", "print one JSON object"},
   };
-  for (Option& option : simulatorOptions()) options.push_back(option);
-  Arguments arguments("coni paper-table [--json] [options]",
-                      "Runs the twelve configurations of the paper's Table I in simulation: the target on a\n"
-                      "circle of speed v and yaw rate omega; fixed point at (-r, 0, 2); fixed plan = the landing\n"
-                      "spec started at (-r, 0, 2). Prints our mean error e beside the paper's real-world one.",
+  for (Option& option : controllerOptions()) options.push_back(option);
+  for (Option& option : simulatorOptions()) {
+    if (option.name == "profile")
+      option.help = "simulator profile: realistic (against the paper's real flights), paper or ideal (its simulation); default both realistic and paper";
+    if (option.name != "v" && option.name != "omega") options.push_back(option);
+  }
+  Arguments arguments("coni paper-table [--profile NAME] [--seeds N] [--controller NAME] [--json] [options]",
+                      "Flies the twelve configurations of the paper's Table I, the target on a circle of speed v and\n"
+                      "yaw rate omega; fixed point at (-r, 0, z), fixed plan = the landing spec started at (-r, 0, 2);\n"
+                      "each over --seeds seeds with the controller (--controller, --controller-config) and with the\n"
+                      "baseline preset (the paper's formulation) beside it: mean and sd over seeds of e and e_true.\n"
+                      "In the realistic profile z = 1 m and rows stand beside the paper's real-world errors; in the\n"
+                      "paper profile (its simulation) z = 2 m, with no real-world value. Without --profile both, as\n"
+                      "two tables (rows name their profile). Exit 1 when a\n"
+                      "flight of the controller failed (diverged, crashed, no or a hard touchdown).",
                       options);
   if (!arguments.parseOrHelp(argv, out)) return 0;
+  // Without --profile: the real-world comparison (realistic, z = 1 m) and the paper's
+  // simulation (paper, z = 2 m), as two tables.
+  std::vector<std::string> profiles = {"realistic", "paper"};
+  if (arguments.has("profile")) profiles = {arguments.text("profile")};
   std::vector<ConfigOverride> controller_overrides;
-  sim::SimulatorConfig base = loadSimulatorConfig(arguments, &controller_overrides);
-  base.motion.type = "circle";
-  const mpc::ControllerConfig controller = loadControllerConfig(arguments, controller_overrides);
-  const std::string landing = arguments.text("landing", shippedFile("landing.yaml"));
-  const double point_duration = arguments.number("point-duration", 20.0);
-  if (!(point_duration > 0.0)) throw InputError("option '--point-duration': must be > 0");
+  study::PaperTableOptions common;
+  const std::string preset = arguments.text("controller", onboard::kDefaultControllerPreset);
+  {
+    std::vector<ConfigOverride> overrides;  // the controller keys of --set, once
+    loadSimulatorConfig(arguments, &overrides, profiles.front());
+    common.controller = loadControllerConfig(arguments, overrides);
+  }
+  common.baseline = onboard::controllerPreset("baseline");
+  const std::uint64_t seeds = arguments.wholeNumber("seeds", 10);
+  if (seeds < 1 || seeds > study::kMaxPaperTableSeeds)
+    throw InputError("option '--seeds': must be in [1, " + std::to_string(study::kMaxPaperTableSeeds) + "], got " + std::to_string(seeds));
+  common.seeds = static_cast<int>(seeds);
+  if (arguments.has("rows")) common.rows = parseRows(arguments.text("rows"));
+  common.landing_spec = arguments.text("landing", shippedFile("landing.yaml"));
+  if (arguments.has("point-z")) {
+    common.point_z_m = arguments.number("point-z", 1.0);
+    if (!(common.point_z_m >= 0.2 && common.point_z_m <= 100.0))
+      throw InputError("option '--point-z': must be in [0.2, 100] m, got " + formatNumber(common.point_z_m));
+  }
+  common.point_duration_s = arguments.number("point-duration", 20.0);
+  if (!(common.point_duration_s >= 1.0 && common.point_duration_s <= 3600.0))
+    throw InputError("option '--point-duration': must be in [1, 3600] s, got " + formatNumber(common.point_duration_s));
+  const std::uint64_t jobs = arguments.wholeNumber("jobs", 0);
+  if (jobs > 1024) throw InputError("option '--jobs': must be in [0, 1024], got " + std::to_string(jobs));
+  common.jobs = static_cast<int>(jobs);
+  if (isatty(STDERR_FILENO) == 1)
+    common.progress = [](int done, int total) {
+      std::fprintf(stderr, "\rconi paper-table: %d/%d flights   %s", done, total, done == total ? "\n" : "");
+      std::fflush(stderr);
+    };
 
-  struct Row {
-    PaperRow paper;
-    sim::FlightMetrics metrics;
+  struct Table {
+    study::PaperTableOptions options;
+    study::PaperTable table;
   };
-  std::vector<Row> rows;
-  bool all_below = true;
-  for (const PaperRow& paper : kTable) {
-    sim::SimulatorConfig config = base;
-    config.motion.speed_mps = paper.v;
-    config.motion.yaw_rate_radps = paper.omega;
-    sim::FlightOptions flight;
-    sim::FlightResult result;
-    flight.keep_log = false;
-    if (std::string(paper.scheme) == "fixed-point") {
-      flight.duration_s = point_duration;
-      result = sim::fly(config, controller, mpc::FixedPointWindow({-paper.r, 0.0, 2.0}), flight);
-    } else {
-      const std::string start = "[" + formatNumber(-paper.r) + ",0,2]";
-      trajectories::AuthorResult authored;
-      try {
-        authored = trajectories::author(trajectories::loadSpec(landing, {{"start.position", start}}), landing);
-      } catch (const InputError& error) {
-        throw InputError(landing + ": " + error.what());
+  std::vector<Table> tables;
+  for (const std::string& profile : profiles) {  // every input is checked before the first flight
+    Table t{common, {}};
+    t.options.profile = profile;
+    t.options.simulator = loadSimulatorConfig(arguments, &controller_overrides, profile);
+    if (!arguments.has("point-z")) t.options.point_z_m = study::paperTablePointZ(profile);
+    t.options.validate();
+    tables.push_back(std::move(t));
+  }
+  bool any_real_world = false, all_below = true, all_halved = true, any_failed = false;
+  for (Table& t : tables) {
+    t.table = study::runPaperTable(t.options);
+    for (const study::PaperTableRow& row : t.table.rows) {
+      if (std::isfinite(row.paper_error_m)) {
+        any_real_world = true;
+        all_below = all_below && row.controller.error_m.mean < row.paper_error_m;
       }
-      flight.duration_s = authored.reference.duration_s + 5.0;
-      flight.stop_at_touchdown = true;
-      result = sim::fly(config, controller, mpc::FixedPlanWindow(authored.reference), flight);
+      all_halved = all_halved && row.controller.true_error_m.mean <= 0.5 * row.baseline.true_error_m.mean;
+      any_failed = any_failed || row.controller.failed > 0;
     }
-    all_below = all_below && result.metrics.mean_error_m < paper.paper_error_m;
-    rows.push_back({paper, result.metrics});
   }
 
   if (arguments.has("json")) {
     JsonWriter json;
-    json.beginObject().beginObject("inputs").value("landing", landing).value("point_duration_s", point_duration);
-    json.value("profile", arguments.text("profile", "paper"));
-    writeConfigJson(json, "simulator", base);
-    writeConfigJson(json, "controller", controller);
+    json.beginObject().beginObject("inputs");
+    json.beginArray("profiles");
+    for (const Table& t : tables) json.value("", std::string_view(t.options.profile));
+    json.endArray();
+    json.value("controller_preset", std::string_view(preset));
+    json.value("seeds", common.seeds).value("first_seed", tables.front().options.simulator.seed);
+    json.beginArray("rows");
+    for (std::size_t i = 0; i < study::paperTableRows().size(); ++i)
+      if (common.rows.empty() || std::find(common.rows.begin(), common.rows.end(), i) != common.rows.end())
+        json.value("", static_cast<int>(i) + 1);
+    json.endArray();
+    if (arguments.has("point-z")) json.value("point_z_m", common.point_z_m);
+    else json.null("point_z_m");  // per profile: each row's z_m
+    json.value("plan_start_z_m", common.plan_start_z_m)
+        .value("point_duration_s", common.point_duration_s)
+        .value("landing", std::string_view(common.landing_spec))
+        .value("jobs", tables.front().table.jobs);
+    json.beginObject("simulator");  // each profile's simulator config, in full
+    for (const Table& t : tables) writeConfigJson(json, t.options.profile, t.options.simulator);
+    json.endObject();
+    writeConfigJson(json, "controller", common.controller);
+    writeConfigJson(json, "baseline_controller", common.baseline);
     json.endObject().beginArray("rows");
-    for (const Row& row : rows) {
-      json.beginObject()
-          .value("scheme", row.paper.scheme)
-          .value("r_m", row.paper.r)
-          .value("v_mps", row.paper.v)
-          .value("omega_radps", row.paper.omega)
-          .value("paper_error_m", row.paper.paper_error_m)
-          .value("mean_error_m", row.metrics.mean_error_m)
-          .value("mean_true_error_m", row.metrics.mean_true_error_m)
-          .value("max_error_m", row.metrics.max_error_m)
-          .value("fallbacks", row.metrics.fallbacks);
-      if (row.metrics.ends_on_pad) json.value("touchdown_error_m", row.metrics.touchdown.position_error_m);
-      else json.null("touchdown_error_m");
-      json.endObject();
-    }
-    json.endArray().value("all_below_paper", all_below).endObject();
+    for (const Table& t : tables)
+      for (const study::PaperTableRow& row : t.table.rows) {
+        json.beginObject()
+            .value("scheme", row.spec.scheme)
+            .value("r_m", row.spec.r_m)
+            .value("v_mps", row.spec.v_mps)
+            .value("omega_radps", row.spec.omega_radps)
+            .value("z_m", row.z_m)
+            .value("profile", std::string_view(t.options.profile))
+            .value("seeds", row.controller.flights);
+        numberOrNull(json, "paper_error_m", row.paper_error_m);
+        const auto put = [&](const std::string& prefix, const study::ControllerResult& r) {
+          numberOrNull(json, prefix + "mean_error_m", r.error_m.mean);
+          numberOrNull(json, prefix + "mean_error_sd_m", r.error_m.sd);
+          numberOrNull(json, prefix + "mean_true_error_m", r.true_error_m.mean);
+          numberOrNull(json, prefix + "mean_true_error_sd_m", r.true_error_m.sd);
+          numberOrNull(json, prefix + "touchdown_error_m", r.touchdown_error_m.mean);
+          json.value(prefix + "failed", r.failed);
+        };
+        put("", row.controller);
+        put("baseline_", row.baseline);
+        json.endObject();
+      }
+    json.endArray();
+    if (any_real_world) json.value("all_below_paper", all_below);
+    else json.null("all_below_paper");
+    json.value("true_error_at_most_half_baseline", all_halved).value("any_failed", any_failed).endObject();
     out << json.text() << "\n";
   } else {
-    out << "scheme        (r, v, omega)         paper e [m]  our e [m]  true [m]   max e [m]  touchdown [m]\n";
-    char line[200];
-    for (const Row& row : rows) {
-      char touchdown[32] = "-";
-      if (row.metrics.ends_on_pad) std::snprintf(touchdown, sizeof touchdown, "%.4f", row.metrics.touchdown.position_error_m);
-      std::snprintf(line, sizeof line, "%-12s  (%.1f, %.1f, %.2f)   %11.2f  %9.4f  %8.4f  %10.4f  %s\n", row.paper.scheme,
-                    row.paper.r, row.paper.v, row.paper.omega, row.paper.paper_error_m, row.metrics.mean_error_m,
-                    row.metrics.mean_true_error_m, row.metrics.max_error_m, touchdown);
+    char line[320];
+    for (const Table& t : tables) {
+      const bool real_world = t.options.profile == "realistic";
+      std::snprintf(line, sizeof line,
+                    "%sTable I, profile %s (%s), %d seed%s (mean +- sd over seeds), fixed point at z = %.2f m; controller '%s' beside the baseline\n",
+                    &t == &tables.front() ? "" : "\n", t.options.profile.c_str(),
+                    real_world ? "against the paper's real-world errors" : "no real-world value beside it", common.seeds,
+                    common.seeds == 1 ? "" : "s", t.options.point_z_m, preset.c_str());
       out << line;
+      out << "scheme        (r, v, omega)       paper e  controller e [m]   e_true [m]         baseline e [m]     e_true [m]\n";
+      bool below = true, halved = true;
+      for (const study::PaperTableRow& row : t.table.rows) {
+        below = below && row.controller.error_m.mean < row.paper_error_m;
+        halved = halved && row.controller.true_error_m.mean <= 0.5 * row.baseline.true_error_m.mean;
+        char paper[16] = "-";
+        if (std::isfinite(row.paper_error_m)) std::snprintf(paper, sizeof paper, "%.2f", row.paper_error_m);
+        const std::string failed =
+            row.controller.failed + row.baseline.failed > 0
+                ? " failed: " + std::to_string(row.controller.failed) + " / baseline " + std::to_string(row.baseline.failed)
+                : "";
+        std::snprintf(line, sizeof line, "%-12s  (%.1f, %.1f, %.2f)  %7s  %-17s  %-17s  %-17s  %-17s%s\n", row.spec.scheme,
+                      row.spec.r_m, row.spec.v_mps, row.spec.omega_radps, paper, meanSd(row.controller.error_m).c_str(),
+                      meanSd(row.controller.true_error_m).c_str(), meanSd(row.baseline.error_m).c_str(),
+                      meanSd(row.baseline.true_error_m).c_str(), failed.c_str());
+        out << line;
+      }
+      if (real_world)
+        out << (below ? "every row's mean e below the paper's real-world error\n" : "SOME ROWS ABOVE the paper's real-world error\n");
+      out << (halved ? "every row's e_true at most half the baseline's\n" : "some rows' e_true above half the baseline's\n");
     }
-    out << (all_below ? "every row below the paper's real-world error\n" : "SOME ROWS ABOVE the paper's real-world error\n");
+    if (any_failed) out << "FAILED: some flights of the controller failed\n";
   }
-  return 0;
+  return any_failed ? 1 : 0;
 }
 
 }  // namespace coni::cli

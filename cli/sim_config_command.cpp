@@ -15,7 +15,8 @@ std::vector<Option> simulatorOptions() {
   };
 }
 
-sim::SimulatorConfig loadSimulatorConfig(const Arguments& arguments, std::vector<ConfigOverride>* controller_overrides) {
+sim::SimulatorConfig loadSimulatorConfig(const Arguments& arguments, std::vector<ConfigOverride>* controller_overrides,
+                                         const std::string& default_profile) {
   std::vector<ConfigOverride> overrides;
   for (const std::string& text : arguments.all("set")) {
     ConfigOverride o = parseConfigOverride(text);
@@ -31,7 +32,7 @@ sim::SimulatorConfig loadSimulatorConfig(const Arguments& arguments, std::vector
   if (arguments.has("v")) overrides.push_back({"motion.speed_mps", formatNumber(arguments.number("v", 0.0))});
   if (arguments.has("omega"))
     overrides.push_back({"motion.yaw_rate_radps", formatNumber(arguments.number("omega", 0.0))});
-  return sim::loadSimulatorConfig(arguments.text("profile"), arguments.text("sim-config"), overrides);
+  return sim::loadSimulatorConfig(arguments.text("profile", default_profile), arguments.text("sim-config"), overrides);
 }
 
 int simConfigCommand(const std::vector<std::string>& argv, std::ostream& out) {
@@ -53,10 +54,16 @@ int simConfigCommand(const std::vector<std::string>& argv, std::ostream& out) {
 
 namespace coni::cli {
 
-mpc::ControllerConfig loadControllerConfig(const Arguments& arguments, const std::vector<ConfigOverride>& overrides) {
-  mpc::ControllerConfig config;
-  loadConfig(arguments.text("controller-config"), overrides, config);
-  return config;
+std::vector<Option> controllerOptions() {
+  return {
+      {"controller", "NAME",
+       "controller preset: default (the features of docs/controller.md on) or baseline (the paper's formulation)"},
+      {"controller-config", "CONTROLLER.yaml", "controller YAML over the preset (coni controller-config prints every key)"},
+  };
+}
+
+onboard::OnboardConfig loadControllerConfig(const Arguments& arguments, const std::vector<ConfigOverride>& overrides) {
+  return onboard::loadOnboardConfig(arguments.text("controller"), arguments.text("controller-config"), overrides);
 }
 
 }  // namespace coni::cli

@@ -15,5 +15,5 @@ file(CONFIGURE OUTPUT "${profile_header}" CONTENT "${profile_text}" @ONLY)
 coni_add_library(sim
   SOURCES src/effects.cpp src/faults.cpp src/profiles.cpp src/target_motion.cpp src/target_imu.cpp src/quadrotor.cpp
           src/relative_estimate.cpp src/simulator.cpp src/model_check.cpp src/closed_loop.cpp src/run_report.cpp
-  PUBLIC_DEPS coni_mpc coni_geometry coni_common)
+  PUBLIC_DEPS coni_onboard coni_mpc coni_geometry coni_common)
 target_include_directories(coni_sim PRIVATE "$<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>")

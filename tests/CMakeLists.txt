@@ -23,6 +23,7 @@ add_executable(coni_tests
   test_estimation_frame.cpp
   test_realism.cpp
   test_faults.cpp
+  test_onboard.cpp
   test_study.cpp
   test_playback.cpp)
 target_link_libraries(coni_tests PRIVATE coni_study coni_sim coni_estimation coni_minco coni_flatness coni_trajectories coni_geometry coni_playback GTest::gtest_main)
@@ -48,6 +49,11 @@ gtest_discover_tests(coni_allocation_tests DISCOVERY_TIMEOUT 60)
 add_executable(coni_estimation_allocation_tests test_estimation_allocation.cpp)
 target_link_libraries(coni_estimation_allocation_tests PRIVATE coni_estimation GTest::gtest_main)
 gtest_discover_tests(coni_estimation_allocation_tests DISCOVERY_TIMEOUT 60)
+
+# The onboard controller's step with the estimator on, counted the same way.
+add_executable(coni_onboard_allocation_tests test_onboard_allocation.cpp)
+target_link_libraries(coni_onboard_allocation_tests PRIVATE coni_sim coni_onboard GTest::gtest_main)
+gtest_discover_tests(coni_onboard_allocation_tests DISCOVERY_TIMEOUT 60)
 
 # coni as a library: install into a temporary prefix and build a consumer with find_package(coni).
 add_test(NAME install_and_consume COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})

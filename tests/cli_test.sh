@@ -108,7 +108,7 @@ expect 2 "fly: a mass of 1e308" -- fly --point -1,0,2 --set quadrotor.mass_kg=1e
 expect 2 "fly: a deck rolling 0.9 rad" -- fly --point -1,0,2 --motion deck --set motion.deck.roll_amplitude_rad=0.9
 expect 2 "fly: a thrust bound the vehicle cannot give" -- fly --point -1,0,2 --set quadrotor.thrust_to_weight=1.2
 expect 2 "fly: an unknown profile" -- fly --point -1,0,2 --profile heroic
-expect 1 "fly: 0.3 s of estimate latency diverges" -- fly --point -1,0,2 --motion circle --set estimate.latency_s=0.3
+expect 1 "fly: 0.3 s of estimate latency diverges the paper's controller" -- fly --point -1,0,2 --motion circle --set estimate.latency_s=0.3 --controller baseline
 grep -q "outcome: diverged (FAILED)" "$work/out" || { echo "FAIL: the diverged flight does not say so: $(cat "$work/out")"; failures=$((failures + 1)); }
 expect 1 "fly: --fail-above below the flight's error" -- fly --point -1,0,2 --duration 2 --fail-above 0.001
 grep -q "FAILED: mean error e .* above --fail-above" "$work/out" || { echo "FAIL: --fail-above does not say so: $(cat "$work/out")"; failures=$((failures + 1)); }
@@ -121,9 +121,40 @@ grep -q "rotor_drag_B_per_s: \[0.544, 0.386, 0\]" "$work/out" || { echo "FAIL: s
 expect 0 "fly a fault and recover" -- fly --point -1,0,2 --duration 6 --set faults.estimate_nan.start_s=2 --set faults.estimate_nan.duration_s=0.5 --json
 grep -q '"faults":{"first_start_s":2,"last_end_s":2.5,"fault_steps":50' "$work/out" || { echo "FAIL: the fault is not reported: $(grep -o '"faults":{[^}]*}' "$work/out")"; failures=$((failures + 1)); }
 expect 0 "controller-config prints the defaults" -- controller-config
-expect 0 "paper-table" -- paper-table --json
-grep -q '"scheme":"fixed-point"[^}]*"touchdown_error_m":null' "$work/out" || { echo "FAIL: a fixed-point row's touchdown is not null"; failures=$((failures + 1)); }
-grep -q '"all_below_paper":true' "$work/out" || { echo "FAIL: a paper-table row is above the paper's error: $(cat "$work/out")"; failures=$((failures + 1)); }
+expect 2 "controller-config: an unknown preset" -- controller-config --controller heroic
+expect 2 "controller-config: an unknown key" -- controller-config --set estimator.enabld=true
+expect 2 "controller-config: a bound out of range" -- controller-config --set vz_bound.max_mps=0
+expect 0 "controller-config prints the baseline preset" -- controller-config --controller baseline
+grep -A1 '^estimator:' "$work/out" | grep -q "^  enabled: false" || { echo "FAIL: the baseline preset's estimator is not off: $(grep -A1 '^estimator:' "$work/out")"; failures=$((failures + 1)); }
+expect 2 "paper-table: --seeds 0" -- paper-table --seeds 0
+# A tiny table: rows 1 and 7, two seeds, 3 s fixed points, in both profiles (the default).
+expect 0 "paper-table" -- paper-table --json --seeds 2 --rows 1,7 --point-duration 3 --jobs 2
+python3 - "$work/out" <<'PY' || failures=$((failures + 1))
+import json, sys
+t = json.load(open(sys.argv[1]))
+keys = ["scheme", "r_m", "v_mps", "omega_radps", "z_m", "profile", "seeds", "paper_error_m", "mean_error_m", "mean_error_sd_m",
+        "mean_true_error_m", "mean_true_error_sd_m", "baseline_mean_error_m", "baseline_mean_error_sd_m",
+        "baseline_mean_true_error_m", "baseline_mean_true_error_sd_m"]
+rows, problems = t["rows"], []
+if [(r["profile"], r["scheme"], r["z_m"]) for r in rows] != [("realistic", "fixed-point", 1.0), ("realistic", "fixed-plan", 2.0),
+                                                            ("paper", "fixed-point", 2.0), ("paper", "fixed-plan", 2.0)]:
+    problems.append("rows: %s" % [(r["profile"], r["scheme"], r["z_m"]) for r in rows])
+for r in rows:
+    problems += ["%s lacks %s" % (r["profile"], k) for k in keys if k not in r]
+    if r["seeds"] != 2: problems.append("seeds %s" % r["seeds"])
+    real = r["profile"] == "realistic"
+    if (r["paper_error_m"] is None) == real: problems.append("paper_error_m %s in %s" % (r["paper_error_m"], r["profile"]))
+    if not all(isinstance(r[k], float) and r[k] >= 0 for k in keys[8:]): problems.append("a statistic is not a number: %s" % r)
+    if (r["touchdown_error_m"] is None) != (r["scheme"] == "fixed-point"): problems.append("touchdown_error_m %s" % r["touchdown_error_m"])
+i = t["inputs"]
+if i["profiles"] != ["realistic", "paper"] or i["seeds"] != 2 or i["rows"] != [1, 7] or i["controller_preset"] != "default":
+    problems.append("inputs: %s" % {k: i[k] for k in ("profiles", "seeds", "rows", "controller_preset")})
+if sorted(i["simulator"]) != ["paper", "realistic"] or i["controller"]["estimator"]["enabled"] is not True \
+        or i["baseline_controller"]["estimator"]["enabled"] is not False:
+    problems.append("inputs do not echo both simulators and both controllers")
+for p in problems: print("FAIL: paper-table --json:", p)
+sys.exit(1 if problems else 0)
+PY
 
 # Rings and clearance.
 expect 0 "author the figure-8" -- author "$specs/figure8.yaml" -o "$work/figure8.csv"

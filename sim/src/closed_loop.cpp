@@ -11,6 +11,7 @@
 #include "coni/common/files.hpp"
 #include "coni/common/rotation.hpp"
 #include "coni/geometry/clearance.hpp"
+#include "coni/onboard/onboard_controller.hpp"
 
 namespace coni::sim {
 
@@ -112,9 +113,21 @@ double boundExcess(const mpc::Command& c, const mpc::ControllerConfig& config) {
 
 }  // namespace
 
+double meanCommandDelay_s(const DelayConfig& delay) {
+  double mean = delay.transport_s;
+  if (delay.computation_enabled) mean += std::clamp(delay.computation_mean_s, delay.computation_min_s, delay.computation_max_s);
+  return mean;
+}
+
 FlightResult fly(SimulatorConfig simulator_config, const mpc::ControllerConfig& controller_config,
                  const mpc::ReferenceWindow& window, const FlightOptions& options) {
+  return fly(std::move(simulator_config), onboard::OnboardConfig::paperLoop(controller_config), window, options);
+}
+
+FlightResult fly(SimulatorConfig simulator_config, const onboard::OnboardConfig& onboard_config,
+                 const mpc::ReferenceWindow& window, const FlightOptions& options) {
   simulator_config.validate();
+  const mpc::ControllerConfig& controller_config = onboard_config.mpc;
   const double h = simulator_config.step_s;
   requireField(options.control_period_s >= h && options.control_period_s <= 0.1, "control_period_s", "in [step_s, 0.1]",
                options.control_period_s);
@@ -145,9 +158,11 @@ FlightResult fly(SimulatorConfig simulator_config, const mpc::ControllerConfig& 
   simulator_config.initial_position_N_m += simulator_config.start_offset_N_m;
   m.start_N_m = simulator_config.initial_position_N_m;
   Simulator simulator(simulator_config, options.duration_s);
-  mpc::Controller controller(controller_config);
-  const int N = controller.horizon();
-  std::vector<mpc::StageReference> references(N + 1);
+  onboard::OnboardController controller(onboard_config, meanCommandDelay_s(simulator_config.delay));
+  simulator.keepImuSamples(controller.usesImuSamples());
+  EstimatorMetrics& em = m.estimator;
+  em.enabled = onboard_config.estimator.enabled;
+  em.forward_delay_s = em.enabled ? controller.forwardDelay_s() : 0.0;
   const SceneObjects scene(options.scene);
   const ContactConfig& contact = simulator_config.contact;
   const FaultSchedule& faults = simulator.faults();
@@ -173,16 +188,33 @@ FlightResult fly(SimulatorConfig simulator_config, const mpc::ControllerConfig& 
   for (long i = 0; i < steps; ++i) {
     const double t = simulator.time_s();
     const mpc::RelativeState truth = simulator.trueRelativeState();
-    simulator.pollMeasurements();
+    for (const RelativeMeasurement& arrived : simulator.pollMeasurements()) {
+      controller.addMeasurement(arrived.stamp_s, arrived.arrival_s, arrived.state);
+      em.outliers_arrived += em.enabled && arrived.outlier;
+    }
+    if (controller.usesImuSamples())
+      for (const ImuSample& sample : simulator.pollImuSamples()) {
+        mpc::FrameMotion raw;
+        raw.specific_force_N_mps2 = sample.specific_force_mps2;
+        raw.rate_N_radps = sample.rate_radps;
+        raw.angular_accel_N_radps2.setZero();
+        controller.addImu(sample.stamp_s, sample.arrival_s, raw);
+      }
     const RelativeMeasurement& measurement = simulator.newestMeasurement();
-    const mpc::RelativeState& estimate = measurement.state;
-    const mpc::FrameMotion imu = simulator.imu().filtered();
-    window.fill(t, controller_config.step_s, controller_config.feedforward, references);
+    const mpc::FrameMotion filtered_imu = simulator.imu().filtered();
 
-    const double true_error = (truth.p_N_m - references[0].p_N_m).norm();
+    onboard::OnboardStepInfo step;
+    const mpc::Command command = controller.step(t, measurement.state, filtered_imu, window, step);
+    const mpc::SolveInfo& info = step.solve;
+    const mpc::RelativeState& estimate = step.x0;
+    const std::vector<mpc::StageReference>& references = controller.references();
+    em.estimator_steps += step.from_estimator;
+    if (step.from_estimator) em.specific_force_bias_N_mps2 = step.specific_force_bias_N_mps2;
+    // e_true against the reference now; e (the paper's) on what the MPC ran on, against its window.
+    const mpc::StageReference reference_now =
+        step.state_time_s == t ? references[0] : window.at(t, controller_config.feedforward);
+    const double true_error = (truth.p_N_m - reference_now.p_N_m).norm();
     if (initial_true_error < 0.0) initial_true_error = true_error;
-    mpc::SolveInfo info;
-    const mpc::Command command = controller.step(t, estimate, imu, references, info);
     const double error = (estimate.p_N_m - references[0].p_N_m).norm();
     ++m.steps;
     if (std::isfinite(error)) {
@@ -206,9 +238,9 @@ FlightResult fly(SimulatorConfig simulator_config, const mpc::ControllerConfig& 
     simulator.submit(command);
     m.mean_command_delay_s += simulator.lastCommandDelay_s();
     if (options.keep_log)
-      result.log.push_back({t, simulator.target(), simulator.quadrotor(), truth, estimate, imu, references[0], command, info, error,
-                            true_error, measurement.stamp_s, active, simulator.quadrotor().contact_force_N,
-                            simulator.wind_W_mps(), simulator.lastCommandDelay_s()});
+      result.log.push_back({t, simulator.target(), simulator.quadrotor(), truth, estimate, step.frame, reference_now, command, info,
+                            error, true_error, step.from_estimator ? step.state_time_s : measurement.stamp_s, active,
+                            simulator.quadrotor().contact_force_N, simulator.wind_W_mps(), simulator.lastCommandDelay_s()});
     // The flight's end, judged on the truth at this step (the step is counted and logged).
     if (!truth.toVector().allFinite() || truth.p_N_m.norm() > 1000.0) {
       decide(FlightOutcome::kDiverged, t, "", "the relative state left the simulation's range (|p| > 1000 m or not finite)");
@@ -257,6 +289,7 @@ FlightResult fly(SimulatorConfig simulator_config, const mpc::ControllerConfig& 
     simulator.advance(options.control_period_s);
   }
   const double end_t = simulator.time_s();
+  if (const estimation::EstimatorCounts* counts = controller.estimatorCounts()) em.counts = *counts;
   if (options.stop_at_touchdown && !m.touchdown.reached) {  // where it was when the flight ended
     const mpc::RelativeState truth = simulator.trueRelativeState();
     m.touchdown = {false, decided ? outcome.time_s : end_t, truth.p_N_m.head<2>().norm(), truth.v_N_mps.norm(), false};

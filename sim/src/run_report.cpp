@@ -28,6 +28,7 @@ void writeRunInputsJson(JsonWriter& json, const RunInputs& in) {
       .value("omega_radps", in.simulator.motion.yaw_rate_radps)
       .value("seed", in.simulator.seed);
   textOrNull(json, "profile", in.profile);
+  textOrNull(json, "controller_preset", in.controller_preset);
   textOrNull(json, "scene", in.scene_path);
   json.value("duration_s", in.duration_s);
   writeConfigJson(json, "simulator", in.simulator);
@@ -89,6 +90,26 @@ void writeFlightMetricsJson(JsonWriter& w, const FlightMetrics& m) {
         .endObject();
   } else {
     w.null("faults");
+  }
+  const EstimatorMetrics& e = m.estimator;
+  if (e.enabled) {
+    const estimation::EstimatorCounts& c = e.counts;
+    const Eigen::Vector3d& b = e.specific_force_bias_N_mps2;
+    w.beginObject("estimator")
+        .value("estimator_steps", e.estimator_steps)
+        .value("forward_delay_s", e.forward_delay_s)
+        .value("imu_samples", static_cast<std::int64_t>(c.imu_samples))
+        .value("measurements_accepted", static_cast<std::int64_t>(c.measurements_accepted))
+        .value("measurements_rejected", static_cast<std::int64_t>(c.measurements_rejected))
+        .value("outliers_arrived", e.outliers_arrived)
+        .value("measurements_too_old", static_cast<std::int64_t>(c.measurements_too_old))
+        .value("invalid_inputs", static_cast<std::int64_t>(c.invalid_inputs))
+        .value("resets", static_cast<std::int64_t>(c.resets))
+        .value("last_reset", estimation::resetReasonName(c.last_reset));
+    w.beginArray("specific_force_bias_N_mps2").value("", b.x()).value("", b.y()).value("", b.z()).endArray();
+    w.endObject();
+  } else {
+    w.null("estimator");
   }
 }
 

@@ -29,6 +29,7 @@ std::vector<std::string> metricColumns() {
   sim::FlightMetrics all;  // every optional part present, so that every key shows
   all.ends_on_pad = true;
   all.faults.any = true;
+  all.estimator.enabled = true;
   std::vector<std::string> keys;
   for (const detail::FlatValue& v : detail::flattenJson(metricsJson(all))) keys.push_back(v.key);
   return keys;

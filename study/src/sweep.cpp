@@ -18,6 +18,7 @@
 #include <thread>
 
 #include "coni/common/files.hpp"
+#include "coni/study/parallel.hpp"
 #include "coni/mpc/reference_window.hpp"
 
 namespace coni::study {
@@ -72,6 +73,34 @@ int availableCpus() {
   cpu_set_t set;
   if (sched_getaffinity(0, sizeof set, &set) == 0) return std::max(1, CPU_COUNT(&set));
   return std::max(1u, std::thread::hardware_concurrency());
+}
+
+int runInParallel(std::size_t count, int jobs, const std::function<void(std::size_t)>& task) {
+  if (jobs <= 0) jobs = availableCpus();
+  jobs = std::max(1, std::min<int>(jobs, static_cast<int>(std::max<std::size_t>(1, count))));
+  std::mutex mutex;
+  std::atomic<std::size_t> next{0};
+  std::atomic<bool> stop{false};
+  std::exception_ptr error;
+  auto worker = [&] {
+    try {
+      while (!stop) {
+        const std::size_t i = next++;
+        if (i >= count) break;
+        task(i);
+      }
+    } catch (...) {
+      const std::lock_guard<std::mutex> lock(mutex);
+      if (!error) error = std::current_exception();
+      stop = true;
+    }
+  };
+  std::vector<std::thread> threads;
+  for (int j = 1; j < jobs; ++j) threads.emplace_back(worker);
+  worker();
+  for (std::thread& t : threads) t.join();
+  if (error) std::rethrow_exception(error);
+  return jobs;
 }
 
 RunResult flyRun(const SweepPlan& plan, const RunPoint& point) {
@@ -129,51 +158,30 @@ SweepSummary runSweep(const SweepPlan& plan, const SweepOptions& options) {
   if (options.max_runs >= 0 && static_cast<std::int64_t>(pending.size()) > options.max_runs) pending.resize(options.max_runs);
 
   int jobs = options.jobs > 0 ? options.jobs : availableCpus();
-  if (plan.spec().controller.solver == "ipopt" && jobs > 1) {
+  if (plan.spec().controller.mpc.solver == "ipopt" && jobs > 1) {
     jobs = 1;  // Ipopt 3.11 with MUMPS is not thread-safe
     summary.jobs_note = "controller.solver ipopt: one job (Ipopt with MUMPS is not thread-safe)";
   }
-  jobs = std::max(1, std::min<int>(jobs, static_cast<int>(std::max<std::size_t>(1, pending.size()))));
-  summary.jobs = jobs;
 
   SweepProgress progress;
   progress.total = summary.runs;
   progress.skipped = summary.skipped;
   progress.failed = summary.failed;
   std::mutex mutex;
-  std::atomic<std::size_t> next{0};
-  std::atomic<bool> stop{false};
-  std::exception_ptr error;
   if (options.progress) options.progress(progress);
-
-  auto worker = [&] {
-    try {
-      while (!stop) {
-        const std::size_t i = next++;
-        if (i >= pending.size()) break;
-        const RunPoint point = plan.point(pending[i]);
-        const RunResult result = flyRun(plan, point);
-        const std::string row = formatRow(plan, point, result.metrics, result.failed, result.wall_s) + "\n";
-        const std::lock_guard<std::mutex> lock(mutex);
-        out.append(row);
-        ++progress.done;
-        progress.failed += result.failed;
-        progress.elapsed_s = secondsSince(start);
-        const double rate = progress.done / std::max(progress.elapsed_s, 1e-9);
-        progress.eta_s = (static_cast<double>(pending.size()) - progress.done) / rate;
-        if (options.progress) options.progress(progress);
-      }
-    } catch (...) {
-      const std::lock_guard<std::mutex> lock(mutex);
-      if (!error) error = std::current_exception();
-      stop = true;
-    }
-  };
-  std::vector<std::thread> threads;
-  for (int j = 1; j < jobs; ++j) threads.emplace_back(worker);
-  worker();
-  for (std::thread& t : threads) t.join();
-  if (error) std::rethrow_exception(error);
+  summary.jobs = runInParallel(pending.size(), jobs, [&](std::size_t i) {
+    const RunPoint point = plan.point(pending[i]);
+    const RunResult result = flyRun(plan, point);
+    const std::string row = formatRow(plan, point, result.metrics, result.failed, result.wall_s) + "\n";
+    const std::lock_guard<std::mutex> lock(mutex);
+    out.append(row);
+    ++progress.done;
+    progress.failed += result.failed;
+    progress.elapsed_s = secondsSince(start);
+    const double rate = progress.done / std::max(progress.elapsed_s, 1e-9);
+    progress.eta_s = (static_cast<double>(pending.size()) - progress.done) / rate;
+    if (options.progress) options.progress(progress);
+  });
 
   summary.flown = progress.done;
   summary.failed = progress.failed;

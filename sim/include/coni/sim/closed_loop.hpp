@@ -1,7 +1,8 @@
 #pragma once
-// The closed loop: the world-frame simulator, the CoNi-MPC controller at its control rate
-// on the newest estimate and filtered IMU, the reference window; the flight log and the
-// paper's metrics.
+// The closed loop: the world-frame simulator, the onboard controller at its control rate
+// (CoNi-MPC on the relative-state estimator fed with the stamped measurements, the IMU
+// samples and its commands, or as in the paper on the newest measurement and filtered IMU),
+// the reference window; the flight log and the paper's metrics.
 #include <array>
 #include <string>
 #include <vector>
@@ -9,6 +10,7 @@
 #include "coni/geometry/scene.hpp"
 #include "coni/mpc/controller.hpp"
 #include "coni/mpc/reference_window.hpp"
+#include "coni/onboard/onboard_config.hpp"
 #include "coni/sim/simulator.hpp"
 
 namespace coni::sim {
@@ -74,10 +76,20 @@ struct FaultRecovery {
   bool commands_finite = true;
 };
 
+// The relative-state estimator in the loop (absent with it off).
+struct EstimatorMetrics {
+  bool enabled = false;
+  int estimator_steps = 0;             // steps whose x0 came from the estimator (the rest: the newest measurement)
+  int outliers_arrived = 0;            // injected outliers delivered to it (the simulator's truth)
+  estimation::EstimatorCounts counts;  // at the flight's end
+  Eigen::Vector3d specific_force_bias_N_mps2 = Eigen::Vector3d::Zero();  // its bias state at the end (zero when not valid)
+  double forward_delay_s = 0.0;        // how far it predicted: the known command delay
+};
+
 struct FlightMetrics {
   int steps = 0;
   int estimate_steps = 0;           // steps whose estimate was finite (e is averaged over these)
-  double mean_error_m = 0.0;        // the paper's e: |p_est - p_ref(0)|, mean over the steps
+  double mean_error_m = 0.0;        // the paper's e: |p_est - p_ref(0)| of what the MPC ran on (x0 against the window's first node), mean over the steps
   double max_error_m = 0.0;
   double mean_true_error_m = 0.0;   // |p_true - p_ref(0)|
   double max_true_error_m = 0.0;
@@ -90,6 +102,7 @@ struct FlightMetrics {
   Eigen::Vector3d start_N_m = Eigen::Vector3d::Zero();  // where the quadrotor actually started
   double mean_command_delay_s = 0.0;
   FaultRecovery faults;
+  EstimatorMetrics estimator;
 };
 
 // One row of the flight log (docs/flight-log.md).
@@ -97,14 +110,14 @@ struct FlightLogRow {
   double t_s;
   TargetState target;
   QuadrotorState quadrotor;
-  mpc::RelativeState truth, estimate;
-  mpc::FrameMotion imu;
-  mpc::StageReference reference;
+  mpc::RelativeState truth, estimate;  // estimate: the MPC's x0 (at estimate_stamp_s)
+  mpc::FrameMotion imu;                // the frame motion the MPC held
+  mpc::StageReference reference;       // at t_s
   mpc::Command command;
   mpc::SolveInfo info;
   double error_m, true_error_m;
   // Appended columns (docs/flight-log.md).
-  double estimate_stamp_s;
+  double estimate_stamp_s;  // the time the estimate describes: the measurement's stamp, or on the estimator the command's apply time
   unsigned faults;
   double contact_force_N;
   Eigen::Vector3d wind_W_mps;
@@ -118,12 +131,21 @@ struct FlightResult {
 
 // Flies `window`. The quadrotor starts on the window's first point (its position, velocity
 // and attitude) when simulator_config.start_from_reference, else at the config's initial_*;
-// plus start_offset_N_m either way. The controller gets the newest relative measurement and
-// the filtered target IMU at each control step; its command applies after the configured
-// delay. The flight ends at its duration, at touchdown (stop_at_touchdown), or when it fails
-// (metrics.outcome). Throws InputError for invalid configs or options.
+// plus start_offset_N_m either way. At each control step the onboard controller
+// (onboard/onboard_controller.hpp) gets every relative measurement and target-IMU sample that
+// arrived since the last, with their stamps, and the newest measurement and filtered IMU (the
+// paper's inputs); its command applies after the configured delay, which with
+// estimator.known_delays is the mean the estimator predicts over. The flight ends at its
+// duration, at touchdown (stop_at_touchdown), or when it fails (metrics.outcome). Throws
+// InputError for invalid configs or options.
+FlightResult fly(SimulatorConfig simulator_config, const onboard::OnboardConfig& controller_config,
+                 const mpc::ReferenceWindow& window, const FlightOptions& options);
+// The paper's loop around an MPC config: OnboardConfig::paperLoop(controller_config).
 FlightResult fly(SimulatorConfig simulator_config, const mpc::ControllerConfig& controller_config,
                  const mpc::ReferenceWindow& window, const FlightOptions& options);
+// The delay after which a command computed now applies, on average: transport plus the mean
+// computation time (when drawn). What the vehicle knows of its own delays.
+double meanCommandDelay_s(const DelayConfig& delay);
 
 // The log as CSV (docs/flight-log.md): '# format: coni-flight-log 1', then, when given, the
 // line '# run: RUN_JSON' (sim/run_report.hpp), then the column row and one row per step.

@@ -6,7 +6,7 @@
 #include <string>
 
 #include "coni/common/json.hpp"
-#include "coni/mpc/ocp.hpp"
+#include "coni/onboard/onboard_config.hpp"
 #include "coni/sim/closed_loop.hpp"
 #include "coni/sim/simulator.hpp"
 
@@ -18,16 +18,19 @@ struct RunInputs {
   std::string reference_name;  // its name header
   Eigen::Vector3d point_N_m = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());  // fixed point
   std::string profile;         // the simulator profile; empty: none
+  std::string controller_preset;  // the controller preset (--controller); empty: none
   std::string scene_path;      // empty: none
   double duration_s = 0.0;     // simulated time asked for
   SimulatorConfig simulator;   // in full, after every override
-  mpc::ControllerConfig controller;
+  onboard::OnboardConfig controller;  // the whole controller config (its YAML's keys)
 };
 
-// "inputs": {scheme, reference, point_N_m, motion, v_mps, omega_radps, seed, profile, scene,
-// duration_s, simulator: {...}, controller: {...}}; null where a value does not apply.
+// "inputs": {scheme, reference, point_N_m, motion, v_mps, omega_radps, seed, profile,
+// controller_preset, scene, duration_s, simulator: {...}, controller: {...}}; null where a
+// value does not apply.
 void writeRunInputsJson(JsonWriter& json, const RunInputs& inputs);
-// The metric keys of a flight (steps, errors, solver times, status counts, touchdown or null).
+// The metric keys of a flight (steps, errors, solver times, status counts, touchdown, faults
+// and estimator, each null where it does not apply).
 void writeFlightMetricsJson(JsonWriter& json, const FlightMetrics& metrics);
 // {"inputs": {...}, metrics...} on one line.
 std::string runJson(const RunInputs& inputs, const FlightMetrics& metrics);

@@ -7,6 +7,7 @@
 #include <functional>
 #include <string>
 
+#include "coni/study/parallel.hpp"
 #include "coni/study/results.hpp"
 #include "coni/study/sweep_spec.hpp"
 
@@ -37,8 +38,6 @@ struct SweepSummary {
   bool dropped_torn_row = false;
   double wall_s = 0.0;
 };
-
-int availableCpus();
 
 // Throws InputError (exit 2) when the results file holds another spec ("names the first
 // difference"), another shard, or is in use by another sweep; a flight that throws stops

@@ -10,7 +10,7 @@
 
 #include "coni/common/config.hpp"
 #include "coni/common/reference.hpp"
-#include "coni/mpc/ocp.hpp"
+#include "coni/onboard/onboard_config.hpp"
 #include "coni/sim/simulator.hpp"
 
 namespace coni::study {
@@ -41,7 +41,7 @@ struct SweepSpec {
   std::string motion_type = "circle";             // target motion: circle or deck (v and omega as in the paper)
   double fail_above_m = 0.30;                     // the paper's failure threshold on the mean error e
   sim::SimulatorConfig simulator;
-  mpc::ControllerConfig controller;
+  onboard::OnboardConfig controller;              // the default preset's, under the spec's controller keys
   void visit(ConfigVisitor& v);
   void validate() const;
 };

@@ -1,0 +1,104 @@
+#include "coni/onboard/onboard_config.hpp"
+
+#include <map>
+
+#include "preset_texts.hpp"  // generated from onboard/presets/*.yaml by CMake
+
+namespace coni::onboard {
+
+estimation::EstimatorConfig EstimatorSection::defaultFilter() {
+  estimation::EstimatorConfig filter;
+  // The estimator library's defaults, but tuned for flight (docs/controller.md has the
+  // measurements). The bias starts wide: in flight it holds the thrust-scale error too (8 %
+  // of hover, 0.8 m/s^2, in the realistic profile), which the library's 0.3 m/s^2 would take
+  // seconds to reach. It walks fast: drag in a wind constant in W turns in N at the target's
+  // yaw rate (0.9 m/s^2 turning at 0.71 rad/s), which 0.05 m/s^3/sqrt(Hz) follows late
+  // (e_true 0.14 against 0.034 m with 1.0, drag and wind alone). The rate noise is wide: the
+  // rate loop does not follow w exactly (its gyro bias, a centre-of-gravity torque it winds
+  // up against), and at 0.03 the gate rejects good measurements and the filter resets.
+  filter.initial_bias_sigma_mps2 = 1.0;
+  filter.bias_walk_mps3_rthz = 1.0;
+  filter.rate_noise_radps_rthz = 0.3;
+  return filter;
+}
+
+void EstimatorSection::visit(ConfigVisitor& v) {
+  v.field("enabled", enabled,
+          "the MPC runs on the relative-state estimator's output, predicted to when the command applies (false: on the "
+          "newest measurement and the filtered IMU, as in the paper)");
+  v.field("known_delays", known_delays,
+          "fly: measurements and IMU samples fused at their stamps and forward_delay_s set to the mean command delay (false: "
+          "the latencies and forward_delay_s below)");
+  filter.visit(v);  // the estimator's own keys (docs/estimator.md) beside these two
+}
+
+void EstimatorSection::validate() const {
+  try {
+    filter.validate();
+  } catch (const InputError& error) {
+    throw InputError(std::string("estimator.") + error.what());
+  }
+}
+
+void BetaSection::visit(ConfigVisitor& v) {
+  v.field("source", source,
+          "beta held over the horizon: frame-filter (from the target gyro by the frame filter estimator.frame) or imu (as the "
+          "IMU stream gives it: zero, as in the paper)");
+}
+
+void BetaSection::validate() const {
+  if (source != "frame-filter" && source != "imu")
+    throw InputError("beta.source: unknown source '" + source + "' (known: frame-filter, imu)");
+}
+
+mpc::ControllerConfig OnboardConfig::defaultMpc() {
+  mpc::ControllerConfig mpc;
+  mpc.feedforward = true;  // the reference's flatness T and w: measured in docs/controller.md
+  return mpc;
+}
+
+OnboardConfig OnboardConfig::paperLoop(const mpc::ControllerConfig& mpc) {
+  OnboardConfig config;
+  config.mpc = mpc;
+  config.estimator.enabled = false;
+  config.beta.source = "imu";
+  return config;
+}
+
+void OnboardConfig::visit(ConfigVisitor& v) {
+  mpc.visit(v);  // the MPC's keys at the top level, as before the composition
+  v.section("estimator", estimator, "the relative-state estimator in the loop (docs/estimator.md)");
+  v.section("beta", beta, "the frame's angular acceleration over the horizon");
+}
+
+void OnboardConfig::validate() const {
+  mpc.validate();
+  estimator.validate();
+  beta.validate();
+}
+
+const std::vector<std::string>& controllerPresetNames() {
+  static const std::vector<std::string> names = {"default", "baseline"};
+  return names;
+}
+
+const std::string& controllerPresetYaml(const std::string& name) {
+  static const std::map<std::string, std::string> texts = {{"default", kPresetDefault}, {"baseline", kPresetBaseline}};
+  const auto it = texts.find(name);
+  if (it == texts.end()) throw InputError("--controller: unknown controller preset '" + name + "' (known: default, baseline)");
+  return it->second;
+}
+
+OnboardConfig loadOnboardConfig(const std::string& preset, const std::string& path, const std::vector<ConfigOverride>& overrides) {
+  const std::string name = preset.empty() ? kDefaultControllerPreset : preset;
+  OnboardConfig config;
+  YamlConfigReader reader = YamlConfigReader::fromString(controllerPresetYaml(name), "controller preset '" + name + "'");
+  config.visit(reader);
+  reader.finish();
+  loadConfig(path, overrides, config);
+  return config;
+}
+
+OnboardConfig controllerPreset(const std::string& name) { return loadOnboardConfig(name, "", {}); }
+
+}  // namespace coni::onboard

@@ -1,0 +1,152 @@
+#include "coni/study/paper_table.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <mutex>
+
+#include "coni/mpc/reference_window.hpp"
+#include "coni/sim/closed_loop.hpp"
+#include "coni/study/parallel.hpp"
+#include "coni/trajectories/spec.hpp"
+
+namespace coni::study {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+SeedStatistics statistics(const std::vector<double>& values) {
+  SeedStatistics s;
+  if (values.empty()) return {kNaN, kNaN};
+  for (double v : values) s.mean += v;
+  s.mean /= static_cast<double>(values.size());
+  if (values.size() < 2) {
+    s.sd = kNaN;
+    return s;
+  }
+  double sum = 0.0;
+  for (double v : values) sum += (v - s.mean) * (v - s.mean);
+  s.sd = std::sqrt(sum / static_cast<double>(values.size() - 1));
+  return s;
+}
+
+}  // namespace
+
+const std::vector<PaperTableRowSpec>& paperTableRows() {
+  static const std::vector<PaperTableRowSpec> rows = {
+      {"fixed-point", 1.0, 1.0, 0.31, 0.13}, {"fixed-point", 1.0, 1.0, 0.71, 0.23}, {"fixed-point", 1.0, 0.3, 1.0, 0.13},
+      {"fixed-point", 1.0, 0.7, 1.0, 0.14},  {"fixed-point", 0.3, 1.0, 1.0, 0.11},  {"fixed-point", 0.7, 1.0, 1.0, 0.16},
+      {"fixed-plan", 4.0, 1.0, 0.31, 0.15},  {"fixed-plan", 4.0, 1.0, 0.71, 0.19},  {"fixed-plan", 4.0, 0.3, 1.0, 0.21},
+      {"fixed-plan", 4.0, 0.7, 1.0, 0.24},   {"fixed-plan", 3.3, 1.0, 1.0, 0.18},   {"fixed-plan", 3.7, 1.0, 1.0, 0.23},
+  };
+  return rows;
+}
+
+double paperTablePointZ(const std::string& profile) { return profile == "realistic" ? 1.0 : 2.0; }
+
+void PaperTableOptions::validate() const {
+  requireField(seeds >= 1 && seeds <= kMaxPaperTableSeeds, "seeds", "in [1, " + std::to_string(kMaxPaperTableSeeds) + "]", seeds);
+  requireField(point_z_m >= 0.2 && point_z_m <= 100.0, "point_z_m", "in [0.2, 100] m", point_z_m);
+  requireField(plan_start_z_m >= 0.2 && plan_start_z_m <= 100.0, "plan_start_z_m", "in [0.2, 100] m", plan_start_z_m);
+  requireField(point_duration_s >= 1.0 && point_duration_s <= 3600.0, "point_duration_s", "in [1, 3600] s", point_duration_s);
+  requireField(jobs >= 0 && jobs <= 1024, "jobs", "in [0, 1024]", jobs);
+  for (std::size_t row : rows)
+    requireField(row < paperTableRows().size(), "rows", "indices in [0, 11]", static_cast<double>(row));
+  simulator.validate();
+  controller.validate();
+  baseline.validate();
+}
+
+PaperTable runPaperTable(const PaperTableOptions& options) {
+  const auto started = std::chrono::steady_clock::now();
+  options.validate();
+  std::vector<std::size_t> row_indices = options.rows;
+  if (row_indices.empty())
+    for (std::size_t i = 0; i < paperTableRows().size(); ++i) row_indices.push_back(i);
+  const bool real_world = options.profile == "realistic";
+
+  // The fixed plan's reference for each r, authored once, here (Ipopt is not thread-safe).
+  std::map<double, Reference> landings;
+  for (std::size_t index : row_indices) {
+    const PaperTableRowSpec& spec = paperTableRows()[index];
+    if (std::string(spec.scheme) != "fixed-plan" || landings.count(spec.r_m)) continue;
+    const std::string start = "[" + formatNumber(-spec.r_m) + ",0," + formatNumber(options.plan_start_z_m) + "]";
+    try {
+      landings[spec.r_m] =
+          trajectories::author(trajectories::loadSpec(options.landing_spec, {{"start.position", start}}), options.landing_spec).reference;
+    } catch (const InputError& error) {
+      throw InputError(options.landing_spec + ": " + error.what());
+    }
+  }
+
+  // One task per (row, controller, seed); each flight builds its own simulator and controller.
+  struct Flight {
+    std::size_t row;
+    bool baseline;
+    int seed_index;
+    sim::FlightMetrics metrics;
+  };
+  std::vector<Flight> flights;
+  for (std::size_t r = 0; r < row_indices.size(); ++r)
+    for (int b = 0; b < 2; ++b)
+      for (int s = 0; s < options.seeds; ++s) flights.push_back({r, b == 1, s, {}});
+  const bool ipopt = options.controller.mpc.solver == "ipopt" || options.baseline.mpc.solver == "ipopt";
+  std::mutex mutex;
+  int done = 0;
+  const int total = static_cast<int>(flights.size());
+  if (options.progress) options.progress(0, total);
+  PaperTable table;
+  table.jobs = runInParallel(flights.size(), ipopt ? 1 : options.jobs, [&](std::size_t i) {
+    Flight& flight = flights[i];
+    const PaperTableRowSpec& spec = paperTableRows()[row_indices[flight.row]];
+    sim::SimulatorConfig config = options.simulator;
+    config.seed = options.simulator.seed + static_cast<std::uint64_t>(flight.seed_index);
+    config.motion.type = "circle";
+    config.motion.speed_mps = spec.v_mps;
+    config.motion.yaw_rate_radps = spec.omega_radps;
+    const onboard::OnboardConfig& controller = flight.baseline ? options.baseline : options.controller;
+    sim::FlightOptions f;
+    f.keep_log = false;
+    if (std::string(spec.scheme) == "fixed-point") {
+      f.duration_s = options.point_duration_s;
+      flight.metrics = sim::fly(config, controller, mpc::FixedPointWindow({-spec.r_m, 0.0, options.point_z_m}), f).metrics;
+    } else {
+      const Reference& reference = landings.at(spec.r_m);
+      f.duration_s = reference.duration_s + 5.0;
+      f.stop_at_touchdown = true;
+      flight.metrics = sim::fly(config, controller, mpc::FixedPlanWindow(reference), f).metrics;
+    }
+    const std::lock_guard<std::mutex> lock(mutex);
+    ++done;
+    if (options.progress) options.progress(done, total);
+  });
+
+  for (std::size_t r = 0; r < row_indices.size(); ++r) {
+    PaperTableRow row;
+    row.spec = paperTableRows()[row_indices[r]];
+    const bool point = std::string(row.spec.scheme) == "fixed-point";
+    row.z_m = point ? options.point_z_m : options.plan_start_z_m;
+    row.paper_error_m = real_world ? row.spec.real_world_error_m : kNaN;
+    for (int b = 0; b < 2; ++b) {
+      std::vector<double> e, e_true, touchdown;
+      ControllerResult& result = b == 1 ? row.baseline : row.controller;
+      for (const Flight& flight : flights) {
+        if (flight.row != r || flight.baseline != (b == 1)) continue;
+        e.push_back(flight.metrics.mean_error_m);
+        e_true.push_back(flight.metrics.mean_true_error_m);
+        if (!point) touchdown.push_back(flight.metrics.touchdown.position_error_m);
+        ++result.flights;
+        result.failed += !sim::flightSucceeded(flight.metrics.outcome.outcome);
+      }
+      result.error_m = statistics(e);
+      result.true_error_m = statistics(e_true);
+      result.touchdown_error_m = point ? SeedStatistics{kNaN, kNaN} : statistics(touchdown);
+    }
+    table.rows.push_back(row);
+  }
+  table.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  return table;
+}
+
+}  // namespace coni::study

@@ -1,0 +1,103 @@
+// The onboard controller's step allocates nothing once it is built, with the estimator on:
+// every global operator new in this program is counted, and only the calls into the
+// controller (its measurements, IMU samples and steps) are counted, while the simulator
+// around it (which may allocate) flies the realistic profile with its outliers, dropouts
+// and delays, and a burst of NaN measurements.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <cstdlib>
+#include <new>
+#include <string>
+
+#include "coni/mpc/reference_window.hpp"
+#include "coni/onboard/onboard_controller.hpp"
+#include "coni/sim/closed_loop.hpp"
+#include "coni/sim/profiles.hpp"
+
+namespace {
+std::atomic<long> allocations{0};
+}
+
+void* operator new(std::size_t size) {
+  ++allocations;
+  if (void* p = std::malloc(size ? size : 1)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+
+namespace coni::onboard {
+namespace {
+
+// A short level pass along x at 2 m height, 0.5 m/s: a fixed plan without authoring.
+Reference straightPass() {
+  Reference reference;
+  reference.name = "pass";
+  reference.sample_step_s = 0.1;
+  reference.duration_s = 6.0;
+  for (int k = 0; k <= 60; ++k) {
+    ReferenceSample s;
+    s.t_s = 0.1 * k;
+    s.p_N_m = {-1.5 + 0.05 * k, 0.0, 2.0};
+    s.v_N_mps = {0.5, 0.0, 0.0};
+    s.thrust_mps2 = 9.81;
+    reference.samples.push_back(s);
+  }
+  return reference;
+}
+
+TEST(OnboardStep, AllocatesNothingWithTheEstimatorOn) {
+  {  // the counter sees allocations at all
+    const long probe = allocations.load();
+    std::string text(100, 'x');
+    volatile char c = text[50];
+    (void)c;
+    ASSERT_GT(allocations.load(), probe);
+  }
+  const mpc::FixedPointWindow point({-1.0, 0.0, 2.0});
+  const mpc::FixedPlanWindow plan(straightPass());
+  for (const mpc::ReferenceWindow* window : {static_cast<const mpc::ReferenceWindow*>(&point), static_cast<const mpc::ReferenceWindow*>(&plan)}) {
+    sim::SimulatorConfig c = sim::loadSimulatorConfig("realistic", "", {{"faults.estimate_nan.start_s", "3"},
+                                                                         {"faults.estimate_nan.duration_s", "0.3"}});
+    c.motion.type = "circle";
+    c.initial_position_N_m = window->at(0.0, false).p_N_m;
+    sim::Simulator simulator(c, 6.0);
+    simulator.keepImuSamples(true);
+    OnboardConfig config = controllerPreset("default");
+    config.mpc.vz_bound.enabled = true;
+    OnboardController controller(config, sim::meanCommandDelay_s(c.delay));
+    long counted = 0;
+    int steps = 0, on_estimator = 0;
+    for (int i = 0; i < 600; ++i) {
+      const double t = simulator.time_s();
+      const std::vector<sim::RelativeMeasurement> arrived = simulator.pollMeasurements();
+      const std::vector<sim::ImuSample> samples = simulator.pollImuSamples();
+      const sim::RelativeMeasurement newest = simulator.newestMeasurement();
+      const mpc::FrameMotion filtered = simulator.imu().filtered();
+      const long before = allocations.load();
+      for (const auto& m : arrived) controller.addMeasurement(m.stamp_s, m.arrival_s, m.state);
+      for (const auto& s : samples) {
+        mpc::FrameMotion raw;
+        raw.specific_force_N_mps2 = s.specific_force_mps2;
+        raw.rate_N_radps = s.rate_radps;
+        controller.addImu(s.stamp_s, s.arrival_s, raw);
+      }
+      OnboardStepInfo info;
+      const mpc::Command command = controller.step(t, newest.state, filtered, *window, info);
+      if (i >= 100) counted += allocations.load() - before;  // the first second warms up
+      ASSERT_TRUE(command.toVector().allFinite());
+      ++steps;
+      on_estimator += info.from_estimator;
+      simulator.submit(command);
+      simulator.advance(0.01);
+    }
+    EXPECT_EQ(counted, 0);
+    EXPECT_GT(on_estimator, steps - 10);
+    EXPECT_GT(controller.estimatorCounts()->invalid_inputs, 0);  // the NaN burst was fed and ignored
+  }
+}
+
+}  // namespace
+}  // namespace coni::onboard

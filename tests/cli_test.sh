@@ -127,8 +127,8 @@ expect 2 "controller-config: a bound out of range" -- controller-config --set vz
 expect 0 "controller-config prints the baseline preset" -- controller-config --controller baseline
 grep -A1 '^estimator:' "$work/out" | grep -q "^  enabled: false" || { echo "FAIL: the baseline preset's estimator is not off: $(grep -A1 '^estimator:' "$work/out")"; failures=$((failures + 1)); }
 expect 2 "paper-table: --seeds 0" -- paper-table --seeds 0
-# A tiny table: rows 1 and 7, two seeds, 3 s fixed points, in both profiles (the default).
-expect 0 "paper-table" -- paper-table --json --seeds 2 --rows 1,7 --point-duration 3 --jobs 2
+# A tiny table: rows 1 and 8, two seeds, 3 s fixed points, in both profiles (the default).
+expect 0 "paper-table" -- paper-table --json --seeds 2 --rows 1,8 --point-duration 3 --jobs 2
 python3 - "$work/out" <<'PY' || failures=$((failures + 1))
 import json, sys
 t = json.load(open(sys.argv[1]))
@@ -147,9 +147,9 @@ for r in rows:
     if not all(isinstance(r[k], float) and r[k] >= 0 for k in keys[8:]): problems.append("a statistic is not a number: %s" % r)
     if (r["touchdown_error_m"] is None) != (r["scheme"] == "fixed-point"): problems.append("touchdown_error_m %s" % r["touchdown_error_m"])
 i = t["inputs"]
-if i["profiles"] != ["realistic", "paper"] or i["seeds"] != 2 or i["rows"] != [1, 7] or i["controller_preset"] != "default":
+if i["profiles"] != ["realistic", "paper"] or i["seeds"] != 2 or i["rows"] != [1, 8] or i["controller_preset"] != "default":
     problems.append("inputs: %s" % {k: i[k] for k in ("profiles", "seeds", "rows", "controller_preset")})
-if sorted(i["simulator"]) != ["paper", "realistic"] or i["controller"]["estimator"]["enabled"] is not True \
+if sorted(i["simulator"]) != ["paper", "realistic"] or i["controller"]["estimator"]["enabled"] is not False \
         or i["baseline_controller"]["estimator"]["enabled"] is not False:
     problems.append("inputs do not echo both simulators and both controllers")
 for p in problems: print("FAIL: paper-table --json:", p)

@@ -17,6 +17,13 @@
 namespace coni::onboard {
 namespace {
 
+// The default preset with the relative-state estimator in the loop.
+OnboardConfig withEstimator() {
+  OnboardConfig config = controllerPreset("default");
+  config.estimator.enabled = true;
+  return config;
+}
+
 TEST(OnboardConfig, TodaysControllerYamlKeysStayValid) {
   // A controller YAML as it was before the composition: the MPC's keys at the top level.
   const std::string yaml =
@@ -31,12 +38,12 @@ TEST(OnboardConfig, TodaysControllerYamlKeysStayValid) {
   EXPECT_EQ(config.mpc.weights.position.z(), 300.0);
   EXPECT_EQ(config.mpc.weights.rate_z, 5.0);
   EXPECT_FALSE(config.mpc.feedforward);
-  EXPECT_TRUE(config.estimator.enabled);  // what the file does not say keeps the default
+  EXPECT_FALSE(config.estimator.enabled);  // what the file does not say keeps the default
 }
 
 TEST(OnboardConfig, PresetsThenFileThenOverrides) {
   const OnboardConfig defaults = controllerPreset("default");
-  EXPECT_TRUE(defaults.estimator.enabled);
+  EXPECT_FALSE(defaults.estimator.enabled);  // measured to hurt in the realistic profile (docs/onboard.md)
   EXPECT_TRUE(defaults.mpc.feedforward);
   EXPECT_TRUE(defaults.beta.fromFrameFilter());
   const OnboardConfig baseline = controllerPreset("baseline");
@@ -85,7 +92,7 @@ TEST(OnboardConfig, RunInputsEchoTheWholeConfig) {
   inputs.controller_preset = "default";
   const std::string json = sim::runJson(inputs, sim::FlightMetrics{});
   for (const char* key : {"\"controller_preset\":\"default\"", "\"solver\":\"rti\"", "\"vz_bound\":{\"enabled\":",
-                          "\"estimator\":{\"enabled\":true,\"known_delays\":true", "\"bias_walk_mps3_rthz\":",
+                          "\"estimator\":{\"enabled\":false,\"known_delays\":true", "\"bias_walk_mps3_rthz\":",
                           "\"beta\":{\"source\":\"frame-filter\"}", "\"estimator\":null"})
     EXPECT_NE(json.find(key), std::string::npos) << key;  // the last: the metrics' estimator of an empty flight
 }
@@ -123,7 +130,7 @@ Reference straightPass() {
 }
 
 TEST(EstimatorInTheLoop, OnANoiselessRunX0IsTheTrueStateWhenTheCommandApplies) {
-  OnboardConfig config = controllerPreset("default");
+  OnboardConfig config = withEstimator();
   config.estimator.filter.frame_source = "raw";  // exact samples: no filter lag
   sim::FlightOptions options;
   options.duration_s = 6.0;
@@ -173,7 +180,7 @@ TEST(EstimatorInTheLoop, OutliersAreRejectedInFlight) {
       worst = std::max(worst, (r.log[i].estimate.p_N_m - r.log[i + 1].truth.p_N_m).norm());
     return worst;
   };
-  const sim::FlightResult gated = sim::fly(c, controllerPreset("default"), mpc::FixedPointWindow({-1.0, 0.0, 2.0}), options);
+  const sim::FlightResult gated = sim::fly(c, withEstimator(), mpc::FixedPointWindow({-1.0, 0.0, 2.0}), options);
   const sim::EstimatorMetrics& e = gated.metrics.estimator;
   EXPECT_GT(e.outliers_arrived, 10);
   // Every outlier rejected, and at most a few consistent measurements (the gate's 0.05 %).
@@ -182,7 +189,7 @@ TEST(EstimatorInTheLoop, OutliersAreRejectedInFlight) {
   EXPECT_EQ(e.counts.resets, 0);
   // So no outlier reaches the MPC: its x0 stays within a few sigma of the truth, where with
   // the gate off each outlier drags the estimate towards it.
-  OnboardConfig ungated = controllerPreset("default");
+  OnboardConfig ungated = withEstimator();
   ungated.estimator.filter.gate_probability = 1.0;
   const sim::FlightResult open = sim::fly(c, ungated, mpc::FixedPointWindow({-1.0, 0.0, 2.0}), options);
   EXPECT_EQ(open.metrics.estimator.counts.measurements_rejected, 0);
@@ -207,7 +214,7 @@ sim::FlightResult realisticFlight(const OnboardConfig& config, std::uint64_t see
 }
 
 TEST(EstimatorInTheLoop, SameSeedSameFlight) {
-  const OnboardConfig config = controllerPreset("default");
+  const OnboardConfig config = withEstimator();
   auto bytes = [](sim::FlightResult r) {
     for (auto& row : r.log) row.info.time_us = 0.0;  // wall time: the one column that differs between runs
     return sim::formatFlightLog(r.log);
@@ -219,7 +226,7 @@ TEST(EstimatorInTheLoop, SameSeedSameFlight) {
 }
 
 TEST(FeatureSwitches, TheEstimatorSwitchDecidesWhatTheMpcRunsOn) {
-  OnboardConfig on = controllerPreset("default"), off = on;
+  OnboardConfig on = withEstimator(), off = on;
   off.estimator.enabled = false;
   const auto a = realisticFlight(on, 1, 2.0), b = realisticFlight(off, 1, 2.0);
   // On: x0 describes the apply time, ahead of the step; off: the newest measurement's stamp, behind it.
@@ -349,7 +356,7 @@ TEST(EstimatorInTheLoop, ALateEstimateFliesOnTheEstimator) {
   options.duration_s = 10.0;
   options.keep_log = false;
   const auto baseline = sim::fly(c, controllerPreset("baseline"), mpc::FixedPointWindow({-1.0, 0.0, 2.0}), options).metrics;
-  const auto onboard = sim::fly(c, controllerPreset("default"), mpc::FixedPointWindow({-1.0, 0.0, 2.0}), options).metrics;
+  const auto onboard = sim::fly(c, withEstimator(), mpc::FixedPointWindow({-1.0, 0.0, 2.0}), options).metrics;
   EXPECT_EQ(baseline.outcome.outcome, sim::FlightOutcome::kDiverged);
   EXPECT_EQ(onboard.outcome.outcome, sim::FlightOutcome::kCompleted);
   EXPECT_LT(onboard.mean_true_error_m, 0.08);  // measured 0.054 m: within a few cm

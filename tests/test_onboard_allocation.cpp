@@ -66,6 +66,7 @@ TEST(OnboardStep, AllocatesNothingWithTheEstimatorOn) {
     sim::Simulator simulator(c, 6.0);
     simulator.keepImuSamples(true);
     OnboardConfig config = controllerPreset("default");
+    config.estimator.enabled = true;
     config.mpc.vz_bound.enabled = true;
     OnboardController controller(config, sim::meanCommandDelay_s(c.delay));
     long counted = 0;

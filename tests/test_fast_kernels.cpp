@@ -84,6 +84,52 @@ TEST(FastKernels, Rk4SensitivitiesEqualThePlainDenseOnes) {
   });
 }
 
+// The frame part of the sensitivities (the p, v columns, a function of Omega and beta alone)
+// is computed once per frame and reused while the frame repeats, as along a horizon with
+// Omega held: reused, it still gives the plain dense Jacobians, and exactly what a fresh
+// computation gives (after another frame has been asked for in between).
+TEST(FastKernels, Rk4SensitivitiesReuseTheFramePartExactly) {
+  forEachKernelIsa([&] {
+    std::mt19937_64 engine(73);
+    for (int substeps : {1, 3}) {
+      for (bool with_beta : {false, true}) {
+        Problem base = randomProblem(engine);
+        if (!with_beta) base.frame.angular_accel_N_radps2.setZero();
+        StateJacobian A_first;
+        InputJacobian B_first;
+        discreteStep(base.x, base.u, base.frame, 0.1, substeps, &A_first, &B_first);
+        for (int trial = 0; trial < 20; ++trial) {
+          Problem p = randomProblem(engine);
+          p.frame = base.frame;  // the same frame: the frame part is reused
+          StateJacobian A, A_plain;
+          InputJacobian B, B_plain;
+          discreteStep(p.x, p.u, p.frame, 0.1, substeps, &A, &B);
+          plain::discreteStep(p.x, p.u, p.frame, 0.1, substeps, &A_plain, &B_plain);
+          EXPECT_LT(relativeDifference(A, A_plain), kRelative) << substeps << " " << trial;
+          EXPECT_LT(relativeDifference(B, B_plain), kRelative) << substeps << " " << trial;
+        }
+        // Another frame in between, then the first problem again: bit for bit the first answer.
+        const Problem other = randomProblem(engine);
+        StateJacobian A_other, A_again;
+        InputJacobian B_other, B_again;
+        discreteStep(other.x, other.u, other.frame, 0.1, substeps, &A_other, &B_other);
+        discreteStep(base.x, base.u, base.frame, 0.1, substeps, &A_again, &B_again);
+        EXPECT_EQ(A_again, A_first);
+        EXPECT_EQ(B_again, B_first);
+        // A frame that differs only in beta is a different frame part.
+        Problem turned = base;
+        turned.frame.angular_accel_N_radps2.z() += 0.5;
+        StateJacobian A_turned, A_turned_plain;
+        InputJacobian B_turned, B_turned_plain;
+        discreteStep(turned.x, turned.u, turned.frame, 0.1, substeps, &A_turned, &B_turned);
+        plain::discreteStep(turned.x, turned.u, turned.frame, 0.1, substeps, &A_turned_plain, &B_turned_plain);
+        EXPECT_LT(relativeDifference(A_turned, A_turned_plain), kRelative);
+        EXPECT_GT((A_turned - A_first).cwiseAbs().maxCoeff(), 1e-6);  // beta does enter d(v)/d(p)
+      }
+    }
+  });
+}
+
 // A trajectory and references away from each other, the attitude turned, as in a flight.
 struct Linearisation {
   Trajectory t;

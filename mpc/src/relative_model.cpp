@@ -15,25 +15,38 @@ Eigen::Vector3d thrustDirection(const Eigen::Vector4d& q) {
 
 using namespace kernels;
 
-// The RK4 sensitivities are kept row by row: row r of [d x / d x0 | d x / d u | padding],
-// 16 wide so that each row is four AVX vectors.
+// The RK4 sensitivities are kept row by row: row r of d x / d (x0, u), 16 wide so that each
+// row is four AVX vectors, laid out [p v | 0 0 | q | T w]. Vectors 0 and 1 (the columns of
+// p0 and v0) are nonzero only in the p and v rows and depend on the frame motion alone
+// (d(v_dot)/d(p, v) is a function of Omega and beta; q and the inputs do not enter them):
+// "the frame part", the same at every node of a horizon whose Omega is held, so computed
+// once per frame. Vectors 2 and 3 (the columns of q0 and u) depend on the state: "the
+// state part", computed at every node.
 constexpr int kWidth = 16;
-constexpr int kInputColumn = kStateSize;  // column of dT; dw follow
+constexpr int kQColumn = 8, kInputColumn = 12;  // columns of dq0 and of dT; dw follow
+constexpr int kFrameRows = 6;
 using Rows = double[kStateSize][kWidth];
+using FrameRows = double[kFrameRows][8];  // vectors 0 and 1 of the p and v rows
 
-// The nonzero blocks of the continuous Jacobian at one RK4 stage: p_dot depends on v alone
-// (identity), v_dot on p, v, q and T, q_dot on q and w alone.
+// The column of d/dx0_r in a row.
+constexpr int stateColumn(int r) { return r < 6 ? r : r + 2; }
+
+// The frame-only blocks of the continuous Jacobian: d(v_dot)/dp = -[beta]x - [Omega]x^2,
+// d(v_dot)/dv = -2 [Omega]x.
+struct FrameJacobian {
+  double v_p[3][3];
+  double v_v[3][3];
+};
+
+// The state-dependent blocks of the continuous Jacobian at one RK4 stage.
 struct StageJacobian {
-  double v_p[3][3];  // -[beta]x - [Omega]x^2
-  double v_v[3][3];  // -2 [Omega]x
   double v_q[3][4];  // T d(R e3)/dq
   double v_T[3];     // R(q) e3
   double q_q[4][4];  // 1/2 (right(0, w) - left(0, Omega)); its diagonal is zero
   double q_w[4][3];  // 1/2 left(q), its last three columns
 };
 
-CONI_INLINE void stageJacobian(const StateVector& x, const InputVector& u, const FrameMotion& frame, StageJacobian& J) {
-  const double w = x(6), qx = x(7), qy = x(8), qz = x(9), T = u(0);
+CONI_INLINE void frameJacobian(const FrameMotion& frame, FrameJacobian& J) {
   const double ox = frame.rate_N_radps.x(), oy = frame.rate_N_radps.y(), oz = frame.rate_N_radps.z();
   const double bx = frame.angular_accel_N_radps2.x(), by = frame.angular_accel_N_radps2.y(), bz = frame.angular_accel_N_radps2.z();
   const double o[3] = {ox, oy, oz}, o2 = ox * ox + oy * oy + oz * oz;
@@ -44,6 +57,11 @@ CONI_INLINE void stageJacobian(const StateVector& x, const InputVector& u, const
   J.v_v[0][0] = 0.0, J.v_v[0][1] = 2.0 * oz, J.v_v[0][2] = -2.0 * oy;
   J.v_v[1][0] = -2.0 * oz, J.v_v[1][1] = 0.0, J.v_v[1][2] = 2.0 * ox;
   J.v_v[2][0] = 2.0 * oy, J.v_v[2][1] = -2.0 * ox, J.v_v[2][2] = 0.0;
+}
+
+CONI_INLINE void stageJacobian(const StateVector& x, const InputVector& u, const FrameMotion& frame, StageJacobian& J) {
+  const double w = x(6), qx = x(7), qy = x(8), qz = x(9), T = u(0);
+  const double ox = frame.rate_N_radps.x(), oy = frame.rate_N_radps.y(), oz = frame.rate_N_radps.z();
   const double dq[3][4] = {{2.0 * qy, 2.0 * qz, 2.0 * w, 2.0 * qx},
                            {-2.0 * qx, -2.0 * w, 2.0 * qz, 2.0 * qy},
                            {2.0 * w, -2.0 * qx, -2.0 * qy, 2.0 * qz}};
@@ -64,56 +82,60 @@ CONI_INLINE void stageJacobian(const StateVector& x, const InputVector& u, const
     for (int k = 0; k < 3; ++k) J.q_w[r][k] = 0.5 * q_w[r][k];
 }
 
-// K = [df/dx | df/du] as rows.
-CONI_INLINE void denseJacobian(const StageJacobian& J, Rows& K) {
-  for (int r = 0; r < kStateSize; ++r) zero<kWidth>(K[r]);
-  for (int r = 0; r < 3; ++r) {
-    K[r][3 + r] = 1.0;
-    for (int c = 0; c < 3; ++c) K[3 + r][c] = J.v_p[r][c], K[3 + r][3 + c] = J.v_v[r][c];
-    for (int c = 0; c < 4; ++c) K[3 + r][6 + c] = J.v_q[r][c];
-    K[3 + r][kInputColumn] = J.v_T[r];
-  }
-  for (int r = 0; r < 4; ++r) {
-    for (int c = 0; c < 4; ++c) K[6 + r][6 + c] = J.q_q[r][c];
-    for (int c = 0; c < 3; ++c) K[6 + r][kInputColumn + 1 + c] = J.q_w[r][c];
-  }
-}
-
-// K = df/dx Y + [0 | df/du], row by row, with the blocks' structure (rows of q_dot have
-// zeros in their first four columns); each row of K goes straight into the weighted sum
-// of the stages and into the next stage point Y_next = [I 0] + c K.
-template <bool kNext>
-CONI_INLINE void stageRows(const StageJacobian& J, const Rows& Y, double weight, double c, Rows& sum, Rows& Y_next) {
+// One part (kFrame: vectors 0-1 of rows 0-5; else vectors 2-3 of rows 0-9) of
+// K = df/dx Y + [0 | df/du], row by row; at the first stage Y = [I 0]. Each row of K goes
+// straight into the weighted sum of the stages and into the next stage point
+// Y_next = [I 0] + c K. Rows are kept as `Stride`-wide arrays starting at the part's column.
+template <bool kFrame, bool kFirst, bool kNext, int Stride>
+CONI_INLINE void stageRows(const FrameJacobian& F, const StageJacobian& J, const double (*Y)[Stride], double weight, double c,
+                           double (*sum)[Stride], double (*Y_next)[Stride]) {
+  constexpr int v0 = kFrame ? 0 : 2;  // the part's first vector, in the full row
+  auto identity = [](int r, int v) { return stateColumn(r) / 4 == v0 + v; };
   // Rows stay in registers until stored: no narrow store is read back wide (a stall).
   auto finish = [&](int r, const v4* row) {
-    for (int v = 0; v < 4; ++v) store(sum[r] + 4 * v, load(sum[r] + 4 * v) + broadcast(weight) * row[v]);
+    for (int v = 0; v < 2; ++v) {
+      if (kFirst) store(sum[r] + 4 * v, row[v]);
+      else store(sum[r] + 4 * v, load(sum[r] + 4 * v) + broadcast(weight) * row[v]);
+    }
     if (kNext) {
-      for (int v = 0; v < 4; ++v) {
+      for (int v = 0; v < 2; ++v) {
         v4 next = broadcast(c) * row[v];
-        if (v == r / 4) next += unit(r % 4);
+        if (identity(r, v)) next += unit(stateColumn(r) % 4);
         store(Y_next[r] + 4 * v, next);
       }
     }
   };
   for (int r = 0; r < 3; ++r) {  // p_dot = v
-    v4 row[4];
-    for (int v = 0; v < 4; ++v) row[v] = load(Y[3 + r] + 4 * v);
+    v4 row[2];
+    for (int v = 0; v < 2; ++v) {
+      if (kFirst) row[v] = identity(3 + r, v) ? unit(stateColumn(3 + r) % 4) : broadcast(0.0);
+      else row[v] = load(Y[3 + r] + 4 * v);
+    }
     finish(r, row);
   }
-  for (int r = 0; r < 3; ++r) {  // v_dot; the q rows of Y are zero in their first four columns
-    const double coefficients[kStateSize] = {J.v_p[r][0], J.v_p[r][1], J.v_p[r][2], J.v_v[r][0], J.v_v[r][1],
-                                             J.v_v[r][2], J.v_q[r][0], J.v_q[r][1], J.v_q[r][2], J.v_q[r][3]};
-    v4 row[4] = {};
-    accumulate<4, 6>(row, coefficients, 1, Y[0], kWidth);
-    accumulate<3, 4>(row + 1, coefficients + 6, 1, Y[6] + 4, kWidth);
-    row[2] += broadcast(J.v_T[r]) * unit(2);  // column 10: dT
+  for (int r = 0; r < 3; ++r) {  // v_dot; the q rows of Y are zero in the frame part
+    v4 row[2] = {};
+    if (kFirst) {
+      if (kFrame) {
+        row[0] = v4{F.v_p[r][0], F.v_p[r][1], F.v_p[r][2], F.v_v[r][0]};
+        row[1] = v4{F.v_v[r][1], F.v_v[r][2], 0.0, 0.0};
+      } else {
+        row[0] = v4{J.v_q[r][0], J.v_q[r][1], J.v_q[r][2], J.v_q[r][3]};
+      }
+    } else {
+      const double coefficients[6] = {F.v_p[r][0], F.v_p[r][1], F.v_p[r][2], F.v_v[r][0], F.v_v[r][1], F.v_v[r][2]};
+      accumulate<2, 6>(row, coefficients, 1, Y[0], Stride);
+      if (!kFrame) accumulate<2, 4>(row, J.v_q[r], 1, Y[6], Stride);
+    }
+    if (!kFrame) row[1] += broadcast(J.v_T[r]) * unit(0);  // column 12: dT
     finish(3 + r, row);
   }
+  if (kFrame) return;
   for (int r = 0; r < 4; ++r) {  // q_dot
-    v4 row[4] = {};
-    accumulate<3, 4>(row + 1, J.q_q[r], 1, Y[6] + 4, kWidth);
-    row[2] += broadcast(J.q_w[r][0]) * unit(3);  // columns 11-13: dw
-    row[3] += broadcast(J.q_w[r][1]) * unit(0) + broadcast(J.q_w[r][2]) * unit(1);
+    v4 row[2] = {};
+    if (kFirst) row[0] = v4{J.q_q[r][0], J.q_q[r][1], J.q_q[r][2], J.q_q[r][3]};
+    else accumulate<2, 4>(row, J.q_q[r], 1, Y[6], Stride);
+    row[1] += v4{0.0, J.q_w[r][0], J.q_w[r][1], J.q_w[r][2]};  // columns 13-15: dw
     finish(6 + r, row);
   }
 }
@@ -135,54 +157,109 @@ __attribute__((noinline)) void rk4Points(const StateVector& x, const InputVector
   next = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
 }
 
-// One RK4 step's sensitivities: K_i = F_i ([I 0] + c_i h K_{i-1}) + [0 G_i], and
-// [A B] = [I 0] + h/6 (K_1 + 2 K_2 + 2 K_3 + K_4), as rows.
-CONI_INLINE void rk4SensitivitiesBody(const StateVector* points, const InputVector& u, double h, const FrameMotion& start,
-                                      const FrameMotion& middle, const FrameMotion& end, Rows& step) {
-  alignas(32) Rows K, Y[2], sum;
-  StageJacobian J, J_next;
-  stageJacobian(points[0], u, start, J);
-  denseJacobian(J, K);
-  stageJacobian(points[1], u, middle, J_next);  // meanwhile K's scalar stores retire
-  for (int r = 0; r < kStateSize; ++r) {
-    for (int v = 0; v < 4; ++v) {
-      const v4 k = load(K[r] + 4 * v);
-      store(sum[r] + 4 * v, k);
-      v4 y = broadcast(0.5 * h) * k;
-      if (v == r / 4) y += unit(r % 4);
-      store(Y[0][r] + 4 * v, y);
-    }
-  }
-  stageRows<true>(J_next, Y[0], 2.0, 0.5 * h, sum, Y[1]);
-  stageJacobian(points[2], u, middle, J);
-  stageRows<true>(J, Y[1], 2.0, h, sum, Y[0]);
-  stageJacobian(points[3], u, end, J);
-  stageRows<false>(J, Y[0], 1.0, 0.0, sum, Y[1]);
-  for (int r = 0; r < kStateSize; ++r) {  // [A B] = [I 0] + h/6 sum
-    for (int v = 0; v < 4; ++v) {
+// [A B] = [I 0] + h/6 sum, one part.
+template <bool kFrame, int Stride>
+CONI_INLINE void finishStep(const double (*sum)[Stride], double h, double (*step)[Stride]) {
+  constexpr int v0 = kFrame ? 0 : 2;
+  for (int r = 0; r < (kFrame ? kFrameRows : kStateSize); ++r) {
+    for (int v = 0; v < 2; ++v) {
       v4 a = broadcast(h / 6.0) * load(sum[r] + 4 * v);
-      if (v == r / 4) a += unit(r % 4);
+      if (stateColumn(r) / 4 == v0 + v) a += unit(stateColumn(r) % 4);
       store(step[r] + 4 * v, a);
     }
   }
 }
 
-CONI_KERNEL_VARIANTS(rk4Sensitivities,
+// One RK4 step's sensitivities: K_i = F_i ([I 0] + c_i h K_{i-1}) + [0 G_i], and
+// [A B] = [I 0] + h/6 (K_1 + 2 K_2 + 2 K_3 + K_4). The frame part (frameSensitivities) and
+// the state part (stateSensitivities, into vectors 2-3 of `step`) separately.
+CONI_INLINE void frameSensitivitiesBody(double h, const FrameMotion& start, const FrameMotion& middle, const FrameMotion& end,
+                                        FrameRows& step) {
+  alignas(32) FrameRows Y[2], sum;
+  FrameJacobian F[3];
+  frameJacobian(start, F[0]);
+  frameJacobian(middle, F[1]);
+  frameJacobian(end, F[2]);
+  const StageJacobian unused{};
+  stageRows<true, true, true, 8>(F[0], unused, nullptr, 1.0, 0.5 * h, sum, Y[0]);
+  stageRows<true, false, true, 8>(F[1], unused, Y[0], 2.0, 0.5 * h, sum, Y[1]);
+  stageRows<true, false, true, 8>(F[1], unused, Y[1], 2.0, h, sum, Y[0]);
+  stageRows<true, false, false, 8>(F[2], unused, Y[0], 1.0, 0.0, sum, Y[1]);
+  finishStep<true, 8>(sum, h, step);
+}
+
+CONI_KERNEL_VARIANTS(frameSensitivities,
+                     (double h, const FrameMotion& start, const FrameMotion& middle, const FrameMotion& end, FrameRows& step),
+                     (h, start, middle, end, step))
+
+CONI_INLINE void stateSensitivitiesBody(const StateVector* points, const InputVector& u, double h, const FrameMotion& start,
+                                        const FrameMotion& middle, const FrameMotion& end, Rows& step) {
+  using Part = double[kStateSize][8];  // vectors 2 and 3 of every row
+  alignas(32) Part Y[2], sum, out;
+  FrameJacobian F[3];
+  frameJacobian(start, F[0]);
+  frameJacobian(middle, F[1]);
+  frameJacobian(end, F[2]);
+  StageJacobian J;
+  stageJacobian(points[0], u, start, J);
+  stageRows<false, true, true, 8>(F[0], J, nullptr, 1.0, 0.5 * h, sum, Y[0]);
+  stageJacobian(points[1], u, middle, J);
+  stageRows<false, false, true, 8>(F[1], J, Y[0], 2.0, 0.5 * h, sum, Y[1]);
+  stageJacobian(points[2], u, middle, J);
+  stageRows<false, false, true, 8>(F[1], J, Y[1], 2.0, h, sum, Y[0]);
+  stageJacobian(points[3], u, end, J);
+  stageRows<false, false, false, 8>(F[2], J, Y[0], 1.0, 0.0, sum, Y[1]);
+  finishStep<false, 8>(sum, h, out);
+  for (int r = 0; r < kStateSize; ++r) copy<8>(step[r] + 8, out[r]);
+}
+
+CONI_KERNEL_VARIANTS(stateSensitivities,
                      (const StateVector* points, const InputVector& u, double h, const FrameMotion& start,
                       const FrameMotion& middle, const FrameMotion& end, Rows& step),
                      (points, u, h, start, middle, end, step))
 
-// [A B] of several substeps: total = step total + [0 B_step].
+// [A B] of several substeps: total = step total + [0 B_step] (the zero columns 6-7 stay zero).
 CONI_INLINE void chainSensitivitiesBody(const Rows& step, Rows& total) {
   alignas(32) Rows product;
   for (int r = 0; r < kStateSize; ++r) {
-    combination<4, kStateSize>(product[r], nullptr, step[r], 1, total[0], kWidth);
+    double c[kStateSize];
+    for (int i = 0; i < kStateSize; ++i) c[i] = step[r][stateColumn(i)];
+    combination<4, kStateSize>(product[r], nullptr, c, 1, total[0], kWidth);
     for (int c = kInputColumn; c < kInputColumn + kInputSize; ++c) product[r][c] += step[r][c];
   }
   for (int r = 0; r < kStateSize; ++r) copy<kWidth>(total[r], product[r]);
 }
 
 CONI_KERNEL_VARIANTS(chainSensitivities, (const Rows& step, Rows& total), (step, total))
+
+// The frame part of the last RK4 step asked for, with what it was computed from: a horizon
+// whose Omega is held (beta = 0) asks for the same one at every node. The key is the exact
+// input, so a hit returns bit for bit what a computation would.
+struct FramePartCache {
+  bool valid = false;
+  bool avx2_fma = false;
+  double key[7] = {};
+  alignas(32) FrameRows rows;
+};
+
+const FrameRows& framePart(double h, const FrameMotion& start, const FrameMotion& middle, const FrameMotion& end) {
+  thread_local FramePartCache cache;
+  const double key[7] = {h,
+                         start.rate_N_radps.x(),
+                         start.rate_N_radps.y(),
+                         start.rate_N_radps.z(),
+                         start.angular_accel_N_radps2.x(),
+                         start.angular_accel_N_radps2.y(),
+                         start.angular_accel_N_radps2.z()};
+  // middle and end follow from start and h (frameAfter), so start and h are the whole key.
+  if (!cache.valid || cache.avx2_fma != avx2Fma() || std::memcmp(key, cache.key, sizeof key) != 0) {
+    frameSensitivities(h, start, middle, end, cache.rows);
+    std::memcpy(cache.key, key, sizeof key);
+    cache.avx2_fma = avx2Fma();
+    cache.valid = true;
+  }
+  return cache.rows;
+}
 
 }  // namespace
 
@@ -268,14 +345,18 @@ StateVector discreteStep(const StateVector& x, const InputVector& u, const Frame
     const FrameMotion middle = frameAfter(start, 0.5 * h), end = frameAfter(start, h);
     StateVector next;
     rk4Points(state, u, h, start, middle, end, points, next);
-    rk4Sensitivities(points, u, h, start, middle, end, s == 0 ? total : step);
+    Rows& out = s == 0 ? total : step;
+    const FrameRows& frame_rows = framePart(h, start, middle, end);
+    for (int r = 0; r < kFrameRows; ++r) copy<8>(out[r], frame_rows[r]);
+    for (int r = kFrameRows; r < kStateSize; ++r) zero<8>(out[r]);
+    stateSensitivities(points, u, h, start, middle, end, out);
     if (s > 0) chainSensitivities(step, total);
     state = next;
     start = end;
   }
   for (int r = 0; r < kStateSize; ++r) {
     if (A)
-      for (int c = 0; c < kStateSize; ++c) (*A)(r, c) = total[r][c];
+      for (int c = 0; c < kStateSize; ++c) (*A)(r, c) = total[r][stateColumn(c)];
     if (B)
       for (int c = 0; c < kInputSize; ++c) (*B)(r, c) = total[r][kInputColumn + c];
   }

@@ -91,6 +91,30 @@ TEST(Motion, CircleAfterTheRampHasSpeedVYawRateOmegaAndRadiusVOverOmega) {
   }
 }
 
+// The position (a knot table plus, after the ramp, a circle's arc in closed form) is the
+// integral of the velocity (from the jets, independent of it): composite Simpson with
+// 1 ms steps, error about 1e-15 per metre here; also between knots and across the ramp's end.
+TEST(Motion, CirclePositionIsTheIntegralOfItsVelocity) {
+  for (const char* type : {"circle", "deck"}) {
+    for (double omega : {0.6, -1.7, 0.0}) {
+      MotionConfig config = motionOf(type);
+      config.yaw_rate_radps = omega;
+      const TargetMotion motion(config, 1);
+      const double h = 1e-3;
+      Eigen::Vector2d integral = Eigen::Vector2d::Zero();
+      double t = 0.0;
+      for (double end : {0.95, 2.0, 2.0437, 5.3561, 12.0}) {
+        for (; t + 2 * h <= end + 1e-12; t += 2 * h) {
+          integral += (h / 3.0) * (motion.at(t).velocity_W_mps.head<2>() + 4.0 * motion.at(t + h).velocity_W_mps.head<2>() +
+                                   motion.at(t + 2 * h).velocity_W_mps.head<2>());
+        }
+        const Eigen::Vector2d position = motion.at(t).position_W_m.head<2>() - config.initial_position_W_m.head<2>();
+        EXPECT_LT((position - integral).norm(), 1e-9) << type << " omega " << omega << " t " << t;
+      }
+    }
+  }
+}
+
 TEST(Motion, SCurveYawRateAlternates) {
   const TargetMotion motion(motionOf("s-curve"), 1);
   const double period = MotionConfig{}.s_curve.period_s;

@@ -252,7 +252,18 @@ Eigen::Vector2d TargetMotion::planarDisplacement(double t_s) const {
                                      integrate((k - 1) * knot_step_s_, k * knot_step_s_));
   }
   const double knot_time = knot * knot_step_s_;
-  return knot_displacement_W_m_[knot] + (t_s > knot_time ? integrate(knot_time, t_s) : Eigen::Vector2d::Zero());
+  if (!(t_s > knot_time)) return knot_displacement_W_m_[knot];
+  if ((type_ == Type::kCircle || type_ == Type::kDeck) && knot_time >= config_.ramp_s) {
+    // After the ramp a circle's speed u and yaw rate omega are constant: the arc from a to b
+    // is u (b - a) sinc(omega (b - a) / 2) (cos, sin) of the heading at the midpoint, in
+    // closed form (two trig calls instead of the quadrature's sixteen; equal to round-off).
+    const double length = t_s - knot_time, half_turn = 0.5 * config_.yaw_rate_radps * length;
+    const double sinc = std::abs(half_turn) < 1e-4 ? 1.0 - half_turn * half_turn / 6.0 : std::sin(half_turn) / half_turn;
+    const double psi = heading(Jet::constant(0.5 * (knot_time + t_s))).value();
+    const double chord = config_.speed_mps * length * sinc;
+    return knot_displacement_W_m_[knot] + chord * Eigen::Vector2d(std::cos(psi), std::sin(psi));
+  }
+  return knot_displacement_W_m_[knot] + integrate(knot_time, t_s);
 }
 
 TargetState TargetMotion::at(double t_s) const {
@@ -268,11 +279,17 @@ TargetState TargetMotion::at(double t_s) const {
   state.position_W_m = config_.initial_position_W_m + Eigen::Vector3d(xy.x(), xy.y(), z.value());
   state.velocity_W_mps = {vx.d[0], vy.d[0], z.d[1]};
   state.acceleration_W_mps2 = {vx.d[1], vy.d[1], z.d[2]};
-  state.q_WN = quaternionFromYawPitchRoll(psi.value(), theta.value(), phi.value());
+  // Level motions: the same quaternion without the two identity factors (exact).
+  state.q_WN = type_ == Type::kDeck ? quaternionFromYawPitchRoll(psi.value(), theta.value(), phi.value())
+                                    : Eigen::Quaterniond(Eigen::AngleAxisd(psi.value(), Eigen::Vector3d::UnitZ()));
 
   // Body rate of R = Rz(psi) Ry(theta) Rx(phi), in N, as jets so that beta is exact.
   const Jet dphi = phi.derivative(), dtheta = theta.derivative(), dpsi = psi.derivative();
-  const Jet sin_phi = sin(phi), cos_phi = cos(phi), sin_theta = sin(theta), cos_theta = cos(theta);
+  // Only the deck rolls and pitches; sin(0) = 0 and cos(0) = 1 exactly, so skipping the
+  // trig of the others changes nothing.
+  const bool level = type_ != Type::kDeck;
+  const Jet sin_phi = level ? Jet::constant(0.0) : sin(phi), cos_phi = level ? Jet::constant(1.0) : cos(phi);
+  const Jet sin_theta = level ? Jet::constant(0.0) : sin(theta), cos_theta = level ? Jet::constant(1.0) : cos(theta);
   const Jet wx = dphi - sin_theta * dpsi;
   const Jet wy = cos_phi * dtheta + sin_phi * cos_theta * dpsi;
   const Jet wz = cos_phi * cos_theta * dpsi - sin_phi * dtheta;

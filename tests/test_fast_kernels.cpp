@@ -288,6 +288,39 @@ void compareInClosedLoop(const ReferenceWindow& window, const char* solver, int 
               kernelIsaName(kernelIsa()), worst_command, worst_plan, worst_cost, qp_iterations, steps);
 }
 
+// The recursion skips the rows 6-9 of the p, v and T columns of [A B] only when they are
+// zero (the relative model's structure); a general QP whose q rows depend on every column
+// takes the full products and still equals the plain recursion.
+TEST(FastKernels, TheRiccatiSolverWithoutTheModelsStructureEqualsThePlainOne) {
+  forEachKernelIsa([&] {
+    std::mt19937_64 engine(74);
+    std::normal_distribution<double> noise(0.0, 1.0);
+    const OptimalControlProblem ocp = tightProblem();
+    for (int trial = 0; trial < 5; ++trial) {
+      const Linearisation l = randomLinearisation(engine, ocp);
+      QpProblem qp;
+      ocp.linearise(l.t, l.references, l.x0, qp);
+      for (QpStage& s : qp.stages) {  // couple q to p, v and T, a little
+        for (int i = 6; i < kStateSize; ++i) {
+          for (int c = 0; c < 6; ++c) s.A(i, c) += 0.01 * noise(engine);
+          s.B(i, 0) += 0.01 * noise(engine);
+        }
+      }
+      RiccatiQpSolver fast;
+      plain::RiccatiQpSolver dense;
+      QpSolution a, b;
+      a.resize(qp.horizon());
+      b.resize(qp.horizon());
+      ASSERT_EQ(fast.solve(qp, a, 500), QpStatus::kSolved);
+      ASSERT_EQ(dense.solve(qp, b, 500), QpStatus::kSolved);
+      EXPECT_EQ(a.active, b.active);
+      EXPECT_LT(horizonDifference(a.dx, b.dx), kRelative) << trial;
+      EXPECT_LT(horizonDifference(a.du, b.du), kRelative) << trial;
+      EXPECT_LT(horizonDifference(a.costate, b.costate), kRelative) << trial;
+    }
+  });
+}
+
 TEST(FastKernels, TheControllerFliesTheFixedPointAsThePlainOne) {
   forEachKernelIsa([&] {
     compareInClosedLoop(FixedPointWindow({-1.0, 0.0, 2.0}), "rti", 400);

@@ -25,54 +25,70 @@ namespace {
 using namespace kernels;
 constexpr int nx = kStateSize, nu = kInputSize, nz = kStateSize + kInputSize;
 
+// The columns of [A B] in the stage's working layout: the ones the relative model leaves
+// decoupled from q (p, v and T: q_next depends on none of them, so their rows 6-9 are
+// zero) first, in vectors 0-1, then q and w in vectors 2-3; 7 and 15 are padding.
+constexpr int statePosition(int c) { return c < 6 ? c : c + 2; }
+constexpr int inputPosition(int j) { return j == 0 ? 6 : 11 + j; }
+
+// N = Pn [A B] (rows), the upper triangle of S = [A B]' N (in the working layout) and
+// Cv = [A B]' v. kDecoupled: rows 6-9 of the decoupled columns are zero, so the S rows of
+// those columns need only N's rows 0-5, and N's rows 6-9 are needed only in vectors 2-3.
+template <bool kDecoupled>
+CONI_INLINE void stageProducts(const double (*C)[16], const double (*Pn)[12], const double* v, double (*N)[16],
+                               double (*S)[16], double* Cv) {
+  constexpr int R = kDecoupled ? 6 : nx;  // rows of C that the decoupled columns need
+#pragma GCC unroll 10
+  for (int i = 0; i < nx; ++i) {
+    if (i < 6 || !kDecoupled) combination<2, R>(N[i], nullptr, Pn[i], 1, C[0], 16);
+    combination<2, nx>(N[i] + 8, nullptr, Pn[i], 1, C[0] + 8, 16);
+  }
+  // S(a, :) = [A B](:, a)' N, columns from a's group of four on.
+  for (int a = 0; a < 4; ++a) combination<4, R>(S[a], nullptr, &C[0][a], 16, N[0], 16);
+  for (int a = 4; a < 7; ++a) combination<3, R>(S[a] + 4, nullptr, &C[0][a], 16, N[0] + 4, 16);
+  for (int a = 8; a < 12; ++a) combination<2, nx>(S[a] + 8, nullptr, &C[0][a], 16, N[0] + 8, 16);
+  for (int a = 12; a < 15; ++a) combination<1, nx>(S[a] + 12, nullptr, &C[0][a], 16, N[0] + 12, 16);
+  combination<2, R>(Cv, nullptr, v, 1, C[0], 16);
+  combination<2, nx>(Cv + 8, nullptr, v, 1, C[0] + 8, 16);
+}
+
 // One step of the Riccati recursion, from the cost-to-go Pn, pn of stage k + 1 to stage k:
 //   H = R + B'Pn B,  G = B'Pn A,  g = r + B'(Pn d + pn),  with the working set's inputs fixed;
 //   H = L L' (a 4 x 4 Cholesky),  Lg = L^-1 G,  K = -L'^-1 Lg,  k = -H^-1 g,
 //   P = Q + A'Pn A - Lg'Lg,  p = q + A'(Pn d + pn) + G'k.
 // The Schur complement form of the plain cost-to-go of the affine policy (equal in exact
 // arithmetic; tests/test_fast_kernels.cpp holds the two to round-off), with the symmetric
-// products formed once: S = [A B]' Pn [A B], lower triangle.
+// products formed once: S = [A B]' Pn [A B], one triangle.
 CONI_INLINE void riccatiStageBody(const QpStage& s, const BoundSet& active, const double (*Pn)[12], const double* pn,
                                   double (*P)[12], double* p, double (*K)[12], double* k) {
-  alignas(32) double C[nx][16];  // rows of [A B], zero-padded
+  alignas(32) double C[nx][16];  // rows of [A B] in the working layout, zero-padded
   for (int i = 0; i < nx; ++i) {
-    for (int c = 0; c < nx; ++c) C[i][c] = s.A(i, c);
-    for (int c = 0; c < nu; ++c) C[i][nx + c] = s.B(i, c);
-    C[i][14] = C[i][15] = 0.0;
+    for (int c = 0; c < nx; ++c) C[i][statePosition(c)] = s.A(i, c);
+    for (int c = 0; c < nu; ++c) C[i][inputPosition(c)] = s.B(i, c);
+    C[i][7] = C[i][15] = 0.0;
   }
   alignas(32) double v[12];  // Pn d + pn
   combination<3, nx>(v, pn, s.d.data(), 1, Pn[0], 12);
-  // Pn [A B], columns. The relative model's structure: q_next depends on neither p, v nor T,
-  // so rows 6-9 of those columns of [A B] are zero; checked, not assumed.
+  // The relative model's structure: q_next depends on neither p, v nor T, so rows 6-9 of
+  // those columns of [A B] are zero; checked, not assumed.
   bool decoupled = true;
-  for (int i = 6; i < nx; ++i) {
-    for (int c = 0; c < 6; ++c) decoupled = decoupled && C[i][c] == 0.0;
-    decoupled = decoupled && C[i][nx] == 0.0;
-  }
-  alignas(32) double M[nz][12];
-  for (int j = 0; j < nz; ++j) {
-    if (decoupled && (j < 6 || j == nx)) combination<3, 6>(M[j], nullptr, &C[0][j], 16, Pn[0], 12);
-    else combination<3, nx>(M[j], nullptr, &C[0][j], 16, Pn[0], 12);
-  }
-  // S(:, b) = [A B]' M(:, b), rows from b's group of four on (the lower triangle and a little).
-  alignas(32) double S[nz][16];
-  for (int b = 0; b < 4; ++b) combination<4, nx>(S[b], nullptr, M[b], 1, C[0], 16);
-  for (int b = 4; b < 8; ++b) combination<3, nx>(S[b] + 4, nullptr, M[b], 1, C[0] + 4, 16);
-  for (int b = 8; b < 12; ++b) combination<2, nx>(S[b] + 8, nullptr, M[b], 1, C[0] + 8, 16);
-  for (int b = 12; b < nz; ++b) combination<1, nx>(S[b] + 12, nullptr, M[b], 1, C[0] + 12, 16);
-  alignas(32) double Cv[16];  // [A B]' v
-  combination<4, nx>(Cv, nullptr, v, 1, C[0], 16);
+  for (int i = 6; i < nx; ++i)
+    for (int c = 0; c < 7; ++c) decoupled = decoupled && C[i][c] == 0.0;
+  alignas(32) double N[nx][16], S[16][16], Cv[16];
+  if (decoupled) stageProducts<true>(C, Pn, v, N, S, Cv);
+  else stageProducts<false>(C, Pn, v, N, S, Cv);
+  auto stored = [&](int a, int b) { return a < b ? S[a][b] : S[b][a]; };  // S(a, b) from its stored triangle
 
   double H[nu][nu], g[nu], fixed[nu];
   alignas(32) double G[nu][12], Gw[nu][12];  // G, and G with the working set's rows zeroed
   for (int j = 0; j < nu; ++j) {
-    for (int l = 0; l <= j; ++l) H[j][l] = H[l][j] = s.R(j, l) + S[nx + l][nx + j];
+    for (int l = 0; l <= j; ++l) H[j][l] = H[l][j] = s.R(j, l) + S[inputPosition(l)][inputPosition(j)];
     for (int c = 0; c < nx; ++c) {
-      G[j][c] = S[c][nx + j];
+      G[j][c] = stored(statePosition(c), inputPosition(j));
       Gw[j][c] = active[j] == 0 ? G[j][c] : 0.0;  // the working set's rows zeroed
     }
     G[j][10] = G[j][11] = Gw[j][10] = Gw[j][11] = 0.0;
-    g[j] = s.r(j) + Cv[nx + j];
+    g[j] = s.r(j) + Cv[inputPosition(j)];
     fixed[j] = active[j] == 0 ? 0.0 : (active[j] < 0 ? s.lower(j) : s.upper(j));
   }
   // Inputs in the working set are fixed at their bounds: their rows become du_j = bound,
@@ -89,11 +105,13 @@ CONI_INLINE void riccatiStageBody(const QpStage& s, const BoundSet& active, cons
   }
   // P starts as Q + S_xx (the lower triangle mirrored), p as q + A'v: stored now, read back
   // as vectors only after the factorisation (no stall on the narrow stores).
+#pragma GCC unroll 10
   for (int b = 0; b < nx; ++b) {
-    for (int a = b; a < nx; ++a) P[b][a] = P[a][b] = s.Q(a, b) + S[b][a];
+#pragma GCC unroll 10
+    for (int a = b; a < nx; ++a) P[b][a] = P[a][b] = s.Q(a, b) + S[statePosition(b)][statePosition(a)];
     P[b][10] = P[b][11] = 0.0;
   }
-  for (int a = 0; a < nx; ++a) p[a] = s.q(a) + Cv[a];
+  for (int a = 0; a < nx; ++a) p[a] = s.q(a) + Cv[statePosition(a)];
   p[10] = p[11] = 0.0;
   // H = L L'.
   double L[nu][nu];

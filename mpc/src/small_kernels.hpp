@@ -49,6 +49,7 @@ CONI_INLINE v4 broadcast(double a) { return v4{a, a, a, a}; }
 // acc[0, V) += sum_{i<n} c[i cs] x[i xs + (0, 4V)].
 template <int V, int n>
 CONI_INLINE void accumulate(v4* acc, const double* c, int cs, const double* x, int xs) {
+#pragma GCC unroll 16
   for (int i = 0; i < n; ++i) {
     const v4 a = broadcast(c[i * cs]);
     for (int v = 0; v < V; ++v) acc[v] += a * load(x + i * xs + 4 * v);
@@ -66,6 +67,7 @@ template <int V, int n>
 CONI_INLINE void combination(double* out, const double* init, const double* c, int cs, const double* x, int xs) {
   v4 acc[V];
   for (int v = 0; v < V; ++v) acc[v] = init ? load(init + 4 * v) : broadcast(0.0);
+#pragma GCC unroll 16
   for (int i = 0; i < n; ++i) {
     const v4 a = broadcast(c[i * cs]);
     for (int v = 0; v < V; ++v) acc[v] += a * load(x + i * xs + 4 * v);

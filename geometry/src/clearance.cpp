@@ -298,7 +298,8 @@ double ringClearance(const BodyConfig& body, const Pose& pose, const RingConfig&
   int count = 0;
   for (int i = 0; i < kScan; ++i) {
     const double here = scan[i], before = scan[(i + kScan - 1) % kScan], after = scan[(i + 1) % kScan];
-    if (here <= before && here <= after) minima[count++] = i;  // a local minimum of the scan
+    // A local minimum of the scan; the unrefined spans (infinite) cannot hold the minimum.
+    if (here < kInfinity && here <= before && here <= after) minima[count++] = i;
   }
   std::sort(minima.begin(), minima.begin() + count, [&](int x, int y) { return scan[x] < scan[y]; });
   const double slack = radius * kStep / 2.0;

@@ -192,6 +192,19 @@ TEST(Geometry, APoseFarFromTheTargetIsRefusedNotSearched) {
   EXPECT_THROW(checkClearance(scene, path), InputError);
   path[1].p_N_m.x() = std::nan("");
   EXPECT_THROW(checkClearance(scene, path), InputError);
+  // The message (built only for a refused pose) names the pose and the field.
+  path[1].p_N_m.x() = 0.0;
+  path[1].q_NB.coeffs() *= 1.1;
+  try {
+    checkClearance(scene, path);
+    ADD_FAILURE() << "a non-unit quaternion was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("pose 1 (t_s 0.1"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("q_NB"), std::string::npos) << e.what();
+  }
+  path[1].q_NB = Eigen::Quaterniond::Identity();
+  path[1].t_s = std::nan("");
+  EXPECT_THROW(checkClearance(scene, path), InputError);
 }
 
 }  // namespace

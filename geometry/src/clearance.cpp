@@ -379,6 +379,9 @@ ClearanceReport checkClearance(const Scene& scene, const std::vector<Pose>& pose
   // the interval search and CGAL handle.
   for (std::size_t i = 0; i < poses.size(); ++i) {
     const Pose& pose = poses[i];
+    const bool fine = std::isfinite(pose.t_s) && (pose.p_N_m.cwiseAbs().array() <= kMaxPose_m).all() &&
+                      pose.q_NB.coeffs().allFinite() && std::abs(pose.q_NB.norm() - 1.0) < 1e-3;
+    if (fine) continue;  // the message (two number formats) only for a pose that is refused
     const std::string at = "pose " + std::to_string(i) + " (t_s " + std::to_string(pose.t_s) + ")";
     requireField(std::isfinite(pose.t_s), at + ": t_s", "finite", pose.t_s);
     for (int k = 0; k < 3; ++k)

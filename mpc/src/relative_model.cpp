@@ -23,7 +23,7 @@ using namespace kernels;
 // once per frame. Vectors 2 and 3 (the columns of q0 and u) depend on the state: "the
 // state part", computed at every node.
 constexpr int kWidth = 16;
-constexpr int kQColumn = 8, kInputColumn = 12;  // columns of dq0 and of dT; dw follow
+constexpr int kInputColumn = 12;  // column of dT; dw follow (dq0: 8-11)
 constexpr int kFrameRows = 6;
 using Rows = double[kStateSize][kWidth];
 using FrameRows = double[kFrameRows][8];  // vectors 0 and 1 of the p and v rows

@@ -23,7 +23,7 @@ void RiccatiQpSolver::resize(int horizon) {
 namespace {
 
 using namespace kernels;
-constexpr int nx = kStateSize, nu = kInputSize, nz = kStateSize + kInputSize;
+constexpr int nx = kStateSize, nu = kInputSize;
 
 // The columns of [A B] in the stage's working layout: the ones the relative model leaves
 // decoupled from q (p, v and T: q_next depends on none of them, so their rows 6-9 are

@@ -298,7 +298,8 @@ double ringClearance(const BodyConfig& body, const Pose& pose, const RingConfig&
   int count = 0;
   for (int i = 0; i < kScan; ++i) {
     const double here = scan[i], before = scan[(i + kScan - 1) % kScan], after = scan[(i + 1) % kScan];
-    if (here <= before && here <= after) minima[count++] = i;  // a local minimum of the scan
+    // A local minimum of the scan; the unrefined spans (infinite) cannot hold the minimum.
+    if (here < kInfinity && here <= before && here <= after) minima[count++] = i;
   }
   std::sort(minima.begin(), minima.begin() + count, [&](int x, int y) { return scan[x] < scan[y]; });
   const double slack = radius * kStep / 2.0;
@@ -378,6 +379,9 @@ ClearanceReport checkClearance(const Scene& scene, const std::vector<Pose>& pose
   // the interval search and CGAL handle.
   for (std::size_t i = 0; i < poses.size(); ++i) {
     const Pose& pose = poses[i];
+    const bool fine = std::isfinite(pose.t_s) && (pose.p_N_m.cwiseAbs().array() <= kMaxPose_m).all() &&
+                      pose.q_NB.coeffs().allFinite() && std::abs(pose.q_NB.norm() - 1.0) < 1e-3;
+    if (fine) continue;  // the message (two number formats) only for a pose that is refused
     const std::string at = "pose " + std::to_string(i) + " (t_s " + std::to_string(pose.t_s) + ")";
     requireField(std::isfinite(pose.t_s), at + ": t_s", "finite", pose.t_s);
     for (int k = 0; k < 3; ++k)

@@ -149,7 +149,7 @@ for r in rows:
 i = t["inputs"]
 if i["profiles"] != ["realistic", "paper"] or i["seeds"] != 2 or i["rows"] != [1, 8] or i["controller_preset"] != "default":
     problems.append("inputs: %s" % {k: i[k] for k in ("profiles", "seeds", "rows", "controller_preset")})
-if sorted(i["simulator"]) != ["paper", "realistic"] or i["controller"]["estimator"]["enabled"] is not False \
+if sorted(i["simulator"]) != ["paper", "realistic"] or i["controller"]["estimator"]["enabled"] is not True \
         or i["baseline_controller"]["estimator"]["enabled"] is not False:
     problems.append("inputs do not echo both simulators and both controllers")
 for p in problems: print("FAIL: paper-table --json:", p)

@@ -38,12 +38,12 @@ TEST(OnboardConfig, TodaysControllerYamlKeysStayValid) {
   EXPECT_EQ(config.mpc.weights.position.z(), 300.0);
   EXPECT_EQ(config.mpc.weights.rate_z, 5.0);
   EXPECT_FALSE(config.mpc.feedforward);
-  EXPECT_FALSE(config.estimator.enabled);  // what the file does not say keeps the default
+  EXPECT_TRUE(config.estimator.enabled);  // what the file does not say keeps the default
 }
 
 TEST(OnboardConfig, PresetsThenFileThenOverrides) {
   const OnboardConfig defaults = controllerPreset("default");
-  EXPECT_FALSE(defaults.estimator.enabled);  // measured to hurt in the realistic profile (docs/onboard.md)
+  EXPECT_TRUE(defaults.estimator.enabled);
   EXPECT_TRUE(defaults.mpc.feedforward);
   EXPECT_TRUE(defaults.beta.fromFrameFilter());
   const OnboardConfig baseline = controllerPreset("baseline");
@@ -92,7 +92,7 @@ TEST(OnboardConfig, RunInputsEchoTheWholeConfig) {
   inputs.controller_preset = "default";
   const std::string json = sim::runJson(inputs, sim::FlightMetrics{});
   for (const char* key : {"\"controller_preset\":\"default\"", "\"solver\":\"rti\"", "\"vz_bound\":{\"enabled\":",
-                          "\"estimator\":{\"enabled\":false,\"known_delays\":true", "\"bias_walk_mps3_rthz\":",
+                          "\"estimator\":{\"enabled\":true,\"known_delays\":true", "\"bias_walk_mps3_rthz\":",
                           "\"beta\":{\"source\":\"frame-filter\"}", "\"estimator\":null"})
     EXPECT_NE(json.find(key), std::string::npos) << key;  // the last: the metrics' estimator of an empty flight
 }

@@ -3,6 +3,18 @@
 # e.g. --profile realistic --set wind.mean_W_mps=[0,0,0] --set wind.gust_sigma_W_mps=[0,0,0].
 # Where each value comes from is said beside it (docs/simulator.md has the table).
 
+# The rate loop of a real autopilot: PX4's default multicopter rate controller has an integral
+# gain of 0.2 against a proportional gain of 0.15 (I / P = 1.33 per second) and an integrator
+# limit of 0.3 of the full torque (MC_ROLLRATE_P, MC_ROLLRATE_I, MC_RR_INT_LIM), so that it
+# trims a centre-of-gravity offset or a weak motor. Here: ki = 1.33 x kp on roll and pitch,
+# 0.5 x kp on yaw (MC_YAWRATE_I / MC_YAWRATE_P), and the clamp at 0.3 of the full roll
+# torque (2 l f_max = 0.42 N m, 55 rad/s^2 over J_x), i.e. 55 / ki = 2.0 rad. The paper's
+# default loop (ki 5, clamp 0.3 rad) holds 1.5 rad/s^2, less than the 12 rad/s^2 that the
+# mismatch section's 5 mm offset needs.
+quadrotor:
+  rate_ki_per_s2: [26.7, 26.7, 4.0]
+  rate_integral_limit_rad: 2.0
+
 # Rotor drag, linear in the body-frame air velocity: the mass-normalised coefficients that
 # Faessler, Franchi and Scaramuzza (IEEE RA-L 2018, "Differential flatness of quadrotor
 # dynamics subject to rotor drag") identified on a quadrotor of this class; none along z.

@@ -16,7 +16,7 @@
 namespace coni::onboard {
 
 struct EstimatorSection {
-  bool enabled = false;      // the MPC runs on the estimator's output; false: on the newest measurement and the filtered IMU (the paper). Off by default: it raises e_true in the realistic profile (docs/onboard.md)
+  bool enabled = true;       // the MPC runs on the estimator's output; false: on the newest measurement and the filtered IMU (the paper)
   bool known_delays = true;  // the closed loop: inputs fused at their stamps, forward_delay_s = the mean command delay
   estimation::EstimatorConfig filter = defaultFilter();  // its keys sit beside the two above
   void visit(ConfigVisitor& v);

@@ -27,7 +27,8 @@ Problem randomProblem(int pieces) {
   return p;
 }
 
-void BM_MincoSolve(benchmark::State& state) {
+// Minco/solve/N: the coefficients from waypoints and durations (the joint-state solve).
+void MincoSolve(benchmark::State& state) {
   const Problem p = randomProblem(static_cast<int>(state.range(0)));
   coni::minco::MinimumJerk minco;
   for (auto _ : state) {
@@ -36,25 +37,45 @@ void BM_MincoSolve(benchmark::State& state) {
   }
   state.SetComplexityN(state.range(0));
 }
-BENCHMARK(BM_MincoSolve)->Arg(10)->Arg(100)->Arg(1000)->Complexity(benchmark::oN);
+BENCHMARK(MincoSolve)->Name("Minco/solve")->Arg(10)->Arg(100)->Arg(1000)->Complexity(benchmark::oN);
 
-// Energy and its gradient in waypoints and durations (the adjoint solve), after a solve.
-void BM_MincoEnergyGradient(benchmark::State& state) {
+// Minco/energy_gradient/N: the jerk energy and its gradient in waypoints and durations,
+// after a solve (the envelope form the planner uses).
+void MincoEnergyGradient(benchmark::State& state) {
+  const Problem p = randomProblem(static_cast<int>(state.range(0)));
+  coni::minco::MinimumJerk minco;
+  minco.solve(p.head, p.tail, p.waypoints, p.durations);
+  coni::minco::MinimumJerk::Gradient gradient;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(minco.energy());
+    minco.energyGradient(gradient);
+    benchmark::DoNotOptimize(gradient.durations.data());
+  }
+  state.SetComplexityN(state.range(0));
+}
+BENCHMARK(MincoEnergyGradient)->Name("Minco/energy_gradient")->Arg(10)->Arg(100)->Arg(1000)->Complexity(benchmark::oN);
+
+// Minco/energy_gradient_adjoint/N: the same through the general adjoint path (partials in
+// the coefficients, then the adjoint solve), as any other cost takes it.
+void MincoEnergyGradientAdjoint(benchmark::State& state) {
   const int pieces = static_cast<int>(state.range(0));
   const Problem p = randomProblem(pieces);
   coni::minco::MinimumJerk minco;
   minco.solve(p.head, p.tail, p.waypoints, p.durations);
   Eigen::MatrixX3d dF_dc(6 * pieces, 3);
   Eigen::VectorXd dF_dT(pieces);
+  coni::minco::MinimumJerk::Gradient gradient;
   for (auto _ : state) {
     dF_dc.setZero();
     dF_dT.setZero();
+    benchmark::DoNotOptimize(minco.energy());
     minco.addEnergyPartials(dF_dc, dF_dT);
-    benchmark::DoNotOptimize(minco.propagate(dF_dc, dF_dT).durations.data());
+    minco.propagate(dF_dc, dF_dT, gradient);
+    benchmark::DoNotOptimize(gradient.durations.data());
   }
   state.SetComplexityN(state.range(0));
 }
-BENCHMARK(BM_MincoEnergyGradient)->Arg(10)->Arg(100)->Arg(1000)->Complexity(benchmark::oN);
+BENCHMARK(MincoEnergyGradientAdjoint)->Name("Minco/energy_gradient_adjoint")->Arg(10)->Arg(100)->Arg(1000)->Complexity(benchmark::oN);
 
 // The whole author step: load, time allocation with limits (Ipopt), flatness, sampling.
 void BM_Author(benchmark::State& state, const char* name) {

@@ -28,3 +28,7 @@ add_test(NAME cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_
 add_executable(coni_allocation_tests test_no_allocation.cpp)
 target_link_libraries(coni_allocation_tests PRIVATE coni_mpc GTest::gtest_main)
 gtest_discover_tests(coni_allocation_tests DISCOVERY_TIMEOUT 60)
+
+add_executable(coni_minco_allocation_tests test_minco_no_allocation.cpp)
+target_link_libraries(coni_minco_allocation_tests PRIVATE coni_minco GTest::gtest_main)
+gtest_discover_tests(coni_minco_allocation_tests DISCOVERY_TIMEOUT 60)

@@ -1,5 +1,6 @@
-// MINCO: the banded solve against dense solves, continuity, energy against quadrature, and
-// every gradient against central differences.
+// MINCO: the joint-state solve against dense KKT solves (open and closed), continuity (C4 at
+// every joint and at a lap's seam), energy against quadrature, every gradient against central
+// differences, and the envelope energy gradient against the adjoint one.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -7,7 +8,6 @@
 
 #include <Eigen/Dense>
 
-#include "coni/minco/banded.hpp"
 #include "coni/minco/extrema.hpp"
 #include "coni/minco/minco.hpp"
 
@@ -34,9 +34,11 @@ RandomProblem randomProblem(int pieces, std::mt19937_64& engine) {
 }
 
 // The minimum-jerk problem as a dense equality-constrained QP, solved by its KKT system:
-// min sum_i c_i^T Q(T_i) c_i  s.t. boundary states, waypoints, continuity of p, v, a.
-Eigen::MatrixX3d denseKktSolution(const RandomProblem& p) {
-  const int m = static_cast<int>(p.durations.size()), n = 6 * m, constraints = 6 + 4 * (m - 1);
+// min sum_i c_i^T Q(T_i) c_i  s.t. boundary states, waypoints, continuity of p, v, a. Closed
+// (periodic): the lap starts at head.position, and the seam is continuous in p, v, a like any
+// joint; nothing else is imposed there (its jerk and snap are left to the optimum).
+Eigen::MatrixX3d denseKktSolution(const RandomProblem& p, bool periodic = false) {
+  const int m = static_cast<int>(p.durations.size()), n = 6 * m, constraints = periodic ? 4 * m : 6 + 4 * (m - 1);
   Eigen::MatrixXd H = Eigen::MatrixXd::Zero(n, n), C = Eigen::MatrixXd::Zero(constraints, n);
   Eigen::MatrixXd d = Eigen::MatrixXd::Zero(constraints, 3);
   auto row = [](double T, int order) {  // the order-th derivative at T as a row on (c0..c5)
@@ -57,7 +59,7 @@ Eigen::MatrixX3d denseKktSolution(const RandomProblem& p) {
     H.block<3, 3>(6 * i + 3, 6 * i + 3) = 2.0 * Q;
   }
   int r = 0;
-  for (int order = 0; order < 3; ++order, ++r) {
+  for (int order = 0; order < (periodic ? 1 : 3); ++order, ++r) {
     C.block(r, 0, 1, 6) = row(0.0, order);
     d.row(r) = (order == 0 ? p.head.position : order == 1 ? p.head.velocity : p.head.acceleration).transpose();
   }
@@ -72,7 +74,8 @@ Eigen::MatrixX3d denseKktSolution(const RandomProblem& p) {
   }
   for (int order = 0; order < 3; ++order, ++r) {
     C.block(r, 6 * (m - 1), 1, 6) = row(p.durations(m - 1), order);
-    d.row(r) = (order == 0 ? p.tail.position : order == 1 ? p.tail.velocity : p.tail.acceleration).transpose();
+    if (periodic) C.block(r, 0, 1, 6) = -row(0.0, order);  // the seam: back to the start
+    else d.row(r) = (order == 0 ? p.tail.position : order == 1 ? p.tail.velocity : p.tail.acceleration).transpose();
   }
   Eigen::MatrixXd kkt = Eigen::MatrixXd::Zero(n + constraints, n + constraints);
   kkt.topLeftCorner(n, n) = H;
@@ -83,32 +86,48 @@ Eigen::MatrixX3d denseKktSolution(const RandomProblem& p) {
   return kkt.fullPivLu().solve(rhs).topRows(n);
 }
 
-TEST(Banded, SolvesAgreeWithADenseSolve) {
-  std::mt19937_64 engine(1);
-  std::uniform_real_distribution<double> uniform(-1.0, 1.0);
-  const int n = 40, p = 3, q = 5;
-  BandedMatrix band(n, p, q);
-  for (int i = 0; i < n; ++i)
-    for (int j = std::max(0, i - p); j <= std::min(n - 1, i + q); ++j) band(i, j) = uniform(engine) + (i == j ? 8.0 : 0.0);
-  const Eigen::MatrixXd dense = band.toDense();
-  const Eigen::MatrixXd b = Eigen::MatrixXd::Random(n, 3);
-  band.factorizeLU();
-  Eigen::MatrixXd x = b, y = b;
-  band.solve(x);
-  band.solveTransposed(y);
-  EXPECT_LT((dense * x - b).norm(), 1e-12);
-  EXPECT_LT((dense.transpose() * y - b).norm(), 1e-12);
+void solveEither(MinimumJerk& minco, const RandomProblem& p, bool periodic) {
+  if (periodic) minco.solvePeriodic(p.head.position, p.waypoints, p.durations);
+  else minco.solve(p.head, p.tail, p.waypoints, p.durations);
 }
 
-TEST(Minco, BandedSolutionEqualsTheDenseKktSolution) {
+TEST(Minco, JointStateSolutionEqualsTheDenseKktSolution) {
   std::mt19937_64 engine(2);
-  for (int pieces : {1, 2, 3, 5, 10, 25, 50}) {
+  MinimumJerk minco;  // reused across sizes and kinds, as the planner does
+  for (bool periodic : {false, true}) {
+    for (int pieces : {1, 2, 3, 5, 10, 25, 50}) {
+      if (periodic && pieces < 2) continue;
+      const RandomProblem p = randomProblem(pieces, engine);
+      solveEither(minco, p, periodic);
+      const Eigen::MatrixX3d dense = denseKktSolution(p, periodic);
+      // Coefficients are of order 1-100; both solves are backward stable on this system.
+      EXPECT_LT((minco.coefficients() - dense).norm(), 1e-8 * (1.0 + dense.norm()))
+          << pieces << " pieces" << (periodic ? ", closed" : "");
+    }
+  }
+}
+
+TEST(Minco, ALapIsContinuousThroughSnapAtItsSeamAsAtEveryJoint) {
+  // The seam of a closed lap is one more joint: position to snap agree across it to
+  // round-off (relative 1e-12 of the values), as at the interior joints.
+  std::mt19937_64 engine(8);
+  for (int pieces : {2, 3, 7, 18}) {
     const RandomProblem p = randomProblem(pieces, engine);
     MinimumJerk minco;
-    minco.solve(p.head, p.tail, p.waypoints, p.durations);
-    const Eigen::MatrixX3d dense = denseKktSolution(p);
-    // Coefficients are of order 1-100; both solves are backward stable on this system.
-    EXPECT_LT((minco.coefficients() - dense).norm(), 1e-8 * (1.0 + dense.norm())) << pieces << " pieces";
+    minco.solvePeriodic(p.head.position, p.waypoints, p.durations);
+    const Trajectory t = minco.trajectory();
+    for (int order = 0; order <= 4; ++order) {
+      const Eigen::Vector3d end = t.evaluate(t.duration(), order), start = t.evaluate(0.0, order);
+      EXPECT_LT((end - start).norm(), 1e-11 * (1.0 + start.norm())) << pieces << " pieces, order " << order;
+    }
+    EXPECT_LT((t.evaluate(0.0, 0) - p.head.position).norm(), 1e-12);
+    // Crackle is where a minimum-jerk joint is free to jump; at the seam as elsewhere.
+    for (int i = 0; i + 1 < pieces; ++i)
+      for (int order = 0; order <= 4; ++order) {
+        const Eigen::Vector3d a = evaluatePiece(t.pieceCoefficients(i), p.durations(i), order),
+                              b = evaluatePiece(t.pieceCoefficients(i + 1), 0.0, order);
+        EXPECT_LT((a - b).norm(), 1e-11 * (1.0 + a.norm())) << "joint " << i << " order " << order;
+      }
   }
 }
 
@@ -172,15 +191,17 @@ struct TestCost {
 
 TEST(Minco, GradientsAgreeWithCentralDifferences) {
   std::mt19937_64 engine(5);
-  for (int pieces : {1, 3, 7}) {
+  for (bool periodic : {false, true})
+  for (int pieces : {1, 2, 3, 7}) {
+    if (periodic && pieces < 2) continue;
     RandomProblem p = randomProblem(pieces, engine);
     TestCost cost{0.01 * Eigen::MatrixX3d::Random(6 * pieces, 3).cwiseAbs(), Eigen::VectorXd::Random(pieces)};
     MinimumJerk minco;
-    minco.solve(p.head, p.tail, p.waypoints, p.durations);
+    solveEither(minco, p, periodic);
     const MinimumJerk::Gradient gradient = cost.gradient(minco);
     auto evaluate = [&](const RandomProblem& q) {
       MinimumJerk other;
-      other.solve(q.head, q.tail, q.waypoints, q.durations);
+      solveEither(other, q, periodic);
       return cost.value(other, q.durations);
     };
     // h = 1e-6 on costs of order 1e2-1e3: truncation ~1e-10, round-off ~1e-13 * 1e3 / 1e-6 = 1e-4;
@@ -199,11 +220,40 @@ TEST(Minco, GradientsAgreeWithCentralDifferences) {
       for (int axis = 0; axis < 3; ++axis)
         check(gradient.waypoints(axis, i), [&](RandomProblem& q, double e) { q.waypoints(axis, i) += e; }, "waypoint");
     for (int axis = 0; axis < 3; ++axis) {
+      check(gradient.head(axis, 0), [&](RandomProblem& q, double e) { q.head.position(axis) += e; },
+            periodic ? "seam position" : "head position");
+      if (periodic) continue;
       check(gradient.head(axis, 1), [&](RandomProblem& q, double e) { q.head.velocity(axis) += e; }, "head velocity");
+      check(gradient.head(axis, 2), [&](RandomProblem& q, double e) { q.head.acceleration(axis) += e; }, "head acceleration");
+      check(gradient.tail(axis, 1), [&](RandomProblem& q, double e) { q.tail.velocity(axis) += e; }, "tail velocity");
       check(gradient.tail(axis, 2), [&](RandomProblem& q, double e) { q.tail.acceleration(axis) += e; }, "tail acceleration");
       check(gradient.tail(axis, 0), [&](RandomProblem& q, double e) { q.tail.position(axis) += e; }, "tail position");
     }
   }
+}
+
+TEST(Minco, TheEnvelopeEnergyGradientEqualsTheAdjointOne) {
+  // energyGradient() skips the adjoint solve because the joint states are optimal for the
+  // energy; the full adjoint path from the energy's partials must give the same numbers.
+  std::mt19937_64 engine(9);
+  for (bool periodic : {false, true})
+    for (int pieces : {1, 2, 4, 9}) {
+      if (periodic && pieces < 2) continue;
+      const RandomProblem p = randomProblem(pieces, engine);
+      MinimumJerk minco;
+      solveEither(minco, p, periodic);
+      Eigen::MatrixX3d dF_dc = Eigen::MatrixX3d::Zero(6 * pieces, 3);
+      Eigen::VectorXd dF_dT = Eigen::VectorXd::Zero(pieces);
+      minco.addEnergyPartials(dF_dc, dF_dT);
+      const MinimumJerk::Gradient adjoint = minco.propagate(dF_dc, dF_dT);
+      MinimumJerk::Gradient envelope;
+      minco.energyGradient(envelope);
+      const double scale = 1.0 + adjoint.durations.norm() + adjoint.waypoints.norm();
+      EXPECT_LT((envelope.durations - adjoint.durations).norm(), 1e-10 * scale) << pieces;
+      EXPECT_LT((envelope.waypoints - adjoint.waypoints).norm(), 1e-10 * scale) << pieces;
+      EXPECT_LT((envelope.head - adjoint.head).norm(), 1e-10 * scale) << pieces;
+      EXPECT_LT((envelope.tail - adjoint.tail).norm(), 1e-10 * scale) << pieces;
+    }
 }
 
 TEST(Extrema, RootBasedMaximaBoundDenseSamplingAndAgreeWithIt) {

@@ -1,3 +1,4 @@
+#include <cmath>
 #include <cstdio>
 
 #include "coni/common/json.hpp"
@@ -7,58 +8,115 @@
 #include "commands.hpp"
 
 namespace coni::cli {
+namespace {
+
+// An option's value in its documented range, or a one-line error naming the option.
+double rangedNumber(const Arguments& arguments, const char* name, double fallback, double low, double high, bool open_low,
+                    const char* range) {
+  const double value = arguments.number(name, fallback);
+  if (!arguments.has(name)) return value;
+  if (!((open_low ? value > low : value >= low) && value <= high))
+    throw InputError(std::string("option '--") + name + "': must be " + range + ", got " + formatNumber(value));
+  return value;
+}
+
+double nullIfZero(double value) { return value > 0.0 ? value : std::nan(""); }
+
+}  // namespace
 
 int checkCommand(const std::vector<std::string>& argv, std::ostream& out) {
   Arguments arguments("coni check (REF.csv | LOG.csv) [limits] [--scene SCENE.yaml] [--json]",
                       "Checks a reference file against the controller's limits: speed, acceleration, thrust\n"
-                      "range, roll/pitch and yaw rates. Thrust and rate limits default to the paper's bounds;\n"
-                      "speed and acceleration to those the reference was authored under. With --scene, also the\n"
-                      "quadrotor's clearance to every ring and box along it (for a flight log: along the flown,\n"
-                      "true path). Exit 1 on any violation.",
+                      "range, roll/pitch and yaw rates at every sample, and the rates its attitude column implies\n"
+                      "between samples (and across a lap's seam); and that its columns agree (position with\n"
+                      "velocity, velocity with acceleration, attitude with the rates, thrust with acceleration).\n"
+                      "Thrust and rate limits default to the controller's bounds; speed and acceleration to those\n"
+                      "the reference was authored under. With --scene, also the quadrotor's clearance to every\n"
+                      "ring and box along it (for a flight log: along the flown, true path). Exit 1 on any\n"
+                      "violation or inconsistency.",
                       {{"scene", "SCENE.yaml", "check clearance against a scene (docs/scene.md)"},
-                       {"margin", "M", "clearance margin (default: the scene's, 0.05 m)"},{"max-speed", "MPS", "speed limit (default: the reference's own, else none)"},
-                       {"max-accel", "MPS2", "acceleration limit (default: the reference's own, else none)"},
-                       {"thrust-min", "MPS2", "lowest thrust (default 2)"},
-                       {"thrust-max", "MPS2", "highest thrust (default 20)"},
-                       {"max-rate-xy", "RADPS", "roll and pitch rate limit, per axis (default 3.14)"},
-                       {"max-rate-z", "RADPS", "yaw rate limit (default 3.14)"},
+                       {"margin", "M", "clearance margin in [0, 1] m (default: the scene's, 0.05 m)"},
+                       {"max-speed", "MPS", "speed limit, 0 (none) or up to 1000 (default: the reference's own, else none)"},
+                       {"max-accel", "MPS2", "acceleration limit, 0 (none) or up to 1000 (default: the reference's own)"},
+                       {"thrust-min", "MPS2", "lowest thrust, in [0, 1000) (default 2)"},
+                       {"thrust-max", "MPS2", "highest thrust, in (0, 1000], above --thrust-min (default 20)"},
+                       {"max-rate-xy", "RADPS", "roll and pitch rate limit per axis, in (0, 1000] (default 3.14)"},
+                       {"max-rate-z", "RADPS", "yaw rate limit, in (0, 1000] (default 3.14)"},
                        {"json", "", "print one JSON object"}});
   if (!arguments.parseOrHelp(argv, out, 1, "one REF.csv or LOG.csv")) return 0;
   const std::string path = arguments.positional()[0];
+  const bool json_output = arguments.has("json");
+  const double margin = rangedNumber(arguments, "margin", 0.0, 0.0, 1.0, false, "in [0, 1] m");
+  trajectories::CheckLimits limits;
+  // Ranges first, before any file is read: a bad option is bad input whatever the file.
+  rangedNumber(arguments, "max-speed", 0.0, 0.0, 1000.0, false, "0 (none) or in (0, 1000] m/s");
+  rangedNumber(arguments, "max-accel", 0.0, 0.0, 1000.0, false, "0 (none) or in (0, 1000] m/s^2");
+  limits.thrust_min_mps2 = rangedNumber(arguments, "thrust-min", limits.thrust_min_mps2, 0.0, 1000.0, false, "in [0, 1000) m/s^2");
+  limits.thrust_max_mps2 = rangedNumber(arguments, "thrust-max", limits.thrust_max_mps2, 0.0, 1000.0, true, "in (0, 1000] m/s^2");
+  if (!(limits.thrust_min_mps2 < limits.thrust_max_mps2))
+    throw InputError("options '--thrust-min " + formatNumber(limits.thrust_min_mps2) + "' and '--thrust-max " +
+                     formatNumber(limits.thrust_max_mps2) + "': the lowest thrust must be below the highest");
+  limits.max_rate_xy_radps = rangedNumber(arguments, "max-rate-xy", limits.max_rate_xy_radps, 0.0, 1000.0, true, "in (0, 1000] rad/s");
+  limits.max_rate_z_radps = rangedNumber(arguments, "max-rate-z", limits.max_rate_z_radps, 0.0, 1000.0, true, "in (0, 1000] rad/s");
+
   geometry::Scene scene;
-  if (arguments.has("scene")) {
+  const bool with_scene = arguments.has("scene");
+  if (with_scene) {
     scene = geometry::loadScene(arguments.text("scene"));
-    scene.margin_m = arguments.number("margin", scene.margin_m);
+    if (arguments.has("margin")) scene.margin_m = margin;
   }
+  auto echoScene = [&](JsonWriter& json) {
+    if (with_scene) json.value("scene", arguments.text("scene")).value("margin_m", scene.margin_m);
+    else json.value("scene", std::nan("")).value("margin_m", std::nan(""));
+  };
   if (sim::looksLikeFlightLog(path)) {
-    if (!arguments.has("scene")) throw InputError(path + ": a flight log is checked against a scene: give --scene SCENE.yaml");
+    if (!with_scene) throw InputError(path + ": a flight log is checked against a scene: give --scene SCENE.yaml");
     std::vector<geometry::Pose> poses;
     for (const auto& p : sim::readFlightLogPoses(path)) poses.push_back({p.t_s, p.p_N_m, p.q_NB});
     JsonWriter json;
-    if (arguments.has("json")) json.beginObject().value("log", path);
-    const auto failures = reportScene(scene, poses, 0.0, arguments.has("json") ? &json : nullptr, out);
-    if (arguments.has("json")) out << json.value("feasible", failures.empty()).endObject().text() << "\n";
+    if (json_output) {
+      json.beginObject().value("log", path);
+      echoScene(json);
+    }
+    const auto failures = reportScene(scene, poses, 0.0, json_output ? &json : nullptr, out);
+    if (json_output) out << json.value("scene_passed", failures.empty()).value("feasible", failures.empty()).endObject().text() << "\n";
     return failures.empty() ? 0 : 1;
   }
   const Reference reference = readReference(path);
   std::vector<geometry::Pose> poses;
   for (const auto& s : reference.samples) poses.push_back({s.t_s, s.p_N_m, s.q_NB});
-  trajectories::CheckLimits limits;
   limits.max_speed_mps = arguments.number("max-speed", reference.max_speed_mps);
   limits.max_accel_mps2 = arguments.number("max-accel", reference.max_accel_mps2);
-  limits.thrust_min_mps2 = arguments.number("thrust-min", limits.thrust_min_mps2);
-  limits.thrust_max_mps2 = arguments.number("thrust-max", limits.thrust_max_mps2);
-  limits.max_rate_xy_radps = arguments.number("max-rate-xy", limits.max_rate_xy_radps);
-  limits.max_rate_z_radps = arguments.number("max-rate-z", limits.max_rate_z_radps);
+  try {
+    limits.validate();
+  } catch (const InputError& error) {  // a header's limit out of range
+    throw InputError(path + ": " + error.what());
+  }
   const trajectories::CheckReport report = trajectories::checkReference(reference, limits);
 
   const std::pair<const char*, const trajectories::ValueAt*> rows[] = {
-      {"max_speed_mps", &report.max_speed_mps},         {"max_accel_mps2", &report.max_accel_mps2},
-      {"thrust_min_mps2", &report.thrust_min_mps2},     {"thrust_max_mps2", &report.thrust_max_mps2},
-      {"max_rate_xy_radps", &report.max_rate_xy_radps}, {"max_rate_z_radps", &report.max_rate_z_radps}};
-  if (arguments.has("json")) {
+      {"max_speed_mps", &report.max_speed_mps},
+      {"max_accel_mps2", &report.max_accel_mps2},
+      {"thrust_min_mps2", &report.thrust_min_mps2},
+      {"thrust_max_mps2", &report.thrust_max_mps2},
+      {"max_rate_xy_radps", &report.max_rate_xy_radps},
+      {"max_rate_z_radps", &report.max_rate_z_radps},
+      {"attitude_rate_xy_radps", &report.attitude_rate_xy_radps},
+      {"attitude_rate_z_radps", &report.attitude_rate_z_radps}};
+  const auto& bad = report.inconsistency;
+  if (json_output) {
     JsonWriter json;
-    json.beginObject().value("reference", arguments.positional()[0]).value("feasible", report.feasible());
+    json.beginObject().value("reference", path);
+    json.beginObject("limits")
+        .value("max_speed_mps", nullIfZero(limits.max_speed_mps))
+        .value("max_accel_mps2", nullIfZero(limits.max_accel_mps2))
+        .value("thrust_min_mps2", limits.thrust_min_mps2)
+        .value("thrust_max_mps2", limits.thrust_max_mps2)
+        .value("max_rate_xy_radps", limits.max_rate_xy_radps)
+        .value("max_rate_z_radps", limits.max_rate_z_radps)
+        .endObject();
+    echoScene(json);
+    json.value("feasible", report.feasible());
     for (const auto& [name, value] : rows) json.value(name, value->value);
     json.beginObject("time_s");
     for (const auto& [name, value] : rows) json.value(name, value->time_s);
@@ -67,24 +125,47 @@ int checkCommand(const std::vector<std::string>& argv, std::ostream& out) {
     for (const auto& v : report.violations)
       json.beginObject().value("limit", v.limit).value("time_s", v.time_s).value("value", v.value).value("bound", v.bound).endObject();
     json.endArray();
+    json.value("consistent", !bad.has_value());
+    if (bad)
+      json.beginObject("inconsistency")
+          .value("columns", bad->what)
+          .value("row", bad->row)
+          .value("time_s", bad->time_s)
+          .value("residual", bad->residual)
+          .value("tolerance", bad->tolerance)
+          .value("seam", bad->seam)
+          .endObject();
+    else
+      json.value("inconsistency", std::nan(""));
     bool scene_ok = true;
-    if (arguments.has("scene")) scene_ok = reportScene(scene, poses, 0.0, &json, out).empty();
-    json.value("scene_passed", scene_ok).endObject();
+    if (with_scene) {
+      scene_ok = reportScene(scene, poses, 0.0, &json, out).empty();
+      json.value("scene_passed", scene_ok);
+    } else {
+      json.value("scene_passed", std::nan(""));  // null: no scene was checked
+    }
+    json.endObject();
     out << json.text() << "\n";
     return report.feasible() && scene_ok ? 0 : 1;
-  } else {
-    char line[200];
-    for (const auto& [name, value] : rows) {
-      std::snprintf(line, sizeof line, "%-18s %9.4f  at t = %.2f s\n", name, value->value, value->time_s);
-      out << line;
-    }
-    for (const auto& v : report.violations) {
-      std::snprintf(line, sizeof line, "violation: %s %.4g at t = %.3f s beyond %.4g\n", v.limit.c_str(), v.value, v.time_s, v.bound);
-      out << line;
-    }
-    out << (report.feasible() ? "feasible\n" : "INFEASIBLE\n");
-    if (arguments.has("scene")) return reportScene(scene, poses, 0.0, nullptr, out).empty() && report.feasible() ? 0 : 1;
   }
+  char line[300];
+  for (const auto& [name, value] : rows) {
+    std::snprintf(line, sizeof line, "%-22s %9.4f  at t = %.2f s\n", name, value->value, value->time_s);
+    out << line;
+  }
+  for (const auto& v : report.violations) {
+    std::snprintf(line, sizeof line, "violation: %s %.4g at t = %.3f s beyond %.4g\n", v.limit.c_str(), v.value, v.time_s, v.bound);
+    out << line;
+  }
+  if (bad) {
+    std::snprintf(line, sizeof line,
+                  "inconsistent: the %s columns disagree %s at row %d (t = %.3f s): residual %.4g, tolerance %.4g\n",
+                  bad->what.c_str(), bad->seam ? "across the periodic seam" : "with the previous row", bad->row, bad->time_s,
+                  bad->residual, bad->tolerance);
+    out << line;
+  }
+  out << (report.feasible() ? "feasible\n" : "INFEASIBLE\n");
+  if (with_scene) return reportScene(scene, poses, 0.0, nullptr, out).empty() && report.feasible() ? 0 : 1;
   return report.feasible() ? 0 : 1;
 }
 

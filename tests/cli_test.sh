@@ -73,6 +73,51 @@ ls "$work" | grep -q '\.tmp\.' && { echo "FAIL: a temporary file was left behind
 head -c 5000 "$work/landing.csv" >"$work/cut.csv"
 expect 2 "check: a reference cut off mid-row" -- check "$work/cut.csv"
 
+# Authoring keeps every limit and says so honestly (issue 9), and refuses work over a budget (issue 13).
+expect 0 "author the fast figure-8, converged" -- author "$specs/figure8.yaml" -o "$work/fast.csv" --set limits.max_speed_mps=3 --set limits.max_accel_mps2=6 --set time.rho=200 --json
+grep -q '"converged":true' "$work/out" || { echo "FAIL: the fast figure-8 did not converge: $(cat "$work/out")"; failures=$((failures + 1)); }
+expect 0 "the fast figure-8 passes check with the controller's limits" -- check "$work/fast.csv"
+printf 'name: pass\nstart: {position: [-2, 0, 1]}\ngoal: {position: [2, 0, 1]}\nlimits: {max_speed_mps: 1}\nyaw: {mode: face-point, point_N_m: [0, 0, 1]}\n' >"$work/pass.yaml"
+expect 0 "author a pass right over the faced point" -- author "$work/pass.yaml" -o "$work/pass.csv"
+expect 0 "its yaw turns within the limits and matches its attitude" -- check "$work/pass.csv" --json
+grep -q '"consistent":true' "$work/out" || { echo "FAIL: the pass is inconsistent: $(cat "$work/out")"; failures=$((failures + 1)); }
+expect 1 "an optimiser stopped early exits 1 and writes nothing" -- author "$specs/figure8.yaml" -o "$work/stopped.csv" --set max_iterations=3
+grep -q "did not converge: iteration limit" "$work/err" || { echo "FAIL: the reason is not given: $(cat "$work/err")"; failures=$((failures + 1)); }
+[ -e "$work/stopped.csv" ] && { echo "FAIL: an unconverged author wrote a file"; failures=$((failures + 1)); }
+expect 0 "--accept-unconverged writes the iterate" -- author "$specs/figure8.yaml" -o "$work/stopped.csv" --set max_iterations=3 --accept-unconverged
+expect 0 "the unconverged iterate is still feasible" -- check "$work/stopped.csv"
+expect 2 "a total time too short names the shortest feasible one" -- author "$specs/landing.yaml" -o "$work/bad.csv" --set time.mode=total --set time.total_s=1
+grep -q "limits.max_speed_mps: .* at t = 0\.[0-9]* s exceeds 1.2 within time.total_s: the shortest feasible total time is about" "$work/err" || { echo "FAIL: $(cat "$work/err")"; failures=$((failures + 1)); }
+expect 0 "a very slow trajectory warns" -- author "$specs/landing.yaml" -o "$work/slow.csv" --set limits.max_speed_mps=0.01
+grep -q "warning: the trajectory lasts .* at a mean speed" "$work/err" || { echo "FAIL: no warning: $(cat "$work/err")"; failures=$((failures + 1)); }
+many=$(for i in $(seq 1 1000); do printf '[%d,0,1],' $((i % 7)); done)
+expect 2 "1000 waypoints are over the budget" -- author "$specs/landing.yaml" -o "$work/bad.csv" --set "waypoints=[${many%,}]"
+expect 2 "sample_step_s 1e-12" -- author "$specs/landing.yaml" -o "$work/bad.csv" --set sample_step_s=1e-12
+expect 2 "coordinates of 1e150" -- author "$specs/landing.yaml" -o "$work/bad.csv" --set "start.position=[1e150,0,2]"
+expect 2 "a goal 1e6 m away" -- author "$specs/landing.yaml" -o "$work/bad.csv" --set "goal.position=[1e6,0,0]"
+expect 2 "max_speed 1e-6" -- author "$specs/landing.yaml" -o "$work/bad.csv" --set limits.max_speed_mps=1e-6
+expect 2 "durations of 1e6 s" -- author "$specs/landing.yaml" -o "$work/bad.csv" --set time.mode=fixed --set "time.durations_s=[1e6,1e6]"
+expect 2 "a name with a line break" -- author "$specs/landing.yaml" -o "$work/bad.csv" --set 'name="a\nb"'
+[ -e "$work/bad.csv" ] && { echo "FAIL: a refused author left $work/bad.csv behind"; failures=$((failures + 1)); }
+# The output does not depend on the folder coni runs in (no ipopt.opt, or anything else, is read there).
+mkdir -p "$work/elsewhere" && printf 'max_iter 1\ntol 1e-1\nprint_level 12\n' >"$work/elsewhere/ipopt.opt"
+(cd "$work/elsewhere" && "$coni" author "$specs/figure8.yaml" -o "$work/elsewhere/figure8.csv" >/dev/null 2>&1)
+"$coni" author "$specs/figure8.yaml" -o "$work/figure8-here.csv" >/dev/null 2>&1
+cmp -s "$work/elsewhere/figure8.csv" "$work/figure8-here.csv" || { echo "FAIL: an ipopt.opt in the working folder changed the authored file"; failures=$((failures + 1)); }
+echo "ok: the authored file does not depend on the working folder"
+expect 2 "check: --thrust-min above --thrust-max" -- check "$work/landing.csv" --thrust-min 30 --thrust-max 1
+expect 2 "check: a negative speed limit" -- check "$work/landing.csv" --max-speed -1
+expect 2 "check: a negative margin" -- check "$work/landing.csv" --margin -1 --scene "$specs/rings.yaml"
+expect 0 "check --json echoes its inputs; no scene is null" -- check "$work/landing.csv" --json
+for key in '"scene_passed":null' '"scene":null' '"limits":{"max_speed_mps":1.2,' '"thrust_min_mps2":2,' '"reference":' '"consistent":true'; do
+  grep -q "$key" "$work/out" || { echo "FAIL: check --json lacks $key: $(cat "$work/out")"; failures=$((failures + 1)); }
+done
+awk -F, 'BEGIN{OFS=","} /^[0-9]/ {n++; if (n == 300) $2 = $2 + 1} {print}' "$work/landing.csv" >"$work/teleport.csv"
+expect 1 "check: a row teleported by 1 m" -- check "$work/teleport.csv"
+grep -q "inconsistent: the position columns disagree with the previous row at row 299" "$work/out" || { echo "FAIL: the teleport is not named: $(cat "$work/out")"; failures=$((failures + 1)); }
+awk -F, 'BEGIN{OFS=","} /^[0-9]/ {n++; if (n == 300) $2 = "1e308"} {print}' "$work/landing.csv" >"$work/far.csv"
+expect 2 "check: a row at px = 1e308, against a scene, refused when read" -- check "$work/far.csv" --scene "$specs/rings.yaml"
+
 # Flying.
 expect 0 "fly a fixed point over a circling target" -- fly --point -1,0,2 --motion circle --v 1 --omega 0.31 --duration 3 --json -o "$work/flight.csv"
 for key in mean_error_m max_error_m mean_true_error_m solver_time_us median p99 status_counts; do

@@ -1,9 +1,12 @@
 // Flatness: the thrust reproduces the acceleration, the body rates integrate to the
-// attitude, and the yaw is the one asked for.
+// attitude, the yaw is the one asked for with the derivatives it has, and the yaw-free map
+// the planner constrains (thrust, tilt rate) equals the full map's and has the gradients it
+// claims.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <numbers>
+#include <random>
 
 #include "coni/common/error.hpp"
 #include "coni/common/physics.hpp"
@@ -34,7 +37,9 @@ FlatState stateAt(const minco::Trajectory& trajectory, const YawSpec& yaw_spec, 
   flat.velocity = trajectory.evaluate(t, 1);
   flat.acceleration = trajectory.evaluate(t, 2);
   flat.jerk = trajectory.evaluate(t, 3);
-  yawFor(yaw_spec, flat, yaw, flat.yaw_rad, flat.yaw_rate_radps);
+  const YawDemand demand = yawDemand(yaw_spec, flat);
+  flat.yaw_rad = demand.defined ? demand.yaw_rad : yaw;
+  flat.yaw_rate_radps = demand.defined ? demand.rate_radps : 0.0;
   yaw = flat.yaw_rad;
   return flatToState(flat, t);
 }
@@ -129,17 +134,90 @@ TEST(Flatness, BodyRatesAgreeWithDifferencesOfTheAttitude) {
   }
 }
 
-TEST(Flatness, AlongTheVelocityFromRestTheYawIsTheDepartureHeading) {
-  minco::BoundaryState head, tail;
-  tail.position = {1.0, 2.0, 0.5};
-  minco::MinimumJerk minco;
-  minco.solve(head, tail, Eigen::Matrix3Xd(3, 0), Eigen::VectorXd::Constant(1, 3.0));
-  const minco::Trajectory trajectory = minco.trajectory();
-  YawSpec spec;
-  spec.mode = YawMode::kVelocity;
-  double yaw = -1.0;
-  stateAt(trajectory, spec, 0.0, yaw);
-  EXPECT_NEAR(yaw, std::atan2(2.0, 1.0), 1e-12);  // a straight line: its heading from the first instant
+TEST_P(EveryYawMode, TheDemandsRateAndAccelerationAreItsTimeDerivatives) {
+  // Central differences of the demanded yaw (unwrapped over the step) and of its rate:
+  // O(h^2) with h = 1e-5 s on rates of order 1, so 1e-6 is strict.
+  const minco::Trajectory trajectory = sampleTrajectory();
+  const YawSpec spec = yawSpecOf(GetParam());
+  auto demandAt = [&](double t) {
+    FlatOutput flat;
+    flat.position = trajectory.evaluate(t, 0);
+    flat.velocity = trajectory.evaluate(t, 1);
+    flat.acceleration = trajectory.evaluate(t, 2);
+    flat.jerk = trajectory.evaluate(t, 3);
+    return yawDemand(spec, flat);
+  };
+  const double h = 1e-5;
+  for (double t = 0.3; t < trajectory.duration() - 0.3; t += 0.37) {
+    const YawDemand now = demandAt(t), plus = demandAt(t + h), minus = demandAt(t - h);
+    ASSERT_TRUE(now.defined && plus.defined && minus.defined) << t;
+    const double rate = angleDifference(plus.yaw_rad, minus.yaw_rad) / (2 * h);
+    const double accel = (plus.rate_radps - minus.rate_radps) / (2 * h);
+    EXPECT_NEAR(now.rate_radps, rate, 1e-6 * (1.0 + std::abs(rate))) << t;
+    EXPECT_NEAR(now.accel_radps2, accel, 1e-5 * (1.0 + std::abs(accel))) << t;
+  }
+}
+
+TEST(Flatness, TheTiltRateIsTheRollPitchRateForEveryYaw) {
+  // |z_B'|^2 = wx^2 + wy^2 whatever the yaw and its rate, and T^2 = |a - g|^2: the map the
+  // planner constrains is the full map's, at random flat outputs.
+  std::mt19937_64 engine(11);
+  std::uniform_real_distribution<double> uniform(-1.0, 1.0);
+  for (int trial = 0; trial < 200; ++trial) {
+    FlatOutput flat;
+    flat.acceleration = 6.0 * Eigen::Vector3d(uniform(engine), uniform(engine), uniform(engine));
+    flat.jerk = 10.0 * Eigen::Vector3d(uniform(engine), uniform(engine), uniform(engine));
+    flat.yaw_rad = 3.0 * uniform(engine);
+    flat.yaw_rate_radps = 2.0 * uniform(engine);
+    const FlatState state = flatToState(flat, 0.0);
+    const TiltRateMap map = thrustAndTiltRate(flat.acceleration, flat.jerk);
+    const double wxy2 = state.rate_B_radps.head<2>().squaredNorm();
+    EXPECT_NEAR(map.tilt_rate_squared, wxy2, 1e-12 * (1.0 + wxy2)) << trial;
+    EXPECT_NEAR(map.thrust_squared, state.thrust_mps2 * state.thrust_mps2, 1e-10) << trial;
+  }
+}
+
+TEST(Flatness, TheTiltRateMapsGradientsAgreeWithCentralDifferences) {
+  std::mt19937_64 engine(12);
+  std::uniform_real_distribution<double> uniform(-1.0, 1.0);
+  const double h = 1e-6;
+  for (int trial = 0; trial < 20; ++trial) {
+    const Eigen::Vector3d a = 5.0 * Eigen::Vector3d(uniform(engine), uniform(engine), uniform(engine));
+    const Eigen::Vector3d j = 8.0 * Eigen::Vector3d(uniform(engine), uniform(engine), uniform(engine));
+    const TiltRateMap map = thrustAndTiltRate(a, j);
+    for (int k = 0; k < 3; ++k) {
+      const Eigen::Vector3d e = h * Eigen::Vector3d::Unit(k);
+      const TiltRateMap ap = thrustAndTiltRate(a + e, j), am = thrustAndTiltRate(a - e, j);
+      const TiltRateMap jp = thrustAndTiltRate(a, j + e), jm = thrustAndTiltRate(a, j - e);
+      // Values of order 1-100; central differences O(h^2) plus round-off 1e-16 * 100 / 1e-6.
+      EXPECT_NEAR(map.dthrust_squared_da(k), (ap.thrust_squared - am.thrust_squared) / (2 * h), 1e-6);
+      EXPECT_NEAR(map.dtilt_rate_squared_da(k), (ap.tilt_rate_squared - am.tilt_rate_squared) / (2 * h), 1e-7);
+      EXPECT_NEAR(map.dtilt_rate_squared_dj(k), (jp.tilt_rate_squared - jm.tilt_rate_squared) / (2 * h), 1e-7);
+    }
+  }
+}
+
+TEST(Flatness, AYawRateWithinTheAllowanceKeepsTheBodyYawRateWithinItsLimit) {
+  // The bound |wz| <= (|psi'| + |z_B'| sin(tilt)) / cos(tilt) on random, strongly tilted flat
+  // outputs: a yaw rate at the allowance never gives |wz| above the limit, and the bound is
+  // reached within 20 % somewhere (it is not vacuous).
+  std::mt19937_64 engine(13);
+  std::uniform_real_distribution<double> uniform(-1.0, 1.0);
+  double tightest = 0.0;
+  for (int trial = 0; trial < 2000; ++trial) {
+    FlatOutput flat;
+    flat.acceleration = 7.0 * Eigen::Vector3d(uniform(engine), uniform(engine), uniform(engine));
+    flat.jerk = 12.0 * Eigen::Vector3d(uniform(engine), uniform(engine), uniform(engine));
+    flat.yaw_rad = 3.14 * uniform(engine);
+    const double limit = 3.14;
+    const double allowance = yawRateAllowance(flat.acceleration, flat.jerk, limit);
+    if (allowance <= 0.0) continue;
+    flat.yaw_rate_radps = uniform(engine) > 0.0 ? allowance : -allowance;
+    const double wz = std::abs(flatToState(flat, 0.0).rate_B_radps.z());
+    EXPECT_LE(wz, limit * (1.0 + 1e-12)) << trial;
+    tightest = std::max(tightest, wz / limit);
+  }
+  EXPECT_GT(tightest, 0.8);
 }
 
 TEST(Flatness, HoverIsLevelAtGravityThrust) {

@@ -1,11 +1,16 @@
 // Time allocation with limits: closed-form optima, stationarity, limits that hold between
-// samples, and the errors for problems that cannot be solved.
+// samples (kinematic, thrust and tilt rate, checked against the full flatness map on a dense
+// grid), a lap continuous through snap at its seam, honest statuses, and the errors for
+// problems that cannot be solved or are over a budget.
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
 #include <random>
 
 #include "coni/common/error.hpp"
+#include "coni/common/physics.hpp"
+#include "coni/flatness/flatness.hpp"
 #include "coni/minco/planner.hpp"
 
 namespace coni::minco {
@@ -26,7 +31,7 @@ TEST(Planner, OnePieceWithoutLimitsHasTheClosedFormOptimalDuration) {
   problem.rho = 50.0;
   const double distance = std::sqrt(20.0);
   const PlanResult result = planTrajectory(problem);
-  EXPECT_EQ(result.info.status, PlanStatus::kSolved);
+  EXPECT_EQ(result.info.status, PlanStatus::kConverged) << result.info.solver_message;
   EXPECT_NEAR(result.trajectory.duration(), std::pow(3600.0 * distance * distance / problem.rho, 1.0 / 6.0), 1e-5);
 }
 
@@ -36,7 +41,9 @@ TEST(Planner, AnActiveSpeedLimitSetsTheDuration) {
   problem.rho = 1e4;
   problem.limits.max_speed_mps = 1.0;
   const PlanResult result = planTrajectory(problem);
-  EXPECT_NEAR(result.trajectory.duration(), 1.875 * 4.0 / 1.0, 1e-4);
+  EXPECT_NEAR(result.trajectory.duration(), 1.875 * 4.0 / 1.0, 1e-4)
+      << result.info.solver_message << " stretch " << result.info.stretch_factor << " it " << result.info.iterations
+      << " outer " << result.info.outer_iterations << " max speed " << result.info.extrema.speed_mps.value;
   EXPECT_LE(result.info.extrema.speed_mps.value, 1.0 * (1 + 1e-9));
 }
 
@@ -94,17 +101,61 @@ TEST(Planner, FixedTotalDurationIsKept) {
   EXPECT_NEAR(result.trajectory.duration(), 6.0, 1e-8);
 }
 
-TEST(Planner, PeriodicTrajectoriesCloseInPositionVelocityAndAcceleration) {
+TEST(Planner, ALapIsContinuousThroughSnapAtItsSeam) {
+  // The seam of a planned lap is as smooth as any joint: position to snap agree across it to
+  // round-off, so the body rates and thrust have no step at the wrap.
   PlanProblem problem = restToRest({1.5, 0.0, 1.5}, {1.5, 0.0, 1.5});
   problem.periodic = true;
   problem.waypoints.resize(3, 3);
   problem.waypoints << 0.0, -1.5, 0.0, 1.5, 0.0, -1.5, 1.5, 1.5, 1.5;
   problem.limits.max_speed_mps = 1.0;
   const PlanResult result = planTrajectory(problem);
+  EXPECT_EQ(result.info.status, PlanStatus::kConverged) << result.info.solver_message;
   const Trajectory& t = result.trajectory;
-  for (int order = 0; order <= 2; ++order)
-    EXPECT_LT((t.evaluate(0.0, order) - t.evaluate(t.duration(), order)).norm(), 1e-9) << order;
+  for (int order = 0; order <= 4; ++order) {
+    const Eigen::Vector3d start = t.evaluate(0.0, order), end = t.evaluate(t.duration(), order);
+    EXPECT_LT((start - end).norm(), 1e-10 * (1.0 + start.norm())) << order;
+  }
   EXPECT_GT(t.evaluate(0.0, 1).norm(), 0.1);  // a lap does not stop at its seam
+  EXPECT_LT((result.head.velocity - t.evaluate(0.0, 1)).norm(), 1e-12);
+}
+
+TEST(Planner, ThrustAndTiltRateLimitsHoldEverywhereOnRandomProblemsWithTightLimits) {
+  // Tight thrust and roll/pitch-rate limits, a fast time weight and coarse samples: the
+  // result keeps T in [T_min, T_max] and sqrt(wx^2 + wy^2) <= r at every point of a 1 ms grid,
+  // computed with the full flatness map (any yaw: the tilt rate does not depend on it).
+  std::mt19937_64 engine(31);
+  std::uniform_real_distribution<double> uniform(-3.0, 3.0);
+  for (int trial = 0; trial < 6; ++trial) {
+    PlanProblem problem = restToRest({uniform(engine), uniform(engine), 2.0}, {uniform(engine), uniform(engine), 0.5});
+    const int waypoints = 1 + trial % 3;
+    problem.waypoints.resize(3, waypoints);
+    for (int i = 0; i < waypoints; ++i) problem.waypoints.col(i) = Eigen::Vector3d(uniform(engine), uniform(engine), 1.0 + 0.3 * uniform(engine));
+    problem.periodic = trial % 2 == 1;
+    problem.rho = 500.0;
+    problem.limits.thrust_min_mps2 = 8.5;
+    problem.limits.thrust_max_mps2 = 11.5;
+    problem.limits.max_tilt_rate_radps = 0.6;
+    problem.samples_per_piece = 3;
+    const PlanResult result = planTrajectory(problem);
+    const Trajectory& t = result.trajectory;
+    double lowest = INFINITY, highest = 0.0, fastest = 0.0;
+    for (double time = 0.0; time <= t.duration(); time += 1e-3) {
+      flatness::FlatOutput flat;
+      flat.acceleration = t.evaluate(time, 2);
+      flat.jerk = t.evaluate(time, 3);
+      const flatness::FlatState state = flatness::flatToState(flat, time);
+      lowest = std::min(lowest, state.thrust_mps2);
+      highest = std::max(highest, state.thrust_mps2);
+      fastest = std::max(fastest, state.rate_B_radps.head<2>().norm());
+    }
+    EXPECT_GE(lowest, 8.5 * (1 - 1e-9)) << trial;
+    EXPECT_LE(highest, 11.5 * (1 + 1e-9)) << trial;
+    EXPECT_LE(fastest, 0.6 * (1 + 1e-9)) << trial;
+    EXPECT_TRUE(firstViolation(result.info.extrema, problem.limits).empty()) << trial;
+    // The limits bind: a fast time weight drives the trajectory onto one of them.
+    EXPECT_FALSE(result.info.binding.empty()) << trial;
+  }
 }
 
 TEST(Planner, FreeWaypointsNeverCostMore) {
@@ -136,6 +187,68 @@ TEST(Planner, ImpossibleProblemsNameTheFieldAndValue) {
   EXPECT_THROW(planTrajectory(problem), InputError);
   problem.durations = Eigen::VectorXd::Constant(2, 1.0);  // two durations for one piece
   EXPECT_THROW(planTrajectory(problem), InputError);
+}
+
+std::string errorOf(const PlanProblem& problem) {
+  try {
+    planTrajectory(problem);
+  } catch (const InputError& error) {
+    return error.what();
+  }
+  return "no error";
+}
+
+double numberAfter(const std::string& text, const std::string& marker) {
+  const std::size_t at = text.find(marker);
+  return at == std::string::npos ? NAN : std::stod(text.substr(at + marker.size()));
+}
+
+TEST(Planner, ATotalTimeTooShortNamesTheBindingLimitAndTheShortestFeasibleTime) {
+  // A 4 m rest-to-rest line in 1 s needs 7.5 m/s; with 1 m/s the message names the speed
+  // limit at a time within the 1 s, and the shortest feasible total (7.5 s, closed form).
+  PlanProblem problem = restToRest({0.0, 0.0, 0.0}, {4.0, 0.0, 0.0});
+  problem.time_mode = TimeMode::kTotal;
+  problem.total_duration_s = 1.0;
+  problem.limits.max_speed_mps = 1.0;
+  const std::string message = errorOf(problem);
+  EXPECT_NE(message.find("limits.max_speed_mps: 7.5 at t = 0.500 s exceeds 1 within time.total_s"), std::string::npos) << message;
+  EXPECT_NEAR(numberAfter(message, "shortest feasible total time is about "), 7.5, 0.01) << message;
+  // Fixed durations: the shortest total with their proportions.
+  problem.time_mode = TimeMode::kFixed;
+  problem.durations = Eigen::VectorXd::Constant(1, 2.0);
+  const std::string fixed = errorOf(problem);
+  EXPECT_NE(fixed.find("with the fixed durations"), std::string::npos) << fixed;
+  EXPECT_NEAR(numberAfter(fixed, "is about "), 7.5, 0.01) << fixed;
+}
+
+TEST(Planner, WorkOverABudgetIsRefusedUpFrontWithTheLimitNamed) {
+  PlanProblem problem = restToRest({0.0, 0.0, 0.0}, {4.0, 0.0, 0.0});
+  problem.waypoints = Eigen::Matrix3Xd::Random(3, 1000);
+  EXPECT_NE(errorOf(problem).find("waypoints: 1000 waypoints exceed the budget of 500"), std::string::npos) << errorOf(problem);
+  problem.waypoints.resize(3, 0);
+  problem.time_mode = TimeMode::kFixed;
+  problem.durations = Eigen::VectorXd::Constant(1, 1e6);
+  EXPECT_NE(errorOf(problem).find("time.durations_s[0]: must be in (0, 3600]"), std::string::npos) << errorOf(problem);
+  problem.time_mode = TimeMode::kOptimise;
+  problem.tail.position = {3000.0, 0.0, 0.0};
+  problem.limits.max_speed_mps = 0.5;  // 3 km at 0.5 m/s: over an hour
+  EXPECT_NE(errorOf(problem).find("budget of 3600 s"), std::string::npos) << errorOf(problem);
+}
+
+TEST(Planner, AnOptimiserStoppedEarlyIsReportedAsNotConvergedAndStillFeasible) {
+  PlanProblem problem = restToRest({0.0, 0.0, 1.0}, {3.0, 1.0, 1.0});
+  problem.waypoints = Eigen::Vector3d(1.5, 2.0, 1.5);
+  problem.limits.max_speed_mps = 1.0;
+  problem.rho = 1000.0;
+  problem.max_iterations = 2;
+  int progress_calls = 0;
+  problem.progress = [&](const PlanProgress&) { ++progress_calls; };
+  const PlanResult result = planTrajectory(problem);
+  EXPECT_EQ(result.info.status, PlanStatus::kNotConverged);
+  EXPECT_NE(result.info.solver_message.find("iteration limit"), std::string::npos) << result.info.solver_message;
+  EXPECT_TRUE(firstViolation(result.info.extrema, problem.limits).empty());
+  problem.max_iterations = 3000;
+  EXPECT_EQ(planTrajectory(problem).info.status, PlanStatus::kConverged);
 }
 
 }  // namespace

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <cstdint>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -13,6 +15,18 @@ namespace coni {
 namespace {
 
 constexpr int kColumns = 18;
+// Read-time ranges (docs/reference-format.md): beyond them a file is not a physical
+// trajectory, and the checks and clearance computations downstream are not sized for it.
+constexpr double kMaxTime_s = 1e5, kMaxPosition_m = 1e4, kMaxSpeed_mps = 1e3, kMaxAccel_mps2 = 1e3, kMaxThrust_mps2 = 1e3,
+                 kMaxRate_radps = 1e3;
+constexpr std::size_t kMaxRows = 1000000;
+constexpr std::uintmax_t kMaxFileBytes = 512ull << 20;
+
+void requireHeaderLine(const std::string& text, const char* key) {
+  for (char c : text)
+    if (static_cast<unsigned char>(c) < 0x20 && c != '\t')
+      throw InputError(std::string("reference ") + key + ": contains a control character (a line break?): a header holds one line");
+}
 
 std::string trim(const std::string& text) {
   const auto begin = text.find_first_not_of(" \t\r");
@@ -33,6 +47,8 @@ double parseNumber(const std::string& text, const std::string& where, const std:
 }  // namespace
 
 std::string formatReference(const Reference& r) {
+  requireHeaderLine(r.name, "name");
+  requireHeaderLine(r.spec, "spec");
   std::string out;
   out += std::string("# format: ") + kReferenceFormat + "\n";
   out += "# name: " + r.name + "\n";
@@ -65,6 +81,11 @@ void writeReference(const std::string& path, const Reference& reference) {
 Reference readReference(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path + ": cannot open file");
+  std::error_code error;
+  const std::uintmax_t bytes = std::filesystem::file_size(path, error);
+  if (!error && bytes > kMaxFileBytes)
+    throw InputError(path + ": " + std::to_string(bytes) + " bytes, above the reference budget of " +
+                     std::to_string(kMaxFileBytes) + " bytes");
   std::ostringstream text;
   text << in.rdbuf();
   return parseReference(text.str(), path);
@@ -103,7 +124,8 @@ Reference parseReference(const std::string& text, const std::string& source) {
         have_frame = true;
       } else if (key == "sample_step_s") {
         reference.sample_step_s = parseNumber(value, where, "sample_step_s");
-        if (!(reference.sample_step_s > 0.0)) throw InputError(where + ": sample_step_s: must be > 0, got " + value);
+        if (!(reference.sample_step_s > 0.0 && reference.sample_step_s <= 100.0))
+          throw InputError(where + ": sample_step_s: must be in (0, 100], got " + value);
         have_step = true;
       } else if (key == "periodic") {
         if (value != "true" && value != "false")
@@ -112,11 +134,17 @@ Reference parseReference(const std::string& text, const std::string& source) {
         have_periodic = true;
       } else if (key == "duration_s") {
         reference.duration_s = parseNumber(value, where, "duration_s");
+        if (!(reference.duration_s >= 0.0 && reference.duration_s <= kMaxTime_s))
+          throw InputError(where + ": duration_s: must be in [0, " + formatNumber(kMaxTime_s) + "], got " + value);
         have_duration = true;
       } else if (key == "max_speed_mps") {
         reference.max_speed_mps = parseNumber(value, where, "max_speed_mps");
+        if (!(reference.max_speed_mps >= 0.0 && reference.max_speed_mps <= kMaxSpeed_mps))
+          throw InputError(where + ": max_speed_mps: must be in [0, " + formatNumber(kMaxSpeed_mps) + "], got " + value);
       } else if (key == "max_accel_mps2") {
         reference.max_accel_mps2 = parseNumber(value, where, "max_accel_mps2");
+        if (!(reference.max_accel_mps2 >= 0.0 && reference.max_accel_mps2 <= kMaxAccel_mps2))
+          throw InputError(where + ": max_accel_mps2: must be in [0, " + formatNumber(kMaxAccel_mps2) + "], got " + value);
       } else if (key == "spec") {
         reference.spec = value;
       } else {
@@ -149,6 +177,19 @@ Reference parseReference(const std::string& text, const std::string& source) {
     }
     if (count != kColumns)
       throw InputError(where + ": expected " + std::to_string(kColumns) + " values, got " + std::to_string(count));
+    if (reference.samples.size() >= kMaxRows)
+      throw InputError(where + ": more than " + std::to_string(kMaxRows) + " samples, above the reference budget");
+    // Physical ranges: each column's magnitude, named by the column.
+    static const char* const kNames[kColumns] = {"t", "px", "py", "pz", "vx", "vy", "vz", "qw", "qx", "qy", "qz",
+                                                 "ax", "ay", "az", "T", "wx", "wy", "wz"};
+    for (int i = 0; i < kColumns; ++i) {
+      if (i >= 7 && i <= 10) continue;  // the quaternion: its norm is checked below
+      const double bound = i == 0 ? kMaxTime_s : i <= 3 ? kMaxPosition_m : i <= 6 ? kMaxSpeed_mps : i <= 13 ? kMaxAccel_mps2 : i == 14 ? kMaxThrust_mps2 : kMaxRate_radps;
+      const bool ok = (i == 0 || i == 14) ? values[i] >= 0.0 && values[i] <= bound : std::abs(values[i]) <= bound;
+      if (!ok)
+        throw InputError(where + ": " + kNames[i] + ": " + formatNumber(values[i]) + " is outside its range " +
+                         ((i == 0 || i == 14) ? "[0, " : "[-" + formatNumber(bound) + ", ") + formatNumber(bound) + "]");
+    }
     ReferenceSample s;
     s.t_s = values[0];
     s.p_N_m = {values[1], values[2], values[3]};

@@ -1,5 +1,6 @@
 #include "coni/flatness/flatness.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -8,45 +9,58 @@
 
 namespace coni::flatness {
 
-bool yawFor(const YawSpec& spec, const FlatOutput& flat, double previous_yaw_rad, double& yaw_rad,
-            double& yaw_rate_radps) {
-  const Eigen::Vector3d &position = flat.position, &velocity = flat.velocity, &acceleration = flat.acceleration;
+TiltRateMap thrustAndTiltRate(const Eigen::Vector3d& acceleration, const Eigen::Vector3d& jerk) {
+  const Eigen::Vector3d f = acceleration - gravity_W(), &j = jerk;
+  TiltRateMap map;
+  const double f2 = f.squaredNorm();
+  map.thrust_squared = f2;
+  map.dthrust_squared_da = 2.0 * f;
+  // N = |c|^2 with c = j x f, D = |f|^4: dN/dj = 2 f x c, dN/df = 2 c x j, dD/df = 4 |f|^2 f.
+  const Eigen::Vector3d c = j.cross(f);
+  const double N = c.squaredNorm(), D = f2 * f2;
+  map.tilt_rate_squared = N / D;
+  map.dtilt_rate_squared_dj = 2.0 * f.cross(c) / D;
+  map.dtilt_rate_squared_da = 2.0 * c.cross(j) / D - N * 4.0 * f2 * f / (D * D);
+  return map;
+}
+
+double yawRateAllowance(const Eigen::Vector3d& acceleration, const Eigen::Vector3d& jerk, double rate_z_radps) {
+  const Eigen::Vector3d f = acceleration - gravity_W();
+  const double thrust = f.norm();
+  if (!(thrust > 0.0)) return -1.0;
+  const double cos_tilt = f.z() / thrust;
+  if (!(cos_tilt > 0.0)) return -1.0;
+  const double sin_tilt = std::sqrt(std::max(0.0, 1.0 - cos_tilt * cos_tilt));
+  const double tilt_rate = jerk.cross(f).norm() / (thrust * thrust);
+  return rate_z_radps * cos_tilt - tilt_rate * sin_tilt;
+}
+
+YawDemand yawDemand(const YawSpec& spec, const FlatOutput& flat) {
   constexpr double kTiny = 1e-6;
-  yaw_rad = previous_yaw_rad;
-  yaw_rate_radps = 0.0;
+  YawDemand demand;
+  // psi = atan2(y, x) of a planar vector u(t): psi' = (u x u')_z / |u|^2,
+  // psi'' = (u x u'')_z / |u|^2 - 2 psi' (u . u') / |u|^2.
+  auto of = [&](const Eigen::Vector3d& u, const Eigen::Vector3d& u1, const Eigen::Vector3d& u2) {
+    const double n = u.head<2>().squaredNorm();
+    if (!(n >= kTiny * kTiny)) return;
+    demand.defined = true;
+    demand.yaw_rad = std::atan2(u.y(), u.x());
+    demand.rate_radps = (u.x() * u1.y() - u.y() * u1.x()) / n;
+    demand.accel_radps2 = (u.x() * u2.y() - u.y() * u2.x()) / n - 2.0 * demand.rate_radps * (u.x() * u1.x() + u.y() * u1.y()) / n;
+  };
   switch (spec.mode) {
     case YawMode::kConstant:
-      yaw_rad = spec.constant_rad;
-      return true;
-    case YawMode::kVelocity: {
-      const double planar = velocity.head<2>().squaredNorm();
-      if (planar >= kTiny * kTiny) {
-        yaw_rad = std::atan2(velocity.y(), velocity.x());
-        yaw_rate_radps = (velocity.x() * acceleration.y() - velocity.y() * acceleration.x()) / planar;
-        return true;
-      }
-      // v = a t + j t^2 / 2 + ...: the heading of v tends to that of a, its rate to half a x j / |a|^2.
-      const double planar_accel = acceleration.head<2>().squaredNorm();
-      if (planar_accel >= kTiny * kTiny) {
-        yaw_rad = std::atan2(acceleration.y(), acceleration.x());
-        yaw_rate_radps = 0.5 * (acceleration.x() * flat.jerk.y() - acceleration.y() * flat.jerk.x()) / planar_accel;
-        return true;
-      }
-      // From rest with zero acceleration (a minimum-jerk start): v = j t^2 / 2 + ...
-      if (flat.jerk.head<2>().squaredNorm() < kTiny * kTiny) return false;
-      yaw_rad = std::atan2(flat.jerk.y(), flat.jerk.x());
-      return true;
-    }
-    case YawMode::kFacePoint: {
-      const Eigen::Vector3d d = spec.point_N_m - position, d_dot = -velocity;
-      const double planar = d.head<2>().squaredNorm();
-      if (planar < kTiny * kTiny) return false;
-      yaw_rad = std::atan2(d.y(), d.x());
-      yaw_rate_radps = (d.x() * d_dot.y() - d.y() * d_dot.x()) / planar;
-      return true;
-    }
+      demand.defined = true;
+      demand.yaw_rad = spec.constant_rad;
+      break;
+    case YawMode::kVelocity:
+      of(flat.velocity, flat.acceleration, flat.jerk);
+      break;
+    case YawMode::kFacePoint:
+      of(spec.point_N_m - flat.position, -flat.velocity, -flat.acceleration);
+      break;
   }
-  return false;
+  return demand;
 }
 
 FlatState flatToState(const FlatOutput& flat, double time_s, double min_thrust_mps2) {

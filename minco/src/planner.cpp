@@ -1,307 +1,539 @@
 #include "coni/minco/planner.hpp"
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <vector>
-
-#include <coin/IpIpoptApplication.hpp>
-#include <coin/IpSolveStatistics.hpp>
-#include <coin/IpTNLP.hpp>
+#include <limits>
 
 #include "coni/common/error.hpp"
+#include "coni/common/physics.hpp"
+#include "coni/flatness/flatness.hpp"
 
 namespace coni::minco {
 namespace {
 
-constexpr double kMinimumDuration_s = 0.02;
-constexpr double kSlack = 1e-9;
+using Clock = std::chrono::steady_clock;
 
-// One sampled limit: sum over `axes` of (derivative `order`)^2 <= bound, at tau = fraction * T_piece.
-struct SampledLimit {
-  int piece, order, axes;
-  double fraction, bound;
-};
+constexpr double kSlack = 1e-9;           // relative: round-off of a limit met exactly
+constexpr double kMinimumDuration_s = 1e-3;
+constexpr double kFeasibilityTolerance = 1e-5;  // sampled limits, relative (the stretch does the rest)
+constexpr double kGradientTolerance = 1e-6;     // relative to the objective's size
 
-// Every kind of limit once: its spec field, value, derivative order and axes.
-struct LimitKind {
+// ---------------------------------------------------------------------------------------------
+// Limit kinds: one table for the optimiser's samples, the exact check and the messages.
+
+enum Kind { kSpeed, kAccel, kHorizontalSpeed, kVerticalSpeed, kHorizontalAccel, kVerticalAccel, kThrustMax, kThrustMin, kTilt, kKinds };
+
+struct KindInfo {
   const char* field;
-  double limit;
-  int order, axes;  // axes: 1 = x, 2 = y, 4 = z
+  int order, axes;  // kinematic kinds: derivative order, axes (1 = x, 2 = y, 4 = z)
 };
 
-std::array<LimitKind, 6> limitKinds(const Limits& l) {
-  return {{{"max_speed_mps", l.max_speed_mps, 1, 7},
-           {"max_accel_mps2", l.max_accel_mps2, 2, 7},
-           {"max_horizontal_speed_mps", l.max_horizontal_speed_mps, 1, 3},
-           {"max_vertical_speed_mps", l.max_vertical_speed_mps, 1, 4},
-           {"max_horizontal_accel_mps2", l.max_horizontal_accel_mps2, 2, 3},
-           {"max_vertical_accel_mps2", l.max_vertical_accel_mps2, 2, 4}}};
+constexpr std::array<KindInfo, kKinds> kKindInfo = {{{"max_speed_mps", 1, 7},
+                                                     {"max_accel_mps2", 2, 7},
+                                                     {"max_horizontal_speed_mps", 1, 3},
+                                                     {"max_vertical_speed_mps", 1, 4},
+                                                     {"max_horizontal_accel_mps2", 2, 3},
+                                                     {"max_vertical_accel_mps2", 2, 4},
+                                                     {"thrust_max_mps2", 0, 0},
+                                                     {"thrust_min_mps2", 0, 0},
+                                                     {"max_rate_xy_radps", 0, 0}}};
+
+double limitOf(const Limits& l, int kind) {
+  switch (kind) {
+    case kSpeed: return l.max_speed_mps;
+    case kAccel: return l.max_accel_mps2;
+    case kHorizontalSpeed: return l.max_horizontal_speed_mps;
+    case kVerticalSpeed: return l.max_vertical_speed_mps;
+    case kHorizontalAccel: return l.max_horizontal_accel_mps2;
+    case kVerticalAccel: return l.max_vertical_accel_mps2;
+    case kThrustMax: return l.thrust_max_mps2;
+    case kThrustMin: return l.thrust_min_mps2;
+    case kTilt: return l.max_tilt_rate_radps;
+  }
+  return 0.0;
+}
+
+const Extremum& extremumOf(const TrajectoryExtrema& e, int kind) {
+  switch (kind) {
+    case kSpeed: return e.speed_mps;
+    case kAccel: return e.accel_mps2;
+    case kHorizontalSpeed: return e.horizontal_speed_mps;
+    case kVerticalSpeed: return e.vertical_speed_mps;
+    case kHorizontalAccel: return e.horizontal_accel_mps2;
+    case kVerticalAccel: return e.vertical_accel_mps2;
+    case kThrustMax: return e.thrust_max_mps2;
+    case kThrustMin: return e.thrust_min_mps2;
+    default: return e.tilt_rate_radps;
+  }
 }
 
 Eigen::Vector3d masked(const Eigen::Vector3d& v, int axes) {
   return {(axes & 1) ? v.x() : 0.0, (axes & 2) ? v.y() : 0.0, (axes & 4) ? v.z() : 0.0};
 }
 
-const Extremum& extremumOf(const TrajectoryExtrema& e, int order, int axes) {
-  if (order == 1) return axes == 7 ? e.speed_mps : axes == 3 ? e.horizontal_speed_mps : e.vertical_speed_mps;
-  return axes == 7 ? e.accel_mps2 : axes == 3 ? e.horizontal_accel_mps2 : e.vertical_accel_mps2;
+bool broken(int kind, double value, double limit) {
+  if (limit <= 0.0) return false;
+  return kind == kThrustMin ? value < limit * (1.0 - kSlack) : value > limit * (1.0 + kSlack);
 }
 
-std::vector<SampledLimit> sampledLimits(int pieces, const Limits& limits, int samples) {
-  std::vector<SampledLimit> out;
-  for (const LimitKind& kind : limitKinds(limits)) {
-    if (kind.limit <= 0.0) continue;
-    for (int piece = 0; piece < pieces; ++piece)
-      for (int k = 0; k <= samples; ++k)
-        out.push_back({piece, kind.order, kind.axes, static_cast<double>(k) / samples, kind.limit * kind.limit});
+std::string describe(int kind, const Extremum& extremum, double limit) {
+  char text[200];
+  std::snprintf(text, sizeof text, "limits.%s: %.4g at t = %.3f s %s %.4g", kKindInfo[kind].field, extremum.value,
+                extremum.time_s, kind == kThrustMin ? "is below" : "exceeds", limit);
+  return text;
+}
+
+// The exact extremum of one kind (only what a set limit needs).
+Extremum exactExtremum(const Trajectory& trajectory, int kind, double limit) {
+  if (kind <= kVerticalAccel) return maximumNorm(trajectory, kKindInfo[kind].order, kKindInfo[kind].axes);
+  if (kind == kThrustMax) return thrustExtremum(trajectory, true);
+  if (kind == kThrustMin) return thrustExtremum(trajectory, false);
+  // The tilt rate: the exact predicate at the limit decides; the value reported is the
+  // worst point's (Dinkelbach's maximum only when broken, for the message).
+  const TiltExcess excess = tiltRateExcess(trajectory, limit);
+  if (excess.excess <= 0.0) return {excess.tilt_rate_radps, excess.time_s};
+  return maximumTiltRate(trajectory);
+}
+
+struct Violation {
+  int kind = -1;
+  Extremum extremum;
+  double limit = 0.0;
+};
+
+// Every set limit broken by `trajectory`, exactly.
+std::vector<Violation> violations(const Trajectory& trajectory, const Limits& limits) {
+  std::vector<Violation> out;
+  for (int kind = 0; kind < kKinds; ++kind) {
+    const double limit = limitOf(limits, kind);
+    if (limit <= 0.0) continue;
+    const Extremum e = exactExtremum(trajectory, kind, limit);
+    if (broken(kind, e.value, limit)) out.push_back({kind, e, limit});
   }
   return out;
 }
 
-// The decision vector: durations, then free waypoints (3 each), then seam v and a.
-class Layout {
+// The time stretch that would meet a broken limit if the trajectory scaled exactly (as a lap
+// or a rest-to-rest trajectory does): speeds fall by 1/k, accelerations by 1/k^2, jerk by 1/k^3.
+double neededStretch(const Trajectory& trajectory, const Violation& v) {
+  const double ratio = v.extremum.value / v.limit;
+  const KindInfo& info = kKindInfo[v.kind];
+  if (v.kind <= kVerticalAccel) return info.order == 1 ? ratio : std::sqrt(ratio);
+  if (v.kind == kTilt) return std::cbrt(ratio);
+  // Thrust: |s a - g| = limit for s = 1/k^2, at the worst point's acceleration a.
+  const Eigen::Vector3d a = trajectory.evaluate(v.extremum.time_s, 2);
+  const double A = a.squaredNorm(), B = 2.0 * kGravity_mps2 * a.z(), C = kGravity_mps2 * kGravity_mps2 - v.limit * v.limit;
+  if (A <= 0.0) return 1.01;
+  const double disc = B * B - 4.0 * A * C;
+  if (disc < 0.0) return 1.01;
+  const double r1 = (-B - std::sqrt(disc)) / (2.0 * A), r2 = (-B + std::sqrt(disc)) / (2.0 * A);
+  double s = -1.0;
+  for (double r : {r2, r1})  // the largest root below 1 (T_max), the smallest above 0 (T_min)
+    if (r > 0.0 && r < 1.0 && (v.kind == kThrustMax ? r > s : (s < 0.0 || r < s))) s = r;
+  return s > 0.0 ? 1.0 / std::sqrt(s) : 1.01;
+}
+
+// ---------------------------------------------------------------------------------------------
+// The smooth positive map of a free variable to a duration (GCOPTER's): C2, T(0) = 1.
+
+double durationOf(double tau) { return tau > 0.0 ? (0.5 * tau + 1.0) * tau + 1.0 : 1.0 / ((0.5 * tau - 1.0) * tau + 1.0); }
+double durationSlope(double tau) {
+  if (tau > 0.0) return tau + 1.0;
+  const double q = (0.5 * tau - 1.0) * tau + 1.0;
+  return (1.0 - tau) / (q * q);
+}
+double variableOf(double duration) {
+  return duration >= 1.0 ? std::sqrt(2.0 * duration - 1.0) - 1.0 : 1.0 - std::sqrt(2.0 / duration - 1.0);
+}
+
+// ---------------------------------------------------------------------------------------------
+// The augmented-Lagrangian objective in the free variables.
+
+class Objective {
  public:
-  Layout(const PlanProblem& problem)
-      : problem_(problem), pieces_(static_cast<int>(problem.waypoints.cols()) + 1) {}
-  int pieces() const { return pieces_; }
-  int waypointOffset() const { return pieces_; }
-  int seamOffset() const { return pieces_ + (problem_.free_waypoints ? 3 * (pieces_ - 1) : 0); }
-  int size() const { return seamOffset() + (problem_.periodic ? 6 : 0); }
-
-  void unpack(const double* z, Eigen::VectorXd& durations, Eigen::Matrix3Xd& waypoints, BoundaryState& head,
-              BoundaryState& tail) const {
-    durations = Eigen::Map<const Eigen::VectorXd>(z, pieces_);
-    waypoints = problem_.waypoints;
-    if (problem_.free_waypoints) waypoints = Eigen::Map<const Eigen::Matrix3Xd>(z + waypointOffset(), 3, pieces_ - 1);
-    head = problem_.head;
-    tail = problem_.tail;
-    if (problem_.periodic) {
-      head.velocity = tail.velocity = Eigen::Map<const Eigen::Vector3d>(z + seamOffset());
-      head.acceleration = tail.acceleration = Eigen::Map<const Eigen::Vector3d>(z + seamOffset() + 3);
+  explicit Objective(const PlanProblem& problem)
+      : problem_(problem), pieces_(static_cast<int>(problem.waypoints.cols()) + 1), samples_(problem.samples_per_piece) {
+    for (int kind = 0; kind < kKinds; ++kind) {
+      const double limit = limitOf(problem.limits, kind);
+      if (limit > 0.0) kinds_.push_back(kind), limits_.push_back(limit);
     }
+    sample_count_ = pieces_ * samples_ + 1;
+    multipliers_.assign(static_cast<std::size_t>(sample_count_) * kinds_.size(), 0.0);
+    values_.assign(multipliers_.size(), 0.0);
+    dF_dc_.setZero(6 * pieces_, 3);
+    dF_dT_.setZero(pieces_);
+    durations_.resize(pieces_);
+    waypoints_ = problem.waypoints;
   }
 
-  void pack(const MinimumJerk::Gradient& g, double* out) const {
-    Eigen::Map<Eigen::VectorXd>(out, pieces_) = g.durations;
-    if (problem_.free_waypoints) Eigen::Map<Eigen::Matrix3Xd>(out + waypointOffset(), 3, pieces_ - 1) = g.waypoints;
-    if (problem_.periodic) {
-      Eigen::Map<Eigen::Vector3d>(out + seamOffset()) = g.head.col(1) + g.tail.col(1);
-      Eigen::Map<Eigen::Vector3d>(out + seamOffset() + 3) = g.head.col(2) + g.tail.col(2);
-    }
+  int timeVariables() const { return problem_.time_mode == TimeMode::kFixed ? 0 : pieces_; }
+  int size() const { return timeVariables() + (problem_.free_waypoints ? 3 * (pieces_ - 1) : 0); }
+  bool constrained() const { return !kinds_.empty(); }
+  double penalty() const { return penalty_; }
+  void setPenalty(double rho) { penalty_ = rho; }
+  std::vector<double>& multipliers() { return multipliers_; }
+  const std::vector<double>& values() const { return values_; }
+  int evaluations() const { return evaluations_; }
+
+  Eigen::VectorXd initialPoint(const Eigen::VectorXd& durations) const {
+    Eigen::VectorXd z(size());
+    if (problem_.time_mode == TimeMode::kOptimise)
+      for (int i = 0; i < pieces_; ++i) z(i) = variableOf(std::max(durations(i) - kMinimumDuration_s, 1e-6));
+    if (problem_.time_mode == TimeMode::kTotal)
+      for (int i = 0; i < pieces_; ++i) z(i) = variableOf(durations(i) / durations.mean());
+    if (problem_.free_waypoints) z.tail(3 * (pieces_ - 1)) = Eigen::Map<const Eigen::VectorXd>(problem_.waypoints.data(), 3 * (pieces_ - 1));
+    return z;
   }
 
- private:
-  const PlanProblem& problem_;
-  int pieces_;
-};
-
-class AllocationProblem final : public Ipopt::TNLP {
- public:
-  AllocationProblem(const PlanProblem& problem, const Eigen::VectorXd& initial_z)
-      : problem_(problem), layout_(problem), limits_(sampledLimits(layout_.pieces(), problem.limits, problem.samples_per_piece)),
-        best_z_(initial_z) {}
-
-  const Eigen::VectorXd& solution() const { return best_z_; }
-
-  bool get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index& nnz_jac_g, Ipopt::Index& nnz_h_lag,
-                    IndexStyleEnum& index_style) override {
-    n = layout_.size();
-    m = constraintCount();
-    nnz_jac_g = n * m;  // every sample depends on every variable through the banded solve
-    nnz_h_lag = 0;
-    index_style = C_STYLE;
-    return true;
-  }
-
-  bool get_bounds_info(Ipopt::Index n, Ipopt::Number* x_l, Ipopt::Number* x_u, Ipopt::Index m, Ipopt::Number* g_l,
-                       Ipopt::Number* g_u) override {
-    for (int i = 0; i < n; ++i) x_l[i] = -2e19, x_u[i] = 2e19;
-    for (int i = 0; i < layout_.pieces(); ++i) {
-      x_l[i] = kMinimumDuration_s;
-      if (problem_.time_mode == TimeMode::kFixed) x_l[i] = x_u[i] = problem_.durations(i);
-    }
-    for (std::size_t k = 0; k < limits_.size(); ++k) g_l[k] = -2e19, g_u[k] = limits_[k].bound;
-    if (problem_.time_mode == TimeMode::kTotal) g_l[m - 1] = g_u[m - 1] = problem_.total_duration_s;
-    return true;
-  }
-
-  bool get_starting_point(Ipopt::Index n, bool, Ipopt::Number* x, bool, Ipopt::Number*, Ipopt::Number*, Ipopt::Index,
-                          bool, Ipopt::Number*) override {
-    Eigen::Map<Eigen::VectorXd>(x, n) = best_z_;
-    return true;
-  }
-
-  bool eval_f(Ipopt::Index, const Ipopt::Number* z, bool, Ipopt::Number& value) override {
-    update(z);
-    value = minco_.energy() + problem_.rho * durations_.sum() * (problem_.time_mode == TimeMode::kOptimise ? 1.0 : 0.0);
-    return std::isfinite(value);
-  }
-
-  bool eval_grad_f(Ipopt::Index, const Ipopt::Number* z, bool, Ipopt::Number* gradient) override {
-    update(z);
-    Eigen::MatrixX3d dF_dc = Eigen::MatrixX3d::Zero(6 * layout_.pieces(), 3);
-    Eigen::VectorXd dF_dT = Eigen::VectorXd::Zero(layout_.pieces());
-    minco_.addEnergyPartials(dF_dc, dF_dT);
-    if (problem_.time_mode == TimeMode::kOptimise) dF_dT.array() += problem_.rho;
-    layout_.pack(minco_.propagate(dF_dc, dF_dT), gradient);
-    return true;
-  }
-
-  bool eval_g(Ipopt::Index, const Ipopt::Number* z, bool, Ipopt::Index m, Ipopt::Number* g) override {
-    update(z);
-    for (std::size_t k = 0; k < limits_.size(); ++k) g[k] = sampledValue(limits_[k]);
-    if (problem_.time_mode == TimeMode::kTotal) g[m - 1] = durations_.sum();
-    return true;
-  }
-
-  bool eval_jac_g(Ipopt::Index n, const Ipopt::Number* z, bool, Ipopt::Index m, Ipopt::Index, Ipopt::Index* rows,
-                  Ipopt::Index* columns, Ipopt::Number* values) override {
-    if (values == nullptr) {
-      for (int k = 0; k < m; ++k)
-        for (int j = 0; j < n; ++j) rows[k * n + j] = k, columns[k * n + j] = j;
-      return true;
-    }
-    update(z);
-    Eigen::MatrixX3d dF_dc(6 * layout_.pieces(), 3);
-    Eigen::VectorXd dF_dT(layout_.pieces());
-    for (std::size_t k = 0; k < limits_.size(); ++k) {
-      dF_dc.setZero();
-      dF_dT.setZero();
-      sampledPartials(limits_[k], dF_dc, dF_dT);
-      layout_.pack(minco_.propagate(dF_dc, dF_dT), values + k * n);
-    }
+  // The durations and waypoints a point stands for.
+  void unpack(const Eigen::VectorXd& z, Eigen::VectorXd& durations, Eigen::Matrix3Xd& waypoints) const {
+    durations.resize(pieces_);
+    if (problem_.time_mode == TimeMode::kFixed) durations = problem_.durations;
+    if (problem_.time_mode == TimeMode::kOptimise)
+      for (int i = 0; i < pieces_; ++i) durations(i) = kMinimumDuration_s + durationOf(z(i));
     if (problem_.time_mode == TimeMode::kTotal) {
-      double* row = values + (m - 1) * n;
-      for (int j = 0; j < n; ++j) row[j] = j < layout_.pieces() ? 1.0 : 0.0;
+      double sum = 0.0;
+      for (int i = 0; i < pieces_; ++i) sum += (durations(i) = durationOf(z(i)));
+      durations *= problem_.total_duration_s / sum;
     }
-    return true;
+    waypoints = problem_.waypoints;
+    if (problem_.free_waypoints) waypoints = Eigen::Map<const Eigen::Matrix3Xd>(z.data() + timeVariables(), 3, pieces_ - 1);
   }
 
-  void finalize_solution(Ipopt::SolverReturn, Ipopt::Index n, const Ipopt::Number* z, const Ipopt::Number*,
-                         const Ipopt::Number*, Ipopt::Index, const Ipopt::Number*, const Ipopt::Number*, Ipopt::Number,
-                         const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
-    const Eigen::Map<const Eigen::VectorXd> solution(z, n);
-    if (solution.allFinite() && (solution.head(layout_.pieces()).array() > 0.0).all()) best_z_ = solution;
+  void solveMinco(MinimumJerk& minco, const Eigen::VectorXd& durations, const Eigen::Matrix3Xd& waypoints) const {
+    if (problem_.periodic) minco.solvePeriodic(problem_.head.position, waypoints, durations);
+    else minco.solve(problem_.head, problem_.tail, waypoints, durations);
+  }
+
+  // The objective (energy [+ rho T] + augmented-Lagrangian terms) and its gradient.
+  double evaluate(const Eigen::VectorXd& z, Eigen::VectorXd& gradient) {
+    ++evaluations_;
+    unpack(z, durations_, waypoints_);
+    if (!durations_.allFinite() || durations_.maxCoeff() > 1e6) return INFINITY;
+    solveMinco(minco_, durations_, waypoints_);
+    const bool optimise = problem_.time_mode == TimeMode::kOptimise;
+    double value = minco_.energy() + (optimise ? problem_.rho * durations_.sum() : 0.0);
+    minco_.energyGradient(energy_gradient_);
+    Eigen::VectorXd& dT = energy_gradient_.durations;
+    if (optimise) dT.array() += problem_.rho;
+    value += sampledTerms();
+    if (any_active_) {
+      minco_.propagate(dF_dc_, dF_dT_, penalty_gradient_);
+      dT += penalty_gradient_.durations;
+      energy_gradient_.waypoints += penalty_gradient_.waypoints;
+    }
+    // Chain rule to the free variables.
+    gradient.resize(size());
+    if (optimise)
+      for (int i = 0; i < pieces_; ++i) gradient(i) = dT(i) * durationSlope(z(i));
+    if (problem_.time_mode == TimeMode::kTotal) {
+      double sum = 0.0;
+      for (int i = 0; i < pieces_; ++i) sum += durationOf(z(i));
+      const double mean_gradient = dT.dot(durations_) / problem_.total_duration_s;
+      for (int i = 0; i < pieces_; ++i)
+        gradient(i) = problem_.total_duration_s * durationSlope(z(i)) / sum * (dT(i) - mean_gradient);
+    }
+    if (problem_.free_waypoints)
+      gradient.tail(3 * (pieces_ - 1)) = Eigen::Map<const Eigen::VectorXd>(energy_gradient_.waypoints.data(), 3 * (pieces_ - 1));
+    return std::isfinite(value) && gradient.allFinite() ? value : INFINITY;
+  }
+
+  // The largest violation of the sampled limits and of complementarity, relative.
+  double violation() const {
+    double worst = 0.0;
+    for (std::size_t k = 0; k < values_.size(); ++k)
+      worst = std::max(worst, std::abs(std::min(-values_[k], multipliers_[k] / penalty_)));
+    return worst;
+  }
+  double maxSampledViolation() const {
+    double worst = 0.0;
+    for (double g : values_) worst = std::max(worst, g);
+    return worst;
   }
 
  private:
-  int constraintCount() const {
-    return static_cast<int>(limits_.size()) + (problem_.time_mode == TimeMode::kTotal ? 1 : 0);
-  }
-
-  void update(const double* z) {
-    const Eigen::Map<const Eigen::VectorXd> zv(z, layout_.size());
-    if (has_point_ && zv == point_) return;
-    point_ = zv;
-    has_point_ = true;
-    Eigen::Matrix3Xd waypoints;
-    BoundaryState head, tail;
-    layout_.unpack(z, durations_, waypoints, head, tail);
-    minco_.solve(head, tail, waypoints, durations_);
-  }
-
-  double sampledValue(const SampledLimit& s) const {
-    const Eigen::Matrix<double, 6, 3> c = minco_.coefficients().middleRows<6>(6 * s.piece);
-    return masked(evaluatePiece(c, s.fraction * durations_(s.piece), s.order), s.axes).squaredNorm();
-  }
-
-  void sampledPartials(const SampledLimit& s, Eigen::MatrixX3d& dF_dc, Eigen::VectorXd& dF_dT) const {
-    const Eigen::Matrix<double, 6, 3> c = minco_.coefficients().middleRows<6>(6 * s.piece);
-    const double tau = s.fraction * durations_(s.piece);
-    const Eigen::Vector3d d = masked(evaluatePiece(c, tau, s.order), s.axes);
-    for (int j = s.order; j < 6; ++j) {
-      double factor = 1.0;
-      for (int k = 0; k < s.order; ++k) factor *= j - k;
-      factor *= std::pow(tau, j - s.order);
-      dF_dc.row(6 * s.piece + j) = 2.0 * factor * d.transpose();
+  // The sampled limits' terms, their partials into dF_dc_ and dF_dT_, and values_.
+  double sampledTerms() {
+    any_active_ = false;
+    if (kinds_.empty()) return 0.0;
+    dF_dc_.setZero();
+    dF_dT_.setZero();
+    double total = 0.0;
+    const int K = samples_;
+    const int kinds = static_cast<int>(kinds_.size());
+    std::size_t index = 0;
+    const double rho = penalty_;
+    for (int i = 0; i < pieces_; ++i) {
+      const double T = durations_(i);
+      const Eigen::Matrix<double, 6, 3> c = minco_.coefficients().middleRows<6>(6 * i);
+      for (int s = (i == 0 ? 0 : 1); s <= K; ++s) {
+        const double fraction = static_cast<double>(s) / K, tau = fraction * T;
+        Eigen::Vector3d v = Eigen::Vector3d::Zero(), a = Eigen::Vector3d::Zero(), j = Eigen::Vector3d::Zero(), snap = Eigen::Vector3d::Zero();
+        for (int n = 5; n >= 1; --n) {
+          v = v * tau + n * c.row(n).transpose();
+          if (n >= 2) a = a * tau + (n * (n - 1)) * c.row(n).transpose();
+          if (n >= 3) j = j * tau + (n * (n - 1) * (n - 2)) * c.row(n).transpose();
+          if (n >= 4) snap = snap * tau + (n * (n - 1) * (n - 2) * (n - 3)) * c.row(n).transpose();
+        }
+        Eigen::Vector3d gv = Eigen::Vector3d::Zero(), ga = Eigen::Vector3d::Zero(), gj = Eigen::Vector3d::Zero();
+        bool have_tilt = false;
+        flatness::TiltRateMap map;
+        for (int q = 0; q < kinds; ++q, ++index) {
+          const int kind = kinds_[q];
+          const double limit = limits_[q], inv2 = 1.0 / (limit * limit);
+          double g;
+          Eigen::Vector3d dv = Eigen::Vector3d::Zero(), da = Eigen::Vector3d::Zero(), dj = Eigen::Vector3d::Zero();
+          if (kind <= kVerticalAccel) {
+            const KindInfo& info = kKindInfo[kind];
+            const Eigen::Vector3d x = masked(info.order == 1 ? v : a, info.axes);
+            g = x.squaredNorm() * inv2 - 1.0;
+            (info.order == 1 ? dv : da) = 2.0 * inv2 * x;
+          } else {
+            if (!have_tilt) map = flatness::thrustAndTiltRate(a, j), have_tilt = true;
+            if (kind == kThrustMax) {
+              g = map.thrust_squared * inv2 - 1.0;
+              da = inv2 * map.dthrust_squared_da;
+            } else if (kind == kThrustMin) {
+              g = 1.0 - map.thrust_squared * inv2;
+              da = -inv2 * map.dthrust_squared_da;
+            } else {
+              g = map.tilt_rate_squared * inv2 - 1.0;
+              da = inv2 * map.dtilt_rate_squared_da;
+              dj = inv2 * map.dtilt_rate_squared_dj;
+            }
+          }
+          values_[index] = g;
+          const double lambda = multipliers_[index];
+          const double shifted = g + lambda / rho;
+          if (shifted > 0.0) {
+            total += 0.5 * rho * (shifted * shifted - (lambda / rho) * (lambda / rho));
+            const double mu = rho * shifted;
+            gv += mu * dv, ga += mu * da, gj += mu * dj;
+          } else {
+            total -= 0.5 * lambda * lambda / rho;
+          }
+        }
+        if (gv.isZero() && ga.isZero() && gj.isZero()) continue;
+        any_active_ = true;
+        // Into the coefficients (d/dc_n of v, a, j at tau) and the duration (the sample moves with it).
+        const double P[5] = {1.0, tau, tau * tau, tau * tau * tau, tau * tau * tau * tau};
+        for (int n = 1; n < 6; ++n) {
+          Eigen::Vector3d row = (n * P[n - 1]) * gv;
+          if (n >= 2) row += (n * (n - 1) * P[n - 2]) * ga;
+          if (n >= 3) row += (n * (n - 1) * (n - 2) * P[n - 3]) * gj;
+          dF_dc_.row(6 * i + n) += row.transpose();
+        }
+        dF_dT_(i) += fraction * (gv.dot(a) + ga.dot(j) + gj.dot(snap));
+      }
     }
-    // The sample moves with its piece: tau = fraction * T.
-    dF_dT(s.piece) = 2.0 * d.dot(evaluatePiece(c, tau, s.order + 1)) * s.fraction;
+    return total;
   }
 
   const PlanProblem& problem_;
-  Layout layout_;
-  std::vector<SampledLimit> limits_;
-  Eigen::VectorXd best_z_, point_, durations_;
-  bool has_point_ = false;
+  int pieces_, samples_, sample_count_ = 0;
+  std::vector<int> kinds_;
+  std::vector<double> limits_, multipliers_, values_;
+  double penalty_ = 1.0;
+  bool any_active_ = false;
+  int evaluations_ = 0;
   MinimumJerk minco_;
+  MinimumJerk::Gradient energy_gradient_, penalty_gradient_;
+  Eigen::MatrixX3d dF_dc_;
+  Eigen::VectorXd dF_dT_, durations_;
+  Eigen::Matrix3Xd waypoints_;
 };
 
-std::string describe(const char* field, const Extremum& extremum, double limit) {
-  char text[200];
-  std::snprintf(text, sizeof text, "limits.%s: %.4g at t = %.3f s exceeds %.4g", field, extremum.value, extremum.time_s,
-                limit);
-  return text;
+// ---------------------------------------------------------------------------------------------
+// L-BFGS with a weak-Wolfe line search (Lewis and Overton's bisection, robust on C1 costs).
+
+struct MinimiseResult {
+  bool converged = false;
+  std::string message;
+  int iterations = 0;
+};
+
+template <class Evaluate, class Report>
+MinimiseResult minimise(Evaluate&& evaluate, Eigen::VectorXd& x, int max_iterations, Report&& report) {
+  constexpr int kMemory = 8;
+  const int n = static_cast<int>(x.size());
+  MinimiseResult result;
+  Eigen::VectorXd g(n), g_new(n), d(n), x_new(n);
+  double f = evaluate(x, g);
+  if (!std::isfinite(f)) {
+    result.message = "the starting point's cost is not finite";
+    return result;
+  }
+  Eigen::MatrixXd S(n, kMemory), Y(n, kMemory);
+  std::array<double, kMemory> rho_memory{}, alpha_memory{};
+  int stored = 0, newest = -1;
+  std::array<double, 10> history{};
+  for (int iteration = 0;; ++iteration) {
+    if (g.lpNorm<Eigen::Infinity>() <= kGradientTolerance * std::max(1.0, std::abs(f))) {
+      result.converged = true;
+      result.message = "gradient below tolerance";
+      return result;
+    }
+    if (iteration >= max_iterations) {
+      result.message = "iteration limit reached";
+      return result;
+    }
+    // Two-loop recursion.
+    d = -g;
+    for (int k = 0; k < stored; ++k) {
+      const int m = (newest - k + kMemory) % kMemory;
+      alpha_memory[m] = rho_memory[m] * S.col(m).dot(d);
+      d -= alpha_memory[m] * Y.col(m);
+    }
+    if (stored > 0) d *= S.col(newest).dot(Y.col(newest)) / Y.col(newest).squaredNorm();
+    for (int k = stored - 1; k >= 0; --k) {
+      const int m = (newest - k + kMemory) % kMemory;
+      const double beta = rho_memory[m] * Y.col(m).dot(d);
+      d += (alpha_memory[m] - beta) * S.col(m);
+    }
+    double slope = g.dot(d);
+    if (!(slope < 0.0)) {  // not a descent direction: restart from the gradient
+      d = -g;
+      slope = -g.squaredNorm();
+      stored = 0;
+    }
+    double step = stored == 0 ? std::min(1.0, 1.0 / std::max(1e-300, g.lpNorm<Eigen::Infinity>())) : 1.0;
+    double low = 0.0, high = INFINITY, f_new = INFINITY;
+    bool accepted = false;
+    for (int trial = 0; trial < 60; ++trial) {
+      x_new = x + step * d;
+      f_new = evaluate(x_new, g_new);
+      if (!std::isfinite(f_new) || f_new > f + 1e-4 * step * slope) {
+        high = step;
+      } else if (g_new.dot(d) < 0.9 * slope) {
+        low = step;
+      } else {
+        accepted = true;
+        break;
+      }
+      step = std::isinf(high) ? 2.0 * low : 0.5 * (low + high);
+      if (!std::isinf(high) && high - low <= 1e-16 * high) break;
+    }
+    if (!accepted) {
+      // No Wolfe point: accept a plain decrease if there is one, else stop here.
+      if (!(std::isfinite(f_new) && f_new < f)) {
+        const bool near = g.lpNorm<Eigen::Infinity>() <= 1e-3 * std::max(1.0, std::abs(f));
+        result.converged = near;
+        result.message = near ? "no further descent at round-off (gradient small)" : "the line search found no descent";
+        return result;
+      }
+    }
+    const int slot = (newest + 1) % kMemory;
+    S.col(slot) = x_new - x;
+    Y.col(slot) = g_new - g;
+    const double sy = S.col(slot).dot(Y.col(slot));
+    if (sy > 1e-16 * S.col(slot).norm() * Y.col(slot).norm()) {
+      rho_memory[slot] = 1.0 / sy;
+      newest = slot;
+      stored = std::min(stored + 1, kMemory);
+    }
+    x = x_new;
+    g = g_new;
+    history[iteration % history.size()] = f_new;
+    // Stationary to round-off over the last ten iterations counts as converged only if the
+    // gradient is also small.
+    if (iteration >= static_cast<int>(history.size()) &&
+        std::abs(history[(iteration + 1) % history.size()] - f_new) <= 1e-13 * std::max(1.0, std::abs(f_new)) &&
+        g.lpNorm<Eigen::Infinity>() <= 1e-4 * std::max(1.0, std::abs(f_new))) {
+      f = f_new;
+      result.iterations = iteration + 1;
+      result.converged = true;
+      result.message = "cost stationary to round-off";
+      return result;
+    }
+    f = f_new;
+    result.iterations = iteration + 1;
+    report(result.iterations);
+  }
 }
 
-// The time stretch that would bring every maximum to its limit if the trajectory scaled
-// exactly: the largest speed ratio, or square root of an acceleration ratio (stretching
-// time by k divides speeds by k and accelerations by k^2).
-double stretchFactor(const Trajectory& trajectory, const Limits& limits) {
-  double factor = 1.0;
-  for (const LimitKind& kind : limitKinds(limits)) {
-    if (kind.limit <= 0.0) continue;
-    const double ratio = maximumNorm(trajectory, kind.order, kind.axes).value / kind.limit;
-    factor = std::max(factor, kind.order == 1 ? ratio : std::sqrt(ratio));
-  }
-  return factor;
-}
+// ---------------------------------------------------------------------------------------------
 
 void requireBoundaryWithinLimits(const BoundaryState& state, const char* which, const Limits& limits) {
-  for (const LimitKind& kind : limitKinds(limits)) {
-    const double value = masked(kind.order == 1 ? state.velocity : state.acceleration, kind.axes).norm();
-    if (kind.limit > 0.0 && value > kind.limit * (1.0 + kSlack))
-      throw InputError(std::string("limits.") + kind.field + ": " + formatNumber(kind.limit) + " is below the " + which +
+  for (int kind = 0; kind <= kVerticalAccel; ++kind) {
+    const double limit = limitOf(limits, kind);
+    const double value = masked(kKindInfo[kind].order == 1 ? state.velocity : state.acceleration, kKindInfo[kind].axes).norm();
+    if (limit > 0.0 && value > limit * (1.0 + kSlack))
+      throw InputError(std::string("limits.") + kKindInfo[kind].field + ": " + formatNumber(limit) + " is below the " + which +
                        "'s " + formatNumber(value) + ": no trajectory can start or end there");
   }
+  const double thrust = (state.acceleration - gravity_W()).norm();
+  if (limits.thrust_max_mps2 > 0.0 && thrust > limits.thrust_max_mps2 * (1.0 + kSlack))
+    throw InputError("limits.thrust_max_mps2: " + formatNumber(limits.thrust_max_mps2) + " is below the " + which +
+                     "'s thrust " + formatNumber(thrust));
+  if (limits.thrust_min_mps2 > 0.0 && thrust < limits.thrust_min_mps2 * (1.0 - kSlack))
+    throw InputError("limits.thrust_min_mps2: " + formatNumber(limits.thrust_min_mps2) + " is above the " + which +
+                     "'s thrust " + formatNumber(thrust));
 }
 
-}  // namespace
-
-const char* planStatusName(PlanStatus status) {
-  switch (status) {
-    case PlanStatus::kSolved: return "solved";
-    case PlanStatus::kAcceptable: return "acceptable";
-    case PlanStatus::kSolverStopped: return "solver-stopped";
-    case PlanStatus::kNothingToSolve: return "nothing-to-solve";
-  }
-  return "unknown";
-}
-
-std::string firstViolation(const TrajectoryExtrema& extrema, const Limits& limits) {
-  for (const LimitKind& kind : limitKinds(limits)) {
-    const Extremum& extremum = extremumOf(extrema, kind.order, kind.axes);
-    if (kind.limit > 0.0 && extremum.value > kind.limit * (1.0 + kSlack)) return describe(kind.field, extremum, kind.limit);
-  }
-  return "";
-}
-
-PlanResult planTrajectory(const PlanProblem& problem) {
-  const auto started = std::chrono::steady_clock::now();
+void validate(const PlanProblem& problem) {
   const int pieces = static_cast<int>(problem.waypoints.cols()) + 1;
-  const Limits& limits = problem.limits;
+  if (pieces > kMaxPieces)
+    throw InputError("waypoints: " + std::to_string(pieces - 1) + " waypoints exceed the budget of " +
+                     std::to_string(kMaxPieces - 1) + " (" + std::to_string(kMaxPieces) + " pieces)");
+  if (problem.periodic && pieces < 2) throw InputError("waypoints: a periodic trajectory needs at least one waypoint");
+  if (!problem.waypoints.allFinite() || !problem.head.position.allFinite() || !problem.head.velocity.allFinite() ||
+      !problem.head.acceleration.allFinite() || !problem.tail.position.allFinite() || !problem.tail.velocity.allFinite() ||
+      !problem.tail.acceleration.allFinite())
+    throw InputError("waypoints, start, goal: every value must be finite");
+  if (problem.samples_per_piece < 2 || problem.samples_per_piece > 64)
+    throw InputError("samples_per_piece: must be in [2, 64], got " + std::to_string(problem.samples_per_piece));
   if (problem.time_mode == TimeMode::kFixed) {
     if (problem.durations.size() != pieces)
       throw InputError("time.durations_s: " + std::to_string(problem.durations.size()) + " durations for " +
                        std::to_string(pieces) + " pieces (waypoints + 1)");
     for (int i = 0; i < pieces; ++i)
-      if (!(problem.durations(i) > 0.0))
-        throw InputError("time.durations_s[" + std::to_string(i) + "]: must be > 0, got " + formatNumber(problem.durations(i)));
+      if (!(problem.durations(i) > 0.0) || !(problem.durations(i) <= kMaxDuration_s))
+        throw InputError("time.durations_s[" + std::to_string(i) + "]: must be in (0, " + formatNumber(kMaxDuration_s) +
+                         "], got " + formatNumber(problem.durations(i)));
+    if (!(problem.durations.sum() <= kMaxDuration_s))
+      throw InputError("time.durations_s: their sum " + formatNumber(problem.durations.sum()) + " s exceeds the budget of " +
+                       formatNumber(kMaxDuration_s) + " s");
   }
-  if (problem.time_mode == TimeMode::kTotal && !(problem.total_duration_s > 0.0))
-    throw InputError("time.total_s: must be > 0, got " + formatNumber(problem.total_duration_s));
+  if (problem.time_mode == TimeMode::kTotal && !(problem.total_duration_s > 0.0 && problem.total_duration_s <= kMaxDuration_s))
+    throw InputError("time.total_s: must be in (0, " + formatNumber(kMaxDuration_s) + "], got " +
+                     formatNumber(problem.total_duration_s));
+  if (!(problem.rho > 0.0 && std::isfinite(problem.rho))) throw InputError("time.rho: must be > 0, got " + formatNumber(problem.rho));
+  for (int kind = 0; kind < kKinds; ++kind)
+    if (!(limitOf(problem.limits, kind) >= 0.0) || !std::isfinite(limitOf(problem.limits, kind)))
+      throw InputError(std::string("limits.") + kKindInfo[kind].field + ": must be >= 0, got " +
+                       formatNumber(limitOf(problem.limits, kind)));
+  const Limits& l = problem.limits;
+  if (l.thrust_max_mps2 > 0.0 && !(l.thrust_max_mps2 > kGravity_mps2))
+    throw InputError("limits.thrust_max_mps2: must exceed gravity (9.81) to hover, got " + formatNumber(l.thrust_max_mps2));
+  if (l.thrust_min_mps2 > 0.0 && !(l.thrust_min_mps2 < kGravity_mps2))
+    throw InputError("limits.thrust_min_mps2: must be below gravity (9.81) to hover, got " + formatNumber(l.thrust_min_mps2));
   if (!problem.periodic) {
-    requireBoundaryWithinLimits(problem.head, "start", limits);
-    requireBoundaryWithinLimits(problem.tail, "goal", limits);
+    requireBoundaryWithinLimits(problem.head, "start", l);
+    requireBoundaryWithinLimits(problem.tail, "goal", l);
   }
+  // A path the speed limit cannot cover within the budget: refused before any work.
+  if (l.max_speed_mps > 0.0) {
+    double length = 0.0;
+    Eigen::Vector3d previous = problem.head.position;
+    for (int i = 0; i < problem.waypoints.cols(); ++i) length += (problem.waypoints.col(i) - previous).norm(), previous = problem.waypoints.col(i);
+    length += ((problem.periodic ? problem.head.position : problem.tail.position) - previous).norm();
+    if (length / l.max_speed_mps > kMaxDuration_s)
+      throw InputError("limits.max_speed_mps: " + formatNumber(l.max_speed_mps) + " m/s over the " + formatNumber(std::round(length)) +
+                       " m path needs more than the budget of " + formatNumber(kMaxDuration_s) + " s");
+  }
+}
 
-  // Initial durations: each leg at half the speed limit (1 m/s without one), at least 0.5 s.
+// Initial durations: each leg at half the speed limit (1 m/s without one), at least 0.5 s.
+Eigen::VectorXd initialDurations(const PlanProblem& problem) {
+  const int pieces = static_cast<int>(problem.waypoints.cols()) + 1;
   Eigen::Matrix3Xd points(3, pieces + 1);
   points.col(0) = problem.head.position;
   points.middleCols(1, pieces - 1) = problem.waypoints;
   points.col(pieces) = problem.periodic ? problem.head.position : problem.tail.position;
+  const Limits& limits = problem.limits;
   const double cruise = limits.max_speed_mps > 0.0 ? 0.5 * limits.max_speed_mps : 1.0;
   const double accel = limits.max_accel_mps2 > 0.0 ? 0.5 * limits.max_accel_mps2 : 2.0;
   Eigen::VectorXd durations(pieces);
@@ -311,66 +543,236 @@ PlanResult planTrajectory(const PlanProblem& problem) {
   }
   if (problem.time_mode == TimeMode::kFixed) durations = problem.durations;
   if (problem.time_mode == TimeMode::kTotal) durations *= problem.total_duration_s / durations.sum();
+  return durations;
+}
 
-  const Layout layout(problem);
-  Eigen::VectorXd z = Eigen::VectorXd::Zero(layout.size());
-  z.head(pieces) = durations;
-  if (problem.free_waypoints)
-    Eigen::Map<Eigen::Matrix3Xd>(z.data() + layout.waypointOffset(), 3, pieces - 1) = problem.waypoints;
+void solveWith(MinimumJerk& minco, const PlanProblem& problem, const Eigen::Matrix3Xd& waypoints, const Eigen::VectorXd& durations) {
+  if (problem.periodic) minco.solvePeriodic(problem.head.position, waypoints, durations);
+  else minco.solve(problem.head, problem.tail, waypoints, durations);
+}
 
-  PlanResult result;
-  const bool anything_free = problem.time_mode != TimeMode::kFixed || problem.free_waypoints || problem.periodic;
-  if (anything_free) {
-    Ipopt::SmartPtr<AllocationProblem> nlp = new AllocationProblem(problem, z);
-    Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
-    app->Options()->SetIntegerValue("print_level", 0);
-    app->Options()->SetStringValue("sb", "yes");  // no banner: libraries never print
-    app->Options()->SetStringValue("hessian_approximation", "limited-memory");
-    app->Options()->SetNumericValue("tol", 1e-8);
-    app->Options()->SetIntegerValue("max_iter", problem.max_iterations);
-    app->Options()->SetStringValue("mu_strategy", "adaptive");
-    if (app->Initialize() != Ipopt::Solve_Succeeded) throw std::runtime_error("Ipopt failed to initialise");
-    const Ipopt::ApplicationReturnStatus status = app->OptimizeTNLP(nlp);
-    z = nlp->solution();
-    result.info.iterations = Ipopt::IsValid(app->Statistics()) ? app->Statistics()->IterationCount() : 0;
-    result.info.status = status == Ipopt::Solve_Succeeded ? PlanStatus::kSolved
-                         : status == Ipopt::Solved_To_Acceptable_Level ? PlanStatus::kAcceptable
-                                                                        : PlanStatus::kSolverStopped;
-    result.info.solver_message = "ipopt status " + std::to_string(static_cast<int>(status));
+void stretch(MinimumJerk& minco, const PlanProblem& problem, const Eigen::Matrix3Xd& waypoints, double factor) {
+  const Eigen::VectorXd durations = minco.durations() * factor;
+  solveWith(minco, problem, waypoints, durations);
+}
+
+// Uniform stretching until no limit is broken. Returns false if it could not (rounds or budget).
+bool stretchUntilFeasible(MinimumJerk& minco, const PlanProblem& problem, const Eigen::Matrix3Xd& waypoints, PlanInfo& info,
+                          std::vector<Violation>& remaining) {
+  for (int round = 0; round < 60; ++round) {
+    remaining = violations(minco.trajectory(), problem.limits);
+    if (remaining.empty()) return true;
+    double factor = 1.0;
+    for (const Violation& v : remaining) factor = std::max(factor, neededStretch(minco.trajectory(), v));
+    // Just past what the exact ratios ask, and at least a little more each round (a trajectory
+    // with fixed moving ends does not scale exactly).
+    factor = std::max(factor, 1.0) * (1.0 + 1e-7 * std::pow(4.0, round));
+    if (minco.durations().sum() * factor > kMaxDuration_s) return false;
+    stretch(minco, problem, waypoints, factor);
+    info.stretch_factor *= factor;
+    ++info.stretch_rounds;
+    if (problem.progress) problem.progress({"stretching", round + 1, 0.0, remaining.front().extremum.value / remaining.front().limit - 1.0});
   }
+  remaining = violations(minco.trajectory(), problem.limits);
+  return remaining.empty();
+}
 
-  Eigen::VectorXd final_durations;
-  layout.unpack(z.data(), final_durations, result.waypoints, result.head, result.tail);
-  MinimumJerk minco;
-  minco.solve(result.head, result.tail, result.waypoints, final_durations);
+struct Optimised {
+  Eigen::VectorXd durations;
+  Eigen::Matrix3Xd waypoints;
+  PlanInfo info;
+};
 
-  // Stretch time until no limit is broken between the samples. All pieces by one factor: a
-  // piece's maxima also depend on its neighbours through the shared joint states, so
-  // stretching one piece alone can make it worse. With boundary states at rest (and the seam
-  // of a periodic trajectory slowed alike) the scaling is exact: speeds fall by 1/k and
-  // accelerations by 1/k^2, so one round usually suffices.
-  for (int round = 0; round < 100; ++round) {
-    const std::string violation = firstViolation(trajectoryExtrema(minco.trajectory()), limits);
-    if (violation.empty()) break;
-    if (problem.time_mode != TimeMode::kOptimise)
-      throw InputError(violation + (problem.time_mode == TimeMode::kFixed ? " with the fixed durations" : " within time.total_s"));
-    const double factor = stretchFactor(minco.trajectory(), limits) * (1.0 + 1e-6);
-    final_durations *= factor;
-    if (problem.periodic) {
-      result.head.velocity /= factor;
-      result.head.acceleration /= factor * factor;
-      result.tail.velocity = result.head.velocity;
-      result.tail.acceleration = result.head.acceleration;
+Optimised optimise(const PlanProblem& problem, const Clock::time_point& started) {
+  Optimised out;
+  Objective objective(problem);
+  Eigen::VectorXd z = objective.initialPoint(initialDurations(problem));
+  Eigen::VectorXd scratch;
+  const double f0 = objective.evaluate(z, scratch);
+  objective.setPenalty(std::max(1.0, std::isfinite(f0) ? std::abs(f0) : 1.0));
+  int iterations = 0;
+  bool converged = false;
+  std::string message;
+  double previous_violation = INFINITY;
+  auto report = [&](int inner) {
+    if (problem.progress && (iterations + inner) % 10 == 0)
+      problem.progress({"optimising", iterations + inner,
+                        std::chrono::duration<double>(Clock::now() - started).count(), objective.maxSampledViolation()});
+  };
+  for (int outer = 0; outer < 40; ++outer) {
+    const MinimiseResult inner = minimise(
+        [&](const Eigen::VectorXd& x, Eigen::VectorXd& g) { return objective.evaluate(x, g); }, z,
+        problem.max_iterations - iterations, report);
+    iterations += inner.iterations;
+    out.info.outer_iterations = outer + 1;
+    objective.evaluate(z, scratch);  // the constraint values at the accepted point
+    const double violation = objective.violation();
+    if (!objective.constrained()) {
+      converged = inner.converged;
+      message = inner.message;
+      break;
     }
-    minco.solve(result.head, result.tail, result.waypoints, final_durations);
-    result.info.stretch_rounds = round + 1;
+    if (inner.converged && violation <= kFeasibilityTolerance) {
+      converged = true;
+      message = inner.message + "; sampled limits met";
+      break;
+    }
+    if (iterations >= problem.max_iterations || (!inner.converged && inner.iterations == 0)) {
+      char text[160];
+      std::snprintf(text, sizeof text, "%s after %d iterations; sampled limits off by %.3g (relative)", inner.message.c_str(),
+                    iterations, violation);
+      message = text;
+      break;
+    }
+    // Multiplier update, and a larger penalty when the violation did not shrink enough.
+    std::vector<double>& lambda = objective.multipliers();
+    const std::vector<double>& g = objective.values();
+    for (std::size_t k = 0; k < lambda.size(); ++k) lambda[k] = std::max(0.0, lambda[k] + objective.penalty() * g[k]);
+    if (violation > 0.25 * previous_violation) objective.setPenalty(std::min(objective.penalty() * 10.0, 1e14));
+    previous_violation = violation;
+    if (outer == 39) message = "augmented Lagrangian rounds exhausted; sampled limits off by " + formatNumber(violation);
   }
+  out.info.status = converged ? PlanStatus::kConverged : PlanStatus::kNotConverged;
+  out.info.solver_message = message;
+  out.info.iterations = iterations;
+  out.info.evaluations = objective.evaluations();
+  objective.unpack(z, out.durations, out.waypoints);
+  return out;
+}
+
+void finish(PlanResult& result, const MinimumJerk& minco, const PlanProblem& problem) {
   result.trajectory = minco.trajectory();
   result.info.extrema = trajectoryExtrema(result.trajectory);
-  const std::string violation = firstViolation(result.info.extrema, limits);
-  if (!violation.empty()) throw InputError(violation + ": stretching the durations did not meet the limit");
   result.info.energy = minco.energy();
-  result.info.solve_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  result.head = minco.joint(0);
+  result.tail = minco.joint(minco.pieces());
+  result.info.binding.clear();
+  for (int kind = 0; kind < kKinds; ++kind) {
+    const double limit = limitOf(problem.limits, kind);
+    if (limit <= 0.0) continue;
+    const Extremum& e = extremumOf(result.info.extrema, kind);
+    const bool binds = kind == kThrustMin ? e.value <= limit * (1.0 + 1e-3) : e.value >= limit * (1.0 - 1e-3);
+    if (binds) result.info.binding.push_back({kKindInfo[kind].field, e.value, limit, e.time_s});
+  }
+}
+
+// The shortest feasible duration, for the message of a fixed or total time that is too short.
+double shortestFeasibleDuration(const PlanProblem& problem, const Eigen::VectorXd& durations, const Eigen::Matrix3Xd& waypoints) {
+  MinimumJerk minco;
+  if (problem.time_mode == TimeMode::kFixed) {
+    // With the given proportions: the least uniform stretch that meets every limit.
+    auto feasible = [&](double k) {
+      solveWith(minco, problem, waypoints, durations * k);
+      return violations(minco.trajectory(), problem.limits).empty();
+    };
+    double high = 1.0;
+    while (!feasible(high)) {
+      high *= 1.5;
+      if (durations.sum() * high > kMaxDuration_s) return INFINITY;
+    }
+    double low = high / 1.5;
+    for (int i = 0; i < 40 && high - low > 1e-6 * high; ++i) (feasible(0.5 * (low + high)) ? high : low) = 0.5 * (low + high);
+    return durations.sum() * high;
+  }
+  // Total: the fastest the limits allow, as an optimisation dominated by time.
+  PlanProblem fastest = problem;
+  fastest.time_mode = TimeMode::kOptimise;
+  fastest.rho = 1e4;
+  fastest.progress = nullptr;
+  try {
+    return planTrajectory(fastest).trajectory.duration();
+  } catch (const InputError&) {
+    return INFINITY;
+  }
+}
+
+}  // namespace
+
+const char* planStatusName(PlanStatus status) {
+  switch (status) {
+    case PlanStatus::kConverged: return "converged";
+    case PlanStatus::kNotConverged: return "not-converged";
+    case PlanStatus::kNothingToSolve: return "nothing-to-solve";
+  }
+  return "unknown";
+}
+
+std::string firstViolation(const TrajectoryExtrema& extrema, const Limits& limits) {
+  for (int kind = 0; kind < kKinds; ++kind) {
+    const double limit = limitOf(limits, kind);
+    const Extremum& e = extremumOf(extrema, kind);
+    if (broken(kind, e.value, limit)) return describe(kind, e, limit);
+  }
+  return "";
+}
+
+PlanResult stretchPlan(const PlanProblem& problem, const PlanResult& plan, double factor) {
+  PlanResult result = plan;
+  MinimumJerk minco;
+  const Eigen::VectorXd durations =
+      Eigen::Map<const Eigen::VectorXd>(plan.trajectory.durations().data(), plan.trajectory.pieces()) * factor;
+  if (!(durations.sum() <= kMaxDuration_s))
+    throw InputError("the trajectory would last " + formatNumber(durations.sum()) + " s, above the budget of " +
+                     formatNumber(kMaxDuration_s) + " s");
+  solveWith(minco, problem, plan.waypoints, durations);
+  result.info.stretch_factor *= factor;
+  ++result.info.stretch_rounds;
+  std::vector<Violation> remaining;
+  if (!stretchUntilFeasible(minco, problem, plan.waypoints, result.info, remaining)) {
+    if (remaining.empty())
+      throw InputError("the limits need a trajectory longer than the budget of " + formatNumber(kMaxDuration_s) + " s");
+    throw InputError(describe(remaining.front().kind, remaining.front().extremum, remaining.front().limit) +
+                     ": stretching the durations did not meet the limit");
+  }
+  finish(result, minco, problem);
+  return result;
+}
+
+PlanResult planTrajectory(const PlanProblem& problem) {
+  const auto started = Clock::now();
+  validate(problem);
+  PlanResult result;
+  const bool anything_free = problem.time_mode != TimeMode::kFixed || problem.free_waypoints;
+  Eigen::VectorXd durations = initialDurations(problem);
+  result.waypoints = problem.waypoints;
+  if (anything_free) {
+    Optimised optimised = optimise(problem, started);
+    durations = optimised.durations;
+    result.waypoints = optimised.waypoints;
+    result.info = optimised.info;
+  } else {
+    result.info.status = PlanStatus::kNothingToSolve;
+  }
+  MinimumJerk minco;
+  solveWith(minco, problem, result.waypoints, durations);
+
+  std::vector<Violation> remaining = violations(minco.trajectory(), problem.limits);
+  if (!remaining.empty()) {
+    if (problem.time_mode != TimeMode::kOptimise) {
+      const Violation& v = remaining.front();
+      const double shortest = shortestFeasibleDuration(problem, durations, result.waypoints);
+      std::string text = describe(v.kind, v.extremum, v.limit) +
+                         (problem.time_mode == TimeMode::kFixed ? " with the fixed durations" : " within time.total_s");
+      if (std::isfinite(shortest))
+        text += ": the shortest feasible " + std::string(problem.time_mode == TimeMode::kFixed ? "total of these durations (scaled alike)"
+                                                                                               : "total time") +
+                " is about " + formatNumber(std::ceil(shortest * 1000.0) / 1000.0) + " s";
+      else
+        text += ": no feasible duration within the budget of " + formatNumber(kMaxDuration_s) + " s";
+      throw InputError(text);
+    }
+    if (!stretchUntilFeasible(minco, problem, result.waypoints, result.info, remaining)) {
+      if (remaining.empty())
+        throw InputError("the limits need a trajectory longer than the budget of " + formatNumber(kMaxDuration_s) + " s");
+      const Violation& v = remaining.front();
+      throw InputError(describe(v.kind, v.extremum, v.limit) + ": stretching the durations did not meet the limit");
+    }
+  }
+  if (!(minco.durations().sum() <= kMaxDuration_s))
+    throw InputError("the trajectory would last " + formatNumber(minco.durations().sum()) + " s, above the budget of " +
+                     formatNumber(kMaxDuration_s) + " s (limits too tight, or time.rho too small)");
+  finish(result, minco, problem);
+  result.info.solve_time_s = std::chrono::duration<double>(Clock::now() - started).count();
   return result;
 }
 

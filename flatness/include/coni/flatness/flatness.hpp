@@ -35,13 +35,32 @@ struct YawSpec {
   Eigen::Vector3d point_N_m = Eigen::Vector3d::Zero();
 };
 
-// Yaw and yaw rate that `spec` asks for at this point of the flat output. Along the velocity
-// from rest, the heading is the limit of v/|v|: the acceleration's (and its rate half of
-// a x j / |a|^2; from rest with no acceleration, the jerk's). Where the direction is undefined (at rest, right above the point) the
-// previous yaw is held with zero rate.
-// Returns whether the yaw was defined there.
-bool yawFor(const YawSpec& spec, const FlatOutput& flat, double previous_yaw_rad, double& yaw_rad,
-            double& yaw_rate_radps);
+// The yaw-free part of the map, as the planner constrains it: the squared thrust |a - g|^2
+// and the squared tilt rate |z_B'|^2 = |j x (a - g)|^2 / |a - g|^4, which equals
+// wx^2 + wy^2 whatever the yaw (z_B' = wy x_B - wx y_B), with their gradients in a and j.
+struct TiltRateMap {
+  double thrust_squared = 0.0;
+  Eigen::Vector3d dthrust_squared_da = Eigen::Vector3d::Zero();
+  double tilt_rate_squared = 0.0;
+  Eigen::Vector3d dtilt_rate_squared_da = Eigen::Vector3d::Zero();
+  Eigen::Vector3d dtilt_rate_squared_dj = Eigen::Vector3d::Zero();
+};
+TiltRateMap thrustAndTiltRate(const Eigen::Vector3d& acceleration, const Eigen::Vector3d& jerk);
+
+// The largest yaw rate |psi'| for which |wz| <= rate_z_radps is guaranteed at this flat
+// output, for any yaw: |wz| <= (|psi'| + |z_B'| sin(tilt)) / cos(tilt), tilt the angle of z_B
+// from vertical (from wz = y_B . x_B' with x_B in the yaw's vertical plane). Negative when
+// the tilt alone can exceed the limit.
+double yawRateAllowance(const Eigen::Vector3d& acceleration, const Eigen::Vector3d& jerk, double rate_z_radps);
+
+// What a yaw mode asks for at one flat output: the heading, its first two time derivatives,
+// and whether it is defined there (not at rest for velocity, not over the point for
+// face-point). Velocity: psi = atan2(vy, vx); face-point: psi = atan2(dy, dx), d = point - p.
+struct YawDemand {
+  double yaw_rad = 0.0, rate_radps = 0.0, accel_radps2 = 0.0;
+  bool defined = false;
+};
+YawDemand yawDemand(const YawSpec& spec, const FlatOutput& flat);
 
 // Throws InputError "thrust X m/s^2 at t = Y s is below Z" where |a - g| < min_thrust_mps2
 // (near free fall the attitude is undefined), or where the attitude is singular.

@@ -77,13 +77,39 @@ void MincoEnergyGradientAdjoint(benchmark::State& state) {
 }
 BENCHMARK(MincoEnergyGradientAdjoint)->Name("Minco/energy_gradient_adjoint")->Arg(10)->Arg(100)->Arg(1000)->Complexity(benchmark::oN);
 
-// The whole author step: load, time allocation with limits (Ipopt), flatness, sampling.
-void BM_Author(benchmark::State& state, const char* name) {
-  const auto spec = coni::trajectories::loadSpec(std::string(CONI_SOURCE_DIR) + "/trajectories/" + name + ".yaml", {});
-  for (auto _ : state) benchmark::DoNotOptimize(coni::trajectories::author(spec, name).reference.samples.size());
+// The whole author step: time allocation under every limit, the exact check and stretch,
+// yaw, flatness, sampling and the final check (the spec is loaded once, outside the loop).
+void Author(benchmark::State& state, coni::trajectories::TrajectorySpec spec) {
+  for (auto _ : state) benchmark::DoNotOptimize(coni::trajectories::author(spec, spec.name).reference.samples.size());
 }
-BENCHMARK_CAPTURE(BM_Author, landing, "landing")->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_Author, orbit, "orbit")->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_Author, figure8, "figure8")->Unit(benchmark::kMillisecond);
+
+coni::trajectories::TrajectorySpec shipped(const char* name, const std::vector<coni::ConfigOverride>& overrides = {}) {
+  return coni::trajectories::loadSpec(std::string(CONI_SOURCE_DIR) + "/trajectories/" + name + ".yaml", overrides);
+}
+
+// The figure-8 flown `laps` times as one closed trajectory: 18 pieces a lap.
+coni::trajectories::TrajectorySpec figure8Laps(int laps) {
+  coni::trajectories::TrajectorySpec spec = shipped("figure8");
+  const std::vector<Eigen::Vector3d> lap = spec.waypoints;
+  for (int k = 1; k < laps; ++k) {
+    spec.waypoints.push_back(spec.start.position);
+    spec.waypoints.insert(spec.waypoints.end(), lap.begin(), lap.end());
+  }
+  return spec;
+}
+
+const int kRegistered = [] {
+  benchmark::RegisterBenchmark("Author/landing", Author, shipped("landing"))->Unit(benchmark::kMillisecond);
+  benchmark::RegisterBenchmark("Author/orbit", Author, shipped("orbit"))->Unit(benchmark::kMillisecond);
+  benchmark::RegisterBenchmark("Author/figure8", Author, shipped("figure8"))->Unit(benchmark::kMillisecond);
+  benchmark::RegisterBenchmark(
+      "Author/fast_figure8", Author,
+      shipped("figure8", {{"limits.max_speed_mps", "3"}, {"limits.max_accel_mps2", "6"}, {"time.rho", "200"}}))
+      ->Unit(benchmark::kMillisecond);
+  for (int laps : {1, 2, 4, 8})
+    benchmark::RegisterBenchmark(("Author/pieces:" + std::to_string(18 * laps)).c_str(), Author, figure8Laps(laps))
+        ->Unit(benchmark::kMillisecond);
+  return 0;
+}();
 
 }  // namespace

@@ -7,6 +7,7 @@
 #include <random>
 
 #include <Eigen/Dense>
+#include <unsupported/Eigen/Polynomials>
 
 #include "coni/minco/extrema.hpp"
 #include "coni/minco/minco.hpp"
@@ -277,6 +278,58 @@ TEST(Extrema, RootBasedMaximaBoundDenseSamplingAndAgreeWithIt) {
     EXPECT_NEAR(extrema.accel_mps2.value, sampled_accel, 1e-5);
     EXPECT_NEAR(extrema.vertical_speed_mps.value, sampled_vertical, 1e-5);
     EXPECT_NEAR(trajectory.evaluate(extrema.speed_mps.time_s, 1).norm(), extrema.speed_mps.value, 1e-12);
+  }
+}
+
+TEST(Extrema, PolynomialMaximumAgreesWithCompanionMatrixRootsAndDenseSampling) {
+  // The bracketing root finder against the plainer truth (every eigenvalue of the companion
+  // matrix as a candidate, Eigen's PolynomialSolver) and a 1e5-point grid, on random
+  // polynomials up to degree 12 and on ones with clustered critical points.
+  std::mt19937_64 engine(10);
+  std::uniform_real_distribution<double> uniform(-1.0, 1.0);
+  auto plainMaximum = [](const Eigen::VectorXd& c) {
+    auto value = [&](double s) {
+      double v = 0.0;
+      for (Eigen::Index k = c.size() - 1; k >= 0; --k) v = v * s + c(k);
+      return v;
+    };
+    double best = std::max(value(0.0), value(1.0));
+    Eigen::VectorXd d(c.size() - 1);
+    for (Eigen::Index k = 1; k < c.size(); ++k) d(k - 1) = k * c(k);
+    Eigen::PolynomialSolver<double, Eigen::Dynamic> solver;
+    solver.compute(d);
+    for (const auto& root : solver.roots())
+      if (root.real() >= 0.0 && root.real() <= 1.0) best = std::max(best, value(root.real()));
+    return best;
+  };
+  for (int trial = 0; trial < 300; ++trial) {
+    const int degree = 2 + trial % 11;
+    Eigen::VectorXd c(degree + 1);
+    if (trial % 3 == 0) {  // roots clustered near 0.5: (s - 0.5)^2 (s - 0.5 - e) ... times noise
+      Eigen::VectorXd p = Eigen::VectorXd::Ones(1);
+      for (int k = 0; k < degree; ++k) {
+        const double root = 0.5 + 1e-4 * uniform(engine);
+        Eigen::VectorXd q = Eigen::VectorXd::Zero(p.size() + 1);
+        q.head(p.size()) -= root * p;
+        q.tail(p.size()) += p;
+        p = q;
+      }
+      c = p;
+    } else {
+      for (int k = 0; k <= degree; ++k) c(k) = uniform(engine) * std::pow(3.0, k % 4);
+    }
+    const Extremum best = polynomialMaximum(c, 1.0);
+    double sampled = -INFINITY;
+    for (int i = 0; i <= 100000; ++i) {
+      const double s = i * 1e-5;
+      double v = 0.0;
+      for (int k = degree; k >= 0; --k) v = v * s + c(k);
+      sampled = std::max(sampled, v);
+    }
+    const double scale = c.cwiseAbs().sum();
+    EXPECT_GE(best.value, sampled - 1e-14 * scale) << trial;           // never below a sample
+    EXPECT_LE(best.value, sampled + 1e-8 * scale) << trial;            // a true value, near the grid's
+    EXPECT_NEAR(best.value, plainMaximum(c), 1e-10 * scale) << trial;  // the companion-matrix answer
   }
 }
 

@@ -249,6 +249,7 @@ TEST(Planner, AnOptimiserStoppedEarlyIsReportedAsNotConvergedAndStillFeasible) {
   EXPECT_TRUE(firstViolation(result.info.extrema, problem.limits).empty());
   problem.max_iterations = 3000;
   EXPECT_EQ(planTrajectory(problem).info.status, PlanStatus::kConverged);
+  EXPECT_GT(progress_calls, 0);  // the optimiser reports its progress (the CLI renders it)
 }
 
 }  // namespace

@@ -160,6 +160,21 @@ TEST(Yaw, FacingAPointThePathPassesOverTurnsSmoothlyWithinTheYawRateLimit) {
   EXPECT_GT(report.max_rate_z_radps.value, 0.5);  // the file says it turns, as its attitude does
 }
 
+TEST(Yaw, ALandingFacingThePadItReachesKeepsAContinuousYaw) {
+  // Issue 9's case: face the pad's centre all the way down onto it. Near and over the pad the
+  // heading swings round or is undefined; the yaw turns through it within the yaw-rate limit
+  // (no flip between two rows), and the file passes the check, its rates matching its attitude.
+  const AuthorResult result = authorShipped("landing", {{"yaw.mode", "face-point"}, {"yaw.point_N_m", "[0, 0, 0]"}});
+  const Reference& r = result.reference;
+  for (std::size_t k = 1; k < r.samples.size(); ++k) {
+    const double h = r.samples[k].t_s - r.samples[k - 1].t_s;
+    EXPECT_LE(rotationAngleBetween(r.samples[k - 1].q_NB, r.samples[k].q_NB) / h, 3.14) << r.samples[k].t_s;
+  }
+  const CheckReport report = checkReference(r, CheckLimits{r.max_speed_mps, r.max_accel_mps2});
+  EXPECT_TRUE(report.feasible());
+  EXPECT_FALSE(report.inconsistency.has_value());
+}
+
 TEST(Yaw, AlongTheVelocityFromRestTheYawIsTheDepartureHeading) {
   TrajectorySpec spec;
   spec.name = "line";

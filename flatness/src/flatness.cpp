@@ -40,9 +40,9 @@ YawDemand yawDemand(const YawSpec& spec, const FlatOutput& flat) {
   YawDemand demand;
   // psi = atan2(y, x) of a planar vector u(t): psi' = (u x u')_z / |u|^2,
   // psi'' = (u x u'')_z / |u|^2 - 2 psi' (u . u') / |u|^2.
-  auto of = [&](const Eigen::Vector3d& u, const Eigen::Vector3d& u1, const Eigen::Vector3d& u2) {
+  auto of = [&](const Eigen::Vector3d& u, const Eigen::Vector3d& u1, const Eigen::Vector3d& u2, double below) {
     const double n = u.head<2>().squaredNorm();
-    if (!(n >= kTiny * kTiny)) return;
+    if (!(n >= below * below)) return;
     demand.defined = true;
     demand.yaw_rad = std::atan2(u.y(), u.x());
     demand.rate_radps = (u.x() * u1.y() - u.y() * u1.x()) / n;
@@ -54,10 +54,10 @@ YawDemand yawDemand(const YawSpec& spec, const FlatOutput& flat) {
       demand.yaw_rad = spec.constant_rad;
       break;
     case YawMode::kVelocity:
-      of(flat.velocity, flat.acceleration, flat.jerk);
+      of(flat.velocity, flat.acceleration, flat.jerk, kTiny);
       break;
     case YawMode::kFacePoint:
-      of(spec.point_N_m - flat.position, -flat.velocity, -flat.acceleration);
+      of(spec.point_N_m - flat.position, -flat.velocity, -flat.acceleration, kFacePointRadius_m);
       break;
   }
   return demand;

@@ -4,18 +4,12 @@
 #include <array>
 #include <cmath>
 
-#include <unsupported/Eigen/Polynomials>
+#include <stdexcept>
 
 #include "coni/common/physics.hpp"
 
 namespace coni::minco {
 namespace {
-
-double evaluate(const Eigen::VectorXd& c, double t) {
-  double value = 0.0;
-  for (Eigen::Index k = c.size() - 1; k >= 0; --k) value = value * t + c(k);
-  return value;
-}
 
 // Ascending polynomials in the normalised time s = tau / T of one piece, up to degree 12.
 struct Poly {
@@ -93,36 +87,87 @@ void tiltPolys(const PiecePolys& p, Poly& N, Poly& D) {
 
 }  // namespace
 
+namespace {
+
+double horner(const double* c, int n, double s) {
+  double v = c[n];
+  for (int k = n - 1; k >= 0; --k) v = v * s + c[k];
+  return v;
+}
+
+// The real roots in (0, 1) of the ascending polynomial c[0..n] (n <= 12), each to round-off.
+// Between consecutive roots of the derivative (found the same way, recursively) the
+// polynomial is monotone, so each sign change there brackets exactly one root: none is missed,
+// and the bracket keeps a safeguarded Newton iteration inside. Negligible leading coefficients
+// are dropped so that the degree is the true one.
+int rootsInUnit(const double* c, int n, double* roots) {
+  double scale = 0.0;
+  for (int k = 0; k <= n; ++k) scale = std::max(scale, std::abs(c[k]));
+  if (scale == 0.0) return 0;
+  while (n > 0 && std::abs(c[n]) <= 1e-14 * scale) --n;
+  if (n <= 0) return 0;
+  if (n == 1) {
+    const double r = -c[0] / c[1];
+    if (r > 0.0 && r < 1.0) return roots[0] = r, 1;
+    return 0;
+  }
+  double d[12], critical[12];
+  for (int k = 1; k <= n; ++k) d[k - 1] = k * c[k];
+  const int m = rootsInUnit(d, n - 1, critical);
+  double points[14];
+  points[0] = 0.0;
+  for (int i = 0; i < m; ++i) points[i + 1] = critical[i];
+  points[m + 1] = 1.0;
+  int count = 0;
+  double f_low = horner(c, n, 0.0);
+  for (int i = 0; i <= m; ++i) {
+    const double a = points[i], b = points[i + 1];
+    const double f_high = horner(c, n, b);
+    if (f_low == 0.0 && a > 0.0) {
+      roots[count++] = a;  // a root at a critical point (a multiple root)
+    } else if ((f_low < 0.0) != (f_high < 0.0) && f_high != 0.0) {
+      double lo = a, hi = b, x = 0.5 * (a + b);
+      const bool rising = f_low < 0.0;
+      for (int iteration = 0; iteration < 100; ++iteration) {
+        const double f = horner(c, n, x);
+        if (f == 0.0) break;
+        ((f < 0.0) == rising ? lo : hi) = x;
+        const double slope = horner(d, n - 1, x);
+        double next = slope != 0.0 ? x - f / slope : 0.5 * (lo + hi);
+        if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);
+        if (std::abs(next - x) <= 1e-16 * std::max(1.0, std::abs(x)) || hi - lo <= 1e-16) {
+          x = next;
+          break;
+        }
+        x = next;
+      }
+      roots[count++] = x;
+    }
+    f_low = f_high;
+  }
+  return count;
+}
+
+}  // namespace
+
 Extremum polynomialMaximum(const Eigen::VectorXd& c_t, double duration) {
-  // In s = t / duration, so that the root finder sees coefficients of one scale.
-  Eigen::VectorXd c = c_t;
+  // In s = t / duration, so that the coefficients have one scale.
+  const int n = static_cast<int>(c_t.size()) - 1;
+  if (n > 12) throw std::invalid_argument("polynomialMaximum: degree above 12");
+  double c[13];
   double scale = 1.0;
-  for (Eigen::Index k = 0; k < c.size(); ++k, scale *= duration) c(k) *= scale;
-  Extremum best{evaluate(c, 0.0), 0.0};
+  for (int k = 0; k <= n; ++k, scale *= duration) c[k] = c_t(k) * scale;
+  Extremum best{horner(c, n, 0.0), 0.0};
   auto consider = [&](double s) {
-    if (!(s >= 0.0 && s <= 1.0)) return;
-    const double value = evaluate(c, s);
+    const double value = horner(c, n, s);
     if (value > best.value) best = {value, s * duration};
   };
   consider(1.0);
-  // The derivative, with negligible leading coefficients dropped so the solver sees its true degree.
-  Eigen::VectorXd derivative(std::max<Eigen::Index>(1, c.size() - 1));
-  derivative.setZero();
-  for (Eigen::Index k = 1; k < c.size(); ++k) derivative(k - 1) = k * c(k);
-  const double magnitude = derivative.cwiseAbs().maxCoeff();
-  if (magnitude == 0.0) return best;
-  Eigen::Index degree = derivative.size() - 1;
-  while (degree > 0 && std::abs(derivative(degree)) <= 1e-14 * magnitude) --degree;
-  if (degree == 0) return best;
-  if (degree == 1) {
-    consider(-derivative(0) / derivative(1));
-    return best;
-  }
-  Eigen::PolynomialSolver<double, Eigen::Dynamic> solver;
-  solver.compute(derivative.head(degree + 1));
-  // Every root's real part is a candidate: a spurious one only costs an evaluation, and a
-  // double root that round-off made complex is not lost.
-  for (const auto& root : solver.roots()) consider(root.real());
+  if (n < 1) return best;
+  double d[12], critical[12];
+  for (int k = 1; k <= n; ++k) d[k - 1] = k * c[k];
+  const int m = rootsInUnit(d, n - 1, critical);
+  for (int i = 0; i < m; ++i) consider(critical[i]);
   return best;
 }
 

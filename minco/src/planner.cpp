@@ -158,7 +158,7 @@ class Objective {
       : problem_(problem), pieces_(static_cast<int>(problem.waypoints.cols()) + 1), samples_(problem.samples_per_piece) {
     for (int kind = 0; kind < kKinds; ++kind) {
       const double limit = limitOf(problem.limits, kind);
-      if (limit > 0.0) kinds_.push_back(kind), limits_.push_back(limit);
+      if (limit > 0.0) kinds_.push_back(kind), inverse_squared_.push_back(1.0 / (limit * limit));
     }
     sample_count_ = pieces_ * samples_ + 1;
     multipliers_.assign(static_cast<std::size_t>(sample_count_) * kinds_.size(), 0.0);
@@ -278,45 +278,45 @@ class Objective {
           if (n >= 3) j = j * tau + (n * (n - 1) * (n - 2)) * c.row(n).transpose();
           if (n >= 4) snap = snap * tau + (n * (n - 1) * (n - 2) * (n - 3)) * c.row(n).transpose();
         }
+        // Values first (cheap); gradients only where a term is active.
+        const Eigen::Vector3d f(a.x(), a.y(), a.z() + kGravity_mps2);
+        const double f2 = f.squaredNorm();
+        const double tilt2 = j.cross(f).squaredNorm() / (f2 * f2);
         Eigen::Vector3d gv = Eigen::Vector3d::Zero(), ga = Eigen::Vector3d::Zero(), gj = Eigen::Vector3d::Zero();
-        bool have_tilt = false;
+        bool active = false, have_map = false;
         flatness::TiltRateMap map;
         for (int q = 0; q < kinds; ++q, ++index) {
           const int kind = kinds_[q];
-          const double limit = limits_[q], inv2 = 1.0 / (limit * limit);
+          const double inv2 = inverse_squared_[q];
           double g;
-          Eigen::Vector3d dv = Eigen::Vector3d::Zero(), da = Eigen::Vector3d::Zero(), dj = Eigen::Vector3d::Zero();
           if (kind <= kVerticalAccel) {
             const KindInfo& info = kKindInfo[kind];
-            const Eigen::Vector3d x = masked(info.order == 1 ? v : a, info.axes);
-            g = x.squaredNorm() * inv2 - 1.0;
-            (info.order == 1 ? dv : da) = 2.0 * inv2 * x;
+            g = masked(info.order == 1 ? v : a, info.axes).squaredNorm() * inv2 - 1.0;
           } else {
-            if (!have_tilt) map = flatness::thrustAndTiltRate(a, j), have_tilt = true;
-            if (kind == kThrustMax) {
-              g = map.thrust_squared * inv2 - 1.0;
-              da = inv2 * map.dthrust_squared_da;
-            } else if (kind == kThrustMin) {
-              g = 1.0 - map.thrust_squared * inv2;
-              da = -inv2 * map.dthrust_squared_da;
-            } else {
-              g = map.tilt_rate_squared * inv2 - 1.0;
-              da = inv2 * map.dtilt_rate_squared_da;
-              dj = inv2 * map.dtilt_rate_squared_dj;
-            }
+            g = kind == kThrustMax ? f2 * inv2 - 1.0 : kind == kThrustMin ? 1.0 - f2 * inv2 : tilt2 * inv2 - 1.0;
           }
           values_[index] = g;
           const double lambda = multipliers_[index];
           const double shifted = g + lambda / rho;
-          if (shifted > 0.0) {
-            total += 0.5 * rho * (shifted * shifted - (lambda / rho) * (lambda / rho));
-            const double mu = rho * shifted;
-            gv += mu * dv, ga += mu * da, gj += mu * dj;
-          } else {
+          if (!(shifted > 0.0)) {
             total -= 0.5 * lambda * lambda / rho;
+            continue;
           }
+          total += 0.5 * rho * (shifted * shifted - (lambda / rho) * (lambda / rho));
+          const double mu = rho * shifted * inv2;
+          active = true;
+          if (kind <= kVerticalAccel) {
+            const KindInfo& info = kKindInfo[kind];
+            (info.order == 1 ? gv : ga) += 2.0 * mu * masked(info.order == 1 ? v : a, info.axes);
+            continue;
+          }
+          // Thrust and tilt rate: through the flatness map's gradients.
+          if (!have_map) map = flatness::thrustAndTiltRate(a, j), have_map = true;
+          if (kind == kThrustMax) ga += mu * map.dthrust_squared_da;
+          else if (kind == kThrustMin) ga -= mu * map.dthrust_squared_da;
+          else ga += mu * map.dtilt_rate_squared_da, gj += mu * map.dtilt_rate_squared_dj;
         }
-        if (gv.isZero() && ga.isZero() && gj.isZero()) continue;
+        if (!active) continue;
         any_active_ = true;
         // Into the coefficients (d/dc_n of v, a, j at tau) and the duration (the sample moves with it).
         const double P[5] = {1.0, tau, tau * tau, tau * tau * tau, tau * tau * tau * tau};
@@ -335,7 +335,7 @@ class Objective {
   const PlanProblem& problem_;
   int pieces_, samples_, sample_count_ = 0;
   std::vector<int> kinds_;
-  std::vector<double> limits_, multipliers_, values_;
+  std::vector<double> inverse_squared_, multipliers_, values_;
   double penalty_ = 1.0;
   bool any_active_ = false;
   int evaluations_ = 0;

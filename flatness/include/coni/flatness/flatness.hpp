@@ -54,8 +54,10 @@ TiltRateMap thrustAndTiltRate(const Eigen::Vector3d& acceleration, const Eigen::
 double yawRateAllowance(const Eigen::Vector3d& acceleration, const Eigen::Vector3d& jerk, double rate_z_radps);
 
 // What a yaw mode asks for at one flat output: the heading, its first two time derivatives,
-// and whether it is defined there (not at rest for velocity, not over the point for
-// face-point). Velocity: psi = atan2(vy, vx); face-point: psi = atan2(dy, dx), d = point - p.
+// and whether it is defined there (not at rest for velocity; not within kFacePointRadius_m
+// horizontally of the point for face-point, where the heading to it swings on a centimetre).
+// Velocity: psi = atan2(vy, vx); face-point: psi = atan2(dy, dx), d = point - p.
+inline constexpr double kFacePointRadius_m = 0.1;
 struct YawDemand {
   double yaw_rad = 0.0, rate_radps = 0.0, accel_radps2 = 0.0;
   bool defined = false;

@@ -96,7 +96,7 @@ int authorCommand(const std::vector<std::string>& argv, std::ostream& out) {
     json.endArray();
     json.value("accept_unconverged", accept_unconverged).value("name", spec.name);
     if (written) json.value("output", output);
-    else json.value("output", std::nan(""));  // null: not written
+    else json.null("output");  // not written
     json.value("pieces", result.plan.trajectory.pieces())
         .value("duration_s", result.plan.trajectory.duration())
         .value("samples", static_cast<std::int64_t>(result.reference.samples.size()))

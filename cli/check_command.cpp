@@ -20,7 +20,11 @@ double rangedNumber(const Arguments& arguments, const char* name, double fallbac
   return value;
 }
 
-double nullIfZero(double value) { return value > 0.0 ? value : std::nan(""); }
+// A limit of 0 means none: null in the JSON.
+void limitValue(JsonWriter& json, const char* key, double value) {
+  if (value > 0.0) json.value(key, value);
+  else json.null(key);
+}
 
 }  // namespace
 
@@ -67,7 +71,7 @@ int checkCommand(const std::vector<std::string>& argv, std::ostream& out) {
   }
   auto echoScene = [&](JsonWriter& json) {
     if (with_scene) json.value("scene", arguments.text("scene")).value("margin_m", scene.margin_m);
-    else json.value("scene", std::nan("")).value("margin_m", std::nan(""));
+    else json.null("scene").null("margin_m");
   };
   if (sim::looksLikeFlightLog(path)) {
     if (!with_scene) throw InputError(path + ": a flight log is checked against a scene: give --scene SCENE.yaml");
@@ -107,10 +111,10 @@ int checkCommand(const std::vector<std::string>& argv, std::ostream& out) {
   if (json_output) {
     JsonWriter json;
     json.beginObject().value("reference", path);
-    json.beginObject("limits")
-        .value("max_speed_mps", nullIfZero(limits.max_speed_mps))
-        .value("max_accel_mps2", nullIfZero(limits.max_accel_mps2))
-        .value("thrust_min_mps2", limits.thrust_min_mps2)
+    json.beginObject("limits");
+    limitValue(json, "max_speed_mps", limits.max_speed_mps);
+    limitValue(json, "max_accel_mps2", limits.max_accel_mps2);
+    json.value("thrust_min_mps2", limits.thrust_min_mps2)
         .value("thrust_max_mps2", limits.thrust_max_mps2)
         .value("max_rate_xy_radps", limits.max_rate_xy_radps)
         .value("max_rate_z_radps", limits.max_rate_z_radps)
@@ -136,13 +140,13 @@ int checkCommand(const std::vector<std::string>& argv, std::ostream& out) {
           .value("seam", bad->seam)
           .endObject();
     else
-      json.value("inconsistency", std::nan(""));
+      json.null("inconsistency");
     bool scene_ok = true;
     if (with_scene) {
       scene_ok = reportScene(scene, poses, 0.0, &json, out).empty();
       json.value("scene_passed", scene_ok);
     } else {
-      json.value("scene_passed", std::nan(""));  // null: no scene was checked
+      json.null("scene_passed");  // no scene was checked
     }
     json.endObject();
     out << json.text() << "\n";

@@ -1,3 +1,4 @@
-add_library(coni_minco src/minco.cpp src/extrema.cpp src/planner.cpp)
-target_include_directories(coni_minco PUBLIC include)
-target_link_libraries(coni_minco PUBLIC coni_common PRIVATE coni_flatness)
+coni_add_library(minco
+  SOURCES src/minco.cpp src/extrema.cpp src/planner.cpp
+  PUBLIC_DEPS coni_common
+  PRIVATE_DEPS coni_flatness)

@@ -177,6 +177,14 @@ class Objective {
   std::vector<double>& multipliers() { return multipliers_; }
   const std::vector<double>& values() const { return values_; }
   int evaluations() const { return evaluations_; }
+  int extraSamples() const { return static_cast<int>(extra_.size()); }
+  // More samples (piece, fraction of its duration), where the exact check found a limit broken
+  // between the regular ones; their multipliers start at 0.
+  void addSample(int piece, double fraction) {
+    extra_.emplace_back(piece, fraction);
+    multipliers_.resize(multipliers_.size() + kinds_.size(), 0.0);
+    values_.resize(multipliers_.size(), 0.0);
+  }
 
   Eigen::VectorXd initialPoint(const Eigen::VectorXd& durations) const {
     Eigen::VectorXd z(size());
@@ -263,78 +271,85 @@ class Objective {
     dF_dT_.setZero();
     double total = 0.0;
     const int K = samples_;
-    const int kinds = static_cast<int>(kinds_.size());
     std::size_t index = 0;
-    const double rho = penalty_;
     for (int i = 0; i < pieces_; ++i) {
-      const double T = durations_(i);
       const Eigen::Matrix<double, 6, 3> c = minco_.coefficients().middleRows<6>(6 * i);
-      for (int s = (i == 0 ? 0 : 1); s <= K; ++s) {
-        const double fraction = static_cast<double>(s) / K, tau = fraction * T;
-        Eigen::Vector3d v = Eigen::Vector3d::Zero(), a = Eigen::Vector3d::Zero(), j = Eigen::Vector3d::Zero(), snap = Eigen::Vector3d::Zero();
-        for (int n = 5; n >= 1; --n) {
-          v = v * tau + n * c.row(n).transpose();
-          if (n >= 2) a = a * tau + (n * (n - 1)) * c.row(n).transpose();
-          if (n >= 3) j = j * tau + (n * (n - 1) * (n - 2)) * c.row(n).transpose();
-          if (n >= 4) snap = snap * tau + (n * (n - 1) * (n - 2) * (n - 3)) * c.row(n).transpose();
-        }
-        // Values first (cheap); gradients only where a term is active.
-        const Eigen::Vector3d f(a.x(), a.y(), a.z() + kGravity_mps2);
-        const double f2 = f.squaredNorm();
-        const double tilt2 = j.cross(f).squaredNorm() / (f2 * f2);
-        Eigen::Vector3d gv = Eigen::Vector3d::Zero(), ga = Eigen::Vector3d::Zero(), gj = Eigen::Vector3d::Zero();
-        bool active = false, have_map = false;
-        flatness::TiltRateMap map;
-        for (int q = 0; q < kinds; ++q, ++index) {
-          const int kind = kinds_[q];
-          const double inv2 = inverse_squared_[q];
-          double g;
-          if (kind <= kVerticalAccel) {
-            const KindInfo& info = kKindInfo[kind];
-            g = masked(info.order == 1 ? v : a, info.axes).squaredNorm() * inv2 - 1.0;
-          } else {
-            g = kind == kThrustMax ? f2 * inv2 - 1.0 : kind == kThrustMin ? 1.0 - f2 * inv2 : tilt2 * inv2 - 1.0;
-          }
-          values_[index] = g;
-          const double lambda = multipliers_[index];
-          const double shifted = g + lambda / rho;
-          if (!(shifted > 0.0)) {
-            total -= 0.5 * lambda * lambda / rho;
-            continue;
-          }
-          total += 0.5 * rho * (shifted * shifted - (lambda / rho) * (lambda / rho));
-          const double mu = rho * shifted * inv2;
-          active = true;
-          if (kind <= kVerticalAccel) {
-            const KindInfo& info = kKindInfo[kind];
-            (info.order == 1 ? gv : ga) += 2.0 * mu * masked(info.order == 1 ? v : a, info.axes);
-            continue;
-          }
-          // Thrust and tilt rate: through the flatness map's gradients.
-          if (!have_map) map = flatness::thrustAndTiltRate(a, j), have_map = true;
-          if (kind == kThrustMax) ga += mu * map.dthrust_squared_da;
-          else if (kind == kThrustMin) ga -= mu * map.dthrust_squared_da;
-          else ga += mu * map.dtilt_rate_squared_da, gj += mu * map.dtilt_rate_squared_dj;
-        }
-        if (!active) continue;
-        any_active_ = true;
-        // Into the coefficients (d/dc_n of v, a, j at tau) and the duration (the sample moves with it).
-        const double P[5] = {1.0, tau, tau * tau, tau * tau * tau, tau * tau * tau * tau};
-        for (int n = 1; n < 6; ++n) {
-          Eigen::Vector3d row = (n * P[n - 1]) * gv;
-          if (n >= 2) row += (n * (n - 1) * P[n - 2]) * ga;
-          if (n >= 3) row += (n * (n - 1) * (n - 2) * P[n - 3]) * gj;
-          dF_dc_.row(6 * i + n) += row.transpose();
-        }
-        dF_dT_(i) += fraction * (gv.dot(a) + ga.dot(j) + gj.dot(snap));
-      }
+      for (int s = (i == 0 ? 0 : 1); s <= K; ++s) total += sampleTerms(i, c, static_cast<double>(s) / K, index);
     }
+    for (const auto& [piece, fraction] : extra_)
+      total += sampleTerms(piece, minco_.coefficients().middleRows<6>(6 * piece), fraction, index);
+    return total;
+  }
+
+  // One sample at `fraction` of piece i: its terms, partials and values (from values_[index]).
+  double sampleTerms(int i, const Eigen::Matrix<double, 6, 3>& c, double fraction, std::size_t& index) {
+    const int kinds = static_cast<int>(kinds_.size());
+    const double rho = penalty_;
+    const double T = durations_(i), tau = fraction * T;
+    double total = 0.0;
+    Eigen::Vector3d v = Eigen::Vector3d::Zero(), a = Eigen::Vector3d::Zero(), j = Eigen::Vector3d::Zero(), snap = Eigen::Vector3d::Zero();
+    for (int n = 5; n >= 1; --n) {
+      v = v * tau + n * c.row(n).transpose();
+      if (n >= 2) a = a * tau + (n * (n - 1)) * c.row(n).transpose();
+      if (n >= 3) j = j * tau + (n * (n - 1) * (n - 2)) * c.row(n).transpose();
+      if (n >= 4) snap = snap * tau + (n * (n - 1) * (n - 2) * (n - 3)) * c.row(n).transpose();
+    }
+    // Values first (cheap); gradients only where a term is active.
+    const Eigen::Vector3d f(a.x(), a.y(), a.z() + kGravity_mps2);
+    const double f2 = f.squaredNorm();
+    const double tilt2 = j.cross(f).squaredNorm() / (f2 * f2);
+    Eigen::Vector3d gv = Eigen::Vector3d::Zero(), ga = Eigen::Vector3d::Zero(), gj = Eigen::Vector3d::Zero();
+    bool active = false, have_map = false;
+    flatness::TiltRateMap map;
+    for (int q = 0; q < kinds; ++q, ++index) {
+      const int kind = kinds_[q];
+      const double inv2 = inverse_squared_[q];
+      double g;
+      if (kind <= kVerticalAccel) {
+        const KindInfo& info = kKindInfo[kind];
+        g = masked(info.order == 1 ? v : a, info.axes).squaredNorm() * inv2 - 1.0;
+      } else {
+        g = kind == kThrustMax ? f2 * inv2 - 1.0 : kind == kThrustMin ? 1.0 - f2 * inv2 : tilt2 * inv2 - 1.0;
+      }
+      values_[index] = g;
+      const double lambda = multipliers_[index];
+      const double shifted = g + lambda / rho;
+      if (!(shifted > 0.0)) {
+        total -= 0.5 * lambda * lambda / rho;
+        continue;
+      }
+      total += 0.5 * rho * (shifted * shifted - (lambda / rho) * (lambda / rho));
+      const double mu = rho * shifted * inv2;
+      active = true;
+      if (kind <= kVerticalAccel) {
+        const KindInfo& info = kKindInfo[kind];
+        (info.order == 1 ? gv : ga) += 2.0 * mu * masked(info.order == 1 ? v : a, info.axes);
+        continue;
+      }
+      // Thrust and tilt rate: through the flatness map's gradients.
+      if (!have_map) map = flatness::thrustAndTiltRate(a, j), have_map = true;
+      if (kind == kThrustMax) ga += mu * map.dthrust_squared_da;
+      else if (kind == kThrustMin) ga -= mu * map.dthrust_squared_da;
+      else ga += mu * map.dtilt_rate_squared_da, gj += mu * map.dtilt_rate_squared_dj;
+    }
+    if (!active) return total;
+    any_active_ = true;
+    // Into the coefficients (d/dc_n of v, a, j at tau) and the duration (the sample moves with it).
+    const double P[5] = {1.0, tau, tau * tau, tau * tau * tau, tau * tau * tau * tau};
+    for (int n = 1; n < 6; ++n) {
+      Eigen::Vector3d row = (n * P[n - 1]) * gv;
+      if (n >= 2) row += (n * (n - 1) * P[n - 2]) * ga;
+      if (n >= 3) row += (n * (n - 1) * (n - 2) * P[n - 3]) * gj;
+      dF_dc_.row(6 * i + n) += row.transpose();
+    }
+    dF_dT_(i) += fraction * (gv.dot(a) + ga.dot(j) + gj.dot(snap));
     return total;
   }
 
   const PlanProblem& problem_;
   int pieces_, samples_, sample_count_ = 0;
   std::vector<int> kinds_;
+  std::vector<std::pair<int, double>> extra_;
   std::vector<double> inverse_squared_, multipliers_, values_;
   double penalty_ = 1.0;
   bool any_active_ = false;
@@ -560,7 +575,7 @@ void stretch(MinimumJerk& minco, const PlanProblem& problem, const Eigen::Matrix
 bool stretchUntilFeasible(MinimumJerk& minco, const PlanProblem& problem, const Eigen::Matrix3Xd& waypoints, PlanInfo& info,
                           std::vector<Violation>& remaining) {
   for (int round = 0; round < 60; ++round) {
-    remaining = violations(minco.trajectory(), problem.limits);
+    if (round > 0) remaining = violations(minco.trajectory(), problem.limits);  // round 0: the caller's
     if (remaining.empty()) return true;
     double factor = 1.0;
     for (const Violation& v : remaining) factor = std::max(factor, neededStretch(minco.trajectory(), v));
@@ -581,6 +596,7 @@ struct Optimised {
   Eigen::VectorXd durations;
   Eigen::Matrix3Xd waypoints;
   PlanInfo info;
+  std::vector<Violation> remaining;  // what the exact check still finds broken
 };
 
 Optimised optimise(const PlanProblem& problem, const Clock::time_point& started) {
@@ -590,7 +606,7 @@ Optimised optimise(const PlanProblem& problem, const Clock::time_point& started)
   Eigen::VectorXd scratch;
   const double f0 = objective.evaluate(z, scratch);
   objective.setPenalty(std::max(1.0, std::isfinite(f0) ? std::abs(f0) : 1.0));
-  int iterations = 0;
+  int iterations = 0, outer = 0;
   bool converged = false;
   std::string message;
   double previous_violation = INFINITY;
@@ -599,44 +615,70 @@ Optimised optimise(const PlanProblem& problem, const Clock::time_point& started)
       problem.progress({"optimising", iterations + inner,
                         std::chrono::duration<double>(Clock::now() - started).count(), objective.maxSampledViolation()});
   };
-  for (int outer = 0; outer < 40; ++outer) {
-    const MinimiseResult inner = minimise(
-        [&](const Eigen::VectorXd& x, Eigen::VectorXd& g) { return objective.evaluate(x, g); }, z,
-        problem.max_iterations - iterations, report);
-    iterations += inner.iterations;
-    out.info.outer_iterations = outer + 1;
-    objective.evaluate(z, scratch);  // the constraint values at the accepted point
-    const double violation = objective.violation();
-    if (!objective.constrained()) {
-      converged = inner.converged;
-      message = inner.message;
-      break;
+  // Augmented-Lagrangian rounds until the sampled limits are met and the iterate is stationary.
+  auto solve = [&] {
+    converged = false;
+    for (int round = 0; round < 40; ++round, ++outer) {
+      const MinimiseResult inner = minimise(
+          [&](const Eigen::VectorXd& x, Eigen::VectorXd& g) { return objective.evaluate(x, g); }, z,
+          problem.max_iterations - iterations, report);
+      iterations += inner.iterations;
+      objective.evaluate(z, scratch);  // the constraint values at the accepted point
+      const double violation = objective.violation();
+      if (!objective.constrained()) {
+        converged = inner.converged;
+        message = inner.message;
+        return;
+      }
+      if (inner.converged && violation <= kFeasibilityTolerance) {
+        converged = true;
+        message = inner.message + "; sampled limits met";
+        return;
+      }
+      if (iterations >= problem.max_iterations || (!inner.converged && inner.iterations == 0)) {
+        char text[160];
+        std::snprintf(text, sizeof text, "%s after %d iterations; sampled limits off by %.3g (relative)", inner.message.c_str(),
+                      iterations, violation);
+        message = text;
+        return;
+      }
+      // Multiplier update, and a larger penalty when the violation did not shrink enough.
+      std::vector<double>& lambda = objective.multipliers();
+      const std::vector<double>& g = objective.values();
+      for (std::size_t k = 0; k < lambda.size(); ++k) lambda[k] = std::max(0.0, lambda[k] + objective.penalty() * g[k]);
+      if (violation > 0.25 * previous_violation) objective.setPenalty(std::min(objective.penalty() * 10.0, 1e14));
+      previous_violation = violation;
+      message = "augmented Lagrangian rounds exhausted; sampled limits off by " + formatNumber(violation);
     }
-    if (inner.converged && violation <= kFeasibilityTolerance) {
-      converged = true;
-      message = inner.message + "; sampled limits met";
+  };
+  // Where the exact check finds a limit broken between the samples, sample there too and
+  // solve again (warm), so that the stretch after the optimiser stays small.
+  MinimumJerk minco;
+  for (int refinement = 0;; ++refinement) {
+    solve();
+    objective.unpack(z, out.durations, out.waypoints);
+    solveWith(minco, problem, out.waypoints, out.durations);
+    out.remaining = violations(minco.trajectory(), problem.limits);
+    const Trajectory trajectory = minco.trajectory();
+    std::vector<const Violation*> worth;  // those a stretch of more than 0.1 % would fix
+    for (const Violation& v : out.remaining)
+      if (neededStretch(trajectory, v) > 1.001) worth.push_back(&v);
+    if (worth.empty() || !converged || refinement >= 3 ||
+        objective.extraSamples() + static_cast<int>(worth.size()) > 4 * (problem.waypoints.cols() + 1))
       break;
+    for (const Violation* violation : worth) {
+      const Violation& v = *violation;
+      const int piece = trajectory.pieceAt(v.extremum.time_s);
+      const double T = trajectory.durations()[piece];
+      objective.addSample(piece, std::clamp((v.extremum.time_s - trajectory.pieceStart(piece)) / T, 0.0, 1.0));
     }
-    if (iterations >= problem.max_iterations || (!inner.converged && inner.iterations == 0)) {
-      char text[160];
-      std::snprintf(text, sizeof text, "%s after %d iterations; sampled limits off by %.3g (relative)", inner.message.c_str(),
-                    iterations, violation);
-      message = text;
-      break;
-    }
-    // Multiplier update, and a larger penalty when the violation did not shrink enough.
-    std::vector<double>& lambda = objective.multipliers();
-    const std::vector<double>& g = objective.values();
-    for (std::size_t k = 0; k < lambda.size(); ++k) lambda[k] = std::max(0.0, lambda[k] + objective.penalty() * g[k]);
-    if (violation > 0.25 * previous_violation) objective.setPenalty(std::min(objective.penalty() * 10.0, 1e14));
-    previous_violation = violation;
-    if (outer == 39) message = "augmented Lagrangian rounds exhausted; sampled limits off by " + formatNumber(violation);
+    previous_violation = INFINITY;
   }
   out.info.status = converged ? PlanStatus::kConverged : PlanStatus::kNotConverged;
   out.info.solver_message = message;
   out.info.iterations = iterations;
+  out.info.outer_iterations = outer + 1;
   out.info.evaluations = objective.evaluations();
-  objective.unpack(z, out.durations, out.waypoints);
   return out;
 }
 
@@ -717,7 +759,7 @@ PlanResult stretchPlan(const PlanProblem& problem, const PlanResult& plan, doubl
   solveWith(minco, problem, plan.waypoints, durations);
   result.info.stretch_factor *= factor;
   ++result.info.stretch_rounds;
-  std::vector<Violation> remaining;
+  std::vector<Violation> remaining = violations(minco.trajectory(), problem.limits);
   if (!stretchUntilFeasible(minco, problem, plan.waypoints, result.info, remaining)) {
     if (remaining.empty())
       throw InputError("the limits need a trajectory longer than the budget of " + formatNumber(kMaxDuration_s) + " s");
@@ -735,18 +777,21 @@ PlanResult planTrajectory(const PlanProblem& problem) {
   const bool anything_free = problem.time_mode != TimeMode::kFixed || problem.free_waypoints;
   Eigen::VectorXd durations = initialDurations(problem);
   result.waypoints = problem.waypoints;
+  MinimumJerk minco;
+  std::vector<Violation> remaining;
   if (anything_free) {
     Optimised optimised = optimise(problem, started);
     durations = optimised.durations;
     result.waypoints = optimised.waypoints;
     result.info = optimised.info;
+    remaining = std::move(optimised.remaining);
+    solveWith(minco, problem, result.waypoints, durations);
   } else {
     result.info.status = PlanStatus::kNothingToSolve;
+    solveWith(minco, problem, result.waypoints, durations);
+    remaining = violations(minco.trajectory(), problem.limits);
   }
-  MinimumJerk minco;
-  solveWith(minco, problem, result.waypoints, durations);
 
-  std::vector<Violation> remaining = violations(minco.trajectory(), problem.limits);
   if (!remaining.empty()) {
     if (problem.time_mode != TimeMode::kOptimise) {
       const Violation& v = remaining.front();

@@ -138,9 +138,9 @@ int authorCommand(const std::vector<std::string>& argv, std::ostream& out) {
                 result.plan.trajectory.pieces(), result.plan.trajectory.duration(), result.reference.samples.size(),
                 written ? output.c_str() : "(not written)");
   out << line;
-  std::snprintf(line, sizeof line, "optimiser: %s (%s) after %d iterations, %d evaluations, %.1f ms; jerk energy %.4g\n",
-                minco::planStatusName(info.status), info.solver_message.c_str(), info.iterations, info.evaluations,
-                1e3 * info.solve_time_s, info.energy);
+  std::snprintf(line, sizeof line, "optimiser: %s%s%s%s after %d iterations, %d evaluations, %.1f ms; jerk energy %.4g\n",
+                minco::planStatusName(info.status), info.solver_message.empty() ? "" : " (", info.solver_message.c_str(),
+                info.solver_message.empty() ? "" : ")", info.iterations, info.evaluations, 1e3 * info.solve_time_s, info.energy);
   out << line;
   if (info.stretch_rounds > 0) {
     std::snprintf(line, sizeof line, "stretched by %.4g in %d rounds to meet the limits exactly\n", info.stretch_factor,

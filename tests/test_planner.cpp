@@ -167,6 +167,18 @@ TEST(Planner, FreeWaypointsNeverCostMore) {
   const PlanResult moved = planTrajectory(problem);
   EXPECT_LT(cost(moved), fixed);
   EXPECT_LT(std::abs(moved.waypoints(1, 0)), 1.5);  // it pulls the waypoint toward the straight line
+  // ... as far as it may (1 m): the optimum is on the ball's surface, towards the line.
+  const double moved_by = (moved.waypoints.col(0) - problem.waypoints.col(0)).norm();
+  EXPECT_LE(moved_by, 1.0 + 1e-12);
+  EXPECT_GT(moved_by, 0.99);
+  EXPECT_EQ(moved.info.status, PlanStatus::kConverged) << moved.info.solver_message;
+  // With room to spare (but less than the 2 m to either end) it reaches the straight line,
+  // where the unconstrained optimum is.
+  problem.free_radius_m = 1.9;
+  EXPECT_LT(std::abs(planTrajectory(problem).waypoints(1, 0)), 1e-3);
+  // A radius that would let a waypoint reach its neighbour is refused.
+  problem.free_radius_m = 2.6;
+  EXPECT_THROW(planTrajectory(problem), InputError);
 }
 
 TEST(Planner, ImpossibleProblemsNameTheFieldAndValue) {

@@ -192,7 +192,9 @@ class Objective {
       for (int i = 0; i < pieces_; ++i) z(i) = variableOf(std::max(durations(i) - kMinimumDuration_s, 1e-6));
     if (problem_.time_mode == TimeMode::kTotal)
       for (int i = 0; i < pieces_; ++i) z(i) = variableOf(durations(i) / durations.mean());
-    if (problem_.free_waypoints) z.tail(3 * (pieces_ - 1)) = Eigen::Map<const Eigen::VectorXd>(problem_.waypoints.data(), 3 * (pieces_ - 1));
+    // Free waypoints as offsets in units of their radius, q = q0 + r w, |w| <= 1: one scale
+    // for every variable.
+    if (problem_.free_waypoints) z.tail(3 * (pieces_ - 1)).setZero();
     return z;
   }
 
@@ -208,7 +210,8 @@ class Objective {
       durations *= problem_.total_duration_s / sum;
     }
     waypoints = problem_.waypoints;
-    if (problem_.free_waypoints) waypoints = Eigen::Map<const Eigen::Matrix3Xd>(z.data() + timeVariables(), 3, pieces_ - 1);
+    if (problem_.free_waypoints)
+      waypoints += problem_.free_radius_m * Eigen::Map<const Eigen::Matrix3Xd>(z.data() + timeVariables(), 3, pieces_ - 1);
   }
 
   void solveMinco(MinimumJerk& minco, const Eigen::VectorXd& durations, const Eigen::Matrix3Xd& waypoints) const {
@@ -244,18 +247,30 @@ class Objective {
       for (int i = 0; i < pieces_; ++i)
         gradient(i) = problem_.total_duration_s * durationSlope(z(i)) / sum * (dT(i) - mean_gradient);
     }
-    if (problem_.free_waypoints)
-      gradient.tail(3 * (pieces_ - 1)) = Eigen::Map<const Eigen::VectorXd>(energy_gradient_.waypoints.data(), 3 * (pieces_ - 1));
+    if (problem_.free_waypoints) {
+      gradient.tail(3 * (pieces_ - 1)) =
+          problem_.free_radius_m * Eigen::Map<const Eigen::VectorXd>(energy_gradient_.waypoints.data(), 3 * (pieces_ - 1));
+      value += waypointTerms(z, gradient);
+    }
     return std::isfinite(value) && gradient.allFinite() ? value : INFINITY;
   }
 
-  // The largest violation of the sampled limits and of complementarity, relative.
+  // The largest violation of the sampled limits (and the free waypoints' balls) and of
+  // complementarity, relative.
   double violation() const {
     double worst = 0.0;
     for (std::size_t k = 0; k < values_.size(); ++k)
       worst = std::max(worst, std::abs(std::min(-values_[k], multipliers_[k] / penalty_)));
+    for (std::size_t k = 0; k < ball_values_.size(); ++k)
+      worst = std::max(worst, std::abs(std::min(-ball_values_[k], ball_multipliers_[k] / penalty_)));
     return worst;
   }
+  void updateMultipliers() {
+    for (std::size_t k = 0; k < multipliers_.size(); ++k) multipliers_[k] = std::max(0.0, multipliers_[k] + penalty_ * values_[k]);
+    for (std::size_t k = 0; k < ball_multipliers_.size(); ++k)
+      ball_multipliers_[k] = std::max(0.0, ball_multipliers_[k] + penalty_ * ball_values_[k]);
+  }
+  bool constrainedAtAll() const { return !kinds_.empty() || problem_.free_waypoints; }
   double maxSampledViolation() const {
     double worst = 0.0;
     for (double g : values_) worst = std::max(worst, g);
@@ -263,6 +278,28 @@ class Objective {
   }
 
  private:
+  // Each free waypoint stays within free_radius_m of where it was given: |w|^2 <= 1, a term of
+  // the augmented Lagrangian like the limits (its gradient added to `gradient`).
+  double waypointTerms(const Eigen::VectorXd& z, Eigen::VectorXd& gradient) {
+    const int count = pieces_ - 1;
+    ball_values_.resize(count, 0.0);
+    ball_multipliers_.resize(count, 0.0);
+    const double rho = penalty_;
+    double total = 0.0;
+    for (int i = 0; i < count; ++i) {
+      const Eigen::Vector3d d = z.segment<3>(timeVariables() + 3 * i);
+      const double g = d.squaredNorm() - 1.0, lambda = ball_multipliers_[i], shifted = g + lambda / rho;
+      ball_values_[i] = g;
+      if (!(shifted > 0.0)) {
+        total -= 0.5 * lambda * lambda / rho;
+        continue;
+      }
+      total += 0.5 * rho * (shifted * shifted - (lambda / rho) * (lambda / rho));
+      gradient.segment<3>(timeVariables() + 3 * i) += rho * shifted * 2.0 * d;
+    }
+    return total;
+  }
+
   // The sampled limits' terms, their partials into dF_dc_ and dF_dT_, and values_.
   double sampledTerms() {
     any_active_ = false;
@@ -350,7 +387,7 @@ class Objective {
   int pieces_, samples_, sample_count_ = 0;
   std::vector<int> kinds_;
   std::vector<std::pair<int, double>> extra_;
-  std::vector<double> inverse_squared_, multipliers_, values_;
+  std::vector<double> inverse_squared_, multipliers_, values_, ball_multipliers_, ball_values_;
   double penalty_ = 1.0;
   bool any_active_ = false;
   int evaluations_ = 0;
@@ -498,6 +535,19 @@ void validate(const PlanProblem& problem) {
       !problem.head.acceleration.allFinite() || !problem.tail.position.allFinite() || !problem.tail.velocity.allFinite() ||
       !problem.tail.acceleration.allFinite())
     throw InputError("waypoints, start, goal: every value must be finite");
+  if (problem.free_waypoints && !(problem.free_radius_m > 0.0 && problem.free_radius_m <= 100.0))
+    throw InputError("free_waypoints_radius_m: must be in (0, 100], got " + formatNumber(problem.free_radius_m));
+  if (problem.free_waypoints) {  // free waypoints must not be able to meet (a piece of zero length)
+    for (int i = 0; i < pieces; ++i) {
+      const Eigen::Vector3d a = i == 0 ? problem.head.position : problem.waypoints.col(i - 1);
+      const Eigen::Vector3d b = i == pieces - 1 ? (problem.periodic ? problem.head.position : problem.tail.position) : problem.waypoints.col(i);
+      const double room = (b - a).norm() / ((i == 0 || i == pieces - 1) ? 1.0 : 2.0);
+      if (!(problem.free_radius_m < room))
+        throw InputError("free_waypoints_radius_m: " + formatNumber(problem.free_radius_m) + " m lets the ends of piece " +
+                         std::to_string(i) + " (" + formatNumber(std::round((b - a).norm() * 1000.0) / 1000.0) +
+                         " m apart) meet: use less than " + formatNumber(std::floor(room * 1000.0) / 1000.0) + " m");
+    }
+  }
   if (problem.samples_per_piece < 2 || problem.samples_per_piece > 64)
     throw InputError("samples_per_piece: must be in [2, 64], got " + std::to_string(problem.samples_per_piece));
   if (problem.time_mode == TimeMode::kFixed) {
@@ -625,7 +675,7 @@ Optimised optimise(const PlanProblem& problem, const Clock::time_point& started)
       iterations += inner.iterations;
       objective.evaluate(z, scratch);  // the constraint values at the accepted point
       const double violation = objective.violation();
-      if (!objective.constrained()) {
+      if (!objective.constrainedAtAll()) {
         converged = inner.converged;
         message = inner.message;
         return;
@@ -637,15 +687,16 @@ Optimised optimise(const PlanProblem& problem, const Clock::time_point& started)
       }
       if (iterations >= problem.max_iterations || (!inner.converged && inner.iterations == 0)) {
         char text[160];
-        std::snprintf(text, sizeof text, "%s after %d iterations; sampled limits off by %.3g (relative)", inner.message.c_str(),
-                      iterations, violation);
+        if (violation > kFeasibilityTolerance)
+          std::snprintf(text, sizeof text, "%s after %d iterations; sampled limits off by %.3g (relative)", inner.message.c_str(),
+                        iterations, violation);
+        else
+          std::snprintf(text, sizeof text, "%s after %d iterations", inner.message.c_str(), iterations);
         message = text;
         return;
       }
       // Multiplier update, and a larger penalty when the violation did not shrink enough.
-      std::vector<double>& lambda = objective.multipliers();
-      const std::vector<double>& g = objective.values();
-      for (std::size_t k = 0; k < lambda.size(); ++k) lambda[k] = std::max(0.0, lambda[k] + objective.penalty() * g[k]);
+      objective.updateMultipliers();
       if (violation > 0.25 * previous_violation) objective.setPenalty(std::min(objective.penalty() * 10.0, 1e14));
       previous_violation = violation;
       message = "augmented Lagrangian rounds exhausted; sampled limits off by " + formatNumber(violation);
@@ -657,6 +708,11 @@ Optimised optimise(const PlanProblem& problem, const Clock::time_point& started)
   for (int refinement = 0;; ++refinement) {
     solve();
     objective.unpack(z, out.durations, out.waypoints);
+    if (problem.free_waypoints)  // the ball exactly, not to the optimiser's tolerance
+      for (int i = 0; i < out.waypoints.cols(); ++i) {
+        const Eigen::Vector3d d = out.waypoints.col(i) - problem.waypoints.col(i);
+        if (d.norm() > problem.free_radius_m) out.waypoints.col(i) = problem.waypoints.col(i) + problem.free_radius_m / d.norm() * d;
+      }
     solveWith(minco, problem, out.waypoints, out.durations);
     out.remaining = violations(minco.trajectory(), problem.limits);
     const Trajectory trajectory = minco.trajectory();

@@ -96,6 +96,7 @@ void TrajectorySpec::visit(ConfigVisitor& v) {
   v.section("goal", goal, "state at the end (ignored when periodic)");
   v.field("waypoints", waypoints, "intermediate positions [[x, y, z], ...], in N");
   v.field("free_waypoints", free_waypoints, "let the optimiser move the waypoints");
+  v.field("free_waypoints_radius_m", free_waypoints_radius_m, "free_waypoints: how far each may move from where it is given");
   v.field("periodic", periodic, "a lap that closes on itself, continuous through snap at its seam");
   v.section("time", time, "time allocation");
   v.section("limits", limits, "the authored trajectory never breaks them");
@@ -126,6 +127,8 @@ void TrajectorySpec::validate() const {
   for (std::size_t i = 0; i < waypoints.size(); ++i)
     requireVector(waypoints[i], "waypoints[" + std::to_string(i) + "]", kMaxCoordinate_m, "m");
   requireVector(yaw.point_N_m, "yaw.point_N_m", kMaxCoordinate_m, "m");
+  requireField(free_waypoints_radius_m > 0.0 && free_waypoints_radius_m <= 100.0, "free_waypoints_radius_m", "in (0, 100]",
+               free_waypoints_radius_m);
   const std::size_t pieces = waypoints.size() + 1;
   if (time.mode == "fixed") {
     if (time.durations_s.size() != pieces)
@@ -199,6 +202,7 @@ AuthorResult author(const TrajectorySpec& spec, const std::string& origin, const
   problem.waypoints.resize(3, static_cast<Eigen::Index>(spec.waypoints.size()));
   for (std::size_t i = 0; i < spec.waypoints.size(); ++i) problem.waypoints.col(static_cast<Eigen::Index>(i)) = spec.waypoints[i];
   problem.free_waypoints = spec.free_waypoints;
+  problem.free_radius_m = spec.free_waypoints_radius_m;
   problem.periodic = spec.periodic;
   problem.time_mode = spec.time.mode == "fixed" ? minco::TimeMode::kFixed
                       : spec.time.mode == "total" ? minco::TimeMode::kTotal : minco::TimeMode::kOptimise;

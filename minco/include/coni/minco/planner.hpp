@@ -53,7 +53,8 @@ inline constexpr double kMaxDuration_s = 3600.0;
 struct PlanProblem {
   BoundaryState head, tail;
   Eigen::Matrix3Xd waypoints;        // 3 x (pieces - 1)
-  bool free_waypoints = false;       // the optimiser may move the waypoints
+  bool free_waypoints = false;       // the optimiser may move each waypoint within free_radius_m of it
+  double free_radius_m = 1.0;
   bool periodic = false;             // a lap from head.position back to it, C4 at the seam; tail unused
   TimeMode time_mode = TimeMode::kOptimise;
   Eigen::VectorXd durations;         // kFixed: the durations (s)

@@ -66,7 +66,8 @@ struct TrajectorySpec {
   std::string name;
   StateSpec start, goal;                   // goal is ignored when periodic (a lap ends at its start)
   std::vector<Eigen::Vector3d> waypoints;  // intermediate positions, in N
-  bool free_waypoints = false;             // let the optimiser move them
+  bool free_waypoints = false;             // let the optimiser move them, each within free_waypoints_radius_m
+  double free_waypoints_radius_m = 1.0;
   bool periodic = false;                   // a lap, as smooth at its seam as at any joint
   TimeSpec time;
   LimitSpec limits;

@@ -113,8 +113,14 @@ int flyCommand(const std::vector<std::string>& argv, std::ostream& out) {
     if (!force) {
       const trajectories::CheckReport report = trajectories::checkReference(reference, controllerLimits(reference, controller_config));
       if (!report.feasible()) {
-        const trajectories::Violation& v = report.violations.front();
         char line[300];
+        if (report.violations.empty()) {  // its columns disagree (check's consistency tests)
+          const trajectories::Inconsistency& bad = *report.inconsistency;
+          std::snprintf(line, sizeof line, "%s: fails coni check: its %s columns disagree at t = %.3f s; --force flies it anyway",
+                        inputs.reference_path.c_str(), bad.what.c_str(), bad.time_s);
+          throw InputError(line);
+        }
+        const trajectories::Violation& v = report.violations.front();
         std::snprintf(line, sizeof line, "%s: fails coni check against the controller's limits: %s %.4g at t = %.3f s beyond %.4g; --force flies it anyway",
                       inputs.reference_path.c_str(), v.limit.c_str(), v.value, v.time_s, v.bound);
         throw InputError(line);

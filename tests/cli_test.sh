@@ -135,6 +135,8 @@ expect 0 "fly the landing" -- fly --ref "$work/landing.csv" --motion still --jso
 grep -q '"touchdown":{"reached":true,"on_pad":true' "$work/out" || { echo "FAIL: no touchdown: $(cat "$work/out")"; failures=$((failures + 1)); }
 grep -q '"outcome":{"status":"landed"' "$work/out" || { echo "FAIL: the landing's outcome: $(cat "$work/out")"; failures=$((failures + 1)); }
 expect 1 "fly a landing over a fast circle: it does not land on the pad" -- fly --ref "$work/landing.csv" --motion circle --v 5 --omega 3
+expect 2 "fly refuses a reference whose columns disagree" -- fly --ref "$work/teleport.csv"
+grep -q "its position columns disagree" "$work/err" || { echo "FAIL: the inconsistency is not named: $(cat "$work/err")"; failures=$((failures + 1)); }
 expect 2 "fly: both --ref and --point" -- fly --ref "$work/landing.csv" --point 0,0,1
 expect 2 "fly: a malformed point" -- fly --point 1,2
 expect 2 "fly: an unknown solver" -- fly --point -1,0,2 --set controller.solver=magic

@@ -10,6 +10,7 @@
 #include "coni/trajectories/check.hpp"
 #include "coni/sim/profiles.hpp"
 #include "commands.hpp"
+#include "playback_page.hpp"
 #include "scene_report.hpp"
 
 namespace coni::cli {
@@ -63,6 +64,7 @@ int flyCommand(const std::vector<std::string>& argv, std::ostream& out) {
       {"json", "", "print one JSON object"},
       {"fail-above", "M", "a flight whose mean error e is above M fails, exit 1 (default 0.30 m, the paper's)"},
       {"force", "", "fly a reference that fails coni check against the controller's limits, or a thrust bound the vehicle cannot give"},
+      {"playback", "FLIGHT.html", "write the flight's playback page (coni playback)"},
   };
   for (Option& option : simulatorOptions()) options.push_back(option);
   Arguments arguments("coni fly (--ref REF.csv | --point X,Y,Z) [--motion NAME --v V --omega W] [--controller-config CONTROLLER.yaml] [options]",
@@ -141,7 +143,7 @@ int flyCommand(const std::vector<std::string>& argv, std::ostream& out) {
     scene = geometry::loadScene(arguments.text("scene"));
     flight.scene = &scene;
   }
-  flight.keep_log = arguments.has("o") || arguments.has("scene");  // the scene check reads the true poses
+  flight.keep_log = arguments.has("o") || arguments.has("scene") || arguments.has("playback");  // the scene check reads the true poses
   inputs.scene_path = arguments.text("scene");
   inputs.duration_s = flight.duration_s;
   inputs.profile = arguments.text("profile", sim::kDefaultSimulatorProfile);
@@ -149,6 +151,7 @@ int flyCommand(const std::vector<std::string>& argv, std::ostream& out) {
   inputs.controller = controller_config;
   const sim::FlightResult result = sim::fly(simulator_config, controller_config, *window, flight);
   if (arguments.has("o")) sim::writeFlightLog(arguments.text("o"), result.log, sim::runJson(inputs, result.metrics));
+  if (arguments.has("playback")) writeFlightPage(arguments.text("playback"), arguments.text("o", "coni fly"), result, inputs, scene);
   std::vector<geometry::Pose> poses;
   for (const auto& row : result.log) poses.push_back({row.t_s, row.truth.p_N_m, row.truth.q_NB});
   bool scene_passed = true;

@@ -1,5 +1,8 @@
-// Speed of MINCO (the banded solve, the energy gradient) and of the author step for each
-// shipped spec. The solve should grow linearly with the number of pieces.
+// Speed of MINCO (the joint-state solve, the energy gradient) and of the author step for each
+// shipped spec. The solve should grow linearly with the number of pieces. Goals (issue 11,
+// docs/performance.md): MINCO at least as fast as GCOPTER's MINCO_S3NU measured on this
+// machine (solve 1.77 us, energy and gradient 1.13 us for 10 pieces, both linear in the
+// pieces); the figure-8 authored in 20 ms, the fast figure-8 in 100 ms, 144 pieces in 200 ms.
 #include <benchmark/benchmark.h>
 
 #include <random>
@@ -27,6 +30,9 @@ Problem randomProblem(int pieces) {
   return p;
 }
 
+// GCOPTER's MINCO_S3NU on this machine, for 10 pieces (us); it is linear in the pieces.
+constexpr double kGcopterSolve10_us = 1.77, kGcopterEnergyGradient10_us = 1.13;
+
 // Minco/solve/N: the coefficients from waypoints and durations (the joint-state solve).
 void MincoSolve(benchmark::State& state) {
   const Problem p = randomProblem(static_cast<int>(state.range(0)));
@@ -36,6 +42,7 @@ void MincoSolve(benchmark::State& state) {
     benchmark::DoNotOptimize(minco.coefficients().data());
   }
   state.SetComplexityN(state.range(0));
+  state.counters["goal_median_us"] = kGcopterSolve10_us * static_cast<double>(state.range(0)) / 10.0;
 }
 BENCHMARK(MincoSolve)->Name("Minco/solve")->Arg(10)->Arg(100)->Arg(1000)->Complexity(benchmark::oN);
 
@@ -52,6 +59,7 @@ void MincoEnergyGradient(benchmark::State& state) {
     benchmark::DoNotOptimize(gradient.durations.data());
   }
   state.SetComplexityN(state.range(0));
+  state.counters["goal_median_us"] = kGcopterEnergyGradient10_us * static_cast<double>(state.range(0)) / 10.0;
 }
 BENCHMARK(MincoEnergyGradient)->Name("Minco/energy_gradient")->Arg(10)->Arg(100)->Arg(1000)->Complexity(benchmark::oN);
 
@@ -79,8 +87,15 @@ BENCHMARK(MincoEnergyGradientAdjoint)->Name("Minco/energy_gradient_adjoint")->Ar
 
 // The whole author step: time allocation under every limit, the exact check and stretch,
 // yaw, flatness, sampling and the final check (the spec is loaded once, outside the loop).
-void Author(benchmark::State& state, coni::trajectories::TrajectorySpec spec) {
-  for (auto _ : state) benchmark::DoNotOptimize(coni::trajectories::author(spec, spec.name).reference.samples.size());
+void Author(benchmark::State& state, coni::trajectories::TrajectorySpec spec, double goal_ms) {
+  bool converged = true;
+  for (auto _ : state) {
+    const coni::trajectories::AuthorResult result = coni::trajectories::author(spec, spec.name);
+    converged = converged && result.plan.info.status != coni::minco::PlanStatus::kNotConverged;
+    benchmark::DoNotOptimize(result.reference.samples.size());
+  }
+  if (!converged) state.SkipWithError("the optimiser did not converge");  // a goal is met converged, or not at all
+  if (goal_ms > 0.0) state.counters["goal_median_us"] = 1e3 * goal_ms;
 }
 
 coni::trajectories::TrajectorySpec shipped(const char* name, const std::vector<coni::ConfigOverride>& overrides = {}) {
@@ -99,15 +114,16 @@ coni::trajectories::TrajectorySpec figure8Laps(int laps) {
 }
 
 const int kRegistered = [] {
-  benchmark::RegisterBenchmark("Author/landing", Author, shipped("landing"))->Unit(benchmark::kMillisecond);
-  benchmark::RegisterBenchmark("Author/orbit", Author, shipped("orbit"))->Unit(benchmark::kMillisecond);
-  benchmark::RegisterBenchmark("Author/figure8", Author, shipped("figure8"))->Unit(benchmark::kMillisecond);
+  benchmark::RegisterBenchmark("Author/landing", Author, shipped("landing"), 0.0)->Unit(benchmark::kMillisecond);
+  benchmark::RegisterBenchmark("Author/orbit", Author, shipped("orbit"), 0.0)->Unit(benchmark::kMillisecond);
+  benchmark::RegisterBenchmark("Author/figure8", Author, shipped("figure8"), 20.0)->Unit(benchmark::kMillisecond);
   benchmark::RegisterBenchmark(
       "Author/fast_figure8", Author,
-      shipped("figure8", {{"limits.max_speed_mps", "3"}, {"limits.max_accel_mps2", "6"}, {"time.rho", "200"}}))
+      shipped("figure8", {{"limits.max_speed_mps", "3"}, {"limits.max_accel_mps2", "6"}, {"time.rho", "200"}}), 100.0)
       ->Unit(benchmark::kMillisecond);
   for (int laps : {1, 2, 4, 8})
-    benchmark::RegisterBenchmark(("Author/pieces:" + std::to_string(18 * laps)).c_str(), Author, figure8Laps(laps))
+    benchmark::RegisterBenchmark(("Author/pieces:" + std::to_string(18 * laps)).c_str(), Author, figure8Laps(laps),
+                                 laps == 8 ? 200.0 : 0.0)
         ->Unit(benchmark::kMillisecond);
   return 0;
 }();

@@ -143,7 +143,7 @@ int authorCommand(const std::vector<std::string>& argv, std::ostream& out) {
                 info.solver_message.empty() ? "" : ")", info.iterations, info.evaluations, 1e3 * info.solve_time_s, info.energy);
   out << line;
   if (info.stretch_rounds > 0) {
-    std::snprintf(line, sizeof line, "stretched by %.4g in %d rounds to meet the limits exactly\n", info.stretch_factor,
+    std::snprintf(line, sizeof line, "stretched by %.7g in %d rounds to meet the limits exactly\n", info.stretch_factor,
                   info.stretch_rounds);
     out << line;
   }

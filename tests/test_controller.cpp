@@ -2,7 +2,11 @@
 // the reference windows, and closed-loop tracking bounds against the world simulation.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <random>
 
 #include "coni/common/rotation.hpp"
@@ -60,6 +64,38 @@ TEST(Controller, ConvergedSqpAgreesWithIpopt) {
     EXPECT_LT((command.toVector() - guess.u[0]).cwiseAbs().maxCoeff(), 1e-4) << trial;
     EXPECT_NEAR(info.cost, ipopt_cost, 1e-6 * ipopt_cost) << trial;
   }
+}
+
+// Ipopt reads options from ./ipopt.opt unless told otherwise: a flight must not depend on the
+// folder it runs in. One iteration at a loose tolerance would stop it far from the optimum.
+TEST(Controller, IpoptReadsNoOptionsFileFromTheWorkingFolder) {
+  std::mt19937_64 engine(43);
+  ControllerConfig config;
+  OptimalControlProblem ocp(config);
+  const RandomCase c = randomCase(engine, ocp.horizon());
+  ocp.setFrame(c.imu);
+  auto solve = [&](Trajectory& plan) {
+    plan.resize(ocp.horizon());
+    plan.x[0] = c.estimate.toVector();
+    for (int k = 0; k < ocp.horizon(); ++k) {
+      plan.u[k] = Command{}.toVector();
+      plan.x[k + 1] = discreteStep(plan.x[k], plan.u[k], ocp.frame(k), config.step_s, config.substeps);
+    }
+    int iterations = 0;
+    return solveWithIpopt(ocp, c.references, c.estimate.toVector(), plan, iterations, 1e-10);
+  };
+  Trajectory here, elsewhere;
+  ASSERT_TRUE(solve(here));
+  const std::filesystem::path home = std::filesystem::current_path();
+  const std::filesystem::path folder = std::filesystem::temp_directory_path() / ("coni-ipopt-opt-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(folder);
+  std::ofstream(folder / "ipopt.opt") << "max_iter 1\ntol 1e-1\nprint_level 12\n";
+  std::filesystem::current_path(folder);
+  const bool solved = solve(elsewhere);
+  std::filesystem::current_path(home);
+  std::filesystem::remove_all(folder);
+  ASSERT_TRUE(solved);
+  for (int k = 0; k < ocp.horizon(); ++k) EXPECT_EQ(here.u[k], elsewhere.u[k]) << k;  // the same solve, bit for bit
 }
 
 TEST(Controller, AFailedQpFallsBackToHoverAndThenToTheLastGoodPlan) {

@@ -146,7 +146,9 @@ bool solveWithIpopt(const OptimalControlProblem& ocp, const std::vector<StageRef
   app->Options()->SetNumericValue("tol", tolerance);
   app->Options()->SetNumericValue("constr_viol_tol", tolerance);
   app->Options()->SetIntegerValue("max_iter", 3000);
-  if (app->Initialize() != Ipopt::Solve_Succeeded) return false;
+  // An empty file name: Ipopt reads no ipopt.opt from the working folder (the default would),
+  // so a flight does not depend on the folder it runs in.
+  if (app->Initialize("") != Ipopt::Solve_Succeeded) return false;
   app->OptimizeTNLP(nlp);
   iterations = Ipopt::IsValid(app->Statistics()) ? app->Statistics()->IterationCount() : 0;
   return nlp->solved;

@@ -76,7 +76,13 @@ expect 2 "check: a reference cut off mid-row" -- check "$work/cut.csv"
 # Authoring keeps every limit and says so honestly (issue 9), and refuses work over a budget (issue 13).
 expect 0 "author the fast figure-8, converged" -- author "$specs/figure8.yaml" -o "$work/fast.csv" --set limits.max_speed_mps=3 --set limits.max_accel_mps2=6 --set time.rho=200 --json
 grep -q '"converged":true' "$work/out" || { echo "FAIL: the fast figure-8 did not converge: $(cat "$work/out")"; failures=$((failures + 1)); }
+grep -q '"binding":\[{"limit":"max_speed_mps","value":[0-9.e+-]*,"bound":3,"time_s":' "$work/out" || { echo "FAIL: the binding speed limit is not reported with where it binds: $(cat "$work/out")"; failures=$((failures + 1)); }
 expect 0 "the fast figure-8 passes check with the controller's limits" -- check "$work/fast.csv"
+# The issue's landing that faces the pad it lands on: its yaw stays continuous, and check,
+# computing rates from the attitude column itself, finds it consistent and feasible.
+expect 0 "author a landing facing the pad it reaches" -- author "$specs/landing.yaml" -o "$work/facing.csv" --set "yaw={mode: face-point, point_N_m: [0, 0, 0]}"
+expect 0 "the landing facing its pad passes check" -- check "$work/facing.csv" --json
+grep -q '"consistent":true' "$work/out" || { echo "FAIL: the landing facing its pad is inconsistent: $(cat "$work/out")"; failures=$((failures + 1)); }
 printf 'name: pass\nstart: {position: [-2, 0, 1]}\ngoal: {position: [2, 0, 1]}\nlimits: {max_speed_mps: 1}\nyaw: {mode: face-point, point_N_m: [0, 0, 1]}\n' >"$work/pass.yaml"
 expect 0 "author a pass right over the faced point" -- author "$work/pass.yaml" -o "$work/pass.csv"
 expect 0 "its yaw turns within the limits and matches its attitude" -- check "$work/pass.csv" --json

@@ -45,6 +45,14 @@ TEST(Planner, AnActiveSpeedLimitSetsTheDuration) {
       << result.info.solver_message << " stretch " << result.info.stretch_factor << " it " << result.info.iterations
       << " outer " << result.info.outer_iterations << " max speed " << result.info.extrema.speed_mps.value;
   EXPECT_LE(result.info.extrema.speed_mps.value, 1.0 * (1 + 1e-9));
+  // The binding limit is reported where it binds: the speed, at the middle of the line (the
+  // quintic's peak), where the trajectory's own speed is the limit.
+  ASSERT_EQ(result.info.binding.size(), 1u);
+  const BindingLimit& binding = result.info.binding.front();
+  EXPECT_EQ(binding.field, "max_speed_mps");
+  EXPECT_NEAR(binding.time_s, 0.5 * result.trajectory.duration(), 1e-3);
+  EXPECT_NEAR(result.trajectory.evaluate(binding.time_s, 1).norm(), 1.0, 1e-6);
+  EXPECT_NEAR(binding.value, 1.0, 1e-6);
 }
 
 TEST(Planner, TheOptimumIsStationaryInTheDurations) {

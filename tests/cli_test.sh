@@ -94,6 +94,8 @@ expect 0 "--accept-unconverged writes the iterate" -- author "$specs/figure8.yam
 expect 0 "the unconverged iterate is still feasible" -- check "$work/stopped.csv"
 expect 2 "a total time too short names the shortest feasible one" -- author "$specs/landing.yaml" -o "$work/bad.csv" --set time.mode=total --set time.total_s=1
 grep -q "limits.max_speed_mps: .* at t = 0\.[0-9]* s exceeds 1.2 within time.total_s: the shortest feasible total time is about" "$work/err" || { echo "FAIL: $(cat "$work/err")"; failures=$((failures + 1)); }
+expect 2 "fixed durations too short name the shortest feasible scaling" -- author "$specs/landing.yaml" -o "$work/bad.csv" --set time.mode=fixed --set "time.durations_s=[0.5,0.5]"
+grep -q "limits.max_speed_mps: .* at t = 0\.[0-9]* s exceeds 1.2 with the fixed durations: the shortest feasible total of these durations (scaled alike) is about" "$work/err" || { echo "FAIL: $(cat "$work/err")"; failures=$((failures + 1)); }
 expect 0 "a very slow trajectory warns" -- author "$specs/landing.yaml" -o "$work/slow.csv" --set limits.max_speed_mps=0.01
 grep -q "warning: the trajectory lasts .* at a mean speed" "$work/err" || { echo "FAIL: no warning: $(cat "$work/err")"; failures=$((failures + 1)); }
 many=$(for i in $(seq 1 1000); do printf '[%d,0,1],' $((i % 7)); done)

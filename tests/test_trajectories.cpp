@@ -213,6 +213,15 @@ TEST(Authoring, AVerySlowTrajectoryWarns) {
   ASSERT_FALSE(result.warnings.empty());
   EXPECT_NE(result.warnings[0].find("mean speed"), std::string::npos) << result.warnings[0];
   EXPECT_TRUE(authorShipped("landing").warnings.empty());
+  // 60 s for a path the limits cover in about 4 s: far longer than needed, and the hint names
+  // the field that made it so.
+  const AuthorResult total = authorShipped("landing", {{"time.mode", "total"}, {"time.total_s", "60"}});
+  ASSERT_FALSE(total.warnings.empty());
+  EXPECT_NE(total.warnings[0].find("times the"), std::string::npos) << total.warnings[0];
+  EXPECT_NE(total.warnings[0].find("time.total_s"), std::string::npos) << total.warnings[0];
+  const AuthorResult lazy = authorShipped("landing", {{"time.rho", "0.001"}});
+  ASSERT_FALSE(lazy.warnings.empty());
+  EXPECT_NE(lazy.warnings[0].find("time.rho"), std::string::npos) << lazy.warnings[0];
 }
 
 TEST(Landing, StartsAtItsStartAndTouchesDownLevelAndAtRest) {

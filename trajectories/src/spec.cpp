@@ -325,7 +325,11 @@ AuthorResult author(const TrajectorySpec& spec, const std::string& origin, const
   if (line_time > 0.0 && duration > 3.0 * line_time)
     result.warnings.push_back("the trajectory lasts " + fixed(duration, 1) + " s, " + fixed(duration / line_time, 1) +
                               " times the " + fixed(line_time, 1) +
-                              " s its path needs at the speed and acceleration limits (time.rho too small?)");
+                              " s its path needs at the speed and acceleration limits (" +
+                              (spec.time.mode == "optimise" ? "time.rho too small?"
+                               : spec.time.mode == "total"  ? "time.total_s longer than needed?"
+                                                            : "time.durations_s longer than needed?") +
+                              ")");
   if (duration > 60.0 && length / duration < 0.1)
     result.warnings.push_back("the trajectory lasts " + fixed(duration, 1) + " s at a mean speed of " +
                               fixed(length / duration, 4) + " m/s (limits.max_speed_mps " + formatNumber(v) +

@@ -84,6 +84,52 @@ TEST(FastKernels, Rk4SensitivitiesEqualThePlainDenseOnes) {
   });
 }
 
+// The frame part of the sensitivities (the p, v columns, a function of Omega and beta alone)
+// is computed once per frame and reused while the frame repeats, as along a horizon with
+// Omega held: reused, it still gives the plain dense Jacobians, and exactly what a fresh
+// computation gives (after another frame has been asked for in between).
+TEST(FastKernels, Rk4SensitivitiesReuseTheFramePartExactly) {
+  forEachKernelIsa([&] {
+    std::mt19937_64 engine(73);
+    for (int substeps : {1, 3}) {
+      for (bool with_beta : {false, true}) {
+        Problem base = randomProblem(engine);
+        if (!with_beta) base.frame.angular_accel_N_radps2.setZero();
+        StateJacobian A_first;
+        InputJacobian B_first;
+        discreteStep(base.x, base.u, base.frame, 0.1, substeps, &A_first, &B_first);
+        for (int trial = 0; trial < 20; ++trial) {
+          Problem p = randomProblem(engine);
+          p.frame = base.frame;  // the same frame: the frame part is reused
+          StateJacobian A, A_plain;
+          InputJacobian B, B_plain;
+          discreteStep(p.x, p.u, p.frame, 0.1, substeps, &A, &B);
+          plain::discreteStep(p.x, p.u, p.frame, 0.1, substeps, &A_plain, &B_plain);
+          EXPECT_LT(relativeDifference(A, A_plain), kRelative) << substeps << " " << trial;
+          EXPECT_LT(relativeDifference(B, B_plain), kRelative) << substeps << " " << trial;
+        }
+        // Another frame in between, then the first problem again: bit for bit the first answer.
+        const Problem other = randomProblem(engine);
+        StateJacobian A_other, A_again;
+        InputJacobian B_other, B_again;
+        discreteStep(other.x, other.u, other.frame, 0.1, substeps, &A_other, &B_other);
+        discreteStep(base.x, base.u, base.frame, 0.1, substeps, &A_again, &B_again);
+        EXPECT_EQ(A_again, A_first);
+        EXPECT_EQ(B_again, B_first);
+        // A frame that differs only in beta is a different frame part.
+        Problem turned = base;
+        turned.frame.angular_accel_N_radps2.z() += 0.5;
+        StateJacobian A_turned, A_turned_plain;
+        InputJacobian B_turned, B_turned_plain;
+        discreteStep(turned.x, turned.u, turned.frame, 0.1, substeps, &A_turned, &B_turned);
+        plain::discreteStep(turned.x, turned.u, turned.frame, 0.1, substeps, &A_turned_plain, &B_turned_plain);
+        EXPECT_LT(relativeDifference(A_turned, A_turned_plain), kRelative);
+        EXPECT_GT((A_turned - A_first).cwiseAbs().maxCoeff(), 1e-6);  // beta does enter d(v)/d(p)
+      }
+    }
+  });
+}
+
 // A trajectory and references away from each other, the attitude turned, as in a flight.
 struct Linearisation {
   Trajectory t;
@@ -116,12 +162,15 @@ Linearisation randomLinearisation(std::mt19937_64& engine, const OptimalControlP
   return l;
 }
 
-OptimalControlProblem tightProblem(int substeps = 1) {
+// With `vz_bound`, the soft |v_z| bound at 0.05 m/s: the random trajectories exceed it at
+// some nodes and not at others.
+OptimalControlProblem tightProblem(int substeps = 1, bool vz_bound = false) {
   ControllerConfig config;
   config.rate_max_xy_radps = 0.6;  // tight, so that many bounds are active
   config.thrust_max_mps2 = 11.0;
   config.substeps = substeps;
   config.weights.terminal_scale = 3.0;
+  config.vz_bound = {vz_bound, 0.05, 3000.0};
   OptimalControlProblem ocp(config);
   FrameMotion frame;
   frame.rate_N_radps = {0.05, -0.1, 0.7};
@@ -135,7 +184,8 @@ TEST(FastKernels, TheQpBuildEqualsThePlainDenseOne) {
   forEachKernelIsa([&] {
     std::mt19937_64 engine(72);
     for (int substeps : {1, 3}) {
-      const OptimalControlProblem ocp = tightProblem(substeps);
+      const OptimalControlProblem ocp = tightProblem(substeps, substeps == 3);
+      int bound_nodes = 0;  // nodes where the soft |v_z| bound bites
       for (int trial = 0; trial < 5; ++trial) {
         const Linearisation l = randomLinearisation(engine, ocp);
         QpProblem fast, dense;
@@ -145,6 +195,7 @@ TEST(FastKernels, TheQpBuildEqualsThePlainDenseOne) {
         EXPECT_EQ(fast.dx0, dense.dx0);
         for (std::size_t k = 0; k < fast.stages.size(); ++k) {
           const QpStage &f = fast.stages[k], &d = dense.stages[k];
+          if (k + 1 < fast.stages.size()) bound_nodes += f.Q(5, 5) > 2.0 * ocp.config().weights.velocity.z() + 1.0;  // W_N is larger
           EXPECT_LT(relativeDifference(f.Q, d.Q), kRelative) << k;
           EXPECT_LT(relativeDifference(f.q, d.q), kRelative) << k;
           if (k + 1 == fast.stages.size()) break;
@@ -156,6 +207,11 @@ TEST(FastKernels, TheQpBuildEqualsThePlainDenseOne) {
           EXPECT_EQ(f.lower, d.lower);
           EXPECT_EQ(f.upper, d.upper);
         }
+      }
+      if (substeps == 3) {
+        EXPECT_GT(bound_nodes, 10);  // the bound's terms are compared where they exist
+      } else {
+        EXPECT_EQ(bound_nodes, 0);
       }
     }
   });
@@ -205,7 +261,7 @@ TEST(FastKernels, TheRiccatiActiveSetSolverEqualsThePlainOne) {
 
 // Both controllers in one closed loop (the fast one flies, the plain one sees the same
 // inputs): every step's command, plan and cost agree to 1e-12 relative.
-void compareInClosedLoop(const ReferenceWindow& window, const char* solver, int steps) {
+void compareInClosedLoop(const ReferenceWindow& window, const char* solver, int steps, bool vz_bound = false) {
   sim::SimulatorConfig sim_config;
   sim_config.motion.type = "circle";
   sim_config.motion.speed_mps = 1.0;
@@ -213,12 +269,13 @@ void compareInClosedLoop(const ReferenceWindow& window, const char* solver, int 
   sim_config.initial_position_N_m = window.at(0.0, false).p_N_m + Eigen::Vector3d(1.2, -0.8, 0.6);  // far: the bounds bite
   ControllerConfig config;
   config.solver = solver;
+  config.vz_bound = {vz_bound, 0.2, 2000.0};  // the start 0.6 m high descends faster than 0.2 m/s
   sim::Simulator simulator(sim_config);
   Controller fast(config);
   plain::Controller dense(config);
   std::vector<StageReference> references(fast.horizon() + 1);
   double worst_command = 0.0, worst_plan = 0.0, worst_cost = 0.0;
-  int qp_iterations = 0;
+  int qp_iterations = 0, bound_bites = 0;
   for (int i = 0; i < steps; ++i) {
     const double t = simulator.time_s();
     const RelativeState estimate = simulator.estimatedRelativeState();
@@ -232,7 +289,11 @@ void compareInClosedLoop(const ReferenceWindow& window, const char* solver, int 
     worst_command = std::max(worst_command, relativeDifference(command.toVector(), plain_command.toVector()));
     worst_plan = std::max({worst_plan, horizonDifference(fast.plan().x, dense.plan().x), horizonDifference(fast.plan().u, dense.plan().u)});
     worst_cost = std::max(worst_cost, std::abs(a.cost - b.cost) / b.cost);
+    for (const StateVector& x : fast.plan().x) bound_bites += vz_bound && std::abs(x(5)) > config.vz_bound.max_mps;
     simulator.advance(command, 0.01);
+  }
+  if (vz_bound) {
+    EXPECT_GT(bound_bites, 20);  // plan nodes beyond the bound: its terms are in the comparison
   }
   EXPECT_LT(worst_command, kRelative);
   EXPECT_LT(worst_plan, kRelative);
@@ -240,6 +301,39 @@ void compareInClosedLoop(const ReferenceWindow& window, const char* solver, int 
   EXPECT_GT(qp_iterations, steps);  // some steps changed the working set
   std::printf("%s: worst relative differences: command %.2g, plan %.2g, cost %.2g; %d QP iterations in %d steps\n",
               kernelIsaName(kernelIsa()), worst_command, worst_plan, worst_cost, qp_iterations, steps);
+}
+
+// The recursion skips the rows 6-9 of the p, v and T columns of [A B] only when they are
+// zero (the relative model's structure); a general QP whose q rows depend on every column
+// takes the full products and still equals the plain recursion.
+TEST(FastKernels, TheRiccatiSolverWithoutTheModelsStructureEqualsThePlainOne) {
+  forEachKernelIsa([&] {
+    std::mt19937_64 engine(74);
+    std::normal_distribution<double> noise(0.0, 1.0);
+    const OptimalControlProblem ocp = tightProblem();
+    for (int trial = 0; trial < 5; ++trial) {
+      const Linearisation l = randomLinearisation(engine, ocp);
+      QpProblem qp;
+      ocp.linearise(l.t, l.references, l.x0, qp);
+      for (QpStage& s : qp.stages) {  // couple q to p, v and T, a little
+        for (int i = 6; i < kStateSize; ++i) {
+          for (int c = 0; c < 6; ++c) s.A(i, c) += 0.01 * noise(engine);
+          s.B(i, 0) += 0.01 * noise(engine);
+        }
+      }
+      RiccatiQpSolver fast;
+      plain::RiccatiQpSolver dense;
+      QpSolution a, b;
+      a.resize(qp.horizon());
+      b.resize(qp.horizon());
+      ASSERT_EQ(fast.solve(qp, a, 500), QpStatus::kSolved);
+      ASSERT_EQ(dense.solve(qp, b, 500), QpStatus::kSolved);
+      EXPECT_EQ(a.active, b.active);
+      EXPECT_LT(horizonDifference(a.dx, b.dx), kRelative) << trial;
+      EXPECT_LT(horizonDifference(a.du, b.du), kRelative) << trial;
+      EXPECT_LT(horizonDifference(a.costate, b.costate), kRelative) << trial;
+    }
+  });
 }
 
 TEST(FastKernels, TheControllerFliesTheFixedPointAsThePlainOne) {
@@ -253,6 +347,12 @@ TEST(FastKernels, TheControllerFliesTheLandingAsThePlainOne) {
     const auto authored = trajectories::author(
         trajectories::loadSpec(std::string(CONI_SOURCE_DIR) + "/trajectories/landing.yaml", {}), "landing");
     compareInClosedLoop(FixedPlanWindow(authored.reference), "rti", 400);
+  });
+}
+
+TEST(FastKernels, TheSoftVerticalSpeedBoundFliesAsThePlainOne) {
+  forEachKernelIsa([&] {
+    compareInClosedLoop(FixedPointWindow({-1.0, 0.0, 2.0}), "rti", 300, true);
   });
 }
 

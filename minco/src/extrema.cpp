@@ -153,7 +153,7 @@ int rootsInUnit(const double* c, int n, double* roots) {
 Extremum polynomialMaximum(const Eigen::VectorXd& c_t, double duration) {
   // In s = t / duration, so that the coefficients have one scale.
   const int n = static_cast<int>(c_t.size()) - 1;
-  if (n > 12) throw std::invalid_argument("polynomialMaximum: degree above 12");
+  if (n < 0 || n > 12) throw std::invalid_argument("polynomialMaximum: degree not in [0, 12]");  // c[n] is read
   double c[13];
   double scale = 1.0;
   for (int k = 0; k <= n; ++k, scale *= duration) c[k] = c_t(k) * scale;

@@ -45,6 +45,11 @@ add_executable(coni_allocation_tests test_no_allocation.cpp)
 target_link_libraries(coni_allocation_tests PRIVATE coni_mpc GTest::gtest_main)
 gtest_discover_tests(coni_allocation_tests DISCOVERY_TIMEOUT 60)
 
+# MINCO's solve and gradients, counted the same way.
+add_executable(coni_minco_allocation_tests test_minco_no_allocation.cpp)
+target_link_libraries(coni_minco_allocation_tests PRIVATE coni_minco GTest::gtest_main)
+gtest_discover_tests(coni_minco_allocation_tests DISCOVERY_TIMEOUT 60)
+
 # The estimator's step, counted the same way.
 add_executable(coni_estimation_allocation_tests test_estimation_allocation.cpp)
 target_link_libraries(coni_estimation_allocation_tests PRIVATE coni_estimation GTest::gtest_main)

@@ -16,7 +16,8 @@ std::vector<Option> simulatorOptions() {
   };
 }
 
-sim::SimulatorConfig loadSimulatorConfig(const Arguments& arguments, std::vector<ConfigOverride>* controller_overrides) {
+sim::SimulatorConfig loadSimulatorConfig(const Arguments& arguments, std::vector<ConfigOverride>* controller_overrides,
+                                         const std::string& default_profile) {
   std::vector<ConfigOverride> overrides;
   for (const std::string& text : arguments.all("set")) {
     ConfigOverride o = parseConfigOverride(text);
@@ -41,7 +42,7 @@ sim::SimulatorConfig loadSimulatorConfig(const Arguments& arguments, std::vector
       message += ": empty value";
       throw InputError(message);
     }
-  return sim::loadSimulatorConfig(arguments.text("profile"), arguments.text("sim-config"), overrides);
+  return sim::loadSimulatorConfig(arguments.text("profile", default_profile), arguments.text("sim-config"), overrides);
 }
 
 int simConfigCommand(const std::vector<std::string>& argv, std::ostream& out) {
@@ -63,10 +64,16 @@ int simConfigCommand(const std::vector<std::string>& argv, std::ostream& out) {
 
 namespace coni::cli {
 
-mpc::ControllerConfig loadControllerConfig(const Arguments& arguments, const std::vector<ConfigOverride>& overrides) {
-  mpc::ControllerConfig config;
-  loadConfig(arguments.text("controller-config"), overrides, config);
-  return config;
+std::vector<Option> controllerOptions() {
+  return {
+      {"controller", "NAME",
+       "controller preset: default (the features of docs/controller.md on) or baseline (the paper's formulation)"},
+      {"controller-config", "CONTROLLER.yaml", "controller YAML over the preset (coni controller-config prints every key)"},
+  };
+}
+
+onboard::OnboardConfig loadControllerConfig(const Arguments& arguments, const std::vector<ConfigOverride>& overrides) {
+  return onboard::loadOnboardConfig(arguments.text("controller"), arguments.text("controller-config"), overrides);
 }
 
 }  // namespace coni::cli

@@ -73,6 +73,59 @@ ls "$work" | grep -q '\.tmp\.' && { echo "FAIL: a temporary file was left behind
 head -c 5000 "$work/landing.csv" >"$work/cut.csv"
 expect 2 "check: a reference cut off mid-row" -- check "$work/cut.csv"
 
+# Authoring keeps every limit and says so honestly (issue 9), and refuses work over a budget (issue 13).
+expect 0 "author the fast figure-8, converged" -- author "$specs/figure8.yaml" -o "$work/fast.csv" --set limits.max_speed_mps=3 --set limits.max_accel_mps2=6 --set time.rho=200 --json
+grep -q '"converged":true' "$work/out" || { echo "FAIL: the fast figure-8 did not converge: $(cat "$work/out")"; failures=$((failures + 1)); }
+grep -q '"binding":\[{"limit":"max_speed_mps","value":[0-9.e+-]*,"bound":3,"time_s":' "$work/out" || { echo "FAIL: the binding speed limit is not reported with where it binds: $(cat "$work/out")"; failures=$((failures + 1)); }
+expect 0 "the fast figure-8 passes check with the controller's limits" -- check "$work/fast.csv"
+# The issue's landing that faces the pad it lands on: its yaw stays continuous, and check,
+# computing rates from the attitude column itself, finds it consistent and feasible.
+expect 0 "author a landing facing the pad it reaches" -- author "$specs/landing.yaml" -o "$work/facing.csv" --set "yaw={mode: face-point, point_N_m: [0, 0, 0]}"
+expect 0 "the landing facing its pad passes check" -- check "$work/facing.csv" --json
+grep -q '"consistent":true' "$work/out" || { echo "FAIL: the landing facing its pad is inconsistent: $(cat "$work/out")"; failures=$((failures + 1)); }
+printf 'name: pass\nstart: {position: [-2, 0, 1]}\ngoal: {position: [2, 0, 1]}\nlimits: {max_speed_mps: 1}\nyaw: {mode: face-point, point_N_m: [0, 0, 1]}\n' >"$work/pass.yaml"
+expect 0 "author a pass right over the faced point" -- author "$work/pass.yaml" -o "$work/pass.csv"
+expect 0 "its yaw turns within the limits and matches its attitude" -- check "$work/pass.csv" --json
+grep -q '"consistent":true' "$work/out" || { echo "FAIL: the pass is inconsistent: $(cat "$work/out")"; failures=$((failures + 1)); }
+expect 1 "an optimiser stopped early exits 1 and writes nothing" -- author "$specs/figure8.yaml" -o "$work/stopped.csv" --set max_iterations=3
+grep -q "did not converge: iteration limit" "$work/err" || { echo "FAIL: the reason is not given: $(cat "$work/err")"; failures=$((failures + 1)); }
+[ -e "$work/stopped.csv" ] && { echo "FAIL: an unconverged author wrote a file"; failures=$((failures + 1)); }
+expect 0 "--accept-unconverged writes the iterate" -- author "$specs/figure8.yaml" -o "$work/stopped.csv" --set max_iterations=3 --accept-unconverged
+expect 0 "the unconverged iterate is still feasible" -- check "$work/stopped.csv"
+expect 2 "a total time too short names the shortest feasible one" -- author "$specs/landing.yaml" -o "$work/bad.csv" --set time.mode=total --set time.total_s=1
+grep -q "limits.max_speed_mps: .* at t = 0\.[0-9]* s exceeds 1.2 within time.total_s: the shortest feasible total time is about" "$work/err" || { echo "FAIL: $(cat "$work/err")"; failures=$((failures + 1)); }
+expect 2 "fixed durations too short name the shortest feasible scaling" -- author "$specs/landing.yaml" -o "$work/bad.csv" --set time.mode=fixed --set "time.durations_s=[0.5,0.5]"
+grep -q "limits.max_speed_mps: .* at t = 0\.[0-9]* s exceeds 1.2 with the fixed durations: the shortest feasible total of these durations (scaled alike) is about" "$work/err" || { echo "FAIL: $(cat "$work/err")"; failures=$((failures + 1)); }
+expect 0 "a very slow trajectory warns" -- author "$specs/landing.yaml" -o "$work/slow.csv" --set limits.max_speed_mps=0.01
+grep -q "warning: the trajectory lasts .* at a mean speed" "$work/err" || { echo "FAIL: no warning: $(cat "$work/err")"; failures=$((failures + 1)); }
+many=$(for i in $(seq 1 1000); do printf '[%d,0,1],' $((i % 7)); done)
+expect 2 "1000 waypoints are over the budget" -- author "$specs/landing.yaml" -o "$work/bad.csv" --set "waypoints=[${many%,}]"
+expect 2 "sample_step_s 1e-12" -- author "$specs/landing.yaml" -o "$work/bad.csv" --set sample_step_s=1e-12
+expect 2 "coordinates of 1e150" -- author "$specs/landing.yaml" -o "$work/bad.csv" --set "start.position=[1e150,0,2]"
+expect 2 "a goal 1e6 m away" -- author "$specs/landing.yaml" -o "$work/bad.csv" --set "goal.position=[1e6,0,0]"
+expect 2 "max_speed 1e-6" -- author "$specs/landing.yaml" -o "$work/bad.csv" --set limits.max_speed_mps=1e-6
+expect 2 "durations of 1e6 s" -- author "$specs/landing.yaml" -o "$work/bad.csv" --set time.mode=fixed --set "time.durations_s=[1e6,1e6]"
+expect 2 "a name with a line break" -- author "$specs/landing.yaml" -o "$work/bad.csv" --set 'name="a\nb"'
+[ -e "$work/bad.csv" ] && { echo "FAIL: a refused author left $work/bad.csv behind"; failures=$((failures + 1)); }
+# The output does not depend on the folder coni runs in (no ipopt.opt, or anything else, is read there).
+mkdir -p "$work/elsewhere" && printf 'max_iter 1\ntol 1e-1\nprint_level 12\n' >"$work/elsewhere/ipopt.opt"
+(cd "$work/elsewhere" && "$coni" author "$specs/figure8.yaml" -o "$work/elsewhere/figure8.csv" >/dev/null 2>&1)
+"$coni" author "$specs/figure8.yaml" -o "$work/figure8-here.csv" >/dev/null 2>&1
+cmp -s "$work/elsewhere/figure8.csv" "$work/figure8-here.csv" || { echo "FAIL: an ipopt.opt in the working folder changed the authored file"; failures=$((failures + 1)); }
+echo "ok: the authored file does not depend on the working folder"
+expect 2 "check: --thrust-min above --thrust-max" -- check "$work/landing.csv" --thrust-min 30 --thrust-max 1
+expect 2 "check: a negative speed limit" -- check "$work/landing.csv" --max-speed -1
+expect 2 "check: a negative margin" -- check "$work/landing.csv" --margin -1 --scene "$specs/rings.yaml"
+expect 0 "check --json echoes its inputs; no scene is null" -- check "$work/landing.csv" --json
+for key in '"scene_passed":null' '"scene":null' '"limits":{"max_speed_mps":1.2,' '"thrust_min_mps2":2,' '"reference":' '"consistent":true'; do
+  grep -q "$key" "$work/out" || { echo "FAIL: check --json lacks $key: $(cat "$work/out")"; failures=$((failures + 1)); }
+done
+awk -F, 'BEGIN{OFS=","} /^[0-9]/ {n++; if (n == 300) $2 = $2 + 1} {print}' "$work/landing.csv" >"$work/teleport.csv"
+expect 1 "check: a row teleported by 1 m" -- check "$work/teleport.csv"
+grep -q "inconsistent: the position columns disagree with the previous row at row 299" "$work/out" || { echo "FAIL: the teleport is not named: $(cat "$work/out")"; failures=$((failures + 1)); }
+awk -F, 'BEGIN{OFS=","} /^[0-9]/ {n++; if (n == 300) $2 = "1e308"} {print}' "$work/landing.csv" >"$work/far.csv"
+expect 2 "check: a row at px = 1e308, against a scene, refused when read" -- check "$work/far.csv" --scene "$specs/rings.yaml"
+
 # Flying.
 expect 0 "fly a fixed point over a circling target" -- fly --point -1,0,2 --motion circle --v 1 --omega 0.31 --duration 3 --json -o "$work/flight.csv"
 for key in mean_error_m max_error_m mean_true_error_m solver_time_us median p99 status_counts; do
@@ -90,6 +143,8 @@ expect 0 "fly the landing" -- fly --ref "$work/landing.csv" --motion still --jso
 grep -q '"touchdown":{"reached":true,"on_pad":true' "$work/out" || { echo "FAIL: no touchdown: $(cat "$work/out")"; failures=$((failures + 1)); }
 grep -q '"outcome":{"status":"landed"' "$work/out" || { echo "FAIL: the landing's outcome: $(cat "$work/out")"; failures=$((failures + 1)); }
 expect 1 "fly a landing over a fast circle: it does not land on the pad" -- fly --ref "$work/landing.csv" --motion circle --v 5 --omega 3
+expect 2 "fly refuses a reference whose columns disagree" -- fly --ref "$work/teleport.csv"
+grep -q "its position columns disagree" "$work/err" || { echo "FAIL: the inconsistency is not named: $(cat "$work/err")"; failures=$((failures + 1)); }
 expect 2 "fly: both --ref and --point" -- fly --ref "$work/landing.csv" --point 0,0,1
 expect 2 "fly: a malformed point" -- fly --point 1,2
 expect 2 "fly: an unknown solver" -- fly --point -1,0,2 --set controller.solver=magic
@@ -108,7 +163,7 @@ expect 2 "fly: a mass of 1e308" -- fly --point -1,0,2 --set quadrotor.mass_kg=1e
 expect 2 "fly: a deck rolling 0.9 rad" -- fly --point -1,0,2 --motion deck --set motion.deck.roll_amplitude_rad=0.9
 expect 2 "fly: a thrust bound the vehicle cannot give" -- fly --point -1,0,2 --set quadrotor.thrust_to_weight=1.2
 expect 2 "fly: an unknown profile" -- fly --point -1,0,2 --profile heroic
-expect 1 "fly: 0.3 s of estimate latency diverges" -- fly --point -1,0,2 --motion circle --set estimate.latency_s=0.3
+expect 1 "fly: 0.3 s of estimate latency diverges the paper's controller" -- fly --point -1,0,2 --motion circle --set estimate.latency_s=0.3 --controller baseline
 grep -q "outcome: diverged (FAILED)" "$work/out" || { echo "FAIL: the diverged flight does not say so: $(cat "$work/out")"; failures=$((failures + 1)); }
 expect 1 "fly: --fail-above below the flight's error" -- fly --point -1,0,2 --duration 2 --fail-above 0.001
 grep -q "FAILED: mean error e .* above --fail-above" "$work/out" || { echo "FAIL: --fail-above does not say so: $(cat "$work/out")"; failures=$((failures + 1)); }
@@ -121,9 +176,40 @@ grep -q "rotor_drag_B_per_s: \[0.544, 0.386, 0\]" "$work/out" || { echo "FAIL: s
 expect 0 "fly a fault and recover" -- fly --point -1,0,2 --duration 6 --set faults.estimate_nan.start_s=2 --set faults.estimate_nan.duration_s=0.5 --json
 grep -q '"faults":{"first_start_s":2,"last_end_s":2.5,"fault_steps":50' "$work/out" || { echo "FAIL: the fault is not reported: $(grep -o '"faults":{[^}]*}' "$work/out")"; failures=$((failures + 1)); }
 expect 0 "controller-config prints the defaults" -- controller-config
-expect 0 "paper-table" -- paper-table --json
-grep -q '"scheme":"fixed-point"[^}]*"touchdown_error_m":null' "$work/out" || { echo "FAIL: a fixed-point row's touchdown is not null"; failures=$((failures + 1)); }
-grep -q '"all_below_paper":true' "$work/out" || { echo "FAIL: a paper-table row is above the paper's error: $(cat "$work/out")"; failures=$((failures + 1)); }
+expect 2 "controller-config: an unknown preset" -- controller-config --controller heroic
+expect 2 "controller-config: an unknown key" -- controller-config --set estimator.enabld=true
+expect 2 "controller-config: a bound out of range" -- controller-config --set vz_bound.max_mps=0
+expect 0 "controller-config prints the baseline preset" -- controller-config --controller baseline
+grep -A1 '^estimator:' "$work/out" | grep -q "^  enabled: false" || { echo "FAIL: the baseline preset's estimator is not off: $(grep -A1 '^estimator:' "$work/out")"; failures=$((failures + 1)); }
+expect 2 "paper-table: --seeds 0" -- paper-table --seeds 0
+# A tiny table: rows 1 and 8, two seeds, 3 s fixed points, in both profiles (the default).
+expect 0 "paper-table" -- paper-table --json --seeds 2 --rows 1,8 --point-duration 3 --jobs 2
+python3 - "$work/out" <<'PY' || failures=$((failures + 1))
+import json, sys
+t = json.load(open(sys.argv[1]))
+keys = ["scheme", "r_m", "v_mps", "omega_radps", "z_m", "profile", "seeds", "paper_error_m", "mean_error_m", "mean_error_sd_m",
+        "mean_true_error_m", "mean_true_error_sd_m", "baseline_mean_error_m", "baseline_mean_error_sd_m",
+        "baseline_mean_true_error_m", "baseline_mean_true_error_sd_m"]
+rows, problems = t["rows"], []
+if [(r["profile"], r["scheme"], r["z_m"]) for r in rows] != [("realistic", "fixed-point", 1.0), ("realistic", "fixed-plan", 2.0),
+                                                            ("paper", "fixed-point", 2.0), ("paper", "fixed-plan", 2.0)]:
+    problems.append("rows: %s" % [(r["profile"], r["scheme"], r["z_m"]) for r in rows])
+for r in rows:
+    problems += ["%s lacks %s" % (r["profile"], k) for k in keys if k not in r]
+    if r["seeds"] != 2: problems.append("seeds %s" % r["seeds"])
+    real = r["profile"] == "realistic"
+    if (r["paper_error_m"] is None) == real: problems.append("paper_error_m %s in %s" % (r["paper_error_m"], r["profile"]))
+    if not all(isinstance(r[k], float) and r[k] >= 0 for k in keys[8:]): problems.append("a statistic is not a number: %s" % r)
+    if (r["touchdown_error_m"] is None) != (r["scheme"] == "fixed-point"): problems.append("touchdown_error_m %s" % r["touchdown_error_m"])
+i = t["inputs"]
+if i["profiles"] != ["realistic", "paper"] or i["seeds"] != 2 or i["rows"] != [1, 8] or i["controller_preset"] != "default":
+    problems.append("inputs: %s" % {k: i[k] for k in ("profiles", "seeds", "rows", "controller_preset")})
+if sorted(i["simulator"]) != ["paper", "realistic"] or i["controller"]["estimator"]["enabled"] is not True \
+        or i["baseline_controller"]["estimator"]["enabled"] is not False:
+    problems.append("inputs do not echo both simulators and both controllers")
+for p in problems: print("FAIL: paper-table --json:", p)
+sys.exit(1 if problems else 0)
+PY
 
 # Rings and clearance.
 expect 0 "author the figure-8" -- author "$specs/figure8.yaml" -o "$work/figure8.csv"

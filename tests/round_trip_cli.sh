@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Round trips through the command line: what `coni sim-config` / `coni controller-config`
 # print, read back as a file, prints the same; a reference authored with a name of quotes,
-# commas and a newline is read back by `coni check` and flown by `coni fly`; a flight log
+# commas and a backslash (a line break is refused: a header is one line) is read back by `coni check` and flown by `coni fly`; a flight log
 # written by `coni fly -o` is read back by `coni check --scene`.
 set -u
 coni=$1
@@ -20,9 +20,9 @@ for command in sim-config controller-config; do
   cmp -s "$work/$command.yaml" "$work/$command-again.yaml" || fail "$command output read back differs: $(diff "$work/$command.yaml" "$work/$command-again.yaml" | head -5)"
 done
 
-printf 'name: "line one\\nline two, \\"quoted\\", back\\\\slash"\nstart: {position: [-4, 0, 2]}\ngoal: {position: [0, 0, 0]}\nlimits: {max_speed_mps: 1.2, max_accel_mps2: 1.5}\n' >"$work/spec.yaml"
+printf 'name: '"'"'"quoted" first, commas, back\\slash'"'"'\nstart: {position: [-4, 0, 2]}\ngoal: {position: [0, 0, 0]}\nlimits: {max_speed_mps: 1.2, max_accel_mps2: 1.5}\n' >"$work/spec.yaml"
 "$coni" author "$work/spec.yaml" -o "$work/ref.csv" >/dev/null || fail "author a spec with an awkward name"
-grep -qxF '# name: "line one\nline two, \"quoted\", back\\slash"' "$work/ref.csv" || fail "the name is not escaped on its line: $(grep '^# name' "$work/ref.csv")"
+grep -qxF '# name: "\"quoted\" first, commas, back\\slash"' "$work/ref.csv" || fail "the name is not escaped on its line: $(grep '^# name' "$work/ref.csv")"
 "$coni" check "$work/ref.csv" >/dev/null || fail "check reads the reference back"
 "$coni" fly --ref "$work/ref.csv" -o "$work/log.csv" >/dev/null || fail "fly reads the reference back and lands"
 printf 'name: far\nboxes:\n  - {name: post, centre_N_m: [5, 5, 5], size_m: [1, 1, 1]}\n' >"$work/scene.yaml"

@@ -4,11 +4,14 @@
 // commas, newlines and other characters that a naive writer would break on.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <cstdio>
 #include <cstring>
 #include <random>
 
 #include "coni/common/config.hpp"
+#include "coni/common/error.hpp"
 #include "coni/common/files.hpp"
 #include "coni/common/json.hpp"
 #include "coni/common/reference.hpp"
@@ -197,6 +200,14 @@ TEST(RoundTrip, AReferenceFileReadsBackExactlyWithAwkwardNames) {
   const std::string path = ::testing::TempDir() + "coni_round_trip_ref.csv";
   for (std::uint64_t seed = 0; seed < 2 * kAwkwardNames.size(); ++seed) {
     const Reference written = randomReference(seed, seed % 2 == 1);
+    // A header is one line: a name or spec with a control character (but a tab) is refused.
+    const auto oneLine = [](const std::string& text) {
+      return std::none_of(text.begin(), text.end(), [](char c) { return static_cast<unsigned char>(c) < 0x20 && c != '\t'; });
+    };
+    if (!oneLine(written.name) || !oneLine(written.spec)) {
+      EXPECT_THROW(writeReference(path, written), InputError) << "seed " << seed;
+      continue;
+    }
     writeReference(path, written);
     const Reference read = readReference(path);
     EXPECT_EQ(read.name, written.name) << "seed " << seed;

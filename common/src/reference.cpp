@@ -4,6 +4,10 @@
 #include <charconv>
 #include <cmath>
 #include <set>
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
 
 #include "coni/common/error.hpp"
 #include "coni/common/files.hpp"
@@ -12,21 +16,24 @@ namespace coni {
 namespace {
 
 constexpr int kColumns = 18;
+// Read-time ranges (docs/reference-format.md): beyond them a file is not a physical
+// trajectory, and the checks and clearance computations downstream are not sized for it.
+constexpr double kMaxTime_s = 1e5, kMaxPosition_m = 1e4, kMaxSpeed_mps = 1e3, kMaxAccel_mps2 = 1e3, kMaxThrust_mps2 = 1e3,
+                 kMaxRate_radps = 1e3;
+constexpr std::size_t kMaxRows = 1000000;
+constexpr std::uintmax_t kMaxFileBytes = 512ull << 20;
+
+void requireHeaderLine(const std::string& text, const char* key) {
+  for (char c : text)
+    if (static_cast<unsigned char>(c) < 0x20 && c != '\t')
+      throw InputError(std::string("reference ") + key + ": contains a control character (a line break?): a header holds one line");
+}
 
 std::string trim(const std::string& text) {
   const auto begin = text.find_first_not_of(" \t\r");
   if (begin == std::string::npos) return "";
   return text.substr(begin, text.find_last_not_of(" \t\r") - begin + 1);
 }
-
-// The documented sane ranges of a reference (docs/reference-format.md): a relative
-// trajectory beyond them is no flight a quadrotor makes, and would only overflow later.
-constexpr double kMaxTime_s = 86400.0;
-constexpr double kMaxPosition_m = 1e4;
-constexpr double kMaxSpeed_mps = 1e3;
-constexpr double kMaxAccel_mps2 = 1e4;
-constexpr double kMaxThrust_mps2 = 1e4;
-constexpr double kMaxRate_radps = 1e3;
 
 double parseNumber(const std::string& text, const std::string& where, const std::string& what) {
   double value = 0.0;
@@ -38,18 +45,6 @@ double parseNumber(const std::string& text, const std::string& where, const std:
     throw InputError(where + ": " + what + ": expected a number, got '" + clean + "'");
   if (!std::isfinite(value)) throw InputError(where + ": " + what + ": value is not finite ('" + clean + "')");
   return value;
-}
-
-void requireRange(double value, double low, double high, const std::string& where, const std::string& what) {
-  if (!(value >= low && value <= high))
-    throw InputError(where + ": " + what + ": must be in [" + formatNumber(low) + ", " + formatNumber(high) + "], got " +
-                     formatNumber(value));
-}
-
-void requireNorm(const Eigen::Vector3d& v, double bound, const std::string& where, const std::string& what) {
-  if (!(v.norm() <= bound))  // the values themselves: the norm of (1e308, 0, 0) is inf
-    throw InputError(where + ": " + what + ": (" + formatNumber(v.x()) + ", " + formatNumber(v.y()) + ", " +
-                     formatNumber(v.z()) + ") beyond the sane norm " + formatNumber(bound));
 }
 
 // A header value is written as it is when it reads back the same, else double-quoted with
@@ -128,6 +123,8 @@ std::string readHeaderValue(const std::string& value, const std::string& where, 
 }  // namespace
 
 std::string formatReference(const Reference& r) {
+  requireHeaderLine(r.name, "name");
+  requireHeaderLine(r.spec, "spec");
   std::string out;
   out += std::string("# format: ") + kReferenceFormat + "\n";
   out += "# name: " + headerValue(r.name) + "\n";
@@ -157,7 +154,9 @@ void writeReference(const std::string& path, const Reference& reference) {
   writeFileAtomically(path, formatReference(reference));
 }
 
-Reference readReference(const std::string& path) { return parseReference(readInputFile(path, kMaxCsvBytes), path); }
+Reference readReference(const std::string& path) {
+  return parseReference(readInputFile(path, static_cast<std::size_t>(kMaxFileBytes)), path);
+}
 
 Reference parseReference(const std::string& text, const std::string& source) {
   Reference reference;
@@ -194,8 +193,8 @@ Reference parseReference(const std::string& text, const std::string& source) {
         have_frame = true;
       } else if (key == "sample_step_s") {
         reference.sample_step_s = parseNumber(value, where, "sample_step_s");
-        if (!(reference.sample_step_s > 0.0 && reference.sample_step_s <= 1.0))
-          throw InputError(where + ": sample_step_s: must be in (0, 1], got " + value);
+        if (!(reference.sample_step_s > 0.0 && reference.sample_step_s <= 100.0))
+          throw InputError(where + ": sample_step_s: must be in (0, 100], got " + value);
         have_step = true;
       } else if (key == "periodic") {
         if (value != "true" && value != "false")
@@ -204,15 +203,17 @@ Reference parseReference(const std::string& text, const std::string& source) {
         have_periodic = true;
       } else if (key == "duration_s") {
         reference.duration_s = parseNumber(value, where, "duration_s");
-        if (!(reference.duration_s > 0.0 && reference.duration_s <= kMaxTime_s))
-          throw InputError(where + ": duration_s: must be in (0, " + formatNumber(kMaxTime_s) + "], got " + value);
+        if (!(reference.duration_s >= 0.0 && reference.duration_s <= kMaxTime_s))
+          throw InputError(where + ": duration_s: must be in [0, " + formatNumber(kMaxTime_s) + "], got " + value);
         have_duration = true;
       } else if (key == "max_speed_mps") {
         reference.max_speed_mps = parseNumber(value, where, "max_speed_mps");
-        requireRange(reference.max_speed_mps, 0.0, kMaxSpeed_mps, where, "max_speed_mps");
+        if (!(reference.max_speed_mps >= 0.0 && reference.max_speed_mps <= kMaxSpeed_mps))
+          throw InputError(where + ": max_speed_mps: must be in [0, " + formatNumber(kMaxSpeed_mps) + "], got " + value);
       } else if (key == "max_accel_mps2") {
         reference.max_accel_mps2 = parseNumber(value, where, "max_accel_mps2");
-        requireRange(reference.max_accel_mps2, 0.0, kMaxAccel_mps2, where, "max_accel_mps2");
+        if (!(reference.max_accel_mps2 >= 0.0 && reference.max_accel_mps2 <= kMaxAccel_mps2))
+          throw InputError(where + ": max_accel_mps2: must be in [0, " + formatNumber(kMaxAccel_mps2) + "], got " + value);
       } else if (key == "spec") {
         reference.spec = readHeaderValue(value, where, key);
       } else {
@@ -245,6 +246,19 @@ Reference parseReference(const std::string& text, const std::string& source) {
     }
     if (count != kColumns)
       throw InputError(where + ": expected " + std::to_string(kColumns) + " values, got " + std::to_string(count));
+    if (reference.samples.size() >= kMaxRows)
+      throw InputError(where + ": more than " + std::to_string(kMaxRows) + " samples, above the reference budget");
+    // Physical ranges: each column's magnitude, named by the column.
+    static const char* const kNames[kColumns] = {"t", "px", "py", "pz", "vx", "vy", "vz", "qw", "qx", "qy", "qz",
+                                                 "ax", "ay", "az", "T", "wx", "wy", "wz"};
+    for (int i = 0; i < kColumns; ++i) {
+      if (i >= 7 && i <= 10) continue;  // the quaternion: its norm is checked below
+      const double bound = i == 0 ? kMaxTime_s : i <= 3 ? kMaxPosition_m : i <= 6 ? kMaxSpeed_mps : i <= 13 ? kMaxAccel_mps2 : i == 14 ? kMaxThrust_mps2 : kMaxRate_radps;
+      const bool ok = (i == 0 || i == 14) ? values[i] >= 0.0 && values[i] <= bound : std::abs(values[i]) <= bound;
+      if (!ok)
+        throw InputError(where + ": " + kNames[i] + ": " + formatNumber(values[i]) + " is outside its range " +
+                         ((i == 0 || i == 14) ? "[0, " : "[-" + formatNumber(bound) + ", ") + formatNumber(bound) + "]");
+    }
     ReferenceSample s;
     s.t_s = values[0];
     s.p_N_m = {values[1], values[2], values[3]};
@@ -253,12 +267,6 @@ Reference parseReference(const std::string& text, const std::string& source) {
     s.a_N_mps2 = {values[11], values[12], values[13]};
     s.thrust_mps2 = values[14];
     s.rate_B_radps = {values[15], values[16], values[17]};
-    requireRange(s.t_s, 0.0, kMaxTime_s, where, "t");
-    requireNorm(s.p_N_m, kMaxPosition_m, where, "position (px, py, pz)");
-    requireNorm(s.v_N_mps, kMaxSpeed_mps, where, "velocity (vx, vy, vz)");
-    requireNorm(s.a_N_mps2, kMaxAccel_mps2, where, "acceleration (ax, ay, az)");
-    requireRange(s.thrust_mps2, 0.0, kMaxThrust_mps2, where, "T");
-    requireNorm(s.rate_B_radps, kMaxRate_radps, where, "body rate (wx, wy, wz)");
     if (std::abs(s.q_NB.norm() - 1.0) > 1e-6)
       throw InputError(where + ": quaternion (qw, qx, qy, qz) has norm " + formatNumber(s.q_NB.norm()) + ", expected 1");
     if (!reference.samples.empty() && !(s.t_s > reference.samples.back().t_s))

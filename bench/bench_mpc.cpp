@@ -6,6 +6,7 @@
 
 #include "coni/mpc/controller.hpp"
 #include "coni/mpc/reference_window.hpp"
+#include "coni/onboard/onboard_config.hpp"
 #include "coni/sim/closed_loop.hpp"
 #include "coni/sim/simulator.hpp"
 #include "coni/trajectories/spec.hpp"
@@ -95,7 +96,10 @@ void BM_IpoptSolve(benchmark::State& state) { solveCold(state, "ipopt"); }
 BENCHMARK(BM_IpoptSolve)->Name("Controller/ipopt_solve")->Unit(benchmark::kMillisecond);
 
 // One 20 s fixed-point flight, in-process: 2000 control steps, the default simulator (rate
-// loop and world RK4 at 1 kHz, IMU at 200 Hz) over the paper's circling target, no log.
+// loop and world RK4 at 1 kHz, IMU at 200 Hz) over the paper's circling target, no log;
+// the paper's loop (the baseline preset: the MPC on the newest measurement). The goal is
+// stated for it; Flight/fixed_point_20s/default is the same with the default controller (the
+// relative-state estimator in the loop), what coni fly and a sweep fly.
 void BM_FlightFixedPoint(benchmark::State& state) {
   sim::FlightOptions options;
   options.duration_s = 20.0;
@@ -113,5 +117,24 @@ void BM_FlightFixedPoint(benchmark::State& state) {
   timer.report(state, 50e3, 0.0);
 }
 BENCHMARK(BM_FlightFixedPoint)->Name("Flight/fixed_point_20s")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(10);
+
+void BM_FlightFixedPointDefault(benchmark::State& state) {
+  sim::FlightOptions options;
+  options.duration_s = 20.0;
+  options.keep_log = false;
+  const mpc::FixedPointWindow window({-1.0, 0.0, 2.0});
+  const onboard::OnboardConfig controller = onboard::controllerPreset("default");
+  bench::StepTimer timer(64);
+  int steps = 0;
+  for (auto _ : state) {
+    timer.start();
+    const sim::FlightResult result = sim::fly(circlingTarget(), controller, window, options);
+    timer.stop(state);
+    steps = result.metrics.steps;
+  }
+  state.counters["steps"] = steps;
+  timer.report(state, 0.0, 0.0);
+}
+BENCHMARK(BM_FlightFixedPointDefault)->Name("Flight/fixed_point_20s/default")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(10);
 
 }  // namespace

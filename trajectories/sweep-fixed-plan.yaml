@@ -14,3 +14,10 @@ duration_s: 0                  # 0: the reference's duration + 5 s, stopping at 
 profile: paper
 motion_type: circle
 fail_above_m: 0.30
+# The paper's formulation (what `--controller baseline` flies): the study is the paper's, and
+# its controller ran on the newest estimate with beta = 0 and a hover input reference. Drop
+# these three keys to sweep the default controller (the estimator in the loop, docs/onboard.md).
+controller:
+  estimator: {enabled: false}
+  beta: {source: imu}
+  feedforward: false

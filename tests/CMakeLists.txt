@@ -3,6 +3,8 @@ include(GoogleTest)
 add_executable(coni_tests
   test_rotation.cpp
   test_config.cpp
+  test_files.cpp
+  test_round_trip.cpp
   test_jet.cpp
   test_relative_model.cpp
   test_target_motion.cpp
@@ -32,6 +34,16 @@ gtest_discover_tests(coni_tests DISCOVERY_TIMEOUT 60)
 
 # The command line as a user meets it: exit codes, one-line errors, --json.
 add_test(NAME cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:coni>)
+# What the CLI writes (configs, references, flight logs), the CLI reads back.
+add_test(NAME cli_round_trip COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/round_trip_cli.sh $<TARGET_FILE:coni>)
+
+# The adversarial run (docs/testing.md): a gate of scripts/test's release stage (~2 min).
+# Alone: cd build && ctest -L adversarial --output-on-failure
+add_test(NAME adversarial COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/adversarial/run $<TARGET_FILE:coni>)
+set_tests_properties(adversarial PROPERTIES LABELS adversarial TIMEOUT 900)
+if(CONI_SANITIZE OR CONI_FUZZ)  # the sanitizers reserve terabytes of address space: no ulimit -v
+  set_tests_properties(adversarial PROPERTIES ENVIRONMENT ADVERSARIAL_MEMORY_KIB=0)
+endif()
 
 # coni sweep: resume after SIGKILL, torn rows, shards and merge, the report's replay command.
 add_test(NAME sweep_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sweep_test.sh $<TARGET_FILE:coni>)

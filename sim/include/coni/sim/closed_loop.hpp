@@ -130,8 +130,8 @@ struct FlightResult {
 };
 
 // Flies `window`. The quadrotor starts on the window's first point (its position, velocity
-// and attitude) when simulator_config.start_from_reference, else at the config's initial_*;
-// plus start_offset_N_m either way. At each control step the onboard controller
+// and attitude) when simulator_config.start_from_reference (an initial_* given then is refused:
+// it would be ignored), else at the config's initial_*; plus start_offset_N_m either way. At each control step the onboard controller
 // (onboard/onboard_controller.hpp) gets every relative measurement and target-IMU sample that
 // arrived since the last, with their stamps, and the newest measurement and filtered IMU (the
 // paper's inputs); its command applies after the configured delay, which with

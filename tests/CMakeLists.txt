@@ -53,22 +53,26 @@ add_test(NAME slurm_sweep COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm_test.sh
 set_tests_properties(slurm_sweep PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
 
 # Counts every allocation in its process, so it is a program of its own.
-add_executable(coni_allocation_tests test_no_allocation.cpp)
+add_executable(coni_allocation_tests test_no_allocation.cpp support/counting_new.cpp)
+target_include_directories(coni_allocation_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(coni_allocation_tests PRIVATE coni_mpc GTest::gtest_main)
 gtest_discover_tests(coni_allocation_tests DISCOVERY_TIMEOUT 60)
 
 # MINCO's solve and gradients, counted the same way.
-add_executable(coni_minco_allocation_tests test_minco_no_allocation.cpp)
+add_executable(coni_minco_allocation_tests test_minco_no_allocation.cpp support/counting_new.cpp)
+target_include_directories(coni_minco_allocation_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(coni_minco_allocation_tests PRIVATE coni_minco GTest::gtest_main)
 gtest_discover_tests(coni_minco_allocation_tests DISCOVERY_TIMEOUT 60)
 
 # The estimator's step, counted the same way.
-add_executable(coni_estimation_allocation_tests test_estimation_allocation.cpp)
+add_executable(coni_estimation_allocation_tests test_estimation_allocation.cpp support/counting_new.cpp)
+target_include_directories(coni_estimation_allocation_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(coni_estimation_allocation_tests PRIVATE coni_estimation GTest::gtest_main)
 gtest_discover_tests(coni_estimation_allocation_tests DISCOVERY_TIMEOUT 60)
 
 # The onboard controller's step with the estimator on, counted the same way.
-add_executable(coni_onboard_allocation_tests test_onboard_allocation.cpp)
+add_executable(coni_onboard_allocation_tests test_onboard_allocation.cpp support/counting_new.cpp)
+target_include_directories(coni_onboard_allocation_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(coni_onboard_allocation_tests PRIVATE coni_sim coni_onboard GTest::gtest_main)
 gtest_discover_tests(coni_onboard_allocation_tests DISCOVERY_TIMEOUT 60)
 

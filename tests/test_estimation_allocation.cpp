@@ -3,7 +3,6 @@
 // measurements and roll-back, a late command, invalid inputs, a dropout, a divergence reset).
 #include <gtest/gtest.h>
 
-#include <atomic>
 #include <cmath>
 #include <cstdlib>
 #include <new>
@@ -11,30 +10,13 @@
 #include <vector>
 
 #include "coni/estimation/relative_state_estimator.hpp"
-
-namespace {
-std::atomic<long> allocations{0};
-}
-
-void* operator new(std::size_t size) {
-  ++allocations;
-  if (void* p = std::malloc(size ? size : 1)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+#include "support/counting_new.hpp"
 
 namespace coni::estimation {
 namespace {
 
 TEST(EstimatorStep, AllocatesNothing) {
-  {  // the counter sees allocations at all
-    const long probe = allocations.load();
-    std::string text(100, 'x');
-    volatile char c = text[50];
-    (void)c;
-    ASSERT_GT(allocations.load(), probe);
-  }
+  ASSERT_TRUE(test::counterSeesAllocations());
   EstimatorConfig config;
   config.forward_delay_s = 0.02;
   config.max_speed_mps = 10.0;
@@ -62,14 +44,14 @@ TEST(EstimatorStep, AllocatesNothing) {
   const double nan = std::nan("");
   long before = 0;
   for (int i = 0; i < samples; ++i) {
-    if (i == 200) before = allocations.load();  // the first second warms up
+    if (i == 200) before = test::allocationCount();  // the first second warms up
     const double t = 0.005 * i;
     estimator.addImu(t, imu[i]);
     // 40 ms late, every 20 ms, with and without velocity, and a 0.5 s dropout.
     if (i % 4 == 0 && i >= 8 && !(i >= 400 && i < 500)) estimator.addMeasurement(t - 0.04, truth[i - 8], i % 8 == 0);
     if (i % 2 == 0) {
       estimator.addCommand(t, commands[i]);
-      if (i % 50 == 0) estimator.addCommand(t - 0.02, commands[i - 4]);  // told late: roll-back
+      if (i % 50 == 0 && i >= 4) estimator.addCommand(t - 0.02, commands[i - 4]);  // told late: roll-back
       const EstimatorOutput out = estimator.estimate(t);
       EXPECT_TRUE(out.state.toVector().allFinite());
     }
@@ -81,7 +63,7 @@ TEST(EstimatorStep, AllocatesNothing) {
       estimator.estimate(nan);
     }
   }
-  EXPECT_EQ(allocations.load() - before, 0);
+  EXPECT_EQ(test::allocationCount() - before, 0);
   // The paths were taken: a divergence reset (and, as the bad IMU outlasts it, rejections and
   // a re-anchor), and the invalid inputs.
   EXPECT_GE(estimator.counts().resets, 1);

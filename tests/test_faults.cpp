@@ -10,6 +10,7 @@
 
 #include "coni/common/error.hpp"
 #include "coni/mpc/reference_window.hpp"
+#include "coni/onboard/onboard_config.hpp"
 #include "coni/sim/closed_loop.hpp"
 
 namespace coni::sim {
@@ -50,13 +51,12 @@ const std::vector<FaultCase>& faultCases() {
   return cases;
 }
 
-class Faults : public ::testing::TestWithParam<FaultCase> {};
-
-TEST_P(Faults, FiniteBoundedCommandsStatusAndRecovery) {
-  const FaultCase& c = GetParam();
+// Flies the fault with `controller` and checks what every controller must do through it.
+template <typename ControllerConfig>
+void checkFault(const FaultCase& c, const ControllerConfig& controller, bool paper_loop) {
   FlightOptions options;
   options.duration_s = 9.0;
-  const FlightResult r = fly(faultConfig(c), mpc::ControllerConfig{}, mpc::FixedPointWindow({-1.0, 0.0, 2.0}), options);
+  const FlightResult r = fly(faultConfig(c), controller, mpc::FixedPointWindow({-1.0, 0.0, 2.0}), options);
   const FaultRecovery& f = r.metrics.faults;
   EXPECT_EQ(r.metrics.outcome.outcome, FlightOutcome::kCompleted) << r.metrics.outcome.reason;
   ASSERT_TRUE(f.any);
@@ -69,13 +69,24 @@ TEST_P(Faults, FiniteBoundedCommandsStatusAndRecovery) {
     EXPECT_EQ((row.faults & c.bit) != 0, row.t_s >= 3.0 - 1e-9 && row.t_s < 4.0 - 1e-9) << row.t_s;
   }
   EXPECT_EQ(flagged, 100);
-  if (c.bit == kFaultEstimateNan) {  // the controller saw the NaN and said so
+  if (paper_loop && c.bit == kFaultEstimateNan) {  // the controller saw the NaN and said so (the estimator gates it)
     EXPECT_GT(r.metrics.status_counts[static_cast<int>(mpc::SolveStatus::kInvalidInput)], 0);
   }
   ASSERT_TRUE(std::isfinite(f.recovery_s)) << "never recovered; worst " << f.worst_true_error_m;
   EXPECT_LE(f.recovery_s, kRecoveryBound_s);
-  std::printf("| %-16s | %8.2f | %10.4f | %10.4f | %6d |\n", c.name, f.recovery_s, f.worst_true_error_m, f.nominal_true_error_m,
-              r.metrics.fallbacks);
+  std::printf("| %-16s | %-8s | %8.2f | %10.4f | %10.4f | %6d |\n", c.name, paper_loop ? "baseline" : "default", f.recovery_s,
+              f.worst_true_error_m, f.nominal_true_error_m, r.metrics.fallbacks);
+}
+
+class Faults : public ::testing::TestWithParam<FaultCase> {};
+
+// The paper's loop (the MPC on the newest measurement).
+TEST_P(Faults, FiniteBoundedCommandsStatusAndRecovery) { checkFault(GetParam(), mpc::ControllerConfig{}, true); }
+
+// The default controller: the relative-state estimator in the loop, which gates, predicts
+// through and resets after what the fault does to its inputs.
+TEST_P(Faults, FiniteBoundedCommandsStatusAndRecoveryOnTheDefaultController) {
+  checkFault(GetParam(), onboard::controllerPreset("default"), false);
 }
 
 INSTANTIATE_TEST_SUITE_P(Each, Faults, ::testing::ValuesIn(faultCases()),
@@ -96,7 +107,7 @@ TEST(Faults, AStartAwayFromTheReferenceIsFlownFromThereAndRecovers) {
     else if (settled < 0.0) settled = row.t_s;
   EXPECT_GT(settled, 0.0);
   EXPECT_LT(settled, kRecoveryBound_s);
-  std::printf("| %-16s | %8.2f | %10.4f | %10s | %6d |\n", "start_offset", settled, r.metrics.max_true_error_m, "-",
+  std::printf("| %-16s | %-8s | %8.2f | %10.4f | %10s | %6d |\n", "start_offset", "baseline", settled, r.metrics.max_true_error_m, "-",
               r.metrics.fallbacks);
 }
 

@@ -2,36 +2,18 @@
 // global operator new in this program is counted.
 #include <gtest/gtest.h>
 
-#include <atomic>
 #include <cstdlib>
 #include <new>
 #include <string>
 
 #include "coni/minco/minco.hpp"
-
-namespace {
-std::atomic<long> allocations{0};
-}
-
-void* operator new(std::size_t size) {
-  ++allocations;
-  if (void* p = std::malloc(size ? size : 1)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+#include "support/counting_new.hpp"
 
 namespace coni::minco {
 namespace {
 
 TEST(MincoHotPath, AllocatesNothingOnceSized) {
-  {  // the counter sees allocations at all
-    const long probe = allocations.load();
-    std::string text(100, 'x');
-    volatile char c = text[50];
-    (void)c;
-    ASSERT_GT(allocations.load(), probe);
-  }
+  ASSERT_TRUE(test::counterSeesAllocations());
   for (bool periodic : {false, true}) {
     const int pieces = 12;
     BoundaryState head, tail;
@@ -49,13 +31,13 @@ TEST(MincoHotPath, AllocatesNothingOnceSized) {
       minco.propagate(dF_dc, dF_dT, gradient);
     };
     run();  // sizes everything
-    const long before = allocations.load();
+    const long before = test::allocationCount();
     for (int k = 0; k < 20; ++k) {
       durations(k % pieces) += 0.01;
       waypoints(0, k % (pieces - 1)) += 0.01;
       run();
     }
-    EXPECT_EQ(allocations.load() - before, 0) << (periodic ? "closed" : "open");
+    EXPECT_EQ(test::allocationCount() - before, 0) << (periodic ? "closed" : "open");
     EXPECT_TRUE(gradient.durations.allFinite());
   }
 }

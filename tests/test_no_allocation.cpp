@@ -2,37 +2,19 @@
 // in this program is counted, and a warm controller's steps must not call it.
 #include <gtest/gtest.h>
 
-#include <atomic>
 #include <cstdlib>
 #include <new>
 #include <string>
 
 #include "coni/mpc/controller.hpp"
 #include "coni/mpc/reference_window.hpp"
-
-namespace {
-std::atomic<long> allocations{0};
-}
-
-void* operator new(std::size_t size) {
-  ++allocations;
-  if (void* p = std::malloc(size ? size : 1)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+#include "support/counting_new.hpp"
 
 namespace coni::mpc {
 namespace {
 
 TEST(ControlStep, AllocatesNothing) {
-  {  // the counter sees allocations at all
-    const long probe = allocations.load();
-    std::string text(100, 'x');
-    volatile char c = text[50];
-    (void)c;
-    ASSERT_GT(allocations.load(), probe);
-  }
+  ASSERT_TRUE(test::counterSeesAllocations());
   for (const char* solver : {"rti", "sqp"}) {
     ControllerConfig config;
     config.solver = solver;
@@ -46,7 +28,7 @@ TEST(ControlStep, AllocatesNothing) {
     SolveInfo info;
     window.fill(0.0, config.step_s, false, references);
     controller.step(0.0, estimate, imu, references, info);  // warm up
-    const long before = allocations.load();
+    const long before = test::allocationCount();
     for (int i = 1; i <= 50; ++i) {
       window.fill(0.01 * i, config.step_s, false, references);
       estimate.p_N_m.x() += 0.001;
@@ -55,7 +37,7 @@ TEST(ControlStep, AllocatesNothing) {
     RelativeState broken = estimate;
     broken.v_N_mps.y() = std::nan("");
     controller.step(0.6, broken, imu, references, info);  // the fallback path too
-    EXPECT_EQ(allocations.load() - before, 0) << solver;
+    EXPECT_EQ(test::allocationCount() - before, 0) << solver;
     EXPECT_EQ(info.status, SolveStatus::kInvalidInput);
   }
 }

@@ -5,7 +5,6 @@
 // and delays, and a burst of NaN measurements.
 #include <gtest/gtest.h>
 
-#include <atomic>
 #include <cmath>
 #include <cstdlib>
 #include <new>
@@ -15,18 +14,7 @@
 #include "coni/onboard/onboard_controller.hpp"
 #include "coni/sim/closed_loop.hpp"
 #include "coni/sim/profiles.hpp"
-
-namespace {
-std::atomic<long> allocations{0};
-}
-
-void* operator new(std::size_t size) {
-  ++allocations;
-  if (void* p = std::malloc(size ? size : 1)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+#include "support/counting_new.hpp"
 
 namespace coni::onboard {
 namespace {
@@ -49,13 +37,7 @@ Reference straightPass() {
 }
 
 TEST(OnboardStep, AllocatesNothingWithTheEstimatorOn) {
-  {  // the counter sees allocations at all
-    const long probe = allocations.load();
-    std::string text(100, 'x');
-    volatile char c = text[50];
-    (void)c;
-    ASSERT_GT(allocations.load(), probe);
-  }
+  ASSERT_TRUE(test::counterSeesAllocations());
   const mpc::FixedPointWindow point({-1.0, 0.0, 2.0});
   const mpc::FixedPlanWindow plan(straightPass());
   for (const mpc::ReferenceWindow* window : {static_cast<const mpc::ReferenceWindow*>(&point), static_cast<const mpc::ReferenceWindow*>(&plan)}) {
@@ -77,7 +59,7 @@ TEST(OnboardStep, AllocatesNothingWithTheEstimatorOn) {
       const std::vector<sim::ImuSample> samples = simulator.pollImuSamples();
       const sim::RelativeMeasurement newest = simulator.newestMeasurement();
       const mpc::FrameMotion filtered = simulator.imu().filtered();
-      const long before = allocations.load();
+      const long before = test::allocationCount();
       for (const auto& m : arrived) controller.addMeasurement(m.stamp_s, m.arrival_s, m.state);
       for (const auto& s : samples) {
         mpc::FrameMotion raw;
@@ -87,7 +69,7 @@ TEST(OnboardStep, AllocatesNothingWithTheEstimatorOn) {
       }
       OnboardStepInfo info;
       const mpc::Command command = controller.step(t, newest.state, filtered, *window, info);
-      if (i >= 100) counted += allocations.load() - before;  // the first second warms up
+      if (i >= 100) counted += test::allocationCount() - before;  // the first second warms up
       ASSERT_TRUE(command.toVector().allFinite());
       ++steps;
       on_estimator += info.from_estimator;

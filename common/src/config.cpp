@@ -12,6 +12,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "coni/common/files.hpp"
+#include "quoted.hpp"
 
 namespace coni {
 namespace {
@@ -212,27 +213,7 @@ std::string yamlString(const std::string& text) {
   for (const char c : text)
     if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.' || c == '/' || c == '+')) plain = false;
   if (plain) return text;
-  std::string quoted = "\"";
-  for (const char c : text) {
-    const auto byte = static_cast<unsigned char>(c);
-    switch (c) {
-      case '"': quoted += "\\\""; break;
-      case '\\': quoted += "\\\\"; break;
-      case '\n': quoted += "\\n"; break;
-      case '\t': quoted += "\\t"; break;
-      case '\r': quoted += "\\r"; break;
-      default:
-        if (byte < 0x20 || byte == 0x7f) {
-          static const char* hex = "0123456789abcdef";
-          quoted += "\\x";
-          quoted += hex[byte >> 4];
-          quoted += hex[byte & 15];
-        } else {
-          quoted += c;
-        }
-    }
-  }
-  return quoted + "\"";
+  return detail::doubleQuoted(text);
 }
 
 }  // namespace

@@ -11,6 +11,7 @@
 
 #include "coni/common/error.hpp"
 #include "coni/common/files.hpp"
+#include "quoted.hpp"
 
 namespace coni {
 namespace {
@@ -54,27 +55,7 @@ std::string headerValue(const std::string& text) {
   for (const char c : text)
     if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) plain = false;
   if (plain) return text;
-  std::string quoted = "\"";
-  for (const char c : text) {
-    const auto byte = static_cast<unsigned char>(c);
-    switch (c) {
-      case '"': quoted += "\\\""; break;
-      case '\\': quoted += "\\\\"; break;
-      case '\n': quoted += "\\n"; break;
-      case '\r': quoted += "\\r"; break;
-      case '\t': quoted += "\\t"; break;
-      default:
-        if (byte < 0x20 || byte == 0x7f) {
-          static const char* hex = "0123456789abcdef";
-          quoted += "\\x";
-          quoted += hex[byte >> 4];
-          quoted += hex[byte & 15];
-        } else {
-          quoted += c;
-        }
-    }
-  }
-  return quoted + "\"";
+  return detail::doubleQuoted(text);
 }
 
 int hexDigit(char c) {

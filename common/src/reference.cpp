@@ -30,6 +30,14 @@ void requireHeaderLine(const std::string& text, const char* key) {
       throw InputError(std::string("reference ") + key + ": contains a control character (a line break?): a header holds one line");
 }
 
+// What formatReference refuses to write, the reader refuses to read: an escaped line break
+// or other control character decodes into a value that a header line cannot hold.
+void requireOneLine(const std::string& decoded, const std::string& where, const std::string& key) {
+  for (char c : decoded)
+    if (static_cast<unsigned char>(c) < 0x20 && c != '\t')
+      throw InputError(where + ": " + key + ": holds a control character (a line break?): a header holds one line");
+}
+
 std::string trim(const std::string& text) {
   const auto begin = text.find_first_not_of(" \t\r");
   if (begin == std::string::npos) return "";
@@ -169,6 +177,7 @@ Reference parseReference(const std::string& text, const std::string& source) {
         throw InputError(where + ": the first header line must be '# format: " + kReferenceFormat + "'");
       } else if (key == "name") {
         reference.name = readHeaderValue(value, where, key);
+        requireOneLine(reference.name, where, key);
       } else if (key == "frame") {
         if (value != "N") throw InputError(where + ": frame: expected 'N' (the target frame), got '" + value + "'");
         have_frame = true;
@@ -197,6 +206,7 @@ Reference parseReference(const std::string& text, const std::string& source) {
           throw InputError(where + ": max_accel_mps2: must be in [0, " + formatNumber(kMaxAccel_mps2) + "], got " + value);
       } else if (key == "spec") {
         reference.spec = readHeaderValue(value, where, key);
+        requireOneLine(reference.spec, where, key);
       } else {
         throw InputError(where + ": unknown header key '" + key + "'");
       }

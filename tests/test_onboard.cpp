@@ -13,6 +13,7 @@
 #include "coni/sim/profiles.hpp"
 #include "coni/sim/run_report.hpp"
 #include "coni/trajectories/spec.hpp"
+#include "support/straight_pass.hpp"
 
 namespace coni::onboard {
 namespace {
@@ -112,22 +113,7 @@ sim::SimulatorConfig noiselessDelayedConfig() {
   return c;
 }
 
-// A level pass along x at 2 m height, 0.5 m/s: a fixed plan without authoring.
-Reference straightPass() {
-  Reference reference;
-  reference.name = "pass";
-  reference.sample_step_s = 0.1;
-  reference.duration_s = 6.0;
-  for (int k = 0; k <= 60; ++k) {
-    ReferenceSample s;
-    s.t_s = 0.1 * k;
-    s.p_N_m = {-1.5 + 0.05 * k, 0.0, 2.0};
-    s.v_N_mps = {0.5, 0.0, 0.0};
-    s.thrust_mps2 = 9.81;
-    reference.samples.push_back(s);
-  }
-  return reference;
-}
+using test::straightPass;
 
 TEST(EstimatorInTheLoop, OnANoiselessRunX0IsTheTrueStateWhenTheCommandApplies) {
   OnboardConfig config = withEstimator();

@@ -66,6 +66,33 @@ Problem randomProblem(std::mt19937_64& engine) {
   return p;
 }
 
+// The residual written out in scalars gives bit for bit the form through the 4 x 4
+// quaternion matrix (the same operations in the same order): every QP is unchanged.
+TEST(FastKernels, TheScalarResidualEqualsTheMatrixForm) {
+  std::mt19937_64 engine(70);
+  std::uniform_real_distribution<double> uniform(-1.0, 1.0);
+  int flipped = 0;  // residuals taken the other way round (q_ref^-1 q with a negative w)
+  for (int trial = 0; trial < 200; ++trial) {
+    const Problem p = randomProblem(engine);
+    StageReference reference;
+    reference.p_N_m = Eigen::Vector3d(uniform(engine), uniform(engine), uniform(engine));
+    reference.v_N_mps = Eigen::Vector3d(uniform(engine), uniform(engine), uniform(engine));
+    reference.q_NB = quaternionFromRotationVector(Eigen::Vector3d(uniform(engine), uniform(engine), uniform(engine)) * 3.0);
+    ResidualVector r, r_plain;
+    ResidualJacobian J, J_plain;
+    stateResidual(p.x, reference, r, &J);
+    plain::stateResidual(p.x, reference, r_plain, &J_plain);
+    EXPECT_EQ(r, r_plain) << trial;
+    EXPECT_EQ(J, J_plain) << trial;
+    ResidualVector r_only;
+    stateResidual(p.x, reference, r_only, nullptr);
+    EXPECT_EQ(r_only, r_plain) << trial;
+    flipped += (reference.q_NB.conjugate() * fromWxyz(p.x.segment<4>(6))).w() < 0.0;
+  }
+  EXPECT_GT(flipped, 20);  // both signs of the shorter way round are compared
+  EXPECT_LT(flipped, 180);
+}
+
 TEST(FastKernels, Rk4SensitivitiesEqualThePlainDenseOnes) {
   forEachKernelIsa([&] {
     std::mt19937_64 engine(71);

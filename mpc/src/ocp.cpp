@@ -90,20 +90,43 @@ void Trajectory::resize(int horizon) {
   u.assign(horizon, InputVector::Zero());
 }
 
+namespace {
+
+// r(x) and the attitude rows' Jacobian d(r_6..8)/dq (the rest of J is constant: identity on
+// p and v). q_ref^-1 (x) q is written out: left(q_ref^-1) q without the 4 x 4 matrix.
+void residualAndAttitudeJacobian(const StateVector& x, const StageReference& reference, ResidualVector& r,
+                                 Eigen::Matrix<double, 3, 4>* Jq) {
+  const Eigen::Quaterniond& ref = reference.q_NB;
+  const double c0 = ref.w(), c1 = -ref.x(), c2 = -ref.y(), c3 = -ref.z();  // q_ref^-1, w x y z
+  const double q0 = x(6), q1 = x(7), q2 = x(8), q3 = x(9);
+  const double e0 = c0 * q0 - c1 * q1 - c2 * q2 - c3 * q3;
+  const double e1 = c1 * q0 + c0 * q1 - c3 * q2 + c2 * q3;
+  const double e2 = c2 * q0 + c3 * q1 + c0 * q2 - c1 * q3;
+  const double e3 = c3 * q0 - c2 * q1 + c1 * q2 + c0 * q3;
+  const double scale = e0 < 0.0 ? -2.0 : 2.0;  // the shorter way round: q and -q are one attitude
+  for (int i = 0; i < 3; ++i) {
+    r(i) = x(i) - reference.p_N_m(i);
+    r(3 + i) = x(3 + i) - reference.v_N_mps(i);
+  }
+  r(6) = scale * e1, r(7) = scale * e2, r(8) = scale * e3;
+  if (Jq) {
+    // The bottom rows of left(q_ref^-1), times 2 sign.
+    *Jq << scale * c1, scale * c0, -scale * c3, scale * c2,
+           scale * c2, scale * c3, scale * c0, -scale * c1,
+           scale * c3, -scale * c2, scale * c1, scale * c0;
+  }
+}
+
+}  // namespace
+
 void stateResidual(const StateVector& x, const StageReference& reference, ResidualVector& r, ResidualJacobian* J) {
-  const Eigen::Vector4d q = x.segment<4>(6);
-  const Eigen::Quaterniond ref_inverse = reference.q_NB.conjugate();
-  const Eigen::Matrix4d left = quaternionLeftMatrix(toWxyz(ref_inverse));
-  const Eigen::Vector4d error = left * q;  // q_ref^-1 (x) q
-  const double sign = error(0) < 0.0 ? -1.0 : 1.0;  // the shorter way round: q and -q are one attitude
-  r.segment<3>(0) = x.segment<3>(0) - reference.p_N_m;
-  r.segment<3>(3) = x.segment<3>(3) - reference.v_N_mps;
-  r.segment<3>(6) = 2.0 * sign * error.tail<3>();
+  Eigen::Matrix<double, 3, 4> Jq;
+  residualAndAttitudeJacobian(x, reference, r, J ? &Jq : nullptr);
   if (J) {
     J->setZero();
     J->block<3, 3>(0, 0).setIdentity();
     J->block<3, 3>(3, 3).setIdentity();
-    J->block<3, 4>(6, 6) = 2.0 * sign * left.bottomRows<3>();
+    J->block<3, 4>(6, 6) = Jq;
   }
 }
 
@@ -141,7 +164,7 @@ double OptimalControlProblem::cost(const Trajectory& t, const std::vector<StageR
   double total = 0.0;
   ResidualVector r;
   for (int k = 0; k <= N_; ++k) {
-    stateResidual(t.x[k], references[k], r, nullptr);
+    residualAndAttitudeJacobian(t.x[k], references[k], r, nullptr);
     total += r.cwiseAbs2().dot(k < N_ ? W : W_N);
     if (k < N_) total += (t.u[k] - references[k].u).cwiseAbs2().dot(R);
     double sign;
@@ -158,14 +181,13 @@ void OptimalControlProblem::linearise(const Trajectory& t, const std::vector<Sta
   const InputVector R = inputWeights(config_.weights);
   const InputVector lower = config_.lowerBound(), upper = config_.upperBound();
   ResidualVector r;
-  ResidualJacobian J;
+  Eigen::Matrix<double, 3, 4> Jq;
   for (int k = 0; k <= N_; ++k) {
     QpStage& s = qp.stages[k];
-    stateResidual(t.x[k], references[k], r, &J);
+    residualAndAttitudeJacobian(t.x[k], references[k], r, &Jq);
     const ResidualVector& weights = k < N_ ? W : W_N;
     // Gauss-Newton: the cost's Hessian 2 J'WJ and gradient 2 J'W r, from J's structure
-    // (identity on p and v, a 3 x 4 block on q): Q is block diagonal.
-    const Eigen::Matrix<double, 3, 4> Jq = J.block<3, 4>(6, 6);
+    // (identity on p and v, Jq on q): Q is block diagonal.
     const Eigen::Vector3d wq = 2.0 * weights.tail<3>();
     s.Q.setZero();
     for (int i = 0; i < 6; ++i) s.Q(i, i) = 2.0 * weights(i);

@@ -252,12 +252,6 @@ QpStatus RiccatiQpSolver::solve(const QpProblem& problem, QpSolution& solution, 
     solveWithWorkingSet(problem, solution.active, first_stale);
     first_stale = -1;
     if (!eqp_dx_[N].allFinite()) return QpStatus::kNonFinite;
-    if (!have_point) {
-      // dx at du = 0 follows from the dynamics alone.
-      solution.dx[0] = problem.dx0;
-      for (int k = 0; k < N; ++k) solution.dx[k + 1] = problem.stages[k].A.lazyProduct(solution.dx[k]) + problem.stages[k].d;
-      have_point = true;
-    }
     // Step from the current point towards the EQP solution, as far as the bounds allow.
     double step = 1.0;
     int block_stage = -1, block_input = -1;
@@ -277,8 +271,21 @@ QpStatus RiccatiQpSolver::solve(const QpProblem& problem, QpSolution& solution, 
       }
     }
     step = std::max(0.0, step);
-    for (int k = 0; k < N; ++k) solution.du[k] += step * (eqp_du_[k] - solution.du[k]);
-    for (int k = 0; k <= N; ++k) solution.dx[k] += step * (eqp_dx_[k] - solution.dx[k]);
+    if (!have_point && block_stage < 0) {
+      // The first EQP's solution is feasible: the point moves all the way, to it (the
+      // start's dx are not needed).
+      for (int k = 0; k < N; ++k) solution.du[k] = eqp_du_[k];
+      for (int k = 0; k <= N; ++k) solution.dx[k] = eqp_dx_[k];
+    } else {
+      if (!have_point) {
+        // dx at du = 0 follows from the dynamics alone.
+        solution.dx[0] = problem.dx0;
+        for (int k = 0; k < N; ++k) solution.dx[k + 1] = problem.stages[k].A.lazyProduct(solution.dx[k]) + problem.stages[k].d;
+      }
+      for (int k = 0; k < N; ++k) solution.du[k] += step * (eqp_du_[k] - solution.du[k]);
+      for (int k = 0; k <= N; ++k) solution.dx[k] += step * (eqp_dx_[k] - solution.dx[k]);
+    }
+    have_point = true;
     if (block_stage >= 0) {
       solution.active[block_stage][block_input] = block_side;
       first_stale = block_stage;
@@ -291,6 +298,8 @@ QpStatus RiccatiQpSolver::solve(const QpProblem& problem, QpSolution& solution, 
     double worst = -1e-10;
     int worst_stage = -1, worst_input = -1;
     for (int k = 0; k < N; ++k) {
+      const BoundSet& set = solution.active[k];
+      if (set[0] == 0 && set[1] == 0 && set[2] == 0 && set[3] == 0) continue;  // no multipliers here
       const QpStage& s = problem.stages[k];
       const InputVector gradient = s.R.lazyProduct(solution.du[k]) + s.r + s.B.transpose().lazyProduct(eqp_costate_[k + 1]);
       for (int j = 0; j < kInputSize; ++j) {

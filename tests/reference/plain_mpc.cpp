@@ -230,6 +230,24 @@ InputVector inputWeights(const WeightsConfig& w) { return {w.thrust, w.rate_xy, 
 
 }  // namespace
 
+// The state residual as it was (ocp.cpp): through left(q_ref^-1) as a 4 x 4 matrix.
+void stateResidual(const StateVector& x, const StageReference& reference, ResidualVector& r, ResidualJacobian* J) {
+  const Eigen::Vector4d q = x.segment<4>(6);
+  const Eigen::Quaterniond ref_inverse = reference.q_NB.conjugate();
+  const Eigen::Matrix4d left = quaternionLeftMatrix(toWxyz(ref_inverse));
+  const Eigen::Vector4d error = left * q;  // q_ref^-1 (x) q
+  const double sign = error(0) < 0.0 ? -1.0 : 1.0;  // the shorter way round: q and -q are one attitude
+  r.segment<3>(0) = x.segment<3>(0) - reference.p_N_m;
+  r.segment<3>(3) = x.segment<3>(3) - reference.v_N_mps;
+  r.segment<3>(6) = 2.0 * sign * error.tail<3>();
+  if (J) {
+    J->setZero();
+    J->block<3, 3>(0, 0).setIdentity();
+    J->block<3, 3>(3, 3).setIdentity();
+    J->block<3, 4>(6, 6) = 2.0 * sign * left.bottomRows<3>();
+  }
+}
+
 void linearise(const OptimalControlProblem& ocp, const Trajectory& t, const std::vector<StageReference>& references,
                const StateVector& x0, QpProblem& qp) {
   const ControllerConfig& config_ = ocp.config();
@@ -242,7 +260,7 @@ void linearise(const OptimalControlProblem& ocp, const Trajectory& t, const std:
   ResidualJacobian J;
   for (int k = 0; k <= N_; ++k) {
     QpStage& s = qp.stages[k];
-    stateResidual(t.x[k], references[k], r, &J);
+    plain::stateResidual(t.x[k], references[k], r, &J);
     const ResidualVector& weights = k < N_ ? W : W_N;
     // Gauss-Newton: the cost's Hessian 2 J'WJ and gradient 2 J'W r.
     const ResidualJacobian WJ = (2.0 * weights).asDiagonal() * J;

@@ -12,6 +12,9 @@ namespace coni::mpc::plain {
 StateVector discreteStep(const StateVector& x, const InputVector& u, const FrameMotion& frame, double step_s,
                          int substeps, StateJacobian* A = nullptr, InputJacobian* B = nullptr);
 
+// stateResidual through the 4 x 4 quaternion matrix.
+void stateResidual(const StateVector& x, const StageReference& reference, ResidualVector& r, ResidualJacobian* J);
+
 // OptimalControlProblem::linearise with dense J'WJ products and the plain discreteStep.
 void linearise(const OptimalControlProblem& ocp, const Trajectory& trajectory, const std::vector<StageReference>& references,
                const StateVector& x0, QpProblem& qp);

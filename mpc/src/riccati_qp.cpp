@@ -186,20 +186,22 @@ CONI_INLINE void forwardPassBody(const QpProblem& problem, const RiccatiQpSolver
     costate[k] = Eigen::Map<const StateVector>(next);
     if (k == N) break;
     const QpStage& s = problem.stages[k];
+    // u = k + K x: each row's products four-wide, then summed (short dependency chains: the
+    // pass is a chain through the horizon).
     double u[nu];
+    const v4 x0 = load(x), x1 = load(x + 4), x2 = load(x + 8);  // x[10], x[11] and K's columns 10-11 are 0
     for (int j = 0; j < nu; ++j) {
-      double value = st.k[j];
-      for (int c = 0; c < nx; ++c) value += st.K[j][c] * x[c];
-      u[j] = value;
+      const v4 t = load(st.K[j]) * x0 + load(st.K[j] + 4) * x1 + load(st.K[j] + 8) * x2;
+      u[j] = st.k[j] + ((t[0] + t[1]) + (t[2] + t[3]));
     }
     du[k] = Eigen::Map<const InputVector>(u);
     combination<2, nx>(next, s.d.data(), x, 1, s.A.data(), nx);  // rows 0-7
     combination<2, nu>(next, next, u, 1, s.B.data(), nx);
-    for (int r = 8; r < nx; ++r) {
-      double value = s.d(r);
-      for (int c = 0; c < nx; ++c) value += s.A(r, c) * x[c];
-      for (int c = 0; c < nu; ++c) value += s.B(r, c) * u[c];
-      next[r] = value;
+    for (int r = 8; r < nx; ++r) {  // two partial sums each
+      double even = s.d(r), odd = 0.0;
+      for (int c = 0; c < nx; c += 2) even += s.A(r, c) * x[c], odd += s.A(r, c + 1) * x[c + 1];
+      for (int c = 0; c < nu; c += 2) even += s.B(r, c) * u[c], odd += s.B(r, c + 1) * u[c + 1];
+      next[r] = even + odd;
     }
     copy<nx>(x, next);
   }

@@ -1,25 +1,34 @@
 // The page's data: the generator embeds it as JSON with each column as base64 little-endian
 // Float32 (time as Float64). Decoding here gives typed arrays per column.
 
+const kLittleEndian = new Uint8Array(new Uint16Array([1]).buffer)[0] === 1;
+
 function bytesOf(base64) {
+  if (Uint8Array.fromBase64) return Uint8Array.fromBase64(base64);
   const text = atob(base64);
   const bytes = new Uint8Array(text.length);
   for (let i = 0; i < text.length; ++i) bytes[i] = text.charCodeAt(i);
-  return new DataView(bytes.buffer);
+  return bytes;
+}
+
+// The columns are little-endian: on a little-endian machine (every browser's, in practice) the
+// bytes are the array; elsewhere each value is read in that order.
+function decode(base64, Type, bytesPer, read) {
+  const bytes = bytesOf(base64);
+  if (bytes.byteLength % bytesPer) throw new Error(`a column of ${bytes.byteLength} bytes is not a whole number of values`);
+  if (kLittleEndian) return new Type(bytes.buffer, bytes.byteOffset, bytes.byteLength / bytesPer);
+  const view = new DataView(bytes.buffer, bytes.byteOffset, bytes.byteLength);
+  const out = new Type(bytes.byteLength / bytesPer);
+  for (let i = 0; i < out.length; ++i) out[i] = read(view, bytesPer * i);
+  return out;
 }
 
 export function decodeFloat32(base64) {
-  const view = bytesOf(base64);
-  const out = new Float32Array(view.byteLength / 4);
-  for (let i = 0; i < out.length; ++i) out[i] = view.getFloat32(4 * i, true);
-  return out;
+  return decode(base64, Float32Array, 4, (view, at) => view.getFloat32(at, true));
 }
 
 export function decodeFloat64(base64) {
-  const view = bytesOf(base64);
-  const out = new Float64Array(view.byteLength / 8);
-  for (let i = 0; i < out.length; ++i) out[i] = view.getFloat64(8 * i, true);
-  return out;
+  return decode(base64, Float64Array, 8, (view, at) => view.getFloat64(at, true));
 }
 
 // One colour per log (at most eight compare on a page).

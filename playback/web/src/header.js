@@ -10,9 +10,9 @@ function el(tag, className, text) {
 
 function show(v) {
   if (v === null || v === undefined) return 'none';  // JSON null: does not apply
-  if (typeof v === 'number') return Number.isInteger(v) ? String(v) : String(+v.toPrecision(6));
+  if (typeof v === 'number') return Number.isInteger(v) ? String(v) : String(+v.toPrecision(4));
   if (Array.isArray(v)) return '[' + v.map(show).join(', ') + ']';
-  if (typeof v === 'object') return JSON.stringify(v);
+  if (typeof v === 'object') return Object.entries(v).map(([k, x]) => `${k} ${x && typeof x === 'object' && !Array.isArray(x) ? '(' + show(x) + ')' : show(x)}`).join(', ');
   return String(v);
 }
 
@@ -25,8 +25,18 @@ function flatten(object, prefix, out) {
   return out;
 }
 
-const kKnownMetrics = new Set(['inputs', 'steps', 'mean_error_m', 'max_error_m', 'mean_true_error_m', 'max_true_error_m',
-  'solver_time_us', 'status_counts', 'fallbacks', 'touchdown']);
+const kKnownMetrics = new Set(['inputs', 'outcome', 'steps', 'mean_error_m', 'max_error_m', 'mean_true_error_m', 'max_true_error_m',
+  'solver_time_us', 'status_counts', 'fallbacks', 'touchdown', 'estimator', 'faults']);
+
+// The estimator's counts as a user reads them (null: the controller flew without it).
+function estimatorSummary(e) {
+  if (!e) return 'off';
+  const parts = [`${show(e.estimator_steps)} steps on it`, `measurements ${show(e.measurements_accepted)} accepted, ${show(e.measurements_rejected)} rejected`];
+  if (e.outliers_arrived) parts.push(`${show(e.outliers_arrived)} injected outliers arrived`);
+  parts.push(`resets ${show(e.resets)}` + (e.resets ? ` (last: ${show(e.last_reset)})` : ''));
+  if (e.specific_force_bias_N_mps2) parts.push(`bias at the end ${show(e.specific_force_bias_N_mps2)} m/s\u00b2`);
+  return parts.join('; ');
+}
 
 function facts(list, pairs) {
   for (const [name, value, className] of pairs) {
@@ -69,20 +79,30 @@ export function buildHeader(root, data) {
         ['motion', show(i.motion)], ['v', show(i.v_mps) + ' m/s'], ['\u03c9', show(i.omega_radps) + ' rad/s'],
         ['seed', show(i.seed)], ['profile', show(i.profile)], ['scene', show(i.scene)], ['duration', show(i.duration_s) + ' s'],
         ['solver', show(c.solver)], ['horizon', show(c.horizon_s) + ' s / ' + show(c.step_s) + ' s'],
+        ['controller', show(i.controller_preset)],
+        ['estimator', c.estimator ? (c.estimator.enabled ? 'on' : 'off') : undefined],
+        ['beta', c.beta ? show(c.beta.source) : undefined],
         ['feed-forward', show(c.feedforward)],
+        ['|v_z| bound', c.vz_bound ? (c.vz_bound.enabled ? `${show(c.vz_bound.max_mps)} m/s` : 'off') : undefined],
       ]);
       const failed = run.mean_error_m > 0.30;
       const st = run.solver_time_us || {};
       const counts = Object.entries(run.status_counts || {}).filter(([, n]) => n > 0).map(([s, n]) => `${s} ${n}`).join(', ');
+      const outcome = run.outcome;
       facts(metrics, [
+        ['outcome', outcome ? `${show(outcome.status)}${outcome.succeeded ? '' : ' (failed)'}: ${show(outcome.reason)}` +
+          (outcome.object ? ` (${show(outcome.object)})` : '') + ` at ${show(outcome.time_s)} s` : undefined,
+        outcome && !outcome.succeeded ? 'bad' : ''],
         ['steps', show(run.steps)],
         ['mean e', m(run.mean_error_m) + (failed ? ' (failed: above 0.30 m)' : ''), failed ? 'bad' : ''],
         ['max e', m(run.max_error_m)], ['mean e_true', m(run.mean_true_error_m)], ['max e_true', m(run.max_true_error_m)],
-        ['solver', `median ${show(st.median)} \u00b5s, p99 ${show(st.p99)}, max ${show(st.max)}`],
+        ["solver", `median ${show(st.median)} \u00b5s, p99 ${show(st.p99)} \u00b5s, max ${show(st.max)} \u00b5s`],
         ['status', counts], ['fallbacks', show(run.fallbacks), run.fallbacks > 0 ? 'warn' : ''],
         ['touchdown', run.touchdown ? (run.touchdown.reached
           ? `at ${run.touchdown.time_s.toFixed(2)} s, ${m(run.touchdown.position_error_m)} off centre, ${run.touchdown.relative_speed_mps.toFixed(3)} m/s`
           : 'NOT reached') : undefined, run.touchdown && !run.touchdown.reached ? 'bad' : ''],
+        ['estimator', 'estimator' in run ? estimatorSummary(run.estimator) : undefined],
+        ['faults', 'faults' in run ? show(run.faults) : undefined, run.faults ? 'warn' : ''],
       ]);
       // Keys this page does not know yet (a newer simulator's) are shown as they are.
       facts(metrics, Object.entries(run).filter(([k]) => !kKnownMetrics.has(k)).map(([k, v]) => [k, show(v)]));

@@ -11,16 +11,21 @@ const kTrailSeconds = 2.0;
 const kTrailOpacities = [0.12, 0.3, 0.55, 0.9];
 const kTrailPieces = kTrailOpacities.length;
 
-// Whether WebGL 2 is there, and whether it is a software renderer (SwiftShader, llvmpipe: a
-// headless browser, a machine without a GPU), where multisampling costs more than it gives.
+// A WebGL 2 canvas for the view, and whether it draws in software (SwiftShader, llvmpipe: a
+// headless browser, a machine without a GPU). In software the probe's own context (no
+// multisampling, which costs more than it gives there) becomes the view's, so the page pays
+// for one context, not two; on a GPU the view makes its own, antialiased.
 export function webglSupport() {
   try {
-    const gl = document.createElement('canvas').getContext('webgl2');
+    const canvas = document.createElement('canvas');
+    const gl = canvas.getContext('webgl2', { alpha: false, depth: true, stencil: false, antialias: false,
+      premultipliedAlpha: true, preserveDrawingBuffer: false });
     if (!gl) return null;
     const info = gl.getExtension('WEBGL_debug_renderer_info');
     const renderer = String(gl.getParameter(info ? info.UNMASKED_RENDERER_WEBGL : gl.RENDERER));
+    if (/swiftshader|llvmpipe|software/i.test(renderer)) return { software: true, canvas, context: gl };
     gl.getExtension('WEBGL_lose_context')?.loseContext();
-    return { software: /swiftshader|llvmpipe|software/i.test(renderer) };
+    return { software: false };
   } catch (e) {
     return null;
   }
@@ -29,18 +34,30 @@ export function webglSupport() {
 function line(positions, colour, options = {}) {
   const geometry = new THREE.BufferGeometry();
   geometry.setAttribute('position', new THREE.BufferAttribute(positions, 3));
-  const material = new THREE.LineBasicMaterial({ color: colour, transparent: true, opacity: options.opacity ?? 1 });
+  const material = lineMaterial(colour, options.opacity ?? 1);
   const object = options.loop ? new THREE.LineLoop(geometry, material) : new THREE.Line(geometry, material);
   object.frustumCulled = false;
   return object;
 }
 
+// Every material is transparent (blended), even at opacity 1: three.js builds an opaque and a
+// transparent material into different shader programs, and a software renderer compiles each
+// program (and its pipeline) before the first frame, so one program per material type
+// (lines, lit meshes) halves that wait. An opaque object blended at opacity 1 looks the same.
+function lineMaterial(colour, opacity = 1) {
+  return new THREE.LineBasicMaterial({ color: colour, transparent: true, opacity });
+}
+
+function meshMaterial(colour, opacity = 1) {
+  return new THREE.MeshLambertMaterial({ color: colour, transparent: true, opacity });
+}
+
 // Line segments of one colour: the grids and axes use the lines' one shader program, not the
-// vertex-colour helpers' (each program costs a software renderer a compile before its first frame).
-function segments(points, colour, opacity = 1) {
+// vertex-colour helpers'.
+function segments(points, colour) {
   const geometry = new THREE.BufferGeometry();
   geometry.setAttribute('position', new THREE.BufferAttribute(new Float32Array(points), 3));
-  return new THREE.LineSegments(geometry, new THREE.LineBasicMaterial({ color: colour, transparent: opacity < 1, opacity }));
+  return new THREE.LineSegments(geometry, lineMaterial(colour));
 }
 
 function grid(size, divisions, colour) {
@@ -78,22 +95,22 @@ function makeQuadrotor(size, colour) {
   const group = new THREE.Group();
   const [sx, sy, sz] = size;
   const body = new THREE.Mesh(new THREE.BoxGeometry(sx, sy, sz),
-    new THREE.MeshLambertMaterial({ color: colour, transparent: true, opacity: 0.35 }));
+    meshMaterial(colour, 0.35));
   body.name = 'body';
   group.add(body);
-  const edges = new THREE.LineSegments(new THREE.EdgesGeometry(body.geometry), new THREE.LineBasicMaterial({ color: colour }));
+  const edges = new THREE.LineSegments(new THREE.EdgesGeometry(body.geometry), lineMaterial(colour));
   group.add(edges);
   const radius = Math.min(sx, sy) / 4;
   const discGeometry = new THREE.CylinderGeometry(radius * 0.95, radius * 0.95, 0.004, 32);
   discGeometry.rotateX(Math.PI / 2);  // the cylinder's axis is y; rotors spin about body z
-  const discMaterial = new THREE.MeshLambertMaterial({ color: 0x22262b });
+  const discMaterial = meshMaterial(0x22262b);
   for (const [x, y] of [[1, 1], [1, -1], [-1, -1], [-1, 1]]) {
     const disc = new THREE.Mesh(discGeometry, discMaterial);
     disc.position.set(x * (sx / 2 - radius), y * (sy / 2 - radius), sz / 2 - 0.002);
     disc.name = 'rotor';
     group.add(disc);
   }
-  const nose = new THREE.Mesh(new THREE.ConeGeometry(0.015, 0.05, 12), new THREE.MeshLambertMaterial({ color: 0xd62728 }));
+  const nose = new THREE.Mesh(new THREE.ConeGeometry(0.015, 0.05, 12), meshMaterial(0xd62728));
   nose.rotation.z = -Math.PI / 2;  // the cone points along y; turn it to +x
   nose.position.set(sx / 2 + 0.02, 0, 0);
   group.add(nose);
@@ -108,7 +125,8 @@ export class View3D {
     this.view = 'N';
     this.follow = 'vehicle';
     this.indices = this.logs.map(() => 0);
-    this.renderer = new THREE.WebGLRenderer({ antialias: !support.software });
+    this.renderer = support.context ? new THREE.WebGLRenderer({ canvas: support.canvas, context: support.context })
+      : new THREE.WebGLRenderer({ antialias: true });
     this.renderer.setPixelRatio(Math.min(window.devicePixelRatio || 1, 2));
     container.appendChild(this.renderer.domElement);
     this.scene = new THREE.Scene();
@@ -135,6 +153,9 @@ export class View3D {
     this.focus = new THREE.Vector3();
     new ResizeObserver(() => this.resize()).observe(container);
     this.resize();
+    // Hand the first frame to the GPU now: a software renderer compiles the programs and draws
+    // while the page builds its plots, instead of when the page is first composited.
+    this.renderer.getContext().flush();
   }
 
   buildSceneObjects() {
@@ -143,7 +164,7 @@ export class View3D {
     if (!scene) {
       // No scene: a stand-in for the vehicle (the shipped scenes' 1.0 x 0.7 x 0.4 m, below the pad at N's origin).
       const box = new THREE.Mesh(new THREE.BoxGeometry(1.0, 0.7, 0.4),
-        new THREE.MeshLambertMaterial({ color: 0x5b6573, transparent: true, opacity: 0.5 }));
+        meshMaterial(0x5b6573, 0.5));
       box.position.set(0, 0, -0.2);
       box.name = 'vehicle (stand-in: no scene given)';
       this.frameN.add(box);
@@ -151,7 +172,7 @@ export class View3D {
       return;
     }
     let lowest = 0;
-    const ringMaterial = new THREE.MeshLambertMaterial({ color: 0xe39b1b });
+    const ringMaterial = meshMaterial(0xe39b1b);
     for (const ring of scene.rings) {
       const tube = ring.tube_thickness_m / 2;
       const mesh = new THREE.Mesh(new THREE.TorusGeometry(ring.inner_diameter_m / 2 + tube, tube, 12, 72), ringMaterial);
@@ -165,10 +186,10 @@ export class View3D {
     }
     for (const box of scene.boxes) {
       const geometry = new THREE.BoxGeometry(...box.size_m);
-      const mesh = new THREE.Mesh(geometry, new THREE.MeshLambertMaterial({ color: boxColour(box.name) }));
+      const mesh = new THREE.Mesh(geometry, meshMaterial(boxColour(box.name)));
       mesh.position.set(...box.centre_N_m);
       mesh.quaternion.copy(quaternionOfRotationVector(box.rotation_N_rad));
-      mesh.add(new THREE.LineSegments(new THREE.EdgesGeometry(geometry), new THREE.LineBasicMaterial({ color: 0x30363d })));
+      mesh.add(new THREE.LineSegments(new THREE.EdgesGeometry(geometry), lineMaterial(0x30363d)));
       mesh.name = box.name;
       mesh.userData = { kind: 'box', config: box };
       this.frameN.add(mesh);
@@ -338,7 +359,9 @@ export class View3D {
 
   resize() {
     const { clientWidth: w, clientHeight: h } = this.container;
-    if (!w || !h) return;
+    if (!w || !h || (w === this.width && h === this.height)) return;  // the observer's first call repeats the constructor's
+    this.width = w;
+    this.height = h;
     this.renderer.setSize(w, h, false);
     this.renderer.domElement.style.width = '100%';
     this.renderer.domElement.style.height = '100%';

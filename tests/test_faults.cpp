@@ -5,6 +5,7 @@
 // the reference.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -123,6 +124,23 @@ TEST(Outcome, ALargeEstimateLatencyEndsAsDiverged) {
   EXPECT_LT(m.max_true_error_m, 2.0 + 1.0);  // stopped at the bound, not 250 m out
 }
 
+TEST(Outcome, AFlightWithNoMeasurementHasNoErrorE) {
+  // Every measurement dropped, the start's too: the controller flies on the simulator's
+  // stand-in (the start, on the reference), so e taken on it would be exactly 0. It is not an
+  // estimate: e is not applicable (NaN, null in the report) and no step counts as on one.
+  SimulatorConfig config;
+  config.motion.type = "circle";
+  config.faults.estimate_dropout.start_s = 0.0;
+  config.faults.estimate_dropout.duration_s = 2.0;
+  FlightOptions options;
+  options.duration_s = 2.0;
+  const FlightMetrics m = fly(config, mpc::ControllerConfig{}, mpc::FixedPointWindow({-1.0, 0.0, 2.0}), options).metrics;
+  EXPECT_EQ(m.estimate_steps, 0);
+  EXPECT_TRUE(std::isnan(m.mean_error_m));
+  EXPECT_GT(m.steps, 0);
+  EXPECT_GT(m.mean_true_error_m, 0.0);  // the truth is still measured
+}
+
 TEST(Outcome, FlyingIntoASceneObjectIsACollisionNamingIt) {
   geometry::Scene scene;
   geometry::BoxConfig post;
@@ -166,6 +184,23 @@ TEST(Outcome, AStartThatWouldBeIgnoredIsRefused) {
   EXPECT_THROW(fly(config, mpc::ControllerConfig{}, window, options), InputError);
   config.start_from_reference = false;  // there it is the start
   EXPECT_NO_THROW(fly(config, mpc::ControllerConfig{}, window, options));
+}
+
+TEST(Outcome, AStartBelowTheDeckIsRefused) {
+  // A skid below the deck plane is inside the vehicle: bad input naming the start, not a
+  // ground strike at t = 0. On the deck (the skids at z = 0) is a start.
+  SimulatorConfig config;
+  FlightOptions options;
+  options.duration_s = 0.2;
+  try {
+    fly(config, mpc::ControllerConfig{}, mpc::FixedPointWindow({0.0, 0.0, -1.0}), options);
+    ADD_FAILURE() << "a start 1 m below the deck was flown";
+  } catch (const InputError& error) {
+    EXPECT_EQ(std::string(error.what()).rfind("start_N_m: [0, 0, -1] puts a skid", 0), 0u) << error.what();
+  }
+  double lowest_skid_B = 0.0;
+  for (int k = 0; k < config.contact.skidCount(); ++k) lowest_skid_B = std::min(lowest_skid_B, config.contact.skid_B_m(k).z());
+  EXPECT_NO_THROW(fly(config, mpc::ControllerConfig{}, mpc::FixedPointWindow({0.0, 0.0, -lowest_skid_B}), options));
 }
 
 TEST(Outcome, DifferentSeedsOfFaultWindowsAtARateAreDrawnPerSeed) {

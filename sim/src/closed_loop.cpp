@@ -169,6 +169,20 @@ FlightResult fly(SimulatorConfig simulator_config, const onboard::OnboardConfig&
   }
   simulator_config.initial_position_N_m += simulator_config.start_offset_N_m;
   m.start_N_m = simulator_config.initial_position_N_m;
+  {
+    // A start with a skid below the deck plane is inside the vehicle: refused, not flown into a
+    // ground strike at t = 0.
+    const Eigen::Quaterniond q_start = quaternionFromRotationVector(simulator_config.initial_rotation_N_rad);
+    for (int k = 0; k < simulator_config.contact.skidCount(); ++k) {
+      const double z = (m.start_N_m + q_start * simulator_config.contact.skid_B_m(k)).z();
+      if (z < -1e-9) {
+        std::string message = "start_N_m: [" + formatNumber(m.start_N_m.x()) + ", " + formatNumber(m.start_N_m.y()) + ", ";
+        message += formatNumber(m.start_N_m.z()) + "] puts a skid " + formatNumber(-z) +
+                   " m below the deck plane (z = 0 in N): start at or above it";
+        throw InputError(message);
+      }
+    }
+  }
   Simulator simulator(simulator_config, options.duration_s);
   onboard::OnboardController controller(onboard_config, meanCommandDelay_s(simulator_config.delay));
   simulator.keepImuSamples(controller.usesImuSamples());
@@ -229,7 +243,8 @@ FlightResult fly(SimulatorConfig simulator_config, const onboard::OnboardConfig&
     if (initial_true_error < 0.0) initial_true_error = true_error;
     const double error = (estimate.p_N_m - references[0].p_N_m).norm();
     ++m.steps;
-    if (std::isfinite(error)) {
+    // e only on an estimate: before the first measurement arrives the MPC flies on a stand-in.
+    if (std::isfinite(error) && simulator.measurementArrived()) {
       ++m.estimate_steps;
       m.mean_error_m += error;
       m.max_error_m = std::max(m.max_error_m, error);

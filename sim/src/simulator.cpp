@@ -103,6 +103,7 @@ Simulator::Simulator(const SimulatorConfig& config, double horizon_s)
     if (estimator_.measureNow(0.0, trueRelativeState(), activeFaults(), config_.faults.estimate_outlier.magnitude_m, first)) {
       first.arrival_s = 0.0;
       newest_ = first;
+      measurement_arrived_ = true;
     }
   }
 }
@@ -186,6 +187,7 @@ const std::vector<RelativeMeasurement>& Simulator::pollMeasurements() {
   }
   for (const RelativeMeasurement& m : arrived_)
     if (m.stamp_s >= newest_.stamp_s) newest_ = m;
+  measurement_arrived_ = measurement_arrived_ || !arrived_.empty();
   return arrived_;
 }
 

@@ -88,7 +88,7 @@ struct EstimatorMetrics {
 
 struct FlightMetrics {
   int steps = 0;
-  int estimate_steps = 0;           // steps whose estimate was finite (e is averaged over these)
+  int estimate_steps = 0;           // steps on a finite estimate, after the first measurement arrived (e is averaged over these)
   double mean_error_m = 0.0;        // the paper's e: |p_est - p_ref(0)| of what the MPC ran on (x0 against the window's first node), mean over the steps
   double max_error_m = 0.0;
   double mean_true_error_m = 0.0;   // |p_true - p_ref(0)|

@@ -68,6 +68,9 @@ class Simulator {
   const std::vector<RelativeMeasurement>& pollMeasurements();
   // The newest measurement that has arrived (by stamp); before any: the truth at t = 0.
   const RelativeMeasurement& newestMeasurement() const { return newest_; }
+  // Whether any measurement has arrived yet (the start's counts): before one, newestMeasurement()
+  // is the simulator's stand-in, not an estimate, and a flight's e is not taken on it.
+  bool measurementArrived() const { return measurement_arrived_; }
   // Raw target IMU samples that have arrived since the last call (kept only after keepImuSamples(true)).
   void keepImuSamples(bool keep) { keep_imu_samples_ = keep; }
   std::vector<ImuSample> pollImuSamples();
@@ -101,6 +104,7 @@ class Simulator {
   std::deque<RelativeMeasurement> in_flight_;
   std::vector<RelativeMeasurement> arrived_;
   RelativeMeasurement newest_;
+  bool measurement_arrived_ = false;
   bool keep_imu_samples_ = false;
   std::deque<ImuSample> imu_in_flight_;
 };

@@ -31,7 +31,16 @@ std::string where(const std::string& source, const YAML::Mark& mark) {
   return source + ":" + std::to_string(mark.line + 1);
 }
 
+// A value as an error line names it: a long one (a whole CSV read as YAML is one scalar) is
+// cut at a character boundary, so the error stays one readable line.
 std::string scalarText(const YAML::Node& node) {
+  constexpr std::size_t kShown = 60;
+  if (node.IsScalar() && node.Scalar().size() > kShown + 20) {
+    const std::string& text = node.Scalar();
+    std::size_t end = kShown;
+    while (end > 0 && (static_cast<unsigned char>(text[end]) & 0xC0) == 0x80) --end;  // not inside a UTF-8 character
+    return "'" + text.substr(0, end) + "...' (" + std::to_string(text.size()) + " characters)";
+  }
   if (node.IsScalar()) return "'" + node.Scalar() + "'";
   if (node.IsSequence()) return "a list";
   if (node.IsMap()) return "a map";

@@ -107,7 +107,7 @@ struct FlightMetrics {
 
 // One row of the flight log (docs/flight-log.md).
 struct FlightLogRow {
-  double t_s;
+  double t_s = 0.0;
   TargetState target;
   QuadrotorState quadrotor;
   mpc::RelativeState truth, estimate;  // estimate: the MPC's x0 (at estimate_stamp_s)
@@ -115,13 +115,13 @@ struct FlightLogRow {
   mpc::StageReference reference;       // at t_s
   mpc::Command command;
   mpc::SolveInfo info;
-  double error_m, true_error_m;
+  double error_m = 0.0, true_error_m = 0.0;
   // Appended columns (docs/flight-log.md).
-  double estimate_stamp_s;  // the time the estimate describes: the measurement's stamp, or on the estimator the command's apply time
-  unsigned faults;
-  double contact_force_N;
-  Eigen::Vector3d wind_W_mps;
-  double command_delay_s;
+  double estimate_stamp_s = 0.0;  // the time the estimate describes: the measurement's stamp, or on the estimator the command's apply time
+  unsigned faults = 0;
+  double contact_force_N = 0.0;
+  Eigen::Vector3d wind_W_mps = Eigen::Vector3d::Zero();
+  double command_delay_s = 0.0;
 };
 
 struct FlightResult {

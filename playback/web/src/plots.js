@@ -170,6 +170,7 @@ export class Plots {
     this.data = data;
     this.onSeek = onSeek;
     this.plots = [];
+    this.width = this.plotWidth();
     for (const spec of buildPlotSpecs(data)) this.plots.push(this.build(spec));
     new ResizeObserver(() => this.resize()).observe(container);
   }
@@ -194,7 +195,7 @@ export class Plots {
     this.container.appendChild(box);
     const guideValues = (spec.hlines || []).map((g) => g.value);
     const options = {
-      width: this.plotWidth(),
+      width: this.width,
       height: 150,
       legend: { live: true },
       cursor: { drag: { x: false, y: false, setScale: false }, points: { show: false } },
@@ -252,6 +253,8 @@ export class Plots {
 
   resize() {
     const width = this.plotWidth();
+    if (width === this.width) return;  // the observer's first call: the plots were built at this width
+    this.width = width;
     for (const plot of this.plots) plot.u.setSize({ width, height: 150 });
     this.showTime(this.time ?? 0);
   }

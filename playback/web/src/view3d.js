@@ -152,7 +152,8 @@ export class View3D {
     this.fitCamera();
     this.focus = new THREE.Vector3();
     new ResizeObserver(() => this.resize()).observe(container);
-    this.resize();
+    this.update(this.indices);  // the poses, paths and trails of the first row
+    this.resize();  // sizes the canvas and draws the first frame now
     // Hand the first frame to the GPU now: a software renderer compiles the programs and draws
     // while the page builds its plots, instead of when the page is first composited.
     this.renderer.getContext().flush();
@@ -310,6 +311,8 @@ export class View3D {
   }
 
   update(indices, viewChanged = false) {
+    // The page's first seek lands on the rows the constructor drew: nothing to draw again.
+    if (!viewChanged && this.frames && indices.length === this.indices.length && indices.every((i, k) => i === this.indices[k])) return;
     this.indices = indices.slice();
     const view = this.view;
     for (const track of this.tracks) {
@@ -372,14 +375,17 @@ export class View3D {
 
   requestRender() {
     if (this.pending) return;
-    this.pending = true;
-    requestAnimationFrame(() => {
-      this.pending = false;
+    this.pending = requestAnimationFrame(() => {
+      this.pending = 0;
       this.render();
     });
   }
 
   render() {
+    if (this.pending) {  // drawn now: a frame already requested would draw the same again
+      cancelAnimationFrame(this.pending);
+      this.pending = 0;
+    }
     this.renderer.render(this.scene, this.camera);
     this.frames = (this.frames || 0) + 1;
   }

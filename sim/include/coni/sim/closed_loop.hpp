@@ -88,7 +88,7 @@ struct EstimatorMetrics {
 
 struct FlightMetrics {
   int steps = 0;
-  int estimate_steps = 0;           // steps whose estimate was finite (e is averaged over these)
+  int estimate_steps = 0;           // steps on a finite estimate, after the first measurement arrived (e is averaged over these)
   double mean_error_m = 0.0;        // the paper's e: |p_est - p_ref(0)| of what the MPC ran on (x0 against the window's first node), mean over the steps
   double max_error_m = 0.0;
   double mean_true_error_m = 0.0;   // |p_true - p_ref(0)|
@@ -107,7 +107,7 @@ struct FlightMetrics {
 
 // One row of the flight log (docs/flight-log.md).
 struct FlightLogRow {
-  double t_s;
+  double t_s = 0.0;
   TargetState target;
   QuadrotorState quadrotor;
   mpc::RelativeState truth, estimate;  // estimate: the MPC's x0 (at estimate_stamp_s)
@@ -115,13 +115,13 @@ struct FlightLogRow {
   mpc::StageReference reference;       // at t_s
   mpc::Command command;
   mpc::SolveInfo info;
-  double error_m, true_error_m;
+  double error_m = 0.0, true_error_m = 0.0;
   // Appended columns (docs/flight-log.md).
-  double estimate_stamp_s;  // the time the estimate describes: the measurement's stamp, or on the estimator the command's apply time
-  unsigned faults;
-  double contact_force_N;
-  Eigen::Vector3d wind_W_mps;
-  double command_delay_s;
+  double estimate_stamp_s = 0.0;  // the time the estimate describes: the measurement's stamp, or on the estimator the command's apply time
+  unsigned faults = 0;
+  double contact_force_N = 0.0;
+  Eigen::Vector3d wind_W_mps = Eigen::Vector3d::Zero();
+  double command_delay_s = 0.0;
 };
 
 struct FlightResult {

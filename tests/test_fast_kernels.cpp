@@ -44,6 +44,23 @@ double relativeDifference(const A& a, const B& b) {
   return (a - b).cwiseAbs().maxCoeff() / std::max(b.cwiseAbs().maxCoeff(), 1e-300);
 }
 
+// The RK4 state (stage points and next state) is computed term for term as the plain
+// reference computes it: bit for bit in the baseline variant; in the AVX2/FMA one a fused
+// multiply-add rounds once where the plain code rounds twice, a few units in the last place
+// of the state's scale per stage (4 stages, up to 5 substeps: 1e-14 of it bounds them).
+// `scale` is the magnitude the compared quantity was computed from (a defect's states).
+::testing::AssertionResult expectSameStateImpl(const Eigen::VectorXd& a, const Eigen::VectorXd& b, double scale = 0.0) {
+  if (kernelIsa() == KernelIsa::kBaseline) {
+    if (a == b) return ::testing::AssertionSuccess();
+    return ::testing::AssertionFailure() << "baseline: not bit for bit, max |diff| " << (a - b).cwiseAbs().maxCoeff();
+  }
+  const double bound = 1e-14 * std::max({scale, b.cwiseAbs().maxCoeff(), 1.0});
+  const double diff = (a - b).cwiseAbs().maxCoeff();
+  if (diff <= bound) return ::testing::AssertionSuccess();
+  return ::testing::AssertionFailure() << "max |diff| " << diff << " above " << bound;
+}
+#define EXPECT_SAME_STATE(...) EXPECT_TRUE(expectSameStateImpl(__VA_ARGS__))
+
 struct Problem {
   StateVector x;
   InputVector u;
@@ -103,7 +120,9 @@ TEST(FastKernels, Rk4SensitivitiesEqualThePlainDenseOnes) {
         InputJacobian B, B_plain;
         const StateVector next = discreteStep(p.x, p.u, p.frame, 0.1, substeps, &A, &B);
         const StateVector next_plain = plain::discreteStep(p.x, p.u, p.frame, 0.1, substeps, &A_plain, &B_plain);
-        EXPECT_EQ(next, next_plain);  // the state is computed the same way, bit for bit
+        EXPECT_SAME_STATE(next, next_plain);
+        // Both paths of discreteStep take the same stage points: without Jacobians, the same bits.
+        EXPECT_EQ(discreteStep(p.x, p.u, p.frame, 0.1, substeps), next);
         EXPECT_LT(relativeDifference(A, A_plain), kRelative) << substeps << " " << trial;
         EXPECT_LT(relativeDifference(B, B_plain), kRelative) << substeps << " " << trial;
       }
@@ -228,7 +247,7 @@ TEST(FastKernels, TheQpBuildEqualsThePlainDenseOne) {
           if (k + 1 == fast.stages.size()) break;
           EXPECT_LT(relativeDifference(f.A, d.A), kRelative) << k;
           EXPECT_LT(relativeDifference(f.B, d.B), kRelative) << k;
-          EXPECT_EQ(f.d, d.d) << k;
+          EXPECT_SAME_STATE(f.d, d.d, l.t.x[k + 1].cwiseAbs().maxCoeff()) << k;
           EXPECT_EQ(f.R, d.R);
           EXPECT_EQ(f.r, d.r);
           EXPECT_EQ(f.lower, d.lower);

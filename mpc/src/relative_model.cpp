@@ -140,22 +140,53 @@ CONI_INLINE void stageRows(const FrameJacobian& F, const StageJacobian& J, const
   }
 }
 
-// The four RK4 stage points and the next state, exactly as rk4Step computes them (this
-// function is not a clone: the state is bit for bit the one discreteStep gives without
-// Jacobians).
-__attribute__((noinline)) void rk4Points(const StateVector& x, const InputVector& u, double h, const FrameMotion& start,
-                                         const FrameMotion& middle, const FrameMotion& end, StateVector* points,
-                                         StateVector& next) {
-  points[0] = x;
-  const StateVector k1 = relativeDynamics(x, u, start);
-  points[1] = x + 0.5 * h * k1;
-  const StateVector k2 = relativeDynamics(points[1], u, middle);
-  points[2] = x + 0.5 * h * k2;
-  const StateVector k3 = relativeDynamics(points[2], u, middle);
-  points[3] = x + h * k3;
-  const StateVector k4 = relativeDynamics(points[3], u, end);
-  next = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+// x_dot = f(x, u; frame) on plain arrays, the arithmetic of relativeDynamics (which calls it)
+// term for term: no Eigen temporaries, and built into both kernel variants.
+CONI_INLINE void dynamicsBody(const double* x, const double* u, const FrameMotion& frame, double* x_dot) {
+  const double px = x[0], py = x[1], pz = x[2], vx = x[3], vy = x[4], vz = x[5];
+  const double w = x[6], qx = x[7], qy = x[8], qz = x[9];
+  const double* o = frame.rate_N_radps.data();
+  const double* b = frame.angular_accel_N_radps2.data();
+  const double* f = frame.specific_force_N_mps2.data();
+  const double ox = o[0], oy = o[1], oz = o[2];
+  x_dot[0] = vx, x_dot[1] = vy, x_dot[2] = vz;
+  // eq. v_dot_imu: -beta x p - 2 Omega x v - Omega x (Omega x p) + T R(q) e3 - f.
+  const double cx = oy * pz - oz * py, cy = oz * px - ox * pz, cz = ox * py - oy * px;  // Omega x p
+  const double T = u[0];
+  x_dot[3] = -(b[1] * pz - b[2] * py) - 2.0 * (oy * vz - oz * vy) - (oy * cz - oz * cy) + T * (2.0 * (w * qy + qx * qz)) - f[0];
+  x_dot[4] = -(b[2] * px - b[0] * pz) - 2.0 * (oz * vx - ox * vz) - (oz * cx - ox * cz) + T * (2.0 * (qy * qz - w * qx)) - f[1];
+  x_dot[5] = -(b[0] * py - b[1] * px) - 2.0 * (ox * vy - oy * vx) - (ox * cy - oy * cx) + T * (w * w - qx * qx - qy * qy + qz * qz) - f[2];
+  // eq. rotdot: q_dot = 1/2 (right(0, w) - left(0, Omega)) q, that skew matrix written out.
+  const double wa = u[1], wb = u[2], wc = u[3];
+  x_dot[6] = 0.5 * ((ox - wa) * qx + (oy - wb) * qy + (oz - wc) * qz);
+  x_dot[7] = 0.5 * ((wa - ox) * w + (wc + oz) * qy - (wb + oy) * qz);
+  x_dot[8] = 0.5 * ((wb - oy) * w - (wc + oz) * qx + (wa + ox) * qz);
+  x_dot[9] = 0.5 * ((wc - oz) * w + (wb + oy) * qx - (wa + ox) * qy);
 }
+
+// The four RK4 stage points and the next state of one RK4 step (rk4Step's arithmetic). Both
+// paths of discreteStep (with and without Jacobians) take it, so their states agree bit for
+// bit in either variant.
+CONI_INLINE void rk4PointsBody(const StateVector& x, const InputVector& u, double h, const FrameMotion& start,
+                               const FrameMotion& middle, const FrameMotion& end, StateVector* points, StateVector& next) {
+  double k[4][kStateSize];
+  const double* x0 = x.data();
+  const double half = 0.5 * h, sixth = h / 6.0;
+  points[0] = x;
+  dynamicsBody(x0, u.data(), start, k[0]);
+  for (int i = 0; i < kStateSize; ++i) points[1](i) = x0[i] + half * k[0][i];
+  dynamicsBody(points[1].data(), u.data(), middle, k[1]);
+  for (int i = 0; i < kStateSize; ++i) points[2](i) = x0[i] + half * k[1][i];
+  dynamicsBody(points[2].data(), u.data(), middle, k[2]);
+  for (int i = 0; i < kStateSize; ++i) points[3](i) = x0[i] + h * k[2][i];
+  dynamicsBody(points[3].data(), u.data(), end, k[3]);
+  for (int i = 0; i < kStateSize; ++i) next(i) = x0[i] + sixth * (k[0][i] + 2.0 * k[1][i] + 2.0 * k[2][i] + k[3][i]);
+}
+
+CONI_KERNEL_VARIANTS(rk4Points,
+                     (const StateVector& x, const InputVector& u, double h, const FrameMotion& start,
+                      const FrameMotion& middle, const FrameMotion& end, StateVector* points, StateVector& next),
+                     (x, u, h, start, middle, end, points, next))
 
 // [A B] = [I 0] + h/6 sum, one part.
 template <bool kFrame, int Stride>
@@ -284,22 +315,8 @@ FrameMotion frameAfter(const FrameMotion& frame, double dt_s) {
 }
 
 StateVector relativeDynamics(const StateVector& x, const InputVector& u, const FrameMotion& frame) {
-  const Eigen::Vector3d p = x.segment<3>(0), v = x.segment<3>(3);
-  const Eigen::Vector4d q = x.segment<4>(6);
-  const Eigen::Vector3d& omega = frame.rate_N_radps;
-  const Eigen::Vector3d& beta = frame.angular_accel_N_radps2;
   StateVector x_dot;
-  x_dot.segment<3>(0) = v;
-  // eq. v_dot_imu: Euler, Coriolis and centrifugal terms, thrust, minus the specific force.
-  x_dot.segment<3>(3) = -beta.cross(p) - 2.0 * omega.cross(v) - omega.cross(omega.cross(p)) +
-                        u(0) * thrustDirection(q) - frame.specific_force_N_mps2;
-  // eq. rotdot: q_dot = 1/2 q (x) (0, w) - 1/2 (0, Omega) (x) q = 1/2 (right(0, w) - left(0, Omega)) q,
-  // that matrix written out (it is skew: its diagonal is zero).
-  const double a = u(1), b = u(2), c = u(3), ox = omega.x(), oy = omega.y(), oz = omega.z();
-  x_dot(6) = 0.5 * ((ox - a) * q(1) + (oy - b) * q(2) + (oz - c) * q(3));
-  x_dot(7) = 0.5 * ((a - ox) * q(0) + (c + oz) * q(2) - (b + oy) * q(3));
-  x_dot(8) = 0.5 * ((b - oy) * q(0) - (c + oz) * q(1) + (a + ox) * q(3));
-  x_dot(9) = 0.5 * ((c - oz) * q(0) + (b + oy) * q(1) - (a + ox) * q(2));
+  dynamicsBody(x.data(), u.data(), frame, x_dot.data());
   return x_dot;
 }
 
@@ -330,17 +347,17 @@ StateVector discreteStep(const StateVector& x, const InputVector& u, const Frame
   const double h = step_s / substeps;
   StateVector state = x;
   FrameMotion start = frame;
+  StateVector points[4];
   if (A == nullptr && B == nullptr) {
     for (int s = 0; s < substeps; ++s) {
       const FrameMotion middle = frameAfter(start, 0.5 * h), end = frameAfter(start, h);
-      state = rk4Step(state, u, h, [&](double tau) { return tau == 0.0 ? start : (tau < h ? middle : end); });
+      rk4Points(state, u, h, start, middle, end, points, state);  // reads state only before writing it
       start = end;
     }
     return state;
   }
   // Exact sensitivities through the RK4 stages (plain form: tests/reference/plain_mpc.cpp).
   alignas(32) Rows step, total;
-  StateVector points[4];
   for (int s = 0; s < substeps; ++s) {
     const FrameMotion middle = frameAfter(start, 0.5 * h), end = frameAfter(start, h);
     StateVector next;

@@ -188,15 +188,16 @@ CONI_KERNEL_VARIANTS(rk4Points,
                       const FrameMotion& middle, const FrameMotion& end, StateVector* points, StateVector& next),
                      (x, u, h, start, middle, end, points, next))
 
-// [A B] = [I 0] + h/6 sum, one part.
-template <bool kFrame, int Stride>
-CONI_INLINE void finishStep(const double (*sum)[Stride], double h, double (*step)[Stride]) {
+// [A B] = [I 0] + h/6 sum, one part, into rows `out_stride` apart (straight into the step's
+// rows: no copy through a buffer).
+template <bool kFrame, int Stride, int OutStride>
+CONI_INLINE void finishStep(const double (*sum)[Stride], double h, double* out) {
   constexpr int v0 = kFrame ? 0 : 2;
   for (int r = 0; r < (kFrame ? kFrameRows : kStateSize); ++r) {
     for (int v = 0; v < 2; ++v) {
       v4 a = broadcast(h / 6.0) * load(sum[r] + 4 * v);
       if (stateColumn(r) / 4 == v0 + v) a += unit(stateColumn(r) % 4);
-      store(step[r] + 4 * v, a);
+      store(out + r * OutStride + 4 * v, a);
     }
   }
 }
@@ -216,7 +217,7 @@ CONI_INLINE void frameSensitivitiesBody(double h, const FrameMotion& start, cons
   stageRows<true, false, true, 8>(F[1], unused, Y[0], 2.0, 0.5 * h, sum, Y[1]);
   stageRows<true, false, true, 8>(F[1], unused, Y[1], 2.0, h, sum, Y[0]);
   stageRows<true, false, false, 8>(F[2], unused, Y[0], 1.0, 0.0, sum, Y[1]);
-  finishStep<true, 8>(sum, h, step);
+  finishStep<true, 8, 8>(sum, h, step[0]);
 }
 
 CONI_KERNEL_VARIANTS(frameSensitivities,
@@ -226,7 +227,7 @@ CONI_KERNEL_VARIANTS(frameSensitivities,
 CONI_INLINE void stateSensitivitiesBody(const StateVector* points, const InputVector& u, double h, const FrameMotion& start,
                                         const FrameMotion& middle, const FrameMotion& end, Rows& step) {
   using Part = double[kStateSize][8];  // vectors 2 and 3 of every row
-  alignas(32) Part Y[2], sum, out;
+  alignas(32) Part Y[2], sum;
   FrameJacobian F[3];
   frameJacobian(start, F[0]);
   frameJacobian(middle, F[1]);
@@ -240,8 +241,7 @@ CONI_INLINE void stateSensitivitiesBody(const StateVector* points, const InputVe
   stageRows<false, false, true, 8>(F[1], J, Y[1], 2.0, h, sum, Y[0]);
   stageJacobian(points[3], u, end, J);
   stageRows<false, false, false, 8>(F[2], J, Y[0], 1.0, 0.0, sum, Y[1]);
-  finishStep<false, 8>(sum, h, out);
-  for (int r = 0; r < kStateSize; ++r) copy<8>(step[r] + 8, out[r]);
+  finishStep<false, 8, kWidth>(sum, h, step[0] + 8);
 }
 
 CONI_KERNEL_VARIANTS(stateSensitivities,

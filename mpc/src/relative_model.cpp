@@ -357,23 +357,29 @@ StateVector discreteStep(const StateVector& x, const InputVector& u, const Frame
     return state;
   }
   // Exact sensitivities through the RK4 stages (plain form: tests/reference/plain_mpc.cpp).
+  // One substep (the default) needs no full rows: its d/d(p0, v0) columns are the frame part
+  // itself, zero in the q rows; chaining substeps needs them in the rows.
   alignas(32) Rows step, total;
+  const FrameRows* frame_rows = nullptr;
   for (int s = 0; s < substeps; ++s) {
     const FrameMotion middle = frameAfter(start, 0.5 * h), end = frameAfter(start, h);
-    StateVector next;
-    rk4Points(state, u, h, start, middle, end, points, next);
+    rk4Points(state, u, h, start, middle, end, points, state);  // the points keep what the part below needs
     Rows& out = s == 0 ? total : step;
-    const FrameRows& frame_rows = framePart(h, start, middle, end);
-    for (int r = 0; r < kFrameRows; ++r) copy<8>(out[r], frame_rows[r]);
-    for (int r = kFrameRows; r < kStateSize; ++r) zero<8>(out[r]);
+    frame_rows = &framePart(h, start, middle, end);
+    if (substeps > 1) {
+      for (int r = 0; r < kFrameRows; ++r) copy<8>(out[r], (*frame_rows)[r]);
+      for (int r = kFrameRows; r < kStateSize; ++r) zero<8>(out[r]);
+    }
     stateSensitivities(points, u, h, start, middle, end, out);
     if (s > 0) chainSensitivities(step, total);
-    state = next;
     start = end;
   }
   for (int r = 0; r < kStateSize; ++r) {
-    if (A)
-      for (int c = 0; c < kStateSize; ++c) (*A)(r, c) = total[r][stateColumn(c)];
+    if (A) {
+      for (int c = 0; c < kFrameRows; ++c)
+        (*A)(r, c) = substeps > 1 ? total[r][c] : (r < kFrameRows ? (*frame_rows)[r][c] : 0.0);
+      for (int c = kFrameRows; c < kStateSize; ++c) (*A)(r, c) = total[r][stateColumn(c)];
+    }
     if (B)
       for (int c = 0; c < kInputSize; ++c) (*B)(r, c) = total[r][kInputColumn + c];
   }

@@ -18,6 +18,7 @@ add_executable(coni_tests
   test_riccati_qp.cpp
   test_fast_kernels.cpp
   reference/plain_mpc.cpp
+  reference/plain_ring_clearance.cpp
   test_controller.cpp
   test_geometry.cpp
   test_ring_crossing.cpp

@@ -4,10 +4,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <random>
 
 #include "coni/common/rotation.hpp"
 #include "coni/geometry/clearance.hpp"
+#include "reference/plain_ring_clearance.hpp"
 
 namespace coni::geometry {
 namespace {
@@ -151,6 +153,56 @@ TEST(Geometry, TheFastBoxDistanceEqualsCgalsExactOne) {
     slab.centre_N_m = {0.25 + 0.2039 / 2 + gap, 0.01, 0.0};
     EXPECT_NEAR(boxClearance(BodyConfig{}, at({0, 0, 0}), slab), gap, 1e-12);
   }
+}
+
+// The rim distance (a coarse-to-fine scan, then Newton on the squared distance's derivative
+// from each scan minimum) against the plain one it replaced (every angle of the spans that
+// may hold the minimum, golden section to 1e-10 rad per metre) and against a dense scan of
+// 2^14 angles, on random rings, bodies and poses: centred, offset, grazing, cutting the tube
+// and far. Both refinements converge on the same minimum to round-off (1e-10 m, the
+// refinement's stated accuracy); no dense sample lies below the fast value, and the fast value
+// lies above the dense scan's least less its radius-Lipschitz gap (half a step of arc), the
+// true minimum's lower bound.
+TEST(Geometry, TheFastRimDistanceEqualsThePlainOneAndADenseScan) {
+  std::mt19937_64 engine(17);
+  std::uniform_real_distribution<double> uniform(-1.0, 1.0), unit(0.0, 1.0);
+  constexpr int kDense = 1 << 14;
+  int negative = 0, grazing = 0;
+  double worst_plain = 0.0;
+  for (int trial = 0; trial < 300; ++trial) {
+    BodyConfig body;
+    body.size_m = {0.05 + 0.4 * unit(engine), 0.05 + 0.4 * unit(engine), 0.02 + 0.2 * unit(engine)};
+    RingConfig rim;
+    rim.name = "ring";
+    rim.inner_diameter_m = 0.2 + 1.5 * unit(engine);
+    rim.tube_thickness_m = 0.005 + 0.05 * unit(engine);
+    rim.centre_N_m = {uniform(engine), uniform(engine), 1.0 + uniform(engine)};
+    rim.normal_N = Eigen::Vector3d(uniform(engine), uniform(engine), uniform(engine)).normalized();
+    const double radius = 0.5 * (rim.inner_diameter_m + rim.tube_thickness_m);
+    // Within the ring's reach: from its centre out to past its rim, up to a body size off its plane.
+    const Eigen::Vector3d offset = Eigen::Vector3d(uniform(engine), uniform(engine), uniform(engine)) * (trial % 5 == 0 ? 3.0 : 1.2) * radius;
+    const Pose pose = at(rim.centre_N_m + offset, quaternionFromRotationVector({3.0 * uniform(engine), 3.0 * uniform(engine), 3.0 * uniform(engine)}));
+    const double fast = ringClearance(body, pose, rim), plain = plain::ringClearance(body, pose, rim);
+    EXPECT_NEAR(fast, plain, 1e-10) << trial;
+    worst_plain = std::max(worst_plain, std::abs(fast - plain));
+    // The dense scan, in N: the rim's centre line through an orthonormal pair of its plane.
+    const Eigen::Vector3d u = rim.normal_N.unitOrthogonal(), w = rim.normal_N.cross(u);
+    double dense = std::numeric_limits<double>::infinity();
+    for (int k = 0; k < kDense; ++k) {
+      const double angle = 2.0 * M_PI * k / kDense;
+      const Eigen::Vector3d point = rim.centre_N_m + radius * (std::cos(angle) * u + std::sin(angle) * w);
+      const Eigen::Vector3d local = pose.q_NB.conjugate() * (point - pose.p_N_m);
+      dense = std::min(dense, (local.cwiseAbs() - 0.5 * body.size_m).cwiseMax(0.0).norm());
+    }
+    dense -= 0.5 * rim.tube_thickness_m;
+    EXPECT_LE(fast, dense + 1e-12) << trial;
+    EXPECT_GE(fast, dense - radius * M_PI / kDense - 1e-12) << trial;
+    negative += fast < -0.5 * rim.tube_thickness_m + 1e-12;  // the rim's centre line cuts the body
+    grazing += fast > -0.5 * rim.tube_thickness_m + 1e-12 && fast < 0.02;
+  }
+  EXPECT_GT(negative, 5);
+  EXPECT_GT(grazing, 5);
+  RecordProperty("worst_difference_to_plain_m", std::to_string(worst_plain));
 }
 
 TEST(Geometry, AScenesNonPhysicalValuesAreRefused) {

@@ -56,6 +56,47 @@ double pointRingClearance(const Eigen::Vector3d& point, const RingConfig& ring) 
   return std::hypot(rho - radius, z) - 0.5 * ring.tube_thickness_m;
 }
 
+// The rim's centre line in the body's frame, p(theta) = centre + cos(theta) a + sin(theta) b,
+// and the body box's half sizes; the distance f(theta) from the box to the rim point.
+struct Rim {
+  Eigen::Vector3d centre, a, b, half;
+};
+
+// f and its derivative in the angle at the rim point of angle theta (c, s its cosine and
+// sine), with F = f^2's first and second derivatives. F is continuously differentiable: each
+// axis' excess e_k = max(|p_k| - h_k, 0) enters squared; F' = 2 e.p', F'' = 2 sum over the
+// axes in excess of p'_k^2 + e_k p''_k, with p'' = centre - p.
+struct RimSample {
+  double f, slope;  // f and f' (0 where the rim point is inside the box)
+  double dF, ddF;   // F' and F''
+};
+RimSample rimSample(const Rim& rim, double c, double s) {
+  const Eigen::Vector3d p = rim.centre + c * rim.a + s * rim.b, dp = c * rim.b - s * rim.a;
+  double squared = 0.0, dF = 0.0, ddF = 0.0;
+  for (int k = 0; k < 3; ++k) {
+    const double excess = std::abs(p(k)) - rim.half(k);
+    if (excess <= 0.0) continue;
+    const double e = std::copysign(excess, p(k));
+    squared += e * e;
+    dF += e * dp(k);
+    ddF += dp(k) * dp(k) + e * (rim.centre(k) - p(k));
+  }
+  const double f = std::sqrt(squared);
+  return {f, f > 0.0 ? dF / f : 0.0, 2.0 * dF, 2.0 * ddF};
+}
+
+// The rim point at theta_i + delta, |delta| <= 0.2 rad, from theta_i's cosine and sine
+// (ci, si): delta's from their Taylor series (the terms left out are below 1e-17), turned by
+// theta_i.
+RimSample rimSample(const Rim& rim, double ci, double si, double delta) {
+  const double d2 = delta * delta;
+  constexpr double k2 = 1.0 / 2, k12 = 1.0 / 12, k30 = 1.0 / 30, k56 = 1.0 / 56, k90 = 1.0 / 90;
+  constexpr double k6 = 1.0 / 6, k20 = 1.0 / 20, k42 = 1.0 / 42, k72 = 1.0 / 72, k110 = 1.0 / 110;
+  const double cd = 1.0 - d2 * k2 * (1.0 - d2 * k12 * (1.0 - d2 * k30 * (1.0 - d2 * k56 * (1.0 - d2 * k90))));
+  const double sd = delta * (1.0 - d2 * k6 * (1.0 - d2 * k20 * (1.0 - d2 * k42 * (1.0 - d2 * k72 * (1.0 - d2 * k110)))));
+  return rimSample(rim, ci * cd - si * sd, si * cd + ci * sd);
+}
+
 Pose interpolate(const Pose& a, const Pose& b, double s) {
   return {a.t_s + s * (b.t_s - a.t_s), a.p_N_m + s * (b.p_N_m - a.p_N_m), a.q_NB.slerp(s, b.q_NB)};
 }
@@ -78,8 +119,10 @@ struct Minimum {
 // `tolerance`: an interval's clearance cannot fall below its ends' by more than half the
 // largest displacement of any body point across it, so intervals whose bound cannot beat the
 // best found are skipped and the others halved, best first.
+// `turn_rad[i]`: the rotation angle from pose i to pose i + 1 (NaN until first needed: the
+// searches of every object share it). A half of an interval (slerp) turns by half its angle.
 Minimum continuousMinimum(const ObjectTrack& track, const std::vector<Pose>& poses, std::size_t first, std::size_t last,
-                          double tolerance, std::vector<double>& values) {
+                          double tolerance, std::vector<double>& values, std::vector<double>& turn_rad) {
   Minimum best;
   auto threshold = [&] { return best.clearance - tolerance; };
   auto coarse = [&](const Pose& pose) { return track.coarse_bound ? track.coarse_bound(pose) : track.lower_bound(pose); };
@@ -114,29 +157,36 @@ Minimum continuousMinimum(const ObjectTrack& track, const std::vector<Pose>& pos
   }
   struct Interval {
     Pose a, b;
-    double ca, cb, bound;
+    double ca, cb, bound, turn_rad;
     bool operator<(const Interval& other) const { return bound > other.bound; }  // a min-heap on the bound
   };
   // Best first: the interval that could hold the lowest clearance is split next, so the
   // minimum is found early and most intervals are never split. An interval whose bound
   // cannot beat the best now never will (the best only falls): it is not queued at all.
   std::priority_queue<Interval> queue;
-  auto push = [&](const Pose& a, const Pose& b, double ca, double cb) {
+  // `turn` gives the interval's rotation angle (computed only past the first test).
+  auto push = [&](const Pose& a, const Pose& b, double ca, double cb, auto turn) {
     const double travel = (b.p_N_m - a.p_N_m).norm();
     if (std::min(ca, cb) - 0.5 * (travel + M_PI * track.body_radius) >= threshold()) return;  // any rotation
-    const double displacement = travel + rotationAngleBetween(a.q_NB, b.q_NB) * track.body_radius;
+    const double turn_rad = turn();
+    const double displacement = travel + turn_rad * track.body_radius;
     if (displacement < tolerance) return;
     const double bound = std::min(ca, cb) - 0.5 * displacement;
-    if (bound < threshold()) queue.push(Interval{a, b, ca, cb, bound});
+    if (bound < threshold()) queue.push(Interval{a, b, ca, cb, bound, turn_rad});
   };
-  for (std::size_t i = first; i < last; ++i) push(poses[i], poses[i + 1], values[i], values[i + 1]);
+  for (std::size_t i = first; i < last; ++i)
+    push(poses[i], poses[i + 1], values[i], values[i + 1], [&] {
+      if (std::isnan(turn_rad[i])) turn_rad[i] = rotationAngleBetween(poses[i].q_NB, poses[i + 1].q_NB);
+      return turn_rad[i];
+    });
   while (!queue.empty() && queue.top().bound < threshold()) {
     const Interval iv = queue.top();
     queue.pop();
     const Pose mid = interpolate(iv.a, iv.b, 0.5);
     const double cm = value_at(mid, coarse(mid));
-    push(iv.a, mid, iv.ca, cm);
-    push(mid, iv.b, cm, iv.cb);
+    auto half_turn = [&] { return 0.5 * iv.turn_rad; };
+    push(iv.a, mid, iv.ca, cm, half_turn);
+    push(mid, iv.b, cm, iv.cb, half_turn);
   }
   return best;
 }
@@ -253,82 +303,112 @@ double boxDistance(const Obb& a, const Obb& b);
 
 double ringClearance(const BodyConfig& body, const Pose& pose, const RingConfig& ring) {
   // The rim's centre line, a circle, in the body's frame; the least distance from the body
-  // box to it, over the circle's angle: a coarse scan, then golden-section refinement of the
-  // best brackets to round-off.
+  // box to it over the circle's angle, by branch and bound on spans of angle, then Newton in
+  // each one-step span where the distance turns from falling to rising.
   Eigen::Vector3d u, w;
   planeBasis(ring.normal_N, u, w);
   const Eigen::Quaterniond to_body = pose.q_NB.conjugate();
-  const Eigen::Vector3d centre = to_body * (ring.centre_N_m - pose.p_N_m);
   const double radius = 0.5 * ring.inner_diameter_m + 0.5 * ring.tube_thickness_m;
-  const Eigen::Vector3d a = radius * (to_body * u), b = radius * (to_body * w), half = 0.5 * body.size_m;
-  constexpr int kScan = 256;
-  constexpr double kStep = 2.0 * M_PI / kScan;
-  // The scan's angles are fixed: their cosines and sines once, for every call.
-  static const std::array<Eigen::Vector2d, kScan> kCircle = [] {
-    std::array<Eigen::Vector2d, kScan> circle;
-    for (int i = 0; i < kScan; ++i) circle[i] = {std::cos(i * kStep), std::sin(i * kStep)};
+  const Rim rim{to_body * (ring.centre_N_m - pose.p_N_m), radius * (to_body * u), radius * (to_body * w), 0.5 * body.size_m};
+  constexpr int kCoarse = 32;  // spans of the first pass
+  constexpr double kCoarseStep = 2.0 * M_PI / kCoarse;
+  constexpr double kStep = kCoarseStep / 8;  // the finest span: 2 pi / 256
+  static const std::array<Eigen::Vector2d, kCoarse> kCircle = [] {
+    std::array<Eigen::Vector2d, kCoarse> circle;
+    for (int i = 0; i < kCoarse; ++i) circle[i] = {std::cos(i * kCoarseStep), std::sin(i * kCoarseStep)};
     return circle;
   }();
-  // The scan, coarse to fine: every eighth angle first; the distance is `radius`-Lipschitz in
-  // the angle, so between two coarse samples it stays above (f_a + f_b - radius * 8 kStep) / 2,
-  // and only spans where that bound is below the least coarse sample get their fine samples
-  // (the others stay at infinity: they cannot hold the minimum).
-  constexpr int kCoarse = 8;
-  std::array<double, kScan> scan;
-  scan.fill(kInfinity);
-  auto sample = [&](int i) { scan[i] = pointBoxDistance(centre + kCircle[i].x() * a + kCircle[i].y() * b, half); };
-  double least_coarse = kInfinity;
-  for (int i = 0; i < kScan; i += kCoarse) {
-    sample(i);
-    least_coarse = std::min(least_coarse, scan[i]);
-  }
-  for (int i = 0; i < kScan; i += kCoarse) {
-    const double next = scan[(i + kCoarse) % kScan];
-    if (0.5 * (scan[i] + next - radius * kCoarse * kStep) >= least_coarse) continue;
-    for (int k = 1; k < kCoarse; ++k) sample(i + k);
-  }
-  // Golden section to an angle bracket of 1e-10 rad per metre of radius: at a kink of the
-  // distance (where the nearest box feature changes) its error is at most that bracket
-  // times the radius, 1e-10 m; at a smooth minimum it is second order. The scan's local
-  // minima are refined lowest first; the distance is `radius`-Lipschitz in the angle, so a
-  // bracket whose samples lie above the best by more than radius * kStep / 2 cannot hold a
-  // lower point and is skipped.
-  const double bracket = 1e-10 / std::max(1.0, radius);
-  std::array<int, kScan> minima;
+  // The bound: f = d(p(theta)) with d the distance to the box, convex and 1-Lipschitz, and
+  // |p''| = radius, so f(theta + t) >= f(theta) + t f'(theta) - radius t^2 / 2 from each
+  // sample. Over a span [0, L] the least of the larger of the two ends' parabolas is at an end
+  // (not below the least sample) or where they cross, and their difference is linear in t.
+  struct Span {
+    double bound;
+    int first, last;  // the samples at its ends (in `samples`)
+  };
+  // The samples that end spans (the coarse ones, then one per halving: at most one per step).
+  struct Sample {
+    RimSample value;
+    double delta;  // the offset from its coarse angle, `base`
+    int base;
+  };
+  std::array<Sample, kCoarse * 8> samples;
+  int sampled = 0;
+  double least = kInfinity;
+  auto evaluate = [&](int base, double delta) {
+    const RimSample s = rimSample(rim, kCircle[base].x(), kCircle[base].y(), delta);
+    least = std::min(least, s.f);
+    return s;
+  };
+  auto lower = [&](const RimSample& s0, const RimSample& s1, double L) {
+    const double slope = s0.slope - s1.slope - radius * L;  // d/dt of q0 - q1 (< 0)
+    const double t = -(s0.f - s1.f + s1.slope * L + 0.5 * radius * L * L) / slope;
+    if (!(t > 0.0 && t < L)) return std::min(s0.f, s1.f);
+    return s0.f + t * (s0.slope - 0.5 * radius * t);
+  };
+  std::array<Span, kCoarse * 8> spans;  // a min-heap on the bound
   int count = 0;
-  for (int i = 0; i < kScan; ++i) {
-    const double here = scan[i], before = scan[(i + kScan - 1) % kScan], after = scan[(i + 1) % kScan];
-    // A local minimum of the scan; the unrefined spans (infinite) cannot hold the minimum.
-    if (here < kInfinity && here <= before && here <= after) minima[count++] = i;
+  auto later = [](const Span& x, const Span& y) { return x.bound > y.bound; };
+  // A span's far end is its first sample's base's next coarse angle when it is a coarse one.
+  auto width = [&](const Span& span) {
+    const double end = samples[span.last].base == samples[span.first].base ? samples[span.last].delta : kCoarseStep;
+    return end - samples[span.first].delta;
+  };
+  auto push = [&](int first, int last) {
+    Span span{0.0, first, last};
+    span.bound = lower(samples[first].value, samples[last].value, width(span));
+    if (span.bound >= least) return;
+    spans[count++] = span;
+    std::push_heap(spans.begin(), spans.begin() + count, later);
+  };
+  for (int i = 0; i < kCoarse; ++i) {
+    samples[sampled] = {rimSample(rim, kCircle[i].x(), kCircle[i].y()), 0.0, i};
+    least = std::min(least, samples[sampled++].value.f);
   }
-  std::sort(minima.begin(), minima.begin() + count, [&](int x, int y) { return scan[x] < scan[y]; });
-  const double slack = radius * kStep / 2.0;
-  double best = kInfinity;
-  for (int m = 0; m < count; ++m) {
-    const int i = minima[m];
-    if (scan[i] - slack >= best) break;
-    // Angles i kStep + delta, |delta| <= kStep: cos and sin of delta from their Taylor series
-    // (the terms left out are below 1e-19), turned by the table's cos and sin of i kStep.
-    const double ci = kCircle[i].x(), si = kCircle[i].y();
-    auto distance = [&](double delta) {
-      const double d2 = delta * delta;
-      const double cd = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0 * (1.0 - d2 / 56.0 * (1.0 - d2 / 90.0))));
-      const double sd = delta * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0 * (1.0 - d2 / 72.0 * (1.0 - d2 / 110.0)))));
-      return pointBoxDistance(centre + (ci * cd - si * sd) * a + (si * cd + ci * sd) * b, half);
-    };
-    double lo = -kStep, hi = kStep;
-    const double golden = 0.5 * (std::sqrt(5.0) - 1.0);
-    double x1 = hi - golden * (hi - lo), x2 = lo + golden * (hi - lo), f1 = distance(x1), f2 = distance(x2);
-    for (int k = 0; k < 80 && hi - lo > bracket; ++k) {
-      if (f1 < f2) {
-        hi = x2, x2 = x1, f2 = f1, x1 = hi - golden * (hi - lo), f1 = distance(x1);
-      } else {
-        lo = x1, x1 = x2, f1 = f2, x2 = lo + golden * (hi - lo), f2 = distance(x2);
-      }
+  for (int i = 0; i < kCoarse; ++i) push(i, (i + 1) % kCoarse);
+  // Newton's refinement stops at an angle step of 1e-10 rad per metre of radius (the golden
+  // section it replaced stopped at that bracket); the value's error there is second order.
+  const double tolerance = 1e-10 / std::max(1.0, radius);
+  while (count > 0 && spans[0].bound < least && least > 0.0) {
+    const Span span = spans[0];
+    std::pop_heap(spans.begin(), spans.begin() + count--, later);
+    const int base = samples[span.first].base;
+    const double d0 = samples[span.first].delta, L = width(span), d1 = d0 + L;
+    const RimSample& s0 = samples[span.first].value;
+    const RimSample& s1 = samples[span.last].value;
+    if (L > 1.5 * kStep) {  // halve
+      const double middle = d0 + 0.5 * L;
+      samples[sampled] = {evaluate(base, middle), middle, base};
+      const int m = sampled++;
+      push(span.first, m);
+      push(m, span.last);
+      continue;
     }
-    best = std::min({best, scan[i], f1, f2});
+    // One step: a minimum inside only where f turns from falling to rising (one turning point
+    // in a step, as the scan this replaced assumed); Newton on F' kept inside the sign bracket,
+    // halving it where a step would leave it or not shrink it fast enough (rtsafe).
+    if (!(s0.dF < 0.0 && s1.dF > 0.0)) continue;
+    double fall = d0, rise = d1;
+    const bool from_start = s0.f <= s1.f;
+    double x = from_start ? fall : rise, g = from_start ? s0.dF : s1.dF;
+    double curvature = from_start ? s0.ddF : s1.ddF, dx_old = L, dx = L;
+    for (int k = 0; k < 100; ++k) {
+      const double newton = curvature > 0.0 ? x - g / curvature : kInfinity;
+      dx_old = dx;
+      if (!((newton - fall) * (newton - rise) < 0.0) || std::abs(2.0 * g) > std::abs(dx_old * curvature)) {
+        dx = 0.5 * (rise - fall);
+        x = fall + dx;
+      } else {
+        dx = x - newton;
+        x = newton;
+      }
+      const RimSample s = evaluate(base, x);
+      g = s.dF, curvature = s.ddF;
+      if (std::abs(dx) < tolerance || g == 0.0) break;
+      (g < 0.0 ? fall : rise) = x;
+    }
   }
-  return best - 0.5 * ring.tube_thickness_m;
+  return least - 0.5 * ring.tube_thickness_m;
 }
 
 double boxClearance(const BodyConfig& body, const Pose& pose, const BoxConfig& box) {
@@ -391,7 +471,7 @@ ClearanceReport checkClearance(const Scene& scene, const std::vector<Pose>& pose
   }
   if (poses.empty()) return report;
   const double body_radius = halfDiagonal(scene.body.size_m);
-  std::vector<double> values(poses.size());
+  std::vector<double> values(poses.size()), turn_rad(poses.size(), std::numeric_limits<double>::quiet_NaN());
   auto note = [&](const std::string& name, const Minimum& m) {
     if (m.clearance < report.min_clearance_m) {
       report.min_clearance_m = m.clearance;
@@ -404,7 +484,7 @@ ClearanceReport checkClearance(const Scene& scene, const std::vector<Pose>& pose
   for (const RingConfig& ring : scene.rings) {
     ObjectTrack track{[&](const Pose& pose) { return ringClearance(scene.body, pose, ring); },
                       [&](const Pose& pose) { return pointRingClearance(pose.p_N_m, ring) - body_radius; }, body_radius};
-    const Minimum overall = continuousMinimum(track, poses, 0, poses.size() - 1, options.tolerance_m, values);
+    const Minimum overall = continuousMinimum(track, poses, 0, poses.size() - 1, options.tolerance_m, values, turn_rad);
     RingReport r{ring.name, ring.required, {}, overall.clearance, overall.time_s};
     note(ring.name, overall);
 
@@ -428,7 +508,7 @@ ClearanceReport checkClearance(const Scene& scene, const std::vector<Pose>& pose
       auto in_slab = [&](std::size_t k) { return std::abs((poses[k].p_N_m - ring.centre_N_m).dot(ring.normal_N)) < slab; };
       while (first > 0 && in_slab(first)) --first;
       while (last + 1 < poses.size() && in_slab(last)) ++last;
-      const Minimum pass = continuousMinimum(track, poses, first, last, options.tolerance_m, values);
+      const Minimum pass = continuousMinimum(track, poses, first, last, options.tolerance_m, values, turn_rad);
       r.passes.push_back({crossing.t_s, std::min(pass.clearance, ringClearance(scene.body, crossing, ring)), radial});
     }
     report.rings.push_back(r);
@@ -446,7 +526,7 @@ ClearanceReport checkClearance(const Scene& scene, const std::vector<Pose>& pose
                       body_radius,
                       // The bounding spheres' gap.
                       [&](const Pose& pose) { return (pose.p_N_m - object.centre).norm() - body_radius - object_radius; }};
-    const Minimum m = continuousMinimum(track, poses, 0, poses.size() - 1, options.tolerance_m, values);
+    const Minimum m = continuousMinimum(track, poses, 0, poses.size() - 1, options.tolerance_m, values, turn_rad);
     report.boxes.push_back({box.name, m.clearance, m.time_s});
     note(box.name, m);
   }

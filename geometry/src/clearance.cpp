@@ -107,7 +107,7 @@ struct ObjectTrack {
   std::function<double(const Pose&)> exact;
   std::function<double(const Pose&)> lower_bound;  // <= exact, cheap
   double body_radius;
-  std::function<double(const Pose&)> coarse_bound = nullptr;  // <= lower_bound, cheaper still (optional)
+  std::function<double(const Pose&)> coarse_bound = nullptr;  // <= exact too, cheaper still (optional)
 };
 
 struct Minimum {
@@ -119,22 +119,27 @@ struct Minimum {
 // `tolerance`: an interval's clearance cannot fall below its ends' by more than half the
 // largest displacement of any body point across it, so intervals whose bound cannot beat the
 // best found are skipped and the others halved, best first.
-// `turn_rad[i]`: the rotation angle from pose i to pose i + 1 (NaN until first needed: the
-// searches of every object share it). A half of an interval (slerp) turns by half its angle.
+// `travel_m[i]`, `turn_rad[i]`: the distance and the rotation angle from pose i to pose i + 1
+// (the angle NaN until first needed), shared by the searches of every object; a half of an
+// interval (linear in position, slerp in attitude) travels and turns by half.
+// `exact_at[i]`: the exact clearance at pose i (NaN until computed), kept between the
+// searches of one object (a ring's whole path, then its passes).
 Minimum continuousMinimum(const ObjectTrack& track, const std::vector<Pose>& poses, std::size_t first, std::size_t last,
-                          double tolerance, std::vector<double>& values, std::vector<double>& turn_rad) {
+                          double tolerance, std::vector<double>& values, const std::vector<double>& travel_m,
+                          std::vector<double>& turn_rad, std::vector<double>& exact_at) {
   Minimum best;
   auto threshold = [&] { return best.clearance - tolerance; };
   auto coarse = [&](const Pose& pose) { return track.coarse_bound ? track.coarse_bound(pose) : track.lower_bound(pose); };
   // The clearance at a pose, or a bound on it where the bound already shows it cannot beat
   // the best: the coarse bound, then the bound, then the exact value.
-  auto value_at = [&](const Pose& pose, double coarse_value) {
+  auto value_at = [&](const Pose& pose, double coarse_value, double* known = nullptr) {
     if (coarse_value >= threshold()) return coarse_value;
     if (track.coarse_bound) {
       const double bound = track.lower_bound(pose);
       if (bound >= threshold()) return bound;
     }
-    const double exact = track.exact(pose);
+    const double exact = known && !std::isnan(*known) ? *known : track.exact(pose);
+    if (known) *known = exact;
     if (exact < best.clearance) best = {exact, pose.t_s};
     return exact;
   };
@@ -153,11 +158,11 @@ Minimum continuousMinimum(const ObjectTrack& track, const std::vector<Pose>& pos
     const std::size_t i = order.front().second;
     std::pop_heap(order.begin(), order.end(), later);
     order.pop_back();
-    values[i] = value_at(poses[i], values[i]);
+    values[i] = value_at(poses[i], values[i], &exact_at[i]);
   }
   struct Interval {
     Pose a, b;
-    double ca, cb, bound, turn_rad;
+    double ca, cb, bound, travel_m, turn_rad;
     bool operator<(const Interval& other) const { return bound > other.bound; }  // a min-heap on the bound
   };
   // Best first: the interval that could hold the lowest clearance is split next, so the
@@ -165,17 +170,16 @@ Minimum continuousMinimum(const ObjectTrack& track, const std::vector<Pose>& pos
   // cannot beat the best now never will (the best only falls): it is not queued at all.
   std::priority_queue<Interval> queue;
   // `turn` gives the interval's rotation angle (computed only past the first test).
-  auto push = [&](const Pose& a, const Pose& b, double ca, double cb, auto turn) {
-    const double travel = (b.p_N_m - a.p_N_m).norm();
+  auto push = [&](const Pose& a, const Pose& b, double ca, double cb, double travel, auto turn) {
     if (std::min(ca, cb) - 0.5 * (travel + M_PI * track.body_radius) >= threshold()) return;  // any rotation
     const double turn_rad = turn();
     const double displacement = travel + turn_rad * track.body_radius;
     if (displacement < tolerance) return;
     const double bound = std::min(ca, cb) - 0.5 * displacement;
-    if (bound < threshold()) queue.push(Interval{a, b, ca, cb, bound, turn_rad});
+    if (bound < threshold()) queue.push(Interval{a, b, ca, cb, bound, travel, turn_rad});
   };
   for (std::size_t i = first; i < last; ++i)
-    push(poses[i], poses[i + 1], values[i], values[i + 1], [&] {
+    push(poses[i], poses[i + 1], values[i], values[i + 1], travel_m[i], [&] {
       if (std::isnan(turn_rad[i])) turn_rad[i] = rotationAngleBetween(poses[i].q_NB, poses[i + 1].q_NB);
       return turn_rad[i];
     });
@@ -185,8 +189,8 @@ Minimum continuousMinimum(const ObjectTrack& track, const std::vector<Pose>& pos
     const Pose mid = interpolate(iv.a, iv.b, 0.5);
     const double cm = value_at(mid, coarse(mid));
     auto half_turn = [&] { return 0.5 * iv.turn_rad; };
-    push(iv.a, mid, iv.ca, cm, half_turn);
-    push(mid, iv.b, cm, iv.cb, half_turn);
+    push(iv.a, mid, iv.ca, cm, 0.5 * iv.travel_m, half_turn);
+    push(mid, iv.b, cm, iv.cb, 0.5 * iv.travel_m, half_turn);
   }
   return best;
 }
@@ -471,7 +475,9 @@ ClearanceReport checkClearance(const Scene& scene, const std::vector<Pose>& pose
   }
   if (poses.empty()) return report;
   const double body_radius = halfDiagonal(scene.body.size_m);
-  std::vector<double> values(poses.size()), turn_rad(poses.size(), std::numeric_limits<double>::quiet_NaN());
+  const double unknown = std::numeric_limits<double>::quiet_NaN();
+  std::vector<double> values(poses.size()), travel_m(poses.size(), 0.0), turn_rad(poses.size(), unknown), exact_at(poses.size());
+  for (std::size_t i = 0; i + 1 < poses.size(); ++i) travel_m[i] = (poses[i + 1].p_N_m - poses[i].p_N_m).norm();
   auto note = [&](const std::string& name, const Minimum& m) {
     if (m.clearance < report.min_clearance_m) {
       report.min_clearance_m = m.clearance;
@@ -484,7 +490,8 @@ ClearanceReport checkClearance(const Scene& scene, const std::vector<Pose>& pose
   for (const RingConfig& ring : scene.rings) {
     ObjectTrack track{[&](const Pose& pose) { return ringClearance(scene.body, pose, ring); },
                       [&](const Pose& pose) { return pointRingClearance(pose.p_N_m, ring) - body_radius; }, body_radius};
-    const Minimum overall = continuousMinimum(track, poses, 0, poses.size() - 1, options.tolerance_m, values, turn_rad);
+    std::fill(exact_at.begin(), exact_at.end(), unknown);
+    const Minimum overall = continuousMinimum(track, poses, 0, poses.size() - 1, options.tolerance_m, values, travel_m, turn_rad, exact_at);
     RingReport r{ring.name, ring.required, {}, overall.clearance, overall.time_s};
     note(ring.name, overall);
 
@@ -493,8 +500,10 @@ ClearanceReport checkClearance(const Scene& scene, const std::vector<Pose>& pose
                                 Kernel::Vector_3(ring.normal_N.x(), ring.normal_N.y(), ring.normal_N.z()));
     auto side = [&](const Pose& pose) { return plane.oriented_side(Point(pose.p_N_m.x(), pose.p_N_m.y(), pose.p_N_m.z())); };
     const double slab = body_radius + 0.5 * ring.tube_thickness_m;
+    CGAL::Oriented_side next = side(poses[0]);  // each pose's side once
     for (std::size_t i = 0; i + 1 < poses.size(); ++i) {
-      const CGAL::Oriented_side s0 = side(poses[i]), s1 = side(poses[i + 1]);
+      const CGAL::Oriented_side s0 = next, s1 = side(poses[i + 1]);
+      next = s1;
       if (s0 == s1 || s1 == CGAL::ON_ORIENTED_BOUNDARY) continue;  // a touch at a pose counts once, from the next interval
       const double d0 = (poses[i].p_N_m - ring.centre_N_m).dot(ring.normal_N);
       const double d1 = (poses[i + 1].p_N_m - ring.centre_N_m).dot(ring.normal_N);
@@ -508,7 +517,7 @@ ClearanceReport checkClearance(const Scene& scene, const std::vector<Pose>& pose
       auto in_slab = [&](std::size_t k) { return std::abs((poses[k].p_N_m - ring.centre_N_m).dot(ring.normal_N)) < slab; };
       while (first > 0 && in_slab(first)) --first;
       while (last + 1 < poses.size() && in_slab(last)) ++last;
-      const Minimum pass = continuousMinimum(track, poses, first, last, options.tolerance_m, values, turn_rad);
+      const Minimum pass = continuousMinimum(track, poses, first, last, options.tolerance_m, values, travel_m, turn_rad, exact_at);
       r.passes.push_back({crossing.t_s, std::min(pass.clearance, ringClearance(scene.body, crossing, ring)), radial});
     }
     report.rings.push_back(r);
@@ -517,16 +526,16 @@ ClearanceReport checkClearance(const Scene& scene, const std::vector<Pose>& pose
   for (const BoxConfig& box : scene.boxes) {
     const Obb object{box.centre_N_m, quaternionFromRotationVector(box.rotation_N_rad).toRotationMatrix(), 0.5 * box.size_m};
     const Eigen::Vector3d body_half = 0.5 * scene.body.size_m;
-    const double object_radius = object.half.norm();
     ObjectTrack track{[&](const Pose& pose) { return boxDistance({pose.p_N_m, pose.q_NB.toRotationMatrix(), body_half}, object); },
                       [&](const Pose& pose) {
                         return separatingAxisBound(pose.p_N_m, pose.q_NB.toRotationMatrix(), body_half, object.centre,
                                                    object.axes, object.half);
                       },
                       body_radius,
-                      // The bounding spheres' gap.
-                      [&](const Pose& pose) { return (pose.p_N_m - object.centre).norm() - body_radius - object_radius; }};
-    const Minimum m = continuousMinimum(track, poses, 0, poses.size() - 1, options.tolerance_m, values, turn_rad);
+                      // The gap between the box and the body's bounding sphere.
+                      [&](const Pose& pose) { return pointObbDistance(pose.p_N_m, object) - body_radius; }};
+    std::fill(exact_at.begin(), exact_at.end(), unknown);
+    const Minimum m = continuousMinimum(track, poses, 0, poses.size() - 1, options.tolerance_m, values, travel_m, turn_rad, exact_at);
     report.boxes.push_back({box.name, m.clearance, m.time_s});
     note(box.name, m);
   }

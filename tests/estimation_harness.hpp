@@ -57,6 +57,7 @@ struct FlightSample {
   double raw_stamp_s = 0.0;    // the time it describes
   mpc::RelativeState truth_now;  // at t_s: what the raw measurement is compared with
   mpc::Command told;           // the command the estimator was told at t_s
+  Eigen::Quaterniond q_WN = Eigen::Quaterniond::Identity();  // the target's attitude at output.t_s
   bool have_raw = false;
 };
 
@@ -162,6 +163,7 @@ inline std::vector<FlightSample> fly(const FlightSetup& setup) {
     if (k > ticks) continue;
     s.truth = truth[k];
     s.truth_now = truth[std::lround(s.t_s / kImuPeriod_s)];
+    s.q_WN = simulator.motion().at(s.output.t_s).q_WN;
     kept.push_back(s);
   }
   return kept;

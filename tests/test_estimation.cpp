@@ -119,6 +119,7 @@ RandomCase randomCase(RandomStream& random) {
   x.q_NB = quaternionFromRotationVector(random.gaussian3(0.8));
   c.state.x = x.toVector();
   c.state.bias_N_mps2 = random.gaussian3(0.3);
+  c.state.world_bias_N_mps2 = random.gaussian3(0.3);
   c.u << 9.81 + random.gaussian(2.0), random.gaussian3(1.0);
   c.frame.specific_force_N_mps2 = Eigen::Vector3d(0.0, 0.0, 9.81) + random.gaussian3(1.0);
   c.frame.rate_N_radps = random.gaussian3(0.6);
@@ -131,7 +132,7 @@ TEST(ErrorState, InjectAndErrorBetweenAreInverse) {
   for (int trial = 0; trial < 20; ++trial) {
     const FilterState s = randomCase(random).state;
     ErrorVector e;
-    e << random.gaussian3(0.3), random.gaussian3(0.3), random.gaussian3(0.5), random.gaussian3(0.1);
+    e << random.gaussian3(0.3), random.gaussian3(0.3), random.gaussian3(0.5), random.gaussian3(0.1), random.gaussian3(0.1);
     EXPECT_LT((errorBetween(s, inject(s, e)) - e).cwiseAbs().maxCoeff(), 1e-12);
   }
 }
@@ -559,6 +560,46 @@ TEST(Estimator, BiasStateAbsorbsAnImuBiasAndAThrustScaleError) {
               rms(e_without.estimate_p), rms(e_with.estimate_v), rms(e_without.estimate_v));
   EXPECT_LT(rms(e_with.estimate_p), rms(e_without.estimate_p));
   EXPECT_LT(rms(e_with.estimate_v), 0.7 * rms(e_without.estimate_v));
+}
+
+TEST(Estimator, WorldBiasStateTakesUpTheDragOfAWindConstantInW) {
+  // Isotropic rotor drag k = 0.5 1/s (a = -k (v_W - wind_W), no body drag) in a steady wind
+  // (1.5, 1, 0) m/s, nothing else off: the model's missing acceleration is k wind_W, fixed in W
+  // (0.90 m/s^2, turning in N at the target's 0.5 rad/s), plus -k v_W, which moves with the
+  // flight. The W-fixed state follows k R_NW wind_W; without it the slow random walk in N
+  // cannot follow the turning part and the velocity estimate is worse.
+  const double k = 0.5;
+  const Eigen::Vector3d wind_W(1.5, 1.0, 0.0);
+  FlightSetup setup = noisyFlight(0.05);
+  setup.simulator.quadrotor.mode = "ideal";
+  setup.simulator.drag.rotor_drag_B_per_s = Eigen::Vector3d::Constant(k);
+  setup.simulator.drag.body_drag_per_m = 0.0;
+  setup.simulator.wind.mean_W_mps = wind_W;
+  setup.duration_s = 12.0;
+  setup.estimator.initial_bias_sigma_mps2 = 1.0;  // the library's walk in N (0.05): the turning part must go to b_W
+  FlightSetup without = setup;
+  setup.estimator.estimate_world_bias = true;
+  const std::vector<FlightSample> with_state = fly(setup), no_state = fly(without);
+  double worst = 0.0, sum = 0.0;
+  int n = 0;
+  for (const FlightSample& s : with_state) {
+    if (s.t_s < 8.0) continue;  // 3 rad of turn after the 2 s ramp
+    const Eigen::Vector3d expected = s.q_WN.conjugate() * (k * wind_W);
+    const double error = (s.output.world_bias_N_mps2 - expected).norm();
+    worst = std::max(worst, error);
+    sum += error;
+    ++n;
+  }
+  const testing::Errors e_with = errorsAfter(with_state, 4.0), e_without = errorsAfter(no_state, 4.0);
+  const double mean = sum / n;
+  std::printf("world bias: |b_W - k R_NW wind| over the last 4 s mean %.3f, worst %.3f m/s^2 (of %.3f); RMS |v| with %.4f, without %.4f m/s\n",
+              mean, worst, (k * wind_W).norm(), rms(e_with.estimate_v), rms(e_without.estimate_v));
+  // It follows the turning vector (a state held at its start would be off by up to 2 x 0.9 as
+  // it turns): what it misses is the -k v_W of the flight itself (+-0.25 m/s^2), which it
+  // shares with b.
+  EXPECT_LT(mean, 0.25);
+  EXPECT_LT(worst, 0.45);
+  EXPECT_LT(rms(e_with.estimate_v), 0.8 * rms(e_without.estimate_v));
 }
 
 }  // namespace

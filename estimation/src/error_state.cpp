@@ -9,13 +9,18 @@ namespace coni::estimation {
 
 FilterState predictStep(const FilterState& state, const mpc::InputVector& u, const mpc::FrameMotion& frame, double h_s,
                         ErrorMatrix* Phi) {
+  // b_W turns with W as seen from N: over the step, the rotation by -Omega h (Omega at mid-step).
+  const Eigen::Vector3d omega_mid = frame.rate_N_radps + 0.5 * h_s * frame.angular_accel_N_radps2;
+  const Eigen::Matrix3d turn = quaternionFromRotationVector(-h_s * omega_mid).toRotationMatrix();
+  const Eigen::Matrix3d half_turn = quaternionFromRotationVector(-0.5 * h_s * omega_mid).toRotationMatrix();
   mpc::FrameMotion biased = frame;
-  biased.specific_force_N_mps2 -= state.bias_N_mps2;  // v_dot = ... - (f_measured - b)
+  biased.specific_force_N_mps2 -= state.bias_N_mps2 + half_turn * state.world_bias_N_mps2;  // v_dot = ... - (f_measured - b)
   mpc::StateJacobian A;
   FilterState next = state;
   next.x = mpc::discreteStep(state.x, u, biased, h_s, 1, Phi ? &A : nullptr, nullptr);
   const double q_norm = next.x.segment<4>(6).norm();
   next.x.segment<4>(6) /= q_norm;
+  next.world_bias_N_mps2 = turn * state.world_bias_N_mps2;
   if (Phi) {
     // e -> x: q = q_hat (x) (1, dtheta / 2); x' -> e': dtheta' = 2 vec(q_hat'^* (x) q' / |q'|).
     Eigen::Matrix<double, mpc::kStateSize, 9> in = Eigen::Matrix<double, mpc::kStateSize, 9>::Zero();
@@ -32,6 +37,10 @@ FilterState predictStep(const FilterState& state, const mpc::InputVector& u, con
     Phi->block<9, 3>(0, 9) = 0.5 * h_s * M.middleCols<3>(3);
     Phi->block<3, 3>(3, 9) += 0.5 * h_s * Eigen::Matrix3d::Identity();
     Phi->block<3, 3>(9, 9).setIdentity();
+    // b_W the same, by the trapezoid rule on its turned value: at the start and the end.
+    Phi->block<9, 3>(0, 12) = 0.5 * h_s * M.middleCols<3>(3);
+    Phi->block<3, 3>(3, 12) += 0.5 * h_s * turn;
+    Phi->block<3, 3>(12, 12) = turn;
   }
   return next;
 }
@@ -42,6 +51,7 @@ FilterState inject(const FilterState& state, const ErrorVector& e) {
   const Eigen::Quaterniond q = (fromWxyz(state.x.segment<4>(6)) * quaternionFromRotationVector(e.segment<3>(6))).normalized();
   out.x.segment<4>(6) = toWxyz(q);
   out.bias_N_mps2 += e.segment<3>(9);
+  out.world_bias_N_mps2 += e.segment<3>(12);
   return out;
 }
 
@@ -50,6 +60,7 @@ ErrorVector errorBetween(const FilterState& from, const FilterState& to) {
   e.segment<6>(0) = to.x.segment<6>(0) - from.x.segment<6>(0);
   e.segment<3>(6) = rotationVectorFromQuaternion(fromWxyz(from.x.segment<4>(6)).conjugate() * fromWxyz(to.x.segment<4>(6)));
   e.segment<3>(9) = to.bias_N_mps2 - from.bias_N_mps2;
+  e.segment<3>(12) = to.world_bias_N_mps2 - from.world_bias_N_mps2;
   return e;
 }
 

@@ -86,6 +86,10 @@ void EstimatorConfig::visit(ConfigVisitor& v) {
   v.field("rate_noise_radps_rthz", rate_noise_radps_rthz, "process noise: white body rate on the attitude (rad/s per root Hz)");
   v.field("estimate_bias", estimate_bias, "estimate a specific-force bias in N (IMU bias, thrust scale, drag)");
   v.field("bias_walk_mps3_rthz", bias_walk_mps3_rthz, "white noise driving the bias's rate (m/s^3 per root Hz)");
+  v.field("estimate_world_bias", estimate_world_bias,
+          "estimate a second bias constant in W (drag in a steady wind), which turns in N at the frame's rate");
+  v.field("world_bias_walk_mps3_rthz", world_bias_walk_mps3_rthz, "white noise driving the W-fixed bias's rate (m/s^3 per root Hz)");
+  v.field("initial_world_bias_sigma_mps2", initial_world_bias_sigma_mps2, "W-fixed bias sigma at a start");
   v.field("initial_velocity_sigma_mps", initial_velocity_sigma_mps, "velocity sigma at a start from a measurement without velocity");
   v.field("initial_bias_sigma_mps2", initial_bias_sigma_mps2, "bias sigma at a start");
   v.field("frame_source", frame_source, "Omega for prediction and output: filtered (the frame filter) or raw (the samples)");
@@ -120,6 +124,10 @@ void EstimatorConfig::validate() const {
   requireField(rate_noise_radps_rthz > 0.0 && rate_noise_radps_rthz <= 10.0, "rate_noise_radps_rthz", "in (0, 10]",
                rate_noise_radps_rthz);
   requireField(bias_walk_mps3_rthz > 0.0 && bias_walk_mps3_rthz <= 10.0, "bias_walk_mps3_rthz", "in (0, 10]", bias_walk_mps3_rthz);
+  requireField(world_bias_walk_mps3_rthz > 0.0 && world_bias_walk_mps3_rthz <= 10.0, "world_bias_walk_mps3_rthz", "in (0, 10]",
+               world_bias_walk_mps3_rthz);
+  requireField(initial_world_bias_sigma_mps2 > 0.0 && initial_world_bias_sigma_mps2 <= 10.0, "initial_world_bias_sigma_mps2",
+               "in (0, 10]", initial_world_bias_sigma_mps2);
   requireField(initial_velocity_sigma_mps > 0.0 && initial_velocity_sigma_mps <= 100.0, "initial_velocity_sigma_mps",
                "in (0, 100]", initial_velocity_sigma_mps);
   requireField(initial_bias_sigma_mps2 > 0.0 && initial_bias_sigma_mps2 <= 10.0, "initial_bias_sigma_mps2", "in (0, 10]",
@@ -329,6 +337,8 @@ void RelativeStateEstimator::predict(FilterState& s, ErrorMatrix& P, double t_fr
   const double qa2 = config_.accel_noise_mps2_rthz * config_.accel_noise_mps2_rthz;
   const double qw2 = config_.rate_noise_radps_rthz * config_.rate_noise_radps_rthz;
   const double qb2 = config_.estimate_bias ? config_.bias_walk_mps3_rthz * config_.bias_walk_mps3_rthz : 0.0;
+  const double qbw2 =
+      config_.estimate_world_bias ? config_.world_bias_walk_mps3_rthz * config_.world_bias_walk_mps3_rthz : 0.0;
   double t = t_from;
   while (t_to - t > kTinyStep_s) {
     // Sub-steps end where a command takes effect, so that each holds one command.
@@ -352,6 +362,7 @@ void RelativeStateEstimator::predict(FilterState& s, ErrorMatrix& P, double t_fr
       P.block<3, 3>(3, 3).diagonal().array() += qa2 * h;
       P.block<3, 3>(6, 6).diagonal().array() += qw2 * h;
       P.block<3, 3>(9, 9).diagonal().array() += qb2 * h;
+      P.block<3, 3>(12, 12).diagonal().array() += qbw2 * h;  // a walk in W: isotropic, the same in N
       P = 0.5 * (P + P.transpose()).eval();
     }
     t = next;
@@ -370,13 +381,15 @@ void RelativeStateEstimator::followRateJump(FilterState& s, ErrorMatrix& P, cons
 void RelativeStateEstimator::anchor(const Measurement& m, FilterState& s, ErrorMatrix& P) const {
   s.x = m.z.toVector();
   s.bias_N_mps2.setZero();
+  s.world_bias_N_mps2.setZero();
   ErrorVector variance;
   const double v_sigma = m.has_velocity ? config_.velocity_sigma_mps : config_.initial_velocity_sigma_mps;
   const double b_sigma = config_.estimate_bias ? config_.initial_bias_sigma_mps2 : 0.0;
+  const double bw_sigma = config_.estimate_world_bias ? config_.initial_world_bias_sigma_mps2 : 0.0;
   variance << Eigen::Vector3d::Constant(config_.position_sigma_m * config_.position_sigma_m),
       Eigen::Vector3d::Constant(v_sigma * v_sigma),
       Eigen::Vector3d::Constant(config_.attitude_sigma_rad * config_.attitude_sigma_rad),
-      Eigen::Vector3d::Constant(b_sigma * b_sigma);
+      Eigen::Vector3d::Constant(b_sigma * b_sigma), Eigen::Vector3d::Constant(bw_sigma * bw_sigma);
   P = variance.asDiagonal();
 }
 
@@ -449,7 +462,7 @@ void RelativeStateEstimator::fuse(Measurement& m, FilterState& s, ErrorMatrix& P
 
 bool RelativeStateEstimator::sane(const FilterState& s, const ErrorMatrix& P) const {
   const double max_variance = config_.max_position_sigma_m * config_.max_position_sigma_m;
-  return s.x.allFinite() && s.bias_N_mps2.allFinite() && P.allFinite() && s.x.segment<3>(0).norm() <= config_.max_range_m &&
+  return s.x.allFinite() && s.bias_N_mps2.allFinite() && s.world_bias_N_mps2.allFinite() && P.allFinite() && s.x.segment<3>(0).norm() <= config_.max_range_m &&
          s.x.segment<3>(3).norm() <= config_.max_speed_mps && P.diagonal().head<3>().maxCoeff() <= max_variance &&
          P.diagonal().minCoeff() >= -1e-12;
 }
@@ -485,7 +498,7 @@ void RelativeStateEstimator::rebuild(int from) {
       const double dt = next.t_s - line.t0_s;
       if (filtered_frame_) followRateJump(s, P, next.omega_filtered_N_radps - (line.omega0 + line.beta * dt));
       if (!sane(s, P)) {
-        const bool finite_state = s.x.allFinite() && s.bias_N_mps2.allFinite() && P.allFinite();
+        const bool finite_state = s.x.allFinite() && s.bias_N_mps2.allFinite() && s.world_bias_N_mps2.allFinite() && P.allFinite();
         reset(finite_state ? ResetReason::kDiverged : ResetReason::kNonFinite, next.t_s);
         return;
       }
@@ -580,7 +593,7 @@ EstimatorOutput RelativeStateEstimator::estimate(double t_s) noexcept {
     if (k + 1 < node_count_) predict(s, P, node(k).t_s, t_end, segmentFrame(k));
   }
   if (!sane(s, P)) {
-    const bool finite_state = s.x.allFinite() && s.bias_N_mps2.allFinite() && P.allFinite();
+    const bool finite_state = s.x.allFinite() && s.bias_N_mps2.allFinite() && s.world_bias_N_mps2.allFinite() && P.allFinite();
     reset(finite_state ? ResetReason::kDiverged : ResetReason::kNonFinite, newest.t_s);
     last_output_ = uninitialisedOutput(t_out);
     return last_output_;
@@ -588,14 +601,15 @@ EstimatorOutput RelativeStateEstimator::estimate(double t_s) noexcept {
   EstimatorOutput out;
   out.t_s = t_end;
   out.state = mpc::RelativeState::fromVector(s.x);
-  out.specific_force_bias_N_mps2 = s.bias_N_mps2;
+  out.specific_force_bias_N_mps2 = s.totalBias();
+  out.world_bias_N_mps2 = s.world_bias_N_mps2;
   out.covariance_diagonal = P.diagonal();
   const double ahead = t_end - newest.t_s;
   out.frame.angular_accel_N_radps2 = newest.beta_filtered_N_radps2;
   out.frame.rate_N_radps = (filtered_frame_ ? newest.omega_filtered_N_radps : newest.raw.rate_N_radps) +
                            ahead * newest.beta_filtered_N_radps2;
   out.frame.specific_force_N_mps2 =
-      (filtered_frame_ ? frame_filter_.at(newest.t_s).specific_force_N_mps2 : newest.raw.specific_force_N_mps2) - s.bias_N_mps2;
+      (filtered_frame_ ? frame_filter_.at(newest.t_s).specific_force_N_mps2 : newest.raw.specific_force_N_mps2) - s.totalBias();
   out.since_measurement_s = t_end - newest_fused_s_;
   out.status = stale ? EstimatorStatus::kImuStale
                      : (out.since_measurement_s > config_.measurement_timeout_s ? EstimatorStatus::kPredicting

@@ -74,8 +74,9 @@ void Controller::shift(double elapsed_s) {
   for (auto& x : plan_.x) normaliseAttitude(x);
 }
 
-void Controller::prepare(double t_s, const FrameMotion& imu, const std::vector<StageReference>& references) {
-  ocp_.setFrame(imu);
+void Controller::prepare(double t_s, const FrameMotion& imu, const std::vector<StageReference>& references,
+                         const Eigen::Vector3d& world_fixed_N_mps2) {
+  ocp_.setFrame(imu, world_fixed_N_mps2);
   references_ = &references;
   step_time_s_ = t_s;
   if (have_plan_) shift(t_s - plan_time_s_);
@@ -161,19 +162,20 @@ Command Controller::feedback(const RelativeState& estimate, SolveInfo& info) {
 }
 
 Command Controller::step(double t_s, const RelativeState& estimate, const FrameMotion& imu,
-                         const std::vector<StageReference>& references, SolveInfo& info) noexcept {
+                         const std::vector<StageReference>& references, SolveInfo& info,
+                         const Eigen::Vector3d& world_fixed_N_mps2) noexcept {
   const auto started = std::chrono::steady_clock::now();
   info = SolveInfo{};
   Command command;
   try {
-    bool valid = finite(estimate) && finite(imu) && std::isfinite(t_s) &&
+    bool valid = finite(estimate) && finite(imu) && std::isfinite(t_s) && world_fixed_N_mps2.allFinite() &&
                  static_cast<int>(references.size()) == ocp_.horizon() + 1;
     for (const StageReference& r : references)
       valid = valid && r.p_N_m.allFinite() && r.v_N_mps.allFinite() && r.q_NB.coeffs().allFinite() && r.u.allFinite();
     if (!valid) {
       command = fallback(t_s, info, SolveStatus::kInvalidInput);
     } else {
-      prepare(t_s, imu, references);
+      prepare(t_s, imu, references, world_fixed_N_mps2);
       command = feedback(estimate, info);
     }
   } catch (...) {

@@ -112,8 +112,15 @@ OptimalControlProblem::OptimalControlProblem(const ControllerConfig& config)
   config_.validate();
 }
 
-void OptimalControlProblem::setFrame(const FrameMotion& imu) {
+void OptimalControlProblem::setFrame(const FrameMotion& imu, const Eigen::Vector3d& world_fixed_N_mps2) {
   for (int k = 0; k <= N_; ++k) frames_[k] = frameAfter(imu, k * config_.step_s);
+  if (world_fixed_N_mps2.isZero(0.0)) return;
+  for (int k = 0; k <= N_; ++k) {
+    // Held over stage k: the turned value at its middle.
+    const double t = (k + 0.5) * config_.step_s;
+    const Eigen::Vector3d theta = imu.rate_N_radps * t + 0.5 * t * t * imu.angular_accel_N_radps2;
+    frames_[k].specific_force_N_mps2 += world_fixed_N_mps2 - quaternionFromRotationVector(-theta) * world_fixed_N_mps2;
+  }
 }
 
 namespace {

@@ -22,6 +22,10 @@ estimation::EstimatorConfig EstimatorSection::defaultFilter() {
   filter.initial_bias_sigma_mps2 = 1.0;
   filter.bias_walk_mps3_rthz = 1.0;
   filter.rate_noise_radps_rthz = 0.3;
+  // Drag in a steady wind is fixed in W: a second bias turning in N follows it where the walk
+  // in N cannot (the realistic Table I's rows 9-12: e_true 7 to 9 % lower with it and
+  // turn_world_bias; docs/onboard.md).
+  filter.estimate_world_bias = true;
   return filter;
 }
 
@@ -32,6 +36,9 @@ void EstimatorSection::visit(ConfigVisitor& v) {
   v.field("known_delays", known_delays,
           "fly: measurements and IMU samples fused at their stamps and forward_delay_s set to the mean command delay (false: "
           "the latencies and forward_delay_s below)");
+  v.field("turn_world_bias", turn_world_bias,
+          "the MPC turns the estimator's W-fixed bias (estimate_world_bias) with W over its horizon, as drag in a steady "
+          "wind turns in N (false: f held over the horizon, as in the paper)");
   filter.visit(v);  // the estimator's own keys (docs/estimator.md) beside these two
 }
 

@@ -66,6 +66,7 @@ mpc::Command OnboardController::step(double t_s, const mpc::RelativeState& newes
       info.x0 = out.state;
       info.frame = out.frame;  // f less the bias, Omega and beta from the estimator's frame filter
       info.specific_force_bias_N_mps2 = out.specific_force_bias_N_mps2;
+      info.world_bias_N_mps2 = out.world_bias_N_mps2;
     }
   }
   if (!config_.beta.fromFrameFilter()) {
@@ -76,7 +77,9 @@ mpc::Command OnboardController::step(double t_s, const mpc::RelativeState& newes
   mpc::Command command;
   try {
     window.fill(info.state_time_s, config_.mpc.step_s, config_.mpc.feedforward, references_);
-    command = controller_.step(info.state_time_s, info.x0, info.frame, references_, info.solve);
+    const Eigen::Vector3d world_fixed =
+        info.from_estimator && config_.estimator.turn_world_bias ? info.world_bias_N_mps2 : Eigen::Vector3d::Zero().eval();
+    command = controller_.step(info.state_time_s, info.x0, info.frame, references_, info.solve, world_fixed);
   } catch (...) {  // a window that throws: hover, said so (the MPC's own step never throws)
     command = mpc::Command{};
     info.solve.status = mpc::SolveStatus::kSolverFailed;

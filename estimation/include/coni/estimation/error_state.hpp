@@ -1,7 +1,8 @@
 #pragma once
 // The multiplicative EKF's pieces on the relative model (docs/estimator.md): the nominal
-// state (mpc's x = [p, v, q_NB] and a specific-force bias b in N), its 12-value error state
-// e = [dp, dv, dtheta, db] with q = q_hat (x) exp(dtheta) (the attitude error in B), one
+// state (mpc's x = [p, v, q_NB], a specific-force bias b constant in N and one b_W constant
+// in W, both expressed in N), its 15-value error state e = [dp, dv, dtheta, db, db_W] with
+// q = q_hat (x) exp(dtheta) (the attitude error in B), one
 // prediction step with its transition matrix, the error's injection, and the gate's quantile.
 #include <Eigen/Core>
 
@@ -9,23 +10,27 @@
 
 namespace coni::estimation {
 
-inline constexpr int kErrorSize = 12;
+inline constexpr int kErrorSize = 15;
 using ErrorVector = Eigen::Matrix<double, kErrorSize, 1>;
 using ErrorMatrix = Eigen::Matrix<double, kErrorSize, kErrorSize>;
 
 struct FilterState {
   mpc::StateVector x = mpc::RelativeState{}.toVector();      // [p_N, v_N, q_NB (w, x, y, z)], q unit
-  Eigen::Vector3d bias_N_mps2 = Eigen::Vector3d::Zero();     // f_measured = f_true + b, in N
+  Eigen::Vector3d bias_N_mps2 = Eigen::Vector3d::Zero();     // f_measured = f_true + b + b_W, in N; b constant in N
+  // The part constant in W (drag in a steady wind), in N: it turns as db_W/dt = -Omega x b_W.
+  Eigen::Vector3d world_bias_N_mps2 = Eigen::Vector3d::Zero();
+  Eigen::Vector3d totalBias() const { return bias_N_mps2 + world_bias_N_mps2; }
 };
 
 // One step of h_s: mpc::discreteStep (one RK4 step, u held, Omega + beta t) on the frame
-// with f replaced by f - b. With Phi, d(e after)/d(e before): the exact RK4 sensitivity of
-// mpc mapped into error coordinates for p, v, dtheta; the bias columns by the trapezoid rule
-// on the v columns (an O(h^3) approximation, exact for a frame that does not rotate).
+// with f replaced by f - b - b_W (b_W at mid-step), and b_W turned by exp(-[Omega h]x) with
+// Omega at mid-step. With Phi, d(e after)/d(e before): the exact RK4 sensitivity of mpc
+// mapped into error coordinates for p, v, dtheta; the bias columns by the trapezoid rule on
+// the v columns (an O(h^3) approximation, exact for a frame that does not rotate).
 FilterState predictStep(const FilterState& state, const mpc::InputVector& u, const mpc::FrameMotion& frame, double h_s,
                         ErrorMatrix* Phi = nullptr);
 
-// state (+) e: p, v, b added, q_hat (x) exp(dtheta), renormalised.
+// state (+) e: p, v, b, b_W added, q_hat (x) exp(dtheta), renormalised.
 FilterState inject(const FilterState& state, const ErrorVector& e);
 // The e with inject(from, e) == to (dtheta the shortest rotation).
 ErrorVector errorBetween(const FilterState& from, const FilterState& to);

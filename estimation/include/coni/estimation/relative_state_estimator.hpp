@@ -26,6 +26,9 @@ struct EstimatorConfig {
   double rate_noise_radps_rthz = 0.03;     // process noise: white body rate on the attitude (rate-loop error)
   bool estimate_bias = true;               // the specific-force bias state (absorbs IMU bias, thrust scale, drag)
   double bias_walk_mps3_rthz = 0.05;       // white noise driving d(bias)/dt
+  bool estimate_world_bias = false;        // a second bias, constant in W (drag in a steady wind): turns in N as -Omega x b_W
+  double world_bias_walk_mps3_rthz = 0.15;  // white noise driving its rate in W (gusts)
+  double initial_world_bias_sigma_mps2 = 1.0;  // its sigma at a (re)start
   double initial_velocity_sigma_mps = 2.0; // at a (re)start from a measurement without velocity
   double initial_bias_sigma_mps2 = 0.3;    // at a (re)start
   std::string frame_source = "filtered";   // Omega for prediction and output: filtered (frame filter) or raw (samples)
@@ -74,8 +77,9 @@ struct EstimatorOutput {
   double t_s = 0.0;                // the time described: asked + forward_delay_s (less when kImuStale)
   mpc::RelativeState state;
   mpc::FrameMotion frame;          // f - bias, Omega, beta at t_s: for the controller's horizon
-  Eigen::Vector3d specific_force_bias_N_mps2 = Eigen::Vector3d::Zero();
-  ErrorVector covariance_diagonal = ErrorVector::Zero();  // of [p, v, dtheta, bias]
+  Eigen::Vector3d specific_force_bias_N_mps2 = Eigen::Vector3d::Zero();  // the whole bias removed from f: b + b_W
+  Eigen::Vector3d world_bias_N_mps2 = Eigen::Vector3d::Zero();  // its part constant in W, b_W (zero without the state)
+  ErrorVector covariance_diagonal = ErrorVector::Zero();  // of [p, v, dtheta, bias, world bias]
   double since_measurement_s = 0.0;  // t_s - stamp of the newest fused measurement (0 when uninitialised)
   EstimatorCounts counts;
   bool valid() const { return status != EstimatorStatus::kUninitialised; }

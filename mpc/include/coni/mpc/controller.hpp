@@ -48,12 +48,15 @@ class Controller {
   const ControllerConfig& config() const { return ocp_.config(); }
 
   // The step at time t_s: `references` holds N + 1 stage references at t_s + k step_s.
+  // world_fixed_N_mps2: the part of imu's f correction fixed in W, turned over the horizon (setFrame).
   Command step(double t_s, const RelativeState& estimate, const FrameMotion& imu,
-               const std::vector<StageReference>& references, SolveInfo& info) noexcept;
+               const std::vector<StageReference>& references, SolveInfo& info,
+               const Eigen::Vector3d& world_fixed_N_mps2 = Eigen::Vector3d::Zero()) noexcept;
 
   // Split as the real-time iteration does: prepare() linearises at the shifted plan before
   // the estimate is known; feedback() solves the QP once it is. step() calls both.
-  void prepare(double t_s, const FrameMotion& imu, const std::vector<StageReference>& references);
+  void prepare(double t_s, const FrameMotion& imu, const std::vector<StageReference>& references,
+               const Eigen::Vector3d& world_fixed_N_mps2 = Eigen::Vector3d::Zero());
   Command feedback(const RelativeState& estimate, SolveInfo& info);
 
   const Trajectory& plan() const { return plan_; }

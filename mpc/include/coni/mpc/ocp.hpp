@@ -85,8 +85,10 @@ class OptimalControlProblem {
   int horizon() const { return N_; }
   const ControllerConfig& config() const { return config_; }
 
-  // Frame motion over the horizon from the IMU: f held, Omega_k = Omega + beta t_k.
-  void setFrame(const FrameMotion& imu);
+  // Frame motion over the horizon from the IMU: f held, Omega_k = Omega + beta t_k. A part
+  // b_W of f's correction that is fixed in W (the estimator's W-fixed bias, already taken off
+  // imu's f) turns with W: f_k = f + b_W - exp(-[theta_k]x) b_W, theta_k = Omega t_k + beta t_k^2 / 2.
+  void setFrame(const FrameMotion& imu, const Eigen::Vector3d& world_fixed_N_mps2 = Eigen::Vector3d::Zero());
   const FrameMotion& frame(int k) const { return frames_[k]; }
 
   // The objective at a trajectory (its x need not satisfy the dynamics).

@@ -18,6 +18,7 @@ namespace coni::onboard {
 struct EstimatorSection {
   bool enabled = true;       // the MPC runs on the estimator's output; false: on the newest measurement and the filtered IMU (the paper)
   bool known_delays = true;  // the closed loop: inputs fused at their stamps, forward_delay_s = the mean command delay
+  bool turn_world_bias = true;  // the MPC turns the estimator's W-fixed bias with W over its horizon (false: f held, as in the paper)
   estimation::EstimatorConfig filter = defaultFilter();  // its keys sit beside the two above
   void visit(ConfigVisitor& v);
   void validate() const;

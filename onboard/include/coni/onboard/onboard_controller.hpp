@@ -26,6 +26,7 @@ struct OnboardStepInfo {
   bool from_estimator = false;  // false: the newest measurement (estimator off or not yet valid)
   estimation::EstimatorStatus estimator_status = estimation::EstimatorStatus::kUninitialised;
   Eigen::Vector3d specific_force_bias_N_mps2 = Eigen::Vector3d::Zero();  // the estimator's (zero off it)
+  Eigen::Vector3d world_bias_N_mps2 = Eigen::Vector3d::Zero();           // its part fixed in W (zero off it)
 };
 
 class OnboardController {

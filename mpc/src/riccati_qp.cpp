@@ -186,20 +186,22 @@ CONI_INLINE void forwardPassBody(const QpProblem& problem, const RiccatiQpSolver
     costate[k] = Eigen::Map<const StateVector>(next);
     if (k == N) break;
     const QpStage& s = problem.stages[k];
+    // u = k + K x: each row's products four-wide, then summed (short dependency chains: the
+    // pass is a chain through the horizon).
     double u[nu];
+    const v4 x0 = load(x), x1 = load(x + 4), x2 = load(x + 8);  // x[10], x[11] and K's columns 10-11 are 0
     for (int j = 0; j < nu; ++j) {
-      double value = st.k[j];
-      for (int c = 0; c < nx; ++c) value += st.K[j][c] * x[c];
-      u[j] = value;
+      const v4 t = load(st.K[j]) * x0 + load(st.K[j] + 4) * x1 + load(st.K[j] + 8) * x2;
+      u[j] = st.k[j] + ((t[0] + t[1]) + (t[2] + t[3]));
     }
     du[k] = Eigen::Map<const InputVector>(u);
     combination<2, nx>(next, s.d.data(), x, 1, s.A.data(), nx);  // rows 0-7
     combination<2, nu>(next, next, u, 1, s.B.data(), nx);
-    for (int r = 8; r < nx; ++r) {
-      double value = s.d(r);
-      for (int c = 0; c < nx; ++c) value += s.A(r, c) * x[c];
-      for (int c = 0; c < nu; ++c) value += s.B(r, c) * u[c];
-      next[r] = value;
+    for (int r = 8; r < nx; ++r) {  // two partial sums each
+      double even = s.d(r), odd = 0.0;
+      for (int c = 0; c < nx; c += 2) even += s.A(r, c) * x[c], odd += s.A(r, c + 1) * x[c + 1];
+      for (int c = 0; c < nu; c += 2) even += s.B(r, c) * u[c], odd += s.B(r, c + 1) * u[c + 1];
+      next[r] = even + odd;
     }
     copy<nx>(x, next);
   }
@@ -252,12 +254,6 @@ QpStatus RiccatiQpSolver::solve(const QpProblem& problem, QpSolution& solution, 
     solveWithWorkingSet(problem, solution.active, first_stale);
     first_stale = -1;
     if (!eqp_dx_[N].allFinite()) return QpStatus::kNonFinite;
-    if (!have_point) {
-      // dx at du = 0 follows from the dynamics alone.
-      solution.dx[0] = problem.dx0;
-      for (int k = 0; k < N; ++k) solution.dx[k + 1] = problem.stages[k].A.lazyProduct(solution.dx[k]) + problem.stages[k].d;
-      have_point = true;
-    }
     // Step from the current point towards the EQP solution, as far as the bounds allow.
     double step = 1.0;
     int block_stage = -1, block_input = -1;
@@ -277,8 +273,21 @@ QpStatus RiccatiQpSolver::solve(const QpProblem& problem, QpSolution& solution, 
       }
     }
     step = std::max(0.0, step);
-    for (int k = 0; k < N; ++k) solution.du[k] += step * (eqp_du_[k] - solution.du[k]);
-    for (int k = 0; k <= N; ++k) solution.dx[k] += step * (eqp_dx_[k] - solution.dx[k]);
+    if (!have_point && block_stage < 0) {
+      // The first EQP's solution is feasible: the point moves all the way, to it (the
+      // start's dx are not needed).
+      for (int k = 0; k < N; ++k) solution.du[k] = eqp_du_[k];
+      for (int k = 0; k <= N; ++k) solution.dx[k] = eqp_dx_[k];
+    } else {
+      if (!have_point) {
+        // dx at du = 0 follows from the dynamics alone.
+        solution.dx[0] = problem.dx0;
+        for (int k = 0; k < N; ++k) solution.dx[k + 1] = problem.stages[k].A.lazyProduct(solution.dx[k]) + problem.stages[k].d;
+      }
+      for (int k = 0; k < N; ++k) solution.du[k] += step * (eqp_du_[k] - solution.du[k]);
+      for (int k = 0; k <= N; ++k) solution.dx[k] += step * (eqp_dx_[k] - solution.dx[k]);
+    }
+    have_point = true;
     if (block_stage >= 0) {
       solution.active[block_stage][block_input] = block_side;
       first_stale = block_stage;
@@ -291,6 +300,8 @@ QpStatus RiccatiQpSolver::solve(const QpProblem& problem, QpSolution& solution, 
     double worst = -1e-10;
     int worst_stage = -1, worst_input = -1;
     for (int k = 0; k < N; ++k) {
+      const BoundSet& set = solution.active[k];
+      if (set[0] == 0 && set[1] == 0 && set[2] == 0 && set[3] == 0) continue;  // no multipliers here
       const QpStage& s = problem.stages[k];
       const InputVector gradient = s.R.lazyProduct(solution.du[k]) + s.r + s.B.transpose().lazyProduct(eqp_costate_[k + 1]);
       for (int j = 0; j < kInputSize; ++j) {

@@ -8,10 +8,13 @@ namespace {
 // 10 ms at 100 Hz: two IMU samples (200 Hz), every other period a measurement 50 ms late
 // (50 Hz: a roll-back and re-propagation over 10 samples), the command sent, and the output
 // predicted 20 ms ahead. A target spinning at 0.4 rad/s, the quadrotor on its axis.
+// Arg 0: the filtered frame source; 1: raw; 2: raw with the W-fixed bias (15 error states, as
+// the default controller flies it).
 void BM_EstimatorControlPeriod(benchmark::State& state) {
   coni::estimation::EstimatorConfig config;
   config.forward_delay_s = 0.02;
   config.frame_source = state.range(0) == 0 ? "filtered" : "raw";
+  config.estimate_world_bias = state.range(0) == 2;
   coni::estimation::RelativeStateEstimator estimator(config);
   coni::mpc::FrameMotion imu;
   imu.rate_N_radps = {0.0, 0.0, 0.4};
@@ -30,6 +33,6 @@ void BM_EstimatorControlPeriod(benchmark::State& state) {
     ++k;
   }
 }
-BENCHMARK(BM_EstimatorControlPeriod)->Arg(0)->Arg(1);
+BENCHMARK(BM_EstimatorControlPeriod)->Arg(0)->Arg(1)->Arg(2);
 
 }  // namespace

@@ -50,6 +50,11 @@ bool kalmanUpdate(FilterState& s, ErrorMatrix& P, const Eigen::Matrix<double, M,
   return true;
 }
 
+// Every value of the filter finite (its state, both biases, the covariance).
+bool finiteState(const FilterState& s, const ErrorMatrix& P) {
+  return s.x.allFinite() && s.bias_N_mps2.allFinite() && s.world_bias_N_mps2.allFinite() && P.allFinite();
+}
+
 }  // namespace
 
 const char* estimatorStatusName(EstimatorStatus status) {
@@ -462,7 +467,7 @@ void RelativeStateEstimator::fuse(Measurement& m, FilterState& s, ErrorMatrix& P
 
 bool RelativeStateEstimator::sane(const FilterState& s, const ErrorMatrix& P) const {
   const double max_variance = config_.max_position_sigma_m * config_.max_position_sigma_m;
-  return s.x.allFinite() && s.bias_N_mps2.allFinite() && s.world_bias_N_mps2.allFinite() && P.allFinite() && s.x.segment<3>(0).norm() <= config_.max_range_m &&
+  return finiteState(s, P) && s.x.segment<3>(0).norm() <= config_.max_range_m &&
          s.x.segment<3>(3).norm() <= config_.max_speed_mps && P.diagonal().head<3>().maxCoeff() <= max_variance &&
          P.diagonal().minCoeff() >= -1e-12;
 }
@@ -498,7 +503,7 @@ void RelativeStateEstimator::rebuild(int from) {
       const double dt = next.t_s - line.t0_s;
       if (filtered_frame_) followRateJump(s, P, next.omega_filtered_N_radps - (line.omega0 + line.beta * dt));
       if (!sane(s, P)) {
-        const bool finite_state = s.x.allFinite() && s.bias_N_mps2.allFinite() && s.world_bias_N_mps2.allFinite() && P.allFinite();
+        const bool finite_state = finiteState(s, P);
         reset(finite_state ? ResetReason::kDiverged : ResetReason::kNonFinite, next.t_s);
         return;
       }
@@ -593,7 +598,7 @@ EstimatorOutput RelativeStateEstimator::estimate(double t_s) noexcept {
     if (k + 1 < node_count_) predict(s, P, node(k).t_s, t_end, segmentFrame(k));
   }
   if (!sane(s, P)) {
-    const bool finite_state = s.x.allFinite() && s.bias_N_mps2.allFinite() && s.world_bias_N_mps2.allFinite() && P.allFinite();
+    const bool finite_state = finiteState(s, P);
     reset(finite_state ? ResetReason::kDiverged : ResetReason::kNonFinite, newest.t_s);
     last_output_ = uninitialisedOutput(t_out);
     return last_output_;

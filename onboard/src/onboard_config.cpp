@@ -101,12 +101,7 @@ const std::string& controllerPresetYaml(const std::string& name) {
 
 OnboardConfig loadOnboardConfig(const std::string& preset, const std::string& path, const std::vector<ConfigOverride>& overrides) {
   const std::string name = preset.empty() ? kDefaultControllerPreset : preset;
-  OnboardConfig config;
-  YamlConfigReader reader = YamlConfigReader::fromString(controllerPresetYaml(name), "controller preset '" + name + "'");
-  config.visit(reader);
-  reader.finish();
-  loadConfig(path, overrides, config);
-  return config;
+  return loadOverPreset<OnboardConfig>(controllerPresetYaml(name), "controller preset '" + name + "'", path, overrides);
 }
 
 OnboardConfig controllerPreset(const std::string& name) { return loadOnboardConfig(name, "", {}); }

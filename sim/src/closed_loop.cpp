@@ -30,6 +30,13 @@ const char* flightOutcomeName(FlightOutcome outcome) {
 
 namespace {
 
+// The height in N of the body's lowest skid (the deck plane is z = 0).
+double lowestSkid_m(const ContactConfig& contact, const Eigen::Vector3d& p_N_m, const Eigen::Quaterniond& q_NB) {
+  double lowest = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < contact.skidCount(); ++k) lowest = std::min(lowest, (p_N_m + q_NB * contact.skid_B_m(k)).z());
+  return lowest;
+}
+
 // Separating-axis test of two oriented boxes (centres, rotations, half extents): true when
 // they overlap or touch. 15 axes: each box's 3 and the 9 cross products.
 bool boxesOverlap(const Eigen::Vector3d& ca, const Eigen::Matrix3d& Ra, const Eigen::Vector3d& ha, const Eigen::Vector3d& cb,
@@ -169,19 +176,15 @@ FlightResult fly(SimulatorConfig simulator_config, const onboard::OnboardConfig&
   }
   simulator_config.initial_position_N_m += simulator_config.start_offset_N_m;
   m.start_N_m = simulator_config.initial_position_N_m;
-  {
-    // A start with a skid below the deck plane is inside the vehicle: refused, not flown into a
-    // ground strike at t = 0.
-    const Eigen::Quaterniond q_start = quaternionFromRotationVector(simulator_config.initial_rotation_N_rad);
-    for (int k = 0; k < simulator_config.contact.skidCount(); ++k) {
-      const double z = (m.start_N_m + q_start * simulator_config.contact.skid_B_m(k)).z();
-      if (z < -1e-9) {
-        std::string message = "start_N_m: [" + formatNumber(m.start_N_m.x()) + ", " + formatNumber(m.start_N_m.y()) + ", ";
-        message += formatNumber(m.start_N_m.z()) + "] puts a skid " + formatNumber(-z) +
-                   " m below the deck plane (z = 0 in N): start at or above it";
-        throw InputError(message);
-      }
-    }
+  // A start with a skid below the deck plane is inside the vehicle: refused, not flown into a
+  // ground strike at t = 0.
+  if (const double z = lowestSkid_m(simulator_config.contact, m.start_N_m,
+                                    quaternionFromRotationVector(simulator_config.initial_rotation_N_rad));
+      z < -1e-9) {
+    std::string message = "start_N_m: [" + formatNumber(m.start_N_m.x()) + ", " + formatNumber(m.start_N_m.y()) + ", ";
+    message += formatNumber(m.start_N_m.z()) + "] puts a skid " + formatNumber(-z) +
+               " m below the deck plane (z = 0 in N): start at or above it";
+    throw InputError(message);
   }
   Simulator simulator(simulator_config, options.duration_s);
   onboard::OnboardController controller(onboard_config, meanCommandDelay_s(simulator_config.delay));
@@ -286,9 +289,7 @@ FlightResult fly(SimulatorConfig simulator_config, const onboard::OnboardConfig&
       decide(FlightOutcome::kCollision, t, *hit, text);
       break;
     }
-    double lowest_skid = std::numeric_limits<double>::infinity();
-    for (int k = 0; k < contact.skidCount(); ++k) lowest_skid = std::min(lowest_skid, (truth.p_N_m + truth.q_NB * contact.skid_B_m(k)).z());
-    if (on_landing || lowest_skid <= 0.0) {
+    if (on_landing || lowestSkid_m(contact, truth.p_N_m, truth.q_NB) <= 0.0) {
       // Touchdown is contact: a skid on the deck plane, or the body on the landing target.
       Eigen::Vector2d offset = truth.p_N_m.head<2>();
       bool on_pad = offset.norm() <= options.pad_radius_m;

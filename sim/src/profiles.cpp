@@ -22,12 +22,7 @@ const std::string& simulatorProfileYaml(const std::string& name) {
 SimulatorConfig loadSimulatorConfig(const std::string& profile, const std::string& path,
                                     const std::vector<ConfigOverride>& overrides) {
   const std::string name = profile.empty() ? kDefaultSimulatorProfile : profile;
-  SimulatorConfig config;
-  YamlConfigReader reader = YamlConfigReader::fromString(simulatorProfileYaml(name), "profile '" + name + "'");
-  config.visit(reader);
-  reader.finish();
-  loadConfig(path, overrides, config);
-  return config;
+  return loadOverPreset<SimulatorConfig>(simulatorProfileYaml(name), "profile '" + name + "'", path, overrides);
 }
 
 }  // namespace coni::sim

@@ -185,6 +185,19 @@ void loadConfigText(const std::string& yaml_text, const std::string& source, con
   loadConfigFrom(reader, overrides, config);
 }
 
+// A preset first (its YAML text, named `preset_source` in messages: a profile, a controller
+// preset), then the file at `path` (none when empty) and the overrides over it.
+template <class Config>
+Config loadOverPreset(const std::string& preset_yaml, const std::string& preset_source, const std::string& path,
+                      const std::vector<ConfigOverride>& overrides) {
+  Config config;
+  YamlConfigReader reader = YamlConfigReader::fromString(preset_yaml, preset_source);
+  config.visit(reader);
+  reader.finish();
+  loadConfig(path, overrides, config);
+  return config;
+}
+
 template <class Config>
 std::string defaultsAsYaml() {
   Config config;

@@ -41,7 +41,8 @@ class StepTimer {
     seconds_.push_back(seconds);
     return seconds;
   }
-  // Counters: median and 99th percentile (nearest rank) of the iterations, and the goals.
+  // Counters: median and 99th percentile (nearest rank) of the iterations, the share at or
+  // above median + 10 us, and the goals.
   void report(benchmark::State& state, double goal_median_us, double goal_p99_us) {
     if (seconds_.empty()) return;
     std::sort(seconds_.begin(), seconds_.end());
@@ -52,6 +53,11 @@ class StepTimer {
     state.counters["median_us"] = rank(0.5);
     state.counters["timer_overhead_us"] = 1e6 * overhead_s_;
     state.counters["p99_us"] = rank(0.99);
+    // The share of iterations at least 10 us above the median: the slow mode of a bimodal
+    // distribution (docs/performance.md, "The p99").
+    const double slow_s = 1e-6 * rank(0.5) + 10e-6;
+    state.counters["slow_fraction"] = static_cast<double>(seconds_.end() - std::lower_bound(seconds_.begin(), seconds_.end(), slow_s)) /
+                                      static_cast<double>(seconds_.size());
     if (goal_median_us > 0.0) state.counters["goal_median_us"] = goal_median_us;
     if (goal_p99_us > 0.0) state.counters["goal_p99_us"] = goal_p99_us;
   }

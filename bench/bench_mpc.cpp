@@ -5,6 +5,7 @@
 #include <benchmark/benchmark.h>
 
 #include "coni/mpc/controller.hpp"
+#include "coni/mpc/ocp.hpp"
 #include "coni/mpc/reference_window.hpp"
 #include "coni/onboard/onboard_config.hpp"
 #include "coni/sim/closed_loop.hpp"
@@ -70,6 +71,45 @@ void BM_RtiStepFixedPointPlain(benchmark::State& state) {
   runClosedLoop<mpc::plain::Controller>(state, mpc::FixedPointWindow({-1.0, 0.0, 2.0}), "rti", false);
 }
 BENCHMARK(BM_RtiStepFixedPointPlain)->Name("Controller/rti_step/fixed_point/plain_kernels")->UseManualTime()->Unit(benchmark::kMicrosecond)->Iterations(3000);
+
+// The QP solve alone (the Riccati recursion and the forward pass: no bound becomes active)
+// on the fixed-point QP of a hover plan over the circling target: the step's largest part,
+// repeatable (the same QP every iteration).
+void BM_RiccatiQpSolve(benchmark::State& state) {
+  mpc::ControllerConfig config;
+  mpc::OptimalControlProblem ocp(config);
+  const int N = ocp.horizon();
+  mpc::FrameMotion imu;
+  imu.rate_N_radps = {0.0, 0.0, 0.71};
+  imu.specific_force_N_mps2 = {0.0, 0.71, 9.81};
+  ocp.setFrame(imu);
+  mpc::RelativeState start;
+  start.p_N_m = {-1.5, 0.4, 1.6};
+  start.v_N_mps = {0.3, -0.2, 0.0};
+  start.q_NB = Eigen::Quaterniond(Eigen::AngleAxisd(0.2, Eigen::Vector3d(1, 2, 3).normalized()));
+  mpc::Trajectory plan;
+  plan.resize(N);
+  plan.x[0] = start.toVector();
+  for (int k = 0; k < N; ++k) {
+    plan.u[k] = mpc::Command{}.toVector();
+    plan.x[k + 1] = mpc::discreteStep(plan.x[k], plan.u[k], ocp.frame(k), config.step_s, config.substeps);
+  }
+  std::vector<mpc::StageReference> references(N + 1);
+  for (auto& r : references) r.p_N_m = {-1.0, 0.0, 2.0};
+  mpc::QpProblem qp;
+  qp.stages.resize(N + 1);
+  ocp.linearise(plan, references, plan.x[0], qp);
+  mpc::RiccatiQpSolver solver;
+  mpc::QpSolution solution;
+  solver.resize(N);
+  solution.resize(N);
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(solver.solve(qp, solution, config.qp_max_iterations));
+    benchmark::DoNotOptimize(solution.du[0].data());
+  }
+  state.counters["iterations"] = solution.iterations;
+}
+BENCHMARK(BM_RiccatiQpSolve)->Name("Controller/riccati_qp_solve")->Unit(benchmark::kMicrosecond);
 
 // One solve from a cold start (hover) to convergence.
 void solveCold(benchmark::State& state, const char* solver) {

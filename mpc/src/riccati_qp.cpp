@@ -61,33 +61,88 @@ CONI_INLINE void stageProducts(const double (*C)[16], const double (*Pn)[12], co
 // products formed once: S = [A B]' Pn [A B], one triangle.
 CONI_INLINE void riccatiStageBody(const QpStage& s, const BoundSet& active, const double (*Pn)[12], const double* pn,
                                   double (*P)[12], double* p, double (*K)[12], double* k) {
-  alignas(32) double C[nx][16];  // rows of [A B] in the working layout, zero-padded
-  for (int i = 0; i < nx; ++i) {
-    for (int c = 0; c < nx; ++c) C[i][statePosition(c)] = s.A(i, c);
-    for (int c = 0; c < nu; ++c) C[i][inputPosition(c)] = s.B(i, c);
-    C[i][7] = C[i][15] = 0.0;
-  }
+  // Rows of [A B] in the working layout, zero-padded: A and B are column-major, so each
+  // group of four columns (one vector of a row) is transposed in 4 x 4 blocks, rows 0-3,
+  // 4-7 and 6-9 (of the last, rows 8-9 are kept).
+  alignas(32) double C[nx][16];
+  const double* A = s.A.data();
+  const double* B = s.B.data();
+  const v4 zero4 = broadcast(0.0);
+  // The relative model's structure: q_next depends on neither p, v nor T, so rows 6-9 of
+  // those columns of [A B] are zero; checked, not assumed (a NaN is not zero).
+  typedef long long m4 __attribute__((vector_size(32)));
+  m4 nonzero = {0, 0, 0, 0};
+  auto group = [&](int g, const double* c0, const double* c1, const double* c2, const double* c3) {
+#pragma GCC unroll 3
+    for (int rows = 0; rows < 3; ++rows) {
+      const int r = rows == 2 ? 6 : 4 * rows;
+      v4 a0 = load(c0 + r), a1 = load(c1 + r), a2 = c2 ? load(c2 + r) : zero4, a3 = c3 ? load(c3 + r) : zero4;
+      if (r == 6 && g < 2) nonzero |= (a0 != zero4) | (a1 != zero4) | (a2 != zero4) | (a3 != zero4);
+      transpose4(a0, a1, a2, a3);
+      if (r < 6) store(C[r] + 4 * g, a0), store(C[r + 1] + 4 * g, a1);
+      store(C[r + 2] + 4 * g, a2);
+      store(C[r + 3] + 4 * g, a3);
+    }
+  };
+  group(0, A, A + nx, A + 2 * nx, A + 3 * nx);
+  group(1, A + 4 * nx, A + 5 * nx, B, nullptr);
+  group(2, A + 6 * nx, A + 7 * nx, A + 8 * nx, A + 9 * nx);
+  group(3, B + nx, B + 2 * nx, B + 3 * nx, nullptr);
+  const bool decoupled = (nonzero[0] | nonzero[1] | nonzero[2] | nonzero[3]) == 0;
   alignas(32) double v[12];  // Pn d + pn
   combination<3, nx>(v, pn, s.d.data(), 1, Pn[0], 12);
-  // The relative model's structure: q_next depends on neither p, v nor T, so rows 6-9 of
-  // those columns of [A B] are zero; checked, not assumed.
-  bool decoupled = true;
-  for (int i = 6; i < nx; ++i)
-    for (int c = 0; c < 7; ++c) decoupled = decoupled && C[i][c] == 0.0;
   alignas(32) double N[nx][16], S[16][16], Cv[16];
   if (decoupled) stageProducts<true>(C, Pn, v, N, S, Cv);
   else stageProducts<false>(C, Pn, v, N, S, Cv);
-  auto stored = [&](int a, int b) { return a < b ? S[a][b] : S[b][a]; };  // S(a, b) from its stored triangle
+  // S's lower triangle from its upper one, so that it is exactly symmetric (the diagonal
+  // blocks' lower entries were computed in another order; row 7 is padding: zero).
+  for (int v = 1; v < 4; ++v) store(S[7] + 4 * v, zero4);
+  auto symmetrise = [&](int I) {  // diagonal block I
+    const v4 r1 = load(S[4 * I + 1] + 4 * I), r2 = load(S[4 * I + 2] + 4 * I), r3 = load(S[4 * I + 3] + 4 * I);
+    v4 t0 = load(S[4 * I] + 4 * I), t1 = r1, t2 = r2, t3 = r3;
+    transpose4(t0, t1, t2, t3);
+    store(S[4 * I + 1] + 4 * I, CONI_SHUFFLE(t1, r1, 0, 5, 6, 7));
+    store(S[4 * I + 2] + 4 * I, CONI_SHUFFLE(t2, r2, 0, 1, 6, 7));
+    store(S[4 * I + 3] + 4 * I, CONI_SHUFFLE(t3, r3, 0, 1, 2, 7));
+  };
+  symmetrise(0);
+  symmetrise(1);
+  symmetrise(2);
+  auto mirror = [&](int I, int J) {  // block (J, I), J > I, from block (I, J)
+    v4 b0 = load(S[4 * I] + 4 * J), b1 = load(S[4 * I + 1] + 4 * J), b2 = load(S[4 * I + 2] + 4 * J), b3 = load(S[4 * I + 3] + 4 * J);
+    transpose4(b0, b1, b2, b3);
+    store(S[4 * J] + 4 * I, b0);
+    store(S[4 * J + 1] + 4 * I, b1);
+    store(S[4 * J + 2] + 4 * I, b2);
+    store(S[4 * J + 3] + 4 * I, b3);
+  };
+  mirror(0, 1);
+  mirror(0, 2);
+  mirror(0, 3);
+  mirror(1, 2);
+  mirror(1, 3);
+  mirror(2, 3);
+  // A row of the working layout (its state columns) in the state's order, padded with zeros.
+  auto stateOrder = [&](const double* row, v4& o0, v4& o1, v4& o2) {
+    const v4 w1 = load(row + 4), w2 = load(row + 8);
+    o0 = load(row);
+    o1 = CONI_SHUFFLE(w1, w2, 0, 1, 4, 5);
+    o2 = CONI_SHUFFLE(w2, zero4, 2, 3, 4, 5);
+  };
 
   double H[nu][nu], g[nu], fixed[nu];
   alignas(32) double G[nu][12], Gw[nu][12];  // G, and G with the working set's rows zeroed
   for (int j = 0; j < nu; ++j) {
     for (int l = 0; l <= j; ++l) H[j][l] = H[l][j] = s.R(j, l) + S[inputPosition(l)][inputPosition(j)];
-    for (int c = 0; c < nx; ++c) {
-      G[j][c] = stored(statePosition(c), inputPosition(j));
-      Gw[j][c] = active[j] == 0 ? G[j][c] : 0.0;  // the working set's rows zeroed
-    }
-    G[j][10] = G[j][11] = Gw[j][10] = Gw[j][11] = 0.0;
+    v4 o0, o1, o2;
+    stateOrder(S[inputPosition(j)], o0, o1, o2);
+    store(G[j], o0);
+    store(G[j] + 4, o1);
+    store(G[j] + 8, o2);
+    if (active[j] != 0) o0 = o1 = o2 = zero4;  // the working set's rows zeroed
+    store(Gw[j], o0);
+    store(Gw[j] + 4, o1);
+    store(Gw[j] + 8, o2);
     g[j] = s.r(j) + Cv[inputPosition(j)];
     fixed[j] = active[j] == 0 ? 0.0 : (active[j] < 0 ? s.lower(j) : s.upper(j));
   }
@@ -103,16 +158,24 @@ CONI_INLINE void riccatiStageBody(const QpStage& s, const BoundSet& active, cons
     H[j][j] = 1.0;
     g[j] = -fixed[j];
   }
-  // P starts as Q + S_xx (the lower triangle mirrored), p as q + A'v: stored now, read back
-  // as vectors only after the factorisation (no stall on the narrow stores).
+  // P starts as Q + S_xx, p as q + A'v.
+  const double* Q = s.Q.data();  // symmetric: its columns are its rows
 #pragma GCC unroll 10
   for (int b = 0; b < nx; ++b) {
-#pragma GCC unroll 10
-    for (int a = b; a < nx; ++a) P[b][a] = P[a][b] = s.Q(a, b) + S[statePosition(b)][statePosition(a)];
-    P[b][10] = P[b][11] = 0.0;
+    v4 o0, o1, o2;
+    stateOrder(S[statePosition(b)], o0, o1, o2);
+    store(P[b], load(Q + nx * b) + o0);
+    store(P[b] + 4, load(Q + nx * b + 4) + o1);
+    store(P[b] + 8, v4{Q[nx * b + 8], Q[nx * b + 9], 0.0, 0.0} + o2);
   }
-  for (int a = 0; a < nx; ++a) p[a] = s.q(a) + Cv[statePosition(a)];
-  p[10] = p[11] = 0.0;
+  {
+    v4 o0, o1, o2;
+    stateOrder(Cv, o0, o1, o2);
+    const double* q = s.q.data();
+    store(p, load(q) + o0);
+    store(p + 4, load(q + 4) + o1);
+    store(p + 8, v4{q[8], q[9], 0.0, 0.0} + o2);
+  }
   // H = L L'.
   double L[nu][nu];
   for (int j = 0; j < nu; ++j) {

@@ -56,6 +56,19 @@ CONI_INLINE void accumulate(v4* acc, const double* c, int cs, const double* x, i
   }
 }
 
+// Lanes of two vectors (indices 0-3 the first's, 4-7 the second's).
+#define CONI_SHUFFLE(a, b, i, j, k, l) __builtin_shufflevector(a, b, i, j, k, l)
+
+// The 4 x 4 block r (one row a vector) transposed, in registers.
+CONI_INLINE void transpose4(v4& r0, v4& r1, v4& r2, v4& r3) {
+  const v4 t0 = CONI_SHUFFLE(r0, r1, 0, 4, 2, 6), t1 = CONI_SHUFFLE(r0, r1, 1, 5, 3, 7);
+  const v4 t2 = CONI_SHUFFLE(r2, r3, 0, 4, 2, 6), t3 = CONI_SHUFFLE(r2, r3, 1, 5, 3, 7);
+  r0 = CONI_SHUFFLE(t0, t2, 0, 1, 4, 5);
+  r1 = CONI_SHUFFLE(t1, t3, 0, 1, 4, 5);
+  r2 = CONI_SHUFFLE(t0, t2, 2, 3, 6, 7);
+  r3 = CONI_SHUFFLE(t1, t3, 2, 3, 6, 7);
+}
+
 // e_lane: 1 in one lane, 0 elsewhere.
 CONI_INLINE v4 unit(int lane) {
   alignas(32) static constexpr double kUnits[4][4] = {{1, 0, 0, 0}, {0, 1, 0, 0}, {0, 0, 1, 0}, {0, 0, 0, 1}};

@@ -31,11 +31,14 @@ constexpr int nx = kStateSize, nu = kInputSize;
 constexpr int statePosition(int c) { return c < 6 ? c : c + 2; }
 constexpr int inputPosition(int j) { return j == 0 ? 6 : 11 + j; }
 
-// N = Pn [A B] (rows), the upper triangle of S = [A B]' N (in the working layout) and
-// Cv = [A B]' v. kDecoupled: rows 6-9 of the decoupled columns are zero, so the S rows of
-// those columns need only N's rows 0-5, and N's rows 6-9 are needed only in vectors 2-3.
+// N = Pn [A B] (rows), Cv = [A B]' v and the rows of the upper triangle of S = [A B]' N (in
+// the working layout) that the inputs' block H needs (T from column 4 on, w from 12 on),
+// first, so that the factorisation's long chain of dependent operations can start while
+// the states' rows are formed. kDecoupled: rows 6-9 of the decoupled columns are zero, so
+// the S rows of those columns need only N's rows 0-5, and N's rows 6-9 are needed only in
+// vectors 2-3.
 template <bool kDecoupled>
-CONI_INLINE void stageProducts(const double (*C)[16], const double (*Pn)[12], const double* v, double (*N)[16],
+CONI_INLINE void inputProducts(const double (*C)[16], const double (*Pn)[12], const double* v, double (*N)[16],
                                double (*S)[16], double* Cv) {
   constexpr int R = kDecoupled ? 6 : nx;  // rows of C that the decoupled columns need
 #pragma GCC unroll 10
@@ -43,13 +46,20 @@ CONI_INLINE void stageProducts(const double (*C)[16], const double (*Pn)[12], co
     if (i < 6 || !kDecoupled) combination<2, R>(N[i], nullptr, Pn[i], 1, C[0], 16);
     combination<2, nx>(N[i] + 8, nullptr, Pn[i], 1, C[0] + 8, 16);
   }
-  // S(a, :) = [A B](:, a)' N, columns from a's group of four on.
-  for (int a = 0; a < 4; ++a) combination<4, R>(S[a], nullptr, &C[0][a], 16, N[0], 16);
-  for (int a = 4; a < 7; ++a) combination<3, R>(S[a] + 4, nullptr, &C[0][a], 16, N[0] + 4, 16);
-  for (int a = 8; a < 12; ++a) combination<2, nx>(S[a] + 8, nullptr, &C[0][a], 16, N[0] + 8, 16);
-  for (int a = 12; a < 15; ++a) combination<1, nx>(S[a] + 12, nullptr, &C[0][a], 16, N[0] + 12, 16);
   combination<2, R>(Cv, nullptr, v, 1, C[0], 16);
   combination<2, nx>(Cv + 8, nullptr, v, 1, C[0] + 8, 16);
+  // S(a, :) = [A B](:, a)' N, columns from a's group of four on.
+  combination<3, R>(S[6] + 4, nullptr, &C[0][6], 16, N[0] + 4, 16);
+  for (int a = 12; a < 15; ++a) combination<1, nx>(S[a] + 12, nullptr, &C[0][a], 16, N[0] + 12, 16);
+}
+
+// The rest of S's upper triangle: the states' rows.
+template <bool kDecoupled>
+CONI_INLINE void stateProducts(const double (*C)[16], const double (*N)[16], double (*S)[16]) {
+  constexpr int R = kDecoupled ? 6 : nx;
+  for (int a = 0; a < 4; ++a) combination<4, R>(S[a], nullptr, &C[0][a], 16, N[0], 16);
+  for (int a = 4; a < 6; ++a) combination<3, R>(S[a] + 4, nullptr, &C[0][a], 16, N[0] + 4, 16);
+  for (int a = 8; a < 12; ++a) combination<2, nx>(S[a] + 8, nullptr, &C[0][a], 16, N[0] + 8, 16);
 }
 
 // One step of the Riccati recursion, from the cost-to-go Pn, pn of stage k + 1 to stage k:
@@ -92,11 +102,49 @@ CONI_INLINE void riccatiStageBody(const QpStage& s, const BoundSet& active, cons
   alignas(32) double v[12];  // Pn d + pn
   combination<3, nx>(v, pn, s.d.data(), 1, Pn[0], 12);
   alignas(32) double N[nx][16], S[16][16], Cv[16];
-  if (decoupled) stageProducts<true>(C, Pn, v, N, S, Cv);
-  else stageProducts<false>(C, Pn, v, N, S, Cv);
+  if (decoupled) inputProducts<true>(C, Pn, v, N, S, Cv);
+  else inputProducts<false>(C, Pn, v, N, S, Cv);
+
+  double H[nu][nu], g[nu], fixed[nu];
+  for (int j = 0; j < nu; ++j) {
+    for (int l = 0; l <= j; ++l) H[j][l] = H[l][j] = s.R(j, l) + S[inputPosition(l)][inputPosition(j)];
+    g[j] = s.r(j) + Cv[inputPosition(j)];
+    fixed[j] = active[j] == 0 ? 0.0 : (active[j] < 0 ? s.lower(j) : s.upper(j));
+  }
+  // Inputs in the working set are fixed at their bounds: their rows become du_j = bound,
+  // and their known values move to the free rows' right-hand side.
+  for (int j = 0; j < nu; ++j) {
+    if (active[j] == 0) continue;
+    for (int i = 0; i < nu; ++i) g[i] += H[i][j] * fixed[j];
+  }
+  for (int j = 0; j < nu; ++j) {
+    if (active[j] == 0) continue;
+    for (int i = 0; i < nu; ++i) H[i][j] = H[j][i] = 0.0;
+    H[j][j] = 1.0;
+    g[j] = -fixed[j];
+  }
+  // H = L L' (with the reciprocals of L's diagonal: one division a column) and y = L^-1 g.
+  double L[nu][nu], inverse[nu], y[nu];
+  for (int j = 0; j < nu; ++j) {
+    double diagonal = H[j][j];
+    for (int l = 0; l < j; ++l) diagonal -= L[j][l] * L[j][l];
+    L[j][j] = std::sqrt(diagonal);
+    inverse[j] = 1.0 / L[j][j];
+    for (int i = j + 1; i < nu; ++i) {
+      double value = H[i][j];
+      for (int l = 0; l < j; ++l) value -= L[i][l] * L[j][l];
+      L[i][j] = value * inverse[j];
+    }
+    double value = g[j];
+    for (int l = 0; l < j; ++l) value -= L[j][l] * y[l];
+    y[j] = value * inverse[j];
+  }
+
+  if (decoupled) stateProducts<true>(C, N, S);
+  else stateProducts<false>(C, N, S);
   // S's lower triangle from its upper one, so that it is exactly symmetric (the diagonal
   // blocks' lower entries were computed in another order; row 7 is padding: zero).
-  for (int v = 1; v < 4; ++v) store(S[7] + 4 * v, zero4);
+  for (int c = 1; c < 4; ++c) store(S[7] + 4 * c, zero4);
   auto symmetrise = [&](int I) {  // diagonal block I
     const v4 r1 = load(S[4 * I + 1] + 4 * I), r2 = load(S[4 * I + 2] + 4 * I), r3 = load(S[4 * I + 3] + 4 * I);
     v4 t0 = load(S[4 * I] + 4 * I), t1 = r1, t2 = r2, t3 = r3;
@@ -129,34 +177,17 @@ CONI_INLINE void riccatiStageBody(const QpStage& s, const BoundSet& active, cons
     o1 = CONI_SHUFFLE(w1, w2, 0, 1, 4, 5);
     o2 = CONI_SHUFFLE(w2, zero4, 2, 3, 4, 5);
   };
-
-  double H[nu][nu], g[nu], fixed[nu];
   alignas(32) double G[nu][12], Gw[nu][12];  // G, and G with the working set's rows zeroed
   for (int j = 0; j < nu; ++j) {
-    for (int l = 0; l <= j; ++l) H[j][l] = H[l][j] = s.R(j, l) + S[inputPosition(l)][inputPosition(j)];
     v4 o0, o1, o2;
     stateOrder(S[inputPosition(j)], o0, o1, o2);
     store(G[j], o0);
     store(G[j] + 4, o1);
     store(G[j] + 8, o2);
-    if (active[j] != 0) o0 = o1 = o2 = zero4;  // the working set's rows zeroed
+    if (active[j] != 0) o0 = o1 = o2 = zero4;
     store(Gw[j], o0);
     store(Gw[j] + 4, o1);
     store(Gw[j] + 8, o2);
-    g[j] = s.r(j) + Cv[inputPosition(j)];
-    fixed[j] = active[j] == 0 ? 0.0 : (active[j] < 0 ? s.lower(j) : s.upper(j));
-  }
-  // Inputs in the working set are fixed at their bounds: their rows become du_j = bound,
-  // and their known values move to the free rows' right-hand side.
-  for (int j = 0; j < nu; ++j) {
-    if (active[j] == 0) continue;
-    for (int i = 0; i < nu; ++i) g[i] += H[i][j] * fixed[j];
-  }
-  for (int j = 0; j < nu; ++j) {
-    if (active[j] == 0) continue;
-    for (int i = 0; i < nu; ++i) H[i][j] = H[j][i] = 0.0;
-    H[j][j] = 1.0;
-    g[j] = -fixed[j];
   }
   // P starts as Q + S_xx, p as q + A'v.
   const double* Q = s.Q.data();  // symmetric: its columns are its rows
@@ -176,26 +207,11 @@ CONI_INLINE void riccatiStageBody(const QpStage& s, const BoundSet& active, cons
     store(p + 4, load(q + 4) + o1);
     store(p + 8, v4{q[8], q[9], 0.0, 0.0} + o2);
   }
-  // H = L L'.
-  double L[nu][nu];
-  for (int j = 0; j < nu; ++j) {
-    double diagonal = H[j][j];
-    for (int l = 0; l < j; ++l) diagonal -= L[j][l] * L[j][l];
-    L[j][j] = std::sqrt(diagonal);
-    for (int i = j + 1; i < nu; ++i) {
-      double value = H[i][j];
-      for (int l = 0; l < j; ++l) value -= L[i][l] * L[j][l];
-      L[i][j] = value / L[j][j];
-    }
-  }
-  // Lg = L^-1 Gw and y = L^-1 g, forward; then K = -L'^-1 Lg and k = -L'^-1 y, backward.
+  // Lg = L^-1 Gw, forward; then K = -L'^-1 Lg and k = -L'^-1 y, backward.
   alignas(32) double Lg[nu][12];
-  double y[nu];
   for (int j = 0; j < nu; ++j) {
     double c[nu];
-    y[j] = g[j];
-    for (int l = 0; l < j; ++l) c[l] = -L[j][l], y[j] -= L[j][l] * y[l];
-    c[j] = 1.0;
+    for (int l = 0; l < j; ++l) c[l] = -L[j][l];
     double row[12];
     switch (j) {  // Gw_j - sum_{l<j} L_jl Lg_l
       case 0: copy<12>(row, Gw[0]); break;
@@ -203,14 +219,13 @@ CONI_INLINE void riccatiStageBody(const QpStage& s, const BoundSet& active, cons
       case 2: combination<3, 2>(row, Gw[2], c, 1, Lg[0], 12); break;
       default: combination<3, 3>(row, Gw[3], c, 1, Lg[0], 12); break;
     }
-    const v4 inverse = broadcast(1.0 / L[j][j]);
-    for (int v = 0; v < 3; ++v) store(Lg[j] + 4 * v, inverse * load(row + 4 * v));
-    y[j] /= L[j][j];
+    const v4 scale = broadcast(inverse[j]);
+    for (int c4 = 0; c4 < 3; ++c4) store(Lg[j] + 4 * c4, scale * load(row + 4 * c4));
   }
   for (int j = nu - 1; j >= 0; --j) {
     double c[nu] = {0.0, 0.0, 0.0, 0.0};
-    k[j] = y[j];
-    for (int l = j + 1; l < nu; ++l) c[l] = L[l][j], k[j] += L[l][j] * k[l];  // K_l, k_l hold -Z_l, -z_l already
+    double value = y[j];
+    for (int l = j + 1; l < nu; ++l) c[l] = L[l][j], value += L[l][j] * k[l];  // K_l, k_l hold -Z_l, -z_l already
     double row[12];
     switch (j) {  // Lg_j - sum_{l>j} L_lj Z_l
       case 3: copy<12>(row, Lg[3]); break;
@@ -218,14 +233,19 @@ CONI_INLINE void riccatiStageBody(const QpStage& s, const BoundSet& active, cons
       case 1: combination<3, 2>(row, Lg[1], c + 2, 1, K[2], 12); break;
       default: combination<3, 3>(row, Lg[0], c + 1, 1, K[1], 12); break;
     }
-    const v4 negative_inverse = broadcast(-1.0 / L[j][j]);
-    for (int v = 0; v < 3; ++v) store(K[j] + 4 * v, negative_inverse * load(row + 4 * v));
-    k[j] = -k[j] / L[j][j];
+    const v4 negative_inverse = broadcast(-inverse[j]);
+    for (int c4 = 0; c4 < 3; ++c4) store(K[j] + 4 * c4, negative_inverse * load(row + 4 * c4));
+    k[j] = -value * inverse[j];
   }
   // P -= Lg'Lg (exactly symmetric: each entry's terms in one order), p += G'k.
   for (int b = 0; b < nx; ++b) {
-    const double c[nu] = {-Lg[0][b], -Lg[1][b], -Lg[2][b], -Lg[3][b]};
-    combination<3, nu>(P[b], P[b], c, 1, Lg[0], 12);
+    v4 acc[3] = {load(P[b]), load(P[b] + 4), load(P[b] + 8)};
+#pragma GCC unroll 4
+    for (int l = 0; l < nu; ++l) {
+      const v4 a = broadcast(Lg[l][b]);
+      for (int c4 = 0; c4 < 3; ++c4) acc[c4] -= a * load(Lg[l] + 4 * c4);
+    }
+    for (int c4 = 0; c4 < 3; ++c4) store(P[b] + 4 * c4, acc[c4]);
   }
   combination<3, nu>(p, p, k, 1, G[0], 12);
 }

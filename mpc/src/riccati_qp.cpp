@@ -41,25 +41,39 @@ template <bool kDecoupled>
 CONI_INLINE void inputProducts(const double (*C)[16], const double (*Pn)[12], const double* v, double (*N)[16],
                                double (*S)[16], double* Cv) {
   constexpr int R = kDecoupled ? 6 : nx;  // rows of C that the decoupled columns need
+  const double* Cm = opaque(C[0]);  // C as stored, not the transposes' registers
 #pragma GCC unroll 10
-  for (int i = 0; i < nx; ++i) {
-    if (i < 6 || !kDecoupled) combination<2, R>(N[i], nullptr, Pn[i], 1, C[0], 16);
-    combination<2, nx>(N[i] + 8, nullptr, Pn[i], 1, C[0] + 8, 16);
+  for (int i = 0; i < nx; ++i) {  // one broadcast of Pn(i, j) for the whole row
+    const double* row = opaque(Pn[i]);
+    const bool full = i < 6 || !kDecoupled;
+    v4 acc[4] = {};
+#pragma GCC unroll 10
+    for (int j = 0; j < nx; ++j) {
+      const v4 a = broadcast(row[j]);
+      if (full && j < R) acc[0] += a * load(Cm + 16 * j), acc[1] += a * load(Cm + 16 * j + 4);
+      acc[2] += a * load(Cm + 16 * j + 8);
+      acc[3] += a * load(Cm + 16 * j + 12);
+    }
+    if (full) store(N[i], acc[0]), store(N[i] + 4, acc[1]);
+    store(N[i] + 8, acc[2]);
+    store(N[i] + 12, acc[3]);
   }
   combination<2, R>(Cv, nullptr, v, 1, C[0], 16);
   combination<2, nx>(Cv + 8, nullptr, v, 1, C[0] + 8, 16);
   // S(a, :) = [A B](:, a)' N, columns from a's group of four on.
-  combination<3, R>(S[6] + 4, nullptr, &C[0][6], 16, N[0] + 4, 16);
-  for (int a = 12; a < 15; ++a) combination<1, nx>(S[a] + 12, nullptr, &C[0][a], 16, N[0] + 12, 16);
+  const double* Nv = opaque(N[0]);
+  combination<3, R>(S[6] + 4, nullptr, opaque(&C[0][6]), 16, Nv + 4, 16);
+  for (int a = 12; a < 15; ++a) combination<1, nx>(S[a] + 12, nullptr, opaque(&C[0][a]), 16, Nv + 12, 16);
 }
 
 // The rest of S's upper triangle: the states' rows.
 template <bool kDecoupled>
 CONI_INLINE void stateProducts(const double (*C)[16], const double (*N)[16], double (*S)[16]) {
   constexpr int R = kDecoupled ? 6 : nx;
-  for (int a = 0; a < 4; ++a) combination<4, R>(S[a], nullptr, &C[0][a], 16, N[0], 16);
-  for (int a = 4; a < 6; ++a) combination<3, R>(S[a] + 4, nullptr, &C[0][a], 16, N[0] + 4, 16);
-  for (int a = 8; a < 12; ++a) combination<2, nx>(S[a] + 8, nullptr, &C[0][a], 16, N[0] + 8, 16);
+  const double* Nv = opaque(N[0]);
+  for (int a = 0; a < 4; ++a) combination<4, R>(S[a], nullptr, opaque(&C[0][a]), 16, Nv, 16);
+  for (int a = 4; a < 6; ++a) combination<3, R>(S[a] + 4, nullptr, opaque(&C[0][a]), 16, Nv + 4, 16);
+  for (int a = 8; a < 12; ++a) combination<2, nx>(S[a] + 8, nullptr, opaque(&C[0][a]), 16, Nv + 8, 16);
 }
 
 // One step of the Riccati recursion, from the cost-to-go Pn, pn of stage k + 1 to stage k:

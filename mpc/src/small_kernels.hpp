@@ -69,6 +69,15 @@ CONI_INLINE void transpose4(v4& r0, v4& r1, v4& r2, v4& r3) {
   r3 = CONI_SHUFFLE(t1, t3, 2, 3, 6, 7);
 }
 
+// The same pointer, hidden from the optimiser: loads through it are made where they are
+// used (GCC otherwise hoists the broadcasts of a fully unrolled product, more than there
+// are registers, and spills them).
+template <class T>
+CONI_INLINE T* opaque(T* p) {
+  asm("" : "+r"(p));
+  return p;
+}
+
 // e_lane: 1 in one lane, 0 elsewhere.
 CONI_INLINE v4 unit(int lane) {
   alignas(32) static constexpr double kUnits[4][4] = {{1, 0, 0, 0}, {0, 1, 0, 0}, {0, 0, 1, 0}, {0, 0, 0, 1}};

@@ -203,57 +203,36 @@ CONI_INLINE void riccatiStageBody(const QpStage& s, const BoundSet& active, cons
     store(Gw[j] + 4, o1);
     store(Gw[j] + 8, o2);
   }
-  // P starts as Q + S_xx, p as q + A'v.
+  // Lg = L^-1 Gw, forward; then K = -L'^-1 Lg and k = -L'^-1 y, backward; in registers.
+  alignas(32) double Lg[nu][12];
+  for (int j = 0; j < nu; ++j) {
+    v4 row[3] = {load(Gw[j]), load(Gw[j] + 4), load(Gw[j] + 8)};  // Gw_j - sum_{l<j} L_jl Lg_l
+    for (int l = 0; l < j; ++l) {
+      const v4 a = broadcast(L[j][l]);
+      for (int c4 = 0; c4 < 3; ++c4) row[c4] -= a * load(Lg[l] + 4 * c4);
+    }
+    const v4 scale = broadcast(inverse[j]);
+    for (int c4 = 0; c4 < 3; ++c4) store(Lg[j] + 4 * c4, scale * row[c4]);
+  }
+  for (int j = nu - 1; j >= 0; --j) {
+    v4 row[3] = {load(Lg[j]), load(Lg[j] + 4), load(Lg[j] + 8)};  // Lg_j - sum_{l>j} L_lj Z_l
+    double value = y[j];
+    for (int l = j + 1; l < nu; ++l) {  // K_l, k_l hold -Z_l, -z_l already
+      const v4 a = broadcast(L[l][j]);
+      for (int c4 = 0; c4 < 3; ++c4) row[c4] += a * load(K[l] + 4 * c4);
+      value += L[l][j] * k[l];
+    }
+    const v4 negative_inverse = broadcast(-inverse[j]);
+    for (int c4 = 0; c4 < 3; ++c4) store(K[j] + 4 * c4, negative_inverse * row[c4]);
+    k[j] = -value * inverse[j];
+  }
+  // P = Q + S_xx - Lg'Lg (exactly symmetric: each entry's terms in one order), p = q + A'v + G'k.
   const double* Q = s.Q.data();  // symmetric: its columns are its rows
 #pragma GCC unroll 10
   for (int b = 0; b < nx; ++b) {
     v4 o0, o1, o2;
     stateOrder(S[statePosition(b)], o0, o1, o2);
-    store(P[b], load(Q + nx * b) + o0);
-    store(P[b] + 4, load(Q + nx * b + 4) + o1);
-    store(P[b] + 8, v4{Q[nx * b + 8], Q[nx * b + 9], 0.0, 0.0} + o2);
-  }
-  {
-    v4 o0, o1, o2;
-    stateOrder(Cv, o0, o1, o2);
-    const double* q = s.q.data();
-    store(p, load(q) + o0);
-    store(p + 4, load(q + 4) + o1);
-    store(p + 8, v4{q[8], q[9], 0.0, 0.0} + o2);
-  }
-  // Lg = L^-1 Gw, forward; then K = -L'^-1 Lg and k = -L'^-1 y, backward.
-  alignas(32) double Lg[nu][12];
-  for (int j = 0; j < nu; ++j) {
-    double c[nu];
-    for (int l = 0; l < j; ++l) c[l] = -L[j][l];
-    double row[12];
-    switch (j) {  // Gw_j - sum_{l<j} L_jl Lg_l
-      case 0: copy<12>(row, Gw[0]); break;
-      case 1: combination<3, 1>(row, Gw[1], c, 1, Lg[0], 12); break;
-      case 2: combination<3, 2>(row, Gw[2], c, 1, Lg[0], 12); break;
-      default: combination<3, 3>(row, Gw[3], c, 1, Lg[0], 12); break;
-    }
-    const v4 scale = broadcast(inverse[j]);
-    for (int c4 = 0; c4 < 3; ++c4) store(Lg[j] + 4 * c4, scale * load(row + 4 * c4));
-  }
-  for (int j = nu - 1; j >= 0; --j) {
-    double c[nu] = {0.0, 0.0, 0.0, 0.0};
-    double value = y[j];
-    for (int l = j + 1; l < nu; ++l) c[l] = L[l][j], value += L[l][j] * k[l];  // K_l, k_l hold -Z_l, -z_l already
-    double row[12];
-    switch (j) {  // Lg_j - sum_{l>j} L_lj Z_l
-      case 3: copy<12>(row, Lg[3]); break;
-      case 2: combination<3, 1>(row, Lg[2], c + 3, 1, K[3], 12); break;
-      case 1: combination<3, 2>(row, Lg[1], c + 2, 1, K[2], 12); break;
-      default: combination<3, 3>(row, Lg[0], c + 1, 1, K[1], 12); break;
-    }
-    const v4 negative_inverse = broadcast(-inverse[j]);
-    for (int c4 = 0; c4 < 3; ++c4) store(K[j] + 4 * c4, negative_inverse * load(row + 4 * c4));
-    k[j] = -value * inverse[j];
-  }
-  // P -= Lg'Lg (exactly symmetric: each entry's terms in one order), p += G'k.
-  for (int b = 0; b < nx; ++b) {
-    v4 acc[3] = {load(P[b]), load(P[b] + 4), load(P[b] + 8)};
+    v4 acc[3] = {load(Q + nx * b) + o0, load(Q + nx * b + 4) + o1, v4{Q[nx * b + 8], Q[nx * b + 9], 0.0, 0.0} + o2};
 #pragma GCC unroll 4
     for (int l = 0; l < nu; ++l) {
       const v4 a = broadcast(Lg[l][b]);
@@ -261,7 +240,17 @@ CONI_INLINE void riccatiStageBody(const QpStage& s, const BoundSet& active, cons
     }
     for (int c4 = 0; c4 < 3; ++c4) store(P[b] + 4 * c4, acc[c4]);
   }
-  combination<3, nu>(p, p, k, 1, G[0], 12);
+  {
+    v4 o0, o1, o2;
+    stateOrder(Cv, o0, o1, o2);
+    const double* q = s.q.data();
+    v4 acc[3] = {load(q) + o0, load(q + 4) + o1, v4{q[8], q[9], 0.0, 0.0} + o2};
+    for (int l = 0; l < nu; ++l) {
+      const v4 a = broadcast(k[l]);
+      for (int c4 = 0; c4 < 3; ++c4) acc[c4] += a * load(G[l] + 4 * c4);
+    }
+    for (int c4 = 0; c4 < 3; ++c4) store(p + 4 * c4, acc[c4]);
+  }
 }
 
 CONI_KERNEL_VARIANTS(riccatiStage,

@@ -119,37 +119,47 @@ CONI_INLINE void riccatiStageBody(const QpStage& s, const BoundSet& active, cons
   if (decoupled) inputProducts<true>(C, Pn, v, N, S, Cv);
   else inputProducts<false>(C, Pn, v, N, S, Cv);
 
-  double H[nu][nu], g[nu], fixed[nu];
+  double H[nu][nu], g[nu];
+#pragma GCC unroll 4
   for (int j = 0; j < nu; ++j) {
+#pragma GCC unroll 4
     for (int l = 0; l <= j; ++l) H[j][l] = H[l][j] = s.R(j, l) + S[inputPosition(l)][inputPosition(j)];
     g[j] = s.r(j) + Cv[inputPosition(j)];
-    fixed[j] = active[j] == 0 ? 0.0 : (active[j] < 0 ? s.lower(j) : s.upper(j));
   }
-  // Inputs in the working set are fixed at their bounds: their rows become du_j = bound,
-  // and their known values move to the free rows' right-hand side.
-  for (int j = 0; j < nu; ++j) {
-    if (active[j] == 0) continue;
-    for (int i = 0; i < nu; ++i) g[i] += H[i][j] * fixed[j];
-  }
-  for (int j = 0; j < nu; ++j) {
-    if (active[j] == 0) continue;
-    for (int i = 0; i < nu; ++i) H[i][j] = H[j][i] = 0.0;
-    H[j][j] = 1.0;
-    g[j] = -fixed[j];
+  if (active[0] != 0 || active[1] != 0 || active[2] != 0 || active[3] != 0) {
+    // Inputs in the working set are fixed at their bounds: their rows become du_j = bound,
+    // and their known values move to the free rows' right-hand side.
+    double fixed[nu];
+    for (int j = 0; j < nu; ++j) fixed[j] = active[j] == 0 ? 0.0 : (active[j] < 0 ? s.lower(j) : s.upper(j));
+    for (int j = 0; j < nu; ++j) {
+      if (active[j] == 0) continue;
+      for (int i = 0; i < nu; ++i) g[i] += H[i][j] * fixed[j];
+    }
+    for (int j = 0; j < nu; ++j) {
+      if (active[j] == 0) continue;
+      for (int i = 0; i < nu; ++i) H[i][j] = H[j][i] = 0.0;
+      H[j][j] = 1.0;
+      g[j] = -fixed[j];
+    }
   }
   // H = L L' (with the reciprocals of L's diagonal: one division a column) and y = L^-1 g.
   double L[nu][nu], inverse[nu], y[nu];
+#pragma GCC unroll 4
   for (int j = 0; j < nu; ++j) {
     double diagonal = H[j][j];
+#pragma GCC unroll 4
     for (int l = 0; l < j; ++l) diagonal -= L[j][l] * L[j][l];
     L[j][j] = std::sqrt(diagonal);
     inverse[j] = 1.0 / L[j][j];
+#pragma GCC unroll 4
     for (int i = j + 1; i < nu; ++i) {
       double value = H[i][j];
+#pragma GCC unroll 4
       for (int l = 0; l < j; ++l) value -= L[i][l] * L[j][l];
       L[i][j] = value * inverse[j];
     }
     double value = g[j];
+#pragma GCC unroll 4
     for (int l = 0; l < j; ++l) value -= L[j][l] * y[l];
     y[j] = value * inverse[j];
   }
@@ -205,8 +215,10 @@ CONI_INLINE void riccatiStageBody(const QpStage& s, const BoundSet& active, cons
   }
   // Lg = L^-1 Gw, forward; then K = -L'^-1 Lg and k = -L'^-1 y, backward; in registers.
   alignas(32) double Lg[nu][12];
+#pragma GCC unroll 4
   for (int j = 0; j < nu; ++j) {
     v4 row[3] = {load(Gw[j]), load(Gw[j] + 4), load(Gw[j] + 8)};  // Gw_j - sum_{l<j} L_jl Lg_l
+#pragma GCC unroll 4
     for (int l = 0; l < j; ++l) {
       const v4 a = broadcast(L[j][l]);
       for (int c4 = 0; c4 < 3; ++c4) row[c4] -= a * load(Lg[l] + 4 * c4);
@@ -214,9 +226,11 @@ CONI_INLINE void riccatiStageBody(const QpStage& s, const BoundSet& active, cons
     const v4 scale = broadcast(inverse[j]);
     for (int c4 = 0; c4 < 3; ++c4) store(Lg[j] + 4 * c4, scale * row[c4]);
   }
+#pragma GCC unroll 4
   for (int j = nu - 1; j >= 0; --j) {
     v4 row[3] = {load(Lg[j]), load(Lg[j] + 4), load(Lg[j] + 8)};  // Lg_j - sum_{l>j} L_lj Z_l
     double value = y[j];
+#pragma GCC unroll 4
     for (int l = j + 1; l < nu; ++l) {  // K_l, k_l hold -Z_l, -z_l already
       const v4 a = broadcast(L[l][j]);
       for (int c4 = 0; c4 < 3; ++c4) row[c4] += a * load(K[l] + 4 * c4);

@@ -295,15 +295,24 @@ CONI_INLINE void forwardPassBody(const QpProblem& problem, const RiccatiQpSolver
       u[j] = st.k[j] + ((t[0] + t[1]) + (t[2] + t[3]));
     }
     du[k] = Eigen::Map<const InputVector>(u);
-    combination<2, nx>(next, s.d.data(), x, 1, s.A.data(), nx);  // rows 0-7
-    combination<2, nu>(next, next, u, 1, s.B.data(), nx);
-    for (int r = 8; r < nx; ++r) {  // two partial sums each
-      double even = s.d(r), odd = 0.0;
-      for (int c = 0; c < nx; c += 2) even += s.A(r, c) * x[c], odd += s.A(r, c + 1) * x[c + 1];
-      for (int c = 0; c < nu; c += 2) even += s.B(r, c) * u[c], odd += s.B(r, c + 1) * u[c + 1];
-      next[r] = even + odd;
+    // x_next = d + A x + B u in three vectors, rows 0-3, 4-7 and 6-9 (rows 6 and 7 come out
+    // the same in both, the same operations in the same order).
+    const double* A = s.A.data();
+    const double* B = s.B.data();
+    v4 n0 = load(s.d.data()), n1 = load(s.d.data() + 4), n2 = load(s.d.data() + 6);
+#pragma GCC unroll 10
+    for (int c = 0; c < nx; ++c) {
+      const v4 a = broadcast(x[c]);
+      n0 += a * load(A + nx * c), n1 += a * load(A + nx * c + 4), n2 += a * load(A + nx * c + 6);
     }
-    copy<nx>(x, next);
+#pragma GCC unroll 4
+    for (int c = 0; c < nu; ++c) {
+      const v4 a = broadcast(u[c]);
+      n0 += a * load(B + nx * c), n1 += a * load(B + nx * c + 4), n2 += a * load(B + nx * c + 6);
+    }
+    store(x, n0);
+    store(x + 4, n1);
+    store(x + 6, n2);  // x[10], x[11] stay 0
   }
 }
 

@@ -83,36 +83,49 @@ CONI_INLINE void stateProducts(const double (*C)[16], const double (*N)[16], dou
 // The Schur complement form of the plain cost-to-go of the affine policy (equal in exact
 // arithmetic; tests/test_fast_kernels.cpp holds the two to round-off), with the symmetric
 // products formed once: S = [A B]' Pn [A B], one triangle.
+template <bool kAvx>
 CONI_INLINE void riccatiStageBody(const QpStage& s, const BoundSet& active, const double (*Pn)[12], const double* pn,
                                   double (*P)[12], double* p, double (*K)[12], double* k) {
-  // Rows of [A B] in the working layout, zero-padded: A and B are column-major, so each
-  // group of four columns (one vector of a row) is transposed in 4 x 4 blocks, rows 0-3,
-  // 4-7 and 6-9 (of the last, rows 8-9 are kept).
+  // Rows of [A B] in the working layout, zero-padded. A and B are column-major: in AVX2
+  // each group of four columns (one vector of a row) is transposed in 4 x 4 register
+  // blocks, rows 0-3, 4-7 and 6-9 (of the last, rows 8-9 are kept); in the baseline each
+  // row's vector is gathered from memory (see transpose4).
   alignas(32) double C[nx][16];
   const double* A = s.A.data();
   const double* B = s.B.data();
   const v4 zero4 = broadcast(0.0);
   // The relative model's structure: q_next depends on neither p, v nor T, so rows 6-9 of
   // those columns of [A B] are zero; checked, not assumed (a NaN is not zero).
-  typedef long long m4 __attribute__((vector_size(32)));
-  m4 nonzero = {0, 0, 0, 0};
+  bool decoupled = true;
   auto group = [&](int g, const double* c0, const double* c1, const double* c2, const double* c3) {
+    if constexpr (kAvx) {
+      typedef long long m4 __attribute__((vector_size(32)));
 #pragma GCC unroll 3
-    for (int rows = 0; rows < 3; ++rows) {
-      const int r = rows == 2 ? 6 : 4 * rows;
-      v4 a0 = load(c0 + r), a1 = load(c1 + r), a2 = c2 ? load(c2 + r) : zero4, a3 = c3 ? load(c3 + r) : zero4;
-      if (r == 6 && g < 2) nonzero |= (a0 != zero4) | (a1 != zero4) | (a2 != zero4) | (a3 != zero4);
-      transpose4(a0, a1, a2, a3);
-      if (r < 6) store(C[r] + 4 * g, a0), store(C[r + 1] + 4 * g, a1);
-      store(C[r + 2] + 4 * g, a2);
-      store(C[r + 3] + 4 * g, a3);
+      for (int rows = 0; rows < 3; ++rows) {
+        const int r = rows == 2 ? 6 : 4 * rows;
+        v4 a0 = load(c0 + r), a1 = load(c1 + r), a2 = c2 ? load(c2 + r) : zero4, a3 = c3 ? load(c3 + r) : zero4;
+        if (r == 6 && g < 2) {
+          const m4 nonzero = (a0 != zero4) | (a1 != zero4) | (a2 != zero4) | (a3 != zero4);
+          decoupled = decoupled && (nonzero[0] | nonzero[1] | nonzero[2] | nonzero[3]) == 0;
+        }
+        transpose4<kAvx>(a0, a1, a2, a3);
+        if (r < 6) store(C[r] + 4 * g, a0), store(C[r + 1] + 4 * g, a1);
+        store(C[r + 2] + 4 * g, a2);
+        store(C[r + 3] + 4 * g, a3);
+      }
+    } else {
+#pragma GCC unroll 10
+      for (int i = 0; i < nx; ++i) {
+        const double e2 = c2 ? c2[i] : 0.0, e3 = c3 ? c3[i] : 0.0;
+        if (i >= 6 && g < 2) decoupled = decoupled && c0[i] == 0.0 && c1[i] == 0.0 && e2 == 0.0 && e3 == 0.0;
+        store(C[i] + 4 * g, v4{c0[i], c1[i], e2, e3});
+      }
     }
   };
   group(0, A, A + nx, A + 2 * nx, A + 3 * nx);
   group(1, A + 4 * nx, A + 5 * nx, B, nullptr);
   group(2, A + 6 * nx, A + 7 * nx, A + 8 * nx, A + 9 * nx);
   group(3, B + nx, B + 2 * nx, B + 3 * nx, nullptr);
-  const bool decoupled = (nonzero[0] | nonzero[1] | nonzero[2] | nonzero[3]) == 0;
   alignas(32) double v[12];  // Pn d + pn
   combination<3, nx>(v, pn, s.d.data(), 1, Pn[0], 12);
   alignas(32) double N[nx][16], S[16][16], Cv[16];
@@ -169,37 +182,47 @@ CONI_INLINE void riccatiStageBody(const QpStage& s, const BoundSet& active, cons
   // S's lower triangle from its upper one, so that it is exactly symmetric (the diagonal
   // blocks' lower entries were computed in another order; row 7 is padding: zero).
   for (int c = 1; c < 4; ++c) store(S[7] + 4 * c, zero4);
-  auto symmetrise = [&](int I) {  // diagonal block I
-    const v4 r1 = load(S[4 * I + 1] + 4 * I), r2 = load(S[4 * I + 2] + 4 * I), r3 = load(S[4 * I + 3] + 4 * I);
-    v4 t0 = load(S[4 * I] + 4 * I), t1 = r1, t2 = r2, t3 = r3;
-    transpose4(t0, t1, t2, t3);
-    store(S[4 * I + 1] + 4 * I, CONI_SHUFFLE(t1, r1, 0, 5, 6, 7));
-    store(S[4 * I + 2] + 4 * I, CONI_SHUFFLE(t2, r2, 0, 1, 6, 7));
-    store(S[4 * I + 3] + 4 * I, CONI_SHUFFLE(t3, r3, 0, 1, 2, 7));
-  };
-  symmetrise(0);
-  symmetrise(1);
-  symmetrise(2);
-  auto mirror = [&](int I, int J) {  // block (J, I), J > I, from block (I, J)
-    v4 b0 = load(S[4 * I] + 4 * J), b1 = load(S[4 * I + 1] + 4 * J), b2 = load(S[4 * I + 2] + 4 * J), b3 = load(S[4 * I + 3] + 4 * J);
-    transpose4(b0, b1, b2, b3);
-    store(S[4 * J] + 4 * I, b0);
-    store(S[4 * J + 1] + 4 * I, b1);
-    store(S[4 * J + 2] + 4 * I, b2);
-    store(S[4 * J + 3] + 4 * I, b3);
-  };
-  mirror(0, 1);
-  mirror(0, 2);
-  mirror(0, 3);
-  mirror(1, 2);
-  mirror(1, 3);
-  mirror(2, 3);
+  if constexpr (kAvx) {
+    auto symmetrise = [&](int I) {  // diagonal block I
+      const v4 r1 = load(S[4 * I + 1] + 4 * I), r2 = load(S[4 * I + 2] + 4 * I), r3 = load(S[4 * I + 3] + 4 * I);
+      v4 t0 = load(S[4 * I] + 4 * I), t1 = r1, t2 = r2, t3 = r3;
+      transpose4<kAvx>(t0, t1, t2, t3);
+      store(S[4 * I + 1] + 4 * I, CONI_SHUFFLE(t1, r1, 0, 5, 6, 7));
+      store(S[4 * I + 2] + 4 * I, CONI_SHUFFLE(t2, r2, 0, 1, 6, 7));
+      store(S[4 * I + 3] + 4 * I, CONI_SHUFFLE(t3, r3, 0, 1, 2, 7));
+    };
+    symmetrise(0);
+    symmetrise(1);
+    symmetrise(2);
+    auto mirror = [&](int I, int J) {  // block (J, I), J > I, from block (I, J)
+      v4 b0 = load(S[4 * I] + 4 * J), b1 = load(S[4 * I + 1] + 4 * J), b2 = load(S[4 * I + 2] + 4 * J), b3 = load(S[4 * I + 3] + 4 * J);
+      transpose4<kAvx>(b0, b1, b2, b3);
+      store(S[4 * J] + 4 * I, b0);
+      store(S[4 * J + 1] + 4 * I, b1);
+      store(S[4 * J + 2] + 4 * I, b2);
+      store(S[4 * J + 3] + 4 * I, b3);
+    };
+    mirror(0, 1);
+    mirror(0, 2);
+    mirror(0, 3);
+    mirror(1, 2);
+    mirror(1, 3);
+    mirror(2, 3);
+  } else {
+    for (int b = 1; b < 15; ++b)
+      for (int a = 0; a < b; ++a) S[b][a] = S[a][b];
+  }
   // A row of the working layout (its state columns) in the state's order, padded with zeros.
   auto stateOrder = [&](const double* row, v4& o0, v4& o1, v4& o2) {
-    const v4 w1 = load(row + 4), w2 = load(row + 8);
     o0 = load(row);
-    o1 = CONI_SHUFFLE(w1, w2, 0, 1, 4, 5);
-    o2 = CONI_SHUFFLE(w2, zero4, 2, 3, 4, 5);
+    if constexpr (kAvx) {
+      const v4 w1 = load(row + 4), w2 = load(row + 8);
+      o1 = CONI_SHUFFLE(w1, w2, 0, 1, 4, 5);
+      o2 = CONI_SHUFFLE(w2, zero4, 2, 3, 4, 5);
+    } else {
+      o1 = v4{row[4], row[5], row[8], row[9]};
+      o2 = v4{row[10], row[11], 0.0, 0.0};
+    }
   };
   alignas(32) double G[nu][12], Gw[nu][12];  // G, and G with the working set's rows zeroed
   for (int j = 0; j < nu; ++j) {
@@ -267,7 +290,7 @@ CONI_INLINE void riccatiStageBody(const QpStage& s, const BoundSet& active, cons
   }
 }
 
-CONI_KERNEL_VARIANTS(riccatiStage,
+CONI_KERNEL_VARIANTS_ISA(riccatiStage,
                      (const QpStage& s, const BoundSet& active, const double (*Pn)[12], const double* pn, double (*P)[12],
                       double* p, double (*K)[12], double* k),
                      (s, active, Pn, pn, P, p, K, k))

@@ -23,10 +23,26 @@
     if (::coni::mpc::kernels::avx2Fma()) name##Avx2Fma arguments;                                    \
     else name##Baseline arguments;                                                                    \
   }
+// The same for a body templated on the variant (name##Body<true> is the AVX2 one), where
+// the best code differs between them (the lane shuffles: see transpose4).
+#define CONI_KERNEL_VARIANTS_ISA(name, parameters, arguments)                                    \
+  __attribute__((target("avx2,fma"), noinline)) void name##Avx2Fma parameters { name##Body<true> arguments; } \
+  __attribute__((noinline)) void name##Baseline parameters { name##Body<false> arguments; }                  \
+  CONI_INLINE void name parameters {                                                                          \
+    if (::coni::mpc::kernels::avx2Fma()) name##Avx2Fma arguments;                                            \
+    else name##Baseline arguments;                                                                            \
+  }
 #else
 #define CONI_KERNEL_DISPATCH 0
 #define CONI_KERNEL_VARIANTS(name, parameters, arguments) \
   CONI_INLINE void name parameters { name##Body arguments; }
+#if defined(__AVX__)
+#define CONI_KERNEL_VARIANTS_ISA(name, parameters, arguments) \
+  CONI_INLINE void name parameters { name##Body<true> arguments; }
+#else
+#define CONI_KERNEL_VARIANTS_ISA(name, parameters, arguments) \
+  CONI_INLINE void name parameters { name##Body<false> arguments; }
+#endif
 #endif
 
 namespace coni::mpc::kernels {
@@ -59,8 +75,13 @@ CONI_INLINE void accumulate(v4* acc, const double* c, int cs, const double* x, i
 // Lanes of two vectors (indices 0-3 the first's, 4-7 the second's).
 #define CONI_SHUFFLE(a, b, i, j, k, l) __builtin_shufflevector(a, b, i, j, k, l)
 
-// The 4 x 4 block r (one row a vector) transposed, in registers.
+// The 4 x 4 block r (one row a vector) transposed, in registers: for AVX2 only. The
+// baseline holds four doubles in two SSE2 registers, and GCC lowers such shuffles into
+// scalar stores and a wider load that then waits for them (no store-to-load forwarding):
+// there, gather each row's vector from memory instead.
+template <bool kAvx>
 CONI_INLINE void transpose4(v4& r0, v4& r1, v4& r2, v4& r3) {
+  static_assert(kAvx);
   const v4 t0 = CONI_SHUFFLE(r0, r1, 0, 4, 2, 6), t1 = CONI_SHUFFLE(r0, r1, 1, 5, 3, 7);
   const v4 t2 = CONI_SHUFFLE(r2, r3, 0, 4, 2, 6), t3 = CONI_SHUFFLE(r2, r3, 1, 5, 3, 7);
   r0 = CONI_SHUFFLE(t0, t2, 0, 1, 4, 5);

@@ -297,6 +297,7 @@ CONI_KERNEL_VARIANTS_ISA(riccatiStage,
 
 // The EQP's solution from the policies: du = K dx + k, dx_next = A dx + B du + d, and the
 // costates lambda = P dx + p.
+template <bool kAvx>
 CONI_INLINE void forwardPassBody(const QpProblem& problem, const RiccatiQpSolver::Stage* stages, StateVector* dx,
                                  InputVector* du, StateVector* costate) {
   const int N = problem.horizon();
@@ -335,11 +336,14 @@ CONI_INLINE void forwardPassBody(const QpProblem& problem, const RiccatiQpSolver
     }
     store(x, n0);
     store(x + 4, n1);
-    store(x + 6, n2);  // x[10], x[11] stay 0
+    // x[10], x[11] stay 0. In AVX2 the stores do not overlap, so that the next stage's
+    // four-wide loads of x are each forwarded from one store.
+    if constexpr (kAvx) store(x + 8, CONI_SHUFFLE(n2, broadcast(0.0), 2, 3, 4, 5));
+    else store(x + 6, n2);
   }
 }
 
-CONI_KERNEL_VARIANTS(forwardPass,
+CONI_KERNEL_VARIANTS_ISA(forwardPass,
                      (const QpProblem& problem, const RiccatiQpSolver::Stage* stages, StateVector* dx, InputVector* du,
                       StateVector* costate),
                      (problem, stages, dx, du, costate))

@@ -602,5 +602,48 @@ TEST(Estimator, WorldBiasStateTakesUpTheDragOfAWindConstantInW) {
   EXPECT_LT(rms(e_with.estimate_v), 0.8 * rms(e_without.estimate_v));
 }
 
+TEST(Estimator, ModelledRotorDragLeavesTheBiasOnlyTheTargetsOwnMotion) {
+  // Isotropic rotor drag k = 0.5 1/s, no wind, the target driving its circle at 1 m/s: the
+  // air velocity is the target's own (constant in N: (1, 0, 0) after the 2 s ramp) plus the
+  // quadrotor's through air at rest in W, v + Omega x p, which its Lissajous keeps changing.
+  // With that part modelled (rotor_drag_B_per_s = k), the bias holds only -k v_target_N,
+  // a constant; without it, it must follow the changing part too, and the estimate is worse.
+  const double k = 0.5;
+  FlightSetup setup = noisyFlight(0.05);
+  setup.simulator.quadrotor.mode = "ideal";
+  setup.simulator.drag.rotor_drag_B_per_s = Eigen::Vector3d::Constant(k);
+  setup.simulator.drag.body_drag_per_m = 0.0;
+  setup.duration_s = 10.0;
+  setup.estimator.initial_bias_sigma_mps2 = 1.0;
+  FlightSetup without = setup;
+  setup.estimator.rotor_drag_B_per_s = Eigen::Vector3d::Constant(k);
+  const std::vector<FlightSample> with_model = fly(setup), no_model = fly(without);
+  const Eigen::Vector3d expected(-k * setup.simulator.motion.speed_mps, 0.0, 0.0);
+  auto biasError = [&](const std::vector<FlightSample>& samples, double& mean, double& worst) {
+    double sum = 0.0;
+    int n = 0;
+    worst = 0.0;
+    for (const FlightSample& s : samples) {
+      if (s.t_s < 5.0) continue;  // 3 s after the ramp: the bias has settled
+      const double error = (s.output.specific_force_bias_N_mps2 - expected).norm();
+      worst = std::max(worst, error);
+      sum += error;
+      ++n;
+    }
+    mean = sum / n;
+  };
+  double mean_with = 0.0, worst_with = 0.0, mean_without = 0.0, worst_without = 0.0;
+  biasError(with_model, mean_with, worst_with);
+  biasError(no_model, mean_without, worst_without);
+  const testing::Errors e_with = errorsAfter(with_model, 5.0), e_without = errorsAfter(no_model, 5.0);
+  std::printf("rotor drag: |b + k v_target| after 5 s mean %.3f worst %.3f m/s^2 modelled, %.3f / %.3f not; RMS |v| %.4f / %.4f m/s\n",
+              mean_with, worst_with, mean_without, worst_without, rms(e_with.estimate_v), rms(e_without.estimate_v));
+  // Modelled, what is left is the estimate's noise through the bias's walk; not modelled, the
+  // bias carries k |v + Omega x p| (0.5 x 0.5 to 1.2 m/s: 0.25 to 0.6 m/s^2).
+  EXPECT_LT(mean_with, 0.1);
+  EXPECT_LT(mean_with, 0.5 * mean_without);
+  EXPECT_LT(rms(e_with.estimate_v), rms(e_without.estimate_v));
+}
+
 }  // namespace
 }  // namespace coni::estimation

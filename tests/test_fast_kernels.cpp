@@ -80,6 +80,10 @@ Problem randomProblem(std::mt19937_64& engine) {
   p.frame.specific_force_N_mps2 = Eigen::Vector3d(0, 0, 9.81) + vector3(2.0);
   p.frame.rate_N_radps = vector3(1.5);
   p.frame.angular_accel_N_radps2 = vector3(1.0);
+  // Half the problems carry the rotor drag the onboard controller adds (k up to 1 1/s).
+  const Eigen::Quaterniond drag_attitude = quaternionFromRotationVector(vector3(1.0));
+  const Eigen::Vector3d k_B = vector3(0.5) + Eigen::Vector3d::Constant(0.5);
+  if (uniform(engine) > 0.0) p.frame.drag_N_per_s = rotorDragInN(drag_attitude, k_B);
   return p;
 }
 

@@ -118,6 +118,7 @@ using test::straightPass;
 TEST(EstimatorInTheLoop, OnANoiselessRunX0IsTheTrueStateWhenTheCommandApplies) {
   OnboardConfig config = withEstimator();
   config.estimator.filter.frame_source = "raw";  // exact samples: no filter lag
+  config.drag.rotor_drag_B_per_s.setZero();      // the simulated vehicle has none: the exact model
   sim::FlightOptions options;
   options.duration_s = 6.0;
   const mpc::FixedPlanWindow pass(straightPass());
@@ -342,7 +343,9 @@ TEST(EstimatorInTheLoop, ALateEstimateFliesOnTheEstimator) {
   options.duration_s = 10.0;
   options.keep_log = false;
   const auto baseline = sim::fly(c, controllerPreset("baseline"), mpc::FixedPointWindow({-1.0, 0.0, 2.0}), options).metrics;
-  const auto onboard = sim::fly(c, withEstimator(), mpc::FixedPointWindow({-1.0, 0.0, 2.0}), options).metrics;
+  OnboardConfig config = withEstimator();
+  config.drag.rotor_drag_B_per_s.setZero();  // the paper profile's vehicle has no drag (modelled anyway: 0.098 m)
+  const auto onboard = sim::fly(c, config, mpc::FixedPointWindow({-1.0, 0.0, 2.0}), options).metrics;
   EXPECT_EQ(baseline.outcome.outcome, sim::FlightOutcome::kDiverged);
   EXPECT_EQ(onboard.outcome.outcome, sim::FlightOutcome::kCompleted);
   EXPECT_LT(onboard.mean_true_error_m, 0.08);  // measured 0.054 m: within a few cm

@@ -30,6 +30,10 @@ Problem randomProblem(std::mt19937_64& engine) {
   problem.frame.specific_force_N_mps2 = Eigen::Vector3d(0, 0, 9.81) + vector3(2.0);
   problem.frame.rate_N_radps = vector3(1.5);
   problem.frame.angular_accel_N_radps2 = vector3(1.0);
+  // Half the problems carry the rotor drag the onboard controller adds (k up to 1 1/s).
+  const Eigen::Quaterniond drag_attitude = quaternionFromRotationVector(vector3(1.0));
+  const Eigen::Vector3d k_B = vector3(0.5) + Eigen::Vector3d::Constant(0.5);
+  if (uniform(engine) > 0.0) problem.frame.drag_N_per_s = rotorDragInN(drag_attitude, k_B);
   return problem;
 }
 
@@ -126,6 +130,41 @@ TEST(RelativeModel, ABodyAtRestInTheWorldCirclesInARotatingFrame) {
   const Eigen::AngleAxisd back(-omega * t, Eigen::Vector3d::UnitZ());
   EXPECT_LT((end.p_N_m - back * Eigen::Vector3d(2.0, 0.0, 1.0)).norm(), 1e-9);
   EXPECT_LT(rotationAngleBetween(end.q_NB, Eigen::Quaterniond(back)), 1e-9);
+}
+
+TEST(RelativeModel, RotorDragActsOnTheVelocityThroughAirAtRestInTheWorld) {
+  // Isotropic drag k in a frame spinning at omega about z, no thrust and f = 0 (the target and
+  // the body both in free fall): the relative position r_W = R_WN p in W obeys r_W'' = -k r_W',
+  // so r_W(t) = r0 + u0 (1 - e^-kt) / k. A body at rest in W (u0 = 0) stays put: the frame's
+  // rotation alone makes no drag.
+  const double omega = 0.8, k = 0.6, t = 2.0;
+  FrameMotion frame;
+  frame.specific_force_N_mps2.setZero();
+  frame.rate_N_radps = {0.0, 0.0, omega};
+  frame.drag_N_per_s = k * Eigen::Matrix3d::Identity();
+  const Eigen::Vector3d r0(2.0, 0.0, 1.0);
+  for (const Eigen::Vector3d& u0 : {Eigen::Vector3d(0.0, 0.0, 0.0), Eigen::Vector3d(1.0, -2.0, 0.5)}) {
+    RelativeState state;
+    state.p_N_m = r0;  // N and W agree at t = 0
+    state.v_N_mps = u0 - frame.rate_N_radps.cross(r0);
+    StateVector x = state.toVector();
+    const InputVector no_thrust(0.0, 0.0, 0.0, 0.0);
+    for (int i = 0; i < 400; ++i) x = discreteStep(x, no_thrust, frame, t / 400, 1);
+    const Eigen::Vector3d r_W = Eigen::AngleAxisd(omega * t, Eigen::Vector3d::UnitZ()) * Eigen::Vector3d(x.head<3>());
+    const Eigen::Vector3d expected = r0 + u0 * (1.0 - std::exp(-k * t)) / k;
+    EXPECT_LT((r_W - expected).norm(), 1e-9) << u0.transpose();  // RK4 at h = 5 ms: about 1e-11
+  }
+}
+
+TEST(RelativeModel, RotorDragInNIsTheBodyDragTurnedByTheAttitude) {
+  // D = R diag(k) R^T: along the body x axis the drag is kx, along body z it is kz.
+  const Eigen::Quaterniond q = quaternionFromRotationVector(Eigen::Vector3d(0.3, -0.2, 1.1));
+  const Eigen::Vector3d k(0.544, 0.386, 0.1);
+  const Eigen::Matrix3d D = rotorDragInN(q, k);
+  for (int axis = 0; axis < 3; ++axis) {
+    const Eigen::Vector3d body_axis_N = q * Eigen::Vector3d::Unit(axis);
+    EXPECT_LT((D * body_axis_N - k(axis) * body_axis_N).norm(), 1e-15);
+  }
 }
 
 TEST(RelativeModel, FrameAfterAdvancesOmegaByBeta) {

@@ -582,4 +582,8 @@ void requireField(bool condition, std::string_view field, std::string_view requi
     throw InputError(std::string(field) + ": must be " + std::string(requirement) + ", got " + formatNumber(value));
 }
 
+void requireEach(const Eigen::Vector3d& value, double low, double high, std::string_view field, std::string_view range) {
+  for (int i = 0; i < 3; ++i) requireField(value(i) >= low && value(i) <= high, field, range, value(i));
+}
+
 }  // namespace coni

@@ -157,12 +157,14 @@ void EstimatorConfig::validate() const {
   requireField(measurement_history >= 2 && measurement_history <= 1000, "measurement_history", "in [2, 1000]",
                measurement_history);
   requireField(command_history >= 2 && command_history <= 10000, "command_history", "in [2, 10000]", command_history);
+  requireEach(rotor_drag_B_per_s, 0.0, 2.0, "rotor_drag_B_per_s", "in [0, 2] on each axis");
   frame.validate();
 }
 
 RelativeStateEstimator::RelativeStateEstimator(const EstimatorConfig& config)
     : config_(validated(config)),
       filtered_frame_(config.frame_source == "filtered"),
+      drag_(config.rotor_drag_B_per_s.any()),
       gate_with_velocity_(gateThreshold(9, config.gate_probability)),
       gate_without_velocity_(gateThreshold(6, config.gate_probability)),
       frame_filter_(config.frame),
@@ -357,6 +359,7 @@ void RelativeStateEstimator::predict(FilterState& s, ErrorMatrix& P, double t_fr
       frame.specific_force_N_mps2 = line.f0 + line.f_slope * (t + 0.5 * h - line.t0_s);  // exact mean of a linear f
       frame.rate_N_radps = line.omega0 + line.beta * (t - line.t0_s);
       frame.angular_accel_N_radps2 = line.beta;
+      if (drag_) frame.drag_N_per_s = mpc::rotorDragInN(fromWxyz(s.x.segment<4>(6)), config_.rotor_drag_B_per_s);
       ErrorMatrix Phi;
       s = predictStep(s, u, frame, h, &Phi);
       P = Phi * P * Phi.transpose();

@@ -24,7 +24,8 @@ bool finite(const RelativeState& s) {
   return s.p_N_m.allFinite() && s.v_N_mps.allFinite() && s.q_NB.coeffs().allFinite() && s.q_NB.norm() > 0.5;
 }
 bool finite(const FrameMotion& f) {
-  return f.specific_force_N_mps2.allFinite() && f.rate_N_radps.allFinite() && f.angular_accel_N_radps2.allFinite();
+  return f.specific_force_N_mps2.allFinite() && f.rate_N_radps.allFinite() && f.angular_accel_N_radps2.allFinite() &&
+         f.drag_N_per_s.allFinite();
 }
 void normaliseAttitude(StateVector& x) {
   const double norm = x.segment<4>(6).norm();

@@ -31,8 +31,8 @@ using FrameRows = double[kFrameRows][8];  // vectors 0 and 1 of the p and v rows
 // The column of d/dx0_r in a row.
 constexpr int stateColumn(int r) { return r < 6 ? r : r + 2; }
 
-// The frame-only blocks of the continuous Jacobian: d(v_dot)/dp = -[beta]x - [Omega]x^2,
-// d(v_dot)/dv = -2 [Omega]x.
+// The frame-only blocks of the continuous Jacobian: d(v_dot)/dp = -[beta]x - [Omega]x^2
+// - D [Omega]x, d(v_dot)/dv = -2 [Omega]x - D (D the drag held over the frame).
 struct FrameJacobian {
   double v_p[3][3];
   double v_v[3][3];
@@ -57,6 +57,14 @@ CONI_INLINE void frameJacobian(const FrameMotion& frame, FrameJacobian& J) {
   J.v_v[0][0] = 0.0, J.v_v[0][1] = 2.0 * oz, J.v_v[0][2] = -2.0 * oy;
   J.v_v[1][0] = -2.0 * oz, J.v_v[1][1] = 0.0, J.v_v[1][2] = 2.0 * ox;
   J.v_v[2][0] = 2.0 * oy, J.v_v[2][1] = -2.0 * ox, J.v_v[2][2] = 0.0;
+  const Eigen::Matrix3d& D = frame.drag_N_per_s;
+  if (D.isZero(0.0)) return;  // the paper's model: not one rounding changed
+  const double skew_o[3][3] = {{0.0, -oz, oy}, {oz, 0.0, -ox}, {-oy, ox, 0.0}};
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) {
+      J.v_p[r][c] -= D(r, 0) * skew_o[0][c] + D(r, 1) * skew_o[1][c] + D(r, 2) * skew_o[2][c];
+      J.v_v[r][c] -= D(r, c);
+    }
 }
 
 CONI_INLINE void stageJacobian(const StateVector& x, const InputVector& u, const FrameMotion& frame, StageJacobian& J) {
@@ -150,12 +158,21 @@ CONI_INLINE void dynamicsBody(const double* x, const double* u, const FrameMotio
   const double* f = frame.specific_force_N_mps2.data();
   const double ox = o[0], oy = o[1], oz = o[2];
   x_dot[0] = vx, x_dot[1] = vy, x_dot[2] = vz;
-  // eq. v_dot_imu: -beta x p - 2 Omega x v - Omega x (Omega x p) + T R(q) e3 - f.
+  // eq. v_dot_imu: -beta x p - 2 Omega x v - Omega x (Omega x p) + T R(q) e3 - f, and the
+  // drag -D (v + Omega x p) when the frame carries one.
   const double cx = oy * pz - oz * py, cy = oz * px - ox * pz, cz = ox * py - oy * px;  // Omega x p
   const double T = u[0];
   x_dot[3] = -(b[1] * pz - b[2] * py) - 2.0 * (oy * vz - oz * vy) - (oy * cz - oz * cy) + T * (2.0 * (w * qy + qx * qz)) - f[0];
   x_dot[4] = -(b[2] * px - b[0] * pz) - 2.0 * (oz * vx - ox * vz) - (oz * cx - ox * cz) + T * (2.0 * (qy * qz - w * qx)) - f[1];
   x_dot[5] = -(b[0] * py - b[1] * px) - 2.0 * (ox * vy - oy * vx) - (ox * cy - oy * cx) + T * (w * w - qx * qx - qy * qy + qz * qz) - f[2];
+  const double* D = frame.drag_N_per_s.data();  // column-major
+  if (D[0] != 0.0 || D[1] != 0.0 || D[2] != 0.0 || D[3] != 0.0 || D[4] != 0.0 || D[5] != 0.0 || D[6] != 0.0 || D[7] != 0.0 ||
+      D[8] != 0.0) {
+    const double ax = vx + cx, ay = vy + cy, az = vz + cz;  // v + Omega x p: the velocity through air at rest in W
+    x_dot[3] -= D[0] * ax + D[3] * ay + D[6] * az;
+    x_dot[4] -= D[1] * ax + D[4] * ay + D[7] * az;
+    x_dot[5] -= D[2] * ax + D[5] * ay + D[8] * az;
+  }
   // eq. rotdot: q_dot = 1/2 (right(0, w) - left(0, Omega)) q, that skew matrix written out.
   const double wa = u[1], wb = u[2], wc = u[3];
   x_dot[6] = 0.5 * ((ox - wa) * qx + (oy - wb) * qy + (oz - wc) * qz);
@@ -269,19 +286,20 @@ CONI_KERNEL_VARIANTS(chainSensitivities, (const Rows& step, Rows& total), (step,
 struct FramePartCache {
   bool valid = false;
   bool avx2_fma = false;
-  double key[7] = {};
+  double key[16] = {};
   alignas(32) FrameRows rows;
 };
 
 const FrameRows& framePart(double h, const FrameMotion& start, const FrameMotion& middle, const FrameMotion& end) {
   thread_local FramePartCache cache;
-  const double key[7] = {h,
-                         start.rate_N_radps.x(),
-                         start.rate_N_radps.y(),
-                         start.rate_N_radps.z(),
-                         start.angular_accel_N_radps2.x(),
-                         start.angular_accel_N_radps2.y(),
-                         start.angular_accel_N_radps2.z()};
+  double key[16] = {h,
+                    start.rate_N_radps.x(),
+                    start.rate_N_radps.y(),
+                    start.rate_N_radps.z(),
+                    start.angular_accel_N_radps2.x(),
+                    start.angular_accel_N_radps2.y(),
+                    start.angular_accel_N_radps2.z()};
+  std::memcpy(key + 7, start.drag_N_per_s.data(), 9 * sizeof(double));
   // middle and end follow from start and h (frameAfter), so start and h are the whole key.
   if (!cache.valid || cache.avx2_fma != avx2Fma() || std::memcmp(key, cache.key, sizeof key) != 0) {
     frameSensitivities(h, start, middle, end, cache.rows);
@@ -308,6 +326,11 @@ RelativeState RelativeState::fromVector(const StateVector& x) {
   return state;
 }
 
+Eigen::Matrix3d rotorDragInN(const Eigen::Quaterniond& q_NB, const Eigen::Vector3d& k_B_per_s) {
+  const Eigen::Matrix3d R = q_NB.normalized().toRotationMatrix();
+  return R * k_B_per_s.asDiagonal() * R.transpose();
+}
+
 FrameMotion frameAfter(const FrameMotion& frame, double dt_s) {
   FrameMotion later = frame;
   later.rate_N_radps += dt_s * frame.angular_accel_N_radps2;
@@ -330,6 +353,10 @@ void relativeDynamicsJacobians(const StateVector& x, const InputVector& u, const
   df_dx.block<3, 3>(0, 3).setIdentity();
   df_dx.block<3, 3>(3, 0) = -skew(frame.angular_accel_N_radps2) - omega_skew * omega_skew;
   df_dx.block<3, 3>(3, 3) = -2.0 * omega_skew;
+  if (!frame.drag_N_per_s.isZero(0.0)) {
+    df_dx.block<3, 3>(3, 0) -= frame.drag_N_per_s * omega_skew;
+    df_dx.block<3, 3>(3, 3) -= frame.drag_N_per_s;
+  }
   Eigen::Matrix<double, 3, 4> direction_dq;  // d thrustDirection / d(w, x, y, z)
   direction_dq << 2.0 * qy, 2.0 * qz, 2.0 * w, 2.0 * qx,
                  -2.0 * qx, -2.0 * w, 2.0 * qz, 2.0 * qy,

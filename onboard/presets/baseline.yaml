@@ -8,3 +8,5 @@ estimator:
   enabled: false
 beta:
   source: imu
+drag:
+  rotor_drag_B_per_s: [0, 0, 0]

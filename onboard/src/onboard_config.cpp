@@ -61,6 +61,14 @@ void BetaSection::validate() const {
     throw InputError("beta.source: unknown source '" + source + "' (known: frame-filter, imu)");
 }
 
+void DragSection::visit(ConfigVisitor& v) {
+  v.field("rotor_drag_B_per_s", rotor_drag_B_per_s,
+          "kx, ky, kz: the vehicle's rotor drag the estimator and the MPC model, a = -R diag(k) R^T (v + Omega x p) "
+          "(mass-normalised, 1/s; the rest of the air velocity goes to the estimator's biases); 0 = not modelled, as in the paper");
+}
+
+void DragSection::validate() const { requireEach(rotor_drag_B_per_s, 0.0, 2.0, "drag.rotor_drag_B_per_s", "in [0, 2] on each axis"); }
+
 mpc::ControllerConfig OnboardConfig::defaultMpc() {
   mpc::ControllerConfig mpc;
   mpc.feedforward = true;  // the reference's flatness T and w: measured in docs/controller.md
@@ -72,6 +80,7 @@ OnboardConfig OnboardConfig::paperLoop(const mpc::ControllerConfig& mpc) {
   config.mpc = mpc;
   config.estimator.enabled = false;
   config.beta.source = "imu";
+  config.drag.rotor_drag_B_per_s.setZero();
   return config;
 }
 
@@ -79,12 +88,14 @@ void OnboardConfig::visit(ConfigVisitor& v) {
   mpc.visit(v);  // the MPC's keys at the top level, as before the composition
   v.section("estimator", estimator, "the relative-state estimator in the loop (docs/estimator.md)");
   v.section("beta", beta, "the frame's angular acceleration over the horizon");
+  v.section("drag", drag, "the vehicle's rotor drag in the controller's model");
 }
 
 void OnboardConfig::validate() const {
   mpc.validate();
   estimator.validate();
   beta.validate();
+  drag.validate();
 }
 
 const std::vector<std::string>& controllerPresetNames() {

@@ -23,6 +23,7 @@ OnboardController::OnboardController(const OnboardConfig& config, double command
   if (config_.estimator.enabled) {
     estimation::EstimatorConfig filter = config_.estimator.filter;
     filter.forward_delay_s = forward_delay_s_;
+    filter.rotor_drag_B_per_s = config_.drag.rotor_drag_B_per_s;
     try {
       filter.validate();
     } catch (const InputError& error) {
@@ -74,6 +75,9 @@ mpc::Command OnboardController::step(double t_s, const mpc::RelativeState& newes
   } else if (!info.from_estimator && frame_filter_.ready()) {
     info.frame.angular_accel_N_radps2 = frame_filter_.at(t_s).angular_accel_N_radps2;
   }
+  // The drag held over the horizon at the attitude the plan starts from.
+  if (config_.drag.rotor_drag_B_per_s.any())
+    info.frame.drag_N_per_s = mpc::rotorDragInN(info.x0.q_NB, config_.drag.rotor_drag_B_per_s);
   mpc::Command command;
   try {
     window.fill(info.state_time_s, config_.mpc.step_s, config_.mpc.feedforward, references_);

@@ -4,13 +4,6 @@
 #include <cmath>
 
 namespace coni::sim {
-namespace {
-
-void requireEach(const Eigen::Vector3d& value, double low, double high, std::string_view field, std::string_view range) {
-  for (int i = 0; i < 3; ++i) requireField(value(i) >= low && value(i) <= high, field, range, value(i));
-}
-
-}  // namespace
 
 void DragConfig::visit(ConfigVisitor& v) {
   v.field("rotor_drag_B_per_s", rotor_drag_B_per_s,

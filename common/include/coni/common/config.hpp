@@ -208,5 +208,7 @@ std::string defaultsAsYaml() {
 
 // For validate(): throws InputError "field: must be <requirement>, got <value>".
 void requireField(bool condition, std::string_view field, std::string_view requirement, double value);
+// The same for each component of a vector: every one in [low, high].
+void requireEach(const Eigen::Vector3d& value, double low, double high, std::string_view field, std::string_view range);
 
 }  // namespace coni

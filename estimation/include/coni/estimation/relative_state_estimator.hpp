@@ -45,6 +45,10 @@ struct EstimatorConfig {
   int measurement_history = 32;            // measurements kept for re-fusion after a roll-back
   int command_history = 128;               // commands kept
   FrameFilterConfig frame;                 // f, Omega, beta for the output
+  // Rotor drag in B (1/s, mass-normalised) the prediction models (mpc::FrameMotion::drag_N_per_s
+  // at the predicted attitude); 0: none. Not a key: the onboard controller sets it from its
+  // drag.rotor_drag_B_per_s, so that the estimator and the MPC share one model.
+  Eigen::Vector3d rotor_drag_B_per_s = Eigen::Vector3d::Zero();
   void visit(ConfigVisitor& v);
   void validate() const;
 };
@@ -153,6 +157,7 @@ class RelativeStateEstimator {
 
   EstimatorConfig config_;
   bool filtered_frame_;
+  bool drag_;  // the prediction models rotor drag
   double gate_with_velocity_, gate_without_velocity_;
   FrameMotionFilter frame_filter_;
   std::vector<Node> nodes_;

@@ -39,7 +39,15 @@ struct FrameMotion {
   Eigen::Vector3d specific_force_N_mps2{0.0, 0.0, kGravity_mps2};  // f = R_NW (a_N - g); 9.81 up at rest
   Eigen::Vector3d rate_N_radps = Eigen::Vector3d::Zero();          // Omega
   Eigen::Vector3d angular_accel_N_radps2 = Eigen::Vector3d::Zero(); // beta = dOmega/dt
+  // Rotor drag the model knows, mass-normalised, in N: v_dot gains -D (v + Omega x p), the
+  // drag of air at rest in W on the quadrotor's motion relative to it that the frame's
+  // rotation makes; the rest of the air velocity (the target's own motion, the wind) is the
+  // estimator's biases'. The caller holds D = R_NB diag(k_B) R_NB^T at one attitude; 0 = none.
+  Eigen::Matrix3d drag_N_per_s = Eigen::Matrix3d::Zero();
 };
+
+// D = R_NB diag(k_B) R_NB^T: rotor drag coefficients in B (1/s) seen in N at attitude q_NB.
+Eigen::Matrix3d rotorDragInN(const Eigen::Quaterniond& q_NB, const Eigen::Vector3d& k_B_per_s);
 
 // The frame `dt_s` later under the paper's horizon assumption: f and beta constant,
 // Omega = Omega_0 + beta dt.

@@ -32,10 +32,22 @@ struct BetaSection {
   bool fromFrameFilter() const { return source == "frame-filter"; }
 };
 
+// The vehicle's rotor drag as the controller models it (docs/onboard.md): the estimator's
+// prediction and the MPC's horizon both get v_dot -= D (v + Omega x p), D = R diag(k) R^T at
+// the attitude of the state they start from.
+struct DragSection {
+  // kx, ky, kz (1/s, mass-normalised); 0: not modelled (the paper). The default: rotor drag
+  // identified on a quadrotor of this class (Faessler, Franchi and Scaramuzza, RA-L 2018).
+  Eigen::Vector3d rotor_drag_B_per_s{0.544, 0.386, 0.0};
+  void visit(ConfigVisitor& v);
+  void validate() const;
+};
+
 struct OnboardConfig {
   mpc::ControllerConfig mpc = defaultMpc();  // visited at the top level
   EstimatorSection estimator;
   BetaSection beta;
+  DragSection drag;
   void visit(ConfigVisitor& v);
   void validate() const;
   static mpc::ControllerConfig defaultMpc();

@@ -24,14 +24,15 @@ expect() {
   fi
 }
 
-# 2 r x 3 v x 2 omega = 12 runs of 2 s.
+# 2 r x 3 v x 2 omega = 12 runs of 5 s (long enough that the SIGKILL below lands mid-sweep on
+# a loaded machine: with 2 s runs a busy CI core once let all 12 finish before the kill).
 cat >"$work/small.yaml" <<'YAML'
 name: small
 scheme: fixed-point
 r_m: {from: 0.5, to: 1.0, step: 0.5}
 v_mps: {from: 0.5, to: 1.5, step: 0.5}
 omega_radps: {values: [0.31, 1.31]}
-duration_s: 2
+duration_s: 5
 YAML
 
 expect 0 "sweep --help" -- sweep --help
@@ -49,7 +50,7 @@ done
 expect 0 "the same command again skips every run" -- sweep "$work/small.yaml" -o "$work/full.csv" --json
 grep -q '"skipped":12' "$work/out" || fail "resume of a finished sweep: $(cat "$work/out")"
 expect 2 "a changed spec against existing results" -- sweep "$work/small.yaml" -o "$work/full.csv" --set duration_s=3
-grep -q "duration_s: 2 there, 3 here" "$work/err" || fail "the changed-spec error does not name the field"
+grep -q "duration_s: 5 there, 3 here" "$work/err" || fail "the changed-spec error does not name the field"
 
 # SIGKILL mid-sweep, then the same command: the result equals the uninterrupted one.
 "$coni" sweep "$work/small.yaml" -o "$work/killed.csv" --jobs 1 --no-progress >/dev/null 2>&1 &

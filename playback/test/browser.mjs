@@ -200,6 +200,7 @@ try {
   // The header: the run's inputs and metrics.
   const header = await page.textContent('#header');
   check(/motion s-curve/.test(header) && /mean e \d/.test(header) && /solver rti/.test(header), 'the header shows the run\u2019s inputs and metrics');
+  check(/drag model/.test(header), 'the header names the controller\u2019s drag model');
 
   await page.click('#view-W');
   await scrubTo(rows[picks[1]].t);

@@ -84,6 +84,8 @@ export function buildHeader(root, data) {
         ['beta', c.beta ? show(c.beta.source) : undefined],
         ['feed-forward', show(c.feedforward)],
         ['|v_z| bound', c.vz_bound ? (c.vz_bound.enabled ? `${show(c.vz_bound.max_mps)} m/s` : 'off') : undefined],
+        ['drag model', c.drag && Array.isArray(c.drag.rotor_drag_B_per_s)
+          ? (c.drag.rotor_drag_B_per_s.some((k) => k > 0) ? `${show(c.drag.rotor_drag_B_per_s)} 1/s` : 'off') : undefined],
       ]);
       const failed = run.mean_error_m > 0.30;
       const st = run.solver_time_us || {};

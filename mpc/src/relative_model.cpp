@@ -46,7 +46,16 @@ struct StageJacobian {
   double q_w[4][3];  // 1/2 left(q), its last three columns
 };
 
-CONI_INLINE void frameJacobian(const FrameMotion& frame, FrameJacobian& J) {
+// Whether the frame carries a drag model. The later frames of a step carry the first's
+// (frameAfter copies it), so discreteStep asks once and tells the kernels.
+CONI_INLINE bool carriesDrag(const FrameMotion& frame) {
+  const double* D = frame.drag_N_per_s.data();
+  bool any = false;
+  for (int i = 0; i < 9; ++i) any |= D[i] != 0.0;
+  return any;
+}
+
+CONI_INLINE void frameJacobian(const FrameMotion& frame, FrameJacobian& J, bool drag) {
   const double ox = frame.rate_N_radps.x(), oy = frame.rate_N_radps.y(), oz = frame.rate_N_radps.z();
   const double bx = frame.angular_accel_N_radps2.x(), by = frame.angular_accel_N_radps2.y(), bz = frame.angular_accel_N_radps2.z();
   const double o[3] = {ox, oy, oz}, o2 = ox * ox + oy * oy + oz * oz;
@@ -57,8 +66,8 @@ CONI_INLINE void frameJacobian(const FrameMotion& frame, FrameJacobian& J) {
   J.v_v[0][0] = 0.0, J.v_v[0][1] = 2.0 * oz, J.v_v[0][2] = -2.0 * oy;
   J.v_v[1][0] = -2.0 * oz, J.v_v[1][1] = 0.0, J.v_v[1][2] = 2.0 * ox;
   J.v_v[2][0] = 2.0 * oy, J.v_v[2][1] = -2.0 * ox, J.v_v[2][2] = 0.0;
+  if (!drag) return;  // the paper's model: not one rounding changed
   const Eigen::Matrix3d& D = frame.drag_N_per_s;
-  if (D.isZero(0.0)) return;  // the paper's model: not one rounding changed
   const double skew_o[3][3] = {{0.0, -oz, oy}, {oz, 0.0, -ox}, {-oy, ox, 0.0}};
   for (int r = 0; r < 3; ++r)
     for (int c = 0; c < 3; ++c) {
@@ -150,7 +159,7 @@ CONI_INLINE void stageRows(const FrameJacobian& F, const StageJacobian& J, const
 
 // x_dot = f(x, u; frame) on plain arrays, the arithmetic of relativeDynamics (which calls it)
 // term for term: no Eigen temporaries, and built into both kernel variants.
-CONI_INLINE void dynamicsBody(const double* x, const double* u, const FrameMotion& frame, double* x_dot) {
+CONI_INLINE void dynamicsBody(const double* x, const double* u, const FrameMotion& frame, double* x_dot, bool drag) {
   const double px = x[0], py = x[1], pz = x[2], vx = x[3], vy = x[4], vz = x[5];
   const double w = x[6], qx = x[7], qy = x[8], qz = x[9];
   const double* o = frame.rate_N_radps.data();
@@ -165,9 +174,8 @@ CONI_INLINE void dynamicsBody(const double* x, const double* u, const FrameMotio
   x_dot[3] = -(b[1] * pz - b[2] * py) - 2.0 * (oy * vz - oz * vy) - (oy * cz - oz * cy) + T * (2.0 * (w * qy + qx * qz)) - f[0];
   x_dot[4] = -(b[2] * px - b[0] * pz) - 2.0 * (oz * vx - ox * vz) - (oz * cx - ox * cz) + T * (2.0 * (qy * qz - w * qx)) - f[1];
   x_dot[5] = -(b[0] * py - b[1] * px) - 2.0 * (ox * vy - oy * vx) - (ox * cy - oy * cx) + T * (w * w - qx * qx - qy * qy + qz * qz) - f[2];
-  const double* D = frame.drag_N_per_s.data();  // column-major
-  if (D[0] != 0.0 || D[1] != 0.0 || D[2] != 0.0 || D[3] != 0.0 || D[4] != 0.0 || D[5] != 0.0 || D[6] != 0.0 || D[7] != 0.0 ||
-      D[8] != 0.0) {
+  if (drag) {
+    const double* D = frame.drag_N_per_s.data();  // column-major
     const double ax = vx + cx, ay = vy + cy, az = vz + cz;  // v + Omega x p: the velocity through air at rest in W
     x_dot[3] -= D[0] * ax + D[3] * ay + D[6] * az;
     x_dot[4] -= D[1] * ax + D[4] * ay + D[7] * az;
@@ -185,25 +193,26 @@ CONI_INLINE void dynamicsBody(const double* x, const double* u, const FrameMotio
 // paths of discreteStep (with and without Jacobians) take it, so their states agree bit for
 // bit in either variant.
 CONI_INLINE void rk4PointsBody(const StateVector& x, const InputVector& u, double h, const FrameMotion& start,
-                               const FrameMotion& middle, const FrameMotion& end, StateVector* points, StateVector& next) {
+                               const FrameMotion& middle, const FrameMotion& end, bool drag, StateVector* points,
+                               StateVector& next) {
   double k[4][kStateSize];
   const double* x0 = x.data();
   const double half = 0.5 * h, sixth = h / 6.0;
   points[0] = x;
-  dynamicsBody(x0, u.data(), start, k[0]);
+  dynamicsBody(x0, u.data(), start, k[0], drag);
   for (int i = 0; i < kStateSize; ++i) points[1](i) = x0[i] + half * k[0][i];
-  dynamicsBody(points[1].data(), u.data(), middle, k[1]);
+  dynamicsBody(points[1].data(), u.data(), middle, k[1], drag);
   for (int i = 0; i < kStateSize; ++i) points[2](i) = x0[i] + half * k[1][i];
-  dynamicsBody(points[2].data(), u.data(), middle, k[2]);
+  dynamicsBody(points[2].data(), u.data(), middle, k[2], drag);
   for (int i = 0; i < kStateSize; ++i) points[3](i) = x0[i] + h * k[2][i];
-  dynamicsBody(points[3].data(), u.data(), end, k[3]);
+  dynamicsBody(points[3].data(), u.data(), end, k[3], drag);
   for (int i = 0; i < kStateSize; ++i) next(i) = x0[i] + sixth * (k[0][i] + 2.0 * k[1][i] + 2.0 * k[2][i] + k[3][i]);
 }
 
 CONI_KERNEL_VARIANTS(rk4Points,
                      (const StateVector& x, const InputVector& u, double h, const FrameMotion& start,
-                      const FrameMotion& middle, const FrameMotion& end, StateVector* points, StateVector& next),
-                     (x, u, h, start, middle, end, points, next))
+                      const FrameMotion& middle, const FrameMotion& end, bool drag, StateVector* points, StateVector& next),
+                     (x, u, h, start, middle, end, drag, points, next))
 
 // [A B] = [I 0] + h/6 sum, one part, into rows `out_stride` apart (straight into the step's
 // rows: no copy through a buffer).
@@ -223,12 +232,12 @@ CONI_INLINE void finishStep(const double (*sum)[Stride], double h, double* out) 
 // [A B] = [I 0] + h/6 (K_1 + 2 K_2 + 2 K_3 + K_4). The frame part (frameSensitivities) and
 // the state part (stateSensitivities, into vectors 2-3 of `step`) separately.
 CONI_INLINE void frameSensitivitiesBody(double h, const FrameMotion& start, const FrameMotion& middle, const FrameMotion& end,
-                                        FrameRows& step) {
+                                        bool drag, FrameRows& step) {
   alignas(32) FrameRows Y[2], sum;
   FrameJacobian F[3];
-  frameJacobian(start, F[0]);
-  frameJacobian(middle, F[1]);
-  frameJacobian(end, F[2]);
+  frameJacobian(start, F[0], drag);
+  frameJacobian(middle, F[1], drag);
+  frameJacobian(end, F[2], drag);
   const StageJacobian unused{};
   stageRows<true, true, true, 8>(F[0], unused, nullptr, 1.0, 0.5 * h, sum, Y[0]);
   stageRows<true, false, true, 8>(F[1], unused, Y[0], 2.0, 0.5 * h, sum, Y[1]);
@@ -238,17 +247,18 @@ CONI_INLINE void frameSensitivitiesBody(double h, const FrameMotion& start, cons
 }
 
 CONI_KERNEL_VARIANTS(frameSensitivities,
-                     (double h, const FrameMotion& start, const FrameMotion& middle, const FrameMotion& end, FrameRows& step),
-                     (h, start, middle, end, step))
+                     (double h, const FrameMotion& start, const FrameMotion& middle, const FrameMotion& end, bool drag,
+                      FrameRows& step),
+                     (h, start, middle, end, drag, step))
 
 CONI_INLINE void stateSensitivitiesBody(const StateVector* points, const InputVector& u, double h, const FrameMotion& start,
-                                        const FrameMotion& middle, const FrameMotion& end, Rows& step) {
+                                        const FrameMotion& middle, const FrameMotion& end, bool drag, Rows& step) {
   using Part = double[kStateSize][8];  // vectors 2 and 3 of every row
   alignas(32) Part Y[2], sum;
   FrameJacobian F[3];
-  frameJacobian(start, F[0]);
-  frameJacobian(middle, F[1]);
-  frameJacobian(end, F[2]);
+  frameJacobian(start, F[0], drag);
+  frameJacobian(middle, F[1], drag);
+  frameJacobian(end, F[2], drag);
   StageJacobian J;
   stageJacobian(points[0], u, start, J);
   stageRows<false, true, true, 8>(F[0], J, nullptr, 1.0, 0.5 * h, sum, Y[0]);
@@ -263,8 +273,8 @@ CONI_INLINE void stateSensitivitiesBody(const StateVector* points, const InputVe
 
 CONI_KERNEL_VARIANTS(stateSensitivities,
                      (const StateVector* points, const InputVector& u, double h, const FrameMotion& start,
-                      const FrameMotion& middle, const FrameMotion& end, Rows& step),
-                     (points, u, h, start, middle, end, step))
+                      const FrameMotion& middle, const FrameMotion& end, bool drag, Rows& step),
+                     (points, u, h, start, middle, end, drag, step))
 
 // [A B] of several substeps: total = step total + [0 B_step] (the zero columns 6-7 stay zero).
 CONI_INLINE void chainSensitivitiesBody(const Rows& step, Rows& total) {
@@ -290,7 +300,7 @@ struct FramePartCache {
   alignas(32) FrameRows rows;
 };
 
-const FrameRows& framePart(double h, const FrameMotion& start, const FrameMotion& middle, const FrameMotion& end) {
+const FrameRows& framePart(double h, const FrameMotion& start, const FrameMotion& middle, const FrameMotion& end, bool drag) {
   thread_local FramePartCache cache;
   double key[16] = {h,
                     start.rate_N_radps.x(),
@@ -302,7 +312,7 @@ const FrameRows& framePart(double h, const FrameMotion& start, const FrameMotion
   std::memcpy(key + 7, start.drag_N_per_s.data(), 9 * sizeof(double));
   // middle and end follow from start and h (frameAfter), so start and h are the whole key.
   if (!cache.valid || cache.avx2_fma != avx2Fma() || std::memcmp(key, cache.key, sizeof key) != 0) {
-    frameSensitivities(h, start, middle, end, cache.rows);
+    frameSensitivities(h, start, middle, end, drag, cache.rows);
     std::memcpy(cache.key, key, sizeof key);
     cache.avx2_fma = avx2Fma();
     cache.valid = true;
@@ -339,7 +349,7 @@ FrameMotion frameAfter(const FrameMotion& frame, double dt_s) {
 
 StateVector relativeDynamics(const StateVector& x, const InputVector& u, const FrameMotion& frame) {
   StateVector x_dot;
-  dynamicsBody(x.data(), u.data(), frame, x_dot.data());
+  dynamicsBody(x.data(), u.data(), frame, x_dot.data(), carriesDrag(frame));
   return x_dot;
 }
 
@@ -375,10 +385,11 @@ StateVector discreteStep(const StateVector& x, const InputVector& u, const Frame
   StateVector state = x;
   FrameMotion start = frame;
   StateVector points[4];
+  const bool drag = carriesDrag(frame);  // frameAfter carries it to every later frame
   if (A == nullptr && B == nullptr) {
     for (int s = 0; s < substeps; ++s) {
       const FrameMotion middle = frameAfter(start, 0.5 * h), end = frameAfter(start, h);
-      rk4Points(state, u, h, start, middle, end, points, state);  // reads state only before writing it
+      rk4Points(state, u, h, start, middle, end, drag, points, state);  // reads state only before writing it
       start = end;
     }
     return state;
@@ -390,14 +401,14 @@ StateVector discreteStep(const StateVector& x, const InputVector& u, const Frame
   const FrameRows* frame_rows = nullptr;
   for (int s = 0; s < substeps; ++s) {
     const FrameMotion middle = frameAfter(start, 0.5 * h), end = frameAfter(start, h);
-    rk4Points(state, u, h, start, middle, end, points, state);  // the points keep what the part below needs
+    rk4Points(state, u, h, start, middle, end, drag, points, state);  // the points keep what the part below needs
     Rows& out = s == 0 ? total : step;
-    frame_rows = &framePart(h, start, middle, end);
+    frame_rows = &framePart(h, start, middle, end, drag);
     if (substeps > 1) {
       for (int r = 0; r < kFrameRows; ++r) copy<8>(out[r], (*frame_rows)[r]);
       for (int r = kFrameRows; r < kStateSize; ++r) zero<8>(out[r]);
     }
-    stateSensitivities(points, u, h, start, middle, end, out);
+    stateSensitivities(points, u, h, start, middle, end, drag, out);
     if (s > 0) chainSensitivities(step, total);
     start = end;
   }

@@ -52,7 +52,11 @@ TEST(Config, WrongTypesNameFieldAndValue) {
   EXPECT_NE(errorOf("motion: 3\n").find("motion: expected a map of keys, got '3'"), std::string::npos);
   // A CSV read as YAML is one long scalar: the error names its start and length, on one short line.
   std::string csv = "t,px,py,pz";
-  for (int i = 0; i < 500; ++i) csv += " " + std::to_string(i) + ",1.5,2.5,3.5";
+  for (int i = 0; i < 500; ++i) {
+    csv += ' ';  // piecewise: GCC 12 warns falsely (-Wrestrict) on " " + a temporary string
+    csv += std::to_string(i);
+    csv += ",1.5,2.5,3.5";
+  }
   const std::string long_error = errorOf(csv + "\n");
   EXPECT_NE(long_error.find("got 't,px,py,pz 0,1.5,2.5,3.5"), std::string::npos) << long_error;
   EXPECT_NE(long_error.find("...' (" + std::to_string(csv.size()) + " characters)"), std::string::npos) << long_error;

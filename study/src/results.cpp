@@ -103,9 +103,14 @@ std::string formatRow(const SweepPlan& plan, const RunPoint& point, const sim::F
   const std::vector<std::string>& columns = resultColumns();
   const Eigen::Vector3d p = plan.flownPoint(point.r_index);
   std::string row = std::to_string(point.run) + "," + plan.spec().scheme;
-  for (const double x : {point.r_m, point.v_mps, point.omega_radps}) row += "," + formatNumber(x);
-  row += "," + std::to_string(point.seed);
-  for (const double x : {p.x(), p.y(), p.z(), plan.flightDuration(point.r_index)}) row += "," + formatNumber(x);
+  // Appended piecewise: GCC 12 warns falsely (-Wrestrict) on "," + a temporary string.
+  auto append = [&row](const std::string& cell) {
+    row += ',';
+    row += cell;
+  };
+  for (const double x : {point.r_m, point.v_mps, point.omega_radps}) append(formatNumber(x));
+  append(std::to_string(point.seed));
+  for (const double x : {p.x(), p.y(), p.z(), plan.flightDuration(point.r_index)}) append(formatNumber(x));
   // The metrics through the same JSON as `coni fly --json`, so that every metric it has is here.
   const std::vector<detail::FlatValue> flat = detail::flattenJson(metricsJson(metrics));
   std::map<std::string, const detail::FlatValue*> by_key;

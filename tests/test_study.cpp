@@ -11,6 +11,7 @@
 #include "coni/common/error.hpp"
 #include "coni/common/json.hpp"
 #include "coni/mpc/reference_window.hpp"
+#include "coni/onboard/onboard_config.hpp"
 #include "coni/sim/run_report.hpp"
 #include "coni/study/report.hpp"
 #include "coni/study/sweep.hpp"
@@ -70,6 +71,14 @@ TEST(SweepGrid, PaperFixedPointGridHas9261RunsWithExactValues) {
   }
   EXPECT_EQ(plan.flownPoint(3), Eigen::Vector3d(-0.3, 0.0, 2.0));
   EXPECT_EQ(plan.flightDuration(0), 20.0);
+}
+
+TEST(SweepGrid, ThePapersGridsFlyExactlyTheBaselinePreset) {
+  // The shipped grids are the paper's study: their controller keys must give the baseline
+  // preset's whole config, so that a feature added to the default later cannot slip into them.
+  const std::string baseline = configAsYaml(onboard::controllerPreset("baseline"));
+  for (const char* name : {"sweep-fixed-point.yaml", "sweep-fixed-plan.yaml"})
+    EXPECT_EQ(configAsYaml(paperSpec(name).controller), baseline) << name;
 }
 
 TEST(SweepGrid, ShardsPartitionTheGrid) {

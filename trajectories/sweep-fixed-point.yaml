@@ -14,9 +14,10 @@ profile: paper
 motion_type: circle
 fail_above_m: 0.30
 # The paper's formulation (what `--controller baseline` flies): the study is the paper's, and
-# its controller ran on the newest estimate with beta = 0 and a hover input reference. Drop
-# these three keys to sweep the default controller (the estimator in the loop, docs/onboard.md).
+# its controller ran on the newest estimate with beta = 0, a hover input reference and no drag model. Drop
+# these four keys to sweep the default controller (the estimator in the loop, docs/onboard.md).
 controller:
   estimator: {enabled: false}
   beta: {source: imu}
   feedforward: false
+  drag: {rotor_drag_B_per_s: [0, 0, 0]}

@@ -198,12 +198,17 @@ Config loadOverPreset(const std::string& preset_yaml, const std::string& preset_
   return config;
 }
 
+// A config as YAML (every field, with its doc): equal texts, equal configs.
 template <class Config>
-std::string defaultsAsYaml() {
-  Config config;
+std::string configAsYaml(Config config) {
   YamlConfigWriter writer;
   config.visit(writer);
   return writer.text();
+}
+
+template <class Config>
+std::string defaultsAsYaml() {
+  return configAsYaml(Config{});
 }
 
 // For validate(): throws InputError "field: must be <requirement>, got <value>".

@@ -16,6 +16,7 @@
 #include "coni/sim/simulator.hpp"
 #include "coni/trajectories/spec.hpp"
 #include "reference/plain_mpc.hpp"
+#include "support/random_problem.hpp"
 
 namespace coni::mpc {
 namespace {
@@ -61,31 +62,8 @@ double relativeDifference(const A& a, const B& b) {
 }
 #define EXPECT_SAME_STATE(...) EXPECT_TRUE(expectSameStateImpl(__VA_ARGS__))
 
-struct Problem {
-  StateVector x;
-  InputVector u;
-  FrameMotion frame;
-};
-
-Problem randomProblem(std::mt19937_64& engine) {
-  std::uniform_real_distribution<double> uniform(-1.0, 1.0);
-  auto vector3 = [&](double scale) -> Eigen::Vector3d { return Eigen::Vector3d(uniform(engine), uniform(engine), uniform(engine)) * scale; };
-  RelativeState state;
-  state.p_N_m = vector3(3.0);
-  state.v_N_mps = vector3(2.0);
-  state.q_NB = quaternionFromRotationVector(vector3(2.0));
-  Problem p;
-  p.x = state.toVector();
-  p.u = InputVector(9.81 + 5.0 * uniform(engine), 2.0 * uniform(engine), 2.0 * uniform(engine), 2.0 * uniform(engine));
-  p.frame.specific_force_N_mps2 = Eigen::Vector3d(0, 0, 9.81) + vector3(2.0);
-  p.frame.rate_N_radps = vector3(1.5);
-  p.frame.angular_accel_N_radps2 = vector3(1.0);
-  // Half the problems carry the rotor drag the onboard controller adds (k up to 1 1/s).
-  const Eigen::Quaterniond drag_attitude = quaternionFromRotationVector(vector3(1.0));
-  const Eigen::Vector3d k_B = vector3(0.5) + Eigen::Vector3d::Constant(0.5);
-  if (uniform(engine) > 0.0) p.frame.drag_N_per_s = rotorDragInN(drag_attitude, k_B);
-  return p;
-}
+using Problem = test::ModelProblem;
+using test::randomProblem;
 
 // The residual written out in scalars gives bit for bit the form through the 4 x 4
 // quaternion matrix (the same operations in the same order): every QP is unchanged.

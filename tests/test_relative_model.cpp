@@ -7,35 +7,13 @@
 
 #include "coni/common/rotation.hpp"
 #include "coni/mpc/relative_model.hpp"
+#include "support/random_problem.hpp"
 
 namespace coni::mpc {
 namespace {
 
-struct Problem {
-  StateVector x;
-  InputVector u;
-  FrameMotion frame;
-};
-
-Problem randomProblem(std::mt19937_64& engine) {
-  std::uniform_real_distribution<double> uniform(-1.0, 1.0);
-  auto vector3 = [&](double scale) -> Eigen::Vector3d { return Eigen::Vector3d(uniform(engine), uniform(engine), uniform(engine)) * scale; };
-  RelativeState state;
-  state.p_N_m = vector3(3.0);
-  state.v_N_mps = vector3(2.0);
-  state.q_NB = quaternionFromRotationVector(vector3(2.0));
-  Problem problem;
-  problem.x = state.toVector();
-  problem.u = InputVector(9.81 + 5.0 * uniform(engine), 2.0 * uniform(engine), 2.0 * uniform(engine), 2.0 * uniform(engine));
-  problem.frame.specific_force_N_mps2 = Eigen::Vector3d(0, 0, 9.81) + vector3(2.0);
-  problem.frame.rate_N_radps = vector3(1.5);
-  problem.frame.angular_accel_N_radps2 = vector3(1.0);
-  // Half the problems carry the rotor drag the onboard controller adds (k up to 1 1/s).
-  const Eigen::Quaterniond drag_attitude = quaternionFromRotationVector(vector3(1.0));
-  const Eigen::Vector3d k_B = vector3(0.5) + Eigen::Vector3d::Constant(0.5);
-  if (uniform(engine) > 0.0) problem.frame.drag_N_per_s = rotorDragInN(drag_attitude, k_B);
-  return problem;
-}
+using Problem = test::ModelProblem;
+using test::randomProblem;
 
 // Central differences have error O(h^2) f''' + O(eps/h); with h = 1e-6 on values of order 10
 // that is about 1e-8 absolute: the tolerance below is 1e-6, far under any real mistake.
@@ -152,7 +130,7 @@ TEST(RelativeModel, RotorDragActsOnTheVelocityThroughAirAtRestInTheWorld) {
     for (int i = 0; i < 400; ++i) x = discreteStep(x, no_thrust, frame, t / 400, 1);
     const Eigen::Vector3d r_W = Eigen::AngleAxisd(omega * t, Eigen::Vector3d::UnitZ()) * Eigen::Vector3d(x.head<3>());
     const Eigen::Vector3d expected = r0 + u0 * (1.0 - std::exp(-k * t)) / k;
-    EXPECT_LT((r_W - expected).norm(), 1e-9) << u0.transpose();  // RK4 at h = 5 ms: about 1e-11
+    EXPECT_LT((r_W - expected).norm(), 1e-9) << u0.transpose();  // RK4 at h = 5 ms: its O(h^4) error is far below
   }
 }
 

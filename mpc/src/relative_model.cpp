@@ -363,7 +363,7 @@ void relativeDynamicsJacobians(const StateVector& x, const InputVector& u, const
   df_dx.block<3, 3>(0, 3).setIdentity();
   df_dx.block<3, 3>(3, 0) = -skew(frame.angular_accel_N_radps2) - omega_skew * omega_skew;
   df_dx.block<3, 3>(3, 3) = -2.0 * omega_skew;
-  if (!frame.drag_N_per_s.isZero(0.0)) {
+  if (carriesDrag(frame)) {
     df_dx.block<3, 3>(3, 0) -= frame.drag_N_per_s * omega_skew;
     df_dx.block<3, 3>(3, 3) -= frame.drag_N_per_s;
   }

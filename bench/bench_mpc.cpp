@@ -4,10 +4,14 @@
 // solve of the same NLP; and one whole 20 s fixed-point flight in-process (goal 50 ms).
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+#include <memory>
+
 #include "coni/mpc/controller.hpp"
 #include "coni/mpc/ocp.hpp"
 #include "coni/mpc/reference_window.hpp"
 #include "coni/onboard/onboard_config.hpp"
+#include "coni/onboard/onboard_controller.hpp"
 #include "coni/sim/closed_loop.hpp"
 #include "coni/sim/simulator.hpp"
 #include "coni/trajectories/spec.hpp"
@@ -149,7 +153,7 @@ void BM_FlightFixedPoint(benchmark::State& state) {
   int steps = 0;
   for (auto _ : state) {
     timer.start();
-    const sim::FlightResult result = sim::fly(circlingTarget(), mpc::ControllerConfig{}, window, options);
+    const sim::FlightResult result = sim::flyPaperLoop(circlingTarget(), mpc::ControllerConfig{}, window, options);
     timer.stop(state);
     steps = result.metrics.steps;
   }
@@ -176,5 +180,56 @@ void BM_FlightFixedPointDefault(benchmark::State& state) {
   timer.report(state, 0.0, 0.0);
 }
 BENCHMARK(BM_FlightFixedPointDefault)->Name("Flight/fixed_point_20s/default")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(10);
+
+// The default preset's whole control period on the fixed-point problem, as the vehicle runs
+// it: two IMU samples (200 Hz) and one relative measurement (100 Hz, 20 ms old) handed to the
+// estimator, then the controller's step (the estimator's prediction to the apply time, the
+// window, the MPC). The closed loop is the circling target's; the counter input_median_us is
+// the inputs' share (docs/performance.md).
+void BM_OnboardDefaultPeriod(benchmark::State& state) {
+  sim::SimulatorConfig sim_config = circlingTarget();
+  sim_config.estimate.rate_hz = 100.0;
+  sim_config.estimate.latency_s = 0.02;
+  const mpc::FixedPointWindow window({-1.0, 0.0, 2.0});
+  sim_config.initial_position_N_m = window.at(0.0, false).p_N_m;
+  const onboard::OnboardConfig config = onboard::controllerPreset("default");
+  auto make = [&] { return std::make_unique<onboard::OnboardController>(config, sim_config.vehicle, 0.0); };
+  auto simulator = std::make_unique<sim::Simulator>(sim_config);
+  simulator->keepImuSamples(true);
+  auto controller = make();
+  bench::StepTimer timer;
+  std::vector<double> input_us;
+  input_us.reserve(state.max_iterations);
+  onboard::OnboardStepInfo info;
+  for (auto _ : state) {
+    const double t = simulator->time_s();
+    const std::vector<sim::RelativeMeasurement> measurements = simulator->pollMeasurements();
+    const std::vector<sim::ImuSample> samples = simulator->pollImuSamples();
+    timer.start();
+    const double input_start = bench::threadCpuSeconds();
+    for (const sim::RelativeMeasurement& m : measurements) controller->addMeasurement(m.stamp_s, m.arrival_s, m.state);
+    for (const sim::ImuSample& sample : samples) {
+      mpc::FrameMotion raw;
+      raw.specific_force_N_mps2 = sample.specific_force_mps2;
+      raw.rate_N_radps = sample.rate_radps;
+      controller->addImu(sample.stamp_s, sample.arrival_s, raw);
+    }
+    input_us.push_back(1e6 * (bench::threadCpuSeconds() - input_start));
+    const mpc::Command command =
+        controller->step(t, simulator->newestMeasurement().state, simulator->imu().filtered(), window, info);
+    timer.stop(state);
+    simulator->submit(command);
+    simulator->advance(0.01);
+    if (t > 6.0) {  // start the flight again, as the other closed-loop rows do
+      simulator = std::make_unique<sim::Simulator>(sim_config);
+      simulator->keepImuSamples(true);
+      controller = make();
+    }
+  }
+  std::nth_element(input_us.begin(), input_us.begin() + input_us.size() / 2, input_us.end());
+  state.counters["input_median_us"] = input_us.empty() ? 0.0 : input_us[input_us.size() / 2];
+  timer.report(state, 0.0, 0.0);
+}
+BENCHMARK(BM_OnboardDefaultPeriod)->Name("Onboard/default_period/fixed_point")->UseManualTime()->Unit(benchmark::kMicrosecond)->Iterations(3000);
 
 }  // namespace

@@ -5,6 +5,7 @@
 #include "coni/sim/closed_loop.hpp"
 #include "coni/trajectories/check.hpp"
 #include "scene_report.hpp"
+#include "coni/vehicles/vehicle.hpp"
 #include "commands.hpp"
 
 namespace coni::cli {
@@ -34,7 +35,8 @@ int checkCommand(const std::vector<std::string>& argv, std::ostream& out) {
                       "range, roll/pitch and yaw rates at every sample, and the rates its attitude column implies\n"
                       "between samples (and across a lap's seam); and that its columns agree (position with\n"
                       "velocity, velocity with acceleration, attitude with the rates, thrust with acceleration).\n"
-                      "Thrust and rate limits default to the controller's bounds; speed and acceleration to those\n"
+                      "Thrust and rate limits default to the vehicle's (--vehicle; the paper's by default); speed and\n"
+                      "acceleration to those\n"
                       "the reference was authored under. With --scene, also the quadrotor's clearance to every\n"
                       "ring and box along it (for a flight log: along the flown, true path). Exit 1 on any\n"
                       "violation or inconsistency.",
@@ -42,16 +44,23 @@ int checkCommand(const std::vector<std::string>& argv, std::ostream& out) {
                        {"margin", "M", "clearance margin in [0, 1] m (default: the scene's, 0.05 m)"},
                        {"max-speed", "MPS", "speed limit, 0 (none) or up to 1000 (default: the reference's own, else none)"},
                        {"max-accel", "MPS2", "acceleration limit, 0 (none) or up to 1000 (default: the reference's own)"},
-                       {"thrust-min", "MPS2", "lowest thrust, in [0, 1000) (default 2)"},
-                       {"thrust-max", "MPS2", "highest thrust, in (0, 1000], above --thrust-min (default 20)"},
-                       {"max-rate-xy", "RADPS", "roll and pitch rate limit per axis, in (0, 1000] (default 3.14)"},
-                       {"max-rate-z", "RADPS", "yaw rate limit, in (0, 1000] (default 3.14)"},
+                       {"vehicle", "V.yaml", "the vehicle whose limits apply: paper (the default), realistic or a vehicle YAML"},
+                       {"thrust-min", "MPS2", "lowest thrust, in [0, 1000) (default: the vehicle's, 2 for paper)"},
+                       {"thrust-max", "MPS2", "highest thrust, in (0, 1000], above --thrust-min (default: the vehicle's, 19.9 for paper)"},
+                       {"max-rate-xy", "RADPS", "roll and pitch rate limit per axis, in (0, 1000] (default: the vehicle's, 3.14)"},
+                       {"max-rate-z", "RADPS", "yaw rate limit, in (0, 1000] (default: the vehicle's, 3.14)"},
                        {"json", "", "print one JSON object"}});
   if (!arguments.parseOrHelp(argv, out, 1, "one REF.csv or LOG.csv")) return 0;
   const std::string path = arguments.positional()[0];
   const bool json_output = arguments.has("json");
   const double margin = rangedNumber(arguments, "margin", 0.0, 0.0, 1.0, false, "in [0, 1] m");
+  if (arguments.has("vehicle") && arguments.text("vehicle").empty()) throw InputError("--vehicle: empty value");
+  const vehicles::VehicleDescription vehicle = vehicles::loadVehicle(arguments.text("vehicle", vehicles::kDefaultVehicle));
   trajectories::CheckLimits limits;
+  limits.thrust_min_mps2 = vehicle.limits.thrust_min_mps2;
+  limits.thrust_max_mps2 = vehicle.limits.thrust_max_mps2;
+  limits.max_rate_xy_radps = vehicle.limits.rate_max_xy_radps;
+  limits.max_rate_z_radps = vehicle.limits.rate_max_z_radps;
   // Ranges first, before any file is read: a bad option is bad input whatever the file.
   rangedNumber(arguments, "max-speed", 0.0, 0.0, 1000.0, false, "0 (none) or in (0, 1000] m/s");
   rangedNumber(arguments, "max-accel", 0.0, 0.0, 1000.0, false, "0 (none) or in (0, 1000] m/s^2");

@@ -20,15 +20,20 @@ int paperTableCommand(const std::vector<std::string>& arguments, std::ostream& o
 int sweepCommand(const std::vector<std::string>& arguments, std::ostream& out);
 int controllerConfigCommand(const std::vector<std::string>& arguments, std::ostream& out);
 int playbackCommand(const std::vector<std::string>& arguments, std::ostream& out);
+int vehicleCommand(const std::vector<std::string>& arguments, std::ostream& out);
 
-// Options shared by every subcommand that runs the simulator: --profile, --sim-config, --set, --seed, --v, --omega.
+// Options shared by every subcommand that runs the simulator: --profile, --vehicle, --sim-config, --set, --seed, --v, --omega.
 std::vector<Option> simulatorOptions();
-// The simulator config from --profile, then --sim-config, then --set, then the shorthands (--seed, --v, --omega).
+// The simulator config from --profile, then --sim-config, then --set, then the shorthands (--seed, --v, --omega,
+// --vehicle).
 // With `controller_overrides`, --set keys under "controller." go there instead (prefix removed).
 // Without --profile, `default_profile` (empty: the simulator's default, paper).
 sim::SimulatorConfig loadSimulatorConfig(const Arguments& arguments,
                                          std::vector<ConfigOverride>* controller_overrides = nullptr,
                                          const std::string& default_profile = "");
+// A YAML double-quoted scalar, for an override's value: a path stays one string whatever it
+// holds (': ', '#', quotes).
+std::string yamlQuoted(const std::string& text);
 // The controller options: --controller NAME (a preset: default, baseline) and --controller-config FILE.
 std::vector<Option> controllerOptions();
 // The controller config from --controller (the preset), then --controller-config, then the given overrides.

@@ -51,6 +51,7 @@ trajectories::CheckLimits controllerLimits(const Reference& reference, const mpc
 }  // namespace
 
 void writeFlightText(const sim::FlightMetrics& m, std::ostream& out);
+void writeModelText(const sim::SimulatorConfig& simulator, const onboard::OnboardConfig& controller, std::ostream& out);
 
 int flyCommand(const std::vector<std::string>& argv, std::ostream& out) {
   std::vector<Option> options = {
@@ -85,19 +86,19 @@ int flyCommand(const std::vector<std::string>& argv, std::ostream& out) {
     simulator_config.validate();
   }
   const onboard::OnboardConfig onboard_config = loadControllerConfig(arguments, controller_overrides);
-  const mpc::ControllerConfig& controller_config = onboard_config.mpc;
+  const vehicles::VehicleDescription modelled = onboard::modelledVehicle(onboard_config, simulator_config.vehicle);
+  const mpc::ControllerConfig controller_config = onboard::mpcOnVehicle(onboard_config, modelled);
   const double fail_above = arguments.number("fail-above", 0.30);
   if (!(fail_above > 0.0 && fail_above <= 100.0))
     throw InputError("option '--fail-above': must be in (0, 100] m, got " + formatNumber(fail_above));
   const bool force = arguments.has("force");
-  // The vehicle's nominal full thrust; the controller may assume up to 1 % more (the rotors'
-  // thrust is known to about that; the default 20 m/s^2 is 0.4 % above 2.03 g).
-  const double vehicle_thrust = simulator_config.quadrotor.thrust_to_weight * kGravity_mps2;
-  if (!force && controller_config.thrust_max_mps2 > 1.01 * vehicle_thrust)
-    throw InputError("controller.thrust_max_mps2: " + formatNumber(controller_config.thrust_max_mps2) +
-                     " m/s^2 is more than the simulated vehicle gives (thrust_to_weight " +
-                     formatNumber(simulator_config.quadrotor.thrust_to_weight) + " x g = " + formatNumber(vehicle_thrust) +
-                     " m/s^2, +1 %); --force flies it anyway");
+  // A modelled vehicle (a deliberate model error) whose thrust bound the flown one cannot give.
+  const double vehicle_thrust = simulator_config.vehicle.maxThrust_mps2();
+  if (!force && controller_config.thrust_max_mps2 > vehicle_thrust + 1e-12)
+    throw InputError("controller.model.vehicle: '" + modelled.name + "' bounds the thrust at " +
+                     formatNumber(controller_config.thrust_max_mps2) + " m/s^2, more than the flown vehicle '" +
+                     simulator_config.vehicle.name + "' gives (thrust_to_weight x g = " + formatNumber(vehicle_thrust) +
+                     " m/s^2); --force flies it anyway");
 
   sim::FlightOptions flight;
   std::unique_ptr<mpc::ReferenceWindow> window;
@@ -170,6 +171,7 @@ int flyCommand(const std::vector<std::string>& argv, std::ostream& out) {
     json.value("passed", flight_ok && error_ok && scene_passed);
     out << json.endObject().text() << "\n";
   } else {
+    writeModelText(simulator_config, onboard_config, out);
     writeFlightText(m, out);
     if (arguments.has("scene")) scene_passed = reportScene(scene, poses, lap_period_s, nullptr, out).empty();
     if (!error_ok && !std::isfinite(m.mean_error_m)) {
@@ -189,14 +191,19 @@ void writeFlightText(const sim::FlightMetrics& m, std::ostream& out) {
                 sim::flightSucceeded(m.outcome.outcome) ? "" : " (FAILED)", m.outcome.time_s, m.outcome.reason.c_str());
   out << line;
   if (std::isfinite(m.mean_error_m))
-    std::snprintf(line, sizeof line, "steps %d: mean error e %.4f m (max %.4f), true %.4f m (max %.4f)\n", m.steps,
-                  m.mean_error_m, m.max_error_m, m.mean_true_error_m, m.max_true_error_m);
-  else  // no finite estimate reached the controller: e is not measurable (null in --json)
-    std::snprintf(line, sizeof line, "steps %d: mean error e n/a (no finite estimate), true %.4f m (max %.4f)\n", m.steps,
+    std::snprintf(line, sizeof line,
+                  "steps %d: mean error e %.4f m (max %.4f), true %.4f m (max %.4f); the controller's x0 %.4f m (max %.4f)\n",
+                  m.steps, m.mean_error_m, m.max_error_m, m.mean_true_error_m, m.max_true_error_m, m.mean_x0_error_m,
+                  m.max_x0_error_m);
+  else  // no finite measurement reached the controller: e is not measurable (null in --json)
+    std::snprintf(line, sizeof line, "steps %d: mean error e n/a (no finite measurement), true %.4f m (max %.4f)\n", m.steps,
                   m.mean_true_error_m, m.max_true_error_m);
   out << line;
-  std::snprintf(line, sizeof line, "solver time: median %.1f us, p99 %.1f us, max %.1f us; fallbacks %d\n",
-                m.solver_time_median_us, m.solver_time_p99_us, m.solver_time_max_us, m.fallbacks);
+  std::snprintf(line, sizeof line,
+                "onboard time per period: median %.1f us (inputs %.1f, step %.1f), p99 %.1f us, max %.1f us; of the step, the "
+                "MPC's solve: median %.1f us, p99 %.1f us, max %.1f us; fallbacks %d\n",
+                m.cost.period_us.median, m.cost.input_us.median, m.cost.step_us.median, m.cost.period_us.p99,
+                m.cost.period_us.max, m.solver_time_median_us, m.solver_time_p99_us, m.solver_time_max_us, m.fallbacks);
   out << line;
   out << "status:";
   for (int s = 0; s < mpc::kSolveStatusCount; ++s)
@@ -222,6 +229,18 @@ void writeFlightText(const sim::FlightMetrics& m, std::ostream& out) {
                   std::isfinite(m.faults.recovery_s) ? (std::to_string(m.faults.recovery_s) + " s after").c_str() : "NOT");
     out << line;
   }
+}
+
+void writeModelText(const sim::SimulatorConfig& simulator, const onboard::OnboardConfig& controller, std::ostream& out) {
+  const vehicles::VehicleDescription modelled = onboard::modelledVehicle(controller, simulator.vehicle);
+  const Eigen::Vector3d drag = onboard::modelledRotorDrag_B_per_s(controller, modelled);
+  char line[400];
+  std::snprintf(line, sizeof line, "vehicle: %s; the controller models %s%s, rotor drag %s\n", simulator.vehicle.name.c_str(),
+                controller.model.modelsFlownVehicle() ? "it" : ("'" + modelled.name + "'").c_str(),
+                controller.model.modelsFlownVehicle() ? "" : " (a deliberate model error)",
+                drag.any() ? ("(" + formatNumber(drag.x()) + ", " + formatNumber(drag.y()) + ", " + formatNumber(drag.z()) + ") 1/s").c_str()
+                           : "none");
+  out << line;
 }
 
 }  // namespace coni::cli

@@ -26,6 +26,7 @@ const Subcommand kSubcommands[] = {
     {"model-check", "check the relative model against the world-frame simulation", coni::cli::modelCheckCommand},
     {"controller-config", "print the controller config (defaults, or a file checked and completed)", coni::cli::controllerConfigCommand},
     {"sim-config", "print the simulator config (defaults, or a file checked and completed)", coni::cli::simConfigCommand},
+    {"vehicle", "print a vehicle description (the quadrotor's physical facts and their sources)", coni::cli::vehicleCommand},
 };
 
 void printUsage(std::ostream& out) {

@@ -1,13 +1,24 @@
 #include "coni/common/config.hpp"
 #include "coni/common/error.hpp"
 #include "coni/sim/profiles.hpp"
+#include "coni/vehicles/vehicle.hpp"
 #include "commands.hpp"
 
 namespace coni::cli {
 
+std::string yamlQuoted(const std::string& text) {
+  std::string quoted = "\"";
+  for (const char c : text) {
+    if (c == '"' || c == '\\') quoted += '\\';
+    quoted += c;
+  }
+  return quoted + "\"";
+}
+
 std::vector<Option> simulatorOptions() {
   return {
       {"profile", "NAME", "simulator profile: ideal, paper (the default) or realistic (coni sim-config --profile NAME prints it)"},
+      {"vehicle", "V.yaml", "the vehicle flown: paper, realistic or a vehicle YAML (default: the profile's; coni vehicle NAME prints one)"},
       {"sim-config", "SIM.yaml", "simulator YAML over the profile (coni sim-config prints every key with its default)"},
       {"set", "KEY=VALUE", "override one key, e.g. --set motion.deck.roll_amplitude_rad=0.1", true},
       {"seed", "N", "seed of every random draw (same seed, same run)"},
@@ -34,8 +45,10 @@ sim::SimulatorConfig loadSimulatorConfig(const Arguments& arguments, std::vector
   if (arguments.has("v")) overrides.push_back({"motion.speed_mps", formatNumber(arguments.number("v", 0.0)), "--v"});
   if (arguments.has("omega"))
     overrides.push_back({"motion.yaw_rate_radps", formatNumber(arguments.number("omega", 0.0)), "--omega"});
+  if (arguments.has("vehicle") && !arguments.text("vehicle").empty())
+    overrides.push_back({"vehicle", yamlQuoted(arguments.text("vehicle")), "--vehicle"});
   // An empty name would silently mean the default profile, or no file.
-  for (const char* option : {"profile", "sim-config"})
+  for (const char* option : {"profile", "sim-config", "vehicle"})
     if (arguments.has(option) && arguments.text(option).empty()) {
       std::string message = "--";
       message += option;
@@ -50,6 +63,7 @@ int simConfigCommand(const std::vector<std::string>& argv, std::ostream& out) {
                       "Prints the simulator config as YAML with a comment on every key: a profile's (default\n"
                       "'paper', the built-in defaults), with a file and overrides applied over it, after checking it.",
                       {{"profile", "NAME", "ideal, paper (the default) or realistic"},
+                       {"vehicle", "V.yaml", "the vehicle flown: paper, realistic or a vehicle YAML (default: the profile's)"},
                        {"sim-config", "SIM.yaml", "simulator YAML to check and print in full"},
                        {"set", "KEY=VALUE", "override one key", true}});
   if (!arguments.parseOrHelp(argv, out)) return 0;
@@ -57,6 +71,24 @@ int simConfigCommand(const std::vector<std::string>& argv, std::ostream& out) {
   YamlConfigWriter writer;
   config.visit(writer);
   out << writer.text();
+  return 0;
+}
+
+int vehicleCommand(const std::vector<std::string>& argv, std::ostream& out) {
+  Arguments arguments("coni vehicle [NAME | V.yaml]",
+                      "Prints a vehicle description as YAML with a comment on every key and the source of each fact:\n"
+                      "a shipped one (paper, the default; realistic) or a file, after checking it (docs/vehicle-description.md).\n"
+                      "The printed text is a start for a vehicle of your own (--vehicle FILE).",
+                      {});
+  arguments.parse(argv);
+  if (arguments.helpRequested()) {
+    out << arguments.help();
+    return 0;
+  }
+  const std::vector<std::string>& given = arguments.positional();
+  if (given.size() > 1)
+    throw InputError("coni vehicle: expected at most one vehicle (a name or a file), got " + std::to_string(given.size()));
+  out << configAsYaml(vehicles::loadVehicle(given.empty() ? vehicles::kDefaultVehicle : given[0]));
   return 0;
 }
 

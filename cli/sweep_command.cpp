@@ -75,6 +75,7 @@ int runCommand(const std::vector<std::string>& argv, std::ostream& out) {
                           {"o", "RESULTS.csv", "the results file (created, or resumed)"},
                           {"set", "KEY=VALUE", "override a sweep key (v_mps.to=1), a simulator key (imu.rate_hz=200) "
                                                "or a controller key (controller.solver=sqp)", true},
+                          {"vehicle", "V.yaml", "the vehicle flown: paper, realistic or a vehicle YAML (the spec's simulator.vehicle)"},
                           {"jobs", "N", "threads (default: every CPU this process may use)"},
                           {"shard", "K/N", "fly only shard K of N: the runs with run % N == K - 1"},
                           {"max-runs", "N", "stop after flying N runs (the rest stays for a resume)"},
@@ -85,6 +86,10 @@ int runCommand(const std::vector<std::string>& argv, std::ostream& out) {
   if (!arguments.has("o")) throw InputError("option '-o': the results file is required");
   std::vector<ConfigOverride> overrides;
   for (const std::string& text : arguments.all("set")) overrides.push_back(parseConfigOverride(text));
+  if (arguments.has("vehicle")) {
+    if (arguments.text("vehicle").empty()) throw InputError("--vehicle: empty value");
+    overrides.push_back({"simulator.vehicle", yamlQuoted(arguments.text("vehicle")), "--vehicle"});
+  }
   const std::string sweep_file = arguments.positional()[0];
   const study::SweepPlan plan(study::loadSweepSpec(sweep_file, overrides), sweep_file);
   study::SweepOptions options;

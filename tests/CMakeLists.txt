@@ -28,7 +28,8 @@ add_executable(coni_tests
   test_faults.cpp
   test_onboard.cpp
   test_study.cpp
-  test_playback.cpp)
+  test_playback.cpp
+  test_vehicle.cpp)
 target_link_libraries(coni_tests PRIVATE coni_study coni_sim coni_estimation coni_minco coni_flatness coni_trajectories coni_geometry coni_playback GTest::gtest_main)
 target_compile_definitions(coni_tests PRIVATE CONI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(coni_tests DISCOVERY_TIMEOUT 60)
@@ -37,6 +38,9 @@ gtest_discover_tests(coni_tests DISCOVERY_TIMEOUT 60)
 add_test(NAME cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:coni>)
 # What the CLI writes (configs, references, flight logs), the CLI reads back.
 add_test(NAME cli_round_trip COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/round_trip_cli.sh $<TARGET_FILE:coni>)
+
+# The rotor-drag fit of docs/vehicle-description.md recovers a simulated vehicle's drag.
+add_test(NAME fit_rotor_drag COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fit_rotor_drag_test.sh $<TARGET_FILE:coni> ${PROJECT_SOURCE_DIR})
 
 # The adversarial run (docs/testing.md): a gate of scripts/test's release stage (~2 min).
 # Alone: cd build && ctest -L adversarial --output-on-failure

@@ -136,9 +136,9 @@ for key in '"inputs":{"scheme":"fixed-point"' '"reference":null' '"point_N_m":[-
 done
 # Two header lines (format, run), the column row, 300 steps.
 [ "$(wc -l <"$work/flight.csv")" = 303 ] || { echo "FAIL: the flight log has $(wc -l <"$work/flight.csv") lines, expected 303"; failures=$((failures + 1)); }
-[ "$(head -1 "$work/flight.csv")" = "# format: coni-flight-log 1" ] || { echo "FAIL: flight log format line: $(head -1 "$work/flight.csv")"; failures=$((failures + 1)); }
+[ "$(head -1 "$work/flight.csv")" = "# format: coni-flight-log 2" ] || { echo "FAIL: flight log format line: $(head -1 "$work/flight.csv")"; failures=$((failures + 1)); }
 sed -n 2p "$work/flight.csv" | grep -q '^# run: {"inputs":{"scheme":"fixed-point".*"mean_error_m"' || { echo "FAIL: flight log run line"; failures=$((failures + 1)); }
-sed -n 3p "$work/flight.csv" | grep -q "quad_w_px.*rel_est_px.*ref_px.*cmd_thrust_mps2.*solver_status.*,e,e_true,est_stamp,faults,contact_force_n,wind_w_vx,wind_w_vy,wind_w_vz,cmd_delay_s$" || { echo "FAIL: flight log columns"; failures=$((failures + 1)); }
+sed -n 3p "$work/flight.csv" | grep -q "quad_w_px.*rel_est_px.*ref_px.*cmd_thrust_mps2.*solver_status.*,e,e_true,est_stamp,faults,contact_force_n,wind_w_vx,wind_w_vy,wind_w_vz,cmd_delay_s,meas_px,meas_py,meas_pz,e_x0,input_time_us,step_time_us$" || { echo "FAIL: flight log columns"; failures=$((failures + 1)); }
 expect 0 "fly the landing" -- fly --ref "$work/landing.csv" --motion still --json
 grep -q '"touchdown":{"reached":true,"on_pad":true' "$work/out" || { echo "FAIL: no touchdown: $(cat "$work/out")"; failures=$((failures + 1)); }
 grep -q '"outcome":{"status":"landed"' "$work/out" || { echo "FAIL: the landing's outcome: $(cat "$work/out")"; failures=$((failures + 1)); }
@@ -159,9 +159,11 @@ expect 2 "fly: less than one control step" -- fly --point -1,0,2 --duration 0.00
 expect 2 "fly: a 1e-9 s step" -- fly --point -1,0,2 --set step_s=1e-9
 expect 2 "fly: an absurd ramp" -- fly --point -1,0,2 --motion circle --set motion.ramp_s=1e308
 expect 2 "fly: an IMU at 1e-300 Hz" -- fly --point -1,0,2 --set imu.rate_hz=1e-300
-expect 2 "fly: a mass of 1e308" -- fly --point -1,0,2 --set quadrotor.mass_kg=1e308
+printf 'name: heavy\nmass_kg: 1e308\n' >"$work/heavy.yaml"
+expect 2 "fly: a mass of 1e308" -- fly --point -1,0,2 --vehicle "$work/heavy.yaml"
 expect 2 "fly: a deck rolling 0.9 rad" -- fly --point -1,0,2 --motion deck --set motion.deck.roll_amplitude_rad=0.9
-expect 2 "fly: a thrust bound the vehicle cannot give" -- fly --point -1,0,2 --set quadrotor.thrust_to_weight=1.2
+printf 'name: weak\nthrust_to_weight: 1.2\n' >"$work/weak.yaml"
+expect 2 "fly: a thrust bound the vehicle cannot give" -- fly --point -1,0,2 --vehicle "$work/weak.yaml"
 expect 2 "fly: an unknown profile" -- fly --point -1,0,2 --profile heroic
 expect 1 "fly: 0.3 s of estimate latency diverges the paper's controller" -- fly --point -1,0,2 --motion circle --set estimate.latency_s=0.3 --controller baseline
 grep -q "outcome: diverged (FAILED)" "$work/out" || { echo "FAIL: the diverged flight does not say so: $(cat "$work/out")"; failures=$((failures + 1)); }
@@ -172,7 +174,17 @@ for key in '"profile":"realistic"' '"outcome":{"status":"completed"' '"faults":n
   grep -qF "$key" "$work/out" || { echo "FAIL: fly --profile --json lacks $key: $(head -c 300 "$work/out")"; failures=$((failures + 1)); }
 done
 expect 0 "sim-config prints the realistic profile" -- sim-config --profile realistic
-grep -q "rotor_drag_B_per_s: \[0.544, 0.386, 0\]" "$work/out" || { echo "FAIL: sim-config --profile realistic: $(grep rotor_drag "$work/out")"; failures=$((failures + 1)); }
+grep -q "^vehicle: realistic" "$work/out" || { echo "FAIL: sim-config --profile realistic names no vehicle: $(grep vehicle "$work/out")"; failures=$((failures + 1)); }
+expect 0 "vehicle prints the realistic vehicle" -- vehicle realistic
+grep -q "rotor_drag_B_per_s: \[0.544, 0.386, 0\]" "$work/out" || { echo "FAIL: vehicle realistic: $(grep rotor_drag "$work/out")"; failures=$((failures + 1)); }
+expect 2 "vehicle: an unknown one" -- vehicle zeppelin
+# The controller models the vehicle it flies unless told otherwise, and says so.
+expect 0 "fly a model error" -- fly --point -1,0,1 --duration 1 --profile realistic --set controller.model.vehicle=paper --json
+for key in '"controller_model":{"vehicle":"paper","is_flown_vehicle":false,"rotor_drag_B_per_s":[0,0,0]' '"vehicle":{"name":"realistic"' '"onboard_time_us":{"input":{"median":' '"mean_x0_error_m":'; do
+  grep -qF "$key" "$work/out" || { echo "FAIL: fly --json lacks $key: $(grep -o '"controller_model":{[^}]*}' "$work/out")"; failures=$((failures + 1)); }
+done
+expect 0 "fly the realistic vehicle on the paper profile" -- fly --point -1,0,1 --duration 1 --vehicle realistic
+grep -q "^vehicle: realistic; the controller models it, rotor drag (0.544, 0.386, 0) 1/s" "$work/out" || { echo "FAIL: fly names no vehicle: $(head -2 "$work/out")"; failures=$((failures + 1)); }
 expect 0 "fly a fault and recover" -- fly --point -1,0,2 --duration 6 --set faults.estimate_nan.start_s=2 --set faults.estimate_nan.duration_s=0.5 --json
 grep -q '"faults":{"first_start_s":2,"last_end_s":2.5,"fault_steps":50' "$work/out" || { echo "FAIL: the fault is not reported: $(grep -o '"faults":{[^}]*}' "$work/out")"; failures=$((failures + 1)); }
 expect 0 "controller-config prints the defaults" -- controller-config

@@ -34,7 +34,7 @@ TEST(Config, AbsentKeysKeepTheirDefaultsAndPresentOnesAreRead) {
   EXPECT_EQ(config.seed, 7u);
   EXPECT_EQ(config.motion.type, "deck");
   EXPECT_EQ(config.motion.deck.roll_amplitude_rad, 0.1);
-  EXPECT_EQ(config.motion.deck.pitch_amplitude_rad, SimulatorConfig{}.motion.deck.pitch_amplitude_rad);
+  EXPECT_EQ(config.motion.deck.pitch_amplitude_rad, sim::MotionConfig{}.deck.pitch_amplitude_rad);
 }
 
 TEST(Config, UnknownKeysAreErrorsNamingThePathAndTheKnownKeys) {
@@ -75,7 +75,9 @@ TEST(Config, AbsurdMagnitudesAreRefusedWithTheirRange) {
   EXPECT_NE(errorOf("step_s: 1e-9\n").find("step_s: must be in [1e-4, 0.01]"), std::string::npos);
   EXPECT_NE(errorOf("motion: {ramp_s: 1e308}\n").find("motion.ramp_s: must be in [0, 600]"), std::string::npos);
   EXPECT_NE(errorOf("imu: {rate_hz: 1e-300}\n").find("imu.rate_hz: must be in [10, 2000]"), std::string::npos);
-  EXPECT_NE(errorOf("quadrotor: {mass_kg: 1e308}\n").find("quadrotor.mass_kg: must be in [0.05, 50]"), std::string::npos);
+  EXPECT_NE(errorOf("wind: {gust_sigma_W_mps: [0, 1e308, 0]}\n").find("wind.gust_sigma_W_mps: must be in [0, 10]"), std::string::npos);
+  // The vehicle's facts are its description's: the simulator's own section is refused.
+  EXPECT_NE(errorOf("quadrotor: {mass_kg: 0.6}\n").find("mass_kg"), std::string::npos);
   EXPECT_NE(errorOf("motion: {speed_mps: 1e9}\n").find("motion.speed_mps: must be in [0, 30]"), std::string::npos);
   EXPECT_NE(errorOf("motion: {yaw_rate_radps: 1e9}\n").find("motion.yaw_rate_radps: must be within +-10"), std::string::npos);
   EXPECT_NE(errorOf("motion: {deck: {roll_amplitude_rad: 0.9}}\n").find("within +-0.5 rad"), std::string::npos);
@@ -199,8 +201,8 @@ TEST(Config, ValidationErrorsNameTheLineOfTheField) {
   EXPECT_EQ(load("{}", {{"motion", "{speed_mps: -1}"}}), "--set motion: motion.speed_mps: must be in [0, 30], got -1");
   // A shorthand option named as the origin is named as such.
   EXPECT_EQ(load("{}", {{"motion.speed_mps", "-1", "--v"}}), "--v: motion.speed_mps: must be in [0, 30], got -1");
-  EXPECT_EQ(load("quadrotor:\n  inertia_kgm2: [0.01, -1, 0.01]\n"),
-            "sim.yaml:2: quadrotor.inertia_kgm2: must be in [1e-6, 10] on each axis, got -1");
+  EXPECT_EQ(load("wind:\n  gust_time_constant_s: [1, -1, 1]\n"),
+            "sim.yaml:2: wind.gust_time_constant_s: must be in [0.01, 1000] on each axis, got -1");
 }
 
 TEST(Config, RunawayDocumentsAreRefusedQuickly) {

@@ -572,8 +572,8 @@ TEST(Estimator, WorldBiasStateTakesUpTheDragOfAWindConstantInW) {
   const Eigen::Vector3d wind_W(1.5, 1.0, 0.0);
   FlightSetup setup = noisyFlight(0.05);
   setup.simulator.quadrotor.mode = "ideal";
-  setup.simulator.drag.rotor_drag_B_per_s = Eigen::Vector3d::Constant(k);
-  setup.simulator.drag.body_drag_per_m = 0.0;
+  setup.simulator.vehicle.drag.rotor_drag_B_per_s = Eigen::Vector3d::Constant(k);
+  setup.simulator.vehicle.drag.body_drag_per_m = 0.0;
   setup.simulator.wind.mean_W_mps = wind_W;
   setup.duration_s = 12.0;
   setup.estimator.initial_bias_sigma_mps2 = 1.0;  // the library's walk in N (0.05): the turning part must go to b_W
@@ -611,8 +611,8 @@ TEST(Estimator, ModelledRotorDragLeavesTheBiasOnlyTheTargetsOwnMotion) {
   const double k = 0.5;
   FlightSetup setup = noisyFlight(0.05);
   setup.simulator.quadrotor.mode = "ideal";
-  setup.simulator.drag.rotor_drag_B_per_s = Eigen::Vector3d::Constant(k);
-  setup.simulator.drag.body_drag_per_m = 0.0;
+  setup.simulator.vehicle.drag.rotor_drag_B_per_s = Eigen::Vector3d::Constant(k);
+  setup.simulator.vehicle.drag.body_drag_per_m = 0.0;
   setup.duration_s = 10.0;
   setup.estimator.initial_bias_sigma_mps2 = 1.0;
   FlightSetup without = setup;

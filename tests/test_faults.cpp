@@ -53,8 +53,7 @@ const std::vector<FaultCase>& faultCases() {
 }
 
 // Flies the fault with `controller` and checks what every controller must do through it.
-template <typename ControllerConfig>
-void checkFault(const FaultCase& c, const ControllerConfig& controller, bool paper_loop) {
+void checkFault(const FaultCase& c, const onboard::OnboardConfig& controller, bool paper_loop) {
   FlightOptions options;
   options.duration_s = 9.0;
   const FlightResult r = fly(faultConfig(c), controller, mpc::FixedPointWindow({-1.0, 0.0, 2.0}), options);
@@ -82,7 +81,9 @@ void checkFault(const FaultCase& c, const ControllerConfig& controller, bool pap
 class Faults : public ::testing::TestWithParam<FaultCase> {};
 
 // The paper's loop (the MPC on the newest measurement).
-TEST_P(Faults, FiniteBoundedCommandsStatusAndRecovery) { checkFault(GetParam(), mpc::ControllerConfig{}, true); }
+TEST_P(Faults, FiniteBoundedCommandsStatusAndRecovery) {
+  checkFault(GetParam(), onboard::OnboardConfig::paperLoop(mpc::ControllerConfig{}), true);
+}
 
 // The default controller: the relative-state estimator in the loop, which gates, predicts
 // through and resets after what the fault does to its inputs.
@@ -98,7 +99,7 @@ TEST(Faults, AStartAwayFromTheReferenceIsFlownFromThereAndRecovers) {
   config.start_offset_N_m = {0.8, -0.5, -0.6};
   FlightOptions options;
   options.duration_s = 6.0;
-  const FlightResult r = fly(config, mpc::ControllerConfig{}, mpc::FixedPointWindow({-1.0, 0.0, 2.0}), options);
+  const FlightResult r = flyPaperLoop(config, mpc::ControllerConfig{}, mpc::FixedPointWindow({-1.0, 0.0, 2.0}), options);
   EXPECT_LT((r.metrics.start_N_m - Eigen::Vector3d(-0.2, -0.5, 1.4)).norm(), 1e-12);
   EXPECT_LT((r.log.front().truth.p_N_m - Eigen::Vector3d(-0.2, -0.5, 1.4)).norm(), 1e-9);  // it really started there
   EXPECT_EQ(r.metrics.outcome.outcome, FlightOutcome::kCompleted);
@@ -119,7 +120,7 @@ TEST(Outcome, ALargeEstimateLatencyEndsAsDiverged) {
   config.estimate.latency_s = 0.3;
   FlightOptions options;
   options.duration_s = 20.0;
-  const FlightMetrics m = fly(config, mpc::ControllerConfig{}, mpc::FixedPointWindow({-1.0, 0.0, 2.0}), options).metrics;
+  const FlightMetrics m = flyPaperLoop(config, mpc::ControllerConfig{}, mpc::FixedPointWindow({-1.0, 0.0, 2.0}), options).metrics;
   EXPECT_EQ(m.outcome.outcome, FlightOutcome::kDiverged) << m.outcome.reason;
   EXPECT_LT(m.max_true_error_m, 2.0 + 1.0);  // stopped at the bound, not 250 m out
 }
@@ -134,7 +135,7 @@ TEST(Outcome, AFlightWithNoMeasurementHasNoErrorE) {
   config.faults.estimate_dropout.duration_s = 2.0;
   FlightOptions options;
   options.duration_s = 2.0;
-  const FlightMetrics m = fly(config, mpc::ControllerConfig{}, mpc::FixedPointWindow({-1.0, 0.0, 2.0}), options).metrics;
+  const FlightMetrics m = flyPaperLoop(config, mpc::ControllerConfig{}, mpc::FixedPointWindow({-1.0, 0.0, 2.0}), options).metrics;
   EXPECT_EQ(m.estimate_steps, 0);
   EXPECT_TRUE(std::isnan(m.mean_error_m));
   EXPECT_GT(m.steps, 0);
@@ -154,14 +155,14 @@ TEST(Outcome, FlyingIntoASceneObjectIsACollisionNamingIt) {
   FlightOptions options;
   options.duration_s = 6.0;
   options.scene = &scene;
-  const FlightMetrics m = fly(config, mpc::ControllerConfig{}, mpc::FixedPointWindow({1.0, 0.0, 2.0}), options).metrics;
+  const FlightMetrics m = flyPaperLoop(config, mpc::ControllerConfig{}, mpc::FixedPointWindow({1.0, 0.0, 2.0}), options).metrics;
   EXPECT_EQ(m.outcome.outcome, FlightOutcome::kCollision);
   EXPECT_EQ(m.outcome.object, "post");
   EXPECT_GT(m.outcome.time_s, 0.3);
   EXPECT_LT(m.outcome.time_s, 3.0);
   // Beside the post, with clearance, no collision.
   scene.boxes[0].centre_N_m = {0.0, 1.0, 2.0};
-  EXPECT_EQ(fly(config, mpc::ControllerConfig{}, mpc::FixedPointWindow({1.0, 0.0, 2.0}), options).metrics.outcome.outcome,
+  EXPECT_EQ(flyPaperLoop(config, mpc::ControllerConfig{}, mpc::FixedPointWindow({1.0, 0.0, 2.0}), options).metrics.outcome.outcome,
             FlightOutcome::kCompleted);
 }
 
@@ -174,16 +175,17 @@ TEST(Outcome, AStartThatWouldBeIgnoredIsRefused) {
   options.duration_s = 0.1;
   const mpc::FixedPointWindow window({1.0, 0.0, 2.0});
   try {
-    fly(config, mpc::ControllerConfig{}, window, options);
+    flyPaperLoop(config, mpc::ControllerConfig{}, window, options);
     ADD_FAILURE() << "an ignored initial_position_N_m was flown";
   } catch (const InputError& error) {
     EXPECT_EQ(std::string(error.what()).rfind("initial_position_N_m: given, but start_from_reference is true", 0), 0u) << error.what();
   }
-  config.initial_position_N_m = SimulatorConfig{}.initial_position_N_m;
+  const SimulatorConfig defaults;
+  config.initial_position_N_m = defaults.initial_position_N_m;
   config.initial_velocity_N_mps = {0.0, 1.0, 0.0};
-  EXPECT_THROW(fly(config, mpc::ControllerConfig{}, window, options), InputError);
+  EXPECT_THROW(flyPaperLoop(config, mpc::ControllerConfig{}, window, options), InputError);
   config.start_from_reference = false;  // there it is the start
-  EXPECT_NO_THROW(fly(config, mpc::ControllerConfig{}, window, options));
+  EXPECT_NO_THROW(flyPaperLoop(config, mpc::ControllerConfig{}, window, options));
 }
 
 TEST(Outcome, AStartBelowTheDeckIsRefused) {
@@ -193,14 +195,14 @@ TEST(Outcome, AStartBelowTheDeckIsRefused) {
   FlightOptions options;
   options.duration_s = 0.2;
   try {
-    fly(config, mpc::ControllerConfig{}, mpc::FixedPointWindow({0.0, 0.0, -1.0}), options);
+    flyPaperLoop(config, mpc::ControllerConfig{}, mpc::FixedPointWindow({0.0, 0.0, -1.0}), options);
     ADD_FAILURE() << "a start 1 m below the deck was flown";
   } catch (const InputError& error) {
     EXPECT_EQ(std::string(error.what()).rfind("start_N_m: [0, 0, -1] puts a skid", 0), 0u) << error.what();
   }
   double lowest_skid_B = 0.0;
   for (int k = 0; k < config.contact.skidCount(); ++k) lowest_skid_B = std::min(lowest_skid_B, config.contact.skid_B_m(k).z());
-  EXPECT_NO_THROW(fly(config, mpc::ControllerConfig{}, mpc::FixedPointWindow({0.0, 0.0, -lowest_skid_B}), options));
+  EXPECT_NO_THROW(flyPaperLoop(config, mpc::ControllerConfig{}, mpc::FixedPointWindow({0.0, 0.0, -lowest_skid_B}), options));
 }
 
 TEST(Outcome, DifferentSeedsOfFaultWindowsAtARateAreDrawnPerSeed) {

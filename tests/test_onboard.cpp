@@ -28,8 +28,7 @@ OnboardConfig withEstimator() {
 TEST(OnboardConfig, TodaysControllerYamlKeysStayValid) {
   // A controller YAML as it was before the composition: the MPC's keys at the top level.
   const std::string yaml =
-      "solver: sqp\nhorizon_s: 1.5\nweights:\n  position: [400, 400, 300]\n  rate_z: 5\nfeedforward: false\n"
-      "thrust_max_mps2: 19\n";
+      "solver: sqp\nhorizon_s: 1.5\nweights:\n  position: [400, 400, 300]\n  rate_z: 5\nfeedforward: false\n";
   OnboardConfig config;
   YamlConfigReader reader = YamlConfigReader::fromString(yaml, "old.yaml");
   config.visit(reader);
@@ -118,7 +117,7 @@ using test::straightPass;
 TEST(EstimatorInTheLoop, OnANoiselessRunX0IsTheTrueStateWhenTheCommandApplies) {
   OnboardConfig config = withEstimator();
   config.estimator.filter.frame_source = "raw";  // exact samples: no filter lag
-  config.drag.rotor_drag_B_per_s.setZero();      // the simulated vehicle has none: the exact model
+  // The flown vehicle (the paper's) has no drag, so the model carries none: the exact model.
   sim::FlightOptions options;
   options.duration_s = 6.0;
   const mpc::FixedPlanWindow pass(straightPass());
@@ -203,7 +202,7 @@ sim::FlightResult realisticFlight(const OnboardConfig& config, std::uint64_t see
 TEST(EstimatorInTheLoop, SameSeedSameFlight) {
   const OnboardConfig config = withEstimator();
   auto bytes = [](sim::FlightResult r) {
-    for (auto& row : r.log) row.info.time_us = 0.0;  // wall time: the one column that differs between runs
+    for (auto& row : r.log) row.info.time_us = row.input_time_us = row.step_time_us = 0.0;  // wall times: the columns that differ between runs
     return sim::formatFlightLog(r.log);
   };
   const auto a = realisticFlight(config, 3, 2.0), b = realisticFlight(config, 3, 2.0), c = realisticFlight(config, 4, 2.0);
@@ -260,7 +259,7 @@ TEST(FeatureSwitches, FeedforwardPutsTheFlatnessInputsInTheWindow) {
   for (bool feedforward : {false, true}) {
     OnboardConfig config = controllerPreset("baseline");
     config.mpc.feedforward = feedforward;
-    OnboardController controller(config, 0.0);
+    OnboardController controller(config, vehicles::VehicleDescription{}, 0.0);
     OnboardStepInfo info;
     const mpc::RelativeState start{window.at(2.0, false).p_N_m, window.at(2.0, false).v_N_mps, window.at(2.0, false).q_NB};
     controller.step(2.0, start, mpc::FrameMotion{}, window, info);
@@ -344,7 +343,7 @@ TEST(EstimatorInTheLoop, ALateEstimateFliesOnTheEstimator) {
   options.keep_log = false;
   const auto baseline = sim::fly(c, controllerPreset("baseline"), mpc::FixedPointWindow({-1.0, 0.0, 2.0}), options).metrics;
   OnboardConfig config = withEstimator();
-  config.drag.rotor_drag_B_per_s.setZero();  // the paper profile's vehicle has no drag (modelled anyway: 0.098 m)
+  // The paper profile's vehicle has no drag, and the controller models the vehicle it flies.
   const auto onboard = sim::fly(c, config, mpc::FixedPointWindow({-1.0, 0.0, 2.0}), options).metrics;
   EXPECT_EQ(baseline.outcome.outcome, sim::FlightOutcome::kDiverged);
   EXPECT_EQ(onboard.outcome.outcome, sim::FlightOutcome::kCompleted);

@@ -36,7 +36,7 @@ TEST(OnboardStep, AllocatesNothingWithTheEstimatorOn) {
     OnboardConfig config = controllerPreset("default");
     config.estimator.enabled = true;
     config.mpc.vz_bound.enabled = true;
-    OnboardController controller(config, sim::meanCommandDelay_s(c.delay));
+    OnboardController controller(config, modelledVehicle(config, c.vehicle), sim::meanCommandDelay_s(c.delay));
     long counted = 0;
     int steps = 0, on_estimator = 0;
     for (int i = 0; i < 600; ++i) {

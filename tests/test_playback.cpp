@@ -30,7 +30,7 @@ const std::vector<sim::FlightLogRow>& flight(std::uint64_t seed = 1) {
     config.seed = seed;
     sim::FlightOptions options;
     options.duration_s = 0.3;
-    log = sim::fly(config, mpc::ControllerConfig{}, mpc::FixedPointWindow({-1.0, 0.0, 2.0}), options).log;
+    log = sim::flyPaperLoop(config, mpc::ControllerConfig{}, mpc::FixedPointWindow({-1.0, 0.0, 2.0}), options).log;
   }
   return log;
 }
@@ -127,7 +127,7 @@ TEST(PlaybackLog, EachFaultIsOneErrorNamingFileLineAndColumn) {
   EXPECT_EQ(errorOf(editLine(text, 2, [](std::string) { return "# run: {\"steps\":30,}"; })),
             "flight.csv:2: run: not one JSON object: expected a key at character 13");
   EXPECT_EQ(errorOf(text.substr(0, text.size() - 5)).substr(0, 50), "flight.csv:33: the last line has no line end: the ");
-  EXPECT_EQ(errorOf("t,e\n0,1\n"), "flight.csv:1: expected '# format: coni-flight-log 1': not a flight log");
+  EXPECT_EQ(errorOf("t,e\n0,1\n"), "flight.csv:1: expected '# format: coni-flight-log 2': not a flight log");
   EXPECT_EQ(errorOf(text.substr(0, text.find("\n", text.find("\n", text.find("\n") + 1) + 1) + 1)), "flight.csv: no rows");
 }
 

@@ -11,6 +11,8 @@
 namespace coni::sim {
 namespace {
 
+const vehicles::VehicleDescription paper;  // the paper's vehicle (vehicles/paper.yaml)
+
 QuadrotorConfig configOf(const std::string& mode) {
   QuadrotorConfig config;
   config.mode = mode;
@@ -21,7 +23,7 @@ TEST(Quadrotor, IdealFreeFallIsParabolic) {
   QuadrotorState start;
   start.position_W_m = {0.0, 0.0, 100.0};
   start.velocity_W_mps = {1.0, 0.0, 2.0};
-  Quadrotor quadrotor(configOf("ideal"), start);
+  Quadrotor quadrotor(configOf("ideal"), paper, start);
   mpc::Command off;
   off.thrust_mps2 = 0.0;
   for (int k = 0; k < 1000; ++k) quadrotor.step(off, 0.001);
@@ -31,7 +33,7 @@ TEST(Quadrotor, IdealFreeFallIsParabolic) {
 }
 
 TEST(Quadrotor, IdealConstantRateTurnsByRateTimesTime) {
-  Quadrotor quadrotor(configOf("ideal"), QuadrotorState{});
+  Quadrotor quadrotor(configOf("ideal"), paper, QuadrotorState{});
   mpc::Command command;
   command.rate_B_radps = {0.0, 0.0, 0.7};
   for (int k = 0; k < 2000; ++k) quadrotor.step(command, 0.001);
@@ -40,7 +42,7 @@ TEST(Quadrotor, IdealConstantRateTurnsByRateTimesTime) {
 }
 
 TEST(Quadrotor, RateLoopTracksAStepInBodyRates) {
-  Quadrotor quadrotor(configOf("rate-loop"), QuadrotorState{});
+  Quadrotor quadrotor(configOf("rate-loop"), paper, QuadrotorState{});
   mpc::Command command;
   command.rate_B_radps = {1.0, -0.5, 0.8};
   for (int k = 0; k < 400; ++k) quadrotor.step(command, 0.001);
@@ -49,7 +51,7 @@ TEST(Quadrotor, RateLoopTracksAStepInBodyRates) {
 }
 
 TEST(Quadrotor, RateLoopHoversInPlace) {
-  Quadrotor quadrotor(configOf("rate-loop"), QuadrotorState{});
+  Quadrotor quadrotor(configOf("rate-loop"), paper, QuadrotorState{});
   for (int k = 0; k < 2000; ++k) quadrotor.step(mpc::Command{}, 0.001);
   EXPECT_LT(quadrotor.state().position_W_m.norm(), 1e-9);
   EXPECT_NEAR(quadrotor.state().thrust_mps2, kGravity_mps2, 1e-9);
@@ -57,19 +59,19 @@ TEST(Quadrotor, RateLoopHoversInPlace) {
 
 TEST(Quadrotor, ThrustSaturatesAtTheThrustToWeightRatio) {
   const QuadrotorConfig config = configOf("rate-loop");
-  Quadrotor quadrotor(config, QuadrotorState{});
+  Quadrotor quadrotor(config, paper, QuadrotorState{});
   mpc::Command full;
   full.thrust_mps2 = 40.0;  // beyond what the rotors give
   for (int k = 0; k < 500; ++k) quadrotor.step(full, 0.001);
-  EXPECT_NEAR(quadrotor.state().thrust_mps2, config.thrust_to_weight * kGravity_mps2, 1e-2);
+  EXPECT_NEAR(quadrotor.state().thrust_mps2, paper.thrust_to_weight * kGravity_mps2, 1e-2);
 }
 
 TEST(Quadrotor, MotorLagDelaysThrustByItsTimeConstant) {
   const QuadrotorConfig config = configOf("rate-loop");
-  Quadrotor quadrotor(config, QuadrotorState{});
+  Quadrotor quadrotor(config, paper, QuadrotorState{});
   mpc::Command more;
   more.thrust_mps2 = 12.0;
-  const int steps = static_cast<int>(std::round(config.motor_time_constant_s / 0.001));
+  const int steps = static_cast<int>(std::round(paper.motor_time_constant_s / 0.001));
   for (int k = 0; k < steps; ++k) quadrotor.step(more, 0.001);
   // First-order lag: after one time constant 1 - 1/e of the step is done.
   const double expected = kGravity_mps2 + (12.0 - kGravity_mps2) * (1.0 - std::exp(-1.0));
@@ -77,11 +79,10 @@ TEST(Quadrotor, MotorLagDelaysThrustByItsTimeConstant) {
 }
 
 TEST(Quadrotor, InvalidConfigIsRejected) {
-  QuadrotorConfig config = configOf("turbo");
-  EXPECT_THROW(Quadrotor(config, QuadrotorState{}), InputError);
-  config = configOf("ideal");
-  config.thrust_to_weight = 0.9;
-  EXPECT_THROW(Quadrotor(config, QuadrotorState{}), InputError);
+  EXPECT_THROW(Quadrotor(configOf("turbo"), paper, QuadrotorState{}), InputError);
+  vehicles::VehicleDescription weak;
+  weak.thrust_to_weight = 0.9;
+  EXPECT_THROW(Quadrotor(configOf("ideal"), weak, QuadrotorState{}), InputError);
 }
 
 }  // namespace

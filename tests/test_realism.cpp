@@ -32,9 +32,9 @@ QuadrotorConfig idealQuadrotor() {
 TEST(Drag, LevelHoverInAConstantWindApproachesItExponentially) {
   // Level, thrust = g: horizontally only rotor drag acts, a = -kx (v - w), so
   // v(t) = w (1 - exp(-kx t)) exactly; RK4 at 1 ms is exact to ~1e-13 here.
-  QuadrotorEffects effects;
-  effects.drag.rotor_drag_B_per_s = {0.5, 0.3, 0.0};
-  Quadrotor quadrotor(idealQuadrotor(), QuadrotorState{}, effects);
+  vehicles::VehicleDescription vehicle;
+  vehicle.drag.rotor_drag_B_per_s = {0.5, 0.3, 0.0};
+  Quadrotor quadrotor(idealQuadrotor(), vehicle, QuadrotorState{});
   Environment environment;
   environment.wind_W_mps = {3.0, -2.0, 0.0};
   for (int k = 0; k < 2000; ++k) quadrotor.step(hoverCommand(), 0.001, environment);
@@ -46,12 +46,12 @@ TEST(Drag, LevelHoverInAConstantWindApproachesItExponentially) {
 
 TEST(Drag, FreeFallReachesTheClosedFormTerminalVelocity) {
   // No thrust, level: g = kz v + c v^2 at terminal speed, v = (-kz + sqrt(kz^2 + 4 c g)) / (2c).
-  QuadrotorEffects effects;
-  effects.drag.rotor_drag_B_per_s = {0.0, 0.0, 0.3};
-  effects.drag.body_drag_per_m = 0.05;
+  vehicles::VehicleDescription vehicle;
+  vehicle.drag.rotor_drag_B_per_s = {0.0, 0.0, 0.3};
+  vehicle.drag.body_drag_per_m = 0.05;
   QuadrotorState start;
   start.position_W_m.z() = 1e4;
-  Quadrotor quadrotor(idealQuadrotor(), start, effects);
+  Quadrotor quadrotor(idealQuadrotor(), vehicle, start);
   mpc::Command off;
   off.thrust_mps2 = 0.0;
   for (int k = 0; k < 60000; ++k) quadrotor.step(off, 0.001);
@@ -121,11 +121,11 @@ TEST(Contact, TheQuadrotorRestsOnItsSkids) {
   off.thrust_mps2 = 0.0;
   simulator.advance(off, 3.0);
   const mpc::RelativeState truth = simulator.trueRelativeState();
-  const double compression = config.quadrotor.mass_kg * kGravity_mps2 / (4.0 * config.contact.stiffness_N_per_m);
+  const double compression = config.vehicle.mass_kg * kGravity_mps2 / (4.0 * config.contact.stiffness_N_per_m);
   EXPECT_NEAR(truth.p_N_m.z(), config.contact.skid_height_m - compression, 1e-7);
   EXPECT_LT(truth.v_N_mps.norm(), 1e-6);
   EXPECT_LT(rotationAngleBetween(truth.q_NB, Eigen::Quaterniond::Identity()), 1e-6);
-  EXPECT_NEAR(simulator.quadrotor().contact_force_N, config.quadrotor.mass_kg * kGravity_mps2, 1e-4);
+  EXPECT_NEAR(simulator.quadrotor().contact_force_N, config.vehicle.mass_kg * kGravity_mps2, 1e-4);
 }
 
 TEST(Contact, RestsOnARollingDeckWithoutSliding) {
@@ -157,7 +157,7 @@ TEST(Contact, TouchdownIsTheFirstSkidContactAndLandsOnThePad) {
   FlightOptions options;
   options.duration_s = 8.0;
   options.stop_at_touchdown = true;
-  const FlightResult r = fly(config, mpc::ControllerConfig{}, mpc::FixedPointWindow({0.0, 0.0, -0.01}), options);
+  const FlightResult r = flyPaperLoop(config, mpc::ControllerConfig{}, mpc::FixedPointWindow({0.0, 0.0, -0.01}), options);
   ASSERT_EQ(r.metrics.outcome.outcome, FlightOutcome::kLanded) << r.metrics.outcome.reason;
   ASSERT_GE(r.log.size(), 2u);
   auto lowestSkid = [&](const FlightLogRow& row) {
@@ -178,7 +178,7 @@ TEST(Contact, ADeckContactOffThePadIsAGroundStrike) {
   FlightOptions options;
   options.duration_s = 8.0;
   options.stop_at_touchdown = true;
-  const FlightMetrics m = fly(config, mpc::ControllerConfig{}, mpc::FixedPointWindow({2.0, 0.0, -0.3}), options).metrics;
+  const FlightMetrics m = flyPaperLoop(config, mpc::ControllerConfig{}, mpc::FixedPointWindow({2.0, 0.0, -0.3}), options).metrics;
   EXPECT_EQ(m.outcome.outcome, FlightOutcome::kGroundStrike) << m.outcome.reason;
   EXPECT_FALSE(m.touchdown.on_pad);
 }
@@ -366,7 +366,7 @@ TEST(Profiles, EachLoadsAndPaperIsTheDefaults) {
   EXPECT_EQ(ideal.estimate.position_m, 0.0);
   EXPECT_EQ(ideal.imu.gyro_noise_radps, 0.0);
   const SimulatorConfig r = loadSimulatorConfig("realistic", "", {{"seed", "4"}});
-  EXPECT_TRUE(r.drag.enabled() && r.wind.enabled() && r.mismatch.enabled() && r.rate_gyro.enabled() && r.delay.enabled());
+  EXPECT_TRUE(r.vehicle.drag.any() && r.wind.enabled() && r.mismatch.enabled() && r.rate_gyro.enabled() && r.delay.enabled());
   EXPECT_TRUE(r.ground_effect.enabled && r.contact.enabled && r.estimate.rate_hz > 0.0 && r.imu.lever_arm_N_m.any());
   EXPECT_EQ(r.seed, 4u);  // the overrides come last
   EXPECT_THROW(loadSimulatorConfig("heroic", "", {}), InputError);
@@ -378,13 +378,13 @@ FlightResult realisticFlight(const std::vector<ConfigOverride>& overrides, doubl
   options.duration_s = seconds;
   SimulatorConfig c = config;
   c.motion.type = "circle";
-  return fly(c, mpc::ControllerConfig{}, mpc::FixedPointWindow({-1.0, 0.0, 1.0}), options);
+  return flyPaperLoop(c, mpc::ControllerConfig{}, mpc::FixedPointWindow({-1.0, 0.0, 1.0}), options);
 }
 
 TEST(Realistic, SameSeedSameLogByteForByte) {
   const auto a = realisticFlight({}, 1.0), b = realisticFlight({}, 1.0), c = realisticFlight({{"seed", "2"}}, 1.0);
   auto bytes = [](FlightResult r) {
-    for (auto& row : r.log) row.info.time_us = 0.0;  // wall time: the one column that differs between runs
+    for (auto& row : r.log) row.info.time_us = row.input_time_us = row.step_time_us = 0.0;  // wall times: the columns that differ between runs
     return formatFlightLog(r.log);
   };
   EXPECT_EQ(bytes(a), bytes(b));

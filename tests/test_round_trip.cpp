@@ -44,8 +44,10 @@ class Randomiser final : public ConfigVisitor {
   }
   void field(std::string_view, std::uint64_t& value, std::string_view) override { value = engine_(); }
   void field(std::string_view, bool& value, std::string_view) override { value = engine_() % 2 == 0; }
-  void field(std::string_view, std::string& value, std::string_view) override {
-    value = kAwkwardNames[engine_() % kAwkwardNames.size()];
+  void field(std::string_view name, std::string& value, std::string_view) override {
+    // The simulator's `vehicle` names a description that reading it loads: a shipped one.
+    if (name == "vehicle") value = engine_() % 2 == 0 ? "paper" : "realistic";
+    else value = kAwkwardNames[engine_() % kAwkwardNames.size()];
   }
   void field(std::string_view, Eigen::Vector3d& value, std::string_view) override { value = {number(), number(), number()}; }
   void field(std::string_view, std::vector<double>& value, std::string_view) override {

@@ -10,6 +10,7 @@
 #include <numbers>
 #include <random>
 
+#include "coni/onboard/onboard_config.hpp"
 #include "coni/common/error.hpp"
 #include "coni/common/reference.hpp"
 #include "coni/common/rotation.hpp"
@@ -84,9 +85,9 @@ TEST_P(ShippedSpec, PassesTheCheckWithTheControllersLimitsAndHasNoStepAtALapsSea
 
 INSTANTIATE_TEST_SUITE_P(Specs, ShippedSpec, ::testing::Values("landing", "orbit", "figure8"));
 
-TEST(Limits, TheSpecsThrustAndRateDefaultsAreTheControllers) {
+TEST(Limits, TheSpecsThrustAndRateDefaultsAreThePaperVehiclesControllerBounds) {
   const LimitSpec spec;
-  const mpc::ControllerConfig controller;
+  const mpc::ControllerConfig controller = onboard::mpcOnVehicle(onboard::OnboardConfig{}, vehicles::loadVehicle("paper"));
   const CheckLimits check;
   EXPECT_EQ(spec.thrust_min_mps2, controller.thrust_min_mps2);
   EXPECT_EQ(spec.thrust_max_mps2, controller.thrust_max_mps2);

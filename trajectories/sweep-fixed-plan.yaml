@@ -21,4 +21,4 @@ controller:
   estimator: {enabled: false}
   beta: {source: imu}
   feedforward: false
-  drag: {rotor_drag_B_per_s: [0, 0, 0]}
+  model: {rotor_drag: false}

@@ -47,10 +47,7 @@ void ControllerConfig::visit(ConfigVisitor& v) {
   v.field("step_s", step_s, "shooting interval; [1e-3, 1] s");
   v.field("substeps", substeps, "RK4 steps per shooting interval; [1, 100], at most 2000 over the horizon");
   v.section("weights", weights, "cost weights (the paper's authors' values by default)");
-  v.field("thrust_min_mps2", thrust_min_mps2, "[0, 9.81): below hover");
-  v.field("thrust_max_mps2", thrust_max_mps2, "(9.81, 1e3]: above hover");
-  v.field("rate_max_xy_radps", rate_max_xy_radps, "bound on |wx|, |wy|; (0, 1e3]");
-  v.field("rate_max_z_radps", rate_max_z_radps, "bound on |wz|; (0, 1e3]");
+  // The input bounds are not keys: they are the modelled vehicle's limits (onboard::mpcOnVehicle).
   v.field("feedforward", feedforward, "input reference from the reference's flatness T, w (else hover)");
   v.section("vz_bound", vz_bound, "a soft bound on the vertical speed |v_z| (off in the paper)");
   v.field("qp_max_iterations", qp_max_iterations, "active-set iterations per QP; [0, 10000]");

@@ -8,5 +8,6 @@ estimator:
   enabled: false
 beta:
   source: imu
-drag:
-  rotor_drag_B_per_s: [0, 0, 0]
+model:
+  vehicle: flown           # the vehicle's limits bound the inputs, as the paper's bounds do
+  rotor_drag: false        # the paper's model has no drag

@@ -6,5 +6,6 @@ estimator:
   enabled: true            # the MPC on the relative-state estimator, predicted to the command's apply time
 beta:
   source: frame-filter     # the frame's angular acceleration from the target gyro
-drag:
-  rotor_drag_B_per_s: [0.544, 0.386, 0]  # the vehicle's rotor drag in the estimator's and the MPC's model
+model:
+  vehicle: flown           # the controller models the vehicle it flies: its limits bound the inputs
+  rotor_drag: true         # its rotor drag in the estimator's and the MPC's model

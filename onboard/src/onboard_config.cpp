@@ -1,5 +1,6 @@
 #include "coni/onboard/onboard_config.hpp"
 
+#include <algorithm>
 #include <map>
 
 #include "preset_texts.hpp"  // generated from onboard/presets/*.yaml by CMake
@@ -61,13 +62,44 @@ void BetaSection::validate() const {
     throw InputError("beta.source: unknown source '" + source + "' (known: frame-filter, imu)");
 }
 
-void DragSection::visit(ConfigVisitor& v) {
-  v.field("rotor_drag_B_per_s", rotor_drag_B_per_s,
-          "kx, ky, kz: the vehicle's rotor drag the estimator and the MPC model, a = -R diag(k) R^T (v + Omega x p) "
-          "(mass-normalised, 1/s; the rest of the air velocity goes to the estimator's biases); 0 = not modelled, as in the paper");
+void ModelSection::visit(ConfigVisitor& v) {
+  v.field("vehicle", vehicle,
+          "the vehicle the controller models: flown (the one being flown), or a shipped vehicle (paper, realistic) or a vehicle "
+          "YAML to model instead, a deliberate model error that every report names");
+  v.field("rotor_drag", rotor_drag,
+          "the modelled vehicle's rotor drag in the estimator's prediction and the MPC's horizon, a = -R diag(k) R^T (v + Omega "
+          "x p) (false: none, as in the paper)");
 }
 
-void DragSection::validate() const { requireEach(rotor_drag_B_per_s, 0.0, 2.0, "drag.rotor_drag_B_per_s", "in [0, 2] on each axis"); }
+void ModelSection::validate() const {
+  if (vehicle.empty()) throw InputError("model.vehicle: empty (flown, a shipped vehicle or a vehicle YAML)");
+  if (modelsFlownVehicle() || vehicles::namesVehicleFile(vehicle)) return;
+  const auto& names = vehicles::shippedVehicleNames();
+  if (std::find(names.begin(), names.end(), vehicle) == names.end())
+    throw InputError("model.vehicle: unknown vehicle '" + vehicle + "' (flown, paper, realistic, or the path of a vehicle YAML)");
+}
+
+vehicles::VehicleDescription modelledVehicle(const OnboardConfig& config, const vehicles::VehicleDescription& flown) {
+  if (config.model.modelsFlownVehicle()) return flown;
+  try {
+    return vehicles::loadVehicle(config.model.vehicle);
+  } catch (const InputError& error) {
+    throw InputError(std::string("model.vehicle: ") + error.what());
+  }
+}
+
+mpc::ControllerConfig mpcOnVehicle(const OnboardConfig& config, const vehicles::VehicleDescription& modelled) {
+  mpc::ControllerConfig mpc = config.mpc;
+  mpc.thrust_min_mps2 = modelled.limits.thrust_min_mps2;
+  mpc.thrust_max_mps2 = modelled.limits.thrust_max_mps2;
+  mpc.rate_max_xy_radps = modelled.limits.rate_max_xy_radps;
+  mpc.rate_max_z_radps = modelled.limits.rate_max_z_radps;
+  return mpc;
+}
+
+Eigen::Vector3d modelledRotorDrag_B_per_s(const OnboardConfig& config, const vehicles::VehicleDescription& modelled) {
+  return config.model.rotor_drag ? modelled.drag.rotor_drag_B_per_s : Eigen::Vector3d::Zero();
+}
 
 mpc::ControllerConfig OnboardConfig::defaultMpc() {
   mpc::ControllerConfig mpc;
@@ -80,7 +112,7 @@ OnboardConfig OnboardConfig::paperLoop(const mpc::ControllerConfig& mpc) {
   config.mpc = mpc;
   config.estimator.enabled = false;
   config.beta.source = "imu";
-  config.drag.rotor_drag_B_per_s.setZero();
+  config.model.rotor_drag = false;
   return config;
 }
 
@@ -88,14 +120,14 @@ void OnboardConfig::visit(ConfigVisitor& v) {
   mpc.visit(v);  // the MPC's keys at the top level, as before the composition
   v.section("estimator", estimator, "the relative-state estimator in the loop (docs/estimator.md)");
   v.section("beta", beta, "the frame's angular acceleration over the horizon");
-  v.section("drag", drag, "the vehicle's rotor drag in the controller's model");
+  v.section("model", model, "what the controller models of the vehicle (its limits bound the MPC's inputs)");
 }
 
 void OnboardConfig::validate() const {
   mpc.validate();
   estimator.validate();
   beta.validate();
-  drag.validate();
+  model.validate();
 }
 
 const std::vector<std::string>& controllerPresetNames() {

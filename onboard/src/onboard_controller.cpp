@@ -10,11 +10,23 @@ const OnboardConfig& validated(const OnboardConfig& config) {
   return config;
 }
 
+const vehicles::VehicleDescription& validated(const vehicles::VehicleDescription& vehicle) {
+  try {
+    vehicle.validate();
+  } catch (const InputError& error) {
+    throw InputError("modelled vehicle '" + vehicle.name + "': " + error.what());
+  }
+  return vehicle;
+}
+
 }  // namespace
 
-OnboardController::OnboardController(const OnboardConfig& config, double command_delay_s)
+OnboardController::OnboardController(const OnboardConfig& config, const vehicles::VehicleDescription& modelled,
+                                     double command_delay_s)
     : config_(validated(config)),
-      controller_(config.mpc),
+      modelled_(validated(modelled)),
+      rotor_drag_B_per_s_(modelledRotorDrag_B_per_s(config, modelled)),
+      controller_(mpcOnVehicle(config, modelled)),
       references_(controller_.horizon() + 1),
       frame_filter_(config.estimator.filter.frame) {
   requireField(std::isfinite(command_delay_s) && command_delay_s >= 0.0 && command_delay_s <= 0.5, "command delay",
@@ -23,7 +35,7 @@ OnboardController::OnboardController(const OnboardConfig& config, double command
   if (config_.estimator.enabled) {
     estimation::EstimatorConfig filter = config_.estimator.filter;
     filter.forward_delay_s = forward_delay_s_;
-    filter.rotor_drag_B_per_s = config_.drag.rotor_drag_B_per_s;
+    filter.rotor_drag_B_per_s = rotor_drag_B_per_s_;
     try {
       filter.validate();
     } catch (const InputError& error) {
@@ -76,8 +88,7 @@ mpc::Command OnboardController::step(double t_s, const mpc::RelativeState& newes
     info.frame.angular_accel_N_radps2 = frame_filter_.at(t_s).angular_accel_N_radps2;
   }
   // The drag held over the horizon at the attitude the plan starts from.
-  if (config_.drag.rotor_drag_B_per_s.any())
-    info.frame.drag_N_per_s = mpc::rotorDragInN(info.x0.q_NB, config_.drag.rotor_drag_B_per_s);
+  if (rotor_drag_B_per_s_.any()) info.frame.drag_N_per_s = mpc::rotorDragInN(info.x0.q_NB, rotor_drag_B_per_s_);
   mpc::Command command;
   try {
     window.fill(info.state_time_s, config_.mpc.step_s, config_.mpc.feedforward, references_);

@@ -26,7 +26,7 @@ constexpr const char* kPageColumns[] = {
     "rel_est_px", "rel_est_py", "rel_est_pz", "ref_px", "ref_py", "ref_pz",
     "cmd_thrust_mps2", "cmd_wx", "cmd_wy", "cmd_wz",
     "solver_status", "solver_fallback", "solver_time_us", "sqp_iterations", "qp_iterations", "solver_gap",
-    "e", "e_true"};
+    "e", "e_true", "input_time_us", "step_time_us"};
 constexpr double kSameReferenceTolerance_m = 1e-6;
 
 std::string base64(const unsigned char* data, std::size_t size) {

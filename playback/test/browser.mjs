@@ -201,6 +201,8 @@ try {
   const header = await page.textContent('#header');
   check(/motion s-curve/.test(header) && /mean e \d/.test(header) && /solver rti/.test(header), 'the header shows the run\u2019s inputs and metrics');
   check(/drag model/.test(header), 'the header names the controller\u2019s drag model');
+  check(/controller models/.test(header) && /vehicle/.test(header), 'the header names the vehicle and what the controller models');
+  check(/onboard time/.test(header), 'the header gives the whole onboard time of a period');
 
   await page.click('#view-W');
   await scrubTo(rows[picks[1]].t);

@@ -52,7 +52,7 @@ awk -F, -v OFS=, 'NR == 50 {$1 = prev} /^[0-9]/ {prev = $1} {print}' "$log" >"$w
 expect_error "time that does not increase" "time.csv:50: t: [0-9.]+ does not increase" "$work/time.csv"
 head -c -7 "$log" >"$work/cut.csv"
 expect_error "a log cut off mid-row" "cut.csv:[0-9]+: the last line has no line end" "$work/cut.csv"
-expect_error "a reference file given as a log" "figure8.csv:1: expected '# format: coni-flight-log 1'" "$work/figure8.csv"
+expect_error "a reference file given as a log" "figure8.csv:1: expected '# format: coni-flight-log 2'" "$work/figure8.csv"
 expect_error "no such log" "none.csv: cannot open file" "$work/none.csv"
 expect_error "no log" "expected one or more flight logs"
 printf 'name: typo\nringz: []\n' >"$work/typo.yaml"

@@ -2,6 +2,7 @@
 # relative estimate is the truth at every control step and the target IMU reads the exact
 # specific force and rate at N's origin, unfiltered. No drag, wind, mismatch or delay.
 # Use it to see what the controller does when nothing is uncertain.
+vehicle: paper
 estimate:
   position_m: 0.0
   velocity_mps: 0.0

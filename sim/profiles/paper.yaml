@@ -1,9 +1,10 @@
 # Simulator profile "paper" (the default): the paper's simulation and nothing else. These are
 # the built-in defaults, written out here so that the profile says what it is.
-# Quadrotor: 591.8 g, thrust-to-weight 2.03 (the paper's real vehicle), the rate loop.
+# The vehicle: the paper's 591.8 g quadrotor, thrust-to-weight 2.03, on a simple rate loop and
+# with no drag (vehicles/paper.yaml); no mismatch between it and the truth.
+vehicle: paper
 quadrotor:
-  mass_kg: 0.5918
-  thrust_to_weight: 2.03
+  mode: rate-loop
 # The simulated relative estimate: Gaussian white noise with the paper's sigmas, a fresh
 # estimate at every control step (100 Hz), no latency.
 estimate:

@@ -3,26 +3,10 @@
 # e.g. --profile realistic --set wind.mean_W_mps=[0,0,0] --set wind.gust_sigma_W_mps=[0,0,0].
 # Where each value comes from is said beside it (docs/simulator.md has the table).
 
-# The rate loop of a real autopilot: PX4's default multicopter rate controller has an integral
-# gain of 0.2 against a proportional gain of 0.15 (I / P = 1.33 per second) and an integrator
-# limit of 0.3 of the full torque (MC_ROLLRATE_P, MC_ROLLRATE_I, MC_RR_INT_LIM), so that it
-# trims a centre-of-gravity offset or a weak motor. Here: ki = 1.33 x kp on roll and pitch,
-# 0.5 x kp on yaw (MC_YAWRATE_I / MC_YAWRATE_P), and the clamp at 0.3 of the full roll
-# torque (2 l f_max = 0.42 N m, 55 rad/s^2 over J_x), i.e. 55 / ki = 2.0 rad. The paper's
-# default loop (ki 5, clamp 0.3 rad) holds 1.5 rad/s^2, less than the 12 rad/s^2 that the
-# mismatch section's 5 mm offset needs.
-quadrotor:
-  rate_ki_per_s2: [26.7, 26.7, 4.0]
-  rate_integral_limit_rad: 2.0
-
-# Rotor drag, linear in the body-frame air velocity: the mass-normalised coefficients that
-# Faessler, Franchi and Scaramuzza (IEEE RA-L 2018, "Differential flatness of quadrotor
-# dynamics subject to rotor drag") identified on a quadrotor of this class; none along z.
-# Body drag: rho Cd A / (2 m) with rho 1.225 kg/m^3, Cd 1 (a bluff body), A = 0.02 m^2 (the
-# paper's 204 x 198 mm frame seen edge-on, about 0.2 x 0.1 m), m = 0.5918 kg.
-drag:
-  rotor_drag_B_per_s: [0.544, 0.386, 0.0]
-  body_drag_per_m: 0.02
+# The vehicle: the paper's airframe on a PX4 autopilot's rate loop, with rotor and body drag
+# (vehicles/realistic.yaml, each value with its source). How the real one differs from that
+# description is the mismatch section below.
+vehicle: realistic
 
 # A light breeze (Beaufort 2, 1.6 to 3.3 m/s) with Dryden low-altitude gusts (MIL-F-8785C)
 # at h = 2 m for a 20 ft wind W20 = 2.5 m/s: sigma_w = 0.1 W20 = 0.25 m/s,
@@ -34,7 +18,8 @@ wind:
   gust_sigma_W_mps: [0.5, 0.5, 0.25]
   gust_time_constant_s: [6.0, 6.0, 0.8]
 
-# The vehicle is not the one the rate loop and the controller assume: 3 % heavier (a battery
+# The true vehicle is not the one its description says (and the rate loop and the controller
+# assume): 3 % heavier (a battery
 # or camera of 18 g, not weighed), rotors giving 5 % less thrust than modelled (a LiPo's
 # voltage sag over a pack), a residual throttle-curve nonlinearity of 0.1 (2.5 % at half
 # throttle, what an imperfect thrust-curve compensation leaves), and the centre of gravity

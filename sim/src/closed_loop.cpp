@@ -1,6 +1,7 @@
 #include "coni/sim/closed_loop.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -126,15 +127,32 @@ double meanCommandDelay_s(const DelayConfig& delay) {
   return mean;
 }
 
-FlightResult fly(SimulatorConfig simulator_config, const mpc::ControllerConfig& controller_config,
-                 const mpc::ReferenceWindow& window, const FlightOptions& options) {
-  return fly(std::move(simulator_config), onboard::OnboardConfig::paperLoop(controller_config), window, options);
+FlightResult flyPaperLoop(SimulatorConfig simulator_config, const mpc::ControllerConfig& mpc_config,
+                          const mpc::ReferenceWindow& window, const FlightOptions& options) {
+  return fly(std::move(simulator_config), onboard::OnboardConfig::paperLoop(mpc_config), window, options);
 }
+
+namespace {
+
+Spread spreadOf(std::vector<double>& values) {
+  if (values.empty()) return {};
+  std::sort(values.begin(), values.end());
+  return {values[values.size() / 2], values[std::min(values.size() - 1, static_cast<std::size_t>(0.99 * values.size()))],
+          values.back()};
+}
+
+double microsecondsSince(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start).count();
+}
+
+}  // namespace
 
 FlightResult fly(SimulatorConfig simulator_config, const onboard::OnboardConfig& onboard_config,
                  const mpc::ReferenceWindow& window, const FlightOptions& options) {
   simulator_config.validate();
-  const mpc::ControllerConfig& controller_config = onboard_config.mpc;
+  onboard_config.validate();
+  const vehicles::VehicleDescription modelled = onboard::modelledVehicle(onboard_config, simulator_config.vehicle);
+  const mpc::ControllerConfig controller_config = onboard::mpcOnVehicle(onboard_config, modelled);
   const double h = simulator_config.step_s;
   requireField(options.control_period_s >= h && options.control_period_s <= 0.1, "control_period_s", "in [step_s, 0.1]",
                options.control_period_s);
@@ -187,7 +205,7 @@ FlightResult fly(SimulatorConfig simulator_config, const onboard::OnboardConfig&
     throw InputError(message);
   }
   Simulator simulator(simulator_config, options.duration_s);
-  onboard::OnboardController controller(onboard_config, meanCommandDelay_s(simulator_config.delay));
+  onboard::OnboardController controller(onboard_config, modelled, meanCommandDelay_s(simulator_config.delay));
   simulator.keepImuSamples(controller.usesImuSamples());
   EstimatorMetrics& em = m.estimator;
   em.enabled = onboard_config.estimator.enabled;
@@ -200,9 +218,9 @@ FlightResult fly(SimulatorConfig simulator_config, const onboard::OnboardConfig&
   fr.first_start_s = faults.firstStart_s();
   fr.last_end_s = faults.lastEnd_s();
 
-  std::vector<double> times_us, true_errors, step_times;
+  std::vector<double> times_us, input_us, step_us, period_us, true_errors, step_times;
   const long steps = std::lround(options.duration_s / options.control_period_s);
-  times_us.reserve(steps);
+  for (std::vector<double>* v : {&times_us, &input_us, &step_us, &period_us}) v->reserve(steps);
   if (fr.any) true_errors.reserve(steps), step_times.reserve(steps);
   if (options.keep_log) result.log.reserve(steps);
   m.ends_on_pad = options.stop_at_touchdown;
@@ -217,6 +235,7 @@ FlightResult fly(SimulatorConfig simulator_config, const onboard::OnboardConfig&
   for (long i = 0; i < steps; ++i) {
     const double t = simulator.time_s();
     const mpc::RelativeState truth = simulator.trueRelativeState();
+    const auto input_start = std::chrono::steady_clock::now();
     for (const RelativeMeasurement& arrived : simulator.pollMeasurements()) {
       controller.addMeasurement(arrived.stamp_s, arrived.arrival_s, arrived.state);
       em.outliers_arrived += em.enabled && arrived.outlier;
@@ -229,32 +248,44 @@ FlightResult fly(SimulatorConfig simulator_config, const onboard::OnboardConfig&
         raw.angular_accel_N_radps2.setZero();
         controller.addImu(sample.stamp_s, sample.arrival_s, raw);
       }
+    const double input_time_us = microsecondsSince(input_start);
     const RelativeMeasurement& measurement = simulator.newestMeasurement();
     const mpc::FrameMotion filtered_imu = simulator.imu().filtered();
 
     onboard::OnboardStepInfo step;
+    const auto step_start = std::chrono::steady_clock::now();
     const mpc::Command command = controller.step(t, measurement.state, filtered_imu, window, step);
+    const double step_time_us = microsecondsSince(step_start);
     const mpc::SolveInfo& info = step.solve;
     const mpc::RelativeState& estimate = step.x0;
     const std::vector<mpc::StageReference>& references = controller.references();
     em.estimator_steps += step.from_estimator;
     if (step.from_estimator) em.specific_force_bias_N_mps2 = step.specific_force_bias_N_mps2;
-    // e_true against the reference now; e (the paper's) on what the MPC ran on, against its window.
+    // e (the paper's: the newest measurement) and e_true against the reference now; e_x0 on
+    // what the MPC ran on, against its window (FlightMetrics).
     const mpc::StageReference reference_now =
         step.state_time_s == t ? references[0] : window.at(t, controller_config.feedforward);
     const double true_error = (truth.p_N_m - reference_now.p_N_m).norm();
     if (initial_true_error < 0.0) initial_true_error = true_error;
-    const double error = (estimate.p_N_m - references[0].p_N_m).norm();
+    const double error = (measurement.state.p_N_m - reference_now.p_N_m).norm();
+    const double x0_error = (estimate.p_N_m - references[0].p_N_m).norm();
     ++m.steps;
-    // e only on an estimate: before the first measurement arrives the MPC flies on a stand-in.
+    // e only on a measurement: before the first one arrives the MPC flies on a stand-in.
     if (std::isfinite(error) && simulator.measurementArrived()) {
       ++m.estimate_steps;
       m.mean_error_m += error;
       m.max_error_m = std::max(m.max_error_m, error);
+      // The belief on the same steps, so that the two means compare (a NaN x0 counts as its max).
+      const double belief = std::isfinite(x0_error) ? x0_error : std::numeric_limits<double>::infinity();
+      m.mean_x0_error_m += belief;
+      m.max_x0_error_m = std::max(m.max_x0_error_m, belief);
     }
     m.mean_true_error_m += true_error;
     m.max_true_error_m = std::max(m.max_true_error_m, true_error);
     times_us.push_back(info.time_us);
+    input_us.push_back(input_time_us);
+    step_us.push_back(step_time_us);
+    period_us.push_back(input_time_us + step_time_us);
     ++m.status_counts[static_cast<int>(info.status)];
     m.fallbacks += info.fallback;
     const unsigned active = simulator.activeFaults();
@@ -268,8 +299,9 @@ FlightResult fly(SimulatorConfig simulator_config, const onboard::OnboardConfig&
     simulator.submit(command);
     m.mean_command_delay_s += simulator.lastCommandDelay_s();
     if (options.keep_log)
-      result.log.push_back({t, simulator.target(), simulator.quadrotor(), truth, estimate, step.frame, reference_now, command, info,
-                            error, true_error, step.from_estimator ? step.state_time_s : measurement.stamp_s, active,
+      result.log.push_back({t, simulator.target(), simulator.quadrotor(), truth, estimate, measurement.state.p_N_m, step.frame,
+                            reference_now, command, info, error, true_error, x0_error, input_time_us, step_time_us,
+                            step.from_estimator ? step.state_time_s : measurement.stamp_s, active,
                             simulator.quadrotor().contact_force_N, simulator.wind_W_mps(), simulator.lastCommandDelay_s()});
     // The flight's end, judged on the truth at this step (the step is counted and logged).
     if (!truth.toVector().allFinite() || truth.p_N_m.norm() > 1000.0) {
@@ -335,14 +367,19 @@ FlightResult fly(SimulatorConfig simulator_config, const onboard::OnboardConfig&
     decide(FlightOutcome::kDiverged, end_t, "", text);
   }
   if (m.steps > 0) {
-    if (m.estimate_steps > 0) m.mean_error_m /= m.estimate_steps;
-    else m.mean_error_m = m.max_error_m = std::numeric_limits<double>::quiet_NaN();
+    if (m.estimate_steps > 0) {
+      m.mean_error_m /= m.estimate_steps;
+      m.mean_x0_error_m /= m.estimate_steps;
+    } else {
+      m.mean_error_m = m.max_error_m = m.mean_x0_error_m = m.max_x0_error_m = std::numeric_limits<double>::quiet_NaN();
+    }
     m.mean_true_error_m /= m.steps;
     m.mean_command_delay_s /= m.steps;
-    std::sort(times_us.begin(), times_us.end());
-    m.solver_time_median_us = times_us[times_us.size() / 2];
-    m.solver_time_p99_us = times_us[std::min(times_us.size() - 1, static_cast<std::size_t>(0.99 * times_us.size()))];
-    m.solver_time_max_us = times_us.back();
+    const Spread solver = spreadOf(times_us);
+    m.solver_time_median_us = solver.median;
+    m.solver_time_p99_us = solver.p99;
+    m.solver_time_max_us = solver.max;
+    m.cost = {spreadOf(input_us), spreadOf(step_us), spreadOf(period_us)};
   }
   if (fr.any) {
     const double nan = std::numeric_limits<double>::quiet_NaN();
@@ -390,7 +427,8 @@ std::string formatFlightLog(const std::vector<FlightLogRow>& log, const std::str
       "ref_px,ref_py,ref_pz,ref_vx,ref_vy,ref_vz,ref_qw,ref_qx,ref_qy,ref_qz,"
       "cmd_thrust_mps2,cmd_wx,cmd_wy,cmd_wz,solver_status,solver_fallback,solver_time_us,sqp_iterations,"
       "qp_iterations,solver_gap,e,e_true,"
-      "est_stamp,faults,contact_force_n,wind_w_vx,wind_w_vy,wind_w_vz,cmd_delay_s\n";
+      "est_stamp,faults,contact_force_n,wind_w_vx,wind_w_vy,wind_w_vz,cmd_delay_s,"
+      "meas_px,meas_py,meas_pz,e_x0,input_time_us,step_time_us\n";
   auto put = [&out](double value) {
     out += formatNumber(value);
     out += ',';
@@ -414,7 +452,9 @@ std::string formatFlightLog(const std::vector<FlightLogRow>& log, const std::str
     put(r.error_m);
     put(r.true_error_m);
     put(r.estimate_stamp_s), put(static_cast<double>(r.faults)), put(r.contact_force_N), put3(r.wind_W_mps);
-    out += formatNumber(r.command_delay_s);
+    put(r.command_delay_s);
+    put3(r.measured_p_N_m), put(r.x0_error_m), put(r.input_time_us);
+    out += formatNumber(r.step_time_us);
     out += '\n';
   }
   return out;
@@ -427,9 +467,10 @@ void writeFlightLog(const std::string& path, const std::vector<FlightLogRow>& lo
 bool looksLikeFlightLog(const std::string& path) {
   std::ifstream in(path);
   const std::string wanted = std::string("# format: ") + kFlightLogFormat + "\n";
+  const std::string wanted_v1 = std::string("# format: ") + kFlightLogFormatV1 + "\n";  // the same length
   std::string first(wanted.size(), '\0');  // a bounded look: the file may have no line end at all
   in.read(first.data(), static_cast<std::streamsize>(first.size()));
-  return in.gcount() == static_cast<std::streamsize>(wanted.size()) && first == wanted;
+  return in.gcount() == static_cast<std::streamsize>(wanted.size()) && (first == wanted || first == wanted_v1);
 }
 
 std::vector<LoggedPose> readFlightLogPoses(const std::string& path) {
@@ -445,7 +486,7 @@ std::vector<LoggedPose> readFlightLogPoses(const std::string& path) {
     ++line_number;
     if (line.empty() || line[0] != '#') break;
     if (line.rfind("# format:", 0) == 0) {
-      if (line != std::string("# format: ") + kFlightLogFormat)
+      if (!isFlightLogFormatLine(line))
         throw InputError(path + ":" + std::to_string(line_number) + ": format: expected '" + kFlightLogFormat + "', got '" +
                          line.substr(9) + "'");
       have_format = true;
@@ -492,7 +533,7 @@ std::vector<LoggedPose> readFlightLogPoses(const std::string& path) {
       const std::string& text = fields[i];
       char* end = nullptr;
       numbers[i] = std::strtod(text.c_str(), &end);
-      const bool may_be_nan = names[i].rfind("rel_est_", 0) == 0 || names[i] == "e";
+      const bool may_be_nan = names[i].rfind("rel_est_", 0) == 0 || names[i].rfind("meas_", 0) == 0 || names[i] == "e" || names[i] == "e_x0";
       if (text.empty() || *end != '\0' || !(std::isfinite(numbers[i]) || (may_be_nan && std::isnan(numbers[i]))))
         throw InputError(path + ":" + std::to_string(line_number) + ": " + names[i] + ": expected a finite number, got '" + text + "'");
     }

@@ -5,17 +5,6 @@
 
 namespace coni::sim {
 
-void DragConfig::visit(ConfigVisitor& v) {
-  v.field("rotor_drag_B_per_s", rotor_drag_B_per_s,
-          "kx, ky, kz: rotor drag, a = -R diag(k) R^T v_air (mass-normalised, 1/s); 0 = off");
-  v.field("body_drag_per_m", body_drag_per_m, "c: body drag, a = -c |v_air| v_air (rho Cd A / 2m, 1/m); 0 = off");
-}
-
-void DragConfig::validate() const {
-  requireEach(rotor_drag_B_per_s, 0.0, 2.0, "drag.rotor_drag_B_per_s", "in [0, 2] on each axis");
-  requireField(body_drag_per_m >= 0.0 && body_drag_per_m <= 1.0, "drag.body_drag_per_m", "in [0, 1]", body_drag_per_m);
-}
-
 void WindConfig::visit(ConfigVisitor& v) {
   v.field("mean_W_mps", mean_W_mps, "mean wind in W; 0 with no gusts = off");
   v.field("gust_sigma_W_mps", gust_sigma_W_mps, "gusts: stationary 1 sigma per axis of a first-order Gauss-Markov process");

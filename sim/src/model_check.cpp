@@ -23,7 +23,7 @@ ModelCheckResult runModelCheck(SimulatorConfig config, double seconds) {
   // The model takes the applied rates and thrust as its input and knows no drag, wind, deck
   // contact or mismatch: those are off here, and the command applies at once.
   config.quadrotor.mode = "ideal";
-  config.drag = {};
+  config.vehicle.drag = {};
   config.wind = {};
   config.mismatch = {};
   config.ground_effect.enabled = false;

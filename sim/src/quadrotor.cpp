@@ -13,59 +13,37 @@ namespace {
 // Rigid-body state for RK4: [t (3), tdot (3), q_WB (4), w_B (3), rotor thrusts (4)].
 using BodyVector = Eigen::Matrix<double, 17, 1>;
 
+// A rotor commanded to f gives (1 + error) max (u + c u (1 - u)), u = f / max, times what a
+// fault leaves of it (`factor`).
+Eigen::Vector4d producedRotorThrust_N(const Eigen::Vector4d& rotors_N, double max_rotor_N, double curve,
+                                      const Eigen::Vector4d& factor) {
+  const Eigen::Array4d u = rotors_N.array() / max_rotor_N;
+  return (max_rotor_N * (u + curve * u * (1.0 - u))).matrix().cwiseProduct(factor);
+}
+
 }  // namespace
 
 void QuadrotorConfig::visit(ConfigVisitor& v) {
   v.field("mode", mode, "rate-loop (PID, rotors, limits) or ideal (commands act exactly)");
-  v.field("mass_kg", mass_kg, "");
-  v.field("thrust_to_weight", thrust_to_weight, "all rotors at full thrust over the weight");
-  v.field("inertia_kgm2", inertia_kgm2, "diagonal of the inertia in B");
-  v.field("arm_length_m", arm_length_m, "rotor offset from the centre along x and along y");
-  v.field("yaw_torque_per_thrust_m", yaw_torque_per_thrust_m, "rotor drag torque per unit rotor thrust");
-  v.field("motor_time_constant_s", motor_time_constant_s, "first-order lag of each rotor's thrust");
-  v.field("rate_kp_per_s", rate_kp_per_s, "rate PID proportional gain (angular accel per rate error)");
-  v.field("rate_ki_per_s2", rate_ki_per_s2, "rate PID integral gain");
-  v.field("rate_kd", rate_kd, "rate PID derivative gain (on the measured rate)");
-  v.field("rate_integral_limit_rad", rate_integral_limit_rad, "anti-windup clamp of the integral, per axis");
 }
 
 void QuadrotorConfig::validate() const {
   if (mode != "rate-loop" && mode != "ideal")
     throw InputError("quadrotor.mode: unknown mode '" + mode + "' (known: rate-loop, ideal)");
-  requireField(mass_kg >= 0.05 && mass_kg <= 50.0, "quadrotor.mass_kg", "in [0.05, 50]", mass_kg);
-  requireField(thrust_to_weight > 1.0 && thrust_to_weight <= 10.0, "quadrotor.thrust_to_weight", "in (1, 10] (> 1 to hover)",
-               thrust_to_weight);
-  for (int i = 0; i < 3; ++i)
-    requireField(inertia_kgm2(i) >= 1e-6 && inertia_kgm2(i) <= 10.0, "quadrotor.inertia_kgm2", "in [1e-6, 10] on each axis",
-                 inertia_kgm2(i));
-  requireField(arm_length_m >= 0.01 && arm_length_m <= 2.0, "quadrotor.arm_length_m", "in [0.01, 2]", arm_length_m);
-  requireField(yaw_torque_per_thrust_m > 0.0 && yaw_torque_per_thrust_m <= 0.5, "quadrotor.yaw_torque_per_thrust_m", "in (0, 0.5]",
-               yaw_torque_per_thrust_m);
-  requireField(motor_time_constant_s >= 0.002 && motor_time_constant_s <= 1.0, "quadrotor.motor_time_constant_s",
-               "in [0.002, 1] (at least two 1 ms steps)", motor_time_constant_s);
-  for (int i = 0; i < 3; ++i) {
-    requireField(rate_kp_per_s(i) >= 0.0 && rate_kp_per_s(i) <= 200.0, "quadrotor.rate_kp_per_s", "in [0, 200]", rate_kp_per_s(i));
-    requireField(rate_ki_per_s2(i) >= 0.0 && rate_ki_per_s2(i) <= 1000.0, "quadrotor.rate_ki_per_s2", "in [0, 1000]",
-                 rate_ki_per_s2(i));
-    requireField(rate_kd(i) >= 0.0 && rate_kd(i) <= 1.0, "quadrotor.rate_kd", "in [0, 1]", rate_kd(i));
-  }
-  requireField(rate_integral_limit_rad >= 0.0 && rate_integral_limit_rad <= 10.0, "quadrotor.rate_integral_limit_rad", "in [0, 10]",
-               rate_integral_limit_rad);
 }
 
-double QuadrotorConfig::maxRotorThrust_N() const { return thrust_to_weight * mass_kg * kGravity_mps2 / 4.0; }
-
-Quadrotor::Quadrotor(const QuadrotorConfig& config, const QuadrotorState& initial, const QuadrotorEffects& effects,
-                     std::uint64_t seed)
-    : config_(config), effects_(effects), ideal_(config.mode == "ideal"), gyro_noise_(deriveSeed(seed, 601)), state_(initial) {
+Quadrotor::Quadrotor(const QuadrotorConfig& config, const vehicles::VehicleDescription& vehicle, const QuadrotorState& initial,
+                     const QuadrotorEffects& effects, std::uint64_t seed)
+    : config_(config), vehicle_(vehicle), effects_(effects), ideal_(config.mode == "ideal"), gyro_noise_(deriveSeed(seed, 601)),
+      state_(initial) {
   config_.validate();
-  effects_.drag.validate();
+  vehicle_.validate();
   effects_.mismatch.validate();
   effects_.rate_gyro.validate();
   effects_.ground_effect.validate();
   effects_.contact.validate();
   // Quad-X: rotors at (+l,-l), (-l,+l), (+l,+l), (-l,-l); the first two spin one way, the others the other.
-  const double l = config_.arm_length_m, k = config_.yaw_torque_per_thrust_m;
+  const double l = vehicle_.arm_length_m, k = vehicle_.yaw_torque_per_thrust_m;
   allocation_ << 1.0, 1.0, 1.0, 1.0,
                  -l, l, l, -l,     // roll torque  = sum y_i f_i
                  -l, l, -l, l,     // pitch torque = -sum x_i f_i
@@ -76,10 +54,10 @@ Quadrotor::Quadrotor(const QuadrotorConfig& config, const QuadrotorState& initia
   true_allocation_ = allocation_;
   true_allocation_.row(1).array() -= c.y();
   true_allocation_.row(2).array() += c.x();
-  true_mass_kg_ = config_.mass_kg * (1.0 + effects_.mismatch.mass_error);
-  const double hover_rotor_N = config_.mass_kg * kGravity_mps2 / 4.0;
+  true_mass_kg_ = vehicle_.mass_kg * (1.0 + effects_.mismatch.mass_error);
+  const double hover_rotor_N = vehicle_.mass_kg * kGravity_mps2 / 4.0;
   state_.rotor_thrust_N.setConstant(hover_rotor_N);
-  state_.thrust_mps2 = ideal_ ? initial.thrust_mps2 : kGravity_mps2;
+  state_.thrust_mps2 = ideal_ ? initial.thrust_mps2 : actualThrust_mps2(state_.rotor_thrust_N, Eigen::Vector4d::Constant(1.0 + effects_.mismatch.thrust_coefficient_error), 1.0);
   previous_rate_B_radps_ = state_.rate_B_radps;
 }
 
@@ -107,13 +85,13 @@ struct DeckAt {
 
 void Quadrotor::step(const mpc::Command& command, double h_s, const Environment& environment) {
   const Eigen::Vector3d g = gravity_W();
-  const DragConfig& drag = effects_.drag;
+  const vehicles::VehicleDrag& drag = vehicle_.drag;
   const ContactConfig& contact = effects_.contact;
-  const bool use_drag = drag.enabled();
+  const bool use_drag = drag.any();
   const bool use_deck = environment.deck != nullptr;
   const bool use_ground_effect = use_deck && effects_.ground_effect.enabled;
   const Eigen::Vector3d wind = environment.wind_W_mps;
-  const double mass_ratio = config_.mass_kg / true_mass_kg_;  // nominal over true
+  const double mass_ratio = vehicle_.mass_kg / true_mass_kg_;  // nominal over true
   const double thrust_factor = 1.0 + effects_.mismatch.thrust_coefficient_error;
 
   // Skids near the deck: contact is evaluated inside the step only then (a skid moves less
@@ -203,39 +181,37 @@ void Quadrotor::step(const mpc::Command& command, double h_s, const Environment&
     state_.velocity_W_mps = x.segment<3>(3);
     state_.q_WB = fromWxyz(x.segment<4>(6)).normalized();
     state_.rate_B_radps = command.rate_B_radps;
-    state_.thrust_mps2 = command.thrust_mps2;
+    state_.thrust_mps2 = ground_gain * T;  // the true force over the true mass
     state_.contact_force_N = normal;
     return;
   }
 
   // Rate PID on the measured rate (derivative on it, clamped integral), then
   // torque = J alpha + w x J w, mixed to rotors with the nominal allocation.
-  const Eigen::Vector3d J = config_.inertia_kgm2;
+  const Eigen::Vector3d J = vehicle_.inertia_kgm2;
+  const vehicles::RateLoopGains& gains = vehicle_.rate_loop;
   const Eigen::Vector3d rate = state_.rate_B_radps;
   Eigen::Vector3d measured = rate;
   if (effects_.rate_gyro.enabled())
     measured += effects_.rate_gyro.bias_B_radps + gyro_noise_.gaussian3(effects_.rate_gyro.noise_radps);
   const Eigen::Vector3d error = command.rate_B_radps - measured;
   rate_error_integral_ = (rate_error_integral_ + h_s * error)
-                             .cwiseMax(-config_.rate_integral_limit_rad)
-                             .cwiseMin(config_.rate_integral_limit_rad);
+                             .cwiseMax(-gains.integral_limit_rad)
+                             .cwiseMin(gains.integral_limit_rad);
   const Eigen::Vector3d rate_derivative = (measured - previous_rate_B_radps_) / h_s;
   previous_rate_B_radps_ = measured;
-  const Eigen::Vector3d alpha = config_.rate_kp_per_s.cwiseProduct(error) +
-                                config_.rate_ki_per_s2.cwiseProduct(rate_error_integral_) -
-                                config_.rate_kd.cwiseProduct(rate_derivative);
+  const Eigen::Vector3d alpha = gains.kp_per_s.cwiseProduct(error) + gains.ki_per_s2.cwiseProduct(rate_error_integral_) -
+                                gains.kd.cwiseProduct(rate_derivative);
   const Eigen::Vector3d torque = J.cwiseProduct(alpha) + measured.cross(J.cwiseProduct(measured));
   Eigen::Vector4d wrench;
-  wrench << config_.mass_kg * command.thrust_mps2, torque;
-  const double max_rotor_N = config_.maxRotorThrust_N();
+  wrench << vehicle_.mass_kg * command.thrust_mps2, torque;
+  const double max_rotor_N = vehicle_.maxRotorThrust_N();
   const Eigen::Vector4d rotor_command = (allocation_inverse_ * wrench).cwiseMax(0.0).cwiseMin(max_rotor_N);
 
-  // A rotor commanded to f gives (1 + error) max (u + c u (1 - u)), u = f / max, times what a
-  // fault leaves of it.
   const double curve = effects_.mismatch.thrust_curve_nonlinearity;
   const bool exact_rotors = !effects_.mismatch.enabled() && (environment.rotor_factor.array() == 1.0).all();
   const Eigen::Vector4d rotor_factor = environment.rotor_factor * thrust_factor;
-  const double mass = true_mass_kg_, tau_motor = config_.motor_time_constant_s;
+  const double mass = true_mass_kg_, tau_motor = vehicle_.motor_time_constant_s;
   double normal = 0.0;
   auto f = [&](const BodyVector& x, double tau) {
     BodyVector dx;
@@ -246,9 +222,7 @@ void Quadrotor::step(const mpc::Command& command, double h_s, const Environment&
     if (exact_rotors) {
       actual = allocation_ * rotors;
     } else {
-      const Eigen::Array4d u = rotors.array() / max_rotor_N;
-      const Eigen::Vector4d produced = (max_rotor_N * (u + curve * u * (1.0 - u))).matrix().cwiseProduct(rotor_factor);
-      actual = true_allocation_ * produced;
+      actual = true_allocation_ * producedRotorThrust_N(rotors, max_rotor_N, curve, rotor_factor);
     }
     Eigen::Vector3d accel = Eigen::Vector3d::Zero(), contact_torque = Eigen::Vector3d::Zero();
     double gain = 1.0;
@@ -270,8 +244,18 @@ void Quadrotor::step(const mpc::Command& command, double h_s, const Environment&
   state_.q_WB = fromWxyz(x.segment<4>(6)).normalized();
   state_.rate_B_radps = x.segment<3>(10);
   state_.rotor_thrust_N = x.segment<4>(13);
-  state_.thrust_mps2 = state_.rotor_thrust_N.sum() / config_.mass_kg;
+  state_.thrust_mps2 = actualThrust_mps2(state_.rotor_thrust_N, rotor_factor, ground_gain);
   state_.contact_force_N = normal;
+}
+
+// What the rotors at these (lagged, commanded) thrusts produce along z_B, per unit true mass:
+// the thrust curve, each rotor's coefficient and what a fault leaves, and ground effect, as
+// the body's dynamics above take them (contact adds no thrust).
+double Quadrotor::actualThrust_mps2(const Eigen::Vector4d& rotor_thrust_N, const Eigen::Vector4d& rotor_factor,
+                                    double ground_gain) const {
+  const Eigen::Vector4d produced = producedRotorThrust_N(rotor_thrust_N, vehicle_.maxRotorThrust_N(),
+                                                         effects_.mismatch.thrust_curve_nonlinearity, rotor_factor);
+  return ground_gain * produced.sum() / true_mass_kg_;
 }
 
 }  // namespace coni::sim

@@ -33,6 +33,19 @@ void writeRunInputsJson(JsonWriter& json, const RunInputs& in) {
   json.value("duration_s", in.duration_s);
   writeConfigJson(json, "simulator", in.simulator);
   writeConfigJson(json, "controller", in.controller);
+  // The vehicle flown and the one the controller models, in full: a model error is named.
+  writeConfigJson(json, "vehicle", in.simulator.vehicle);
+  const vehicles::VehicleDescription modelled = onboard::modelledVehicle(in.controller, in.simulator.vehicle);
+  const Eigen::Vector3d drag = onboard::modelledRotorDrag_B_per_s(in.controller, modelled);
+  json.beginObject("controller_model")
+      .value("vehicle", std::string_view(modelled.name))
+      .value("is_flown_vehicle", in.controller.model.modelsFlownVehicle());
+  json.beginArray("rotor_drag_B_per_s").value("", drag.x()).value("", drag.y()).value("", drag.z()).endArray();
+  json.value("thrust_min_mps2", modelled.limits.thrust_min_mps2)
+      .value("thrust_max_mps2", modelled.limits.thrust_max_mps2)
+      .value("rate_max_xy_radps", modelled.limits.rate_max_xy_radps)
+      .value("rate_max_z_radps", modelled.limits.rate_max_z_radps)
+      .endObject();
   json.endObject();
 }
 
@@ -57,11 +70,20 @@ void writeFlightMetricsJson(JsonWriter& w, const FlightMetrics& m) {
   numberOrNull(w, "mean_error_m", m.mean_error_m);
   numberOrNull(w, "max_error_m", m.max_error_m);
   w.value("mean_true_error_m", m.mean_true_error_m).value("max_true_error_m", m.max_true_error_m);
+  numberOrNull(w, "mean_x0_error_m", m.mean_x0_error_m);
+  numberOrNull(w, "max_x0_error_m", m.max_x0_error_m);
   w.beginObject("solver_time_us")
       .value("median", m.solver_time_median_us)
       .value("p99", m.solver_time_p99_us)
       .value("max", m.solver_time_max_us)
       .endObject();
+  // The whole onboard cost of a control period, by part (OnboardCost).
+  w.beginObject("onboard_time_us");
+  const std::pair<const char*, const Spread*> parts[] = {
+      {"input", &m.cost.input_us}, {"step", &m.cost.step_us}, {"period", &m.cost.period_us}};
+  for (const auto& [name, spread] : parts)
+    w.beginObject(name).value("median", spread->median).value("p99", spread->p99).value("max", spread->max).endObject();
+  w.endObject();
   w.beginObject("status_counts");
   for (int s = 0; s < mpc::kSolveStatusCount; ++s)
     w.value(mpc::solveStatusName(static_cast<mpc::SolveStatus>(s)), m.status_counts[s]);

@@ -27,12 +27,18 @@ void SimulatorConfig::visit(ConfigVisitor& v) {
   v.field("initial_velocity_N_mps", initial_velocity_N_mps, "its relative velocity dp/dt in N");
   v.field("initial_rotation_N_rad", initial_rotation_N_rad, "rotation vector of its attitude q_NB");
   v.section("motion", motion, "the target's motion in W");
-  v.section("quadrotor", quadrotor, "the agent's body and low-level rate loop");
+  std::string vehicle_given = vehicle_source;
+  v.field("vehicle", vehicle_given,
+          "the vehicle flown: a shipped description (paper, realistic) or the path of a vehicle YAML (docs/vehicle-description.md)");
+  if (vehicle_given != vehicle_source) {
+    vehicle = vehicles::loadVehicle(vehicle_given);
+    vehicle_source = vehicle_given;
+  }
+  v.section("quadrotor", quadrotor, "how the vehicle is flown");
   v.section("imu", imu, "the target IMU and its filter");
   v.section("estimate", estimate, "the relative estimate: rate, latency, noise, outliers, dropouts");
-  v.section("drag", drag, "rotor and body drag on the quadrotor (off: 0)");
   v.section("wind", wind, "mean wind and gusts (off: 0)");
-  v.section("mismatch", mismatch, "the true vehicle against the one its rate loop and the controller assume (off: 0)");
+  v.section("mismatch", mismatch, "the true vehicle against its description, which the rate loop and the controller assume (off: 0)");
   v.section("rate_gyro", rate_gyro, "noise and bias of the quadrotor's own gyro in its rate loop (off: 0)");
   v.section("delay", delay, "computation and transport delay of the command");
   v.section("ground_effect", ground_effect, "more thrust close above the deck");
@@ -51,10 +57,14 @@ void SimulatorConfig::validate() const {
   }
   requireField(initial_rotation_N_rad.norm() <= 3.1416, "initial_rotation_N_rad", "of norm <= pi", initial_rotation_N_rad.norm());
   motion.validate();
+  try {
+    vehicle.validate();
+  } catch (const InputError& error) {
+    throw InputError("vehicle '" + vehicle.name + "': " + error.what());
+  }
   quadrotor.validate();
   imu.validate();
   estimate.validate();
-  drag.validate();
   wind.validate();
   mismatch.validate();
   rate_gyro.validate();
@@ -72,7 +82,7 @@ void SimulatorConfig::validate() const {
   if (estimate.rate_hz > 0.0) wholeSteps(estimate.rate_hz, "estimate.rate_hz");
   if (contact.enabled) {
     // RK4 on the skid spring is stable and accurate while omega h stays well below its limit.
-    const double omega = std::sqrt(4.0 * contact.stiffness_N_per_m / (quadrotor.mass_kg * (1.0 + mismatch.mass_error)));
+    const double omega = std::sqrt(4.0 * contact.stiffness_N_per_m / (vehicle.mass_kg * (1.0 + mismatch.mass_error)));
     requireField(omega * step_s <= 1.0, "contact.stiffness_N_per_m", "low enough that sqrt(4 k / m) step_s <= 1",
                  contact.stiffness_N_per_m);
   }
@@ -82,7 +92,7 @@ Simulator::Simulator(const SimulatorConfig& config, double horizon_s)
     : config_(validated(config)),
       motion_(config.motion, deriveSeed(config.seed, 1)),
       target_(motion_.at(0.0)),
-      quadrotor_(config.quadrotor,
+      quadrotor_(config.quadrotor, config.vehicle,
                  worldStateFromRelative(target_, mpc::RelativeState{config.initial_position_N_m, config.initial_velocity_N_mps,
                                                                     quaternionFromRotationVector(config.initial_rotation_N_rad)}),
                  config.effects(), deriveSeed(config.seed, 6)),

@@ -95,7 +95,7 @@ const std::vector<std::string>& resultColumns() {
 }
 
 bool isTimingColumn(const std::string& column) {
-  return column.rfind("solver_time", 0) == 0 || column == "wall_s" || column == "check";
+  return column.rfind("solver_time", 0) == 0 || column.rfind("onboard_time", 0) == 0 || column == "wall_s" || column == "check";
 }
 
 std::string formatRow(const SweepPlan& plan, const RunPoint& point, const sim::FlightMetrics& metrics, bool failed,

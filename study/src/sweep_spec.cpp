@@ -259,6 +259,9 @@ SweepPlan::SweepPlan(SweepSpec spec, std::string sweep_file) : spec_(std::move(s
   json.value("fail_above_m", spec_.fail_above_m);
   writeConfigJson(json, "simulator", spec_.simulator);
   writeConfigJson(json, "controller", spec_.controller);
+  // The vehicle in full, not only its name or path: a vehicle file edited between two runs
+  // of a sweep changes its hash, so that a resume refuses it.
+  writeConfigJson(json, "vehicle", spec_.simulator.vehicle);
   json.endObject();
   spec_json_ = json.text();
   spec_hash_ = fnv1a64Hex(spec_json_);

@@ -54,7 +54,7 @@ void LimitSpec::visit(ConfigVisitor& v) {
   v.field("max_horizontal_accel_mps2", max_horizontal_accel_mps2, "(0: none)");
   v.field("max_vertical_accel_mps2", max_vertical_accel_mps2, "(0: none)");
   v.field("thrust_min_mps2", thrust_min_mps2, "lowest mass-normalised thrust |a - g| (the controller's: 2)");
-  v.field("thrust_max_mps2", thrust_max_mps2, "highest thrust (the controller's: 20)");
+  v.field("thrust_max_mps2", thrust_max_mps2, "highest thrust (the paper vehicle's: 19.9)");
   v.field("max_rate_xy_radps", max_rate_xy_radps, "roll and pitch rate, kept as sqrt(wx^2 + wy^2) (the controller's: 3.14)");
   v.field("max_rate_z_radps", max_rate_z_radps, "yaw rate |wz| (the controller's: 3.14)");
 }
@@ -334,11 +334,14 @@ AuthorResult author(const TrajectorySpec& spec, const std::string& origin, const
     result.warnings.push_back("the trajectory lasts " + fixed(duration, 1) + " s at a mean speed of " +
                               fixed(length / duration, 4) + " m/s (limits.max_speed_mps " + formatNumber(v) +
                               ", limits.max_accel_mps2 " + formatNumber(a) + ")");
-  if (spec.limits.thrust_min_mps2 < 2.0 || spec.limits.thrust_max_mps2 == 0.0 || spec.limits.thrust_max_mps2 > 20.0 ||
-      spec.limits.max_rate_xy_radps == 0.0 || spec.limits.max_rate_xy_radps > 3.14 || spec.limits.max_rate_z_radps == 0.0 ||
-      spec.limits.max_rate_z_radps > 3.14)
-    result.warnings.push_back("limits: thrust or rate limits looser than the controller's (T in [2, 20] m/s^2, 3.14 rad/s): "
-                              "coni check with its defaults may refuse the result");
+  const LimitSpec paper;  // the paper vehicle's limits, coni check's defaults
+  if (spec.limits.thrust_min_mps2 < paper.thrust_min_mps2 || spec.limits.thrust_max_mps2 == 0.0 ||
+      spec.limits.thrust_max_mps2 > paper.thrust_max_mps2 || spec.limits.max_rate_xy_radps == 0.0 ||
+      spec.limits.max_rate_xy_radps > paper.max_rate_xy_radps || spec.limits.max_rate_z_radps == 0.0 ||
+      spec.limits.max_rate_z_radps > paper.max_rate_z_radps)
+    result.warnings.push_back("limits: thrust or rate limits looser than the paper vehicle's (T in [" +
+                              formatNumber(paper.thrust_min_mps2) + ", " + formatNumber(paper.thrust_max_mps2) + "] m/s^2, " +
+                              formatNumber(paper.max_rate_xy_radps) + " rad/s): coni check with its defaults may refuse the result");
   return result;
 }
 

@@ -10,10 +10,6 @@ weights:   # cost weights (the paper's authors' values by default)
   rate_xy: 10  # on wx and wy
   rate_z: 10  # on wz
   terminal_scale: 1  # terminal weight = this * state weight
-thrust_min_mps2: 2
-thrust_max_mps2: 20
-rate_max_xy_radps: 3.14  # bound on |wx|, |wy|
-rate_max_z_radps: 3.14  # bound on |wz|
 feedforward: false  # input reference from the reference's flatness T, w (else hover)
 qp_max_iterations: 100  # active-set iterations per QP
 sqp_max_iterations: 50  # solver sqp: iterations per step

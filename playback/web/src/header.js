@@ -26,7 +26,17 @@ function flatten(object, prefix, out) {
 }
 
 const kKnownMetrics = new Set(['inputs', 'outcome', 'steps', 'mean_error_m', 'max_error_m', 'mean_true_error_m', 'max_true_error_m',
-  'solver_time_us', 'status_counts', 'fallbacks', 'touchdown', 'estimator', 'faults']);
+  'mean_x0_error_m', 'max_x0_error_m', 'solver_time_us', 'onboard_time_us', 'status_counts', 'fallbacks', 'touchdown', 'estimator',
+  'faults']);
+
+// What the controller modelled of the vehicle, and whether it is the one flown.
+function modelSummary(inputs) {
+  const model = inputs.controller_model;
+  if (!model) return undefined;
+  const drag = Array.isArray(model.rotor_drag_B_per_s) && model.rotor_drag_B_per_s.some((k) => k > 0)
+    ? `${show(model.rotor_drag_B_per_s)} 1/s` : 'off';
+  return (model.is_flown_vehicle ? 'the flown vehicle' : `'${show(model.vehicle)}' (a deliberate model error)`) + `; drag model ${drag}`;
+}
 
 // The estimator's counts as a user reads them (null: the controller flew without it).
 function estimatorSummary(e) {
@@ -84,8 +94,8 @@ export function buildHeader(root, data) {
         ['beta', c.beta ? show(c.beta.source) : undefined],
         ['feed-forward', show(c.feedforward)],
         ['|v_z| bound', c.vz_bound ? (c.vz_bound.enabled ? `${show(c.vz_bound.max_mps)} m/s` : 'off') : undefined],
-        ['drag model', c.drag && Array.isArray(c.drag.rotor_drag_B_per_s)
-          ? (c.drag.rotor_drag_B_per_s.some((k) => k > 0) ? `${show(c.drag.rotor_drag_B_per_s)} 1/s` : 'off') : undefined],
+        ['vehicle', i.vehicle ? show(i.vehicle.name) : undefined],
+        ['controller models', modelSummary(i), i.controller_model && !i.controller_model.is_flown_vehicle ? 'warn' : ''],
       ]);
       const failed = run.mean_error_m > 0.30;
       const st = run.solver_time_us || {};
@@ -98,6 +108,10 @@ export function buildHeader(root, data) {
         ['steps', show(run.steps)],
         ['mean e', m(run.mean_error_m) + (failed ? ' (failed: above 0.30 m)' : ''), failed ? 'bad' : ''],
         ['max e', m(run.max_error_m)], ['mean e_true', m(run.mean_true_error_m)], ['max e_true', m(run.max_true_error_m)],
+        ["controller's x0 error", 'mean_x0_error_m' in run ? m(run.mean_x0_error_m) : undefined],
+        ['onboard time', run.onboard_time_us ? `period median ${show(run.onboard_time_us.period.median)} \u00b5s (inputs ` +
+          `${show(run.onboard_time_us.input.median)}, step ${show(run.onboard_time_us.step.median)}), p99 ` +
+          `${show(run.onboard_time_us.period.p99)} \u00b5s` : undefined],
         ["solver", `median ${show(st.median)} \u00b5s, p99 ${show(st.p99)} \u00b5s, max ${show(st.max)} \u00b5s`],
         ['status', counts], ['fallbacks', show(run.fallbacks), run.fallbacks > 0 ? 'warn' : ''],
         ['touchdown', run.touchdown ? (run.touchdown.reached

@@ -10,8 +10,9 @@ function finiteCount(values) {
   return n;
 }
 
+// What the controller modelled: the vehicle's limits are its input bounds (null: no # run: line).
 function controllerOf(log) {
-  return (log.run && log.run.inputs && log.run.inputs.controller) || null;
+  return (log.run && log.run.inputs && log.run.inputs.controller_model) || null;
 }
 
 function unique(values) {
@@ -35,7 +36,7 @@ function buildPlotSpecs(data) {
   const logs = data.logs;
   const specs = [];
   specs.push({
-    id: 'error', title: 'tracking error e (estimate) and e_true (truth), m', digits: 3, unit: 'm',
+    id: 'error', title: 'tracking error e (the newest measurement) and e_true (truth), m', digits: 3, unit: 'm',
     series: (log) => [
       { label: 'e', values: log.c.e, stroke: log.colour, width: 1.5 },
       { label: 'e_true', values: log.c.e_true, stroke: log.colour, width: 1, dash: [5, 3] },
@@ -70,16 +71,20 @@ function buildPlotSpecs(data) {
     note: rateBounds.length ? '' : 'bounds unknown: the log has no # run: line',
   });
   specs.push({
-    id: 'solver', title: 'solver time, \u00b5s (red: fallback, orange: not converged)', digits: 0, unit: '\u00b5s',
+    id: 'solver',
+    title: 'onboard time per period, \u00b5s: inputs + step (the estimator\u2019s input handling and the controller\u2019s step), the MPC\u2019s solve within it (red: fallback, orange: not converged)',
+    digits: 0, unit: '\u00b5s',
     series: (log) => {
       const c = log.c;
-      const fallback = new Array(log.rows), unconverged = new Array(log.rows);
+      const fallback = new Array(log.rows), unconverged = new Array(log.rows), period = new Array(log.rows);
       for (let i = 0; i < log.rows; ++i) {
         fallback[i] = c.solver_fallback[i] > 0 ? c.solver_time_us[i] : null;
         unconverged[i] = !(c.solver_fallback[i] > 0) && c.solver_status[i] !== 0 ? c.solver_time_us[i] : null;
+        period[i] = c.input_time_us[i] + c.step_time_us[i];
       }
       return [
-        { label: 'time', values: c.solver_time_us, stroke: log.colour, width: 1 },
+        { label: 'period', values: period, stroke: log.colour, width: 1.5 },
+        { label: 'solve', values: c.solver_time_us, stroke: log.colour, width: 1, dash: [4, 3] },
         { label: 'fallback', values: fallback, stroke: '#c0392b', marker: true },
         { label: data.status_names[1], values: unconverged, stroke: '#e08a00', marker: true },
       ];

@@ -42,6 +42,8 @@ struct ControllerConfig {
   double step_s = 0.1;
   int substeps = 1;                  // RK4 steps per shooting interval
   WeightsConfig weights;
+  // Input bounds: in a flight, the modelled vehicle's limits (onboard::mpcOnVehicle; not YAML
+  // keys); these are the paper's, for the MPC on its own.
   double thrust_min_mps2 = 2.0;
   double thrust_max_mps2 = 20.0;
   double rate_max_xy_radps = 3.14;

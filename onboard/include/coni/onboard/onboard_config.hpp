@@ -4,14 +4,17 @@
 // the paper that sit around the MPC: `estimator:` (the relative-state estimator in the loop)
 // and `beta:` (the frame's angular acceleration from the target gyro). The flatness
 // feed-forward (`feedforward`) and the soft |v_z| bound (`vz_bound:`) are the MPC's own keys.
-// Presets (`--controller NAME`): `default` (the features docs/controller.md measures, on) and
-// `baseline` (the paper's formulation), each a YAML over the built-in defaults.
+// and `model:` (what it models of the vehicle; the MPC's input bounds are the vehicle's limits).
+// Presets (`--controller NAME`): `default` (the features docs/controller.md measures, on; equal
+// to OnboardConfig{}) and `baseline` (the paper's formulation), each a YAML over the built-in
+// defaults.
 #include <string>
 #include <vector>
 
 #include "coni/common/config.hpp"
 #include "coni/estimation/relative_state_estimator.hpp"
 #include "coni/mpc/ocp.hpp"
+#include "coni/vehicles/vehicle.hpp"
 
 namespace coni::onboard {
 
@@ -32,22 +35,24 @@ struct BetaSection {
   bool fromFrameFilter() const { return source == "frame-filter"; }
 };
 
-// The vehicle's rotor drag as the controller models it (docs/onboard.md): the estimator's
-// prediction and the MPC's horizon both get v_dot -= D (v + Omega x p), D = R diag(k) R^T at
-// the attitude of the state they start from.
-struct DragSection {
-  // kx, ky, kz (1/s, mass-normalised); 0: not modelled (the paper). The default: rotor drag
-  // identified on a quadrotor of this class (Faessler, Franchi and Scaramuzza, RA-L 2018).
-  Eigen::Vector3d rotor_drag_B_per_s{0.544, 0.386, 0.0};
+// What the controller models of the vehicle (docs/onboard.md): by default the vehicle it flies,
+// its limits as the MPC's input bounds and its rotor drag in the estimator's prediction and
+// the MPC's horizon (v_dot -= D (v + Omega x p), D = R diag(k) R^T at the start attitude).
+struct ModelSection {
+  // "flown": the vehicle being flown; else a shipped vehicle or a vehicle YAML to model
+  // instead, a deliberate model error that every report names.
+  std::string vehicle = "flown";
+  bool rotor_drag = true;  // the modelled vehicle's rotor drag in the model (false: none, as in the paper)
   void visit(ConfigVisitor& v);
   void validate() const;
+  bool modelsFlownVehicle() const { return vehicle == "flown"; }
 };
 
 struct OnboardConfig {
   mpc::ControllerConfig mpc = defaultMpc();  // visited at the top level
   EstimatorSection estimator;
   BetaSection beta;
-  DragSection drag;
+  ModelSection model;
   void visit(ConfigVisitor& v);
   void validate() const;
   static mpc::ControllerConfig defaultMpc();
@@ -65,5 +70,13 @@ const std::string& controllerPresetYaml(const std::string& name);
 // overrides (keys as in the YAML: `estimator.enabled`, `weights.position`), each over the last.
 OnboardConfig loadOnboardConfig(const std::string& preset, const std::string& path, const std::vector<ConfigOverride>& overrides);
 OnboardConfig controllerPreset(const std::string& name);
+
+// The vehicle the controller models: `flown`, or the one model.vehicle names (loaded; an
+// InputError names it when it cannot be).
+vehicles::VehicleDescription modelledVehicle(const OnboardConfig& config, const vehicles::VehicleDescription& flown);
+// The MPC's config on the modelled vehicle: its limits as the input bounds.
+mpc::ControllerConfig mpcOnVehicle(const OnboardConfig& config, const vehicles::VehicleDescription& modelled);
+// The rotor drag the controller models (zero with model.rotor_drag false).
+Eigen::Vector3d modelledRotorDrag_B_per_s(const OnboardConfig& config, const vehicles::VehicleDescription& modelled);
 
 }  // namespace coni::onboard

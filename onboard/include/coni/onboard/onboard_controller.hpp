@@ -31,11 +31,14 @@ struct OnboardStepInfo {
 
 class OnboardController {
  public:
+  // `modelled`: the vehicle the controller models (modelledVehicle(config, flown)): its limits
+  // bound the MPC's inputs, its rotor drag enters the model unless model.rotor_drag is false.
   // `command_delay_s`: the known mean delay from the step to when its command applies (with
   // estimator.known_delays it replaces estimator.forward_delay_s). Throws InputError for an
-  // invalid config.
-  OnboardController(const OnboardConfig& config, double command_delay_s);
+  // invalid config or vehicle.
+  OnboardController(const OnboardConfig& config, const vehicles::VehicleDescription& modelled, double command_delay_s);
   const OnboardConfig& config() const { return config_; }
+  const vehicles::VehicleDescription& modelledVehicle() const { return modelled_; }
   int horizon() const { return controller_.horizon(); }
   bool usesImuSamples() const { return config_.estimator.enabled || config_.beta.fromFrameFilter(); }
   double forwardDelay_s() const { return forward_delay_s_; }
@@ -58,6 +61,8 @@ class OnboardController {
 
  private:
   OnboardConfig config_;
+  vehicles::VehicleDescription modelled_;
+  Eigen::Vector3d rotor_drag_B_per_s_;  // what the model carries of the vehicle's rotor drag
   double forward_delay_s_ = 0.0;
   mpc::Controller controller_;
   std::vector<mpc::StageReference> references_;

@@ -86,14 +86,35 @@ struct EstimatorMetrics {
   double forward_delay_s = 0.0;        // how far it predicted: the known command delay
 };
 
+// Median, p99 and max of a per-step figure.
+struct Spread {
+  double median = 0.0, p99 = 0.0, max = 0.0;
+};
+
+// The onboard computer's cost of each control period (docs/flight-log.md): the estimator's
+// input handling (addImu, addMeasurement for what arrived), the controller's step (the
+// estimator's prediction, the reference window and the MPC), and their sum; CPU wall time.
+struct OnboardCost {
+  Spread input_us, step_us, period_us;
+};
+
+// The figures of a flight, one definition each, the same for every controller preset:
+//  e        the paper's: |p_meas - p_ref(t)|, p_meas the newest relative measurement the
+//           localisation delivered (before any onboard filtering), p_ref the reference now;
+//  e_true   |p_true - p_ref(t)|, the simulator's truth;
+//  e_x0     the controller's own belief: |x0 - p_ref,0| of the state the MPC ran on against its
+//           window's first node (the estimator's prediction, or the newest measurement).
 struct FlightMetrics {
   int steps = 0;
-  int estimate_steps = 0;           // steps on a finite estimate, after the first measurement arrived (e is averaged over these)
-  double mean_error_m = 0.0;        // the paper's e: |p_est - p_ref(0)| of what the MPC ran on (x0 against the window's first node), mean over the steps
+  int estimate_steps = 0;           // steps after the first measurement arrived with a finite one (e and e_x0 are averaged over these)
+  double mean_error_m = 0.0;        // e, mean over estimate_steps
   double max_error_m = 0.0;
-  double mean_true_error_m = 0.0;   // |p_true - p_ref(0)|
+  double mean_true_error_m = 0.0;   // e_true, mean over the steps
   double max_true_error_m = 0.0;
-  double solver_time_median_us = 0.0, solver_time_p99_us = 0.0, solver_time_max_us = 0.0;
+  double mean_x0_error_m = 0.0;     // e_x0, mean over estimate_steps
+  double max_x0_error_m = 0.0;
+  double solver_time_median_us = 0.0, solver_time_p99_us = 0.0, solver_time_max_us = 0.0;  // the MPC's solve alone
+  OnboardCost cost;
   std::array<int, mpc::kSolveStatusCount> status_counts{};
   int fallbacks = 0;
   bool ends_on_pad = false;
@@ -111,11 +132,13 @@ struct FlightLogRow {
   TargetState target;
   QuadrotorState quadrotor;
   mpc::RelativeState truth, estimate;  // estimate: the MPC's x0 (at estimate_stamp_s)
+  Eigen::Vector3d measured_p_N_m = Eigen::Vector3d::Zero();  // the newest measurement's position (e is taken on it)
   mpc::FrameMotion imu;                // the frame motion the MPC held
   mpc::StageReference reference;       // at t_s
   mpc::Command command;
   mpc::SolveInfo info;
-  double error_m = 0.0, true_error_m = 0.0;
+  double error_m = 0.0, true_error_m = 0.0, x0_error_m = 0.0;  // e, e_true, e_x0 (FlightMetrics)
+  double input_time_us = 0.0, step_time_us = 0.0;             // OnboardCost
   // Appended columns (docs/flight-log.md).
   double estimate_stamp_s = 0.0;  // the time the estimate describes: the measurement's stamp, or on the estimator the command's apply time
   unsigned faults = 0;
@@ -136,20 +159,30 @@ struct FlightResult {
 // arrived since the last, with their stamps, and the newest measurement and filtered IMU (the
 // paper's inputs); its command applies after the configured delay, which with
 // estimator.known_delays is the mean the estimator predicts over. The flight ends at its
-// duration, at touchdown (stop_at_touchdown), or when it fails (metrics.outcome). Throws
-// InputError for invalid configs or options.
+// duration, at touchdown (stop_at_touchdown), or when it fails (metrics.outcome). The
+// controller models the vehicle it flies (simulator_config.vehicle) unless its model section
+// names another. `controller_config` names the preset: onboard::controllerPreset("default")
+// (equal to OnboardConfig{}, the CLI's default) or ("baseline"), or OnboardConfig::paperLoop.
+// Throws InputError for invalid configs or options.
 FlightResult fly(SimulatorConfig simulator_config, const onboard::OnboardConfig& controller_config,
                  const mpc::ReferenceWindow& window, const FlightOptions& options);
-// The paper's loop around an MPC config: OnboardConfig::paperLoop(controller_config).
-FlightResult fly(SimulatorConfig simulator_config, const mpc::ControllerConfig& controller_config,
-                 const mpc::ReferenceWindow& window, const FlightOptions& options);
+// The paper's loop around an MPC config: fly() with OnboardConfig::paperLoop(mpc_config).
+FlightResult flyPaperLoop(SimulatorConfig simulator_config, const mpc::ControllerConfig& mpc_config,
+                          const mpc::ReferenceWindow& window, const FlightOptions& options);
 // The delay after which a command computed now applies, on average: transport plus the mean
 // computation time (when drawn). What the vehicle knows of its own delays.
 double meanCommandDelay_s(const DelayConfig& delay);
 
 // The log as CSV (docs/flight-log.md): '# format: coni-flight-log 1', then, when given, the
 // line '# run: RUN_JSON' (sim/run_report.hpp), then the column row and one row per step.
-inline constexpr const char* kFlightLogFormat = "coni-flight-log 1";
+// Version 2: e is the newest measurement's error (version 1's e was e_x0's for the estimator),
+// e_x0, input_time_us and step_time_us appended, quad_thrust_mps2 the true force over the true
+// mass. Readers take both.
+inline constexpr const char* kFlightLogFormat = "coni-flight-log 2";
+inline constexpr const char* kFlightLogFormatV1 = "coni-flight-log 1";
+inline bool isFlightLogFormatLine(const std::string& line) {
+  return line == std::string("# format: ") + kFlightLogFormat || line == std::string("# format: ") + kFlightLogFormatV1;
+}
 std::string formatFlightLog(const std::vector<FlightLogRow>& log, const std::string& run_json = "");
 // Atomically (temporary file, then rename).
 void writeFlightLog(const std::string& path, const std::vector<FlightLogRow>& log, const std::string& run_json = "");

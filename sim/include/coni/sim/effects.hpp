@@ -1,7 +1,7 @@
 #pragma once
 // The realistic effects of the world simulation (docs/simulator.md), each a config section of
 // its own that is off by default (the paper's simulation) so that a study can switch them on
-// one at a time: drag and wind, model mismatch, the rate loop's gyro, computation and
+// one at a time: wind (drag is the vehicle's, vehicles/vehicle.hpp), model mismatch, the rate loop's gyro, computation and
 // transport delay, ground effect, and skid contact with the deck.
 #include <cstdint>
 
@@ -11,16 +11,6 @@
 #include "coni/common/random.hpp"
 
 namespace coni::sim {
-
-// Rotor drag, linear in the body-frame air velocity (a = -R D R^T v_air, D mass-normalised),
-// and body drag, quadratic in the air speed (a = -c |v_air| v_air).
-struct DragConfig {
-  Eigen::Vector3d rotor_drag_B_per_s = Eigen::Vector3d::Zero();  // kx, ky, kz; each in [0, 2]
-  double body_drag_per_m = 0.0;                                   // c = rho Cd A / (2 m), in [0, 1]
-  void visit(ConfigVisitor& v);
-  void validate() const;
-  bool enabled() const { return rotor_drag_B_per_s.any() || body_drag_per_m > 0.0; }
-};
 
 // Wind in W: a mean plus a first-order Gauss-Markov gust per axis (the Dryden spectrum's
 // first-order form): gust' = -gust / tau + sigma sqrt(2 / tau) w.
@@ -33,7 +23,7 @@ struct WindConfig {
   bool enabled() const { return mean_W_mps.any() || gust_sigma_W_mps.any(); }
 };
 
-// The vehicle differs from what its rate loop and the controller assume.
+// The true vehicle differs from its description (what its rate loop and the controller assume).
 struct MismatchConfig {
   double mass_error = 0.0;              // true mass = mass_kg (1 + this), in [-0.5, 0.5]
   double thrust_coefficient_error = 0.0;  // each rotor gives (1 + this) times its commanded thrust, in [-0.5, 0.5]

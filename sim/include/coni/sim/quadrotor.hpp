@@ -17,24 +17,16 @@
 #include "coni/mpc/relative_model.hpp"
 #include "coni/sim/effects.hpp"
 #include "coni/sim/target_motion.hpp"
+#include "coni/vehicles/vehicle.hpp"
 
 namespace coni::sim {
 
+// How the simulator flies the vehicle; its physical facts are the vehicle description's
+// (vehicles/vehicle.hpp), never copied here.
 struct QuadrotorConfig {
-  std::string mode = "rate-loop";                        // "rate-loop" or "ideal"
-  double mass_kg = 0.5918;                               // the paper's quadrotor; in [0.05, 50]
-  double thrust_to_weight = 2.03;                        // all rotors at full thrust / weight; in (1, 10]
-  Eigen::Vector3d inertia_kgm2{2.3e-3, 2.4e-3, 4.0e-3};  // diagonal, in B
-  double arm_length_m = 0.072;                           // rotor offset along x and along y
-  double yaw_torque_per_thrust_m = 0.016;                // rotor drag torque / rotor thrust
-  double motor_time_constant_s = 0.03;                   // first-order lag of each rotor's thrust
-  Eigen::Vector3d rate_kp_per_s{20.0, 20.0, 8.0};        // rate PID: angular accel per rate error
-  Eigen::Vector3d rate_ki_per_s2{5.0, 5.0, 2.0};
-  Eigen::Vector3d rate_kd{0.0, 0.0, 0.0};
-  double rate_integral_limit_rad = 0.3;                  // anti-windup clamp on the integral, per axis
+  std::string mode = "rate-loop";  // "rate-loop" or "ideal"
   void visit(ConfigVisitor& v);
   void validate() const;
-  double maxRotorThrust_N() const;
 };
 
 // World-frame truth of the quadrotor.
@@ -44,14 +36,14 @@ struct QuadrotorState {
   Eigen::Quaterniond q_WB = Eigen::Quaterniond::Identity();
   Eigen::Vector3d rate_B_radps = Eigen::Vector3d::Zero();    // actual body rate
   Eigen::Vector4d rotor_thrust_N = Eigen::Vector4d::Zero();  // rate-loop mode only (as commanded, lagged)
-  double thrust_mps2 = 0.0;                                  // actual collective thrust / nominal mass
+  double thrust_mps2 = 0.0;                                  // actual collective thrust force / true mass
   double contact_force_N = 0.0;                              // total normal force of the skids on the deck
   double lowest_skid_height_m = 0.0;                         // of the skids above the deck plane z_N = 0
 };
 
-// The effects that act on the body (sim/effects.hpp); all off by default.
+// The effects that act on the body (sim/effects.hpp); all off by default. Drag is the
+// vehicle's own (its description).
 struct QuadrotorEffects {
-  DragConfig drag;
   MismatchConfig mismatch;
   RateGyroConfig rate_gyro;
   GroundEffectConfig ground_effect;
@@ -67,17 +59,20 @@ struct Environment {
 
 class Quadrotor {
  public:
-  // Rotors start at hover thrust. Throws InputError for an invalid config. `seed` drives the
-  // rate loop's gyro noise.
-  Quadrotor(const QuadrotorConfig& config, const QuadrotorState& initial, const QuadrotorEffects& effects = {},
-            std::uint64_t seed = 0);
+  // Rotors start at hover thrust. Throws InputError for an invalid config or vehicle. `seed`
+  // drives the rate loop's gyro noise.
+  Quadrotor(const QuadrotorConfig& config, const vehicles::VehicleDescription& vehicle, const QuadrotorState& initial,
+            const QuadrotorEffects& effects = {}, std::uint64_t seed = 0);
   // Holds `command` for h_s (one RK4 step; the rate loop updates once per call).
   void step(const mpc::Command& command, double h_s, const Environment& environment = {});
   const QuadrotorState& state() const { return state_; }
   const QuadrotorConfig& config() const { return config_; }
+  const vehicles::VehicleDescription& vehicle() const { return vehicle_; }
 
  private:
+  double actualThrust_mps2(const Eigen::Vector4d& rotor_thrust_N, const Eigen::Vector4d& rotor_factor, double ground_gain) const;
   QuadrotorConfig config_;
+  vehicles::VehicleDescription vehicle_;
   QuadrotorEffects effects_;
   bool ideal_;
   double true_mass_kg_;

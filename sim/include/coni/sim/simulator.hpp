@@ -25,10 +25,13 @@ struct SimulatorConfig {
   Eigen::Vector3d initial_velocity_N_mps = Eigen::Vector3d::Zero();  // its dp/dt in N, |each| <= 30
   Eigen::Vector3d initial_rotation_N_rad = Eigen::Vector3d::Zero();  // rotation vector of its q_NB, |.| <= pi
   MotionConfig motion;
+  // The vehicle flown (YAML key `vehicle`: a shipped name or a vehicle YAML's path, read into
+  // `vehicle` when the key is read); how the truth differs from it is `mismatch`.
+  std::string vehicle_source = vehicles::kDefaultVehicle;
+  vehicles::VehicleDescription vehicle;
   QuadrotorConfig quadrotor;
   ImuConfig imu;
   EstimateNoiseConfig estimate;
-  DragConfig drag;
   WindConfig wind;
   MismatchConfig mismatch;
   RateGyroConfig rate_gyro;
@@ -38,7 +41,7 @@ struct SimulatorConfig {
   FaultsConfig faults;
   void visit(ConfigVisitor& v);
   void validate() const;
-  QuadrotorEffects effects() const { return {drag, mismatch, rate_gyro, ground_effect, contact}; }
+  QuadrotorEffects effects() const { return {mismatch, rate_gyro, ground_effect, contact}; }
 };
 
 // The world steps that `seconds` of simulation would take are refused beyond this budget

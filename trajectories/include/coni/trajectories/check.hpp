@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "coni/vehicles/vehicle.hpp"
 #include "coni/common/reference.hpp"
 
 namespace coni::trajectories {
@@ -19,10 +20,10 @@ namespace coni::trajectories {
 struct CheckLimits {
   double max_speed_mps = 0.0;
   double max_accel_mps2 = 0.0;
-  double thrust_min_mps2 = 2.0;
-  double thrust_max_mps2 = 20.0;
-  double max_rate_xy_radps = 3.14;
-  double max_rate_z_radps = 3.14;
+  double thrust_min_mps2 = vehicles::VehicleLimits{}.thrust_min_mps2;  // the paper vehicle's (vehicles/paper.yaml)
+  double thrust_max_mps2 = vehicles::VehicleLimits{}.thrust_max_mps2;
+  double max_rate_xy_radps = vehicles::VehicleLimits{}.rate_max_xy_radps;
+  double max_rate_z_radps = vehicles::VehicleLimits{}.rate_max_z_radps;
   // Ranges (InputError naming the field): speed and acceleration 0 (none) or (0, 1000];
   // thrust_min in [0, 1000), thrust_max in (0, 1000] and above thrust_min; rates in (0, 1000].
   void validate() const;

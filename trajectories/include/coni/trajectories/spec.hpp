@@ -8,6 +8,8 @@
 
 #include <Eigen/Core>
 
+#include "coni/vehicles/vehicle.hpp"
+
 #include "coni/common/config.hpp"
 #include "coni/common/reference.hpp"
 #include "coni/minco/planner.hpp"
@@ -31,7 +33,8 @@ struct TimeSpec {
 };
 
 // Kinematic limits are off (0) unless set; the thrust range and body rates default to the
-// controller's bounds (mpc::ControllerConfig), so that an authored file passes `coni check`.
+// paper vehicle's limits (the controller's bounds on it), so that an authored file passes
+// `coni check`.
 struct LimitSpec {
   double max_speed_mps = 0.0;  // 0: none
   double max_accel_mps2 = 0.0;
@@ -39,10 +42,10 @@ struct LimitSpec {
   double max_vertical_speed_mps = 0.0;
   double max_horizontal_accel_mps2 = 0.0;
   double max_vertical_accel_mps2 = 0.0;
-  double thrust_min_mps2 = 2.0;
-  double thrust_max_mps2 = 20.0;
-  double max_rate_xy_radps = 3.14;
-  double max_rate_z_radps = 3.14;
+  double thrust_min_mps2 = vehicles::VehicleLimits{}.thrust_min_mps2;
+  double thrust_max_mps2 = vehicles::VehicleLimits{}.thrust_max_mps2;
+  double max_rate_xy_radps = vehicles::VehicleLimits{}.rate_max_xy_radps;
+  double max_rate_z_radps = vehicles::VehicleLimits{}.rate_max_z_radps;
   void visit(ConfigVisitor& v);
   minco::Limits toLimits() const;
   CheckLimits toCheckLimits() const;

@@ -82,7 +82,9 @@ int checkCommand(const std::vector<std::string>& argv, std::ostream& out) {
       json.beginObject().value("log", path);
       echoScene(json);
     }
-    const auto failures = reportScene(scene, poses, 0.0, json_output ? &json : nullptr, out);
+    // A log ends where its flight ended: one ending on the landing target touched down there
+    // (coni fly judged whether the flight should have: its outcome is in the log's run line).
+    const auto failures = reportScene(scene, poses, true, 0.0, json_output ? &json : nullptr, out);
     if (json_output) out << json.value("scene_passed", failures.empty()).value("feasible", failures.empty()).endObject().text() << "\n";
     return failures.empty() ? 0 : 1;
   }
@@ -143,7 +145,7 @@ int checkCommand(const std::vector<std::string>& argv, std::ostream& out) {
       json.null("inconsistency");
     bool scene_ok = true;
     if (with_scene) {
-      scene_ok = reportScene(scene, poses, 0.0, &json, out).empty();
+      scene_ok = reportScene(scene, poses, !reference.periodic, 0.0, &json, out).empty();
       json.value("scene_passed", scene_ok);
     } else {
       json.null("scene_passed");  // no scene was checked
@@ -169,7 +171,7 @@ int checkCommand(const std::vector<std::string>& argv, std::ostream& out) {
     out << line;
   }
   out << (report.feasible() ? "feasible\n" : "INFEASIBLE\n");
-  if (with_scene) return reportScene(scene, poses, 0.0, nullptr, out).empty() && report.feasible() ? 0 : 1;
+  if (with_scene) return reportScene(scene, poses, !reference.periodic, 0.0, nullptr, out).empty() && report.feasible() ? 0 : 1;
   return report.feasible() ? 0 : 1;
 }
 

@@ -166,12 +166,12 @@ int flyCommand(const std::vector<std::string>& argv, std::ostream& out) {
     sim::writeRunInputsJson(json, inputs);
     sim::writeFlightMetricsJson(json, m);
     json.value("fail_above_m", fail_above).value("error_passed", error_ok);
-    if (arguments.has("scene")) scene_passed = reportScene(scene, poses, lap_period_s, &json, out).empty();
+    if (arguments.has("scene")) scene_passed = reportScene(scene, poses, flight.stop_at_touchdown, lap_period_s, &json, out).empty();
     json.value("passed", flight_ok && error_ok && scene_passed);
     out << json.endObject().text() << "\n";
   } else {
     writeFlightText(m, out);
-    if (arguments.has("scene")) scene_passed = reportScene(scene, poses, lap_period_s, nullptr, out).empty();
+    if (arguments.has("scene")) scene_passed = reportScene(scene, poses, flight.stop_at_touchdown, lap_period_s, nullptr, out).empty();
     if (!error_ok && !std::isfinite(m.mean_error_m)) {
       out << "FAILED: mean error e not measurable: no finite estimate reached the controller\n";
     } else if (!error_ok) {

@@ -8,35 +8,15 @@
 #include "coni/common/error.hpp"
 
 namespace coni::cli {
-namespace {
 
-std::string describe(const char* format, const std::string& name, double value, double time_s, double margin) {
-  char text[200];
-  std::snprintf(text, sizeof text, format, name.c_str(), value, time_s, margin);
-  return text;
-}
-
-}  // namespace
-
-std::vector<std::string> reportScene(const geometry::Scene& scene, const std::vector<geometry::Pose>& poses,
+std::vector<std::string> reportScene(const geometry::Scene& scene, const std::vector<geometry::Pose>& poses, bool landing,
                                      double lap_period_s, JsonWriter* json, std::ostream& text) {
-  const geometry::ClearanceReport report = geometry::checkClearance(scene, poses);
+  geometry::ClearanceOptions options;
+  options.landing = landing;
+  const geometry::ClearanceReport report = geometry::checkClearance(scene, poses, options);
   const double margin = scene.margin_m;
-  std::vector<std::string> failures;
-  for (const auto& ring : report.rings) {
-    if (ring.required && ring.passes.empty()) failures.push_back("ring " + ring.name + ": not crossed");
-    for (const auto& pass : ring.passes)
-      if (pass.clearance_m < margin)
-        failures.push_back(describe("ring %s: clearance %.4f m at t = %.2f s is below the margin %.3f m", ring.name,
-                                    pass.clearance_m, pass.time_s, margin));
-  }
-  for (const auto& box : report.boxes)
-    if (box.min_clearance_m < margin)
-      failures.push_back(describe("%s: clearance %.4f m at t = %.2f s is below the margin %.3f m", box.name, box.min_clearance_m,
-                                  box.time_s, margin));
-  for (const auto& contact : report.contacts)
-    failures.push_back(describe("contact with %s (clearance %.4f m) at t = %.2f s", contact.object, contact.clearance_m,
-                                contact.time_s, 0.0));
+  const std::vector<std::string> failures = geometry::clearanceFailures(scene, report);
+  const geometry::TouchdownReport& touchdown = report.touchdown;
 
   // Laps: which rings each lap crossed.
   int laps = 0;
@@ -71,11 +51,17 @@ std::vector<std::string> reportScene(const geometry::Scene& scene, const std::ve
     }
     json->endArray().beginArray("boxes");
     for (const auto& box : report.boxes)
-      json->beginObject().value("name", box.name).value("min_clearance_m", box.min_clearance_m).value("time_s", box.time_s).endObject();
+      json->beginObject().value("name", box.name).value("min_clearance_m", box.min_clearance_m).value("time_s", box.time_s)
+          .value("margin_clearance_m", box.margin_clearance_m).endObject();
     json->endArray().beginArray("contacts");
     for (const auto& contact : report.contacts)
       json->beginObject().value("object", contact.object).value("time_s", contact.time_s).value("clearance_m", contact.clearance_m).endObject();
     json->endArray();
+    if (touchdown.reached)
+      json->beginObject("touchdown").value("object", touchdown.object).value("time_s", touchdown.time_s)
+          .value("approach_time_s", touchdown.approach_time_s).endObject();
+    else
+      json->null("touchdown");
     if (lap_period_s > 0.0) {
       json->beginArray("laps");
       for (int lap = 0; lap < laps; ++lap) json->beginObject().value("lap", lap + 1).value("rings_crossed", static_cast<int>(crossed[lap].size())).endObject();
@@ -102,6 +88,11 @@ std::vector<std::string> reportScene(const geometry::Scene& scene, const std::ve
   }
   for (const auto& box : report.boxes) {
     std::snprintf(line, sizeof line, "  %-14s least clearance %.4f m at t = %.2f s\n", box.name.c_str(), box.min_clearance_m, box.time_s);
+    text << line;
+  }
+  if (touchdown.reached) {
+    std::snprintf(line, sizeof line, "  touchdown on %s at t = %.2f s (final approach from t = %.2f s)\n", touchdown.object.c_str(),
+                  touchdown.time_s, touchdown.approach_time_s);
     text << line;
   }
   for (int lap = 0; lap < laps; ++lap) {

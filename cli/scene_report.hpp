@@ -10,9 +10,10 @@
 namespace coni::cli {
 
 // Checks `poses` against the scene and writes the report (into `json` when given, else as
-// text). With lap_period_s > 0 the ring passes are also counted per lap. Returns the
-// failures: a clearance below the margin, a contact, a required ring never crossed.
-std::vector<std::string> reportScene(const geometry::Scene& scene, const std::vector<geometry::Pose>& poses,
+// text). `landing`: the path may end with a touchdown on the scene's landing target
+// (geometry::ClearanceOptions). With lap_period_s > 0 the ring passes are also counted per
+// lap. Returns the failures (geometry::clearanceFailures).
+std::vector<std::string> reportScene(const geometry::Scene& scene, const std::vector<geometry::Pose>& poses, bool landing,
                                      double lap_period_s, JsonWriter* json, std::ostream& text);
 
 }  // namespace coni::cli

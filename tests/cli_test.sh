@@ -232,6 +232,30 @@ expect 2 "a ring with a zero normal" -- check "$work/figure8.csv" --scene "$work
 printf 'name: bad\nrings:\n  - {name: r, centre: [0, 0, 1]}\n' >"$work/typo-scene.yaml"
 expect 2 "an unknown scene key" -- check "$work/figure8.csv" --scene "$work/typo-scene.yaml"
 
+# Issue 19: the touchdown on the landing target is no contact; any other contact still fails.
+printf '%s\n' 'name: pad' 'boxes:' '  - {name: vehicle, centre_N_m: [0.0, 0.0, -0.2], size_m: [1.0, 0.7, 0.4]}' \
+  '  - {name: pad, centre_N_m: [0.0, 0.0, 0.005], size_m: [0.5, 0.5, 0.01], landing_target: true}' >"$work/pad.yaml"
+expect 0 "fly a landing onto the scene's pad: the touchdown passes the scene" -- fly --ref "$work/landing.csv" --motion circle --v 1 --omega 0.31 --scene "$work/pad.yaml"
+grep -q "^outcome: landed at" "$work/out" && grep -q "^  touchdown on pad at t = [0-9.]* s" "$work/out" && ! grep -q "FAILED" "$work/out" ||
+  { echo "FAIL: the landing on the pad: $(cat "$work/out")"; failures=$((failures + 1)); }
+expect 0 "check the landing against the pad" -- check "$work/landing.csv" --scene "$work/pad.yaml" --json
+grep -q '"contacts":\[\],"touchdown":{"object":"pad","time_s":[0-9.]*,' "$work/out" && grep -q '"failures":\[\],"passed":true' "$work/out" ||
+  { echo "FAIL: check --scene of the landing: $(grep -o '"scene":{.*' "$work/out")"; failures=$((failures + 1)); }
+expect 1 "the landing still misses the rings of rings.yaml" -- check "$work/landing.csv" --scene "$specs/rings.yaml"
+grep -q "ring front: not crossed" "$work/out" && ! grep -q "contact with pad" "$work/out" ||
+  { echo "FAIL: the landing against the rings: $(cat "$work/out")"; failures=$((failures + 1)); }
+# The pad moved off the landing's end: it comes down on the vehicle's top.
+sed 's/centre_N_m: \[0.0, 0.0, 0.005\]/centre_N_m: [2.0, 0.0, 0.005]/' "$work/pad.yaml" >"$work/pad-aside.yaml"
+expect 1 "fly a landing onto the vehicle beside the pad" -- fly --ref "$work/landing.csv" --scene "$work/pad-aside.yaml"
+grep -q "FAILED: contact with vehicle" "$work/out" || { echo "FAIL: the vehicle contact: $(cat "$work/out")"; failures=$((failures + 1)); }
+expect 1 "check a landing onto the vehicle" -- check "$work/landing.csv" --scene "$work/pad-aside.yaml"
+grep -q "FAILED: contact with vehicle" "$work/out" || { echo "FAIL: the vehicle contact: $(cat "$work/out")"; failures=$((failures + 1)); }
+# A ring across the final descent: its rim is hit on the way to the pad.
+printf '%s\n' 'rings:' '  - {name: hoop, centre_N_m: [0.0, 0.0, 0.3], normal_N: [1, 0, 0], required: false}' >>"$work/pad.yaml"
+expect 1 "check a landing through a ring's rim" -- check "$work/landing.csv" --scene "$work/pad.yaml"
+grep -q "FAILED: contact with hoop" "$work/out" && ! grep -q "contact with pad" "$work/out" ||
+  { echo "FAIL: the ring contact: $(cat "$work/out")"; failures=$((failures + 1)); }
+
 if [ "$failures" -gt 0 ]; then
   echo "$failures CLI check(s) failed"
   exit 1

@@ -3,6 +3,7 @@
 // 420 mm opening, a 20 mm tube; the body 203.9 x 197.5 x 80 mm.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -117,6 +118,124 @@ TEST(Geometry, APathBesideTheRingMissesIt) {
   const ClearanceReport report = checkClearance(scene, path);
   EXPECT_TRUE(report.rings[0].passes.empty());
   EXPECT_GT(report.rings[0].min_clearance_m, 0.1);
+}
+
+// The landing scene of docs/scene.md: the vehicle (its top at z = 0), the 10 mm pad on it
+// (the landing target), a post beside; the margin 0.05 m. The body's bottom is 0.04 m below
+// its centre, so it touches the pad's top (z = 0.01) with its centre below z = 0.05.
+Scene landingScene() {
+  Scene scene;
+  BoxConfig vehicle, pad, post;
+  vehicle.name = "vehicle";
+  vehicle.centre_N_m = {0.0, 0.0, -0.2};
+  vehicle.size_m = {1.0, 0.7, 0.4};
+  pad.name = "pad";
+  pad.centre_N_m = {0.0, 0.0, 0.005};
+  pad.size_m = {0.5, 0.5, 0.01};
+  pad.landing_target = true;
+  post.name = "post";
+  post.centre_N_m = {1.3, 0.0, 0.5};
+  post.size_m = {0.03, 0.03, 1.0};
+  scene.boxes = {vehicle, pad, post};
+  return scene;
+}
+
+// Straight down at (x, 0) from z = 1.005 to z_end in 1 cm steps, 0.01 s apart, from t0 (the
+// half centimetre keeps every pose off the pad's top, where contact begins: z = 0.05).
+std::vector<Pose> descent(double x, double z_end, double t0 = 0.0) {
+  std::vector<Pose> path;
+  for (int k = 0; 1.005 - 0.01 * k >= z_end; ++k)
+    path.push_back(at({x, 0.0, 1.005 - 0.01 * k}, Eigen::Quaterniond::Identity(), t0 + 0.01 * k));
+  return path;
+}
+
+ClearanceReport landingReport(const std::vector<Pose>& path, bool landing = true) {
+  ClearanceOptions options;
+  options.landing = landing;
+  return checkClearance(landingScene(), path, options);
+}
+
+bool names(const std::vector<std::string>& failures, const std::string& text) {
+  for (const std::string& failure : failures)
+    if (failure.find(text) != std::string::npos) return true;
+  return false;
+}
+
+TEST(Landing, ADescentOntoThePadIsATouchdownNotAContact) {
+  // A reference's end: down to the pad's centre, its last samples sunk into the pad and the
+  // vehicle. Judged up to its touchdown (z = 0.045, the first pose touching the pad), nothing fails.
+  const ClearanceReport report = landingReport(descent(0.0, 0.0));
+  ASSERT_TRUE(report.touchdown.reached);
+  EXPECT_EQ(report.touchdown.object, "pad");
+  EXPECT_NEAR(report.touchdown.time_s, 0.96, 1e-9);           // z = 0.045
+  EXPECT_NEAR(report.touchdown.approach_time_s, 0.91, 1e-9);  // z = 0.095: the first pose within the margin of the pad
+  EXPECT_TRUE(report.contacts.empty());
+  // The vehicle under the pad comes within the pad's thickness: not asked the margin on the approach.
+  EXPECT_NEAR(report.boxes[0].min_clearance_m, 0.005, 1e-3);
+  EXPECT_GE(report.boxes[0].margin_clearance_m, 0.05);
+  EXPECT_TRUE(clearanceFailures(landingScene(), report).empty()) << clearanceFailures(landingScene(), report).front();
+}
+
+TEST(Landing, TheSameDescentFailsWhereThePathMayNotLand) {
+  // A fixed point (or a periodic reference) that comes down on the pad touched it.
+  const ClearanceReport report = landingReport(descent(0.0, 0.0), false);
+  EXPECT_FALSE(report.touchdown.allowed);
+  EXPECT_FALSE(report.touchdown.reached);
+  const auto failures = clearanceFailures(landingScene(), report);
+  EXPECT_TRUE(names(failures, "contact with pad")) << failures.size();
+  EXPECT_TRUE(names(failures, "not a touchdown (the path does not land)"));
+  EXPECT_TRUE(names(failures, "contact with vehicle"));  // the sunk samples were judged too
+}
+
+TEST(Landing, TouchingThePadAndLeavingItIsAContact) {
+  // Down to the pad, then up again: the path does not end on it.
+  std::vector<Pose> path = descent(0.0, 0.04);
+  const std::vector<Pose> down = path;
+  for (auto it = down.rbegin() + 1; it != down.rend(); ++it) path.push_back(at(it->p_N_m, it->q_NB, path.back().t_s + 0.01));
+  const ClearanceReport report = landingReport(path);
+  EXPECT_TRUE(report.touchdown.allowed);
+  EXPECT_FALSE(report.touchdown.reached);
+  EXPECT_TRUE(names(clearanceFailures(landingScene(), report), "contact with pad"));
+  EXPECT_TRUE(names(clearanceFailures(landingScene(), report), "not a touchdown (the path does not end on it)"));
+}
+
+TEST(Landing, TouchingThePadBeforeTheTouchdownIsAContact) {
+  // A bounce: down to the pad, up 20 cm, and down to land.
+  std::vector<Pose> path = descent(0.0, 0.04);
+  for (int k = 1; k <= 20; ++k) path.push_back(at({0.0, 0.0, 0.045 + 0.01 * k}, Eigen::Quaterniond::Identity(), path.back().t_s + 0.01));
+  for (int k = 1; k <= 20; ++k) path.push_back(at({0.0, 0.0, 0.245 - 0.01 * k}, Eigen::Quaterniond::Identity(), path.back().t_s + 0.01));
+  const ClearanceReport report = landingReport(path);
+  ASSERT_TRUE(report.touchdown.reached);
+  EXPECT_NEAR(report.touchdown.time_s, path.back().t_s, 1e-9);
+  ASSERT_EQ(report.contacts.size(), 1u);
+  EXPECT_EQ(report.contacts[0].object, "pad");
+  EXPECT_NEAR(report.contacts[0].time_s, 0.96, 0.011);  // the first touch, at z = 0.05 to 0.045
+  EXPECT_TRUE(names(clearanceFailures(landingScene(), report), "before the touchdown on pad at t = "));
+}
+
+TEST(Landing, TouchingTheVehicleStillFails) {
+  // Down beside the pad onto the vehicle's top: no touchdown on the target, a contact.
+  const ClearanceReport report = landingReport(descent(0.4, 0.0));
+  EXPECT_FALSE(report.touchdown.reached);
+  const auto failures = clearanceFailures(landingScene(), report);
+  EXPECT_TRUE(names(failures, "contact with vehicle"));
+  EXPECT_FALSE(names(failures, "contact with pad"));
+}
+
+TEST(Landing, TheMarginHoldsBeforeTheFinalApproach) {
+  // Past the post 3 cm from its face, then down onto the pad: the post's margin still fails.
+  std::vector<Pose> path;
+  const double x = 1.3 - 0.015 - 0.2039 / 2 - 0.03;
+  for (int k = 0; k <= 20; ++k) path.push_back(at({x * k / 20.0, 0.0, 1.0}, Eigen::Quaterniond::Identity(), 0.01 * k));
+  std::reverse(path.begin(), path.end());
+  for (int k = 0; k <= 20; ++k) path[k].t_s = 0.01 * k;
+  for (const Pose& pose : descent(0.0, 0.0, 0.21)) path.push_back(pose);
+  const ClearanceReport report = landingReport(path);
+  ASSERT_TRUE(report.touchdown.reached);
+  const auto failures = clearanceFailures(landingScene(), report);
+  ASSERT_EQ(failures.size(), 1u);
+  EXPECT_TRUE(names(failures, "post: clearance ")) << failures[0];
+  EXPECT_NEAR(report.boxes[2].margin_clearance_m, 0.03, 1e-3);
 }
 
 // The double-precision box distance (vertex-box and edge-edge pairs, used where the

@@ -475,6 +475,25 @@ ClearanceReport checkClearance(const Scene& scene, const std::vector<Pose>& pose
   }
   if (poses.empty()) return report;
   const double body_radius = halfDiagonal(scene.body.size_m);
+  // A landing is judged up to its touchdown, the first pose of the contact with the landing
+  // target that ends the path: beyond it the quadrotor sits on the pad (coni fly stops there;
+  // a reference's last samples sink into it). Its final approach, the poses before it within
+  // the margin of the target, must come that close to whatever the pad stands on.
+  const BoxConfig* target = nullptr;
+  for (const BoxConfig& box : scene.boxes)
+    if (box.landing_target) target = &box;
+  TouchdownReport& touchdown = report.touchdown;
+  touchdown.allowed = options.landing && target;
+  std::size_t end = poses.size() - 1, approach = end + 1;  // judged: [0, end]; the margin: [0, approach)
+  if (touchdown.allowed && boxClearance(scene.body, poses[end], *target) <= 0.0) {
+    while (end > 0 && boxClearance(scene.body, poses[end - 1], *target) <= 0.0) --end;
+    approach = end;
+    while (approach > 0 && boxClearance(scene.body, poses[approach - 1], *target) < scene.margin_m) --approach;
+    touchdown.reached = true;
+    touchdown.object = target->name;
+    touchdown.time_s = poses[end].t_s;
+    touchdown.approach_time_s = poses[approach].t_s;
+  }
   const double unknown = std::numeric_limits<double>::quiet_NaN();
   std::vector<double> values(poses.size()), travel_m(poses.size(), 0.0), turn_rad(poses.size(), unknown), exact_at(poses.size());
   for (std::size_t i = 0; i + 1 < poses.size(); ++i) travel_m[i] = (poses[i + 1].p_N_m - poses[i].p_N_m).norm();
@@ -491,7 +510,7 @@ ClearanceReport checkClearance(const Scene& scene, const std::vector<Pose>& pose
     ObjectTrack track{[&](const Pose& pose) { return ringClearance(scene.body, pose, ring); },
                       [&](const Pose& pose) { return pointRingClearance(pose.p_N_m, ring) - body_radius; }, body_radius};
     std::fill(exact_at.begin(), exact_at.end(), unknown);
-    const Minimum overall = continuousMinimum(track, poses, 0, poses.size() - 1, options.tolerance_m, values, travel_m, turn_rad, exact_at);
+    const Minimum overall = continuousMinimum(track, poses, 0, end, options.tolerance_m, values, travel_m, turn_rad, exact_at);
     RingReport r{ring.name, ring.required, {}, overall.clearance, overall.time_s};
     note(ring.name, overall);
 
@@ -501,7 +520,7 @@ ClearanceReport checkClearance(const Scene& scene, const std::vector<Pose>& pose
     auto side = [&](const Pose& pose) { return plane.oriented_side(Point(pose.p_N_m.x(), pose.p_N_m.y(), pose.p_N_m.z())); };
     const double slab = body_radius + 0.5 * ring.tube_thickness_m;
     CGAL::Oriented_side next = side(poses[0]);  // each pose's side once
-    for (std::size_t i = 0; i + 1 < poses.size(); ++i) {
+    for (std::size_t i = 0; i < end; ++i) {
       const CGAL::Oriented_side s0 = next, s1 = side(poses[i + 1]);
       next = s1;
       if (s0 == s1 || s1 == CGAL::ON_ORIENTED_BOUNDARY) continue;  // a touch at a pose counts once, from the next interval
@@ -516,7 +535,7 @@ ClearanceReport checkClearance(const Scene& scene, const std::vector<Pose>& pose
       std::size_t first = i, last = i + 1;
       auto in_slab = [&](std::size_t k) { return std::abs((poses[k].p_N_m - ring.centre_N_m).dot(ring.normal_N)) < slab; };
       while (first > 0 && in_slab(first)) --first;
-      while (last + 1 < poses.size() && in_slab(last)) ++last;
+      while (last < end && in_slab(last)) ++last;
       const Minimum pass = continuousMinimum(track, poses, first, last, options.tolerance_m, values, travel_m, turn_rad, exact_at);
       r.passes.push_back({crossing.t_s, std::min(pass.clearance, ringClearance(scene.body, crossing, ring)), radial});
     }
@@ -535,8 +554,14 @@ ClearanceReport checkClearance(const Scene& scene, const std::vector<Pose>& pose
                       // The gap between the box and the body's bounding sphere.
                       [&](const Pose& pose) { return pointObbDistance(pose.p_N_m, object) - body_radius; }};
     std::fill(exact_at.begin(), exact_at.end(), unknown);
-    const Minimum m = continuousMinimum(track, poses, 0, poses.size() - 1, options.tolerance_m, values, travel_m, turn_rad, exact_at);
-    report.boxes.push_back({box.name, m.clearance, m.time_s});
+    auto least = [&](std::size_t last) {  // over [0, last]; none for an empty range
+      return last == std::size_t(-1) ? Minimum{}
+                                     : continuousMinimum(track, poses, 0, last, options.tolerance_m, values, travel_m, turn_rad, exact_at);
+    };
+    // The target's contact at the touchdown is the landing, not a contact: up to the pose before it.
+    const Minimum m = least(&box == target && touchdown.reached ? end - 1 : end);
+    const Minimum margin = approach > end ? m : least(approach - 1);
+    report.boxes.push_back({box.name, m.clearance, m.time_s, margin.clearance, margin.time_s});
     note(box.name, m);
   }
   return report;

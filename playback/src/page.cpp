@@ -114,10 +114,13 @@ std::vector<geometry::Pose> truePoses(const FlightLog& log) {
 }
 
 // Each ring's passes and every object's least clearance (geometry::checkClearance on the true
-// poses), and per step the clearance to the nearest ring, for the clearance plot.
+// poses), the touchdown, the failures as coni check names them, and per step the clearance to
+// the nearest ring, for the clearance plot.
 std::string clearanceJson(const geometry::Scene& scene, const FlightLog& log) {
   const std::vector<geometry::Pose> poses = truePoses(log);
-  const geometry::ClearanceReport report = geometry::checkClearance(scene, poses);
+  geometry::ClearanceOptions options;
+  options.landing = true;  // as coni check LOG.csv: a log that ends on the landing target touched down there
+  const geometry::ClearanceReport report = geometry::checkClearance(scene, poses, options);
   std::string out = "{\"min_clearance_m\":" + number(report.min_clearance_m) + ",\"closest_object\":" +
                     jsonQuote(report.closest_object) + ",\"closest_time_s\":" + number(report.closest_time_s) + ",\"rings\":[";
   for (std::size_t r = 0; r < report.rings.size(); ++r) {
@@ -137,6 +140,12 @@ std::string clearanceJson(const geometry::Scene& scene, const FlightLog& log) {
   for (std::size_t c = 0; c < report.contacts.size(); ++c)
     out += std::string(c ? "," : "") + "{\"object\":" + jsonQuote(report.contacts[c].object) + ",\"time_s\":" +
            number(report.contacts[c].time_s) + ",\"clearance_m\":" + number(report.contacts[c].clearance_m) + "}";
+  out += "],\"touchdown\":";
+  const geometry::TouchdownReport& touchdown = report.touchdown;
+  out += touchdown.reached ? "{\"object\":" + jsonQuote(touchdown.object) + ",\"time_s\":" + number(touchdown.time_s) + "}" : "null";
+  out += ",\"failures\":[";
+  const std::vector<std::string> failures = geometry::clearanceFailures(scene, report);
+  for (std::size_t f = 0; f < failures.size(); ++f) out += std::string(f ? "," : "") + jsonQuote(failures[f]);
   out += "]";
   if (!scene.rings.empty()) {
     std::vector<double> nearest(poses.size());

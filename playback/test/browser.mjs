@@ -1,18 +1,19 @@
 // Browser test of the playback page, in Debian's Chromium driven by playwright-core:
-//   node browser.mjs OUT_DIR FLIGHT.html FLIGHT.csv SCENE.yaml COMPARE.html CHECK.json LANDING.html
+//   node browser.mjs OUT_DIR FLIGHT.html FLIGHT.csv SCENE.yaml COMPARE.html CHECK.json LANDING.html LANDING-PAD.html
 // FLIGHT.csv is the flight the page was made from, read here independently of the generator;
 // CHECK.json is `coni check FLIGHT.csv --scene SCENE.yaml --json` (its ring passes).
 // Asserts: no console error, no request, every scene object at its pose, the quadrotor at the
 // log's true pose at three scrubbed times (1 mm, 1e-4 rad) in frame N and frame W, the
 // controls (keys, speed, plots moving the timeline), the plots' point counts, compare mode,
-// a screenshot that is not blank (saved in OUT_DIR); a landing without a scene.
+// a screenshot that is not blank (saved in OUT_DIR); a landing without a scene; a landing on
+// a scene's pad (LANDING-PAD.html) whose touchdown is not marked as a failure.
 import { chromium } from 'playwright-core';
 import { readFileSync, writeFileSync, mkdirSync } from 'node:fs';
 import { resolve } from 'node:path';
 import { pathToFileURL } from 'node:url';
 import { inflateSync } from 'node:zlib';
 
-const [outDir, pagePath, logPath, scenePath, comparePath, checkPath, landingPath] = process.argv.slice(2);
+const [outDir, pagePath, logPath, scenePath, comparePath, checkPath, landingPath, landingPadPath] = process.argv.slice(2);
 mkdirSync(outDir, { recursive: true });
 let failures = 0;
 function check(condition, what) {
@@ -249,6 +250,24 @@ try {
   await landing.click('#view-W');
   await landing.screenshot({ path: `${outDir}/landing.png` });
   check(landingErrors.length === 0, `landing: no console error${landingErrors.length ? ': ' + landingErrors.join(' | ') : ''}`);
+
+  // A landing on the scene's pad (its landing target): the touchdown is shown, and neither
+  // the header nor the clearance plot marks it as a contact or a failure.
+  const onPad = await context.newPage();
+  const onPadErrors = [];
+  onPad.on('console', (m) => m.type() === 'error' && onPadErrors.push(m.text()));
+  onPad.on('pageerror', (e) => onPadErrors.push(String(e)));
+  await onPad.goto(pathToFileURL(resolve(landingPadPath)).href);
+  await onPad.waitForFunction(() => window.coniPlayback && window.coniPlayback.ready, null, { timeout: 20000 });
+  const onPadHeader = await onPad.textContent('#header');
+  check(/touchdown on pad at \d+\.\d\d s/.test(onPadHeader) && /contacts none/.test(onPadHeader) && /scene passed/.test(onPadHeader),
+    'landing on the pad: the header shows the touchdown, no contact, the scene passed');
+  const bad = await onPad.locator('#header .fact.bad').allTextContents();
+  check(bad.length === 0, `landing on the pad: nothing in the header is marked as failed (${bad.join(' | ')})`);
+  const clearancePlot = (await onPad.evaluate(() => window.coniPlayback.plots())).find((p) => p.id === 'clearance');
+  check(clearancePlot && clearancePlot.vlines.some((v) => /^touchdown: pad$/.test(v.label)) &&
+    !clearancePlot.vlines.some((v) => /contact/.test(v.label)), `landing on the pad: the clearance plot marks the touchdown, no contact (${clearancePlot && clearancePlot.vlines.map((v) => v.label).join(', ')})`);
+  check(onPadErrors.length === 0, `landing on the pad: no console error${onPadErrors.length ? ': ' + onPadErrors.join(' | ') : ''}`);
 } finally {
   await browser.close();
 }

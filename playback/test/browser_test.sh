@@ -18,6 +18,12 @@ fly -o "$work/flight-seed2.csv" --seed 2 || true
 "$coni" author "$source/trajectories/landing.yaml" -o "$work/landing.csv" >/dev/null
 "$coni" fly --ref "$work/landing.csv" --motion circle --v 1 --omega 0.31 --duration 2 --playback "$work/landing.html" >/dev/null || true  # 2 s: no touchdown, a failed landing
 [ -s "$work/landing.html" ]
+# A landing on the pad of a scene (the vehicle, the pad, a ring it need not cross): the
+# touchdown on the landing target is no contact and no failure.
+printf '%s\n' 'name: pad' 'rings:' '  - {name: side, centre_N_m: [0.0, 2.0, 1.0], normal_N: [0, 1, 0], required: false}' 'boxes:' \
+  '  - {name: vehicle, centre_N_m: [0.0, 0.0, -0.2], size_m: [1.0, 0.7, 0.4]}' \
+  '  - {name: pad, centre_N_m: [0.0, 0.0, 0.005], size_m: [0.5, 0.5, 0.01], landing_target: true}' >"$work/pad.yaml"
+"$coni" fly --ref "$work/landing.csv" --motion circle --v 1 --omega 0.31 --scene "$work/pad.yaml" --playback "$work/landing-pad.html" >/dev/null
 "$coni" check "$work/flight.csv" --scene "$source/trajectories/rings.yaml" --json >"$work/check.json" || true
 "${CONI_NODE:-node}" "$source/playback/test/browser.mjs" "$out" "$work/flight.html" "$work/flight.csv" \
-  "$source/trajectories/rings.yaml" "$work/compare.html" "$work/check.json" "$work/landing.html"
+  "$source/trajectories/rings.yaml" "$work/compare.html" "$work/check.json" "$work/landing.html" "$work/landing-pad.html"

@@ -112,11 +112,14 @@ export function buildHeader(root, data) {
     if (log.clearance) {
       const cl = log.clearance;
       const crossed = cl.rings.map((r) => `${r.name} ${r.passes.length}\u00d7`).join(', ');
+      // The verdict is coni check's (cl.failures): a landing comes closer to the pad, and to
+      // what it stands on, than any margin, and its touchdown is no contact.
       facts(metrics, [
-        ['least clearance', `${m(cl.min_clearance_m, 3)} (${cl.closest_object} at ${cl.closest_time_s.toFixed(2)} s)`,
-          cl.min_clearance_m < data.scene.margin_m ? 'bad' : ''],
+        ['least clearance', `${m(cl.min_clearance_m, 3)} (${cl.closest_object} at ${cl.closest_time_s.toFixed(2)} s)`],
         ['ring passes', crossed], ['contacts', cl.contacts.length ? cl.contacts.map((c) => c.object).join(', ') : 'none',
           cl.contacts.length ? 'bad' : ''],
+        ['touchdown on', cl.touchdown ? `${cl.touchdown.object} at ${cl.touchdown.time_s.toFixed(2)} s` : undefined],
+        ['scene', cl.failures.length ? 'FAILED: ' + cl.failures.join('; ') : 'passed', cl.failures.length ? 'bad' : ''],
       ]);
     }
     card.append(inputs, metrics);

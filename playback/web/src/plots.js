@@ -96,6 +96,8 @@ function buildPlotSpecs(data) {
           vlines.push({ time: pass.time_s, label: `${ring.name} ${pass.clearance_m.toFixed(3)} m`, colour: log.colour });
       for (const contact of log.clearance.contacts)
         vlines.push({ time: contact.time_s, label: `contact: ${contact.object}`, colour: '#c0392b' });
+      if (log.clearance.touchdown)  // a landing's end, not a contact
+        vlines.push({ time: log.clearance.touchdown.time_s, label: `touchdown: ${log.clearance.touchdown.object}`, colour: log.colour });
     }
     specs.push({
       id: 'clearance', title: 'clearance to the nearest ring, m (each pass marked with its clearance)', digits: 3, unit: 'm',

@@ -29,6 +29,9 @@ std::vector<Option> simulatorOptions();
 sim::SimulatorConfig loadSimulatorConfig(const Arguments& arguments,
                                          std::vector<ConfigOverride>* controller_overrides = nullptr,
                                          const std::string& default_profile = "");
+// Refuses a motion key given on the command line (--v, --omega, --set motion.*) that a motion
+// of `motion_type` does not read (sim::requireMotionReads), naming the option and the motion.
+void requireMotionOptionsRead(const Arguments& arguments, const std::string& motion_type);
 // The controller options: --controller NAME (a preset: default, baseline) and --controller-config FILE.
 std::vector<Option> controllerOptions();
 // The controller config from --controller (the preset), then --controller-config, then the given overrides.

@@ -84,6 +84,7 @@ int flyCommand(const std::vector<std::string>& argv, std::ostream& out) {
     simulator_config.motion.type = arguments.text("motion");
     simulator_config.validate();
   }
+  requireMotionOptionsRead(arguments, simulator_config.motion.type);
   const onboard::OnboardConfig onboard_config = loadControllerConfig(arguments, controller_overrides);
   const mpc::ControllerConfig& controller_config = onboard_config.mpc;
   const double fail_above = arguments.number("fail-above", 0.30);

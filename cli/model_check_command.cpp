@@ -37,6 +37,8 @@ int modelCheckCommand(const std::vector<std::string>& argv, std::ostream& out) {
     motions = {motion};
   }
   sim::SimulatorConfig config = loadSimulatorConfig(arguments);
+  // One motion: its options must be ones it reads. All: each motion reads those it does.
+  if (motions.size() == 1) requireMotionOptionsRead(arguments, motions.front());
 
   std::vector<sim::ModelCheckResult> results;
   bool passed = true;

@@ -84,6 +84,7 @@ int paperTableCommand(const std::vector<std::string>& argv, std::ostream& out) {
     loadSimulatorConfig(arguments, &overrides, profiles.front());
     common.controller = loadControllerConfig(arguments, overrides);
   }
+  requireMotionOptionsRead(arguments, "circle");  // every row flies a circle
   common.baseline = onboard::controllerPreset("baseline");
   const std::uint64_t seeds = arguments.wholeNumber("seeds", 10);
   if (seeds < 1 || seeds > study::kMaxPaperTableSeeds)

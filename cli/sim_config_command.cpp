@@ -11,13 +11,15 @@ std::vector<Option> simulatorOptions() {
       {"sim-config", "SIM.yaml", "simulator YAML over the profile (coni sim-config prints every key with its default)"},
       {"set", "KEY=VALUE", "override one key, e.g. --set motion.deck.roll_amplitude_rad=0.1", true},
       {"seed", "N", "seed of every random draw (same seed, same run)"},
-      {"v", "MPS", "target speed: motion.speed_mps"},
-      {"omega", "RADPS", "target yaw rate: motion.yaw_rate_radps"},
+      {"v", "MPS", "target speed: motion.speed_mps (circle, s-curve, deck)"},
+      {"omega", "RADPS", "target yaw rate: motion.yaw_rate_radps (circle, deck)"},
   };
 }
 
-sim::SimulatorConfig loadSimulatorConfig(const Arguments& arguments, std::vector<ConfigOverride>* controller_overrides,
-                                         const std::string& default_profile) {
+namespace {
+
+// --set (less the controller keys, moved to `controller_overrides` when given) and the shorthands.
+std::vector<ConfigOverride> simulatorOverrides(const Arguments& arguments, std::vector<ConfigOverride>* controller_overrides) {
   std::vector<ConfigOverride> overrides;
   for (const std::string& text : arguments.all("set")) {
     ConfigOverride o = parseConfigOverride(text);
@@ -34,6 +36,14 @@ sim::SimulatorConfig loadSimulatorConfig(const Arguments& arguments, std::vector
   if (arguments.has("v")) overrides.push_back({"motion.speed_mps", formatNumber(arguments.number("v", 0.0)), "--v"});
   if (arguments.has("omega"))
     overrides.push_back({"motion.yaw_rate_radps", formatNumber(arguments.number("omega", 0.0)), "--omega"});
+  return overrides;
+}
+
+}  // namespace
+
+sim::SimulatorConfig loadSimulatorConfig(const Arguments& arguments, std::vector<ConfigOverride>* controller_overrides,
+                                         const std::string& default_profile) {
+  const std::vector<ConfigOverride> overrides = simulatorOverrides(arguments, controller_overrides);
   // An empty name would silently mean the default profile, or no file.
   for (const char* option : {"profile", "sim-config"})
     if (arguments.has(option) && arguments.text(option).empty()) {
@@ -45,6 +55,11 @@ sim::SimulatorConfig loadSimulatorConfig(const Arguments& arguments, std::vector
   return sim::loadSimulatorConfig(arguments.text("profile", default_profile), arguments.text("sim-config"), overrides);
 }
 
+void requireMotionOptionsRead(const Arguments& arguments, const std::string& motion_type) {
+  std::vector<ConfigOverride> controller_overrides;  // not the simulator's
+  sim::requireMotionReads(motion_type, simulatorOverrides(arguments, &controller_overrides));
+}
+
 int simConfigCommand(const std::vector<std::string>& argv, std::ostream& out) {
   Arguments arguments("coni sim-config [--profile NAME] [--sim-config SIM.yaml] [--set KEY=VALUE ...]",
                       "Prints the simulator config as YAML with a comment on every key: a profile's (default\n"
@@ -54,6 +69,7 @@ int simConfigCommand(const std::vector<std::string>& argv, std::ostream& out) {
                        {"set", "KEY=VALUE", "override one key", true}});
   if (!arguments.parseOrHelp(argv, out)) return 0;
   sim::SimulatorConfig config = loadSimulatorConfig(arguments);
+  requireMotionOptionsRead(arguments, config.motion.type);
   YamlConfigWriter writer;
   config.visit(writer);
   out << writer.text();

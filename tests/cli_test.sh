@@ -256,6 +256,19 @@ expect 1 "check a landing through a ring's rim" -- check "$work/landing.csv" --s
 grep -q "FAILED: contact with hoop" "$work/out" && ! grep -q "contact with pad" "$work/out" ||
   { echo "FAIL: the ring contact: $(cat "$work/out")"; failures=$((failures + 1)); }
 
+# Issue 19: an option the target motion does not read is refused, not echoed as flown.
+expect 2 "fly: --v for the random motion" -- fly --point -1,0,2 --motion random --v 1 --duration 1
+grep -qF -- "--v: motion.speed_mps: not used by motion 'random'" "$work/err" || { echo "FAIL: $(cat "$work/err")"; failures=$((failures + 1)); }
+expect 2 "fly: --omega for the s-curve" -- fly --point -1,0,2 --motion s-curve --omega 0.31 --duration 1
+grep -qF -- "--omega: motion.yaw_rate_radps: not used by motion 's-curve'" "$work/err" || { echo "FAIL: $(cat "$work/err")"; failures=$((failures + 1)); }
+expect 2 "fly: a deck key for the circle" -- fly --point -1,0,2 --motion circle --set motion.deck.roll_amplitude_rad=0.1 --duration 1
+expect 2 "sim-config: a speed for the still target" -- sim-config --set motion.speed_mps=2
+expect 2 "model-check: --v for the still target" -- model-check --motion still --seconds 1 --v 1
+expect 0 "fly an s-curve: the JSON echoes no omega" -- fly --point -1,0,2 --motion s-curve --v 0.5 --duration 1 --json
+grep -qF '"motion":"s-curve","v_mps":0.5,"omega_radps":null' "$work/out" || { echo "FAIL: $(head -c 300 "$work/out")"; failures=$((failures + 1)); }
+expect 0 "fly the random motion: the JSON echoes neither v nor omega" -- fly --point -1,0,2 --motion random --duration 1 --json
+grep -qF '"motion":"random","v_mps":null,"omega_radps":null' "$work/out" || { echo "FAIL: $(head -c 300 "$work/out")"; failures=$((failures + 1)); }
+
 if [ "$failures" -gt 0 ]; then
   echo "$failures CLI check(s) failed"
   exit 1

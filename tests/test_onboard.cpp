@@ -98,6 +98,46 @@ TEST(OnboardConfig, RunInputsEchoTheWholeConfig) {
     EXPECT_NE(json.find(key), std::string::npos) << key;  // the last: the metrics' estimator of an empty flight
 }
 
+// The echo of v and omega is what the motion flew: null where it reads neither (still,
+// random) or no yaw rate (s-curve), the values where it does (circle, deck).
+TEST(OnboardConfig, RunInputsEchoVAndOmegaOnlyWhereTheMotionFliesThem) {
+  sim::RunInputs inputs;
+  inputs.scheme = "fixed-point";
+  inputs.simulator.motion.speed_mps = 0.75;
+  inputs.simulator.motion.yaw_rate_radps = 0.25;
+  const std::pair<const char*, const char*> echoes[] = {
+      {"still", "\"v_mps\":null,\"omega_radps\":null"}, {"circle", "\"v_mps\":0.75,\"omega_radps\":0.25"},
+      {"s-curve", "\"v_mps\":0.75,\"omega_radps\":null"}, {"random", "\"v_mps\":null,\"omega_radps\":null"},
+      {"deck", "\"v_mps\":0.75,\"omega_radps\":0.25"}};
+  for (const auto& [type, echo] : echoes) {
+    inputs.simulator.motion.type = type;
+    EXPECT_NE(sim::runJson(inputs, sim::FlightMetrics{}).find(echo), std::string::npos) << type << ": " << echo;
+  }
+}
+
+// An option the motion does not read is refused, naming the option, the key and the motion;
+// one it reads, or a file's key, passes.
+TEST(OnboardConfig, AMotionKeyTheMotionDoesNotReadIsRefused) {
+  auto message = [](const std::string& type, const std::vector<ConfigOverride>& overrides) -> std::string {
+    try {
+      sim::requireMotionReads(type, overrides);
+    } catch (const InputError& error) {
+      return error.what();
+    }
+    return "";
+  };
+  EXPECT_EQ(message("random", {{"motion.speed_mps", "1", "--v"}}),
+            "--v: motion.speed_mps: not used by motion 'random' (it reads ramp_s, initial_position_W_m, initial_yaw_rad, random.*)");
+  EXPECT_EQ(message("s-curve", {{"motion.yaw_rate_radps", "0.31", "--omega"}}).rfind("--omega: motion.yaw_rate_radps: not used by motion 's-curve'", 0), 0u);
+  EXPECT_EQ(message("circle", {{"motion.deck.roll_period_s", "4"}}).rfind("--set motion.deck.roll_period_s: not used by motion 'circle'", 0), 0u);
+  // Inside a map value: named by its key under the --set.
+  EXPECT_EQ(message("still", {{"motion", "{type: still, speed_mps: 2}"}}).rfind("--set motion: motion.speed_mps: not used by motion 'still'", 0), 0u);
+  EXPECT_EQ(message("circle", {{"motion.deck", "{}"}}).rfind("--set motion.deck: not used by motion 'circle'", 0), 0u);
+  EXPECT_EQ(message("circle", {{"motion.speed_mps", "1", "--v"}, {"motion.yaw_rate_radps", "0.3", "--omega"}, {"seed", "3"}}), "");
+  EXPECT_EQ(message("deck", {{"motion.deck.roll_period_s", "4"}, {"motion.initial_yaw_rad", "1"}}), "");
+  EXPECT_EQ(message("still", {{"motion.initial_position_W_m", "[1, 0, 0]"}, {"seed", "9"}}), "");
+}
+
 // A circling target flown with exact sensors delivered late: 50 Hz measurements 30 ms old,
 // IMU samples 20 ms old, and the command applying one control period after the step.
 sim::SimulatorConfig noiselessDelayedConfig() {

@@ -117,6 +117,37 @@ TEST(SweepGrid, StepThatDoesNotDivideAndOwnedKeysAreRefused) {
   EXPECT_EQ(loadSweepSpec(path, {{"imu.filter_window", "3"}}).simulator.imu.filter_window, 3);
 }
 
+// A sweep flies circles or decks over (v, omega): another motion is refused, and so is a
+// motion key the swept one does not read (a deck's roll under a circle), named with its place.
+TEST(SweepGrid, MotionKeysTheSweptMotionDoesNotReadAreRefused) {
+  TempDir dir;
+  const std::string path = smallSpec(dir);
+  auto message = [&](const std::vector<ConfigOverride>& overrides) -> std::string {
+    try {
+      loadSweepSpec(path, overrides);
+    } catch (const InputError& e) {
+      return e.what();
+    }
+    return "";
+  };
+  EXPECT_NE(message({{"motion_type", "s-curve"}}).find("motion_type: 's-curve' is not swept by v and omega"), std::string::npos);
+  EXPECT_NE(message({{"motion.deck.roll_amplitude_rad", "0.1"}})
+                .find("simulator.motion.deck.roll_amplitude_rad: not used by motion_type 'circle' (it reads "),
+            std::string::npos)
+      << message({{"motion.deck.roll_amplitude_rad", "0.1"}});
+  EXPECT_NE(message({{"simulator.motion.s_curve.period_s", "5"}}).find("not used by motion_type 'circle'"), std::string::npos);
+  EXPECT_EQ(message({{"motion_type", "deck"}, {"motion.deck.roll_amplitude_rad", "0.1"}}), "");
+  EXPECT_EQ(message({{"motion.ramp_s", "1"}}), "");
+  const std::string in_file = smallSpec(dir, "simulator: {motion: {random: {components: 3}}}\n");
+  try {
+    loadSweepSpec(in_file, {});
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(in_file + ":"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("simulator.motion.random.components: not used by motion_type 'circle'"), std::string::npos) << e.what();
+  }
+}
+
 TEST(SweepGrid, FixedPlanStartsEachLandingAtMinusR) {
   TempDir dir;
   writeAll(dir.file("plan.yaml"), "name: plan\nscheme: fixed-plan\nreference_spec: " + std::string(CONI_SOURCE_DIR) +

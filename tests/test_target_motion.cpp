@@ -159,6 +159,54 @@ TEST(Motion, DeckRollsAndPitchesSoBetaIsNotZero) {
   EXPECT_GT(max_roll, 0.5 * config.deck.roll_amplitude_rad);
 }
 
+// motionReads is what TargetMotion does: each MotionConfig key changed alone (from a base
+// where every section is in play) moves a motion's state exactly when motionReads says the
+// motion reads it; a key it does not read leaves every value bit for bit. The command line
+// refuses the latter (sim::requireMotionReads), so this test is what keeps it honest.
+TEST(Motion, EachMotionReadsExactlyTheKeysMotionReadsNames) {
+  const std::vector<ConfigOverride> base = {{"s_curve.speed_amplitude_mps", "0.1"}, {"s_curve.speed_second_harmonic_mps", "0.02"},
+                                            {"random.max_speed_mps", "10"}};
+  // Each key with a changed value that changes the motion wherever it is read (the random
+  // motion's yaw acceleration bound binds only below its yaw rate bound's share: 0.05).
+  const std::vector<std::pair<std::string, std::string>> changes = {
+      {"speed_mps", "0.7"}, {"yaw_rate_radps", "0.2"}, {"ramp_s", "1"}, {"initial_position_W_m", "[1, 2, 0]"},
+      {"initial_yaw_rad", "0.3"}, {"s_curve.heading_amplitude_rad", "0.3"}, {"s_curve.period_s", "9"},
+      {"s_curve.speed_amplitude_mps", "0.15"}, {"s_curve.speed_second_harmonic_mps", "0.04"}, {"s_curve.speed_period_s", "7"},
+      {"random.max_speed_mps", "12"}, {"random.max_accel_mps2", "0.3"}, {"random.max_yaw_rate_radps", "0.3"},
+      {"random.max_yaw_accel_radps2", "0.05"}, {"random.components", "3"}, {"deck.roll_amplitude_rad", "0.1"},
+      {"deck.roll_period_s", "5"}, {"deck.pitch_amplitude_rad", "0.03"}, {"deck.pitch_period_s", "6"},
+      {"deck.heave_amplitude_m", "0.1"}, {"deck.heave_period_s", "5"}};
+  auto states = [](const MotionConfig& config) {
+    const TargetMotion motion(config, 3);
+    std::vector<double> values;
+    for (double t : {0.5, 1.5, 3.0, 7.0}) {
+      const TargetState s = motion.at(t);
+      for (const Eigen::Vector3d* v : {&s.position_W_m, &s.velocity_W_mps, &s.acceleration_W_mps2, &s.rate_N_radps, &s.angular_accel_N_radps2})
+        values.insert(values.end(), v->data(), v->data() + 3);
+      values.insert(values.end(), s.q_WN.coeffs().data(), s.q_WN.coeffs().data() + 4);
+    }
+    return values;
+  };
+  for (const std::string& type : motionTypes()) {
+    std::vector<ConfigOverride> overrides = base;
+    overrides.push_back({"type", type});
+    MotionConfig unchanged;
+    loadConfigText("{}", "test", overrides, unchanged);
+    const std::vector<double> before = states(unchanged);
+    for (const auto& [key, value] : changes) {
+      std::vector<ConfigOverride> changed_overrides = overrides;
+      changed_overrides.push_back({key, value});
+      MotionConfig changed;
+      loadConfigText("{}", "test", changed_overrides, changed);
+      EXPECT_EQ(states(changed) != before, motionReads(type, key)) << type << " and " << key;
+    }
+    EXPECT_TRUE(motionReads(type, "type"));
+  }
+  EXPECT_EQ(motionKeysRead("s-curve"), "speed_mps, ramp_s, initial_position_W_m, initial_yaw_rad, s_curve.*");
+  EXPECT_FALSE(motionReads("circle", "deck"));
+  EXPECT_TRUE(motionReads("deck", "deck"));
+}
+
 TEST(Motion, InvalidConfigsAreRejected) {
   MotionConfig config;
   config.type = "spiral";

@@ -394,6 +394,8 @@ std::string YamlConfigReader::placeMessage(const std::string& message) const {
   return impl_->source + ": " + message;
 }
 
+std::vector<std::string> YamlConfigReader::keysRead() const { return {impl_->visited.begin(), impl_->visited.end()}; }
+
 void YamlConfigReader::applyOverrides(const std::vector<ConfigOverride>& overrides) {
   for (const ConfigOverride& override_value : overrides) {
     const std::vector<std::string> parts = splitPath(override_value.path);

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "coni/common/config_json.hpp"
+#include "coni/sim/target_motion.hpp"
 
 namespace coni::sim {
 namespace {
@@ -23,10 +24,15 @@ void writeRunInputsJson(JsonWriter& json, const RunInputs& in) {
     json.beginArray("point_N_m").value("", in.point_N_m.x()).value("", in.point_N_m.y()).value("", in.point_N_m.z()).endArray();
   else
     json.null("point_N_m");
-  json.value("motion", std::string_view(in.simulator.motion.type))
-      .value("v_mps", in.simulator.motion.speed_mps)
-      .value("omega_radps", in.simulator.motion.yaw_rate_radps)
-      .value("seed", in.simulator.seed);
+  // v and omega only where the motion flies them: null for a still target, omega null for an
+  // s-curve, both for the random motion (its own section bounds its speed and yaw rate).
+  const MotionConfig& motion = in.simulator.motion;
+  json.value("motion", std::string_view(motion.type));
+  if (motionReads(motion.type, "speed_mps")) json.value("v_mps", motion.speed_mps);
+  else json.null("v_mps");
+  if (motionReads(motion.type, "yaw_rate_radps")) json.value("omega_radps", motion.yaw_rate_radps);
+  else json.null("omega_radps");
+  json.value("seed", in.simulator.seed);
   textOrNull(json, "profile", in.profile);
   textOrNull(json, "controller_preset", in.controller_preset);
   textOrNull(json, "scene", in.scene_path);

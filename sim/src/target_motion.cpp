@@ -104,6 +104,41 @@ const std::vector<std::string>& motionTypes() {
   return types;
 }
 
+namespace {
+
+// Per motion, the keys it reads below motion. (a section: every key in it); TargetMotion
+// reads no other (tests/test_target_motion.cpp changes each key and sees which move it).
+const std::vector<std::string>& keysRead(const std::string& type) {
+  static const std::vector<std::string> still = {"type", "initial_position_W_m", "initial_yaw_rad"};
+  static const std::vector<std::string> circle = {"type", "speed_mps", "yaw_rate_radps", "ramp_s", "initial_position_W_m", "initial_yaw_rad"};
+  static const std::vector<std::string> s_curve = {"type", "speed_mps", "ramp_s", "initial_position_W_m", "initial_yaw_rad", "s_curve"};
+  static const std::vector<std::string> random = {"type", "ramp_s", "initial_position_W_m", "initial_yaw_rad", "random"};
+  static const std::vector<std::string> deck = {"type", "speed_mps", "yaw_rate_radps", "ramp_s", "initial_position_W_m", "initial_yaw_rad", "deck"};
+  if (type == "circle") return circle;
+  if (type == "s-curve") return s_curve;
+  if (type == "random") return random;
+  if (type == "deck") return deck;
+  return still;
+}
+
+}  // namespace
+
+bool motionReads(const std::string& type, const std::string& key) {
+  const std::string first = key.substr(0, key.find('.'));
+  for (const std::string& read : keysRead(type))
+    if (read == first) return true;
+  return false;
+}
+
+std::string motionKeysRead(const std::string& type) {
+  std::string text;
+  for (const std::string& read : keysRead(type)) {
+    if (read == "type") continue;
+    text += (text.empty() ? "" : ", ") + read + (read == "s_curve" || read == "random" || read == "deck" ? ".*" : "");
+  }
+  return text;
+}
+
 void MotionConfig::validate() const {
   bool known = false;
   for (const auto& name : motionTypes()) known = known || name == type;

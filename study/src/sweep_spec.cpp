@@ -194,6 +194,12 @@ SweepSpec loadSweepSpec(const std::string& path, const std::vector<ConfigOverrid
   } catch (const InputError& error) {
     throw InputError(path + ": " + error.what());
   }
+  // A motion key the swept motion does not read would change no run (a deck's roll under a
+  // circle): refused, as on the command line (sim::requireMotionReads).
+  const std::string unread = sim::motionKeyNotRead(spec.motion_type, reader.keysRead(), "simulator.");
+  if (!unread.empty())
+    throw InputError(reader.placeMessage(unread + ": not used by motion_type '" + spec.motion_type + "' (it reads " +
+                                         sim::motionKeysRead(spec.motion_type) + ")"));
   return spec;
 }
 

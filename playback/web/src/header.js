@@ -16,6 +16,11 @@ function show(v) {
   return String(v);
 }
 
+// A value and its unit; null (the motion does not use it) as 'none', without one.
+function withUnit(v, unit) {
+  return v === null || v === undefined ? show(v) : show(v) + ' ' + unit;
+}
+
 function flatten(object, prefix, out) {
   for (const [key, value] of Object.entries(object || {})) {
     const name = prefix ? prefix + '.' + key : key;
@@ -76,7 +81,7 @@ export function buildHeader(root, data) {
       facts(inputs, [
         ['scheme', show(i.scheme)],
         [i.scheme === 'fixed-point' ? 'point' : 'reference', i.scheme === 'fixed-point' ? show(i.point_N_m) : show(i.reference)],
-        ['motion', show(i.motion)], ['v', show(i.v_mps) + ' m/s'], ['\u03c9', show(i.omega_radps) + ' rad/s'],
+        ['motion', show(i.motion)], ['v', withUnit(i.v_mps, 'm/s')], ['\u03c9', withUnit(i.omega_radps, 'rad/s')],
         ['seed', show(i.seed)], ['profile', show(i.profile)], ['scene', show(i.scene)], ['duration', show(i.duration_s) + ' s'],
         ['solver', show(c.solver)], ['horizon', show(c.horizon_s) + ' s / ' + show(c.step_s) + ' s'],
         ['controller', show(i.controller_preset)],

@@ -101,6 +101,9 @@ class YamlConfigReader final : public ConfigVisitor {
   // "file:line: motion.speed_mps: ...", "--set motion.speed_mps: ...", or "file: ..." when
   // the field kept its default.
   std::string placeMessage(const std::string& message) const;
+  // The full paths of the keys present (in the document or set over it) that the visit read,
+  // sections too, sorted: {"motion", "motion.speed_mps"}.
+  std::vector<std::string> keysRead() const;
 
   void field(std::string_view name, double& value, std::string_view doc) override;
   void field(std::string_view name, int& value, std::string_view doc) override;

@@ -20,4 +20,13 @@ const std::string& simulatorProfileYaml(const std::string& name);
 SimulatorConfig loadSimulatorConfig(const std::string& profile, const std::string& path,
                                     const std::vector<ConfigOverride>& overrides);
 
+// Throws InputError, one line naming the option (or --set key), the key and the motion, for a
+// key below motion. that `overrides` set and a motion of `type` does not read (motionReads):
+// it would change nothing, and the reports would echo it as flown. Keys from files are not
+// checked: `coni sim-config` writes every key, for every motion.
+void requireMotionReads(const std::string& type, const std::vector<ConfigOverride>& overrides);
+// The first of `keys` (YamlConfigReader::keysRead(), sorted) below `prefix` + "motion." that
+// a motion of `type` does not read, a section named by its first key read; empty: none.
+std::string motionKeyNotRead(const std::string& type, const std::vector<std::string>& keys, const std::string& prefix = "");
+
 }  // namespace coni::sim

@@ -66,6 +66,15 @@ struct MotionConfig {
 
 const std::vector<std::string>& motionTypes();
 
+// Whether a motion of `type` reads `key`, a MotionConfig path ("speed_mps", "s_curve",
+// "s_curve.period_s"): still reads type, initial_position_W_m and initial_yaw_rad; circle and
+// deck also speed_mps, yaw_rate_radps and ramp_s, and the deck its deck section; s-curve
+// speed_mps, ramp_s and s_curve; random ramp_s and random. An option a motion does not read
+// would be reported as flown and change nothing, so the command line refuses it.
+bool motionReads(const std::string& type, const std::string& key);
+// The keys `type` reads, for messages: "speed_mps, ramp_s, s_curve.*, ...".
+std::string motionKeysRead(const std::string& type);
+
 // World-frame truth of the target at one instant.
 struct TargetState {
   double time_s = 0.0;

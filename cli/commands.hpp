@@ -34,6 +34,9 @@ sim::SimulatorConfig loadSimulatorConfig(const Arguments& arguments,
 // A YAML double-quoted scalar, for an override's value: a path stays one string whatever it
 // holds (': ', '#', quotes).
 std::string yamlQuoted(const std::string& text);
+// Refuses a motion key given on the command line (--v, --omega, --set motion.*) that a motion
+// of `motion_type` does not read (sim::requireMotionReads), naming the option and the motion.
+void requireMotionOptionsRead(const Arguments& arguments, const std::string& motion_type);
 // The controller options: --controller NAME (a preset: default, baseline) and --controller-config FILE.
 std::vector<Option> controllerOptions();
 // The controller config from --controller (the preset), then --controller-config, then the given overrides.

@@ -85,6 +85,7 @@ int flyCommand(const std::vector<std::string>& argv, std::ostream& out) {
     simulator_config.motion.type = arguments.text("motion");
     simulator_config.validate();
   }
+  requireMotionOptionsRead(arguments, simulator_config.motion.type);
   const onboard::OnboardConfig onboard_config = loadControllerConfig(arguments, controller_overrides);
   const vehicles::VehicleDescription modelled = onboard::modelledVehicle(onboard_config, simulator_config.vehicle);
   const mpc::ControllerConfig controller_config = onboard::mpcOnVehicle(onboard_config, modelled);
@@ -167,13 +168,13 @@ int flyCommand(const std::vector<std::string>& argv, std::ostream& out) {
     sim::writeRunInputsJson(json, inputs);
     sim::writeFlightMetricsJson(json, m);
     json.value("fail_above_m", fail_above).value("error_passed", error_ok);
-    if (arguments.has("scene")) scene_passed = reportScene(scene, poses, lap_period_s, &json, out).empty();
+    if (arguments.has("scene")) scene_passed = reportScene(scene, poses, flight.stop_at_touchdown, lap_period_s, &json, out).empty();
     json.value("passed", flight_ok && error_ok && scene_passed);
     out << json.endObject().text() << "\n";
   } else {
     writeModelText(simulator_config, onboard_config, out);
     writeFlightText(m, out);
-    if (arguments.has("scene")) scene_passed = reportScene(scene, poses, lap_period_s, nullptr, out).empty();
+    if (arguments.has("scene")) scene_passed = reportScene(scene, poses, flight.stop_at_touchdown, lap_period_s, nullptr, out).empty();
     if (!error_ok && !std::isfinite(m.mean_error_m)) {
       out << "FAILED: mean error e not measurable: no finite estimate reached the controller\n";
     } else if (!error_ok) {
@@ -234,13 +235,30 @@ void writeFlightText(const sim::FlightMetrics& m, std::ostream& out) {
 void writeModelText(const sim::SimulatorConfig& simulator, const onboard::OnboardConfig& controller, std::ostream& out) {
   const vehicles::VehicleDescription modelled = onboard::modelledVehicle(controller, simulator.vehicle);
   const Eigen::Vector3d drag = onboard::modelledRotorDrag_B_per_s(controller, modelled);
-  char line[400];
-  std::snprintf(line, sizeof line, "vehicle: %s; the controller models %s%s, rotor drag %s\n", simulator.vehicle.name.c_str(),
-                controller.model.modelsFlownVehicle() ? "it" : ("'" + modelled.name + "'").c_str(),
-                controller.model.modelsFlownVehicle() ? "" : " (a deliberate model error)",
-                drag.any() ? ("(" + formatNumber(drag.x()) + ", " + formatNumber(drag.y()) + ", " + formatNumber(drag.z()) + ") 1/s").c_str()
-                           : "none");
-  out << line;
+  // Appended piecewise: GCC 12 warns falsely (-Wrestrict) on "'" + a temporary string.
+  std::string line = "vehicle: ";
+  line += simulator.vehicle.name;
+  line += "; the controller models ";
+  if (controller.model.modelsFlownVehicle()) {
+    line += "it";
+  } else {
+    line += "'";
+    line += modelled.name;
+    line += "' (a deliberate model error)";
+  }
+  line += ", rotor drag ";
+  if (drag.any()) {
+    line += "(";
+    line += formatNumber(drag.x());
+    line += ", ";
+    line += formatNumber(drag.y());
+    line += ", ";
+    line += formatNumber(drag.z());
+    line += ") 1/s";
+  } else {
+    line += "none";
+  }
+  out << line << "\n";
 }
 
 }  // namespace coni::cli

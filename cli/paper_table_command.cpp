@@ -84,6 +84,17 @@ int paperTableCommand(const std::vector<std::string>& argv, std::ostream& out) {
     loadSimulatorConfig(arguments, &overrides, profiles.front());
     common.controller = loadControllerConfig(arguments, overrides);
   }
+  requireMotionOptionsRead(arguments, "circle");  // every row flies a circle
+  // Each row sets the motion, its speed and yaw rate: a value given for them would be replaced
+  // without a word.
+  for (const char* option : {"v", "omega"})
+    if (arguments.has(option))
+      throw InputError(std::string("option '--") + option + "': each row flies its own (r, v, omega): not an option of paper-table");
+  for (const std::string& text : arguments.all("set")) {
+    const ConfigOverride o = parseConfigOverride(text);
+    if (o.path == "motion" || o.path == "motion.type" || o.path == "motion.speed_mps" || o.path == "motion.yaw_rate_radps")
+      throw InputError("--set " + o.path + ": each row sets the target's motion, speed and yaw rate: not a key of paper-table");
+  }
   common.baseline = onboard::controllerPreset("baseline");
   const std::uint64_t seeds = arguments.wholeNumber("seeds", 10);
   if (seeds < 1 || seeds > study::kMaxPaperTableSeeds)

@@ -22,13 +22,15 @@ std::vector<Option> simulatorOptions() {
       {"sim-config", "SIM.yaml", "simulator YAML over the profile (coni sim-config prints every key with its default)"},
       {"set", "KEY=VALUE", "override one key, e.g. --set motion.deck.roll_amplitude_rad=0.1", true},
       {"seed", "N", "seed of every random draw (same seed, same run)"},
-      {"v", "MPS", "target speed: motion.speed_mps"},
-      {"omega", "RADPS", "target yaw rate: motion.yaw_rate_radps"},
+      {"v", "MPS", "target speed: motion.speed_mps (circle, s-curve, deck)"},
+      {"omega", "RADPS", "target yaw rate: motion.yaw_rate_radps (circle, deck)"},
   };
 }
 
-sim::SimulatorConfig loadSimulatorConfig(const Arguments& arguments, std::vector<ConfigOverride>* controller_overrides,
-                                         const std::string& default_profile) {
+namespace {
+
+// --set (less the controller keys, moved to `controller_overrides` when given) and the shorthands.
+std::vector<ConfigOverride> simulatorOverrides(const Arguments& arguments, std::vector<ConfigOverride>* controller_overrides) {
   std::vector<ConfigOverride> overrides;
   for (const std::string& text : arguments.all("set")) {
     ConfigOverride o = parseConfigOverride(text);
@@ -47,6 +49,14 @@ sim::SimulatorConfig loadSimulatorConfig(const Arguments& arguments, std::vector
     overrides.push_back({"motion.yaw_rate_radps", formatNumber(arguments.number("omega", 0.0)), "--omega"});
   if (arguments.has("vehicle") && !arguments.text("vehicle").empty())
     overrides.push_back({"vehicle", yamlQuoted(arguments.text("vehicle")), "--vehicle"});
+  return overrides;
+}
+
+}  // namespace
+
+sim::SimulatorConfig loadSimulatorConfig(const Arguments& arguments, std::vector<ConfigOverride>* controller_overrides,
+                                         const std::string& default_profile) {
+  const std::vector<ConfigOverride> overrides = simulatorOverrides(arguments, controller_overrides);
   // An empty name would silently mean the default profile, or no file.
   for (const char* option : {"profile", "sim-config", "vehicle"})
     if (arguments.has(option) && arguments.text(option).empty()) {
@@ -56,6 +66,11 @@ sim::SimulatorConfig loadSimulatorConfig(const Arguments& arguments, std::vector
       throw InputError(message);
     }
   return sim::loadSimulatorConfig(arguments.text("profile", default_profile), arguments.text("sim-config"), overrides);
+}
+
+void requireMotionOptionsRead(const Arguments& arguments, const std::string& motion_type) {
+  std::vector<ConfigOverride> controller_overrides;  // not the simulator's
+  sim::requireMotionReads(motion_type, simulatorOverrides(arguments, &controller_overrides));
 }
 
 int simConfigCommand(const std::vector<std::string>& argv, std::ostream& out) {
@@ -68,6 +83,7 @@ int simConfigCommand(const std::vector<std::string>& argv, std::ostream& out) {
                        {"set", "KEY=VALUE", "override one key", true}});
   if (!arguments.parseOrHelp(argv, out)) return 0;
   sim::SimulatorConfig config = loadSimulatorConfig(arguments);
+  requireMotionOptionsRead(arguments, config.motion.type);
   YamlConfigWriter writer;
   config.visit(writer);
   out << writer.text();

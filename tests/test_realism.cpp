@@ -360,8 +360,9 @@ TEST(Profiles, EachLoadsAndPaperIsTheDefaults) {
     c.visit(w);
     return w.text();
   };
-  EXPECT_EQ(yaml(loadSimulatorConfig("paper", "", {})), yaml(SimulatorConfig{}));
-  EXPECT_EQ(yaml(loadSimulatorConfig("", "", {})), yaml(SimulatorConfig{}));
+  const SimulatorConfig defaults;  // named: GCC 12 warns falsely on a temporary here
+  EXPECT_EQ(yaml(loadSimulatorConfig("paper", "", {})), yaml(defaults));
+  EXPECT_EQ(yaml(loadSimulatorConfig("", "", {})), yaml(defaults));
   const SimulatorConfig ideal = loadSimulatorConfig("ideal", "", {});
   EXPECT_EQ(ideal.estimate.position_m, 0.0);
   EXPECT_EQ(ideal.imu.gyro_noise_radps, 0.0);

@@ -165,7 +165,8 @@ TEST(RoundTrip, EveryConfigWrittenAsYamlReadsBackExactly) {
 TEST(RoundTrip, PrintedDefaultsLoadAndValidate) {
   sim::SimulatorConfig simulator;
   EXPECT_NO_THROW(loadConfigText(defaultsAsYaml<sim::SimulatorConfig>(), "sim-config", {}, simulator));
-  EXPECT_EQ(dump(simulator), dump(sim::SimulatorConfig{}));
+  const sim::SimulatorConfig simulator_defaults;  // named: GCC 12 warns falsely on a temporary here
+  EXPECT_EQ(dump(simulator), dump(simulator_defaults));
   mpc::ControllerConfig controller;
   EXPECT_NO_THROW(loadConfigText(defaultsAsYaml<mpc::ControllerConfig>(), "controller-config", {}, controller));
   EXPECT_EQ(dump(controller), dump(mpc::ControllerConfig{}));

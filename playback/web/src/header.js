@@ -16,6 +16,11 @@ function show(v) {
   return String(v);
 }
 
+// A value and its unit; null (the motion does not use it) as 'none', without one.
+function withUnit(v, unit) {
+  return v === null || v === undefined ? show(v) : show(v) + ' ' + unit;
+}
+
 function flatten(object, prefix, out) {
   for (const [key, value] of Object.entries(object || {})) {
     const name = prefix ? prefix + '.' + key : key;
@@ -86,7 +91,7 @@ export function buildHeader(root, data) {
       facts(inputs, [
         ['scheme', show(i.scheme)],
         [i.scheme === 'fixed-point' ? 'point' : 'reference', i.scheme === 'fixed-point' ? show(i.point_N_m) : show(i.reference)],
-        ['motion', show(i.motion)], ['v', show(i.v_mps) + ' m/s'], ['\u03c9', show(i.omega_radps) + ' rad/s'],
+        ['motion', show(i.motion)], ['v', withUnit(i.v_mps, 'm/s')], ['\u03c9', withUnit(i.omega_radps, 'rad/s')],
         ['seed', show(i.seed)], ['profile', show(i.profile)], ['scene', show(i.scene)], ['duration', show(i.duration_s) + ' s'],
         ['solver', show(c.solver)], ['horizon', show(c.horizon_s) + ' s / ' + show(c.step_s) + ' s'],
         ['controller', show(i.controller_preset)],
@@ -126,11 +131,14 @@ export function buildHeader(root, data) {
     if (log.clearance) {
       const cl = log.clearance;
       const crossed = cl.rings.map((r) => `${r.name} ${r.passes.length}\u00d7`).join(', ');
+      // The verdict is coni check's (cl.failures): a landing comes closer to the pad, and to
+      // what it stands on, than any margin, and its touchdown is no contact.
       facts(metrics, [
-        ['least clearance', `${m(cl.min_clearance_m, 3)} (${cl.closest_object} at ${cl.closest_time_s.toFixed(2)} s)`,
-          cl.min_clearance_m < data.scene.margin_m ? 'bad' : ''],
+        ['least clearance', `${m(cl.min_clearance_m, 3)} (${cl.closest_object} at ${cl.closest_time_s.toFixed(2)} s)`],
         ['ring passes', crossed], ['contacts', cl.contacts.length ? cl.contacts.map((c) => c.object).join(', ') : 'none',
           cl.contacts.length ? 'bad' : ''],
+        ['touchdown on', cl.touchdown ? `${cl.touchdown.object} at ${cl.touchdown.time_s.toFixed(2)} s` : undefined],
+        ['scene', cl.failures.length ? 'FAILED: ' + cl.failures.join('; ') : 'passed', cl.failures.length ? 'bad' : ''],
       ]);
     }
     card.append(inputs, metrics);

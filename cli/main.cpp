@@ -57,14 +57,14 @@ int main(int argc, char** argv) {
     if (name != sub.name) continue;
     try {
       return sub.run(arguments, std::cout);
-    } catch (const coni::InputError& error) {
-      std::cerr << "coni " << name << ": " << error.what() << "\n";
+    } catch (const coni::InputError& error) {  // escaped: a message quoting a line break stays one line
+      std::cerr << "coni " << name << ": " << coni::escapeControl(error.what()) << "\n";
       return 2;
     } catch (const std::exception& error) {
-      std::cerr << "coni " << name << ": internal error: " << error.what() << "\n";
+      std::cerr << "coni " << name << ": internal error: " << coni::escapeControl(error.what()) << "\n";
       return 3;
     }
   }
-  std::cerr << "coni: unknown subcommand '" << name << "' (see coni --help)\n";
+  std::cerr << "coni: unknown subcommand '" << coni::escapeControl(name) << "' (see coni --help)\n";
   return 2;
 }

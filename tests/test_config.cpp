@@ -94,6 +94,21 @@ TEST(Config, OverridesReachNestedKeysAndCreateSections) {
   EXPECT_EQ(config.initial_position_N_m, Eigen::Vector3d(-3, 0, 1));
   EXPECT_NE(errorOf("{}", {{"motion.circel", "1"}}).find("unknown key 'motion.circel'"), std::string::npos);
   EXPECT_THROW(parseConfigOverride("novalue"), InputError);
+  // A control character in a key or a value: refused, shown escaped, so that the error is one line.
+  for (const char* text : {"mo\ntion.speed_mps=1", "seed=1\n---\n2", "seed=\t1", "se\x1b" "ed=1"}) {
+    try {
+      parseConfigOverride(text);
+      ADD_FAILURE() << "accepted " << text;
+    } catch (const InputError& e) {
+      EXPECT_EQ(std::string(e.what()).find_first_of("\n\r\t\x1b"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("holds a control character (shown escaped)"), std::string::npos) << e.what();
+    }
+  }
+  try {
+    parseConfigOverride("mo\ntion=1");
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("--set mo\\ntion=1: the key holds", 0), 0u) << e.what();
+  }
 }
 
 TEST(Config, WrittenDefaultsReadBackToTheSameConfig) {

@@ -6,7 +6,9 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <string_view>
 #include <thread>
+#include <vector>
 
 #include <sys/stat.h>
 #include <sys/wait.h>
@@ -172,6 +174,93 @@ TEST_F(FilesTest, AReadErrorIsNamed) {
   if (!fs::exists("/proc/self/mem")) GTEST_SKIP() << "no /proc";
   // Reading /proc/self/mem at offset 0 fails (nothing is mapped there): EIO.
   EXPECT_NE(errorOf([] { readInputFile("/proc/self/mem", 100); }).find("/proc/self/mem: cannot read ("), std::string::npos);
+}
+
+// A pipe gives its bytes once: the lines are read once, in blocks, and a byte limit refuses an
+// endless input after at most that much (the writer is still writing), not at its end.
+TEST_F(FilesTest, InputLinesReadAPipeOnceAndRefuseItPastTheByteLimitWhileReading) {
+  int fds[2];
+  ASSERT_EQ(::pipe(fds), 0);
+  std::thread writer([fd = fds[1]] {
+    const std::string line(99, 'x');
+    for (int i = 0; i < 100000; ++i)  // 10 MB, far past the limit
+      if (::write(fd, (line + "\n").data(), 100) != 100) break;  // EPIPE once the reader gave up
+    ::close(fd);
+  });
+  std::signal(SIGPIPE, SIG_IGN);
+  const std::string path = "/proc/self/fd/" + std::to_string(fds[0]);
+  std::string error;
+  int lines = 0;
+  {
+    InputLines in(path, 1 << 20);
+    EXPECT_TRUE(in.startsWith("xx"));  // a look ahead consumes nothing
+    std::string_view line;
+    error = errorOf([&] {
+      while (in.next(line)) ++lines;
+    });
+  }
+  ::close(fds[0]);
+  writer.join();
+  EXPECT_NE(error.find("larger than the limit of 1 MiB"), std::string::npos) << error;
+  // Refused within one block (64 KiB, 656 lines) of the limit, and no line past it.
+  EXPECT_GT(lines, 10485 - 656);
+  EXPECT_LE(lines, 10486);
+}
+
+TEST_F(FilesTest, InputLinesGiveEachLineOnceAndTellALastLineWithoutItsEnd) {
+  const std::string text = "a\n\nbc\nlast";
+  InputLines in{std::string_view(text)};
+  std::string_view line;
+  std::vector<std::string> seen;
+  bool cut = false;
+  while (in.next(line)) seen.emplace_back(line), cut = in.cut();
+  EXPECT_EQ(seen, (std::vector<std::string>{"a", "", "bc", "last"}));
+  EXPECT_TRUE(cut);
+  writeFileAtomically(file("f.txt"), "one\ntwo\n");
+  InputLines from_file(file("f.txt"), 100);
+  ASSERT_TRUE(from_file.next(line));
+  EXPECT_EQ(line, "one");
+  EXPECT_EQ(from_file.rest(), "two\n");
+  EXPECT_NE(errorOf([&] { InputLines too_small(file("f.txt"), 4); }).find("larger than the limit"), std::string::npos);
+}
+
+// Two outputs of one command on one file: the second would overwrite the first.
+TEST_F(FilesTest, OutputsNamingOneFileAreRefusedByPathLinkOrInode) {
+  const std::string a = file("a.csv"), b = file("b.csv");
+  EXPECT_NO_THROW(requireDistinctOutputs({{"-o", a}, {"--playback", b}, {"--other", ""}}));
+  const std::string same = errorOf([&] { requireDistinctOutputs({{"-o", a}, {"--playback", file("x/../a.csv")}}); });
+  EXPECT_NE(same.find("'-o " + a + "' and '--playback "), std::string::npos) << same;
+  EXPECT_NE(same.find("name the same file"), std::string::npos) << same;
+  writeFileAtomically(a, "x");
+  fs::create_symlink(a, file("link.csv"));
+  EXPECT_NE(errorOf([&] { requireDistinctOutputs({{"-o", a}, {"--playback", file("link.csv")}}); }), "no error");
+  fs::create_hard_link(a, file("hard.csv"));
+  EXPECT_NE(errorOf([&] { requireDistinctOutputs({{"-o", file("hard.csv")}, {"--playback", a}}); }), "no error");
+  fs::create_symlink(file("missing.csv"), file("dangling.csv"));  // the file a dangling link would make
+  EXPECT_NE(errorOf([&] { requireDistinctOutputs({{"-o", file("missing.csv")}, {"--playback", file("dangling.csv")}}); }),
+            "no error");
+}
+
+// A dangling link is written through, as a shell's '>' does: its target is made, the link kept.
+TEST_F(FilesTest, ADanglingLinkIsWrittenThroughToItsTarget) {
+  fs::create_symlink("target.csv", file("link.csv"));  // relative: from the link's folder
+  writeFileAtomically(file("link.csv"), "through\n");
+  EXPECT_TRUE(fs::is_symlink(file("link.csv")));
+  EXPECT_EQ(slurp(file("target.csv")), "through\n");
+  fs::create_symlink(file("no/such/target.csv"), file("lost.csv"));
+  const std::string error = errorOf([&] { writeFileAtomically(file("lost.csv"), "x"); });
+  EXPECT_NE(error.find("a symbolic link to '" + file("no/such/target.csv") + "', whose folder"), std::string::npos) << error;
+  EXPECT_TRUE(fs::is_symlink(file("lost.csv")));
+}
+
+TEST(Escape, ControlCharactersAreShownEscapedOnOneLine) {
+  EXPECT_EQ(escapeControl("a\nb\tc\rd\x1b" "e\\f"), "a\\nb\\tc\\rd\\x1be\\f");
+  // The digest every results file's spec_hash holds: its offset basis is 1469598103934665603
+  // (the standard's 14695981039346656037 without its last digit), kept so that old results
+  // files still resume; what matters is that it is fixed and that a changed byte changes it.
+  EXPECT_EQ(fnv1a64Hex(""), "14650fb0739d0383");
+  EXPECT_EQ(fnv1a64Hex("a"), "44bd8ad473cd9906");
+  EXPECT_NE(fnv1a64Hex("ab"), fnv1a64Hex("aa"));
 }
 
 }  // namespace

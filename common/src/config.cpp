@@ -514,6 +514,13 @@ ConfigOverride parseConfigOverride(std::string_view text) {
   if (equals == std::string_view::npos || equals == 0)
     throw InputError("--set: expected key=value, got '" + std::string(text) + "'");
   const std::string key(text.substr(0, equals));
+  // One line each: a line break in a key would split the error naming it, one in a value
+  // would be YAML's business (a second document, a block) that no option means.
+  for (const auto& [what, part] : {std::pair{"key", std::string_view(key)}, std::pair{"value", text.substr(equals + 1)}})
+    for (const char c : part)
+      if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f)
+        throw InputError("--set " + escapeControl(text) + ": the " + what + " holds a control character (shown escaped): " +
+                         "keys and values are one line");
   return {key, std::string(text.substr(equals + 1)), key};
 }
 

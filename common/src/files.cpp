@@ -2,6 +2,8 @@
 
 #include <cerrno>
 #include <csignal>
+#include <cstdint>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <streambuf>
@@ -114,17 +116,27 @@ void removeStaleTemporaries(const fs::path& target) {
   ::closedir(directory);
 }
 
-// What the writer renames over: the file itself, or the file a symbolic link points to (so
-// that the link survives).
+// What a link points to, followed to the end of a chain (a relative link from its folder);
+// `path` itself when it is no link. A dangling link gives the name it would create.
+fs::path followLinks(const fs::path& path) {
+  fs::path current = path;
+  for (int hops = 0; hops < 40; ++hops) {  // as the kernel's ELOOP limit
+    struct stat link_status {};
+    if (::lstat(current.c_str(), &link_status) != 0 || !S_ISLNK(link_status.st_mode)) return current;
+    std::error_code error;
+    const fs::path to = fs::read_symlink(current, error);
+    if (error) return current;
+    const fs::path parent = current.parent_path();
+    current = to.is_absolute() || parent.empty() ? to : parent / to;
+  }
+  throw InputError(path.string() + ": too many levels of symbolic links");
+}
+
+// What the writer renames over: the file itself, or the file a symbolic link points to, also
+// a dangling link's target (so that the link survives and is written through, as '>' does).
 fs::path resolveTarget(const std::string& path) {
   requireOutputPath(path);
-  struct stat link_status {};
-  if (::lstat(path.c_str(), &link_status) == 0 && S_ISLNK(link_status.st_mode)) {
-    std::error_code error;
-    const fs::path resolved = fs::canonical(path, error);
-    if (!error) return resolved;
-  }
-  return fs::path(path);
+  return followLinks(fs::path(path));
 }
 
 void syncFolder(const fs::path& folder) {
@@ -201,9 +213,122 @@ void requireOutputPath(const std::string& path) {
     throw InputError(path + ": is not a regular file (a device, FIFO or socket): refused as an output");
   }
   if (errno != ENOENT) throw InputError(path + ": cannot write (" + reason() + ")");
-  const fs::path folder = folderOf(target);
-  if (::stat(folder.c_str(), &status) != 0 || !S_ISDIR(status.st_mode))
+  // A dangling link is written through: its target's folder must exist.
+  const fs::path resolved = followLinks(target);
+  const fs::path folder = folderOf(resolved);
+  if (::stat(folder.c_str(), &status) != 0 || !S_ISDIR(status.st_mode)) {
+    if (resolved != target)
+      throw InputError(path + ": a symbolic link to '" + resolved.string() + "', whose folder '" + folder.string() +
+                       "' does not exist");
     throw InputError(path + ": folder '" + folder.string() + "' does not exist");
+  }
+}
+
+void requireDistinctOutputs(const std::vector<std::pair<std::string, std::string>>& outputs) {
+  struct Identity {
+    fs::path resolved;
+    bool exists = false;
+    dev_t device = 0;
+    ino_t inode = 0;
+  };
+  std::vector<Identity> identities;
+  for (const auto& [option, path] : outputs) {
+    Identity id;
+    if (!path.empty()) {
+      std::error_code error;
+      const fs::path followed = followLinks(fs::path(path));
+      const fs::path absolute = fs::absolute(followed, error);
+      id.resolved = (error ? followed : fs::weakly_canonical(absolute, error)).lexically_normal();
+      if (error) id.resolved = absolute.lexically_normal();
+      struct stat status {};
+      if (::stat(path.c_str(), &status) == 0) id.exists = true, id.device = status.st_dev, id.inode = status.st_ino;
+    }
+    identities.push_back(id);
+  }
+  for (std::size_t i = 0; i < outputs.size(); ++i)
+    for (std::size_t j = 0; j < i; ++j) {
+      if (outputs[i].second.empty() || outputs[j].second.empty()) continue;
+      const Identity &a = identities[j], &b = identities[i];
+      const bool same_file = a.exists && b.exists && a.device == b.device && a.inode == b.inode;
+      if (same_file || a.resolved == b.resolved)
+        throw InputError("'" + outputs[j].first + " " + outputs[j].second + "' and '" + outputs[i].first + " " +
+                         outputs[i].second + "' name the same file: each output needs a file of its own");
+    }
+}
+
+std::string fnv1a64Hex(std::string_view bytes) {
+  std::uint64_t h = 1469598103934665603ull;
+  for (const unsigned char c : bytes) h = (h ^ c) * 1099511628211ull;
+  char out[17];
+  std::snprintf(out, sizeof out, "%016llx", static_cast<unsigned long long>(h));
+  return out;
+}
+
+InputLines::InputLines(const std::string& path, std::size_t max_bytes) : path_(path), max_bytes_(max_bytes) {
+  struct stat status {};
+  fd_ = openInput(path, status);
+  if (S_ISREG(status.st_mode) && static_cast<std::size_t>(status.st_size) > max_bytes) {
+    ::close(fd_);
+    fd_ = -1;
+    throw InputError(path + ": larger than the limit of " + megabytes(max_bytes) + " for this kind of file");
+  }
+}
+
+InputLines::InputLines(std::string_view text) : text_(text), end_(true) {}
+
+InputLines::~InputLines() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+bool InputLines::fill() {
+  if (end_) return false;
+  buffer_.erase(0, start_);  // keep only what is not returned yet: memory stays one line and a block
+  start_ = 0;
+  char block[1 << 16];
+  while (true) {
+    const ssize_t count = ::read(fd_, block, sizeof block);
+    if (count < 0 && errno == EINTR) continue;
+    if (count < 0) throw InputError(path_ + ": cannot read (" + reason() + ")");
+    if (count == 0) {
+      end_ = true;
+      text_ = buffer_;
+      return false;
+    }
+    read_bytes_ += static_cast<std::size_t>(count);
+    if (read_bytes_ > max_bytes_)
+      throw InputError(path_ + ": larger than the limit of " + megabytes(max_bytes_) + " for this kind of file");
+    buffer_.append(block, static_cast<std::size_t>(count));
+    text_ = buffer_;
+    return true;
+  }
+}
+
+bool InputLines::startsWith(std::string_view prefix) {
+  while (text_.size() - start_ < prefix.size())
+    if (!fill()) break;
+  return text_.substr(start_, prefix.size()) == prefix;
+}
+
+std::string InputLines::rest() {
+  while (fill()) {
+  }
+  std::string all(text_.substr(start_));
+  start_ = text_.size();
+  return all;
+}
+
+bool InputLines::next(std::string_view& line) {
+  std::size_t end, from = start_;
+  while ((end = text_.find('\n', from)) == std::string_view::npos) {
+    const std::size_t scanned = text_.size() - start_;  // a long line is searched once, not once a block
+    if (!fill()) break;
+    from = start_ + scanned;
+  }
+  if (start_ >= text_.size()) return false;
+  cut_ = end == std::string_view::npos;
+  line = text_.substr(start_, (cut_ ? text_.size() : end) - start_);
+  start_ = cut_ ? text_.size() : end + 1;
+  return true;
 }
 
 void writeFileAtomically(const std::string& path, const std::function<void(std::ostream&)>& produce) {

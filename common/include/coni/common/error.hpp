@@ -3,6 +3,7 @@
 // exits 2; libraries throw it and never print.
 #include <stdexcept>
 #include <string>
+#include <string_view>
 
 namespace coni {
 
@@ -11,6 +12,10 @@ class InputError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
 };
+
+// `text` with every control character (a line break, a tab, ESC...) written as an escape
+// (\n, \t, \x1b): what an error message quotes stays one line.
+std::string escapeControl(std::string_view text);
 
 // A number as it should read in an error message: shortest round-trip form, "nan", "inf".
 std::string formatNumber(double value);

@@ -1,6 +1,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "coni/common/files.hpp"
 #include "coni/common/json.hpp"
 #include "coni/sim/closed_loop.hpp"
 #include "coni/trajectories/check.hpp"
@@ -73,10 +74,13 @@ int checkCommand(const std::vector<std::string>& argv, std::ostream& out) {
     if (with_scene) json.value("scene", arguments.text("scene")).value("margin_m", scene.margin_m);
     else json.null("scene").null("margin_m");
   };
-  if (sim::looksLikeFlightLog(path)) {
+  // Read once, told apart by a look ahead: a pipe (/dev/stdin) gives its bytes once. A log is
+  // streamed (its row limit refuses a huge one early); a reference is read whole.
+  InputLines input(path, kMaxCsvBytes);
+  if (input.startsWith(std::string("# format: ") + sim::kFlightLogFormat + "\n")) {
     if (!with_scene) throw InputError(path + ": a flight log is checked against a scene: give --scene SCENE.yaml");
     std::vector<geometry::Pose> poses;
-    for (const auto& p : sim::readFlightLogPoses(path)) poses.push_back({p.t_s, p.p_N_m, p.q_NB});
+    for (const auto& p : sim::readFlightLogPoses(input, path)) poses.push_back({p.t_s, p.p_N_m, p.q_NB});
     JsonWriter json;
     if (json_output) {
       json.beginObject().value("log", path);
@@ -86,7 +90,7 @@ int checkCommand(const std::vector<std::string>& argv, std::ostream& out) {
     if (json_output) out << json.value("scene_passed", failures.empty()).value("feasible", failures.empty()).endObject().text() << "\n";
     return failures.empty() ? 0 : 1;
   }
-  const Reference reference = readReference(path);
+  const Reference reference = parseReference(input.rest(), path);
   std::vector<geometry::Pose> poses;
   for (const auto& s : reference.samples) poses.push_back({s.t_s, s.p_N_m, s.q_NB});
   limits.max_speed_mps = arguments.number("max-speed", reference.max_speed_mps);

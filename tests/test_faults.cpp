@@ -221,5 +221,55 @@ TEST(Outcome, DifferentSeedsOfFaultWindowsAtARateAreDrawnPerSeed) {
   EXPECT_GT(differ, 0);
 }
 
+// A fault that acts only through the rate loop's rotors has no effect in the ideal mode: it
+// would count fault steps that changed nothing, so the config is refused naming both.
+TEST(Faults, ARotorLossInTheIdealModeIsRefused) {
+  SimulatorConfig config;
+  config.quadrotor.mode = "ideal";
+  config.faults.rotor_loss.duration_s = 3.0;
+  config.faults.rotor_loss.fraction = 0.5;
+  try {
+    config.validate();
+    ADD_FAILURE() << "a rotor loss in the ideal mode was accepted";
+  } catch (const InputError& error) {
+    EXPECT_EQ(std::string(error.what()).rfind("faults.rotor_loss: acts only in quadrotor.mode rate-loop (the mode is 'ideal')", 0), 0u)
+        << error.what();
+  }
+  config.faults.rotor_loss.fraction = 0.0;  // off: nothing to refuse
+  EXPECT_NO_THROW(config.validate());
+  config.rate_gyro.noise_radps = 0.01;  // the rate loop's gyro, too
+  EXPECT_THROW(config.validate(), InputError);
+  config.rate_gyro.noise_radps = 0.0;
+  config.quadrotor.mode = "rate-loop";
+  config.faults.rotor_loss.fraction = 0.5;
+  EXPECT_NO_THROW(config.validate());
+}
+
+// A window is within the flight: one that opens at or after its end is refused, one that
+// runs past it is reported ending with the flight.
+TEST(Faults, AWindowFromTheFlightsEndOnIsRefusedAndOneRunningPastItIsClipped) {
+  FaultsConfig faults;
+  faults.estimate_nan.start_s = 2.0;
+  faults.estimate_nan.duration_s = 1.0;
+  try {
+    const FaultSchedule schedule(faults, 2.0, 1);
+    ADD_FAILURE() << "a window opening at the flight's end was accepted";
+  } catch (const InputError& error) {
+    EXPECT_EQ(std::string(error.what()), "faults.estimate_nan.start_s: must be before the flight's end at 2 s (a window from there "
+                                         "on never acts), got 2");
+  }
+  faults.estimate_nan.start_s = 0.5;
+  const FaultSchedule schedule(faults, 1.0, 1);
+  EXPECT_EQ(schedule.firstStart_s(), 0.5);
+  EXPECT_EQ(schedule.lastEnd_s(), 1.0);
+  SimulatorConfig config;
+  config.faults = faults;
+  FlightOptions options;
+  options.duration_s = 1.0;
+  const FlightMetrics m = fly(config, mpc::ControllerConfig{}, mpc::FixedPointWindow({-1.0, 0.0, 2.0}), options).metrics;
+  EXPECT_EQ(m.faults.last_end_s, 1.0);
+  EXPECT_LE(m.faults.fault_steps, 50);
+}
+
 }  // namespace
 }  // namespace coni::sim

@@ -279,6 +279,21 @@ TEST(RoundTrip, AFlightLogReadsBackExactly) {
   std::remove(path.c_str());
 }
 
+// The clearance check's log reader streams and stops at the row limit: the row after the
+// limit is refused by its line number, whatever follows (a pipe of ten million rows).
+TEST(RoundTrip, TheLogPoseReaderRefusesTheRowAfterTheLimit) {
+  std::string text = std::string("# format: ") + sim::kFlightLogFormat + "\nt,rel_true_px,rel_true_py,rel_true_pz,rel_true_qw,rel_true_qx,rel_true_qy,rel_true_qz\n";
+  for (std::size_t k = 0; k <= sim::kMaxFlightLogRows; ++k) text += std::to_string(k + 1) + ",0,0,0,1,0,0,0\n";
+  InputLines in{std::string_view(text)};
+  try {
+    sim::readFlightLogPoses(in, "big.csv");
+    ADD_FAILURE() << "a log over the row limit was read";
+  } catch (const InputError& error) {
+    EXPECT_EQ(std::string(error.what()), "big.csv:" + std::to_string(sim::kMaxFlightLogRows + 3) + ": more than " +
+                                             std::to_string(sim::kMaxFlightLogRows) + " rows (an hour at 100 Hz), the limit of a flight log");
+  }
+}
+
 // JSON carries names too (--json, the flight log's run line): quoted so that any bytes give
 // valid JSON, control characters escaped, valid UTF-8 kept, other bytes U+FFFD.
 TEST(RoundTrip, JsonQuotesAnyNameAsValidJson) {

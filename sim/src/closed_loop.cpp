@@ -432,22 +432,23 @@ bool looksLikeFlightLog(const std::string& path) {
   return in.gcount() == static_cast<std::streamsize>(wanted.size()) && first == wanted;
 }
 
-std::vector<LoggedPose> readFlightLogPoses(const std::string& path) {
-  requireInputFile(path);  // a directory or a device is refused before it is read
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path + ": cannot open file");
+// Streams the lines once (a pipe works) and refuses as it goes: the row limit, non-finite
+// values, time that does not increase; a huge log is refused early, in bounded memory.
+std::vector<LoggedPose> readFlightLogPoses(InputLines& in, const std::string& path) {
+  std::string_view view;
   std::string line;
   int line_number = 0;
+  auto where = [&] { return path + ":" + std::to_string(line_number) + ": "; };
   // '#' header lines first (the format line must be one of them), then the column row.
   bool have_format = false;
   while (true) {
-    if (!std::getline(in, line)) throw InputError(path + ": no column row: not a flight log");
+    if (!in.next(view)) throw InputError(path + ": no column row: not a flight log");
+    line = view;
     ++line_number;
     if (line.empty() || line[0] != '#') break;
     if (line.rfind("# format:", 0) == 0) {
       if (line != std::string("# format: ") + kFlightLogFormat)
-        throw InputError(path + ":" + std::to_string(line_number) + ": format: expected '" + kFlightLogFormat + "', got '" +
-                         line.substr(9) + "'");
+        throw InputError(where() + "format: expected '" + kFlightLogFormat + "', got '" + line.substr(9) + "'");
       have_format = true;
     }
   }
@@ -464,16 +465,19 @@ std::vector<LoggedPose> readFlightLogPoses(const std::string& path) {
   std::size_t column[8];
   for (int i = 0; i < 8; ++i) {
     const auto it = std::find(names.begin(), names.end(), wanted[i]);
-    if (it == names.end())
-      throw InputError(path + ":" + std::to_string(line_number) + ": column '" + wanted[i] + "' is missing: not a flight log");
+    if (it == names.end()) throw InputError(where() + "column '" + wanted[i] + "' is missing: not a flight log");
     column[i] = static_cast<std::size_t>(it - names.begin());
   }
   std::vector<LoggedPose> poses;
   std::vector<std::string> fields;
-  while (std::getline(in, line)) {
+  std::vector<double> numbers;
+  while (in.next(view)) {
+    line = view;
     ++line_number;
     if (line.empty()) continue;
-    if (in.eof()) throw InputError(path + ":" + std::to_string(line_number) + ": the last line has no line end: the file was cut off mid-row");
+    if (in.cut()) throw InputError(where() + "the last line has no line end: the file was cut off mid-row");
+    if (poses.size() >= kMaxFlightLogRows)
+      throw InputError(where() + "more than " + std::to_string(kMaxFlightLogRows) + " rows (an hour at 100 Hz), the limit of a flight log");
     fields.clear();
     for (std::size_t start = 0;;) {
       const std::size_t comma = line.find(',', start);
@@ -482,11 +486,10 @@ std::vector<LoggedPose> readFlightLogPoses(const std::string& path) {
       start = comma + 1;
     }
     if (fields.size() != names.size())
-      throw InputError(path + ":" + std::to_string(line_number) + ": expected " + std::to_string(names.size()) + " values, got " +
-                       std::to_string(fields.size()));
+      throw InputError(where() + "expected " + std::to_string(names.size()) + " values, got " + std::to_string(fields.size()));
     // Every value is checked, not only those read: a NaN means the log is not sound, except
     // in what the controller was given (an estimate under a NaN fault) and the error on it.
-    std::vector<double> numbers(fields.size(), 0.0);
+    numbers.assign(fields.size(), 0.0);
     for (std::size_t i = 0; i < fields.size(); ++i) {
       if (names[i] == "solver_status") continue;
       const std::string& text = fields[i];
@@ -494,19 +497,24 @@ std::vector<LoggedPose> readFlightLogPoses(const std::string& path) {
       numbers[i] = std::strtod(text.c_str(), &end);
       const bool may_be_nan = names[i].rfind("rel_est_", 0) == 0 || names[i] == "e";
       if (text.empty() || *end != '\0' || !(std::isfinite(numbers[i]) || (may_be_nan && std::isnan(numbers[i]))))
-        throw InputError(path + ":" + std::to_string(line_number) + ": " + names[i] + ": expected a finite number, got '" + text + "'");
+        throw InputError(where() + names[i] + ": expected a finite number, got '" + text + "'");
     }
     double v[8];
     for (int i = 0; i < 8; ++i) v[i] = numbers[column[i]];
     if (!poses.empty() && !(v[0] > poses.back().t_s))
-      throw InputError(path + ":" + std::to_string(line_number) + ": t: " + formatNumber(v[0]) + " does not increase");
+      throw InputError(where() + "t: " + formatNumber(v[0]) + " does not increase");
     const Eigen::Quaterniond q(v[4], v[5], v[6], v[7]);
     if (std::abs(q.norm() - 1.0) > 1e-6)
-      throw InputError(path + ":" + std::to_string(line_number) + ": rel_true_q: norm " + formatNumber(q.norm()) + ", expected 1");
+      throw InputError(where() + "rel_true_q: norm " + formatNumber(q.norm()) + ", expected 1");
     poses.push_back({v[0], {v[1], v[2], v[3]}, q});
   }
   if (poses.empty()) throw InputError(path + ": no rows");
   return poses;
+}
+
+std::vector<LoggedPose> readFlightLogPoses(const std::string& path) {
+  InputLines in(path, kMaxCsvBytes);  // a directory or a device is refused before it is read
+  return readFlightLogPoses(in, path);
 }
 
 }  // namespace coni::sim

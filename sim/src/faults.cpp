@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <string>
+#include <utility>
 
 #include "coni/common/random.hpp"
 
@@ -73,6 +75,18 @@ void FaultsConfig::validate() const {
                rotor_loss.fraction);
 }
 
+void FaultsConfig::validateWithin(double duration_s) const {
+  const std::pair<const char*, const FaultWindow*> faults[] = {
+      {"estimate_dropout", &estimate_dropout}, {"estimate_nan", &estimate_nan}, {"estimate_outlier", &estimate_outlier},
+      {"imu_dropout", &imu_dropout},           {"imu_outlier", &imu_outlier},   {"latency_step", &latency_step},
+      {"rotor_loss", &rotor_loss}};
+  for (const auto& [name, window] : faults)
+    if (window->enabled())
+      requireField(window->start_s < duration_s, std::string("faults.") + name + ".start_s",
+                   "before the flight's end at " + formatNumber(duration_s) + " s (a window from there on never acts)",
+                   window->start_s);
+}
+
 const char* faultName(unsigned bit) {
   switch (bit) {
     case kFaultEstimateDropout: return "estimate_dropout";
@@ -88,6 +102,7 @@ const char* faultName(unsigned bit) {
 
 FaultSchedule::FaultSchedule(const FaultsConfig& config, double horizon_s, std::uint64_t seed) : config_(config) {
   config_.validate();
+  config_.validateWithin(horizon_s);
   const std::pair<unsigned, const FaultWindow*> faults[] = {
       {kFaultEstimateDropout, &config_.estimate_dropout}, {kFaultEstimateNan, &config_.estimate_nan},
       {kFaultEstimateOutlier, &config_.estimate_outlier}, {kFaultImuDropout, &config_.imu_dropout},
@@ -98,7 +113,7 @@ FaultSchedule::FaultSchedule(const FaultsConfig& config, double horizon_s, std::
     RandomStream random(deriveSeed(seed, 701 + index++));  // each fault its own stream
     if (!window->enabled()) continue;
     if (window->rate_per_s == 0.0) {
-      windows_.push_back({bit, window->start_s, window->start_s + window->duration_s});
+      windows_.push_back({bit, window->start_s, std::min(window->start_s + window->duration_s, horizon_s)});
       longest_s_ = std::max(longest_s_, window->duration_s);
       continue;
     }
@@ -107,7 +122,7 @@ FaultSchedule::FaultSchedule(const FaultsConfig& config, double horizon_s, std::
     for (double t = window->start_s;;) {
       t += -std::log(1.0 - random.uniform(0.0, 1.0)) / window->rate_per_s;
       if (t > horizon_s) break;
-      windows_.push_back({bit, t, t + window->duration_s});
+      windows_.push_back({bit, t, std::min(t + window->duration_s, horizon_s)});
     }
   }
   std::sort(windows_.begin(), windows_.end(), [](const Window& a, const Window& b) { return a.begin_s < b.begin_s; });

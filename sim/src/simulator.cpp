@@ -62,6 +62,22 @@ void SimulatorConfig::validate() const {
   ground_effect.validate();
   contact.validate();
   faults.validate();
+  if (quadrotor.mode != "rate-loop") {
+    // What acts only through the rate loop's rotors and gyro would have no effect, yet be
+    // counted (300 fault steps of a rotor loss that changes nothing): refused.
+    const auto rateLoopOnly = [&](bool on, const std::string& field, const std::string& value) {
+      if (on)
+        throw InputError(field + ": acts only in quadrotor.mode rate-loop (the mode is '" + quadrotor.mode +
+                         "'): set quadrotor.mode=rate-loop or switch it off, got " + value);
+    };
+    rateLoopOnly(faults.rotor_loss.enabled() && faults.rotor_loss.fraction > 0.0, "faults.rotor_loss",
+                 "fraction " + formatNumber(faults.rotor_loss.fraction) + " for " + formatNumber(faults.rotor_loss.duration_s) + " s");
+    rateLoopOnly(mismatch.thrust_curve_nonlinearity != 0.0, "mismatch.thrust_curve_nonlinearity",
+                 formatNumber(mismatch.thrust_curve_nonlinearity));
+    rateLoopOnly(!mismatch.cog_offset_B_m.isZero(), "mismatch.cog_offset_B_m", "a non-zero offset");
+    rateLoopOnly(rate_gyro.noise_radps != 0.0, "rate_gyro.noise_radps", formatNumber(rate_gyro.noise_radps));
+    rateLoopOnly(!rate_gyro.bias_B_radps.isZero(), "rate_gyro.bias_B_radps", "a non-zero bias");
+  }
   auto wholeSteps = [&](double rate_hz, const char* field) {
     const double steps = 1.0 / (rate_hz * step_s);
     if (std::abs(steps - std::round(steps)) > 1e-9 || std::round(steps) < 1.0)

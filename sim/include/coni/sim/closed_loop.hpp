@@ -4,9 +4,11 @@
 // samples and its commands, or as in the paper on the newest measurement and filtered IMU),
 // the reference window; the flight log and the paper's metrics.
 #include <array>
+#include <cstddef>
 #include <string>
 #include <vector>
 
+#include "coni/common/files.hpp"
 #include "coni/geometry/scene.hpp"
 #include "coni/mpc/controller.hpp"
 #include "coni/mpc/reference_window.hpp"
@@ -162,7 +164,12 @@ struct LoggedPose {
   Eigen::Vector3d p_N_m;
   Eigen::Quaterniond q_NB;
 };
+// The longest log coni writes: 3600 s at 100 Hz. A reader refuses more rows as it reads them.
+inline constexpr std::size_t kMaxFlightLogRows = 360000;
+// Refused, too, past kMaxFlightLogRows rows or kMaxCsvBytes (common/files.hpp), while reading.
 std::vector<LoggedPose> readFlightLogPoses(const std::string& path);
+// The same from lines being read (`source` names them in errors): an input read once.
+std::vector<LoggedPose> readFlightLogPoses(InputLines& in, const std::string& source);
 bool looksLikeFlightLog(const std::string& path);  // its first line is the flight-log format line
 
 }  // namespace coni::sim

@@ -62,6 +62,9 @@ struct FaultsConfig {
   RotorLossFault rotor_loss;
   void visit(ConfigVisitor& v);
   void validate() const;
+  // Throws InputError naming the fault's start_s when a fault on opens at or after a flight
+  // of `duration_s` ends: it would never act, yet be counted (docs/simulator.md).
+  void validateWithin(double duration_s) const;
 };
 
 // Bits of FaultSchedule::activeMask(), in the flight log's `faults` column.
@@ -76,7 +79,9 @@ enum FaultBit : unsigned {
 };
 const char* faultName(unsigned bit);  // "estimate_dropout", ...
 
-// Every fault's windows over [0, horizon_s], drawn once from the seed (each fault its own stream).
+// Every fault's windows over [0, horizon_s], drawn once from the seed (each fault its own stream);
+// a window is clipped at horizon_s (the flight's end), and one that would open there or later
+// is refused (FaultsConfig::validateWithin).
 class FaultSchedule {
  public:
   FaultSchedule() = default;

@@ -107,4 +107,12 @@ std::uint64_t Arguments::wholeNumber(const std::string& name, std::uint64_t fall
   return parsed;
 }
 
+int Arguments::jobs(const std::string& name) const {
+  if (!has(name)) return 0;
+  const std::uint64_t value = wholeNumber(name, 0);
+  if (value < 1 || value > static_cast<std::uint64_t>(kMaxJobs))
+    throw InputError("option '--" + name + "': must be in [1, " + std::to_string(kMaxJobs) + "] threads, got " + std::to_string(value));
+  return static_cast<int>(value);
+}
+
 }  // namespace coni::cli

@@ -33,6 +33,9 @@ class Arguments {
   std::vector<std::string> all(const std::string& name) const;
   double number(const std::string& name, double fallback) const;
   std::uint64_t wholeNumber(const std::string& name, std::uint64_t fallback) const;
+  // A thread count `--NAME N`, N in [1, kMaxJobs]; 0 when not given (every CPU).
+  int jobs(const std::string& name = "jobs") const;
+  static constexpr int kMaxJobs = 1024;
   const std::vector<std::string>& positional() const { return positional_; }
 
  private:

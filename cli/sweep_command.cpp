@@ -9,6 +9,7 @@
 #include <iostream>
 #include <sstream>
 
+#include "coni/common/files.hpp"
 #include "coni/common/json.hpp"
 #include "coni/study/report.hpp"
 #include "coni/study/sweep.hpp"
@@ -89,9 +90,8 @@ int runCommand(const std::vector<std::string>& argv, std::ostream& out) {
   const study::SweepPlan plan(study::loadSweepSpec(sweep_file, overrides), sweep_file);
   study::SweepOptions options;
   options.results_path = arguments.text("o");
-  const std::uint64_t jobs = arguments.wholeNumber("jobs", 0);
-  if (arguments.has("jobs") && (jobs < 1 || jobs > 1024)) throw InputError("option '--jobs': must be in [1, 1024]");
-  options.jobs = static_cast<int>(jobs);
+  const int jobs = arguments.jobs();
+  options.jobs = jobs;
   if (arguments.has("shard")) options.shard = study::parseShard(arguments.text("shard"));
   if (arguments.has("max-runs")) options.max_runs = static_cast<std::int64_t>(arguments.wholeNumber("max-runs", 0));
   ProgressView view(!arguments.has("no-progress"));
@@ -139,6 +139,7 @@ int mergeCommand(const std::vector<std::string>& argv, std::ostream& out) {
   }
   if (arguments.positional().empty()) throw InputError("expected one or more results files (see --help)");
   if (!arguments.has("o")) throw InputError("option '-o': the merged results file is required");
+  requireOutputPath(arguments.text("o"));  // a device or a folder before the inputs are read
   const study::MergeSummary s = study::mergeResults(arguments.positional(), arguments.text("o"));
   if (arguments.has("json")) {
     JsonWriter json;

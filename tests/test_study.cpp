@@ -117,6 +117,29 @@ TEST(SweepGrid, StepThatDoesNotDivideAndOwnedKeysAreRefused) {
   EXPECT_EQ(loadSweepSpec(path, {{"imu.filter_window", "3"}}).simulator.imu.filter_window, 3);
 }
 
+TEST(SweepGrid, AnEmptyListAListBesideARangeAndSeedsThatWrapAreRefused) {
+  TempDir dir;
+  const std::string path = smallSpec(dir);
+  auto errorOf = [&](const std::vector<ConfigOverride>& overrides) {
+    try {
+      loadSweepSpec(path, overrides);
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  // values: [] would fly r = 0 (the range's default); a list beside a range would win silently.
+  EXPECT_NE(errorOf({{"v_mps", "{values: []}"}}).find("v_mps.values: empty: give at least one value, got []"), std::string::npos);
+  EXPECT_NE(errorOf({{"r_m.values", "[1]"}}).find("r_m: values and from/to/step given together"), std::string::npos);
+  EXPECT_NE(errorOf({{"v_mps.step", "0.5"}}).find("v_mps: values and from/to/step given together"), std::string::npos);
+  EXPECT_EQ(loadSweepSpec(path, {{"v_mps", "{values: [2]}"}}).v_mps.expand("v_mps", 0.0, 10.0), std::vector<double>{2.0});
+  // Seeds first_seed .. first_seed + seeds - 1 must fit in 64 bits.
+  EXPECT_NE(errorOf({{"first_seed", "18446744073709551615"}, {"seeds", "2"}})
+                .find("first_seed: with seeds 2 the last seed first_seed + 1 is beyond 2^64 - 1, got 18446744073709551615"),
+            std::string::npos);
+  EXPECT_NO_THROW(loadSweepSpec(path, {{"first_seed", "18446744073709551614"}, {"seeds", "2"}}));
+}
+
 TEST(SweepGrid, FixedPlanStartsEachLandingAtMinusR) {
   TempDir dir;
   writeAll(dir.file("plan.yaml"), "name: plan\nscheme: fixed-plan\nreference_spec: " + std::string(CONI_SOURCE_DIR) +
@@ -198,6 +221,28 @@ TEST(Sweep, TornLastRowIsDroppedAndResumedWhileACorruptMiddleRowIsRefused) {
   text[row3 + 1] = '4';
   writeAll(dir.file("corrupt.csv"), text);
   EXPECT_THROW(readResults(dir.file("corrupt.csv")), InputError);
+}
+
+// A device is no results file (/dev/full would be read as results, without end), and a spec
+// that a flight refuses leaves no header-only file that would block the corrected spec.
+TEST(Sweep, ADeviceIsRefusedAndARefusedFlightLeavesNoResultsFile) {
+  TempDir dir;
+  SweepOptions options;
+  options.results_path = "/dev/full";
+  const SweepPlan plan(loadSweepSpec(smallSpec(dir), {}));
+  try {
+    runSweep(plan, options);
+    FAIL() << "/dev/full was taken as a results file";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("/dev/full: is not a regular file"), std::string::npos) << e.what();
+  }
+  options.results_path = dir.file("r.csv");
+  EXPECT_THROW(runSweep(SweepPlan(loadSweepSpec(smallSpec(dir), {{"point_N_m", "[0, 0, -1]"}})), options), InputError);  // below the deck
+  EXPECT_FALSE(fs::exists(options.results_path));
+  options.max_runs = 0;  // nothing flown: the file is still made (the spec checked, for a resume)
+  runSweep(plan, options);
+  EXPECT_TRUE(fs::exists(options.results_path));
+  EXPECT_EQ(readResults(options.results_path).rows.size(), 0u);
 }
 
 TEST(Sweep, ChangedSpecIsRefusedNamingTheField) {

@@ -1,5 +1,6 @@
 #include "coni/study/paper_table.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -51,8 +52,15 @@ void PaperTableOptions::validate() const {
   requireField(plan_start_z_m >= 0.2 && plan_start_z_m <= 100.0, "plan_start_z_m", "in [0.2, 100] m", plan_start_z_m);
   requireField(point_duration_s >= 1.0 && point_duration_s <= 3600.0, "point_duration_s", "in [1, 3600] s", point_duration_s);
   requireField(jobs >= 0 && jobs <= 1024, "jobs", "in [0, 1024]", jobs);
-  for (std::size_t row : rows)
-    requireField(row < paperTableRows().size(), "rows", "indices in [0, 11]", static_cast<double>(row));
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    requireField(rows[i] < paperTableRows().size(), "rows", "indices in [0, 11]", static_cast<double>(rows[i]));
+    requireField(std::find(rows.begin(), rows.begin() + static_cast<long>(i), rows[i]) == rows.begin() + static_cast<long>(i),
+                 "rows", "each row once", static_cast<double>(rows[i]));
+  }
+  // Seeds seed .. seed + seeds - 1 must not wrap past 2^64 - 1 to 0.
+  if (simulator.seed > std::numeric_limits<std::uint64_t>::max() - static_cast<std::uint64_t>(std::max(seeds, 1) - 1))
+    throw InputError("seed: with seeds " + std::to_string(seeds) + " the last seed seed + " + std::to_string(seeds - 1) +
+                     " is beyond 2^64 - 1, got " + std::to_string(simulator.seed));
   simulator.validate();
   controller.validate();
   baseline.validate();

@@ -7,6 +7,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "coni/common/files.hpp"
 #include "coni/common/json.hpp"
 #include "coni/sim/run_report.hpp"
 #include "json_flat.hpp"
@@ -171,11 +172,8 @@ const std::string& ResultsFile::field(const ResultRow& row, const std::string& n
 }
 
 ResultsFile readResults(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path + ": cannot open file");
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  const std::string text = buffer.str();
+  // Refused as every input is (a device, a folder, over the CSV limit), read once.
+  const std::string text = readInputFile(path, kMaxCsvBytes);
 
   ResultsFile file;
   file.path = path;

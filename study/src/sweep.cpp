@@ -13,6 +13,7 @@
 #include <exception>
 #include <filesystem>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <set>
 #include <thread>
@@ -131,15 +132,26 @@ SweepSummary runSweep(const SweepPlan& plan, const SweepOptions& options) {
   const Clock::time_point start = Clock::now();
   const std::string& path = options.results_path;
   if (path.empty()) throw InputError("no results file given");
-  if (!std::filesystem::exists(path)) writeFileAtomically(path, formatHeader(plan, options.shard));
-  AppendFile out(path);
-  const ResultsFile existing = readResults(path);
-  if (existing.header.spec_hash != plan.specHash())
-    throw InputError(path + ": written by another sweep spec: " + specDifference(existing.header.spec_json, plan.specJson()) +
-                     " (give another results file)");
-  if (existing.header.shard != options.shard.text())
-    throw InputError(path + ": holds shard " + existing.header.shard + ", not " + options.shard.text());
-  out.truncate(existing.valid_bytes);
+  requireOutputPath(path);  // a device (/dev/full) or a folder is refused before it is read as results
+  std::unique_ptr<AppendFile> out;
+  ResultsFile existing;
+  if (std::filesystem::exists(path)) {
+    out = std::make_unique<AppendFile>(path);
+    existing = readResults(path);
+    if (existing.header.spec_hash != plan.specHash())
+      throw InputError(path + ": written by another sweep spec: " + specDifference(existing.header.spec_json, plan.specJson()) +
+                       " (give another results file)");
+    if (existing.header.shard != options.shard.text())
+      throw InputError(path + ": holds shard " + existing.header.shard + ", not " + options.shard.text());
+    out->truncate(existing.valid_bytes);
+  }
+  // A new results file is made with its first row (or at the end, when nothing is flown): a
+  // spec that a flight refuses leaves no header-only file that would block the corrected spec.
+  auto create = [&] {
+    if (out) return;
+    writeFileAtomically(path, formatHeader(plan, options.shard));
+    out = std::make_unique<AppendFile>(path);
+  };
 
   SweepSummary summary;
   summary.dropped_torn_row = existing.dropped_torn_row;
@@ -171,10 +183,18 @@ SweepSummary runSweep(const SweepPlan& plan, const SweepOptions& options) {
   if (options.progress) options.progress(progress);
   summary.jobs = runInParallel(pending.size(), jobs, [&](std::size_t i) {
     const RunPoint point = plan.point(pending[i]);
-    const RunResult result = flyRun(plan, point);
+    RunResult result;
+    try {
+      result = flyRun(plan, point);
+    } catch (const InputError& error) {  // which run of which spec a flight refused
+      throw InputError((plan.sweepFile().empty() ? std::string() : plan.sweepFile() + ": ") + "run " + std::to_string(point.run) +
+                       " (r_m " + formatNumber(point.r_m) + ", v_mps " + formatNumber(point.v_mps) + ", omega_radps " +
+                       formatNumber(point.omega_radps) + ", seed " + std::to_string(point.seed) + "): " + error.what());
+    }
     const std::string row = formatRow(plan, point, result.metrics, result.failed, result.wall_s) + "\n";
     const std::lock_guard<std::mutex> lock(mutex);
-    out.append(row);
+    create();
+    out->append(row);
     ++progress.done;
     progress.failed += result.failed;
     progress.elapsed_s = secondsSince(start);
@@ -183,6 +203,7 @@ SweepSummary runSweep(const SweepPlan& plan, const SweepOptions& options) {
     if (options.progress) options.progress(progress);
   });
 
+  create();
   summary.flown = progress.done;
   summary.failed = progress.failed;
   summary.remaining -= progress.done;

@@ -2,7 +2,7 @@
 
 #include <cmath>
 #include <filesystem>
-#include <fstream>
+#include <limits>
 #include <set>
 #include <sstream>
 
@@ -26,28 +26,12 @@ const std::set<std::string>& sweepKeys() {
 
 std::string firstKey(const std::string& path) { return path.substr(0, path.find_first_of(".[")); }
 
-std::string readText(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path + ": cannot open file");
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  return buffer.str();
-}
-
 struct ProfileOnly {
   std::string profile = "paper";
   void visit(ConfigVisitor& v) { v.field("profile", profile, "simulator profile"); }
 };
 
 }  // namespace
-
-std::string fnv1a64Hex(const std::string& text) {
-  std::uint64_t h = 1469598103934665603ull;
-  for (const unsigned char c : text) h = (h ^ c) * 1099511628211ull;
-  char out[17];
-  std::snprintf(out, sizeof out, "%016llx", static_cast<unsigned long long>(h));
-  return out;
-}
 
 std::string fnv1a32Hex(const std::string& text) {
   std::uint32_t h = 2166136261u;
@@ -58,15 +42,35 @@ std::string fnv1a32Hex(const std::string& text) {
 }
 
 void GridAxis::visit(ConfigVisitor& v) {
+  // A reader leaves an absent key's value alone (and refuses a NaN): NaN marks what was not
+  // given, so that an empty list, or a list beside from/to/step, is told from an absent key.
+  const bool reading = dynamic_cast<YamlConfigReader*>(&v) != nullptr;
+  const GridAxis before = *this;
+  const double unset = std::numeric_limits<double>::quiet_NaN();
+  if (reading) from = to = step = unset, values = {unset};
   v.field("from", from, "first value");
   v.field("to", to, "last value (inclusive)");
   v.field("step", step, "spacing; must divide to - from");
   v.field("values", values, "an explicit increasing list instead of from/to/step");
+  if (!reading) return;
+  auto given = [](double& x, double fallback) {
+    if (!std::isnan(x)) return true;
+    x = fallback;
+    return false;
+  };
+  const bool from_given = given(from, before.from), to_given = given(to, before.to), step_given = given(step, before.step);
+  range_given = before.range_given || from_given || to_given || step_given;
+  const bool list_given = !(values.size() == 1 && std::isnan(values[0]));
+  if (!list_given) values = before.values;
+  values_given = before.values_given || list_given;
 }
 
 std::vector<double> GridAxis::expand(const std::string& field, double low, double high) const {
   const std::string range = "in [" + formatNumber(low) + ", " + formatNumber(high) + "]";
   std::vector<double> out;
+  if (values_given && range_given)
+    throw InputError(field + ": values and from/to/step given together: give one of them");
+  if (values_given && values.empty()) throw InputError(field + ".values: empty: give at least one value, got []");
   if (!values.empty()) {
     if (values.size() > static_cast<std::size_t>(kMaxAxisValues))
       throw InputError(field + ".values: " + std::to_string(values.size()) + " values, more than the limit " +
@@ -129,6 +133,10 @@ void SweepSpec::validate() const {
     throw InputError("reference_spec, reference_file: a fixed-plan sweep needs exactly one of them");
   }
   requireField(seeds >= 1 && seeds <= kMaxSeedsPerCell, "seeds", "in [1, 1000]", seeds);
+  // The seeds first_seed .. first_seed + seeds - 1 must not wrap past 2^64 - 1 to 0.
+  if (first_seed > std::numeric_limits<std::uint64_t>::max() - static_cast<std::uint64_t>(seeds - 1))
+    throw InputError("first_seed: with seeds " + std::to_string(seeds) + " the last seed first_seed + " +
+                     std::to_string(seeds - 1) + " is beyond 2^64 - 1, got " + std::to_string(first_seed));
   requireField(std::isfinite(duration_s) && duration_s >= 0.0 && duration_s <= 3600.0, "duration_s",
                "in [0, 3600] (0: the scheme's default)", duration_s);
   if (motion_type != "circle" && motion_type != "deck")
@@ -159,7 +167,8 @@ SweepSpec loadSweepSpec(const std::string& path, const std::vector<ConfigOverrid
   for (ConfigOverride& o : routed)
     if (!sweepKeys().count(firstKey(o.path))) o.path = "simulator." + o.path;
 
-  YamlConfigReader first = YamlConfigReader::fromFile(path);
+  const std::string text = readInputFile(path, kMaxYamlBytes);  // read once: a pipe gives its bytes once
+  YamlConfigReader first = YamlConfigReader::fromString(text, path);
   first.applyOverrides(routed);
   ProfileOnly profile;
   profile.visit(first);
@@ -171,7 +180,7 @@ SweepSpec loadSweepSpec(const std::string& path, const std::vector<ConfigOverrid
   }
   const sim::SimulatorConfig from_profile = spec.simulator;
 
-  YamlConfigReader reader = YamlConfigReader::fromFile(path);
+  YamlConfigReader reader = YamlConfigReader::fromString(text, path);
   reader.applyOverrides(routed);
   spec.visit(reader);
   reader.finish();
@@ -213,16 +222,17 @@ SweepPlan::SweepPlan(SweepSpec spec, std::string sweep_file) : spec_(std::move(s
   } else {
     json.null("point_N_m").beginObject("reference");
     trajectories::TrajectorySpec base;
+    Reference from_file;
     if (!spec_.reference_spec.empty()) {
       base = trajectories::loadSpec(spec_.reference_spec, {});
       json.value("source", "spec");
       writeConfigJson(json, "spec", base);
     } else {
-      json.value("source", "file").value("file_fnv1a64", fnv1a64Hex(readText(spec_.reference_file)));
+      const std::string text = readInputFile(spec_.reference_file, kMaxCsvBytes);  // once: hashed and parsed
+      json.value("source", "file").value("file_fnv1a64", fnv1a64Hex(text));
       json.null("spec");
+      from_file = parseReference(text, spec_.reference_file);
     }
-    Reference from_file;
-    if (!spec_.reference_file.empty()) from_file = readReference(spec_.reference_file);
     json.beginArray("authored_fnv1a64");
     for (const double r : r_) {
       Reference reference;
@@ -263,6 +273,14 @@ SweepPlan::SweepPlan(SweepSpec spec, std::string sweep_file) : spec_(std::move(s
   spec_json_ = json.text();
   spec_hash_ = fnv1a64Hex(spec_json_);
 
+  // A fault that opens after a run's end is refused now, before the results file exists.
+  for (std::size_t i = 0; i < r_.size(); ++i) {
+    try {
+      spec_.simulator.faults.validateWithin(flightDuration(static_cast<int>(i)));
+    } catch (const InputError& error) {
+      throw InputError("r_m " + formatNumber(r_[i]) + ": " + error.what());
+    }
+  }
   // Every run's simulator config, checked before the first flight (the seed changes nothing here).
   for (std::size_t iv = 0; iv < v_.size(); ++iv)
     for (std::size_t iw = 0; iw < omega_.size(); ++iw) {

@@ -9,6 +9,7 @@
 #include <Eigen/Core>
 
 #include "coni/common/config.hpp"
+#include "coni/common/files.hpp"
 #include "coni/common/reference.hpp"
 #include "coni/onboard/onboard_config.hpp"
 #include "coni/sim/simulator.hpp"
@@ -21,9 +22,13 @@ struct GridAxis {
   double to = 0.0;
   double step = 0.1;
   std::vector<double> values;  // when given, these instead of from/to/step
+  // What a reader found given (not visited): `values: []`, or values beside from/to/step,
+  // are refused, not read as the default r = 0 or as values alone.
+  bool values_given = false, range_given = false;
   void visit(ConfigVisitor& v);
   // The values, rounded to 1e-9 so that 0.1 * 3 reads 0.3. Throws InputError naming `field`
-  // for a value outside [low, high], a step that does not divide the span, or too many values.
+  // for a value outside [low, high], a step that does not divide the span, too many values,
+  // an empty list, or a list given together with from/to/step.
   std::vector<double> expand(const std::string& field, double low, double high) const;
 };
 
@@ -103,8 +108,8 @@ class SweepPlan {
   std::string spec_json_, spec_hash_;
 };
 
-// FNV-1a, 64 bit, as 16 hex digits (the spec hash), and 32 bit as 8 (a row's check).
-std::string fnv1a64Hex(const std::string& text);
+// FNV-1a, 64 bit, as 16 hex digits (the spec hash; common/files.hpp), and 32 bit as 8 (a row's check).
+using coni::fnv1a64Hex;
 std::string fnv1a32Hex(const std::string& text);
 
 }  // namespace coni::study

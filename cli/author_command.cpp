@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <iostream>
 
+#include "coni/common/files.hpp"
 #include "coni/common/json.hpp"
 #include "coni/trajectories/spec.hpp"
 #include "commands.hpp"
@@ -55,6 +56,8 @@ int authorCommand(const std::vector<std::string>& argv, std::ostream& out) {
   if (!arguments.has("o")) throw InputError("option '-o REF.csv' is required");
   const std::string spec_path = arguments.positional()[0], output = arguments.text("o");
   const bool accept_unconverged = arguments.has("accept-unconverged");
+  requireOutputPath(output);  // before the (long) optimisation
+  requireDistinctOutputs({{"SPEC", spec_path}, {"-o", output}});  // the reference written over its own spec
 
   std::vector<ConfigOverride> overrides;
   std::string origin = spec_path;

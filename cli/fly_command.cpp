@@ -3,6 +3,7 @@
 #include <memory>
 #include <sstream>
 
+#include "coni/common/files.hpp"
 #include "coni/common/json.hpp"
 #include "coni/sim/closed_loop.hpp"
 #include "coni/common/physics.hpp"
@@ -77,6 +78,11 @@ int flyCommand(const std::vector<std::string>& argv, std::ostream& out) {
                       options);
   if (!arguments.parseOrHelp(argv, out)) return 0;
   if (arguments.has("ref") == arguments.has("point")) throw InputError("give exactly one of --ref REF.csv and --point X,Y,Z");
+  // The outputs before the flight: a folder or a device, or one file named twice, is refused
+  // before minutes of flying, not after (the page would overwrite the log).
+  for (const char* name : {"o", "playback"})
+    if (arguments.has(name)) requireOutputPath(arguments.text(name));
+  requireDistinctOutputs({{"-o", arguments.text("o")}, {"--playback", arguments.text("playback")}});
 
   std::vector<ConfigOverride> controller_overrides;
   sim::SimulatorConfig simulator_config = loadSimulatorConfig(arguments, &controller_overrides);
@@ -103,6 +109,7 @@ int flyCommand(const std::vector<std::string>& argv, std::ostream& out) {
   std::unique_ptr<mpc::ReferenceWindow> window;
   double lap_period_s = 0.0;
   sim::RunInputs inputs;
+  Reference flown_reference;
   if (arguments.has("point")) {
     inputs.scheme = "fixed-point";
     inputs.point_N_m = parsePoint(arguments.text("point"));
@@ -111,7 +118,9 @@ int flyCommand(const std::vector<std::string>& argv, std::ostream& out) {
   } else {
     inputs.scheme = "fixed-plan";
     inputs.reference_path = arguments.text("ref");
-    Reference reference = readReference(inputs.reference_path);
+    const std::string text = readInputFile(inputs.reference_path, kMaxCsvBytes);  // once: a pipe works
+    inputs.reference_fnv1a64 = fnv1a64Hex(text);
+    Reference reference = parseReference(text, inputs.reference_path);
     inputs.reference_name = reference.name;
     if (!force) {
       const trajectories::CheckReport report = trajectories::checkReference(reference, controllerLimits(reference, controller_config));
@@ -133,6 +142,7 @@ int flyCommand(const std::vector<std::string>& argv, std::ostream& out) {
     flight.duration_s = reference.periodic ? 3.0 * reference.duration_s : reference.duration_s + 5.0;
     flight.stop_at_touchdown = on_pad;
     if (reference.periodic) lap_period_s = reference.duration_s;
+    flown_reference = reference;  // for the page
     window = std::make_unique<mpc::FixedPlanWindow>(std::move(reference));
   }
   flight.duration_s = arguments.number("duration", flight.duration_s);
@@ -141,7 +151,9 @@ int flyCommand(const std::vector<std::string>& argv, std::ostream& out) {
                      ", 3600] s (at least one control step), got " + formatNumber(flight.duration_s));
   geometry::Scene scene;
   if (arguments.has("scene")) {
-    scene = geometry::loadScene(arguments.text("scene"));
+    const std::string text = readInputFile(arguments.text("scene"), kMaxYamlBytes);
+    inputs.scene_fnv1a64 = fnv1a64Hex(text);
+    scene = geometry::parseScene(text, arguments.text("scene"));
     flight.scene = &scene;
   }
   flight.keep_log = arguments.has("o") || arguments.has("scene") || arguments.has("playback");  // the scene check reads the true poses
@@ -153,7 +165,7 @@ int flyCommand(const std::vector<std::string>& argv, std::ostream& out) {
   inputs.controller = onboard_config;
   const sim::FlightResult result = sim::fly(simulator_config, onboard_config, *window, flight);
   if (arguments.has("o")) sim::writeFlightLog(arguments.text("o"), result.log, sim::runJson(inputs, result.metrics));
-  if (arguments.has("playback")) writeFlightPage(arguments.text("playback"), arguments.text("o", "coni fly"), result, inputs, scene);
+  if (arguments.has("playback")) writeFlightPage(arguments.text("playback"), arguments.text("o", "coni fly"), result, inputs, flown_reference, scene);
   std::vector<geometry::Pose> poses;
   for (const auto& row : result.log) poses.push_back({row.t_s, row.truth.p_N_m, row.truth.q_NB});
   bool scene_passed = true;

@@ -23,10 +23,23 @@ int playbackCommand(const std::vector<std::string>& argv, std::ostream& out) {
   }
   if (arguments.positional().empty()) throw InputError("expected one or more flight logs LOG.csv (see --help)");
   if (!arguments.has("o")) throw InputError("option '-o FLIGHT.html' is required: the page to write");
+  requireOutputPath(arguments.text("o"));  // before the logs are read
+  for (const std::string& path : arguments.positional())  // the page written over a log it draws
+    requireDistinctOutputs({{"-o", arguments.text("o")}, {"log", path}});
   playback::PageInputs inputs;
   for (const std::string& path : arguments.positional()) inputs.logs.push_back(playback::readFlightLog(path));
-  if (arguments.has("ref")) inputs.reference = readReference(arguments.text("ref"));
-  if (arguments.has("scene")) inputs.scene = geometry::loadScene(arguments.text("scene"));
+  // Each file read once (a pipe works), its own faults first, then refused when a log records
+  // another one as flown.
+  if (arguments.has("ref")) {
+    const std::string path = arguments.text("ref"), text = readInputFile(path, kMaxCsvBytes);
+    inputs.reference = parseReference(text, path);
+    for (const playback::FlightLog& log : inputs.logs) playback::requireFlownFile(log, "reference", "--ref", path, fnv1a64Hex(text));
+  }
+  if (arguments.has("scene")) {
+    const std::string path = arguments.text("scene"), text = readInputFile(path, kMaxYamlBytes);
+    inputs.scene = geometry::parseScene(text, path);
+    for (const playback::FlightLog& log : inputs.logs) playback::requireFlownFile(log, "scene", "--scene", path, fnv1a64Hex(text));
+  }
   const std::string page = playback::renderPage(inputs);
   writeFileAtomically(arguments.text("o"), page);
   if (arguments.has("json")) {
@@ -44,10 +57,10 @@ int playbackCommand(const std::vector<std::string>& argv, std::ostream& out) {
 }
 
 void writeFlightPage(const std::string& page_path, const std::string& log_name, const sim::FlightResult& result,
-                     const sim::RunInputs& inputs, const geometry::Scene& scene) {
+                     const sim::RunInputs& inputs, const Reference& reference, const geometry::Scene& scene) {
   playback::PageInputs page;
   page.logs.push_back(playback::parseFlightLog(sim::formatFlightLog(result.log, sim::runJson(inputs, result.metrics)), log_name));
-  if (!inputs.reference_path.empty()) page.reference = readReference(inputs.reference_path);
+  if (!inputs.reference_path.empty()) page.reference = reference;  // as flown, not read again (a pipe gives it once)
   if (!inputs.scene_path.empty()) page.scene = scene;
   playback::writePage(page_path, page);
 }

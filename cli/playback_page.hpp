@@ -9,8 +9,8 @@
 namespace coni::cli {
 
 // The page of the flight's log exactly as `coni playback LOG.csv` would make it from the log
-// written with -o (`log_name`), with the reference and the scene that were flown.
+// written with -o (`log_name`), with the reference (none: no samples) and the scene that were flown.
 void writeFlightPage(const std::string& page_path, const std::string& log_name, const sim::FlightResult& result,
-                     const sim::RunInputs& inputs, const geometry::Scene& scene);
+                     const sim::RunInputs& inputs, const Reference& reference, const geometry::Scene& scene);
 
 }  // namespace coni::cli

@@ -96,6 +96,10 @@ TEST(OnboardConfig, RunInputsEchoTheWholeConfig) {
                           "\"estimator\":{\"enabled\":true,\"known_delays\":true", "\"bias_walk_mps3_rthz\":",
                           "\"beta\":{\"source\":\"frame-filter\"}", "\"estimator\":null"})
     EXPECT_NE(json.find(key), std::string::npos) << key;  // the last: the metrics' estimator of an empty flight
+  // The files flown are named by their bytes' digests too (null when none), for coni playback.
+  EXPECT_NE(json.find("\"reference_fnv1a64\":null,\"scene_fnv1a64\":null"), std::string::npos) << json;
+  inputs.reference_fnv1a64 = "0123456789abcdef";
+  EXPECT_NE(sim::runJson(inputs, sim::FlightMetrics{}).find("\"reference_fnv1a64\":\"0123456789abcdef\""), std::string::npos);
 }
 
 // A circling target flown with exact sensors delivered late: 50 Hz measurements 30 ms old,

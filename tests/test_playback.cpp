@@ -8,9 +8,14 @@
 #include <functional>
 #include <map>
 #include <regex>
+#include <thread>
+
+#include <csignal>
+#include <unistd.h>
 
 #include "coni/common/error.hpp"
 #include "coni/mpc/reference_window.hpp"
+#include "coni/playback/flight_log.hpp"
 #include "coni/playback/page.hpp"
 #include "coni/sim/closed_loop.hpp"
 #include "../playback/src/json_check.hpp"
@@ -66,6 +71,15 @@ std::string replaceField(const std::string& row, std::size_t field, const std::s
 std::size_t columnIndex(const std::string& name) {
   const auto& columns = playback::flightLogColumns();
   return static_cast<std::size_t>(std::find(columns.begin(), columns.end(), name) - columns.begin());
+}
+
+std::string errorOfCall(const std::function<void()>& run) {
+  try {
+    run();
+  } catch (const InputError& error) {
+    return error.what();
+  }
+  return "no error";
 }
 
 std::string errorOf(const std::string& text) {
@@ -129,6 +143,43 @@ TEST(PlaybackLog, EachFaultIsOneErrorNamingFileLineAndColumn) {
   EXPECT_EQ(errorOf(text.substr(0, text.size() - 5)).substr(0, 50), "flight.csv:33: the last line has no line end: the ");
   EXPECT_EQ(errorOf("t,e\n0,1\n"), "flight.csv:1: expected '# format: coni-flight-log 1': not a flight log");
   EXPECT_EQ(errorOf(text.substr(0, text.find("\n", text.find("\n", text.find("\n") + 1) + 1) + 1)), "flight.csv: no rows");
+}
+
+// A log is read once, streamed: one of endless rows through a pipe is refused at the row
+// limit while the writer is still writing, in the memory of the rows kept, not of the input.
+TEST(PlaybackLog, AnEndlessLogThroughAPipeIsRefusedAtTheRowLimit) {
+  const std::string text = logText();
+  const std::size_t first_row = text.find('\n', text.find("\nt,") + 1) + 1;
+  const std::string head = text.substr(0, first_row), row = text.substr(first_row, text.find('\n', first_row) + 1 - first_row);
+  const std::size_t t_end = row.find(',');
+  int fds[2];
+  ASSERT_EQ(::pipe(fds), 0);
+  std::signal(SIGPIPE, SIG_IGN);
+  std::thread writer([&, fd = fds[1]] {
+    auto put = [fd](const std::string& bytes) { return ::write(fd, bytes.data(), bytes.size()) == static_cast<ssize_t>(bytes.size()); };
+    bool open = put(head);
+    for (long i = 0; open && i < 10000000; ++i) open = put(formatNumber(1.0 + 0.01 * static_cast<double>(i)) + row.substr(t_end));
+    ::close(fd);
+  });
+  const std::string error = errorOfCall([&] { playback::readFlightLog("/proc/self/fd/" + std::to_string(fds[0])); });
+  ::close(fds[0]);
+  writer.join();
+  EXPECT_NE(error.find("more than " + std::to_string(playback::kMaxLogRows) + " rows"), std::string::npos) << error;
+}
+
+// --ref and --scene must be the files the log flew, by the digests its '# run:' line records.
+TEST(PlaybackLog, AFileTheLogDidNotFlyIsRefusedNamingBoth) {
+  playback::FlightLog log;
+  log.source = "flight.csv";
+  log.run_json = R"({"inputs":{"scheme":"fixed-plan","reference":"fig8.csv","scene":null,"reference_fnv1a64":"00000000000000aa","scene_fnv1a64":null}})";
+  EXPECT_NO_THROW(playback::requireFlownFile(log, "reference", "--ref", "copy.csv", "00000000000000aa"));
+  const std::string other = errorOfCall([&] { playback::requireFlownFile(log, "reference", "--ref", "land.csv", "00000000000000bb"); });
+  EXPECT_NE(other.find("--ref land.csv: not the reference flight.csv flew"), std::string::npos) << other;
+  EXPECT_NE(other.find("'fig8.csv' with fnv1a64 00000000000000aa"), std::string::npos) << other;
+  const std::string none = errorOfCall([&] { playback::requireFlownFile(log, "scene", "--scene", "rings.yaml", "00000000000000cc"); });
+  EXPECT_NE(none.find("flown without a scene"), std::string::npos) << none;
+  log.run_json = R"({"inputs":{"scheme":"fixed-plan","reference":"fig8.csv"}})";  // an older coni: nothing to compare
+  EXPECT_NO_THROW(playback::requireFlownFile(log, "reference", "--ref", "land.csv", "00000000000000bb"));
 }
 
 TEST(PlaybackJson, AcceptsObjectsAndRefusesEverythingElse) {

@@ -82,4 +82,11 @@ Scene loadScene(const std::string& path, const std::vector<ConfigOverride>& over
   return scene;
 }
 
+Scene parseScene(const std::string& yaml_text, const std::string& source) {
+  Scene scene;
+  loadConfigText(yaml_text, source, {}, scene);
+  for (RingConfig& ring : scene.rings) ring.normal_N.normalize();
+  return scene;
+}
+
 }  // namespace coni::geometry

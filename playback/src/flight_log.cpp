@@ -4,11 +4,12 @@
 #include <array>
 #include <charconv>
 #include <cmath>
-#include <fstream>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 
 #include "coni/common/error.hpp"
+#include "coni/common/files.hpp"
 #include "coni/mpc/controller.hpp"
 #include "coni/sim/closed_loop.hpp"
 #include "json_check.hpp"
@@ -48,21 +49,21 @@ const std::vector<double>& FlightLog::column(std::string_view name) const {
   return values[static_cast<std::size_t>(it - columns.begin())];
 }
 
-FlightLog parseFlightLog(const std::string& text, const std::string& source) {
+namespace {
+
+// Streams the lines once and refuses as it goes (the row limit, increasing time, the values),
+// so that a log of ten million rows is refused at the limit, in bounded memory.
+FlightLog parseFlightLog(InputLines& in, const std::string& source) {
   FlightLog log;
   log.source = source;
-  std::size_t position = 0;
   int line_number = 0;
   std::string_view line;
-  // Returns false at the end of the text; `cut` tells that the line had no line end.
+  // Returns false at the end of the input; `cut` tells that the line had no line end.
   bool cut = false;
   auto next = [&]() {
-    if (position >= text.size()) return false;
-    const std::size_t end = text.find('\n', position);
-    cut = end == std::string::npos;
-    line = std::string_view(text).substr(position, (cut ? text.size() : end) - position);
+    if (!in.next(line)) return false;
+    cut = in.cut();
     if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
-    position = cut ? text.size() : end + 1;
     ++line_number;
     return true;
   };
@@ -86,7 +87,7 @@ FlightLog parseFlightLog(const std::string& text, const std::string& source) {
   }
 
   // The column row: every documented column once, nothing else.
-  log.columns = splitCommas(line);
+  log.columns = splitCommas(line);  // copied: `line` lives until the next line only
   const std::vector<std::string>& expected = flightLogColumns();
   for (std::size_t i = 0; i < log.columns.size(); ++i) {
     const std::string& name = log.columns[i];
@@ -155,12 +156,53 @@ FlightLog parseFlightLog(const std::string& text, const std::string& source) {
   return log;
 }
 
+}  // namespace
+
+FlightLog parseFlightLog(const std::string& text, const std::string& source) {
+  InputLines in(text);
+  return parseFlightLog(in, source);
+}
+
+namespace {
+
+// A string (or null) input of the run as JsonWriter writes it, `"inputs":{..."key":"text"...}`:
+// nullopt when the key is absent; "" for null. Keys are written unescaped and a quote inside
+// a string value is escaped, so "\"key\":" matches only the key.
+std::optional<std::string> runInput(const std::string& run_json, const std::string& key) {
+  const std::size_t inputs = run_json.find("\"inputs\":{");
+  if (inputs == std::string::npos) return std::nullopt;
+  const std::string wanted = "\"" + key + "\":";
+  const std::size_t at = run_json.find(wanted, inputs);
+  if (at == std::string::npos) return std::nullopt;
+  const std::size_t value = at + wanted.size();
+  if (run_json.compare(value, 4, "null") == 0) return std::string();
+  if (value >= run_json.size() || run_json[value] != '"') return std::nullopt;
+  std::string text;
+  for (std::size_t i = value + 1; i < run_json.size() && run_json[i] != '"'; ++i) {
+    if (run_json[i] == '\\' && i + 1 < run_json.size()) ++i;  // an escaped character, kept as it is
+    text += run_json[i];
+  }
+  return text;
+}
+
+}  // namespace
+
+void requireFlownFile(const FlightLog& log, const std::string& what, const std::string& option, const std::string& path,
+                      const std::string& digest) {
+  const std::optional<std::string> flown = runInput(log.run_json, what + "_fnv1a64");
+  if (!flown || *flown == digest) return;
+  const std::string flown_path = runInput(log.run_json, what).value_or("");
+  if (flown->empty())
+    throw InputError(option + " " + path + ": " + log.source + " was flown without a " + what + " (its run line: " + what +
+                     " null), so this is not the one it flew");
+  throw InputError(option + " " + path + ": not the " + what + " " + log.source + " flew: its bytes' fnv1a64 is " + digest +
+                   ", the log's run line records " + (flown_path.empty() ? std::string("one") : "'" + flown_path + "'") +
+                   " with fnv1a64 " + *flown);
+}
+
 FlightLog readFlightLog(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path + ": cannot open file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return parseFlightLog(text.str(), path);
+  InputLines in(path, kMaxCsvBytes);  // a device or a folder is refused; read once, a pipe works
+  return parseFlightLog(in, path);
 }
 
 }  // namespace coni::playback

@@ -30,6 +30,8 @@ void writeRunInputsJson(JsonWriter& json, const RunInputs& in) {
   textOrNull(json, "profile", in.profile);
   textOrNull(json, "controller_preset", in.controller_preset);
   textOrNull(json, "scene", in.scene_path);
+  textOrNull(json, "reference_fnv1a64", in.reference_fnv1a64);
+  textOrNull(json, "scene_fnv1a64", in.scene_fnv1a64);
   json.value("duration_s", in.duration_s);
   writeConfigJson(json, "simulator", in.simulator);
   writeConfigJson(json, "controller", in.controller);

@@ -47,5 +47,7 @@ struct Scene {
 
 // Reads and validates a scene file; errors name the file, the field and the value.
 Scene loadScene(const std::string& path, const std::vector<ConfigOverride>& overrides = {});
+// The same from a scene file's bytes read once (`source` names it in messages).
+Scene parseScene(const std::string& yaml_text, const std::string& source);
 
 }  // namespace coni::geometry

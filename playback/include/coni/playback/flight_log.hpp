@@ -28,6 +28,13 @@ inline constexpr std::size_t kMaxLogRows = 360000;
 FlightLog readFlightLog(const std::string& path);
 FlightLog parseFlightLog(const std::string& text, const std::string& source);
 
+// Throws InputError unless the file given as `option` (`path`, its bytes' FNV-1a 64 `digest`)
+// is the `what` ("reference" or "scene") that `log` flew, by its '# run:' line's inputs
+// (`reference_fnv1a64`, `scene_fnv1a64`): another file, or one given for a log that flew none,
+// is refused naming both. A log without that record (no run line, an older coni) passes.
+void requireFlownFile(const FlightLog& log, const std::string& what, const std::string& option, const std::string& path,
+                      const std::string& digest);
+
 // The columns of a flight log in their documented order (as the simulator writes them).
 const std::vector<std::string>& flightLogColumns();
 

@@ -20,6 +20,9 @@ struct RunInputs {
   std::string profile;         // the simulator profile; empty: none
   std::string controller_preset;  // the controller preset (--controller); empty: none
   std::string scene_path;      // empty: none
+  // The identity of the files flown: FNV-1a 64 of their bytes (common/files.hpp), so that a
+  // later `coni playback --ref/--scene` can refuse another file; empty: none.
+  std::string reference_fnv1a64, scene_fnv1a64;
   double duration_s = 0.0;     // simulated time asked for
   SimulatorConfig simulator;   // in full, after every override
   onboard::OnboardConfig controller;  // the whole controller config (its YAML's keys)

@@ -25,10 +25,12 @@ int playbackCommand(const std::vector<std::string>& arguments, std::ostream& out
 std::vector<Option> simulatorOptions();
 // The simulator config from --profile, then --sim-config, then --set, then the shorthands (--seed, --v, --omega).
 // With `controller_overrides`, --set keys under "controller." go there instead (prefix removed).
-// Without --profile, `default_profile` (empty: the simulator's default, paper).
+// Without --profile, `default_profile` (empty: the simulator's default, paper). A command that
+// loads it for several profiles passes the --sim-config file's bytes, read once, as
+// `sim_config_text` (a pipe gives them once).
 sim::SimulatorConfig loadSimulatorConfig(const Arguments& arguments,
                                          std::vector<ConfigOverride>* controller_overrides = nullptr,
-                                         const std::string& default_profile = "");
+                                         const std::string& default_profile = "", const std::string* sim_config_text = nullptr);
 // The controller options: --controller NAME (a preset: default, baseline) and --controller-config FILE.
 std::vector<Option> controllerOptions();
 // The controller config from --controller (the preset), then --controller-config, then the given overrides.

@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "coni/common/config_json.hpp"
+#include "coni/common/files.hpp"
 #include "coni/common/json.hpp"
 #include "coni/study/paper_table.hpp"
 #include "commands.hpp"
@@ -24,6 +25,8 @@ std::vector<std::size_t> parseRows(const std::string& text) {
     const long row = std::strtol(item.c_str(), &end, 10);
     if (item.empty() || *end != '\0' || row < 1 || row > static_cast<long>(study::paperTableRows().size()))
       throw InputError("option '--rows': expected row numbers 1 to 12 separated by commas, got '" + text + "'");
+    if (std::find(rows.begin(), rows.end(), static_cast<std::size_t>(row - 1)) != rows.end())
+      throw InputError("option '--rows': row " + item + " given twice in '" + text + "'");
     rows.push_back(static_cast<std::size_t>(row - 1));
   }
   if (rows.empty() || text.back() == ',') throw InputError("option '--rows': expected row numbers 1 to 12, got '" + text + "'");
@@ -77,11 +80,15 @@ int paperTableCommand(const std::vector<std::string>& argv, std::ostream& out) {
   std::vector<std::string> profiles = {"realistic", "paper"};
   if (arguments.has("profile")) profiles = {arguments.text("profile")};
   std::vector<ConfigOverride> controller_overrides;
+  // Read once for every profile: a pipe gives it once (the second profile got an empty file).
+  const std::string sim_config = arguments.has("sim-config") && !arguments.text("sim-config").empty()
+                                     ? readInputFile(arguments.text("sim-config"), kMaxYamlBytes)
+                                     : std::string();
   study::PaperTableOptions common;
   const std::string preset = arguments.text("controller", onboard::kDefaultControllerPreset);
   {
     std::vector<ConfigOverride> overrides;  // the controller keys of --set, once
-    loadSimulatorConfig(arguments, &overrides, profiles.front());
+    loadSimulatorConfig(arguments, &overrides, profiles.front(), &sim_config);
     common.controller = loadControllerConfig(arguments, overrides);
   }
   common.baseline = onboard::controllerPreset("baseline");
@@ -99,9 +106,7 @@ int paperTableCommand(const std::vector<std::string>& argv, std::ostream& out) {
   common.point_duration_s = arguments.number("point-duration", 20.0);
   if (!(common.point_duration_s >= 1.0 && common.point_duration_s <= 3600.0))
     throw InputError("option '--point-duration': must be in [1, 3600] s, got " + formatNumber(common.point_duration_s));
-  const std::uint64_t jobs = arguments.wholeNumber("jobs", 0);
-  if (jobs > 1024) throw InputError("option '--jobs': must be in [0, 1024], got " + std::to_string(jobs));
-  common.jobs = static_cast<int>(jobs);
+  common.jobs = arguments.jobs();
   if (isatty(STDERR_FILENO) == 1)
     common.progress = [](int done, int total) {
       std::fprintf(stderr, "\rconi paper-table: %d/%d flights   %s", done, total, done == total ? "\n" : "");
@@ -116,7 +121,7 @@ int paperTableCommand(const std::vector<std::string>& argv, std::ostream& out) {
   for (const std::string& profile : profiles) {  // every input is checked before the first flight
     Table t{common, {}};
     t.options.profile = profile;
-    t.options.simulator = loadSimulatorConfig(arguments, &controller_overrides, profile);
+    t.options.simulator = loadSimulatorConfig(arguments, &controller_overrides, profile, &sim_config);
     if (!arguments.has("point-z")) t.options.point_z_m = study::paperTablePointZ(profile);
     t.options.validate();
     tables.push_back(std::move(t));

@@ -17,7 +17,7 @@ std::vector<Option> simulatorOptions() {
 }
 
 sim::SimulatorConfig loadSimulatorConfig(const Arguments& arguments, std::vector<ConfigOverride>* controller_overrides,
-                                         const std::string& default_profile) {
+                                         const std::string& default_profile, const std::string* sim_config_text) {
   std::vector<ConfigOverride> overrides;
   for (const std::string& text : arguments.all("set")) {
     ConfigOverride o = parseConfigOverride(text);
@@ -42,6 +42,9 @@ sim::SimulatorConfig loadSimulatorConfig(const Arguments& arguments, std::vector
       message += ": empty value";
       throw InputError(message);
     }
+  if (sim_config_text && arguments.has("sim-config"))
+    return sim::loadSimulatorConfigText(arguments.text("profile", default_profile), *sim_config_text, arguments.text("sim-config"),
+                                        overrides);
   return sim::loadSimulatorConfig(arguments.text("profile", default_profile), arguments.text("sim-config"), overrides);
 }
 

@@ -370,6 +370,17 @@ TEST(Profiles, EachLoadsAndPaperIsTheDefaults) {
   EXPECT_TRUE(r.ground_effect.enabled && r.contact.enabled && r.estimate.rate_hz > 0.0 && r.imu.lever_arm_N_m.any());
   EXPECT_EQ(r.seed, 4u);  // the overrides come last
   EXPECT_THROW(loadSimulatorConfig("heroic", "", {}), InputError);
+  // A file's YAML read once and given as text loads as the file does, over each profile.
+  const SimulatorConfig from_text = loadSimulatorConfigText("realistic", "seed: 7\nimu: {filter_window: 3}\n", "sim.yaml", {{"seed", "8"}});
+  EXPECT_EQ(from_text.seed, 8u);
+  EXPECT_EQ(from_text.imu.filter_window, 3);
+  EXPECT_TRUE(from_text.drag.enabled());
+  try {
+    loadSimulatorConfigText("paper", "imu: {filter_windo: 3}\n", "sim.yaml", {});
+    ADD_FAILURE() << "an unknown key was read";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("sim.yaml:1", 0), 0u) << e.what();
+  }
 }
 
 FlightResult realisticFlight(const std::vector<ConfigOverride>& overrides, double seconds) {

@@ -25,4 +25,11 @@ SimulatorConfig loadSimulatorConfig(const std::string& profile, const std::strin
   return loadOverPreset<SimulatorConfig>(simulatorProfileYaml(name), "profile '" + name + "'", path, overrides);
 }
 
+SimulatorConfig loadSimulatorConfigText(const std::string& profile, const std::string& yaml_text, const std::string& source,
+                                        const std::vector<ConfigOverride>& overrides) {
+  SimulatorConfig config = loadSimulatorConfig(profile, "", {});
+  loadConfigText(yaml_text, source, overrides, config);
+  return config;
+}
+
 }  // namespace coni::sim

@@ -19,5 +19,9 @@ const std::string& simulatorProfileYaml(const std::string& name);
 // their source.
 SimulatorConfig loadSimulatorConfig(const std::string& profile, const std::string& path,
                                     const std::vector<ConfigOverride>& overrides);
+// The same with the file's YAML already read (`source` names it): a file loaded over several
+// profiles is read once, so that a pipe gives it to each.
+SimulatorConfig loadSimulatorConfigText(const std::string& profile, const std::string& yaml_text, const std::string& source,
+                                        const std::vector<ConfigOverride>& overrides);
 
 }  // namespace coni::sim

@@ -27,10 +27,12 @@ std::vector<Option> simulatorOptions();
 // The simulator config from --profile, then --sim-config, then --set, then the shorthands (--seed, --v, --omega,
 // --vehicle).
 // With `controller_overrides`, --set keys under "controller." go there instead (prefix removed).
-// Without --profile, `default_profile` (empty: the simulator's default, paper).
+// Without --profile, `default_profile` (empty: the simulator's default, paper). A command that
+// loads it for several profiles passes the --sim-config file's bytes, read once, as
+// `sim_config_text` (a pipe gives them once).
 sim::SimulatorConfig loadSimulatorConfig(const Arguments& arguments,
                                          std::vector<ConfigOverride>* controller_overrides = nullptr,
-                                         const std::string& default_profile = "");
+                                         const std::string& default_profile = "", const std::string* sim_config_text = nullptr);
 // A YAML double-quoted scalar, for an override's value: a path stays one string whatever it
 // holds (': ', '#', quotes).
 std::string yamlQuoted(const std::string& text);

@@ -55,7 +55,7 @@ std::vector<ConfigOverride> simulatorOverrides(const Arguments& arguments, std::
 }  // namespace
 
 sim::SimulatorConfig loadSimulatorConfig(const Arguments& arguments, std::vector<ConfigOverride>* controller_overrides,
-                                         const std::string& default_profile) {
+                                         const std::string& default_profile, const std::string* sim_config_text) {
   const std::vector<ConfigOverride> overrides = simulatorOverrides(arguments, controller_overrides);
   // An empty name would silently mean the default profile, or no file.
   for (const char* option : {"profile", "sim-config", "vehicle"})
@@ -65,6 +65,9 @@ sim::SimulatorConfig loadSimulatorConfig(const Arguments& arguments, std::vector
       message += ": empty value";
       throw InputError(message);
     }
+  if (sim_config_text && arguments.has("sim-config"))
+    return sim::loadSimulatorConfigText(arguments.text("profile", default_profile), *sim_config_text, arguments.text("sim-config"),
+                                        overrides);
   return sim::loadSimulatorConfig(arguments.text("profile", default_profile), arguments.text("sim-config"), overrides);
 }
 

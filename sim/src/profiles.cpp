@@ -50,4 +50,11 @@ void requireMotionReads(const std::string& type, const std::vector<ConfigOverrid
     throw InputError(reader.placeMessage(key + ": not used by motion '" + type + "' (it reads " + motionKeysRead(type) + ")"));
 }
 
+SimulatorConfig loadSimulatorConfigText(const std::string& profile, const std::string& yaml_text, const std::string& source,
+                                        const std::vector<ConfigOverride>& overrides) {
+  SimulatorConfig config = loadSimulatorConfig(profile, "", {});
+  loadConfigText(yaml_text, source, overrides, config);
+  return config;
+}
+
 }  // namespace coni::sim

@@ -19,6 +19,10 @@ const std::string& simulatorProfileYaml(const std::string& name);
 // their source.
 SimulatorConfig loadSimulatorConfig(const std::string& profile, const std::string& path,
                                     const std::vector<ConfigOverride>& overrides);
+// The same with the file's YAML already read (`source` names it): a file loaded over several
+// profiles is read once, so that a pipe gives it to each.
+SimulatorConfig loadSimulatorConfigText(const std::string& profile, const std::string& yaml_text, const std::string& source,
+                                        const std::vector<ConfigOverride>& overrides);
 
 // Throws InputError, one line naming the option (or --set key), the key and the motion, for a
 // key below motion. that `overrides` set and a motion of `type` does not read (motionReads):

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <random>
 
 #include "coni/common/rotation.hpp"
@@ -35,6 +36,43 @@ RandomCase randomCase(std::mt19937_64& engine, int horizon) {
   c.references.resize(horizon + 1);
   for (auto& r : c.references) r.p_N_m = {-1.0, 0.0, 2.0};
   return c;
+}
+
+// The horizon's frames under a bounded beta hold, against the plain definition: the rate at
+// every node is Omega + beta min(t, hold), each stage's beta carries its start node's rate to
+// the next node's, and the W-fixed bias turns by the integral of that rate (a 1e-5 s midpoint
+// sum here: its error, about 1e-11 rad, is far under the 1e-9 tolerance). A hold that is no
+// multiple of the step (0.25 s) and one past the horizon (the paper's: frameAfter exactly).
+TEST(Horizon, BetaHoldBoundsTheFrameRateAndTheWorldBiasTurnsByItsIntegral) {
+  FrameMotion imu;
+  imu.rate_N_radps = {0.05, -0.02, 0.4};
+  imu.angular_accel_N_radps2 = {0.3, 0.1, -0.8};
+  imu.specific_force_N_mps2 = {0.2, -0.1, 9.81};
+  const Eigen::Vector3d world_bias_N_mps2(0.7, -0.4, 0.1);
+  for (const double hold_s : {0.25, 0.0, std::numeric_limits<double>::infinity()}) {
+    ControllerConfig config;
+    config.beta_hold_s = hold_s;
+    OptimalControlProblem ocp(config), turned(config);
+    ocp.setFrame(imu);
+    turned.setFrame(imu, world_bias_N_mps2);
+    const double h = config.step_s;
+    const auto rate_at = [&](double t) -> Eigen::Vector3d { return imu.rate_N_radps + std::min(t, hold_s) * imu.angular_accel_N_radps2; };
+    for (int k = 0; k <= ocp.horizon(); ++k) {
+      const double t = k * h;
+      EXPECT_LT((ocp.frame(k).rate_N_radps - rate_at(t)).norm(), 1e-15) << hold_s << " " << k;
+      if (k < ocp.horizon())
+        EXPECT_LT((frameAfter(ocp.frame(k), h).rate_N_radps - rate_at(t + h)).norm(), 1e-14) << hold_s << " " << k;
+      if (std::isinf(hold_s)) {
+        EXPECT_EQ(ocp.frame(k).rate_N_radps, frameAfter(imu, t).rate_N_radps) << k;
+        EXPECT_EQ(ocp.frame(k).angular_accel_N_radps2, imu.angular_accel_N_radps2) << k;
+      }
+      Eigen::Vector3d theta = Eigen::Vector3d::Zero();
+      const int pieces = static_cast<int>(std::lround((t + 0.5 * h) / 1e-5));
+      for (int i = 0; i < pieces; ++i) theta += 1e-5 * rate_at((i + 0.5) * 1e-5);
+      const Eigen::Vector3d expected = imu.specific_force_N_mps2 + world_bias_N_mps2 - quaternionFromRotationVector(-theta) * world_bias_N_mps2;
+      EXPECT_LT((turned.frame(k).specific_force_N_mps2 - expected).norm(), 1e-9) << hold_s << " " << k;
+    }
+  }
 }
 
 TEST(Controller, ConvergedSqpAgreesWithIpopt) {

@@ -93,7 +93,7 @@ TEST(OnboardConfig, RunInputsEchoTheWholeConfig) {
   const std::string json = sim::runJson(inputs, sim::FlightMetrics{});
   for (const char* key : {"\"controller_preset\":\"default\"", "\"solver\":\"rti\"", "\"vz_bound\":{\"enabled\":",
                           "\"estimator\":{\"enabled\":true,\"known_delays\":true", "\"bias_walk_mps3_rthz\":",
-                          "\"beta\":{\"source\":\"frame-filter\"}", "\"estimator\":null"})
+                          "\"beta\":{\"source\":\"frame-filter\",\"hold_s\":0.2}", "\"estimator\":null"})
     EXPECT_NE(json.find(key), std::string::npos) << key;  // the last: the metrics' estimator of an empty flight
   // The files flown are named by their bytes' digests too (null when none), for coni playback.
   EXPECT_NE(json.find("\"reference_fnv1a64\":null,\"scene_fnv1a64\":null"), std::string::npos) << json;

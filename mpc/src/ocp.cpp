@@ -75,6 +75,7 @@ void ControllerConfig::validate() const {
                thrust_max_mps2);
   requireField(rate_max_xy_radps > 0.0 && rate_max_xy_radps <= 1e3, "rate_max_xy_radps", "in (0, 1e3]", rate_max_xy_radps);
   requireField(rate_max_z_radps > 0.0 && rate_max_z_radps <= 1e3, "rate_max_z_radps", "in (0, 1e3]", rate_max_z_radps);
+  requireField(beta_hold_s >= 0.0, "beta_hold_s", "at least 0 s (infinite: the whole horizon)", beta_hold_s);
   requireField(qp_max_iterations >= 0 && qp_max_iterations <= 10000, "qp_max_iterations", "in [0, 10000]", qp_max_iterations);
   requireField(sqp_max_iterations >= 1 && sqp_max_iterations <= 1000, "sqp_max_iterations", "in [1, 1000]", sqp_max_iterations);
   requireField(sqp_tolerance > 1e-15 && sqp_tolerance <= 1.0, "sqp_tolerance", "in (1e-15, 1]", sqp_tolerance);
@@ -133,12 +134,20 @@ OptimalControlProblem::OptimalControlProblem(const ControllerConfig& config)
 }
 
 void OptimalControlProblem::setFrame(const FrameMotion& imu, const Eigen::Vector3d& world_fixed_N_mps2) {
-  for (int k = 0; k <= N_; ++k) frames_[k] = frameAfter(imu, k * config_.step_s);
+  const double h = config_.step_s, hold = config_.beta_hold_s;
+  for (int k = 0; k <= N_; ++k) {
+    const double t = k * h;
+    frames_[k] = imu;
+    frames_[k].rate_N_radps += std::min(t, hold) * imu.angular_accel_N_radps2;
+    // Over stage k only its part before the hold ends: Omega at the stage's end stays exact.
+    frames_[k].angular_accel_N_radps2 = std::clamp((hold - t) / h, 0.0, 1.0) * imu.angular_accel_N_radps2;
+  }
   if (world_fixed_N_mps2.isZero(0.0)) return;
   for (int k = 0; k <= N_; ++k) {
     // Held over stage k: the turned value at its middle.
-    const double t = (k + 0.5) * config_.step_s;
-    const Eigen::Vector3d theta = imu.rate_N_radps * t + 0.5 * t * t * imu.angular_accel_N_radps2;
+    const double t = (k + 0.5) * h;
+    const double beta_term = t <= hold ? 0.5 * t * t : hold * (t - 0.5 * hold);  // the integral of min(s, hold)
+    const Eigen::Vector3d theta = imu.rate_N_radps * t + beta_term * imu.angular_accel_N_radps2;
     frames_[k].specific_force_N_mps2 += world_fixed_N_mps2 - quaternionFromRotationVector(-theta) * world_fixed_N_mps2;
   }
 }

@@ -55,11 +55,15 @@ void BetaSection::visit(ConfigVisitor& v) {
   v.field("source", source,
           "beta held over the horizon: frame-filter (from the target gyro by the frame filter estimator.frame) or imu (as the "
           "IMU stream gives it: zero, as in the paper)");
+  v.field("hold_s", hold_s,
+          "how far into the horizon the frame's rate follows beta, Omega(t) = Omega + beta min(t, hold_s), then held: an "
+          "angular acceleration rarely lasts the whole horizon (at least horizon_s: over the whole horizon, as in the paper)");
 }
 
 void BetaSection::validate() const {
   if (source != "frame-filter" && source != "imu")
     throw InputError("beta.source: unknown source '" + source + "' (known: frame-filter, imu)");
+  requireField(hold_s >= 0.0 && hold_s <= 1e3, "beta.hold_s", "in [0, 1000] s", hold_s);
 }
 
 void ModelSection::visit(ConfigVisitor& v) {
@@ -94,6 +98,7 @@ mpc::ControllerConfig mpcOnVehicle(const OnboardConfig& config, const vehicles::
   mpc.thrust_max_mps2 = modelled.limits.thrust_max_mps2;
   mpc.rate_max_xy_radps = modelled.limits.rate_max_xy_radps;
   mpc.rate_max_z_radps = modelled.limits.rate_max_z_radps;
+  mpc.beta_hold_s = config.beta.hold_s;
   return mpc;
 }
 

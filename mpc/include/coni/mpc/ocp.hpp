@@ -4,6 +4,7 @@
 //
 //   min  sum_k ||r(x_k) ||^2_W + ||u_k - u_ref,k||^2_R  +  ||r(x_N)||^2_{W_N}  [+ sum_k w_b max(0, |v_z,k| - b)^2]
 //   r(x) = [p - p_ref, v - v_ref, e_q],  e_q = 2 vec(q_ref^-1 (x) q), sign-fixed (docs/controller.md)
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -48,6 +49,10 @@ struct ControllerConfig {
   double thrust_max_mps2 = 20.0;
   double rate_max_xy_radps = 3.14;
   double rate_max_z_radps = 3.14;
+  // How long the horizon follows the frame's beta: Omega(t) = Omega + beta min(t, hold), then
+  // held. Infinite: the paper's beta held over the whole horizon. In a flight it is the
+  // controller's beta.hold_s (onboard::mpcOnVehicle; not an MPC key).
+  double beta_hold_s = std::numeric_limits<double>::infinity();
   bool feedforward = false;          // u_ref from the reference's flatness T, w instead of hover
   VerticalSpeedBoundConfig vz_bound;
   int qp_max_iterations = 100;       // active-set iterations per QP
@@ -87,9 +92,10 @@ class OptimalControlProblem {
   int horizon() const { return N_; }
   const ControllerConfig& config() const { return config_; }
 
-  // Frame motion over the horizon from the IMU: f held, Omega_k = Omega + beta t_k. A part
-  // b_W of f's correction that is fixed in W (the estimator's W-fixed bias, already taken off
-  // imu's f) turns with W: f_k = f + b_W - exp(-[theta_k]x) b_W, theta_k = Omega t_k + beta t_k^2 / 2.
+  // Frame motion over the horizon from the IMU: f held, Omega_k = Omega + beta min(t_k, h_b)
+  // with h_b = beta_hold_s. A part b_W of f's correction that is fixed in W (the estimator's
+  // W-fixed bias, already taken off imu's f) turns with W: f_k = f + b_W - exp(-[theta_k]x) b_W,
+  // theta_k the integral of Omega to t_k.
   void setFrame(const FrameMotion& imu, const Eigen::Vector3d& world_fixed_N_mps2 = Eigen::Vector3d::Zero());
   const FrameMotion& frame(int k) const { return frames_[k]; }
 

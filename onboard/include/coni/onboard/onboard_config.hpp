@@ -30,6 +30,7 @@ struct EstimatorSection {
 
 struct BetaSection {
   std::string source = "frame-filter";  // frame-filter (beta from the target gyro, estimator.frame) or imu (as the IMU stream gives it: zero, the paper)
+  double hold_s = 0.2;  // how far into the horizon Omega follows beta, then held (>= horizon_s: the whole horizon, the paper)
   void visit(ConfigVisitor& v);
   void validate() const;
   bool fromFrameFilter() const { return source == "frame-filter"; }

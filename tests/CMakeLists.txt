@@ -13,6 +13,7 @@ add_executable(coni_tests
   test_model_check.cpp
   test_minco.cpp
   test_planner.cpp
+  test_lbfgs.cpp
   test_flatness.cpp
   test_trajectories.cpp
   test_riccati_qp.cpp

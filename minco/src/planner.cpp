@@ -10,6 +10,7 @@
 #include "coni/common/error.hpp"
 #include "coni/common/physics.hpp"
 #include "coni/flatness/flatness.hpp"
+#include "lbfgs.hpp"
 
 namespace coni::minco {
 namespace {
@@ -19,7 +20,6 @@ using Clock = std::chrono::steady_clock;
 constexpr double kSlack = 1e-9;           // relative: round-off of a limit met exactly
 constexpr double kMinimumDuration_s = 1e-3;
 constexpr double kFeasibilityTolerance = 1e-5;  // sampled limits, relative (the stretch does the rest)
-constexpr double kGradientTolerance = 1e-6;     // relative to the objective's size
 
 // ---------------------------------------------------------------------------------------------
 // Limit kinds: one table for the optimiser's samples, the exact check and the messages.
@@ -399,114 +399,6 @@ class Objective {
 };
 
 // ---------------------------------------------------------------------------------------------
-// L-BFGS with a weak-Wolfe line search (Lewis and Overton's bisection, robust on C1 costs).
-
-struct MinimiseResult {
-  bool converged = false;
-  std::string message;
-  int iterations = 0;
-};
-
-template <class Evaluate, class Report>
-MinimiseResult minimise(Evaluate&& evaluate, Eigen::VectorXd& x, int max_iterations, Report&& report) {
-  constexpr int kMemory = 8;
-  const int n = static_cast<int>(x.size());
-  MinimiseResult result;
-  Eigen::VectorXd g(n), g_new(n), d(n), x_new(n);
-  double f = evaluate(x, g);
-  if (!std::isfinite(f)) {
-    result.message = "the starting point's cost is not finite";
-    return result;
-  }
-  Eigen::MatrixXd S(n, kMemory), Y(n, kMemory);
-  std::array<double, kMemory> rho_memory{}, alpha_memory{};
-  int stored = 0, newest = -1;
-  std::array<double, 10> history{};
-  for (int iteration = 0;; ++iteration) {
-    if (g.lpNorm<Eigen::Infinity>() <= kGradientTolerance * std::max(1.0, std::abs(f))) {
-      result.converged = true;
-      result.message = "gradient below tolerance";
-      return result;
-    }
-    if (iteration >= max_iterations) {
-      result.message = "iteration limit reached";
-      return result;
-    }
-    // Two-loop recursion.
-    d = -g;
-    for (int k = 0; k < stored; ++k) {
-      const int m = (newest - k + kMemory) % kMemory;
-      alpha_memory[m] = rho_memory[m] * S.col(m).dot(d);
-      d -= alpha_memory[m] * Y.col(m);
-    }
-    if (stored > 0) d *= S.col(newest).dot(Y.col(newest)) / Y.col(newest).squaredNorm();
-    for (int k = stored - 1; k >= 0; --k) {
-      const int m = (newest - k + kMemory) % kMemory;
-      const double beta = rho_memory[m] * Y.col(m).dot(d);
-      d += (alpha_memory[m] - beta) * S.col(m);
-    }
-    double slope = g.dot(d);
-    if (!(slope < 0.0)) {  // not a descent direction: restart from the gradient
-      d = -g;
-      slope = -g.squaredNorm();
-      stored = 0;
-    }
-    double step = stored == 0 ? std::min(1.0, 1.0 / std::max(1e-300, g.lpNorm<Eigen::Infinity>())) : 1.0;
-    double low = 0.0, high = INFINITY, f_new = INFINITY;
-    bool accepted = false;
-    for (int trial = 0; trial < 60; ++trial) {
-      x_new = x + step * d;
-      f_new = evaluate(x_new, g_new);
-      if (!std::isfinite(f_new) || f_new > f + 1e-4 * step * slope) {
-        high = step;
-      } else if (g_new.dot(d) < 0.9 * slope) {
-        low = step;
-      } else {
-        accepted = true;
-        break;
-      }
-      step = std::isinf(high) ? 2.0 * low : 0.5 * (low + high);
-      if (!std::isinf(high) && high - low <= 1e-16 * high) break;
-    }
-    if (!accepted) {
-      // No Wolfe point: accept a plain decrease if there is one, else stop here.
-      if (!(std::isfinite(f_new) && f_new < f)) {
-        const bool near = g.lpNorm<Eigen::Infinity>() <= 1e-3 * std::max(1.0, std::abs(f));
-        result.converged = near;
-        result.message = near ? "no further descent at round-off (gradient small)" : "the line search found no descent";
-        return result;
-      }
-    }
-    const int slot = (newest + 1) % kMemory;
-    S.col(slot) = x_new - x;
-    Y.col(slot) = g_new - g;
-    const double sy = S.col(slot).dot(Y.col(slot));
-    if (sy > 1e-16 * S.col(slot).norm() * Y.col(slot).norm()) {
-      rho_memory[slot] = 1.0 / sy;
-      newest = slot;
-      stored = std::min(stored + 1, kMemory);
-    }
-    x = x_new;
-    g = g_new;
-    history[iteration % history.size()] = f_new;
-    // Stationary to round-off over the last ten iterations counts as converged only if the
-    // gradient is also small.
-    if (iteration >= static_cast<int>(history.size()) &&
-        std::abs(history[(iteration + 1) % history.size()] - f_new) <= 1e-13 * std::max(1.0, std::abs(f_new)) &&
-        g.lpNorm<Eigen::Infinity>() <= 1e-4 * std::max(1.0, std::abs(f_new))) {
-      f = f_new;
-      result.iterations = iteration + 1;
-      result.converged = true;
-      result.message = "cost stationary to round-off";
-      return result;
-    }
-    f = f_new;
-    result.iterations = iteration + 1;
-    report(result.iterations);
-  }
-}
-
-// ---------------------------------------------------------------------------------------------
 
 void requireBoundaryWithinLimits(const BoundaryState& state, const char* which, const Limits& limits) {
   for (int kind = 0; kind <= kVerticalAccel; ++kind) {
@@ -660,38 +552,44 @@ Optimised optimise(const PlanProblem& problem, const Clock::time_point& started)
   bool converged = false;
   std::string message;
   double previous_violation = INFINITY;
-  auto report = [&](int inner) {
-    if (problem.progress && (iterations + inner) % 10 == 0)
-      problem.progress({"optimising", iterations + inner,
-                        std::chrono::duration<double>(Clock::now() - started).count(), objective.maxSampledViolation()});
-  };
+  const LbfgsCost cost = [&](const Eigen::VectorXd& x, Eigen::VectorXd& g) { return objective.evaluate(x, g); };
+  LbfgsProgress report;
+  if (problem.progress)
+    report = [&](int inner) {
+      if ((iterations + inner) % 10 == 0)
+        problem.progress({"optimising", iterations + inner,
+                          std::chrono::duration<double>(Clock::now() - started).count(), objective.maxSampledViolation()});
+    };
+  LbfgsSettings settings;
+  LbfgsWorkspace workspace;
   // Augmented-Lagrangian rounds until the sampled limits are met and the iterate is stationary.
   auto solve = [&] {
     converged = false;
     for (int round = 0; round < 40; ++round, ++outer) {
-      const MinimiseResult inner = minimise(
-          [&](const Eigen::VectorXd& x, Eigen::VectorXd& g) { return objective.evaluate(x, g); }, z,
-          problem.max_iterations - iterations, report);
+      settings.max_iterations = problem.max_iterations - iterations;
+      const LbfgsInfo inner = lbfgsMinimise(cost, z, settings, workspace, report);
+      const bool inner_converged = lbfgsConverged(inner.status);
+      const std::string inner_message = lbfgsStatusMessage(inner.status);
       iterations += inner.iterations;
       objective.evaluate(z, scratch);  // the constraint values at the accepted point
       const double violation = objective.violation();
       if (!objective.constrainedAtAll()) {
-        converged = inner.converged;
-        message = inner.message;
+        converged = inner_converged;
+        message = inner_message;
         return;
       }
-      if (inner.converged && violation <= kFeasibilityTolerance) {
+      if (inner_converged && violation <= kFeasibilityTolerance) {
         converged = true;
-        message = inner.message + "; sampled limits met";
+        message = inner_message + "; sampled limits met";
         return;
       }
-      if (iterations >= problem.max_iterations || (!inner.converged && inner.iterations == 0)) {
+      if (iterations >= problem.max_iterations || (!inner_converged && inner.iterations == 0)) {
         char text[160];
         if (violation > kFeasibilityTolerance)
-          std::snprintf(text, sizeof text, "%s after %d iterations; sampled limits off by %.3g (relative)", inner.message.c_str(),
+          std::snprintf(text, sizeof text, "%s after %d iterations; sampled limits off by %.3g (relative)", inner_message.c_str(),
                         iterations, violation);
         else
-          std::snprintf(text, sizeof text, "%s after %d iterations", inner.message.c_str(), iterations);
+          std::snprintf(text, sizeof text, "%s after %d iterations", inner_message.c_str(), iterations);
         message = text;
         return;
       }

@@ -11,9 +11,8 @@
 namespace coni::minco {
 
 struct LbfgsSettings {
-  // Correction pairs kept for the inverse-Hessian approximation. 8 is inside the 3 to 20 that
-  // Nocedal and Wright find enough; more buys the planner's objective nothing, since its
-  // curvature changes between augmented-Lagrangian rounds anyway.
+  // Correction pairs kept for the inverse-Hessian approximation: 8, inside the 3 to 20 that
+  // Nocedal and Wright (chapter 7) find enough in practice, and what the planner is tuned with.
   int memory = 8;
   // Iterations before kIterationLimit. The planner sets it to what is left of its budget
   // before every round.
@@ -22,11 +21,11 @@ struct LbfgsSettings {
   // that one value serves costs of every size (the planner's is jerk energy plus rho times the
   // total time), and the absolute floor 1 keeps a cost near 0 from asking for a 0 gradient.
   double gradient_tolerance = 1e-6;
-  // Evaluations one line search may spend. Doubling from the first step reaches 2^60 times
-  // it and bisecting narrows the bracket by 2^-60, past double's 2^-52: 60 trials try every
-  // step a double can tell apart.
+  // Evaluations one line search may spend: enough to double the first step 60 times, or to
+  // halve a bracket past double's resolution (2^-52), whichever the search needs.
   int max_line_search_trials = 60;
-  // Armijo's sufficient decrease, f(x + s d) <= f + c1 s g'd: Nocedal and Wright's c1.
+  // Armijo's sufficient decrease, f(x + s d) <= f + c1 s g'd: the small c1 that Nocedal and
+  // Wright (chapter 3) suggest, so that the condition only refuses steps that gain almost nothing.
   double sufficient_decrease = 1e-4;
   // The weak Wolfe curvature condition, g(x + s d)'d >= c2 g'd: 0.9, the value for
   // quasi-Newton directions, under which the unit step is mostly accepted at once.
@@ -36,7 +35,7 @@ struct LbfgsSettings {
   double bracket_tolerance = 1e-16;
   // When the line search finds no decrease at all, a gradient below this (relative, as
   // gradient_tolerance) is taken as converged at round-off (kNoDescentAtRoundOff): the cost's
-  // rounding then hides what descent is left. A larger gradient means a wrong one.
+  // rounding then hides what descent is left; a larger one points to a wrong gradient.
   double round_off_gradient = 1e-3;
   // A correction pair is kept only if its curvature s'y exceeds this times |s| |y|: positive
   // beyond round-off, so that the approximation stays positive definite.
@@ -73,7 +72,7 @@ struct LbfgsInfo {
 // The cost at x, its gradient written into `gradient` (resized by the cost). A non-finite
 // cost marks a point outside the domain: the line search steps back from it.
 using LbfgsCost = std::function<double(const Eigen::VectorXd& x, Eigen::VectorXd& gradient)>;
-// Called after every accepted step with the iterations so far.
+// Called after every step that does not end the run, with the iterations so far.
 using LbfgsProgress = std::function<void(int iterations)>;
 
 class LbfgsWorkspace;

@@ -21,6 +21,7 @@ add_executable(coni_tests
   reference/plain_ring_clearance.cpp
   test_controller.cpp
   test_geometry.cpp
+  test_contact.cpp
   test_ring_crossing.cpp
   test_estimation.cpp
   test_estimation_frame.cpp

@@ -37,6 +37,9 @@ struct FlightOptions {
   // before the first fault, and staying there for recovery_hold_s.
   double recovery_band_m = 0.05;
   double recovery_hold_s = 1.0;
+  // Throws InputError naming the first field out of its range (control_period_s a whole
+  // number of simulation steps of step_s; at most kMaxWorldSteps of them in duration_s).
+  void validate(double step_s) const;
 };
 
 enum class FlightOutcome {

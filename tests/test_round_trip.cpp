@@ -8,6 +8,7 @@
 
 #include <cstdio>
 #include <cstring>
+#include <limits>
 #include <random>
 
 #include "coni/common/config.hpp"
@@ -295,6 +296,49 @@ TEST(RoundTrip, TheLogPoseReaderRefusesTheRowAfterTheLimit) {
     EXPECT_EQ(std::string(error.what()), "big.csv:" + std::to_string(sim::kMaxFlightLogRows + 3) + ": more than " +
                                              std::to_string(sim::kMaxFlightLogRows) + " rows (an hour at 100 Hz), the limit of a flight log");
   }
+}
+
+// The one flight-log reader under its two callers' rules: the clearance check reads the
+// truth of a log whose estimate went NaN under a fault, and of a version-1 log; the playback
+// rules refuse both, naming the line and the column.
+TEST(RoundTrip, TheFlightLogReaderKeepsEachCallersRules) {
+  std::vector<sim::FlightLogRow> log(3);
+  for (int k = 0; k < 3; ++k) {
+    log[k].t_s = 0.01 * k;
+    log[k].truth.p_N_m = {1.0 + k, 2.0, 3.0};
+  }
+  log[1].estimate.p_N_m.x() = std::numeric_limits<double>::quiet_NaN();
+  log[1].estimate.q_NB.coeffs().setConstant(std::numeric_limits<double>::quiet_NaN());
+  log[1].error_m = log[1].x0_error_m = std::numeric_limits<double>::quiet_NaN();
+  const std::string text = sim::formatFlightLog(log);
+  const sim::FlightLogRules check_rules{false, {"t", "rel_true_px"}, true, true}, page_rules{true, {}, false, false};
+  InputLines check_in{std::string_view(text)};
+  const std::vector<sim::LoggedPose> poses = sim::readFlightLogPoses(check_in, "nan.csv");
+  ASSERT_EQ(poses.size(), 3u);
+  EXPECT_EQ(poses[2].p_N_m, Eigen::Vector3d(3.0, 2.0, 3.0));
+  auto errorUnder = [](const std::string& bytes, const sim::FlightLogRules& rules) {
+    try {
+      InputLines in{std::string_view(bytes)};
+      sim::FlightLogReader reader(in, "log.csv", rules);
+      std::vector<double> row;
+      while (reader.next(row)) {
+      }
+    } catch (const InputError& error) {
+      return std::string(error.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(errorUnder(text, check_rules), "no error");
+  EXPECT_EQ(errorUnder(text, page_rules), "log.csv:4: rel_est_px: expected a finite number, got 'nan'");
+  std::string v1 = text;
+  v1.replace(v1.find(sim::kFlightLogFormat), std::string(sim::kFlightLogFormat).size(), sim::kFlightLogFormatV1);
+  EXPECT_EQ(errorUnder(v1, check_rules), "no error");
+  EXPECT_EQ(errorUnder(v1, page_rules), "log.csv:1: expected '# format: coni-flight-log 2': not a flight log of this version");
+  // Rules asking a column the log lacks, and a quaternion off its unit norm.
+  EXPECT_EQ(errorUnder(text, {false, {"t", "rel_true_pw"}, true, true}), "log.csv:2: column 'rel_true_pw' is missing");
+  std::vector<sim::FlightLogRow> off = log;
+  off[2].truth.q_NB = Eigen::Quaterniond(2.0, 0.0, 0.0, 0.0);
+  EXPECT_EQ(errorUnder(sim::formatFlightLog(off), check_rules), "log.csv:5: rel_true_qw..z: norm 2, expected 1");
 }
 
 // JSON carries names too (--json, the flight log's run line): quoted so that any bytes give

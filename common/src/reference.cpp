@@ -9,6 +9,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "coni/common/csv.hpp"
 #include "coni/common/error.hpp"
 #include "coni/common/files.hpp"
 #include "quoted.hpp"
@@ -152,6 +153,7 @@ Reference parseReference(const std::string& text, const std::string& source) {
   bool have_format = false, have_frame = false, have_step = false, have_periodic = false, have_duration = false,
        have_columns = false;
   std::set<std::string> header_keys;
+  std::vector<std::string_view> fields;
   std::size_t position = 0;
   long line_number = 0;
   while (position < text.size()) {
@@ -225,16 +227,10 @@ Reference parseReference(const std::string& text, const std::string& source) {
       continue;
     }
     double values[kColumns];
-    int count = 0;
-    std::size_t field_start = 0;
-    while (true) {
-      const std::size_t comma = line.find(',', field_start);
-      const std::string field = line.substr(field_start, comma == std::string::npos ? std::string::npos : comma - field_start);
-      if (count < kColumns) values[count] = parseNumber(field, where, std::string("column ") + std::to_string(count + 1));
-      ++count;
-      if (comma == std::string::npos) break;
-      field_start = comma + 1;
-    }
+    splitCsvFields(line, fields);
+    const int count = static_cast<int>(fields.size());
+    for (int i = 0; i < std::min(count, kColumns); ++i)
+      values[i] = parseNumber(std::string(fields[static_cast<std::size_t>(i)]), where, std::string("column ") + std::to_string(i + 1));
     if (count != kColumns)
       throw InputError(where + ": expected " + std::to_string(kColumns) + " values, got " + std::to_string(count));
     if (reference.samples.size() >= kMaxRows)

@@ -7,6 +7,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "coni/common/csv.hpp"
 #include "coni/common/files.hpp"
 #include "coni/common/json.hpp"
 #include "coni/sim/run_report.hpp"
@@ -37,15 +38,9 @@ std::vector<std::string> metricColumns() {
 }
 
 std::vector<std::string> splitFields(const std::string& line) {
-  std::vector<std::string> fields;
-  std::size_t start = 0;
-  while (true) {
-    const std::size_t comma = line.find(',', start);
-    fields.push_back(line.substr(start, comma - start));
-    if (comma == std::string::npos) break;
-    start = comma + 1;
-  }
-  return fields;
+  std::vector<std::string_view> views;
+  splitCsvFields(line, views);
+  return {views.begin(), views.end()};
 }
 
 bool parseInt(const std::string& text, std::int64_t& out) {

@@ -2,17 +2,17 @@
 // The closed loop: the world-frame simulator, the onboard controller at its control rate
 // (CoNi-MPC on the relative-state estimator fed with the stamped measurements, the IMU
 // samples and its commands, or as in the paper on the newest measurement and filtered IMU),
-// the reference window; the flight log and the paper's metrics.
+// the reference window; the paper's metrics (the flight log: flight_log.hpp).
 #include <array>
 #include <cstddef>
 #include <string>
 #include <vector>
 
-#include "coni/common/files.hpp"
 #include "coni/geometry/scene.hpp"
 #include "coni/mpc/controller.hpp"
 #include "coni/mpc/reference_window.hpp"
 #include "coni/onboard/onboard_config.hpp"
+#include "coni/sim/flight_log.hpp"
 #include "coni/sim/simulator.hpp"
 
 namespace coni::sim {
@@ -131,27 +131,6 @@ struct FlightMetrics {
   EstimatorMetrics estimator;
 };
 
-// One row of the flight log (docs/flight-log.md).
-struct FlightLogRow {
-  double t_s = 0.0;
-  TargetState target;
-  QuadrotorState quadrotor;
-  mpc::RelativeState truth, estimate;  // estimate: the MPC's x0 (at estimate_stamp_s)
-  Eigen::Vector3d measured_p_N_m = Eigen::Vector3d::Zero();  // the newest measurement's position (e is taken on it)
-  mpc::FrameMotion imu;                // the frame motion the MPC held
-  mpc::StageReference reference;       // at t_s
-  mpc::Command command;
-  mpc::SolveInfo info;
-  double error_m = 0.0, true_error_m = 0.0, x0_error_m = 0.0;  // e, e_true, e_x0 (FlightMetrics)
-  double input_time_us = 0.0, step_time_us = 0.0;             // OnboardCost
-  // Appended columns (docs/flight-log.md).
-  double estimate_stamp_s = 0.0;  // the time the estimate describes: the measurement's stamp, or on the estimator the command's apply time
-  unsigned faults = 0;
-  double contact_force_N = 0.0;
-  Eigen::Vector3d wind_W_mps = Eigen::Vector3d::Zero();
-  double command_delay_s = 0.0;
-};
-
 struct FlightResult {
   FlightMetrics metrics;
   std::vector<FlightLogRow> log;
@@ -177,35 +156,5 @@ FlightResult flyPaperLoop(SimulatorConfig simulator_config, const mpc::Controlle
 // The delay after which a command computed now applies, on average: transport plus the mean
 // computation time (when drawn). What the vehicle knows of its own delays.
 double meanCommandDelay_s(const DelayConfig& delay);
-
-// The log as CSV (docs/flight-log.md): '# format: coni-flight-log 1', then, when given, the
-// line '# run: RUN_JSON' (sim/run_report.hpp), then the column row and one row per step.
-// Version 2: e is the newest measurement's error (version 1's e was e_x0's for the estimator),
-// e_x0, input_time_us and step_time_us appended, quad_thrust_mps2 the true force over the true
-// mass. Readers take both.
-inline constexpr const char* kFlightLogFormat = "coni-flight-log 2";
-inline constexpr const char* kFlightLogFormatV1 = "coni-flight-log 1";
-inline bool isFlightLogFormatLine(const std::string& line) {
-  return line == std::string("# format: ") + kFlightLogFormat || line == std::string("# format: ") + kFlightLogFormatV1;
-}
-std::string formatFlightLog(const std::vector<FlightLogRow>& log, const std::string& run_json = "");
-// Atomically (temporary file, then rename).
-void writeFlightLog(const std::string& path, const std::vector<FlightLogRow>& log, const std::string& run_json = "");
-
-// The true relative poses of a flight log, for the clearance check. Throws InputError
-// "path:line: column: what" for a missing column, a malformed or non-finite value, or time
-// that does not increase.
-struct LoggedPose {
-  double t_s;
-  Eigen::Vector3d p_N_m;
-  Eigen::Quaterniond q_NB;
-};
-// The longest log coni writes: 3600 s at 100 Hz. A reader refuses more rows as it reads them.
-inline constexpr std::size_t kMaxFlightLogRows = 360000;
-// Refused, too, past kMaxFlightLogRows rows or kMaxCsvBytes (common/files.hpp), while reading.
-std::vector<LoggedPose> readFlightLogPoses(const std::string& path);
-// The same from lines being read (`source` names them in errors): an input read once.
-std::vector<LoggedPose> readFlightLogPoses(InputLines& in, const std::string& source);
-bool looksLikeFlightLog(const std::string& path);  // its first line is the flight-log format line
 
 }  // namespace coni::sim

@@ -1,0 +1,114 @@
+#pragma once
+// The flight log (docs/flight-log.md): its rows, the one writer and the one reader of its CSV.
+#include <array>
+#include <cstddef>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "coni/common/files.hpp"
+#include "coni/mpc/controller.hpp"
+#include "coni/sim/simulator.hpp"
+
+namespace coni::sim {
+
+// One row of the flight log (docs/flight-log.md).
+struct FlightLogRow {
+  double t_s = 0.0;
+  TargetState target;
+  QuadrotorState quadrotor;
+  mpc::RelativeState truth, estimate;  // estimate: the MPC's x0 (at estimate_stamp_s)
+  Eigen::Vector3d measured_p_N_m = Eigen::Vector3d::Zero();  // the newest measurement's position (e is taken on it)
+  mpc::FrameMotion imu;                // the frame motion the MPC held
+  mpc::StageReference reference;       // at t_s
+  mpc::Command command;
+  mpc::SolveInfo info;
+  double error_m = 0.0, true_error_m = 0.0, x0_error_m = 0.0;  // e, e_true, e_x0 (FlightMetrics)
+  double input_time_us = 0.0, step_time_us = 0.0;             // OnboardCost
+  // Appended columns (docs/flight-log.md).
+  double estimate_stamp_s = 0.0;  // the time the estimate describes: the measurement's stamp, or on the estimator the command's apply time
+  unsigned faults = 0;
+  double contact_force_N = 0.0;
+  Eigen::Vector3d wind_W_mps = Eigen::Vector3d::Zero();
+  double command_delay_s = 0.0;
+};
+
+// The log as CSV (docs/flight-log.md): '# format: ' kFlightLogFormat, then, when given, the
+// line '# run: RUN_JSON' (sim/run_report.hpp), then the column row and one row per step.
+// Version 2: e is the newest measurement's error (version 1's e was e_x0's for the estimator),
+// e_x0, input_time_us and step_time_us appended, quad_thrust_mps2 the true force over the true
+// mass. Readers take both.
+inline constexpr const char* kFlightLogFormat = "coni-flight-log 2";
+inline constexpr const char* kFlightLogFormatV1 = "coni-flight-log 1";
+std::string formatFlightLog(const std::vector<FlightLogRow>& log, const std::string& run_json = "");
+// Atomically (temporary file, then rename).
+void writeFlightLog(const std::string& path, const std::vector<FlightLogRow>& log, const std::string& run_json = "");
+
+// The true relative poses of a flight log, for the clearance check. Throws InputError
+// "path:line: column: what" for a missing column, a malformed or non-finite value, or time
+// that does not increase.
+struct LoggedPose {
+  double t_s;
+  Eigen::Vector3d p_N_m;
+  Eigen::Quaterniond q_NB;
+};
+// The longest log coni writes: 3600 s at 100 Hz. A reader refuses more rows as it reads them.
+inline constexpr std::size_t kMaxFlightLogRows = 360000;
+// Refused, too, past kMaxFlightLogRows rows or kMaxCsvBytes (common/files.hpp), while reading.
+std::vector<LoggedPose> readFlightLogPoses(const std::string& path);
+// The same from lines being read (`source` names them in errors): an input read once.
+std::vector<LoggedPose> readFlightLogPoses(InputLines& in, const std::string& source);
+bool looksLikeFlightLog(const std::string& path);  // its first line is the flight-log format line
+
+// The columns formatFlightLog writes, in its order.
+const std::vector<std::string>& flightLogColumns();
+
+// What a reader asks of a log. The clearance check reads the truth poses of either version
+// (and of a log whose estimate went NaN under a fault); the playback page every column of
+// this version, each value finite.
+struct FlightLogRules {
+  bool every_column = false;            // the writer's columns, each once, nothing else; else `required` among others
+  std::vector<std::string> required;
+  bool version_1 = true;                // kFlightLogFormatV1 is read too
+  bool estimates_may_be_nan = true;     // rel_est_*, meas_*, e and e_x0 may be NaN
+};
+
+// The one flight-log reader: it streams the lines once (a pipe works) and refuses as it goes,
+// so that a huge log is refused at the row limit in bounded memory. Each error is an
+// InputError "source:line: what" naming the column.
+class FlightLogReader {
+ public:
+  // Reads the format line (the first), the '#' lines (one '# run:' at most) and the column row.
+  FlightLogReader(InputLines& in, std::string source, const FlightLogRules& rules);
+  const std::vector<std::string>& columns() const { return columns_; }
+  std::size_t column(std::string_view name) const;  // its index; columns().size() when absent
+  const std::string& runJson() const { return run_json_; }  // the '# run:' line's text, unchecked; empty when absent
+  int runLine() const { return run_line_; }
+  // The next row's values in column order (solver_status as its mpc::SolveStatus code); false
+  // at the end. Refuses a row cut off, of another width, past kMaxFlightLogRows, a value that
+  // is not a number (finite, or NaN where the rules allow), a quaternion off unit norm, or time
+  // that does not increase.
+  bool next(std::vector<double>& values);
+  std::string where() const;  // "source:line: " of the line read last
+  std::size_t rows() const { return rows_; }
+
+ private:
+  bool nextLine();
+  InputLines& in_;
+  std::string source_;
+  FlightLogRules rules_;
+  std::string_view line_;
+  bool cut_ = false;
+  int line_number_ = 0;
+  std::vector<std::string> columns_;
+  std::string run_json_;
+  int run_line_ = 0;
+  std::size_t rows_ = 0, t_column_ = 0, status_column_ = 0;
+  std::vector<bool> may_be_nan_;
+  std::vector<std::array<std::size_t, 4>> quaternions_;  // the w, x, y, z columns present
+  std::vector<std::string> quaternion_names_;
+  std::vector<std::string_view> fields_;
+  double last_t_s_ = 0.0;
+};
+
+}  // namespace coni::sim

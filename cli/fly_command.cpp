@@ -6,6 +6,7 @@
 #include "coni/common/files.hpp"
 #include "coni/common/json.hpp"
 #include "coni/sim/closed_loop.hpp"
+#include "coni/sim/flight_rules.hpp"
 #include "coni/common/physics.hpp"
 #include "coni/sim/run_report.hpp"
 #include "coni/trajectories/check.hpp"
@@ -99,24 +100,24 @@ int flyCommand(const std::vector<std::string>& argv, std::ostream& out) {
   if (!(fail_above > 0.0 && fail_above <= 100.0))
     throw InputError("option '--fail-above': must be in (0, 100] m, got " + formatNumber(fail_above));
   const bool force = arguments.has("force");
-  // A modelled vehicle (a deliberate model error) whose thrust bound the flown one cannot give.
-  const double vehicle_thrust = simulator_config.vehicle.maxThrust_mps2();
-  if (!force && controller_config.thrust_max_mps2 > vehicle_thrust + 1e-12)
-    throw InputError("controller.model.vehicle: '" + modelled.name + "' bounds the thrust at " +
-                     formatNumber(controller_config.thrust_max_mps2) + " m/s^2, more than the flown vehicle '" +
-                     simulator_config.vehicle.name + "' gives (thrust_to_weight x g = " + formatNumber(vehicle_thrust) +
-                     " m/s^2); --force flies it anyway");
+  if (!force) {
+    try {
+      sim::requireThrustTheVehicleGives(simulator_config, onboard_config);
+    } catch (const InputError& error) {
+      throw InputError(std::string(error.what()) + "; --force flies it anyway");
+    }
+  }
 
   sim::FlightOptions flight;
   std::unique_ptr<mpc::ReferenceWindow> window;
-  double lap_period_s = 0.0;
+  sim::FlightRules rules;
   sim::RunInputs inputs;
   Reference flown_reference;
   if (arguments.has("point")) {
     inputs.scheme = "fixed-point";
     inputs.point_N_m = parsePoint(arguments.text("point"));
     window = std::make_unique<mpc::FixedPointWindow>(inputs.point_N_m);
-    flight.duration_s = 20.0;
+    rules = sim::fixedPointRules();
   } else {
     inputs.scheme = "fixed-plan";
     inputs.reference_path = arguments.text("ref");
@@ -140,14 +141,13 @@ int flyCommand(const std::vector<std::string>& argv, std::ostream& out) {
         throw InputError(line);
       }
     }
-    const bool on_pad = !reference.periodic && reference.samples.back().p_N_m.norm() < 0.05;
-    flight.duration_s = reference.periodic ? 3.0 * reference.duration_s : reference.duration_s + 5.0;
-    flight.stop_at_touchdown = on_pad;
-    if (reference.periodic) lap_period_s = reference.duration_s;
+    rules = sim::fixedPlanRules(reference);
     flown_reference = reference;  // for the page
     window = std::make_unique<mpc::FixedPlanWindow>(std::move(reference));
   }
-  flight.duration_s = arguments.number("duration", flight.duration_s);
+  flight.stop_at_touchdown = rules.stop_at_touchdown;
+  const double lap_period_s = rules.lap_period_s;
+  flight.duration_s = arguments.number("duration", rules.duration_s);
   if (!(flight.duration_s >= flight.control_period_s && flight.duration_s <= 3600.0))
     throw InputError("option '--duration': must be in [" + formatNumber(flight.control_period_s) +
                      ", 3600] s (at least one control step), got " + formatNumber(flight.duration_s));

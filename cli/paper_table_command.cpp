@@ -114,7 +114,7 @@ int paperTableCommand(const std::vector<std::string>& argv, std::ostream& out) {
     if (!(common.point_z_m >= 0.2 && common.point_z_m <= 100.0))
       throw InputError("option '--point-z': must be in [0.2, 100] m, got " + formatNumber(common.point_z_m));
   }
-  common.point_duration_s = arguments.number("point-duration", 20.0);
+  common.point_duration_s = arguments.number("point-duration", common.point_duration_s);
   if (!(common.point_duration_s >= 1.0 && common.point_duration_s <= 3600.0))
     throw InputError("option '--point-duration': must be in [1, 3600] s, got " + formatNumber(common.point_duration_s));
   common.jobs = arguments.jobs();

@@ -13,6 +13,7 @@
 #include "coni/mpc/reference_window.hpp"
 #include "coni/onboard/onboard_config.hpp"
 #include "coni/sim/run_report.hpp"
+#include "coni/study/paper_table.hpp"
 #include "coni/study/report.hpp"
 #include "coni/study/sweep.hpp"
 
@@ -115,6 +116,32 @@ TEST(SweepGrid, StepThatDoesNotDivideAndOwnedKeysAreRefused) {
   EXPECT_THROW(loadSweepSpec(path, {{"profile", "lunar"}}), InputError);
   // A simulator key without a prefix reaches the simulator, as on coni fly.
   EXPECT_EQ(loadSweepSpec(path, {{"imu.filter_window", "3"}}).simulator.imu.filter_window, 3);
+}
+
+// As coni fly (without --force): a controller that models a vehicle with more thrust than the
+// flown one gives is refused before the first run, by the sweep and by the paper table; the
+// flown weak vehicle modelled by itself flies.
+TEST(SweepGrid, AControllerAskingMoreThrustThanTheVehicleGivesIsRefused) {
+  TempDir dir;
+  const std::string weak = dir.file("weak.yaml");
+  writeAll(weak, "name: weak\nthrust_to_weight: 1.2\nlimits: {thrust_max_mps2: 11.7}\n");
+  const std::string path = smallSpec(dir);
+  EXPECT_NO_THROW(SweepPlan(loadSweepSpec(path, {{"vehicle", weak}})));
+  try {
+    SweepPlan(loadSweepSpec(path, {{"vehicle", weak}, {"controller.model.vehicle", "paper"}}));
+    ADD_FAILURE() << "a controller modelling the paper vehicle on the weak one was planned";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "controller.model.vehicle: 'paper' bounds the thrust at 19.9 m/s^2, more than the flown vehicle 'weak' gives "
+              "(thrust_to_weight x g = 11.772 m/s^2)");
+  }
+  PaperTableOptions table;
+  table.simulator = loadSweepSpec(path, {{"vehicle", weak}}).simulator;
+  table.controller = onboard::controllerPreset("default");
+  table.baseline = onboard::controllerPreset("baseline");
+  EXPECT_NO_THROW(table.validate());
+  table.controller.model.vehicle = "paper";
+  EXPECT_THROW(table.validate(), InputError);
 }
 
 // A sweep flies circles or decks over (v, omega): another motion is refused, and so is a

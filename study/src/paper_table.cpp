@@ -9,6 +9,7 @@
 
 #include "coni/mpc/reference_window.hpp"
 #include "coni/sim/closed_loop.hpp"
+#include "coni/sim/flight_rules.hpp"
 #include "coni/study/parallel.hpp"
 #include "coni/trajectories/spec.hpp"
 
@@ -64,6 +65,13 @@ void PaperTableOptions::validate() const {
   simulator.validate();
   controller.validate();
   baseline.validate();
+  // As coni fly: neither controller may ask more thrust than the flown vehicle gives.
+  sim::requireThrustTheVehicleGives(simulator, controller);
+  try {
+    sim::requireThrustTheVehicleGives(simulator, baseline);
+  } catch (const InputError& error) {
+    throw InputError(std::string("baseline ") + error.what());
+  }
 }
 
 PaperTable runPaperTable(const PaperTableOptions& options) {
@@ -121,8 +129,9 @@ PaperTable runPaperTable(const PaperTableOptions& options) {
       flight.metrics = sim::fly(config, controller, mpc::FixedPointWindow({-spec.r_m, 0.0, options.point_z_m}), f).metrics;
     } else {
       const Reference& reference = landings.at(spec.r_m);
-      f.duration_s = reference.duration_s + 5.0;
-      f.stop_at_touchdown = true;
+      const sim::FlightRules rules = sim::fixedPlanRules(reference);  // as coni fly --ref
+      f.duration_s = rules.duration_s;
+      f.stop_at_touchdown = rules.stop_at_touchdown;
       flight.metrics = sim::fly(config, controller, mpc::FixedPlanWindow(reference), f).metrics;
     }
     const std::lock_guard<std::mutex> lock(mutex);

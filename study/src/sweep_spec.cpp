@@ -8,6 +8,7 @@
 
 #include "coni/common/config_json.hpp"
 #include "coni/common/json.hpp"
+#include "coni/sim/flight_rules.hpp"
 #include "coni/sim/profiles.hpp"
 #include "coni/trajectories/spec.hpp"
 
@@ -282,6 +283,8 @@ SweepPlan::SweepPlan(SweepSpec spec, std::string sweep_file) : spec_(std::move(s
   spec_json_ = json.text();
   spec_hash_ = fnv1a64Hex(spec_json_);
 
+  // As coni fly: a controller asking more thrust than the flown vehicle gives (there is no --force here).
+  sim::requireThrustTheVehicleGives(spec_.simulator, spec_.controller);
   // A fault that opens after a run's end is refused now, before the results file exists.
   for (std::size_t i = 0; i < r_.size(); ++i) {
     try {
@@ -327,18 +330,15 @@ Eigen::Vector3d SweepPlan::flownPoint(int r_index) const {
   return reference(r_index).samples.front().p_N_m;
 }
 
-double SweepPlan::flightDuration(int r_index) const {
-  if (spec_.duration_s > 0.0) return spec_.duration_s;
-  if (spec_.scheme == "fixed-point") return 20.0;
-  const Reference& ref = reference(r_index);
-  return ref.periodic ? 3.0 * ref.duration_s : ref.duration_s + 5.0;
+sim::FlightRules SweepPlan::flightRules(int r_index) const {
+  return spec_.scheme == "fixed-point" ? sim::fixedPointRules() : sim::fixedPlanRules(reference(r_index));
 }
 
-bool SweepPlan::endsOnPad(int r_index) const {
-  if (spec_.scheme == "fixed-point") return false;
-  const Reference& ref = reference(r_index);
-  return !ref.periodic && ref.samples.back().p_N_m.norm() < 0.05;
+double SweepPlan::flightDuration(int r_index) const {
+  return spec_.duration_s > 0.0 ? spec_.duration_s : flightRules(r_index).duration_s;
 }
+
+bool SweepPlan::endsOnPad(int r_index) const { return flightRules(r_index).stop_at_touchdown; }
 
 sim::SimulatorConfig SweepPlan::simulatorConfig(const RunPoint& point) const {
   sim::SimulatorConfig config = spec_.simulator;

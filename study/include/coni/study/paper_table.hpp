@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "coni/onboard/onboard_config.hpp"
+#include "coni/sim/flight_rules.hpp"
 #include "coni/sim/simulator.hpp"
 
 namespace coni::study {
@@ -33,7 +34,7 @@ struct PaperTableOptions {
   int seeds = 10;                          // flights per row and controller: seeds simulator.seed, +1, ...
   double point_z_m = 1.0;                  // fixed point at (-r, 0, z)
   double plan_start_z_m = 2.0;             // fixed plan: the landing spec started at (-r, 0, this)
-  double point_duration_s = 20.0;          // a fixed-point flight
+  double point_duration_s = sim::fixedPointRules().duration_s;  // a fixed-point flight
   std::string landing_spec;                // the fixed plan's trajectory spec
   int jobs = 0;                            // threads; 0: every CPU
   std::vector<std::size_t> rows;           // indices into paperTableRows(); empty: all twelve

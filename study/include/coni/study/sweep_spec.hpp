@@ -12,6 +12,7 @@
 #include "coni/common/files.hpp"
 #include "coni/common/reference.hpp"
 #include "coni/onboard/onboard_config.hpp"
+#include "coni/sim/flight_rules.hpp"
 #include "coni/sim/simulator.hpp"
 
 namespace coni::study {
@@ -90,6 +91,8 @@ class SweepPlan {
   // What each run of r flies: the point, or the reference and whether it ends on the pad.
   Eigen::Vector3d flownPoint(int r_index) const;
   const Reference& reference(int r_index) const { return references_.at(static_cast<std::size_t>(r_index)); }
+  // sim::fixedPointRules or sim::fixedPlanRules (as coni fly); the spec's duration_s over its length.
+  sim::FlightRules flightRules(int r_index) const;
   double flightDuration(int r_index) const;
   bool endsOnPad(int r_index) const;
   // The full simulator config of one run (seed, motion, v, omega set from the grid).

@@ -24,23 +24,29 @@ int vehicleCommand(const std::vector<std::string>& arguments, std::ostream& out)
 
 // Options shared by every subcommand that runs the simulator: --profile, --vehicle, --sim-config, --set, --seed, --v, --omega.
 std::vector<Option> simulatorOptions();
-// The simulator config from --profile, then --sim-config, then --set, then the shorthands (--seed, --v, --omega,
-// --vehicle).
-// With `controller_overrides`, --set keys under "controller." go there instead (prefix removed).
+// Every --set KEY=VALUE, parsed, in order.
+std::vector<ConfigOverride> setOverrides(const Arguments& arguments);
+// The simulator config from --profile, then --sim-config, then `simulator_set` (the --set keys
+// that are the simulator's: a command that flies a controller too sorts them first with
+// takeControllerOverrides), then the shorthands (--seed, --v, --omega, --vehicle).
 // Without --profile, `default_profile` (empty: the simulator's default, paper). A command that
 // loads it for several profiles passes the --sim-config file's bytes, read once, as
 // `sim_config_text` (a pipe gives them once).
-sim::SimulatorConfig loadSimulatorConfig(const Arguments& arguments,
-                                         std::vector<ConfigOverride>* controller_overrides = nullptr,
+sim::SimulatorConfig loadSimulatorConfig(const Arguments& arguments, const std::vector<ConfigOverride>& simulator_set,
                                          const std::string& default_profile = "", const std::string* sim_config_text = nullptr);
 // A YAML double-quoted scalar, for an override's value: a path stays one string whatever it
 // holds (': ', '#', quotes).
 std::string yamlQuoted(const std::string& text);
-// Refuses a motion key given on the command line (--v, --omega, --set motion.*) that a motion
-// of `motion_type` does not read (sim::requireMotionReads), naming the option and the motion.
-void requireMotionOptionsRead(const Arguments& arguments, const std::string& motion_type);
+// Refuses a motion key given on the command line (--v, --omega, --set motion.* among
+// `simulator_set`) that a motion of `motion_type` does not read (sim::requireMotionReads),
+// naming the option and the motion.
+void requireMotionOptionsRead(const Arguments& arguments, const std::vector<ConfigOverride>& simulator_set,
+                              const std::string& motion_type);
 // The controller options: --controller NAME (a preset: default, baseline) and --controller-config FILE.
 std::vector<Option> controllerOptions();
+// Moves the keys under "controller." out of `overrides` and returns them, the prefix removed: the
+// caller that flies both configs decides which --set key is whose.
+std::vector<ConfigOverride> takeControllerOverrides(std::vector<ConfigOverride>& overrides);
 // The controller config from --controller (the preset), then --controller-config, then the given overrides.
 onboard::OnboardConfig loadControllerConfig(const Arguments& arguments, const std::vector<ConfigOverride>& overrides);
 

@@ -86,13 +86,14 @@ int flyCommand(const std::vector<std::string>& argv, std::ostream& out) {
     if (arguments.has(name)) requireOutputPath(arguments.text(name));
   requireDistinctOutputs({{"-o", arguments.text("o")}, {"--playback", arguments.text("playback")}});
 
-  std::vector<ConfigOverride> controller_overrides;
-  sim::SimulatorConfig simulator_config = loadSimulatorConfig(arguments, &controller_overrides);
+  std::vector<ConfigOverride> simulator_set = setOverrides(arguments);
+  const std::vector<ConfigOverride> controller_overrides = takeControllerOverrides(simulator_set);
+  sim::SimulatorConfig simulator_config = loadSimulatorConfig(arguments, simulator_set);
   if (arguments.has("motion")) {
     simulator_config.motion.type = arguments.text("motion");
     simulator_config.validate();
   }
-  requireMotionOptionsRead(arguments, simulator_config.motion.type);
+  requireMotionOptionsRead(arguments, simulator_set, simulator_config.motion.type);
   const onboard::OnboardConfig onboard_config = loadControllerConfig(arguments, controller_overrides);
   const vehicles::VehicleDescription modelled = onboard::modelledVehicle(onboard_config, simulator_config.vehicle);
   const mpc::ControllerConfig controller_config = onboard::mpcOnVehicle(onboard_config, modelled);

@@ -36,9 +36,10 @@ int modelCheckCommand(const std::vector<std::string>& argv, std::ostream& out) {
     if (!known) throw InputError("option '--motion': unknown motion '" + motion + "' (known: still, circle, s-curve, random, deck, all)");
     motions = {motion};
   }
-  sim::SimulatorConfig config = loadSimulatorConfig(arguments);
+  const std::vector<ConfigOverride> set = setOverrides(arguments);
+  sim::SimulatorConfig config = loadSimulatorConfig(arguments, set);
   // One motion: its options must be ones it reads. All: each motion reads those it does.
-  if (motions.size() == 1) requireMotionOptionsRead(arguments, motions.front());
+  if (motions.size() == 1) requireMotionOptionsRead(arguments, set, motions.front());
 
   std::vector<sim::ModelCheckResult> results;
   bool passed = true;

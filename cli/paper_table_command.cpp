@@ -79,19 +79,17 @@ int paperTableCommand(const std::vector<std::string>& argv, std::ostream& out) {
   // simulation (paper, z = 2 m), as two tables.
   std::vector<std::string> profiles = {"realistic", "paper"};
   if (arguments.has("profile")) profiles = {arguments.text("profile")};
-  std::vector<ConfigOverride> controller_overrides;
   // Read once for every profile: a pipe gives it once (the second profile got an empty file).
   const std::string sim_config = arguments.has("sim-config") && !arguments.text("sim-config").empty()
                                      ? readInputFile(arguments.text("sim-config"), kMaxYamlBytes)
                                      : std::string();
   study::PaperTableOptions common;
   const std::string preset = arguments.text("controller", onboard::kDefaultControllerPreset);
-  {
-    std::vector<ConfigOverride> overrides;  // the controller keys of --set, once
-    loadSimulatorConfig(arguments, &overrides, profiles.front(), &sim_config);
-    common.controller = loadControllerConfig(arguments, overrides);
-  }
-  requireMotionOptionsRead(arguments, "circle");  // every row flies a circle
+  std::vector<ConfigOverride> simulator_set = setOverrides(arguments);
+  const std::vector<ConfigOverride> controller_set = takeControllerOverrides(simulator_set);
+  loadSimulatorConfig(arguments, simulator_set, profiles.front(), &sim_config);  // its errors before the controller's
+  common.controller = loadControllerConfig(arguments, controller_set);
+  requireMotionOptionsRead(arguments, simulator_set, "circle");  // every row flies a circle
   // Each row sets the motion, its speed and yaw rate: a value given for them would be replaced
   // without a word.
   for (const char* option : {"v", "omega"})
@@ -132,7 +130,7 @@ int paperTableCommand(const std::vector<std::string>& argv, std::ostream& out) {
   for (const std::string& profile : profiles) {  // every input is checked before the first flight
     Table t{common, {}};
     t.options.profile = profile;
-    t.options.simulator = loadSimulatorConfig(arguments, &controller_overrides, profile, &sim_config);
+    t.options.simulator = loadSimulatorConfig(arguments, simulator_set, profile, &sim_config);
     if (!arguments.has("point-z")) t.options.point_z_m = study::paperTablePointZ(profile);
     t.options.validate();
     tables.push_back(std::move(t));

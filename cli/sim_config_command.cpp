@@ -27,20 +27,16 @@ std::vector<Option> simulatorOptions() {
   };
 }
 
+std::vector<ConfigOverride> setOverrides(const Arguments& arguments) {
+  std::vector<ConfigOverride> overrides;
+  for (const std::string& text : arguments.all("set")) overrides.push_back(parseConfigOverride(text));
+  return overrides;
+}
+
 namespace {
 
-// --set (less the controller keys, moved to `controller_overrides` when given) and the shorthands.
-std::vector<ConfigOverride> simulatorOverrides(const Arguments& arguments, std::vector<ConfigOverride>* controller_overrides) {
-  std::vector<ConfigOverride> overrides;
-  for (const std::string& text : arguments.all("set")) {
-    ConfigOverride o = parseConfigOverride(text);
-    if (controller_overrides && o.path.rfind("controller.", 0) == 0) {
-      o.path.erase(0, std::string("controller.").size());
-      controller_overrides->push_back(o);
-    } else {
-      overrides.push_back(o);
-    }
-  }
+// The simulator's keys of --set, then the shorthands.
+std::vector<ConfigOverride> simulatorOverrides(const Arguments& arguments, std::vector<ConfigOverride> overrides) {
   // The shorthands are checked as numbers here so that their errors name the option.
   // Their range errors name the option too ("--v: motion.speed_mps: must be in [0, 30]").
   if (arguments.has("seed")) overrides.push_back({"seed", std::to_string(arguments.wholeNumber("seed", 0)), "--seed"});
@@ -54,9 +50,9 @@ std::vector<ConfigOverride> simulatorOverrides(const Arguments& arguments, std::
 
 }  // namespace
 
-sim::SimulatorConfig loadSimulatorConfig(const Arguments& arguments, std::vector<ConfigOverride>* controller_overrides,
+sim::SimulatorConfig loadSimulatorConfig(const Arguments& arguments, const std::vector<ConfigOverride>& simulator_set,
                                          const std::string& default_profile, const std::string* sim_config_text) {
-  const std::vector<ConfigOverride> overrides = simulatorOverrides(arguments, controller_overrides);
+  const std::vector<ConfigOverride> overrides = simulatorOverrides(arguments, simulator_set);
   // An empty name would silently mean the default profile, or no file.
   for (const char* option : {"profile", "sim-config", "vehicle"})
     if (arguments.has(option) && arguments.text(option).empty()) {
@@ -71,9 +67,9 @@ sim::SimulatorConfig loadSimulatorConfig(const Arguments& arguments, std::vector
   return sim::loadSimulatorConfig(arguments.text("profile", default_profile), arguments.text("sim-config"), overrides);
 }
 
-void requireMotionOptionsRead(const Arguments& arguments, const std::string& motion_type) {
-  std::vector<ConfigOverride> controller_overrides;  // not the simulator's
-  sim::requireMotionReads(motion_type, simulatorOverrides(arguments, &controller_overrides));
+void requireMotionOptionsRead(const Arguments& arguments, const std::vector<ConfigOverride>& simulator_set,
+                              const std::string& motion_type) {
+  sim::requireMotionReads(motion_type, simulatorOverrides(arguments, simulator_set));
 }
 
 int simConfigCommand(const std::vector<std::string>& argv, std::ostream& out) {
@@ -85,8 +81,9 @@ int simConfigCommand(const std::vector<std::string>& argv, std::ostream& out) {
                        {"sim-config", "SIM.yaml", "simulator YAML to check and print in full"},
                        {"set", "KEY=VALUE", "override one key", true}});
   if (!arguments.parseOrHelp(argv, out)) return 0;
-  sim::SimulatorConfig config = loadSimulatorConfig(arguments);
-  requireMotionOptionsRead(arguments, config.motion.type);
+  const std::vector<ConfigOverride> set = setOverrides(arguments);
+  sim::SimulatorConfig config = loadSimulatorConfig(arguments, set);
+  requireMotionOptionsRead(arguments, set, config.motion.type);
   YamlConfigWriter writer;
   config.visit(writer);
   out << writer.text();
@@ -121,6 +118,20 @@ std::vector<Option> controllerOptions() {
        "controller preset: default (the features of docs/controller.md on) or baseline (the paper's formulation)"},
       {"controller-config", "CONTROLLER.yaml", "controller YAML over the preset (coni controller-config prints every key)"},
   };
+}
+
+std::vector<ConfigOverride> takeControllerOverrides(std::vector<ConfigOverride>& overrides) {
+  std::vector<ConfigOverride> controller, rest;
+  for (ConfigOverride& o : overrides) {
+    if (o.path.rfind("controller.", 0) == 0) {
+      o.path.erase(0, std::string("controller.").size());
+      controller.push_back(std::move(o));
+    } else {
+      rest.push_back(std::move(o));
+    }
+  }
+  overrides = std::move(rest);
+  return controller;
 }
 
 onboard::OnboardConfig loadControllerConfig(const Arguments& arguments, const std::vector<ConfigOverride>& overrides) {

@@ -29,7 +29,7 @@ add_custom_command(
   VERBATIM)
 
 coni_add_library(playback
-  SOURCES src/flight_log.cpp src/json_check.cpp src/page.cpp ${assets}
+  SOURCES src/flight_log.cpp src/page.cpp ${assets}
   PUBLIC_DEPS coni_common coni_geometry
   PRIVATE_DEPS coni_sim coni_mpc)
 target_include_directories(coni_playback PRIVATE src)

@@ -1,15 +1,16 @@
 #!/usr/bin/env bash
 # coni as a library others use: install the build into a temporary prefix, check that the
-# installed package needs neither GoogleTest nor Google Benchmark, build tests/consumer against
+# installed package needs neither GoogleTest nor Google Benchmark nor nlohmann-json (only
+# common/src/json_read.cpp includes it), build tests/consumer against
 # it with find_package(coni), run it, and run the installed coni on an installed spec.
 set -euo pipefail
 build=$1 source=$2
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 cmake --install "$build" --prefix "$work/prefix" >"$work/install.log"
-if grep -rqiE "gtest|benchmark" "$work/prefix/lib/cmake/coni"; then
-  echo "FAIL: the installed package refers to GoogleTest or Google Benchmark:"
-  grep -rliE "gtest|benchmark" "$work/prefix/lib/cmake/coni"
+if grep -rqiE "gtest|benchmark|nlohmann" "$work/prefix/lib/cmake/coni"; then
+  echo "FAIL: the installed package refers to GoogleTest, Google Benchmark or nlohmann-json:"
+  grep -rliE "gtest|benchmark|nlohmann" "$work/prefix/lib/cmake/coni"
   exit 1
 fi
 cmake -S "$source/tests/consumer" -B "$work/consumer" -DCMAKE_PREFIX_PATH="$work/prefix" -DCMAKE_BUILD_TYPE=Release >"$work/configure.log" 2>&1 \

@@ -14,11 +14,11 @@
 #include <unistd.h>
 
 #include "coni/common/error.hpp"
+#include "coni/common/json_read.hpp"
 #include "coni/mpc/reference_window.hpp"
 #include "coni/playback/flight_log.hpp"
 #include "coni/playback/page.hpp"
 #include "coni/sim/closed_loop.hpp"
-#include "../playback/src/json_check.hpp"
 
 namespace coni {
 namespace {
@@ -139,7 +139,7 @@ TEST(PlaybackLog, EachFaultIsOneErrorNamingFileLineAndColumn) {
   EXPECT_EQ(errorOf(editLine(text, 3, [](std::string r) { return r + ",extra"; })),
             "flight.csv:3: column " + wider + " 'extra' is not a flight-log column");
   EXPECT_EQ(errorOf(editLine(text, 2, [](std::string) { return "# run: {\"steps\":30,}"; })),
-            "flight.csv:2: run: not one JSON object: expected a key at character 13");
+            "flight.csv:2: run: not one JSON object: unexpected '}'; expected string literal at character 13");
   EXPECT_EQ(errorOf(text.substr(0, text.size() - 5)).substr(0, 50), "flight.csv:33: the last line has no line end: the ");
   EXPECT_EQ(errorOf("t,e\n0,1\n"), "flight.csv:1: expected '# format: coni-flight-log 2': not a flight log");
   EXPECT_EQ(errorOf(text.substr(0, text.find("\n", text.find("\n", text.find("\n") + 1) + 1) + 1)), "flight.csv: no rows");
@@ -183,16 +183,16 @@ TEST(PlaybackLog, AFileTheLogDidNotFlyIsRefusedNamingBoth) {
 }
 
 TEST(PlaybackJson, AcceptsObjectsAndRefusesEverythingElse) {
-  EXPECT_EQ(playback::jsonObjectError(R"( {"a":[1,-2.5e-3,true,false,null,"x\"\u00e9"],"b":{}} )"), "");
-  EXPECT_EQ(playback::jsonObjectError(kRun), "");
-  EXPECT_NE(playback::jsonObjectError("[1]"), "");
-  EXPECT_NE(playback::jsonObjectError(R"({"a":NaN})"), "");
-  EXPECT_NE(playback::jsonObjectError(R"({"a":01})"), "");
-  EXPECT_NE(playback::jsonObjectError(R"({"a":1,})"), "");
-  EXPECT_NE(playback::jsonObjectError(R"({"a":"unterminated})"), "");
-  EXPECT_NE(playback::jsonObjectError(R"({"a":1} {})"), "");
-  EXPECT_NE(playback::jsonObjectError("{\"a\":\"tab\there\"}"), "");
-  EXPECT_NE(playback::jsonObjectError(std::string(100, '[')), "");
+  EXPECT_EQ(jsonObjectError(R"( {"a":[1,-2.5e-3,true,false,null,"x\"\u00e9"],"b":{}} )"), "");
+  EXPECT_EQ(jsonObjectError(kRun), "");
+  EXPECT_NE(jsonObjectError("[1]"), "");
+  EXPECT_NE(jsonObjectError(R"({"a":NaN})"), "");
+  EXPECT_NE(jsonObjectError(R"({"a":01})"), "");
+  EXPECT_NE(jsonObjectError(R"({"a":1,})"), "");
+  EXPECT_NE(jsonObjectError(R"({"a":"unterminated})"), "");
+  EXPECT_NE(jsonObjectError(R"({"a":1} {})"), "");
+  EXPECT_NE(jsonObjectError("{\"a\":\"tab\there\"}"), "");
+  EXPECT_NE(jsonObjectError(std::string(100, '[')), "");
 }
 
 // The page's embedded data, decoded the way the page decodes it.
@@ -223,7 +223,7 @@ TEST(PlaybackPage, EmbedsTheLogsColumnsAsFloat32AndIsDeterministic) {
   const std::string page = playback::renderPage(inputs);
   EXPECT_EQ(page, playback::renderPage(inputs));  // same log, same bytes
   const std::string data = dataOf(page);
-  EXPECT_EQ(playback::jsonObjectError(data), "");
+  EXPECT_EQ(jsonObjectError(data), "");
   EXPECT_EQ(data.find('<'), std::string::npos);
   const std::smatch match = [&] {
     std::smatch m;

@@ -8,12 +8,15 @@
 
 #include <cstdio>
 #include <cstring>
+#include <cmath>
+#include <limits>
 #include <random>
 
 #include "coni/common/config.hpp"
 #include "coni/common/error.hpp"
 #include "coni/common/files.hpp"
 #include "coni/common/json.hpp"
+#include "coni/common/json_read.hpp"
 #include "coni/common/reference.hpp"
 #include "coni/common/rotation.hpp"
 #include "coni/geometry/scene.hpp"
@@ -306,6 +309,93 @@ TEST(RoundTrip, JsonQuotesAnyNameAsValidJson) {
   // A lone continuation byte, a cut sequence, an overlong form, a surrogate, beyond U+10FFFF.
   EXPECT_EQ(jsonQuote("\x80|\xe2\x9c|\xc0\xaf|\xed\xa0\x80|\xf4\x90\x80\x80"),
             "\"\\ufffd|\\ufffd\\ufffd|\\ufffd\\ufffd|\\ufffd\\ufffd\\ufffd|\\ufffd\\ufffd\\ufffd\\ufffd\"");
+  // And each reads back (nlohmann-json decodes it) as the name, every bad byte a U+FFFD.
+  const std::string fffd = "\xef\xbf\xbd";
+  const std::vector<std::pair<std::string, std::string>> names = {
+      {std::string("a\nb\r\b\f\x01\x1f\x7f\"\\/\0", 13), std::string("a\nb\r\b\f\x01\x1f\x7f\"\\/\0", 13)},
+      {"\xc3\xbcn \xf0\x9f\x9a\x81", "\xc3\xbcn \xf0\x9f\x9a\x81"},
+      {"\x80|\xe2\x9c|\xed\xa0\x80", fffd + "|" + fffd + fffd + "|" + fffd + fffd + fffd}};
+  for (const auto& [name, read_back] : names) {
+    const std::vector<JsonLeaf> leaves = flattenJson("{\"name\":" + jsonQuote(name) + "}");
+    ASSERT_EQ(leaves.size(), 1u);
+    EXPECT_EQ(leaves[0].text, read_back) << escapeControl(name);
+  }
+}
+
+// What JsonWriter writes, flattenJson reads back leaf by leaf: each number exactly as written
+// (nlohmann reads "-0" as the integer 0; the text keeps the sign), keys joined as documented.
+TEST(RoundTrip, JsonLeavesAreWhatTheWriterWrote) {
+  const std::vector<double> numbers = {-0.0, 1.0, 0.1, 1e-07, 1e300, 5e-324, -2.5e-3, 123456789.125};
+  JsonWriter json;
+  json.beginObject().beginArray("x");
+  for (const double x : numbers) json.value("", x);
+  json.endArray()
+      .value("big", std::numeric_limits<std::uint64_t>::max())
+      .value("low", std::numeric_limits<std::int64_t>::min())
+      .beginObject("o").value("yes", true).value("no", false).null("none").value("s", "a,b").endObject()
+      .beginArray("m").beginArray().value("", 1).value("", 2).endArray().beginObject().endObject().beginArray().endArray().endArray()
+      .value("nan", std::nan(""))
+      .endObject();
+  const std::vector<JsonLeaf> dotted = flattenJson(json.text(), '.');
+  std::vector<std::pair<std::string, std::string>> want;
+  for (std::size_t i = 0; i < numbers.size(); ++i) want.emplace_back("x[" + std::to_string(i) + "]", formatNumber(numbers[i]));
+  for (const auto& kv : std::vector<std::pair<std::string, std::string>>{
+           {"big", "18446744073709551615"}, {"low", "-9223372036854775808"}, {"o.yes", "1"}, {"o.no", "0"},
+           {"o.none", ""}, {"o.s", "a,b"}, {"m[0][0]", "1"}, {"m[0][1]", "2"}, {"nan", ""}})
+    want.push_back(kv);
+  ASSERT_EQ(dotted.size(), want.size()) << json.text();
+  for (std::size_t i = 0; i < want.size(); ++i) {
+    EXPECT_EQ(dotted[i].key, want[i].first);
+    EXPECT_EQ(dotted[i].text, want[i].second) << dotted[i].key;
+    EXPECT_EQ(dotted[i].is_null, dotted[i].key == "o.none" || dotted[i].key == "nan") << dotted[i].key;
+  }
+  EXPECT_EQ(dotted[0].text, "-0");
+  const std::vector<JsonLeaf> underscored = flattenJson(json.text());
+  EXPECT_EQ(underscored[1].key, "x_1");
+  EXPECT_EQ(underscored[numbers.size() + 2].key, "o_yes");
+  EXPECT_EQ(underscored[numbers.size() + 7].key, "m_0_1");
+  EXPECT_THROW(flattenJson(json.text().substr(1)), std::runtime_error);
+}
+
+// A member is its text as written, byte for byte: an escape stays an escape, -0 keeps its sign.
+TEST(RoundTrip, JsonMemberIsTheTextAsWritten) {
+  JsonWriter inner;
+  inner.beginObject().value("member", 2).beginArray("list").value("", -0.0).value("", "\xff").endArray().endObject();
+  const std::string object = inner.text();
+  JsonWriter json;
+  json.beginObject().beginObject("deep").value("member", 1).endObject().value("member", -0.0).value("name", "\xff\n");
+  json.beginObject("object").value("member", 2).beginArray("list").value("", -0.0).value("", "\xff").endArray().endObject();
+  json.null("none").value("last", true).endObject();
+  const std::string text = json.text();
+  EXPECT_EQ(jsonMember(text, "object"), object);
+  EXPECT_EQ(jsonMember(text, "member"), "-0");  // the top level's, not the one inside "deep"
+  EXPECT_EQ(jsonMember(text, "name"), "\"\\ufffd\\n\"");
+  EXPECT_EQ(jsonMember(text, "deep"), "{\"member\":1}");
+  EXPECT_EQ(jsonMember(text, "none"), "null");
+  EXPECT_EQ(jsonMember(text, "last"), "true");
+  EXPECT_EQ(jsonMember(jsonMember(text, "object"), "list"), "[-0,\"\\ufffd\"]");
+  EXPECT_EQ(jsonMember(text, "absent"), "");
+  EXPECT_EQ(jsonMember(text, "list"), "");                                 // not a top-level member
+  EXPECT_EQ(jsonMember(" { \"a\" :\t[1, 2 ] ,\"b\":3}", "a"), "[1, 2 ]");  // whitespace outside kept out
+  EXPECT_EQ(jsonMember(text.substr(0, text.size() - 1), "object"), "");    // malformed: nothing
+}
+
+// What is wrong, at which character (1-based), in one line; nlohmann's words for the syntax.
+TEST(RoundTrip, JsonObjectErrorNamesWhatAndWhere) {
+  EXPECT_EQ(jsonObjectError(" [1]"), "expected '{' at character 2");
+  EXPECT_EQ(jsonObjectError("  "), "expected '{' at character 3");
+  EXPECT_EQ(jsonObjectError(R"({"a":1,})"), "unexpected '}'; expected string literal at character 8");
+  EXPECT_EQ(jsonObjectError(R"({"a" 1})"), "unexpected number literal; expected ':' at character 6");
+  EXPECT_EQ(jsonObjectError("{\"a\":\"\x01\"}"),
+            "invalid string: control character U+0001 (SOH) must be escaped to \\u0001 at character 7");
+  EXPECT_EQ(jsonObjectError(R"({"a":1} x)"), "invalid literal; expected end of input at character 9");
+  EXPECT_EQ(jsonObjectError("{\"a\":\"\xff\"}"), "invalid string: ill-formed UTF-8 byte at character 7");
+  // kMaxJsonDepth objects nest; one more is refused at its brace.
+  std::string deep;
+  for (int i = 0; i < kMaxJsonDepth; ++i) deep += "{\"a\":";
+  EXPECT_EQ(jsonObjectError(deep + "1" + std::string(kMaxJsonDepth, '}')), "");
+  EXPECT_EQ(jsonObjectError(deep + "{}" + std::string(kMaxJsonDepth, '}')),
+            "nested more than 64 deep at character " + std::to_string(deep.size() + 1));
 }
 
 }  // namespace

@@ -5,6 +5,11 @@
 
 #include "coni/common/error.hpp"
 
+// Written by hand, not through nlohmann-json (which reads JSON back, json_read.cpp): every
+// output's bytes are this text, and nlohmann's serializer cannot be set to write it. It prints
+// the double 1 as 1.0 and -0 as -0.0 (here std::to_chars: 1, -0), \b \f \r as short escapes
+// (here \u0008 \u000c \u000d), and a bad UTF-8 sequence as one raw U+FFFD or an exception (here
+// \ufffd for each byte). Its tree with a serializer of our own would be this file again.
 namespace coni {
 
 namespace {

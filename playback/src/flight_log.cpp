@@ -10,9 +10,9 @@
 
 #include "coni/common/error.hpp"
 #include "coni/common/files.hpp"
+#include "coni/common/json_read.hpp"
 #include "coni/mpc/controller.hpp"
 #include "coni/sim/closed_loop.hpp"
-#include "json_check.hpp"
 
 namespace coni::playback {
 namespace {
@@ -165,24 +165,13 @@ FlightLog parseFlightLog(const std::string& text, const std::string& source) {
 
 namespace {
 
-// A string (or null) input of the run as JsonWriter writes it, `"inputs":{..."key":"text"...}`:
-// nullopt when the key is absent; "" for null. Keys are written unescaped and a quote inside
-// a string value is escaped, so "\"key\":" matches only the key.
+// A string (or null) input of the run, `"inputs":{..."key":"text"...}`: nullopt when the key is
+// absent (or the log has no run line); "" for null. The run line was checked when read.
 std::optional<std::string> runInput(const std::string& run_json, const std::string& key) {
-  const std::size_t inputs = run_json.find("\"inputs\":{");
-  if (inputs == std::string::npos) return std::nullopt;
-  const std::string wanted = "\"" + key + "\":";
-  const std::size_t at = run_json.find(wanted, inputs);
-  if (at == std::string::npos) return std::nullopt;
-  const std::size_t value = at + wanted.size();
-  if (run_json.compare(value, 4, "null") == 0) return std::string();
-  if (value >= run_json.size() || run_json[value] != '"') return std::nullopt;
-  std::string text;
-  for (std::size_t i = value + 1; i < run_json.size() && run_json[i] != '"'; ++i) {
-    if (run_json[i] == '\\' && i + 1 < run_json.size()) ++i;  // an escaped character, kept as it is
-    text += run_json[i];
-  }
-  return text;
+  if (run_json.empty()) return std::nullopt;
+  for (const JsonLeaf& leaf : flattenJson(run_json, '.'))
+    if (leaf.key == "inputs." + key) return leaf.text;
+  return std::nullopt;
 }
 
 }  // namespace

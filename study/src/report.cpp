@@ -15,8 +15,8 @@
 
 #include "coni/common/error.hpp"
 #include "coni/common/files.hpp"
+#include "coni/common/json_read.hpp"
 #include "coni/study/results.hpp"
-#include "json_flat.hpp"
 
 extern char** environ;
 
@@ -87,7 +87,7 @@ const char* kAxisLabel[3] = {"r [m]", "v [m/s]", "omega [rad/s]"};
 Table loadTable(const std::string& path) {
   Table t;
   t.file = readResults(path);
-  for (const detail::FlatValue& v : detail::flattenJson(t.file.header.spec_json, '.')) {
+  for (const JsonLeaf& v : flattenJson(t.file.header.spec_json, '.')) {
     if (v.key == "name") t.name = v.text;
     else if (v.key == "scheme") t.scheme = v.text;
     else if (v.key == "profile") t.profile = v.text;
@@ -343,8 +343,8 @@ std::vector<SchemeSummary> writeReport(const ReportOptions& options) {
     auto out_path = [&](const std::string& file) { return (std::filesystem::path(dir) / file).string(); };
     // The configs of the replay commands: JSON is YAML, and --sim-config reads it.
     const std::string sim_yaml = out_path(t.prefix + "-simulator.yaml"), ctrl_yaml = out_path(t.prefix + "-controller.yaml");
-    writeFileAtomically(sim_yaml, detail::jsonMember(t.file.header.spec_json, "simulator") + "\n");
-    writeFileAtomically(ctrl_yaml, detail::jsonMember(t.file.header.spec_json, "controller") + "\n");
+    writeFileAtomically(sim_yaml, jsonMember(t.file.header.spec_json, "simulator") + "\n");
+    writeFileAtomically(ctrl_yaml, jsonMember(t.file.header.spec_json, "controller") + "\n");
     s.files_written.push_back(sim_yaml);
     s.files_written.push_back(ctrl_yaml);
     if (!options.figure_script.empty()) {
@@ -395,7 +395,7 @@ std::vector<SchemeSummary> writeReport(const ReportOptions& options) {
     if (t.scheme == "fixed-point") {
       replay = "coni fly --point {point_x_m},{point_y_m},{point_z_m}" + common;
     } else if (!t.file.header.reference_path.empty() &&
-               detail::jsonMember(detail::jsonMember(t.file.header.spec_json, "reference"), "source") == "\"spec\"") {
+               jsonMember(jsonMember(t.file.header.spec_json, "reference"), "source") == "\"spec\"") {
       const std::string ref = out_path(t.prefix + "-r{r_m}.csv");
       replay = "coni author " + t.file.header.reference_path + " --set start.position=[{point_x_m},{point_y_m},{point_z_m}] -o " +
                ref + " && coni fly --ref " + ref + common;

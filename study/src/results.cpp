@@ -9,8 +9,8 @@
 
 #include "coni/common/files.hpp"
 #include "coni/common/json.hpp"
+#include "coni/common/json_read.hpp"
 #include "coni/sim/run_report.hpp"
-#include "json_flat.hpp"
 
 namespace coni::study {
 namespace {
@@ -32,7 +32,7 @@ std::vector<std::string> metricColumns() {
   all.faults.any = true;
   all.estimator.enabled = true;
   std::vector<std::string> keys;
-  for (const detail::FlatValue& v : detail::flattenJson(metricsJson(all))) keys.push_back(v.key);
+  for (const JsonLeaf& v : flattenJson(metricsJson(all))) keys.push_back(v.key);
   return keys;
 }
 
@@ -63,7 +63,7 @@ struct GridText {
 
 GridText gridFromSpec(const std::string& spec_json) {
   GridText grid;
-  for (const detail::FlatValue& value : detail::flattenJson(spec_json, '.')) {
+  for (const JsonLeaf& value : flattenJson(spec_json, '.')) {
     if (value.key.rfind("r_m[", 0) == 0) grid.r.push_back(value.text);
     else if (value.key.rfind("v_mps[", 0) == 0) grid.v.push_back(value.text);
     else if (value.key.rfind("omega_radps[", 0) == 0) grid.omega.push_back(value.text);
@@ -113,9 +113,9 @@ std::string formatRow(const SweepPlan& plan, const RunPoint& point, const sim::F
   append(std::to_string(point.seed));
   for (const double x : {p.x(), p.y(), p.z(), plan.flightDuration(point.r_index)}) append(formatNumber(x));
   // The metrics through the same JSON as `coni fly --json`, so that every metric it has is here.
-  const std::vector<detail::FlatValue> flat = detail::flattenJson(metricsJson(metrics));
-  std::map<std::string, const detail::FlatValue*> by_key;
-  for (const detail::FlatValue& v : flat) by_key[v.key] = &v;
+  const std::vector<JsonLeaf> flat = flattenJson(metricsJson(metrics));
+  std::map<std::string, const JsonLeaf*> by_key;
+  for (const JsonLeaf& v : flat) by_key[v.key] = &v;
   std::set<std::string> used;
   for (std::size_t c = kInputColumns.size(); c + 3 < columns.size(); ++c) {
     row += ',';
@@ -130,11 +130,11 @@ std::string formatRow(const SweepPlan& plan, const RunPoint& point, const sim::F
       continue;
     }
     bool under_null = false;  // a null object (a touchdown that does not apply): its columns stay empty
-    for (const detail::FlatValue& v : flat)
+    for (const JsonLeaf& v : flat)
       if (v.is_null && columns[c].rfind(v.key + "_", 0) == 0) under_null = true, used.insert(v.key);
     if (!under_null) throw std::logic_error("formatRow: no metric for the column '" + columns[c] + "'");
   }
-  for (const detail::FlatValue& v : flat)
+  for (const JsonLeaf& v : flat)
     if (!used.count(v.key)) throw std::logic_error("formatRow: the metric '" + v.key + "' has no column");
   row += failed ? ",1," : ",0,";
   row += formatNumber(wall_s) + ",";
@@ -263,7 +263,21 @@ ResultsFile readResults(const std::string& path) {
 }
 
 std::string specDifference(const std::string& there_json, const std::string& here_json) {
-  return detail::firstDifference(there_json, here_json);
+  const std::vector<JsonLeaf> there = flattenJson(there_json, '.'), here = flattenJson(here_json, '.');
+  const auto shown = [](const JsonLeaf* v) { return !v ? std::string("absent") : v->is_null ? std::string("null") : v->text; };
+  std::map<std::string, const JsonLeaf*> here_by_key;
+  for (const JsonLeaf& v : here) here_by_key[v.key] = &v;
+  std::set<std::string> there_keys;
+  for (const JsonLeaf& v : there) {
+    there_keys.insert(v.key);
+    const auto it = here_by_key.find(v.key);
+    const JsonLeaf* other = it == here_by_key.end() ? nullptr : it->second;
+    if (!other || other->text != v.text || other->is_null != v.is_null)
+      return v.key + ": " + shown(&v) + " there, " + shown(other) + " here";
+  }
+  for (const JsonLeaf& v : here)
+    if (!there_keys.count(v.key)) return v.key + ": absent there, " + shown(&v) + " here";
+  return "";
 }
 
 }  // namespace coni::study

@@ -1,6 +1,7 @@
 #pragma once
 // A config struct as a JSON object, through its visit(): reports echo the full configs that
-// produced them, with every key the YAML has.
+// produced them, with every key the YAML has. It writes through JsonWriter, whose bytes every
+// output holds (src/json.cpp says why that is not nlohmann-json's serializer).
 #include <string_view>
 
 #include "coni/common/config.hpp"

@@ -1,6 +1,7 @@
 #pragma once
 // A small JSON writer for the CLI's --json output: one object, keys in insertion order,
-// numbers in shortest round-trip form, non-finite numbers as null.
+// numbers in shortest round-trip form, non-finite numbers as null. (By hand: src/json.cpp says
+// why; coni/common/json_read.hpp reads JSON back.)
 #include <cstdint>
 #include <string>
 #include <string_view>

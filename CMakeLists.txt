@@ -64,6 +64,24 @@ if(CONI_BUILD_BENCHMARKS)
   coni_require(benchmark_FOUND "Google Benchmark" libbenchmark-dev)
 endif()
 
+# coni_require_npm_modules(FOLDER): FOLDER's node_modules must be what its package-lock.json
+# locks. scripts/setup runs `npm ci` there and then writes the lock file's hash into
+# node_modules/.coni-lock-sha256; a missing or different hash means missing or stale modules.
+function(coni_require_npm_modules folder)
+  set(lock ${folder}/package-lock.json)
+  set(stamp ${folder}/node_modules/.coni-lock-sha256)
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${lock})
+  file(SHA256 ${lock} lock_hash)
+  if(EXISTS ${stamp})
+    file(READ ${stamp} installed_hash)
+    string(STRIP "${installed_hash}" installed_hash)
+  endif()
+  if(NOT EXISTS ${stamp} OR NOT installed_hash STREQUAL lock_hash)
+    file(RELATIVE_PATH name ${PROJECT_SOURCE_DIR} ${folder})
+    message(FATAL_ERROR "coni: ${name}/node_modules is missing or older than ${name}/package-lock.json: run scripts/setup (it runs npm ci in ${name}/)")
+  endif()
+endfunction()
+
 # coni_add_library(NAME SOURCES ... [PUBLIC_DEPS ...] [PRIVATE_DEPS ...]): the library of the
 # folder NAME, target coni_NAME (coni::NAME, here and for find_package(coni) users), its
 # public headers in NAME/include/coni/NAME/, installed and exported.

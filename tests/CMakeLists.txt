@@ -101,3 +101,12 @@ add_test(NAME playback_cli COMMAND bash ${PROJECT_SOURCE_DIR}/playback/test/cli_
 add_test(NAME playback_browser
          COMMAND bash ${PROJECT_SOURCE_DIR}/playback/test/browser_test.sh $<TARGET_FILE:coni> ${CMAKE_BINARY_DIR}/playback-test)
 set_tests_properties(playback_browser PROPERTIES ENVIRONMENT "CONI_NODE=${CONI_NODE}" TIMEOUT 300)
+
+# The MAVLink codec against an independent implementation, node-mavlink (its npm pins in
+# mavlink/crosscheck/, installed by scripts/setup): each encodes with random fields what the
+# other decodes, every field compared exactly.
+coni_require_npm_modules(${PROJECT_SOURCE_DIR}/mavlink/crosscheck)
+add_executable(coni_mavlink_crosscheck_tool mavlink_crosscheck_tool.cpp)
+target_link_libraries(coni_mavlink_crosscheck_tool PRIVATE coni_mavlink)
+add_test(NAME mavlink_crosscheck
+         COMMAND ${CONI_NODE} ${PROJECT_SOURCE_DIR}/mavlink/crosscheck/crosscheck.mjs $<TARGET_FILE:coni_mavlink_crosscheck_tool>)

@@ -13,6 +13,7 @@ coni_fuzz_target(spec coni_trajectories)
 coni_fuzz_target(scene coni_geometry)
 coni_fuzz_target(flight_log coni_sim)
 coni_fuzz_target(config coni_sim coni_mpc)
+coni_fuzz_target(mavlink coni_mavlink)
 
 get_property(targets GLOBAL PROPERTY coni_fuzz_targets)
 add_custom_target(coni_fuzz DEPENDS ${targets})

@@ -19,7 +19,6 @@ struct Wire;
 template <> struct Wire<std::uint8_t> { static constexpr std::string_view name = "uint8_t"; };
 template <> struct Wire<std::int8_t> { static constexpr std::string_view name = "int8_t"; };
 template <> struct Wire<std::uint16_t> { static constexpr std::string_view name = "uint16_t"; };
-template <> struct Wire<std::int16_t> { static constexpr std::string_view name = "int16_t"; };
 template <> struct Wire<std::uint32_t> { static constexpr std::string_view name = "uint32_t"; };
 template <> struct Wire<std::int32_t> { static constexpr std::string_view name = "int32_t"; };
 template <> struct Wire<std::uint64_t> { static constexpr std::string_view name = "uint64_t"; };

@@ -7,7 +7,9 @@
 
 namespace coni {
 
-// Input that a user can fix: a file, a field, a value. The message names all three.
+// Input that a user can fix: a file, a field, a value. The message names all three. Any other
+// exception is a programmer's error, a bug (exit 3): std::invalid_argument or std::out_of_range
+// for a caller's broken precondition, std::logic_error for coni's own (docs/conventions.md).
 class InputError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;

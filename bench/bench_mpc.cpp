@@ -107,11 +107,16 @@ void BM_RiccatiQpSolve(benchmark::State& state) {
   mpc::QpSolution solution;
   solver.resize(N);
   solution.resize(N);
+  mpc::QpSettings settings;
+  settings.max_iterations = config.qp_max_iterations;
+  settings.compute_residual_on_exit = false;  // as the controller solves it
+  mpc::QpInfo info;
   for (auto _ : state) {
-    benchmark::DoNotOptimize(solver.solve(qp, solution, config.qp_max_iterations));
+    info = solver.solve(qp, solution, settings);
+    benchmark::DoNotOptimize(info);
     benchmark::DoNotOptimize(solution.du[0].data());
   }
-  state.counters["iterations"] = solution.iterations;
+  state.counters["iterations"] = info.iterations;
 }
 BENCHMARK(BM_RiccatiQpSolve)->Name("Controller/riccati_qp_solve")->Unit(benchmark::kMicrosecond);
 

@@ -271,16 +271,18 @@ TEST(FastKernels, TheRiccatiActiveSetSolverEqualsThePlainOne) {
       QpSolution a, b;
       a.resize(qp.horizon());
       b.resize(qp.horizon());
-      ASSERT_EQ(fast.solve(qp, a, 500), QpStatus::kSolved);
-      ASSERT_EQ(dense.solve(qp, b, 500), QpStatus::kSolved);
-      EXPECT_EQ(a.iterations, b.iterations);
+      const QpInfo info = fast.solve(qp, a, QpSettings{.max_iterations = 500});
+      int dense_iterations = 0;
+      ASSERT_EQ(info.status, QpStatus::kSolved);
+      ASSERT_EQ(dense.solve(qp, b, 500, dense_iterations), QpStatus::kSolved);
+      EXPECT_EQ(info.iterations, dense_iterations);
       EXPECT_EQ(a.active, b.active);
       EXPECT_LT(horizonDifference(a.dx, b.dx), kRelative) << trial;
       EXPECT_LT(horizonDifference(a.du, b.du), kRelative) << trial;
       EXPECT_LT(horizonDifference(a.costate, b.costate), kRelative) << trial;
       for (const auto& set : a.active)
         for (auto v : set) total_active += v != 0;
-      total_iterations += a.iterations;
+      total_iterations += info.iterations;
     }
     EXPECT_GT(total_active, 50);       // the bounds bite,
     EXPECT_GT(total_iterations, 30);   // and the solver reuses stages over many iterations
@@ -354,8 +356,9 @@ TEST(FastKernels, TheRiccatiSolverWithoutTheModelsStructureEqualsThePlainOne) {
       QpSolution a, b;
       a.resize(qp.horizon());
       b.resize(qp.horizon());
-      ASSERT_EQ(fast.solve(qp, a, 500), QpStatus::kSolved);
-      ASSERT_EQ(dense.solve(qp, b, 500), QpStatus::kSolved);
+      int dense_iterations = 0;
+      ASSERT_EQ(fast.solve(qp, a, QpSettings{.max_iterations = 500}).status, QpStatus::kSolved);
+      ASSERT_EQ(dense.solve(qp, b, 500, dense_iterations), QpStatus::kSolved);
       EXPECT_EQ(a.active, b.active);
       EXPECT_LT(horizonDifference(a.dx, b.dx), kRelative) << trial;
       EXPECT_LT(horizonDifference(a.du, b.du), kRelative) << trial;

@@ -103,7 +103,7 @@ TEST(RiccatiQp, EqualsTheDenseKktSolutionWithActiveBounds) {
     RiccatiQpSolver solver;
     QpSolution solution;
     solution.resize(qp.horizon());
-    ASSERT_EQ(solver.solve(qp, solution, 500), QpStatus::kSolved);
+    ASSERT_EQ(solver.solve(qp, solution, QpSettings{.max_iterations = 500}).status, QpStatus::kSolved);
     const DenseResult dense = denseKkt(qp, solution.active);
     const int N = qp.horizon();
     double scale = 1.0;
@@ -142,10 +142,11 @@ TEST(RiccatiQp, WithoutActiveBoundsEqualsTheUnconstrainedDenseSolve) {
   RiccatiQpSolver solver;
   QpSolution solution;
   solution.resize(qp.horizon());
-  ASSERT_EQ(solver.solve(qp, solution, 10), QpStatus::kSolved);
+  const QpInfo info = solver.solve(qp, solution, QpSettings{.max_iterations = 10});
+  ASSERT_EQ(info.status, QpStatus::kSolved);
   for (int k = 0; k < qp.horizon(); ++k)
     for (int j = 0; j < kInputSize; ++j) ASSERT_EQ(solution.active[k][j], 0) << k << " " << j << " " << solution.du[k].transpose();
-  EXPECT_EQ(solution.iterations, 1);
+  EXPECT_EQ(info.iterations, 1);
   const DenseResult dense = denseKkt(qp, solution.active);
   for (int k = 0; k < qp.horizon(); ++k)
     EXPECT_LT((solution.du[k] - dense.z.segment(kStateSize * (qp.horizon() + 1) + kInputSize * k, kInputSize)).norm(), 1e-8);
@@ -156,7 +157,7 @@ TEST(RiccatiQp, AnIterationCapOfZeroReportsMaxIterations) {
   const QpProblem qp = realisticQp(engine, ControllerConfig{});
   RiccatiQpSolver solver;
   QpSolution solution;
-  EXPECT_EQ(solver.solve(qp, solution, 0), QpStatus::kMaxIterations);
+  EXPECT_EQ(solver.solve(qp, solution, QpSettings{.max_iterations = 0}).status, QpStatus::kMaxIterations);
 }
 
 }  // namespace

@@ -36,6 +36,8 @@ void normaliseAttitude(StateVector& x) {
 
 Controller::Controller(const ControllerConfig& config) : ocp_(config) {
   const int N = ocp_.horizon();
+  qp_settings_.max_iterations = ocp_.config().qp_max_iterations;
+  qp_settings_.compute_residual_on_exit = false;  // a check of the solve, not needed for the command
   qp_.stages.resize(N + 1);
   qp_solver_.resize(N);
   qp_solution_.resize(N);
@@ -132,11 +134,11 @@ Command Controller::feedback(const RelativeState& estimate, SolveInfo& info) {
       qp_.dx0 = x0 - plan_.x[0];
       info.gap_norm = 0.0;
       for (int k = 0; k < N; ++k) info.gap_norm = std::max(info.gap_norm, qp_.stages[k].d.cwiseAbs().maxCoeff());
-      const QpStatus qp_status = qp_solver_.solve(qp_, qp_solution_, c.qp_max_iterations);
-      info.qp_iterations += qp_solution_.iterations;
+      const QpInfo qp_info = qp_solver_.solve(qp_, qp_solution_, qp_settings_);
+      info.qp_iterations += qp_info.iterations;
       info.sqp_iterations = iteration + 1;
-      if (qp_status == QpStatus::kNonFinite) return fallback(step_time_s_, info, SolveStatus::kNonFinite);
-      if (qp_status != QpStatus::kSolved) return fallback(step_time_s_, info, SolveStatus::kQpFailed);
+      if (qp_info.status == QpStatus::kNonFinite) return fallback(step_time_s_, info, SolveStatus::kNonFinite);
+      if (qp_info.status != QpStatus::kSolved) return fallback(step_time_s_, info, SolveStatus::kQpFailed);
       double step = 0.0;
       for (int k = 0; k <= N; ++k) {
         plan_.x[k] += qp_solution_.dx[k];

@@ -1,6 +1,9 @@
 #include "coni/mpc/riccati_qp.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <limits>
 
 #include "small_kernels.hpp"
 
@@ -10,20 +13,24 @@ void QpSolution::resize(int horizon) {
   dx.assign(horizon + 1, StateVector::Zero());
   du.assign(horizon, InputVector::Zero());
   costate.assign(horizon + 1, StateVector::Zero());
+  bound_multiplier.assign(horizon, InputVector::Zero());
   active.resize(horizon, BoundSet{0, 0, 0, 0});
-}
-
-void RiccatiQpSolver::resize(int horizon) {
-  stages_.resize(horizon + 1);
-  eqp_dx_.resize(horizon + 1);
-  eqp_costate_.resize(horizon + 1);
-  eqp_du_.resize(horizon);
 }
 
 namespace {
 
 using namespace kernels;
 constexpr int nx = kStateSize, nu = kInputSize;
+
+// One stage of the Riccati recursion: the cost-to-go P, p (P kept as padded columns) and the
+// affine policy du = K dx + k (K kept as padded rows). A state is padded to 12, three 4-wide
+// vectors; the stage kernel's working layout of [A B] has 16 columns (see statePosition).
+struct alignas(32) Stage {
+  double P[kStateSize][12];
+  double p[12];
+  double K[kInputSize][12];
+  double k[kInputSize];
+};
 
 // The columns of [A B] in the stage's working layout: the ones the relative model leaves
 // decoupled from q (p, v and T: q_next depends on none of them, so their rows 6-9 are
@@ -298,13 +305,13 @@ CONI_KERNEL_VARIANTS_ISA(riccatiStage,
 // The EQP's solution from the policies: du = K dx + k, dx_next = A dx + B du + d, and the
 // costates lambda = P dx + p.
 template <bool kAvx>
-CONI_INLINE void forwardPassBody(const QpProblem& problem, const RiccatiQpSolver::Stage* stages, StateVector* dx,
-                                 InputVector* du, StateVector* costate) {
+CONI_INLINE void forwardPassBody(const QpProblem& problem, const Stage* stages, StateVector* dx, InputVector* du,
+                                 StateVector* costate) {
   const int N = problem.horizon();
   alignas(32) double x[12] = {}, next[12];
   copy<nx>(x, problem.dx0.data());
   for (int k = 0; k <= N; ++k) {
-    const RiccatiQpSolver::Stage& st = stages[k];
+    const Stage& st = stages[k];
     dx[k] = Eigen::Map<const StateVector>(x);
     combination<3, nx>(next, st.p, x, 1, st.P[0], 12);
     costate[k] = Eigen::Map<const StateVector>(next);
@@ -344,52 +351,122 @@ CONI_INLINE void forwardPassBody(const QpProblem& problem, const RiccatiQpSolver
 }
 
 CONI_KERNEL_VARIANTS_ISA(forwardPass,
-                     (const QpProblem& problem, const RiccatiQpSolver::Stage* stages, StateVector* dx, InputVector* du,
-                      StateVector* costate),
+                     (const QpProblem& problem, const Stage* stages, StateVector* dx, InputVector* du, StateVector* costate),
                      (problem, stages, dx, du, costate))
 
 }  // namespace
 
-void RiccatiQpSolver::solveWithWorkingSet(const QpProblem& problem, const std::vector<BoundSet>& active, int first_stale) {
-  const int N = problem.horizon();
-  if (first_stale >= N) {
-    Stage& last = stages_[N];
-    for (int b = 0; b < nx; ++b) {
-      for (int a = 0; a < nx; ++a) last.P[b][a] = problem.stages[N].Q(a, b);
-      last.P[b][10] = last.P[b][11] = 0.0;
-      last.p[b] = problem.stages[N].q(b);
+struct RiccatiQpSolver::Workspace {
+  std::vector<Stage> stages;                     // N + 1
+  std::vector<StateVector> eqp_dx, eqp_costate;  // the EQP's solution, N + 1
+  std::vector<InputVector> eqp_du;               // N
+
+  // The equality-constrained QP with the working set's inputs fixed at their bounds; the
+  // recursion of stages above `first_stale` is kept from the last call (their working set
+  // is unchanged).
+  void solveWithWorkingSet(const QpProblem& problem, const std::vector<BoundSet>& active, int first_stale) {
+    const int N = problem.horizon();
+    if (first_stale >= N) {
+      Stage& last = stages[N];
+      for (int b = 0; b < nx; ++b) {
+        for (int a = 0; a < nx; ++a) last.P[b][a] = problem.stages[N].Q(a, b);
+        last.P[b][10] = last.P[b][11] = 0.0;
+        last.p[b] = problem.stages[N].q(b);
+      }
+      last.p[10] = last.p[11] = 0.0;
+      first_stale = N - 1;
     }
-    last.p[10] = last.p[11] = 0.0;
-    first_stale = N - 1;
+    for (int k = first_stale; k >= 0; --k) {
+      Stage& st = stages[k];
+      riccatiStage(problem.stages[k], active[k], stages[k + 1].P, stages[k + 1].p, st.P, st.p, st.K, st.k);
+    }
+    forwardPass(problem, stages.data(), eqp_dx.data(), eqp_du.data(), eqp_costate.data());
   }
-  for (int k = first_stale; k >= 0; --k) {
-    Stage& st = stages_[k];
-    riccatiStage(problem.stages[k], active[k], stages_[k + 1].P, stages_[k + 1].p, st.P, st.p, st.K, st.k);
-  }
-  forwardPass(problem, stages_.data(), eqp_dx_.data(), eqp_du_.data(), eqp_costate_.data());
+};
+
+RiccatiQpSolver::RiccatiQpSolver() : workspace_(std::make_unique<Workspace>()) {}
+RiccatiQpSolver::RiccatiQpSolver(int horizon) : RiccatiQpSolver() { resize(horizon); }
+RiccatiQpSolver::RiccatiQpSolver(const RiccatiQpSolver& other)
+    : workspace_(std::make_unique<Workspace>(other.workspace_ ? *other.workspace_ : Workspace{})) {}
+RiccatiQpSolver::RiccatiQpSolver(RiccatiQpSolver&& other) noexcept = default;
+RiccatiQpSolver& RiccatiQpSolver::operator=(const RiccatiQpSolver& other) {
+  if (this != &other) *this = RiccatiQpSolver(other);
+  return *this;
+}
+RiccatiQpSolver& RiccatiQpSolver::operator=(RiccatiQpSolver&& other) noexcept = default;
+RiccatiQpSolver::~RiccatiQpSolver() = default;
+
+void RiccatiQpSolver::resize(int horizon) {
+  if (!workspace_) workspace_ = std::make_unique<Workspace>();  // a moved-from solver
+  workspace_->stages.resize(horizon + 1);
+  workspace_->eqp_dx.resize(horizon + 1);
+  workspace_->eqp_costate.resize(horizon + 1);
+  workspace_->eqp_du.resize(horizon);
 }
 
-QpStatus RiccatiQpSolver::solve(const QpProblem& problem, QpSolution& solution, int max_iterations) {
+namespace {
+
+// Whether any input of a stage is in the working set: the four entries as one word (most
+// stages have none, and the active-set loops ask at every stage).
+bool anyActive(const BoundSet& set) {
+  static_assert(sizeof(BoundSet) == sizeof(std::uint32_t));
+  std::uint32_t word;
+  std::memcpy(&word, set.data(), sizeof word);
+  return word != 0;
+}
+
+// max |grad L| (QpSolution's L) at the solution: the dx rows of every stage and the du rows.
+double stationarityResidual(const QpProblem& problem, const QpSolution& solution) {
   const int N = problem.horizon();
-  if (static_cast<int>(stages_.size()) != N + 1) resize(N);
+  double worst = 0.0;
+  for (int k = 0; k <= N; ++k) {
+    const QpStage& s = problem.stages[k];
+    StateVector gradient_x = s.Q.lazyProduct(solution.dx[k]) + s.q - solution.costate[k];
+    if (k < N) {
+      gradient_x += s.A.transpose().lazyProduct(solution.costate[k + 1]);
+      const InputVector gradient_u = s.R.lazyProduct(solution.du[k]) + s.r +
+                                     s.B.transpose().lazyProduct(solution.costate[k + 1]) + solution.bound_multiplier[k];
+      worst = std::max(worst, gradient_u.cwiseAbs().maxCoeff());
+    }
+    worst = std::max(worst, gradient_x.cwiseAbs().maxCoeff());
+  }
+  return worst;
+}
+
+}  // namespace
+
+QpInfo RiccatiQpSolver::solve(const QpProblem& problem, QpSolution& solution, const QpSettings& settings) {
+  const int N = problem.horizon();
+  if (!workspace_ || static_cast<int>(workspace_->stages.size()) != N + 1) resize(N);
   if (static_cast<int>(solution.du.size()) != N) solution.resize(N);
+  Workspace& w = *workspace_;
+  constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  QpInfo info;
+  info.stationarity_residual = info.wrong_sign_multiplier = kNaN;  // until an EQP optimum is reached
   // The start du = 0; keep only working-set entries whose bound is active there.
-  constexpr double kTight = 1e-12;
+  const double tight = settings.warm_start_bound_tolerance;
   for (int k = 0; k < N; ++k) {
     solution.du[k].setZero();
+    if (!anyActive(solution.active[k])) continue;
     for (int j = 0; j < kInputSize; ++j) {
       const std::int8_t a = solution.active[k][j];
-      if ((a < 0 && std::abs(problem.stages[k].lower(j)) > kTight) || (a > 0 && std::abs(problem.stages[k].upper(j)) > kTight))
+      if ((a < 0 && std::abs(problem.stages[k].lower(j)) > tight) || (a > 0 && std::abs(problem.stages[k].upper(j)) > tight))
         solution.active[k][j] = 0;
     }
   }
   bool have_point = false;  // the current point's dx are known only after the first EQP
+  bool at_optimum = false;  // the point is the last EQP's solution, its multipliers known
   int first_stale = N;      // a new problem: every stage, and the terminal cost
-  for (int iteration = 1; iteration <= max_iterations; ++iteration) {
-    solution.iterations = iteration;
-    solveWithWorkingSet(problem, solution.active, first_stale);
+  info.status = QpStatus::kMaxIterations;
+  for (int iteration = 1; iteration <= settings.max_iterations; ++iteration) {
+    info.iterations = iteration;
+    w.solveWithWorkingSet(problem, solution.active, first_stale);
     first_stale = -1;
-    if (!eqp_dx_[N].allFinite()) return QpStatus::kNonFinite;
+    if (!w.eqp_dx[N].allFinite()) {
+      info.status = QpStatus::kNonFinite;
+      at_optimum = false;
+      break;
+    }
     // Step from the current point towards the EQP solution, as far as the bounds allow.
     double step = 1.0;
     int block_stage = -1, block_input = -1;
@@ -398,7 +475,7 @@ QpStatus RiccatiQpSolver::solve(const QpProblem& problem, QpSolution& solution, 
       const QpStage& s = problem.stages[k];
       for (int j = 0; j < kInputSize; ++j) {
         if (solution.active[k][j] != 0) continue;
-        const double from = solution.du[k](j), to = eqp_du_[k](j), delta = to - from;
+        const double from = solution.du[k](j), to = w.eqp_du[k](j), delta = to - from;
         if (to < s.lower(j) && delta < 0.0) {
           const double limit = (s.lower(j) - from) / delta;
           if (limit < step) step = limit, block_stage = k, block_input = j, block_side = -1;
@@ -412,16 +489,16 @@ QpStatus RiccatiQpSolver::solve(const QpProblem& problem, QpSolution& solution, 
     if (!have_point && block_stage < 0) {
       // The first EQP's solution is feasible: the point moves all the way, to it (the
       // start's dx are not needed).
-      for (int k = 0; k < N; ++k) solution.du[k] = eqp_du_[k];
-      for (int k = 0; k <= N; ++k) solution.dx[k] = eqp_dx_[k];
+      for (int k = 0; k < N; ++k) solution.du[k] = w.eqp_du[k];
+      for (int k = 0; k <= N; ++k) solution.dx[k] = w.eqp_dx[k];
     } else {
       if (!have_point) {
         // dx at du = 0 follows from the dynamics alone.
         solution.dx[0] = problem.dx0;
         for (int k = 0; k < N; ++k) solution.dx[k + 1] = problem.stages[k].A.lazyProduct(solution.dx[k]) + problem.stages[k].d;
       }
-      for (int k = 0; k < N; ++k) solution.du[k] += step * (eqp_du_[k] - solution.du[k]);
-      for (int k = 0; k <= N; ++k) solution.dx[k] += step * (eqp_dx_[k] - solution.dx[k]);
+      for (int k = 0; k < N; ++k) solution.du[k] += step * (w.eqp_du[k] - solution.du[k]);
+      for (int k = 0; k <= N; ++k) solution.dx[k] += step * (w.eqp_dx[k] - solution.dx[k]);
     }
     have_point = true;
     if (block_stage >= 0) {
@@ -429,29 +506,46 @@ QpStatus RiccatiQpSolver::solve(const QpProblem& problem, QpSolution& solution, 
       first_stale = block_stage;
       solution.du[block_stage](block_input) = block_side < 0 ? problem.stages[block_stage].lower(block_input)
                                                              : problem.stages[block_stage].upper(block_input);
+      at_optimum = false;
       continue;
     }
     // At the EQP optimum: every working-set multiplier must have the right sign.
-    for (int k = 0; k <= N; ++k) solution.costate[k] = eqp_costate_[k];
-    double worst = -1e-10;
+    for (int k = 0; k <= N; ++k) solution.costate[k] = w.eqp_costate[k];
+    at_optimum = true;
+    double worst = -settings.multiplier_tolerance, wrong_sign = 0.0;
     int worst_stage = -1, worst_input = -1;
     for (int k = 0; k < N; ++k) {
       const BoundSet& set = solution.active[k];
-      if (set[0] == 0 && set[1] == 0 && set[2] == 0 && set[3] == 0) continue;  // no multipliers here
+      InputVector& y = solution.bound_multiplier[k];
+      if (!anyActive(set)) {  // no multipliers here
+        y.setZero();
+        continue;
+      }
       const QpStage& s = problem.stages[k];
-      const InputVector gradient = s.R.lazyProduct(solution.du[k]) + s.r + s.B.transpose().lazyProduct(eqp_costate_[k + 1]);
+      const InputVector gradient = s.R.lazyProduct(solution.du[k]) + s.r + s.B.transpose().lazyProduct(w.eqp_costate[k + 1]);
       for (int j = 0; j < kInputSize; ++j) {
-        if (solution.active[k][j] == 0) continue;
+        if (set[j] == 0) {
+          y(j) = 0.0;
+          continue;
+        }
+        y(j) = -gradient(j);
         // At a lower bound the cost must rise with du_j (gradient >= 0); at an upper, fall.
-        const double multiplier = solution.active[k][j] < 0 ? gradient(j) : -gradient(j);
+        const double multiplier = set[j] < 0 ? gradient(j) : -gradient(j);
+        wrong_sign = std::max(wrong_sign, -multiplier);
         if (multiplier < worst) worst = multiplier, worst_stage = k, worst_input = j;
       }
     }
-    if (worst_stage < 0) return QpStatus::kSolved;
+    info.wrong_sign_multiplier = wrong_sign;
+    if (worst_stage < 0) {
+      info.status = QpStatus::kSolved;
+      break;
+    }
     solution.active[worst_stage][worst_input] = 0;
     first_stale = worst_stage;
   }
-  return QpStatus::kMaxIterations;
+  if (!at_optimum) info.wrong_sign_multiplier = kNaN;
+  else if (settings.compute_residual_on_exit) info.stationarity_residual = stationarityResidual(problem, solution);
+  return info;
 }
 
 }  // namespace coni::mpc

@@ -1,5 +1,6 @@
 // Test-only copies of the controller's kernels as of the commit before they were made fast
-// (see plain_mpc.hpp). Kept verbatim apart from the namespace: do not optimise.
+// (see plain_mpc.hpp). Kept verbatim apart from the namespace and the QP's iteration count,
+// an out-parameter here (the fast solver's QpInfo has it): do not optimise.
 #include "plain_mpc.hpp"
 
 #include <algorithm>
@@ -146,7 +147,7 @@ void RiccatiQpSolver::solveWithWorkingSet(const QpProblem& problem, const std::v
   for (int k = 0; k <= N; ++k) eqp_costate_[k] = P_[k] * eqp_dx_[k] + p_[k];
 }
 
-QpStatus RiccatiQpSolver::solve(const QpProblem& problem, QpSolution& solution, int max_iterations) {
+QpStatus RiccatiQpSolver::solve(const QpProblem& problem, QpSolution& solution, int max_iterations, int& iterations) {
   const int N = problem.horizon();
   if (static_cast<int>(P_.size()) != N + 1) resize(N);
   if (static_cast<int>(solution.du.size()) != N) solution.resize(N);
@@ -162,7 +163,7 @@ QpStatus RiccatiQpSolver::solve(const QpProblem& problem, QpSolution& solution, 
   }
   bool have_point = false;  // the current point's dx are known only after the first EQP
   for (int iteration = 1; iteration <= max_iterations; ++iteration) {
-    solution.iterations = iteration;
+    iterations = iteration;
     solveWithWorkingSet(problem, solution.active);
     if (!eqp_dx_[N].allFinite()) return QpStatus::kNonFinite;
     if (!have_point) {
@@ -393,8 +394,9 @@ Command Controller::feedback(const RelativeState& estimate, SolveInfo& info) {
       qp_.dx0 = x0 - plan_.x[0];
       info.gap_norm = 0.0;
       for (int k = 0; k < N; ++k) info.gap_norm = std::max(info.gap_norm, qp_.stages[k].d.cwiseAbs().maxCoeff());
-      const QpStatus qp_status = qp_solver_.solve(qp_, qp_solution_, c.qp_max_iterations);
-      info.qp_iterations += qp_solution_.iterations;
+      int qp_iterations = 0;
+      const QpStatus qp_status = qp_solver_.solve(qp_, qp_solution_, c.qp_max_iterations, qp_iterations);
+      info.qp_iterations += qp_iterations;
       info.sqp_iterations = iteration + 1;
       if (qp_status == QpStatus::kNonFinite) return fallback(step_time_s_, info, SolveStatus::kNonFinite);
       if (qp_status != QpStatus::kSolved) return fallback(step_time_s_, info, SolveStatus::kQpFailed);

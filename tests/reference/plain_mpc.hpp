@@ -23,7 +23,7 @@ void linearise(const OptimalControlProblem& ocp, const Trajectory& trajectory, c
 class RiccatiQpSolver {
  public:
   void resize(int horizon);
-  QpStatus solve(const QpProblem& problem, QpSolution& solution, int max_iterations);
+  QpStatus solve(const QpProblem& problem, QpSolution& solution, int max_iterations, int& iterations);
 
  private:
   void solveWithWorkingSet(const QpProblem& problem, const std::vector<BoundSet>& active);

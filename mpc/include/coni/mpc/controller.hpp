@@ -70,6 +70,7 @@ class Controller {
 
   OptimalControlProblem ocp_;
   QpProblem qp_;
+  QpSettings qp_settings_;
   RiccatiQpSolver qp_solver_;
   QpSolution qp_solution_;
   Trajectory plan_, good_plan_;

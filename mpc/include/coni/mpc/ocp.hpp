@@ -50,7 +50,7 @@ struct ControllerConfig {
   double rate_max_z_radps = 3.14;
   bool feedforward = false;          // u_ref from the reference's flatness T, w instead of hover
   VerticalSpeedBoundConfig vz_bound;
-  int qp_max_iterations = 100;       // active-set iterations per QP
+  int qp_max_iterations = QpSettings{}.max_iterations;  // active-set iterations per QP
   int sqp_max_iterations = 50;       // solver sqp
   double sqp_tolerance = 1e-9;       // solver sqp: max |du|, |dx| of a step
   void visit(ConfigVisitor& v);

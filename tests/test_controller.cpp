@@ -138,6 +138,56 @@ TEST(Controller, AFailedQpFallsBackToHoverAndThenToTheLastGoodPlan) {
   EXPECT_EQ(info.status, SolveStatus::kInvalidInput);
 }
 
+// step() times its preparation (before x0 is needed) and its feedback (from x0 to the
+// command) apart, and the two make the step's time: the nanosecond clock's three readings,
+// each difference converted once, so the sum matches to the conversions' round-off.
+TEST(Controller, AStepTimesItsPreparationAndFeedbackApart) {
+  Controller controller(ControllerConfig{});
+  std::mt19937_64 engine(44);
+  const RandomCase c = randomCase(engine, controller.horizon());
+  SolveInfo info;
+  for (int i = 0; i < 3; ++i) {
+    controller.step(0.01 * i, c.estimate, c.imu, c.references, info);
+    ASSERT_EQ(info.status, SolveStatus::kSolved);
+    EXPECT_GT(info.preparation_time_us, 0.0) << i;
+    EXPECT_GT(info.feedback_time_us, 0.0) << i;
+    EXPECT_NEAR(info.preparation_time_us + info.feedback_time_us, info.time_us, 1e-9 * info.time_us) << i;
+  }
+  // Refused inputs are not prepared: the step is its fallback, all feedback.
+  RelativeState broken = c.estimate;
+  broken.q_NB.w() = std::nan("");
+  controller.step(0.03, broken, c.imu, c.references, info);
+  EXPECT_EQ(info.status, SolveStatus::kInvalidInput);
+  EXPECT_EQ(info.preparation_time_us, 0.0);
+  EXPECT_EQ(info.feedback_time_us, info.time_us);
+}
+
+// The solver names come from one table (kSolverKindNames): each builds a controller, and the
+// check's error and the config's documentation name every one.
+TEST(ControllerConfig, TheSolverNamesAreTheTablesInTheCheckItsErrorAndTheDocs) {
+  ControllerConfig config;
+  for (const SolverKindName& entry : kSolverKindNames) {
+    config.solver = std::string(entry.name);
+    EXPECT_NO_THROW(config.validate()) << entry.name;
+    EXPECT_EQ(parseSolverKind(entry.name), entry.kind);
+  }
+  config.solver = "acado";
+  std::string message;
+  try {
+    config.validate();
+  } catch (const InputError& e) {
+    message = e.what();
+  }
+  EXPECT_EQ(message, "solver: unknown solver 'acado' (known: rti, sqp, ipopt)");
+  const std::string yaml = configAsYaml(ControllerConfig{});
+  const std::string doc_line = yaml.substr(0, yaml.find('\n'));
+  EXPECT_EQ(doc_line, "solver: rti  # rti (one SQP iteration per step), sqp (iterated to convergence) or ipopt");
+  for (const SolverKindName& entry : kSolverKindNames) {
+    EXPECT_NE(message.find(entry.name), std::string::npos) << entry.name;
+    EXPECT_NE(doc_line.find(entry.name), std::string::npos) << entry.name;
+  }
+}
+
 TEST(Controller, CommandsStayWithinTheBounds) {
   ControllerConfig config;
   Controller controller(config);

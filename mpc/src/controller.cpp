@@ -3,19 +3,38 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <iterator>
 
 namespace coni::mpc {
 
+namespace {
+
+struct SolveStatusName {
+  SolveStatus status;
+  const char* name;
+};
+constexpr SolveStatusName kSolveStatusNames[] = {
+    {SolveStatus::kSolved, "solved"},
+    {SolveStatus::kMaxIterations, "max-iterations"},
+    {SolveStatus::kQpFailed, "qp-failed"},
+    {SolveStatus::kNonFinite, "non-finite"},
+    {SolveStatus::kInvalidInput, "invalid-input"},
+    {SolveStatus::kSolverFailed, "solver-failed"},
+};
+// One name for every status, in the enum's order: a status added without its name fails here.
+constexpr bool namesEveryStatusInOrder() {
+  if (std::size(kSolveStatusNames) != kSolveStatusCount) return false;
+  for (int s = 0; s < kSolveStatusCount; ++s)
+    if (kSolveStatusNames[s].status != static_cast<SolveStatus>(s)) return false;
+  return true;
+}
+static_assert(namesEveryStatusInOrder());
+
+}  // namespace
+
 const char* solveStatusName(SolveStatus status) {
-  switch (status) {
-    case SolveStatus::kSolved: return "solved";
-    case SolveStatus::kMaxIterations: return "max-iterations";
-    case SolveStatus::kQpFailed: return "qp-failed";
-    case SolveStatus::kNonFinite: return "non-finite";
-    case SolveStatus::kInvalidInput: return "invalid-input";
-    case SolveStatus::kSolverFailed: return "solver-failed";
-  }
-  return "unknown";
+  const int s = static_cast<int>(status);
+  return s >= 0 && s < kSolveStatusCount ? kSolveStatusNames[s].name : "unknown";
 }
 
 namespace {
@@ -34,7 +53,8 @@ void normaliseAttitude(StateVector& x) {
 
 }  // namespace
 
-Controller::Controller(const ControllerConfig& config) : ocp_(config) {
+Controller::Controller(const ControllerConfig& config)
+    : ocp_(config), solver_(*parseSolverKind(ocp_.config().solver)) {  // ocp_ checked the name
   const int N = ocp_.horizon();
   qp_settings_.max_iterations = ocp_.config().qp_max_iterations;
   qp_settings_.compute_residual_on_exit = false;  // a check of the solve, not needed for the command
@@ -121,13 +141,13 @@ Command Controller::feedback(const RelativeState& estimate, SolveInfo& info) {
     initialise(x0, references);
     ocp_.linearise(plan_, references, x0, qp_);
   }
-  if (c.solver == "ipopt") {
+  if (solver_ == SolverKind::kIpopt) {
     int iterations = 0;
     if (!solveWithIpopt(ocp_, references, x0, plan_, iterations)) return fallback(step_time_s_, info, SolveStatus::kSolverFailed);
     info.sqp_iterations = iterations;
     info.gap_norm = ocp_.dynamicsResidual(plan_, x0);
   } else {
-    const int iterations = c.solver == "rti" ? 1 : c.sqp_max_iterations;
+    const int iterations = solver_ == SolverKind::kRti ? 1 : c.sqp_max_iterations;
     bool converged = false;
     for (int iteration = 0; iteration < iterations && !converged; ++iteration) {
       if (iteration > 0) ocp_.linearise(plan_, references, x0, qp_);
@@ -152,7 +172,7 @@ Command Controller::feedback(const RelativeState& estimate, SolveInfo& info) {
       if (!std::isfinite(step)) return fallback(step_time_s_, info, SolveStatus::kNonFinite);
       converged = step < c.sqp_tolerance;
     }
-    if (c.solver == "sqp" && !converged) info.status = SolveStatus::kMaxIterations;
+    if (solver_ == SolverKind::kSqp && !converged) info.status = SolveStatus::kMaxIterations;
   }
   for (int k = 0; k < N; ++k)  // the QP keeps inputs within bounds; clip its round-off
     plan_.u[k] = plan_.u[k].cwiseMax(c.lowerBound()).cwiseMin(c.upperBound());
@@ -168,6 +188,7 @@ Command Controller::step(double t_s, const RelativeState& estimate, const FrameM
                          const std::vector<StageReference>& references, SolveInfo& info,
                          const Eigen::Vector3d& world_fixed_N_mps2) noexcept {
   const auto started = std::chrono::steady_clock::now();
+  auto prepared = started;
   info = SolveInfo{};
   Command command;
   try {
@@ -179,6 +200,7 @@ Command Controller::step(double t_s, const RelativeState& estimate, const FrameM
       command = fallback(t_s, info, SolveStatus::kInvalidInput);
     } else {
       prepare(t_s, imu, references, world_fixed_N_mps2);
+      prepared = std::chrono::steady_clock::now();
       command = feedback(estimate, info);
     }
   } catch (...) {
@@ -187,7 +209,11 @@ Command Controller::step(double t_s, const RelativeState& estimate, const FrameM
     info.fallback = true;
     have_plan_ = false;
   }
-  info.time_us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - started).count();
+  const auto finished = std::chrono::steady_clock::now();
+  using Microseconds = std::chrono::duration<double, std::micro>;
+  info.preparation_time_us = Microseconds(prepared - started).count();
+  info.feedback_time_us = Microseconds(finished - prepared).count();
+  info.time_us = Microseconds(finished - started).count();
   return command;
 }
 

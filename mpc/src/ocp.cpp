@@ -2,10 +2,30 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
+#include <string>
 
 #include "coni/common/rotation.hpp"
+#include "coni/mpc/solver_kind.hpp"
 
 namespace coni::mpc {
+namespace {
+
+// kSolverKindNames as the solver field's doc, "rti (one SQP iteration per step), ... or
+// ipopt", or as the list in an error message, "rti, sqp, ipopt".
+std::string solverKindList(bool with_docs) {
+  std::string list;
+  const std::size_t n = std::size(kSolverKindNames);
+  for (std::size_t i = 0; i < n; ++i) {
+    const SolverKindName& entry = kSolverKindNames[i];
+    if (i > 0) list += with_docs && i + 1 == n ? " or " : ", ";
+    list += entry.name;
+    if (with_docs && !entry.doc.empty()) list.append(" (").append(entry.doc).append(")");
+  }
+  return list;
+}
+
+}  // namespace
 
 void WeightsConfig::visit(ConfigVisitor& v) {
   v.field("position", position, "on p - p_ref, per axis; [0, 1e6]");
@@ -42,7 +62,8 @@ void VerticalSpeedBoundConfig::validate() const {
 }
 
 void ControllerConfig::visit(ConfigVisitor& v) {
-  v.field("solver", solver, "rti (one SQP iteration per step), sqp (iterated to convergence) or ipopt");
+  static const std::string solver_doc = solverKindList(true);
+  v.field("solver", solver, solver_doc);
   v.field("horizon_s", horizon_s, "prediction horizon: a whole number of step_s, 1 to 200 steps");
   v.field("step_s", step_s, "shooting interval; [1e-3, 1] s");
   v.field("substeps", substeps, "RK4 steps per shooting interval; [1, 100], at most 2000 over the horizon");
@@ -58,8 +79,7 @@ void ControllerConfig::visit(ConfigVisitor& v) {
 void ControllerConfig::validate() const {
   // The ranges keep every step's work bounded (no hang from an iteration cap of 2e9 with a
   // tolerance of 1e-300) and every value physical; NaN fails every comparison.
-  if (solver != "rti" && solver != "sqp" && solver != "ipopt")
-    throw InputError("solver: unknown solver '" + solver + "' (known: rti, sqp, ipopt)");
+  if (!parseSolverKind(solver)) throw InputError("solver: unknown solver '" + solver + "' (known: " + solverKindList(false) + ")");
   requireField(step_s >= 1e-3 && step_s <= 1.0, "step_s", "in [1e-3, 1] s", step_s);
   requireField(horizon_s >= step_s && horizon_s <= 200.0 * step_s, "horizon_s", "between 1 and 200 steps of step_s", horizon_s);
   requireField(std::abs(horizon_s / step_s - std::round(horizon_s / step_s)) < 1e-9, "horizon_s",

@@ -8,6 +8,7 @@
 #include <mutex>
 
 #include "coni/mpc/reference_window.hpp"
+#include "coni/mpc/solver_kind.hpp"
 #include "coni/sim/closed_loop.hpp"
 #include "coni/study/parallel.hpp"
 #include "coni/trajectories/spec.hpp"
@@ -99,7 +100,8 @@ PaperTable runPaperTable(const PaperTableOptions& options) {
   for (std::size_t r = 0; r < row_indices.size(); ++r)
     for (int b = 0; b < 2; ++b)
       for (int s = 0; s < options.seeds; ++s) flights.push_back({r, b == 1, s, {}});
-  const bool ipopt = options.controller.mpc.solver == "ipopt" || options.baseline.mpc.solver == "ipopt";
+  const auto isIpopt = [](const onboard::OnboardConfig& c) { return mpc::parseSolverKind(c.mpc.solver) == mpc::SolverKind::kIpopt; };
+  const bool ipopt = isIpopt(options.controller) || isIpopt(options.baseline);
   std::mutex mutex;
   int done = 0;
   const int total = static_cast<int>(flights.size());

@@ -21,6 +21,7 @@
 #include "coni/common/files.hpp"
 #include "coni/study/parallel.hpp"
 #include "coni/mpc/reference_window.hpp"
+#include "coni/mpc/solver_kind.hpp"
 
 namespace coni::study {
 namespace {
@@ -170,7 +171,7 @@ SweepSummary runSweep(const SweepPlan& plan, const SweepOptions& options) {
   if (options.max_runs >= 0 && static_cast<std::int64_t>(pending.size()) > options.max_runs) pending.resize(options.max_runs);
 
   int jobs = options.jobs > 0 ? options.jobs : availableCpus();
-  if (plan.spec().controller.mpc.solver == "ipopt" && jobs > 1) {
+  if (mpc::parseSolverKind(plan.spec().controller.mpc.solver) == mpc::SolverKind::kIpopt && jobs > 1) {
     jobs = 1;  // Ipopt 3.11 with MUMPS is not thread-safe
     summary.jobs_note = "controller.solver ipopt: one job (Ipopt with MUMPS is not thread-safe)";
   }

@@ -1,15 +1,16 @@
 #pragma once
 // The CoNi-MPC controller: each control step takes the newest relative estimate and target
-// IMU and returns the command (T, w). Solvers: "rti" (Gauss-Newton SQP real-time iteration:
-// one structured QP a step, warm-started by shifting the last solution; preparation then
-// feedback), "sqp" (the same SQP iterated to convergence) and "ipopt" (the whole NLP, as the
-// reference optimum). A step never throws and never returns a non-finite command: on any
-// failure it applies the shifted last good solution, or hover, and says so in its info.
-#include <string>
+// IMU and returns the command (T, w). Solvers (SolverKind): rti (Gauss-Newton SQP real-time
+// iteration: one structured QP a step, warm-started by shifting the last solution;
+// preparation then feedback), sqp (the same SQP iterated to convergence) and ipopt (the
+// whole NLP, as the reference optimum). A step never throws and never returns a non-finite
+// command: on any failure it applies the shifted last good solution, or hover, and says so
+// in its info.
 #include <vector>
 
 #include "coni/mpc/ocp.hpp"
 #include "coni/mpc/riccati_qp.hpp"
+#include "coni/mpc/solver_kind.hpp"
 
 namespace coni::mpc {
 
@@ -20,10 +21,14 @@ enum class SolveStatus {
   kNonFinite,      // a non-finite value appeared in the solution: fallback
   kInvalidInput,   // a non-finite estimate, IMU or reference: fallback
   kSolverFailed,   // ipopt failed, or an internal error: fallback
+  kCount           // not a status: how many there are, for arrays indexed by status
 };
-inline constexpr int kSolveStatusCount = 6;
+inline constexpr int kSolveStatusCount = static_cast<int>(SolveStatus::kCount);
 const char* solveStatusName(SolveStatus status);
 
+// step() times its two phases: preparation, what runs before the newest x0 is needed (the
+// input checks, the shift and the QP's build), and feedback, what runs after it arrives (the
+// QP and its step, or the fallback): the real-time iteration's latency from x0 to command.
 struct SolveInfo {
   SolveStatus status = SolveStatus::kSolved;
   bool fallback = false;       // the command is not this step's solution
@@ -33,7 +38,9 @@ struct SolveInfo {
   double step_norm = 0.0;      // max |du|, |dx| of the last SQP step
   double gap_norm = 0.0;       // max multiple-shooting gap |f(x_k, u_k) - x_k+1| where the last QP was built
                                // (ipopt: at its solution)
-  double time_us = 0.0;        // wall time of the step
+  double preparation_time_us = 0.0;  // wall time of the preparation (0 when the inputs were refused)
+  double feedback_time_us = 0.0;     // wall time of the feedback
+  double time_us = 0.0;              // wall time of the step: the two together
 };
 
 // The Ipopt backend (ocp_ipopt.cpp): solves the whole NLP from `guess`; returns false when
@@ -54,7 +61,8 @@ class Controller {
                const Eigen::Vector3d& world_fixed_N_mps2 = Eigen::Vector3d::Zero()) noexcept;
 
   // Split as the real-time iteration does: prepare() linearises at the shifted plan before
-  // the estimate is known; feedback() solves the QP once it is. step() calls both.
+  // the estimate is known; feedback() solves the QP once it is. step() calls both and times
+  // them (SolveInfo); called apart, they are not timed.
   void prepare(double t_s, const FrameMotion& imu, const std::vector<StageReference>& references,
                const Eigen::Vector3d& world_fixed_N_mps2 = Eigen::Vector3d::Zero());
   Command feedback(const RelativeState& estimate, SolveInfo& info);
@@ -69,6 +77,7 @@ class Controller {
   Command finish(const InputVector& u) const;
 
   OptimalControlProblem ocp_;
+  SolverKind solver_;
   QpProblem qp_;
   QpSettings qp_settings_;
   RiccatiQpSolver qp_solver_;

@@ -37,7 +37,7 @@ struct VerticalSpeedBoundConfig {
 };
 
 struct ControllerConfig {
-  std::string solver = "rti";        // rti (one SQP iteration a step), sqp (converged), ipopt (reference optimum)
+  std::string solver = "rti";        // a name in kSolverKindNames (solver_kind.hpp)
   double horizon_s = 2.0;
   double step_s = 0.1;
   int substeps = 1;                  // RK4 steps per shooting interval

@@ -199,7 +199,7 @@ int flyCommand(const std::vector<std::string>& argv, std::ostream& out) {
 }
 
 void writeFlightText(const sim::FlightMetrics& m, std::ostream& out) {
-  char line[400];
+  char line[512];
   std::snprintf(line, sizeof line, "outcome: %s%s at %.2f s: %s\n", sim::flightOutcomeName(m.outcome.outcome),
                 sim::flightSucceeded(m.outcome.outcome) ? "" : " (FAILED)", m.outcome.time_s, m.outcome.reason.c_str());
   out << line;
@@ -214,9 +214,11 @@ void writeFlightText(const sim::FlightMetrics& m, std::ostream& out) {
   out << line;
   std::snprintf(line, sizeof line,
                 "onboard time per period: median %.1f us (inputs %.1f, step %.1f), p99 %.1f us, max %.1f us; of the step, the "
-                "MPC's solve: median %.1f us, p99 %.1f us, max %.1f us; fallbacks %d\n",
+                "MPC's solve: median %.1f us, p99 %.1f us, max %.1f us (its feedback from x0 to the command: median %.1f us, "
+                "p99 %.1f us); fallbacks %d\n",
                 m.cost.period_us.median, m.cost.input_us.median, m.cost.step_us.median, m.cost.period_us.p99,
-                m.cost.period_us.max, m.solver_time_median_us, m.solver_time_p99_us, m.solver_time_max_us, m.fallbacks);
+                m.cost.period_us.max, m.solver_time_median_us, m.solver_time_p99_us, m.solver_time_max_us,
+                m.solver_feedback_us.median, m.solver_feedback_us.p99, m.fallbacks);
   out << line;
   out << "status:";
   for (int s = 0; s < mpc::kSolveStatusCount; ++s)

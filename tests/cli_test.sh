@@ -128,7 +128,7 @@ expect 2 "check: a row at px = 1e308, against a scene, refused when read" -- che
 
 # Flying.
 expect 0 "fly a fixed point over a circling target" -- fly --point -1,0,2 --motion circle --v 1 --omega 0.31 --duration 3 --json -o "$work/flight.csv"
-for key in mean_error_m max_error_m mean_true_error_m solver_time_us median p99 status_counts; do
+for key in mean_error_m max_error_m mean_true_error_m solver_time_us median p99 preparation feedback status_counts; do
   grep -q "\"$key\"" "$work/out" || { echo "FAIL: fly --json lacks $key: $(cat "$work/out")"; failures=$((failures + 1)); }
 done
 for key in '"inputs":{"scheme":"fixed-point"' '"reference":null' '"point_N_m":[-1,0,2]' '"motion":"circle"' '"v_mps":1' '"omega_radps":0.31' '"seed":1' '"simulator":{' '"controller":{' '"touchdown":null'; do

@@ -203,6 +203,7 @@ TEST(Results, EveryFlyMetricHasAColumnAndNullsAreEmpty) {
   json.endObject();
   const std::vector<std::string>& columns = resultColumns();
   for (const char* key : {"mean_error_m", "max_error_m", "mean_true_error_m", "solver_time_us_median", "solver_time_us_p99",
+                          "solver_time_us_feedback_median",
                           "status_counts_solved", "fallbacks", "touchdown_reached", "touchdown_position_error_m", "failed"})
     EXPECT_NE(std::find(columns.begin(), columns.end(), key), columns.end()) << key;
   TempDir dir;

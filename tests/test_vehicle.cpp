@@ -174,8 +174,16 @@ TEST(FlightMetrics, TheOnboardCostIsTheInputsAndTheStepAndTheStepHoldsTheSolve) 
   const sim::FlightResult r = flightOf("default", "realistic");
   for (const sim::FlightLogRow& row : r.log) {
     EXPECT_GE(row.input_time_us, 0.0);
-    // The MPC's solve is timed inside the step, which is timed around it.
+    // The MPC's solve is timed inside the step, which is timed around it; its two phases make it.
     EXPECT_GE(row.step_time_us + 1e-9, row.info.time_us);
+    EXPECT_NEAR(row.info.preparation_time_us + row.info.feedback_time_us, row.info.time_us, 1e-9 * row.info.time_us);
+  }
+  // Each phase is at most the solve at every step, so its median, p99 and max are at most the solve's.
+  for (const sim::Spread* phase : {&r.metrics.solver_preparation_us, &r.metrics.solver_feedback_us}) {
+    EXPECT_GT(phase->median, 0.0);
+    EXPECT_LE(phase->median, r.metrics.solver_time_median_us);
+    EXPECT_LE(phase->p99, r.metrics.solver_time_p99_us);
+    EXPECT_LE(phase->max, r.metrics.solver_time_max_us);
   }
   const sim::OnboardCost& c = r.metrics.cost;
   EXPECT_GT(c.input_us.median, 0.0);  // the estimator takes IMU samples every period

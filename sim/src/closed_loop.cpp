@@ -218,9 +218,9 @@ FlightResult fly(SimulatorConfig simulator_config, const onboard::OnboardConfig&
   fr.first_start_s = faults.firstStart_s();
   fr.last_end_s = faults.lastEnd_s();
 
-  std::vector<double> times_us, input_us, step_us, period_us, true_errors, step_times;
+  std::vector<double> times_us, preparation_us, feedback_us, input_us, step_us, period_us, true_errors, step_times;
   const long steps = std::lround(options.duration_s / options.control_period_s);
-  for (std::vector<double>* v : {&times_us, &input_us, &step_us, &period_us}) v->reserve(steps);
+  for (std::vector<double>* v : {&times_us, &preparation_us, &feedback_us, &input_us, &step_us, &period_us}) v->reserve(steps);
   if (fr.any) true_errors.reserve(steps), step_times.reserve(steps);
   if (options.keep_log) result.log.reserve(steps);
   m.ends_on_pad = options.stop_at_touchdown;
@@ -283,6 +283,8 @@ FlightResult fly(SimulatorConfig simulator_config, const onboard::OnboardConfig&
     m.mean_true_error_m += true_error;
     m.max_true_error_m = std::max(m.max_true_error_m, true_error);
     times_us.push_back(info.time_us);
+    preparation_us.push_back(info.preparation_time_us);
+    feedback_us.push_back(info.feedback_time_us);
     input_us.push_back(input_time_us);
     step_us.push_back(step_time_us);
     period_us.push_back(input_time_us + step_time_us);
@@ -379,6 +381,8 @@ FlightResult fly(SimulatorConfig simulator_config, const onboard::OnboardConfig&
     m.solver_time_median_us = solver.median;
     m.solver_time_p99_us = solver.p99;
     m.solver_time_max_us = solver.max;
+    m.solver_preparation_us = spreadOf(preparation_us);
+    m.solver_feedback_us = spreadOf(feedback_us);
     m.cost = {spreadOf(input_us), spreadOf(step_us), spreadOf(period_us)};
   }
   if (fr.any) {

@@ -80,17 +80,22 @@ void writeFlightMetricsJson(JsonWriter& w, const FlightMetrics& m) {
   w.value("mean_true_error_m", m.mean_true_error_m).value("max_true_error_m", m.max_true_error_m);
   numberOrNull(w, "mean_x0_error_m", m.mean_x0_error_m);
   numberOrNull(w, "max_x0_error_m", m.max_x0_error_m);
+  const auto spread = [&](const char* name, const Spread& s) {
+    w.beginObject(name).value("median", s.median).value("p99", s.p99).value("max", s.max).endObject();
+  };
+  // The solve, and its preparation and feedback phases (mpc::SolveInfo).
   w.beginObject("solver_time_us")
       .value("median", m.solver_time_median_us)
       .value("p99", m.solver_time_p99_us)
-      .value("max", m.solver_time_max_us)
-      .endObject();
+      .value("max", m.solver_time_max_us);
+  spread("preparation", m.solver_preparation_us);
+  spread("feedback", m.solver_feedback_us);
+  w.endObject();
   // The whole onboard cost of a control period, by part (OnboardCost).
   w.beginObject("onboard_time_us");
-  const std::pair<const char*, const Spread*> parts[] = {
-      {"input", &m.cost.input_us}, {"step", &m.cost.step_us}, {"period", &m.cost.period_us}};
-  for (const auto& [name, spread] : parts)
-    w.beginObject(name).value("median", spread->median).value("p99", spread->p99).value("max", spread->max).endObject();
+  spread("input", m.cost.input_us);
+  spread("step", m.cost.step_us);
+  spread("period", m.cost.period_us);
   w.endObject();
   w.beginObject("status_counts");
   for (int s = 0; s < mpc::kSolveStatusCount; ++s)

@@ -116,6 +116,7 @@ struct FlightMetrics {
   double mean_x0_error_m = 0.0;     // e_x0, mean over estimate_steps
   double max_x0_error_m = 0.0;
   double solver_time_median_us = 0.0, solver_time_p99_us = 0.0, solver_time_max_us = 0.0;  // the MPC's solve alone
+  Spread solver_preparation_us, solver_feedback_us;  // its two phases (mpc::SolveInfo); feedback: from x0 to the command
   OnboardCost cost;
   std::array<int, mpc::kSolveStatusCount> status_counts{};
   int fallbacks = 0;

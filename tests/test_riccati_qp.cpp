@@ -97,46 +97,6 @@ DenseResult denseKkt(const QpProblem& qp, const std::vector<BoundSet>& active) {
   return {solution.head(n), solution.tail(bounds), solution.segment(n, nx * (N + 1)), H, C, g};
 }
 
-TEST(RiccatiQp, EqualsTheDenseKktSolutionWithActiveBounds) {
-  std::mt19937_64 engine(31);
-  ControllerConfig config;
-  config.rate_max_xy_radps = 0.6;  // tight, so that many bounds are active
-  config.thrust_max_mps2 = 11.0;
-  int total_active = 0;
-  for (int trial = 0; trial < 5; ++trial) {
-    const QpProblem qp = realisticQp(engine, config);
-    RiccatiQpSolver solver;
-    QpSolution solution;
-    solution.resize(qp.horizon());
-    ASSERT_EQ(solver.solve(qp, solution, QpSettings{.max_iterations = 500}).status, QpStatus::kSolved);
-    const DenseResult dense = denseKkt(qp, solution.active);
-    const int N = qp.horizon();
-    double scale = 1.0;
-    for (int k = 0; k < N; ++k) scale = std::max(scale, solution.du[k].cwiseAbs().maxCoeff());
-    for (int k = 0; k <= N; ++k)
-      EXPECT_LT((solution.dx[k] - dense.z.segment(kStateSize * k, kStateSize)).cwiseAbs().maxCoeff(), 1e-8 * scale) << k;
-    for (int k = 0; k < N; ++k) {
-      EXPECT_LT((solution.du[k] - dense.z.segment(kStateSize * (N + 1) + kInputSize * k, kInputSize)).cwiseAbs().maxCoeff(), 1e-8 * scale);
-      // Feasible, and the working set's bounds hold exactly.
-      EXPECT_TRUE(((solution.du[k] - qp.stages[k].lower).array() >= -1e-12).all());
-      EXPECT_TRUE(((qp.stages[k].upper - solution.du[k]).array() >= -1e-12).all());
-    }
-    // Optimality certificate from the dense solve: with C'nu the multipliers of "du_j = bound",
-    // a lower bound needs nu <= 0 (pushing up), an upper bound nu >= 0, in KKT's sign convention
-    // H z + g + C' nu = 0.
-    int index = 0;
-    for (int k = 0; k < N; ++k)
-      for (int j = 0; j < kInputSize; ++j) {
-        if (solution.active[k][j] == 0) continue;
-        const double nu = dense.multipliers(index++);
-        if (solution.active[k][j] < 0) EXPECT_LE(nu, 1e-8) << k << " " << j;
-        else EXPECT_GE(nu, -1e-8) << k << " " << j;
-        ++total_active;
-      }
-  }
-  EXPECT_GT(total_active, 10);  // the test did exercise the bounds
-}
-
 // The Riccati solution's variables z and multipliers in the dense KKT's terms: with
 // H z + g + C' nu = 0 (denseKkt), nu = -lambda_k on dx_0 = dx0 and on the dynamics into
 // stage k, and nu = y on an active bound (QpSolution's L).
@@ -175,37 +135,57 @@ double largestWrongSign(const std::vector<BoundSet>& active, const Eigen::Vector
   return worst;
 }
 
-TEST(RiccatiQp, ItsMultipliersAndStationarityResidualAreTheDenseKkts) {
-  std::mt19937_64 engine(34);
+TEST(RiccatiQp, EqualsTheDenseKktSolutionWithActiveBounds) {
+  std::mt19937_64 engine(31);
   ControllerConfig config;
   config.rate_max_xy_radps = 0.6;  // tight, so that many bounds are active
   config.thrust_max_mps2 = 11.0;
   int total_active = 0;
   for (int trial = 0; trial < 5; ++trial) {
     const QpProblem qp = realisticQp(engine, config);
-    const int N = qp.horizon();
     RiccatiQpSolver solver;
     QpSolution solution;
-    solution.resize(N);
+    solution.resize(qp.horizon());
     const QpSettings settings{.max_iterations = 500};
     const QpInfo info = solver.solve(qp, solution, settings);
     ASSERT_EQ(info.status, QpStatus::kSolved);
     const DenseResult dense = denseKkt(qp, solution.active);
+    const int N = qp.horizon();
+    double scale = 1.0;
+    for (int k = 0; k < N; ++k) scale = std::max(scale, solution.du[k].cwiseAbs().maxCoeff());
+    for (int k = 0; k <= N; ++k)
+      EXPECT_LT((solution.dx[k] - dense.z.segment(kStateSize * k, kStateSize)).cwiseAbs().maxCoeff(), 1e-8 * scale) << k;
+    for (int k = 0; k < N; ++k) {
+      EXPECT_LT((solution.du[k] - dense.z.segment(kStateSize * (N + 1) + kInputSize * k, kInputSize)).cwiseAbs().maxCoeff(), 1e-8 * scale);
+      // Feasible, and the working set's bounds hold exactly.
+      EXPECT_TRUE(((solution.du[k] - qp.stages[k].lower).array() >= -1e-12).all());
+      EXPECT_TRUE(((qp.stages[k].upper - solution.du[k]).array() >= -1e-12).all());
+    }
+    // Optimality certificate from the dense solve: with C'nu the multipliers of "du_j = bound",
+    // a lower bound needs nu <= 0 (pushing up), an upper bound nu >= 0, in KKT's sign convention
+    // H z + g + C' nu = 0.
+    int index = 0;
+    for (int k = 0; k < N; ++k)
+      for (int j = 0; j < kInputSize; ++j) {
+        if (solution.active[k][j] == 0) continue;
+        const double nu = dense.multipliers(index++);
+        if (solution.active[k][j] < 0) EXPECT_LE(nu, 1e-8) << k << " " << j;
+        else EXPECT_GE(nu, -1e-8) << k << " " << j;
+        ++total_active;
+      }
+    // The solver's own costates and bound multipliers are the dense KKT's nu, to the 1e-8
+    // relative the primal solutions agree to: the dense LU of the whole KKT matrix loses about
+    // as many digits in nu as in z. A free input has no multiplier.
     const DenseTerms riccati = inDenseTerms(solution);
-    // The costates and bound multipliers are the dense KKT's nu, to the 1e-8 relative the
-    // primal solutions agree to (EqualsTheDenseKktSolutionWithActiveBounds): the dense LU of
-    // the whole KKT matrix loses about as many digits in nu as in z.
     const double nu_scale = std::max(1.0, dense.dynamics.cwiseAbs().maxCoeff());
     EXPECT_LT((riccati.nu.head(dense.dynamics.size()) - dense.dynamics).cwiseAbs().maxCoeff(), 1e-8 * nu_scale) << trial;
     ASSERT_EQ(riccati.nu.size() - dense.dynamics.size(), dense.multipliers.size());
     EXPECT_LT((riccati.nu.tail(dense.multipliers.size()) - dense.multipliers).cwiseAbs().maxCoeff(), 1e-8 * nu_scale) << trial;
     for (int k = 0; k < N; ++k)
-      for (int j = 0; j < kInputSize; ++j) {
-        total_active += solution.active[k][j] != 0;
+      for (int j = 0; j < kInputSize; ++j)
         if (solution.active[k][j] == 0) {
           EXPECT_EQ(solution.bound_multiplier[k](j), 0.0);
         }
-      }
     // The stationarity residual is max |H z + g + C' nu| at the Riccati solution, formed
     // densely here: the same quantity summed in another order, so the two agree to round-off
     // of its largest terms (|H z|, |C' nu| up to nu_scale, about 20 terms a row: 1e-16 * 20 *
@@ -219,7 +199,7 @@ TEST(RiccatiQp, ItsMultipliersAndStationarityResidualAreTheDenseKkts) {
     EXPECT_LE(info.wrong_sign_multiplier, settings.multiplier_tolerance) << trial;
     EXPECT_LT(largestWrongSign(solution.active, dense.multipliers), 1e-8 * nu_scale) << trial;
   }
-  EXPECT_GT(total_active, 10);  // the bounds did bite
+  EXPECT_GT(total_active, 10);  // the test did exercise the bounds
 }
 
 // Not at the optimum: every input warm-started on its lower bound (du >= 0), where the cost

@@ -13,6 +13,9 @@
 namespace coni::mpc {
 namespace {
 
+// A variable bound of this size is none to Ipopt: beyond its nlp_upper_bound_inf (1e19).
+constexpr double kIpoptInfinity = 2e19;
+
 class OcpNlp final : public Ipopt::TNLP {
  public:
   OcpNlp(const OptimalControlProblem& ocp, const std::vector<StageReference>& references, const StateVector& x0,
@@ -43,7 +46,7 @@ class OcpNlp final : public Ipopt::TNLP {
 
   bool get_bounds_info(Ipopt::Index n, Ipopt::Number* x_l, Ipopt::Number* x_u, Ipopt::Index m, Ipopt::Number* g_l,
                        Ipopt::Number* g_u) override {
-    for (int i = 0; i < n; ++i) x_l[i] = -2e19, x_u[i] = 2e19;
+    for (int i = 0; i < n; ++i) x_l[i] = -kIpoptInfinity, x_u[i] = kIpoptInfinity;
     const InputVector lower = ocp_.config().lowerBound(), upper = ocp_.config().upperBound();
     for (int k = 0; k < N_; ++k)
       for (int j = 0; j < kInputSize; ++j) x_l[inputIndex(k) + j] = lower(j), x_u[inputIndex(k) + j] = upper(j);

@@ -9,11 +9,11 @@ namespace coni::mpc {
 
 namespace {
 
-struct SolveStatusName {
+struct NamedStatus {
   SolveStatus status;
   const char* name;
 };
-constexpr SolveStatusName kSolveStatusNames[] = {
+constexpr NamedStatus kStatusNames[] = {
     {SolveStatus::kSolved, "solved"},
     {SolveStatus::kMaxIterations, "max-iterations"},
     {SolveStatus::kQpFailed, "qp-failed"},
@@ -23,9 +23,9 @@ constexpr SolveStatusName kSolveStatusNames[] = {
 };
 // One name for every status, in the enum's order: a status added without its name fails here.
 constexpr bool namesEveryStatusInOrder() {
-  if (std::size(kSolveStatusNames) != kSolveStatusCount) return false;
+  if (std::size(kStatusNames) != kSolveStatusCount) return false;
   for (int s = 0; s < kSolveStatusCount; ++s)
-    if (kSolveStatusNames[s].status != static_cast<SolveStatus>(s)) return false;
+    if (kStatusNames[s].status != static_cast<SolveStatus>(s)) return false;
   return true;
 }
 static_assert(namesEveryStatusInOrder());
@@ -34,7 +34,7 @@ static_assert(namesEveryStatusInOrder());
 
 const char* solveStatusName(SolveStatus status) {
   const int s = static_cast<int>(status);
-  return s >= 0 && s < kSolveStatusCount ? kSolveStatusNames[s].name : "unknown";
+  return s >= 0 && s < kSolveStatusCount ? kStatusNames[s].name : "unknown";
 }
 
 namespace {

@@ -85,6 +85,7 @@ using BoundSet = std::array<std::int8_t, kInputSize>;
 // y_j > 0 where the upper bound holds du_j, < 0 where the lower one does, 0 where du_j is
 // free). At the solution grad L = 0:
 //   Q dx_k + q + A_k'lambda_{k+1} - lambda_k = 0,  R du_k + r + B_k'lambda_{k+1} + y_k = 0.
+// costate and bound_multiplier are the last equality-constrained optimum's (as QpInfo's).
 struct QpSolution {
   std::vector<StateVector> dx;                // N + 1
   std::vector<InputVector> du;                // N

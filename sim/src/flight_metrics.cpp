@@ -29,7 +29,7 @@ double boundExcess(const mpc::Command& c, const mpc::ControllerConfig& config) {
 FlightAccumulator::FlightAccumulator(const FlightOptions& options, const mpc::ControllerConfig& controller, FlightMetrics& metrics,
                                      long steps)
     : options_(options), controller_(controller), m_(metrics) {
-  for (std::vector<double>* v : {&solver_us_, &input_us_, &step_us_, &period_us_}) v->reserve(steps);
+  for (std::vector<double>* v : {&solver_us_, &preparation_us_, &feedback_us_, &input_us_, &step_us_, &period_us_}) v->reserve(steps);
   if (m_.faults.any) true_errors_.reserve(steps), step_times_.reserve(steps);
 }
 
@@ -48,6 +48,8 @@ void FlightAccumulator::add(const StepFigures& s) {
   m_.mean_true_error_m += s.true_error_m;
   m_.max_true_error_m = std::max(m_.max_true_error_m, s.true_error_m);
   solver_us_.push_back(s.solve->time_us);
+  preparation_us_.push_back(s.solve->preparation_time_us);
+  feedback_us_.push_back(s.solve->feedback_time_us);
   input_us_.push_back(s.input_time_us);
   step_us_.push_back(s.step_time_us);
   period_us_.push_back(s.input_time_us + s.step_time_us);
@@ -79,6 +81,8 @@ void FlightAccumulator::finish(double end_t) {
     m.solver_time_median_us = solver.median;
     m.solver_time_p99_us = solver.p99;
     m.solver_time_max_us = solver.max;
+    m.solver_preparation_us = spreadOf(preparation_us_);
+    m.solver_feedback_us = spreadOf(feedback_us_);
     m.cost = {spreadOf(input_us_), spreadOf(step_us_), spreadOf(period_us_)};
   }
   FaultRecovery& fr = m.faults;

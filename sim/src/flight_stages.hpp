@@ -61,7 +61,7 @@ class FlightAccumulator {
   const FlightOptions& options_;
   const mpc::ControllerConfig& controller_;
   FlightMetrics& m_;
-  std::vector<double> solver_us_, input_us_, step_us_, period_us_, true_errors_, step_times_;
+  std::vector<double> solver_us_, preparation_us_, feedback_us_, input_us_, step_us_, period_us_, true_errors_, step_times_;
 };
 
 }  // namespace coni::sim::detail

@@ -38,7 +38,7 @@ struct VerticalSpeedBoundConfig {
 };
 
 struct ControllerConfig {
-  std::string solver = "rti";        // rti (one SQP iteration a step), sqp (converged), ipopt (reference optimum)
+  std::string solver = "rti";        // a name in kSolverKindNames (solver_kind.hpp)
   double horizon_s = 2.0;
   double step_s = 0.1;
   int substeps = 1;                  // RK4 steps per shooting interval
@@ -55,7 +55,7 @@ struct ControllerConfig {
   double beta_hold_s = std::numeric_limits<double>::infinity();
   bool feedforward = false;          // u_ref from the reference's flatness T, w instead of hover
   VerticalSpeedBoundConfig vz_bound;
-  int qp_max_iterations = 100;       // active-set iterations per QP
+  int qp_max_iterations = QpSettings{}.max_iterations;  // active-set iterations per QP
   int sqp_max_iterations = 50;       // solver sqp
   double sqp_tolerance = 1e-9;       // solver sqp: max |du|, |dx| of a step
   void visit(ConfigVisitor& v);

@@ -14,6 +14,7 @@
 #include "coni/common/rotation.hpp"
 #include "coni/estimation/relative_state_estimator.hpp"
 #include "coni/sim/simulator.hpp"
+#include "coni/sim/seed_streams.hpp"
 
 namespace coni::estimation::testing {
 
@@ -98,8 +99,8 @@ inline std::vector<FlightSample> fly(const FlightSetup& setup) {
   RelativeStateEstimator estimator(setup.estimator);
 
   const LocalisationModel& loc = setup.localisation;
-  RandomStream white_p(deriveSeed(setup.seed, 9101)), white_v(deriveSeed(setup.seed, 9102)),
-      white_q(deriveSeed(setup.seed, 9103)), correlated(deriveSeed(setup.seed, 9104));
+  RandomStream white_p(deriveSeed(setup.seed, sim::seed_streams::kHarnessPositionNoise)), white_v(deriveSeed(setup.seed, sim::seed_streams::kHarnessVelocityNoise)),
+      white_q(deriveSeed(setup.seed, sim::seed_streams::kHarnessAttitudeNoise)), correlated(deriveSeed(setup.seed, sim::seed_streams::kHarnessCorrelatedNoise));
   const long ticks = std::lround(setup.duration_s / kImuPeriod_s);
   const long per_control = std::lround(kControlPeriod_s / kImuPeriod_s);
   const long latency_ticks = std::lround(loc.latency_s / kImuPeriod_s);

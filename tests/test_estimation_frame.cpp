@@ -146,7 +146,7 @@ TEST(FrameFilter, EstimatorOutputsTheDecksBetaWithinTheLag) {
   const std::vector<testing::FlightSample> samples = testing::fly(setup);
   const FrameMotionFilter probe{FrameFilterConfig{}};
   const double lag = probe.betaLag_s(kPeriod_s);
-  sim::TargetMotion motion(setup.simulator.motion, deriveSeed(setup.simulator.seed, 1));
+  sim::TargetMotion motion(setup.simulator.motion, deriveSeed(setup.simulator.seed, sim::seed_streams::kTargetMotion));
   double worst = 0.0, largest = 0.0;
   for (const testing::FlightSample& s : samples) {
     if (s.t_s < 3.0) continue;

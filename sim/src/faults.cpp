@@ -4,9 +4,11 @@
 #include <cmath>
 #include <limits>
 #include <string>
+#include <type_traits>
 #include <utility>
 
 #include "coni/common/random.hpp"
+#include "coni/sim/seed_streams.hpp"
 
 namespace coni::sim {
 
@@ -108,9 +110,11 @@ FaultSchedule::FaultSchedule(const FaultsConfig& config, double horizon_s, std::
       {kFaultEstimateOutlier, &config_.estimate_outlier}, {kFaultImuDropout, &config_.imu_dropout},
       {kFaultImuOutlier, &config_.imu_outlier},           {kFaultLatencyStep, &config_.latency_step},
       {kFaultRotorLoss, &config_.rotor_loss}};
+  // One stream id per fault is reserved: a fault added here needs kFaultCount raised.
+  static_assert(std::extent_v<decltype(faults)> == seed_streams::kFaultCount);
   int index = 0;
   for (const auto& [bit, window] : faults) {
-    RandomStream random(deriveSeed(seed, 701 + index++));  // each fault its own stream
+    RandomStream random(deriveSeed(seed, seed_streams::kFaultsFirst + index++));  // each fault its own stream
     if (!window->enabled()) continue;
     if (window->rate_per_s == 0.0) {
       windows_.push_back({bit, window->start_s, std::min(window->start_s + window->duration_s, horizon_s)});

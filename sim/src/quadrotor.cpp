@@ -6,6 +6,7 @@
 
 #include "coni/common/physics.hpp"
 #include "coni/common/rotation.hpp"
+#include "coni/sim/seed_streams.hpp"
 
 namespace coni::sim {
 namespace {
@@ -34,7 +35,7 @@ void QuadrotorConfig::validate() const {
 
 Quadrotor::Quadrotor(const QuadrotorConfig& config, const vehicles::VehicleDescription& vehicle, const QuadrotorState& initial,
                      const QuadrotorEffects& effects, std::uint64_t seed)
-    : config_(config), vehicle_(vehicle), effects_(effects), ideal_(config.mode == "ideal"), gyro_noise_(deriveSeed(seed, 601)),
+    : config_(config), vehicle_(vehicle), effects_(effects), ideal_(config.mode == "ideal"), gyro_noise_(deriveSeed(seed, seed_streams::kQuadrotorGyroNoise)),
       state_(initial) {
   config_.validate();
   vehicle_.validate();

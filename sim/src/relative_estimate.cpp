@@ -5,6 +5,7 @@
 
 #include "coni/common/rotation.hpp"
 #include "coni/sim/faults.hpp"
+#include "coni/sim/seed_streams.hpp"
 
 namespace coni::sim {
 
@@ -71,13 +72,13 @@ void EstimateNoiseConfig::validate() const {
 
 RelativeEstimator::RelativeEstimator(const EstimateNoiseConfig& config, std::uint64_t seed)
     : config_(config),
-      position_noise_(deriveSeed(seed, 301)),
-      velocity_noise_(deriveSeed(seed, 302)),
-      attitude_noise_(deriveSeed(seed, 303)),
-      correlated_noise_(deriveSeed(seed, 304)),
-      outlier_draws_(deriveSeed(seed, 305)),
-      dropout_draws_(deriveSeed(seed, 306)),
-      fault_draws_(deriveSeed(seed, 307)) {
+      position_noise_(deriveSeed(seed, seed_streams::kEstimatePositionNoise)),
+      velocity_noise_(deriveSeed(seed, seed_streams::kEstimateVelocityNoise)),
+      attitude_noise_(deriveSeed(seed, seed_streams::kEstimateAttitudeNoise)),
+      correlated_noise_(deriveSeed(seed, seed_streams::kEstimateCorrelatedNoise)),
+      outlier_draws_(deriveSeed(seed, seed_streams::kEstimateOutliers)),
+      dropout_draws_(deriveSeed(seed, seed_streams::kEstimateDropouts)),
+      fault_draws_(deriveSeed(seed, seed_streams::kEstimateFaultOutliers)) {
   config_.validate();
 }
 

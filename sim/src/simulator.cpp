@@ -6,6 +6,7 @@
 #include "coni/common/physics.hpp"
 
 #include "coni/common/rotation.hpp"
+#include "coni/sim/seed_streams.hpp"
 
 namespace coni::sim {
 namespace {
@@ -106,18 +107,18 @@ void SimulatorConfig::validate() const {
 
 Simulator::Simulator(const SimulatorConfig& config, double horizon_s)
     : config_(validated(config)),
-      motion_(config.motion, deriveSeed(config.seed, 1)),
+      motion_(config.motion, deriveSeed(config.seed, seed_streams::kTargetMotion)),
       target_(motion_.at(0.0)),
       quadrotor_(config.quadrotor, config.vehicle,
                  worldStateFromRelative(target_, mpc::RelativeState{config.initial_position_N_m, config.initial_velocity_N_mps,
                                                                     quaternionFromRotationVector(config.initial_rotation_N_rad)}),
-                 config.effects(), deriveSeed(config.seed, 6)),
-      imu_(config.imu, deriveSeed(config.seed, 2)),
-      estimator_(config.estimate, deriveSeed(config.seed, 3)),
-      faults_(config.faults, horizon_s, deriveSeed(config.seed, 7)),
+                 config.effects(), deriveSeed(config.seed, seed_streams::kQuadrotor)),
+      imu_(config.imu, deriveSeed(config.seed, seed_streams::kTargetImu)),
+      estimator_(config.estimate, deriveSeed(config.seed, seed_streams::kRelativeEstimate)),
+      faults_(config.faults, horizon_s, deriveSeed(config.seed, seed_streams::kFaults)),
       imu_period_steps_(std::lround(1.0 / (config.imu.rate_hz * config.step_s))),
-      gusts_(config.wind.gust_sigma_W_mps, config.wind.gust_time_constant_s, config.step_s, deriveSeed(config.seed, 4)),
-      delay_draws_(deriveSeed(config.seed, 5)) {
+      gusts_(config.wind.gust_sigma_W_mps, config.wind.gust_time_constant_s, config.step_s, deriveSeed(config.seed, seed_streams::kWindGusts)),
+      delay_draws_(deriveSeed(config.seed, seed_streams::kComputationDelay)) {
   imu_.sample(target_, activeFaults(), config_.faults.imu_outlier.accel_mps2, config_.faults.imu_outlier.gyro_radps);
   if (config_.wind.enabled()) wind_W_mps_ = config_.wind.mean_W_mps + gusts_.value();
   applied_.thrust_mps2 = kGravity_mps2;

@@ -4,6 +4,7 @@
 
 #include "coni/common/rotation.hpp"
 #include "coni/sim/faults.hpp"
+#include "coni/sim/seed_streams.hpp"
 
 namespace coni::sim {
 
@@ -81,10 +82,10 @@ Eigen::Vector3d MovingAverage::average() const {
 
 TargetImu::TargetImu(const ImuConfig& config, std::uint64_t seed)
     : config_(config),
-      accel_noise_(deriveSeed(seed, 201)),
-      gyro_noise_(deriveSeed(seed, 202)),
-      vibration_phases_(deriveSeed(seed, 203)),
-      outlier_draws_(deriveSeed(seed, 204)),
+      accel_noise_(deriveSeed(seed, seed_streams::kImuAccelNoise)),
+      gyro_noise_(deriveSeed(seed, seed_streams::kImuGyroNoise)),
+      vibration_phases_(deriveSeed(seed, seed_streams::kImuVibrationPhases)),
+      outlier_draws_(deriveSeed(seed, seed_streams::kImuOutliers)),
       accel_filter_(config.filter_window),
       gyro_filter_(config.filter_window),
       filtered_gyro_history_(static_cast<std::size_t>(config.filter_window) + 1, Eigen::Vector3d::Zero()) {

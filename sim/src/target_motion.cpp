@@ -9,6 +9,7 @@
 #include "coni/common/physics.hpp"
 #include "coni/common/random.hpp"
 #include "coni/common/rotation.hpp"
+#include "coni/sim/seed_streams.hpp"
 
 namespace coni::sim {
 namespace {
@@ -173,7 +174,7 @@ TargetMotion::TargetMotion(const MotionConfig& config, std::uint64_t seed) : con
   if (type_ == Type::kRandom) {
     // Weights, frequencies and phases drawn once; amplitudes scaled so that every bound holds:
     // sum |A_i| w_i bounds the rate and sum |A_i| w_i^2 its rate.
-    RandomStream random(deriveSeed(seed, 101));
+    RandomStream random(deriveSeed(seed, seed_streams::kMotionSinusoids));
     const RandomMotionConfig& r = config_.random;
     auto draw = [&](std::vector<Sinusoid>& out, double max_value, double max_rate, double max_rate_rate) {
       double sum_weight = 0.0, sum_rate = 0.0, sum_rate_rate = 0.0;

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "coni/common/config.hpp"
+#include "coni/sim/flight_rules.hpp"
 #include "coni/sim/simulator.hpp"
 
 namespace coni {
@@ -252,6 +253,39 @@ TEST(Config, ADirectoryIsRefusedBeforeYamlReadsIt) {
   } catch (const InputError& error) {
     EXPECT_EQ(std::string(error.what()), folder + ": is a directory, expected a file");
   }
+}
+
+// The bound is pi rounded up at four decimals: a half turn written 3.1416 is accepted, a hair
+// beyond it is not.
+TEST(Config, InitialRotationUpToAHalfTurnWrittenAt4Decimals) {
+  SimulatorConfig config;
+  config.initial_rotation_N_rad = {0.0, 3.1416, 0.0};
+  EXPECT_NO_THROW(config.validate());
+  config.initial_rotation_N_rad = {0.0, 0.0, -3.1416};
+  EXPECT_NO_THROW(config.validate());
+  config.initial_rotation_N_rad = {0.0, 3.14161, 0.0};
+  EXPECT_THROW(config.validate(), InputError);
+}
+
+// A periodic plan flies three laps; any other its duration plus 5 s, a landing when it ends
+// within 5 cm of N's origin.
+TEST(FlightRules, APlanFliesThreeLapsOrFiveSecondsMoreAndLandsWithin5cm) {
+  Reference reference;
+  reference.duration_s = 8.0;
+  reference.samples.resize(2);
+  reference.samples.back().p_N_m = {0.0, 0.0499, 0.0};
+  sim::FlightRules rules = sim::fixedPlanRules(reference);
+  EXPECT_EQ(rules.duration_s, 13.0);
+  EXPECT_TRUE(rules.stop_at_touchdown);
+  EXPECT_EQ(rules.lap_period_s, 0.0);
+  reference.samples.back().p_N_m = {0.0, 0.0501, 0.0};
+  EXPECT_FALSE(sim::fixedPlanRules(reference).stop_at_touchdown);
+  reference.periodic = true;
+  reference.samples.back().p_N_m = {0.0, 0.0, 0.0};
+  rules = sim::fixedPlanRules(reference);
+  EXPECT_EQ(rules.duration_s, 24.0);
+  EXPECT_FALSE(rules.stop_at_touchdown);
+  EXPECT_EQ(rules.lap_period_s, 8.0);
 }
 
 }  // namespace

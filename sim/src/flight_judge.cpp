@@ -3,9 +3,17 @@
 #include <cmath>
 #include <cstdio>
 
+#include "coni/common/error.hpp"
 #include "flight_stages.hpp"
 
 namespace coni::sim::detail {
+namespace {
+
+// Far beyond any start (initial_position_N_m is within +-100 m on each axis): a state this far
+// out has diverged, and the flight stops before the integration overflows to inf or NaN.
+constexpr double kSimulationRange_m = 1000.0;
+
+}  // namespace
 
 FlightJudge::FlightJudge(const FlightOptions& options, const ContactConfig& contact, FlightMetrics& metrics)
     : options_(options), contact_(contact), scene_(options.scene), metrics_(metrics) {
@@ -20,8 +28,9 @@ void FlightJudge::decide(FlightOutcome outcome, double t_s, std::string object, 
 bool FlightJudge::keepFlying(double t, const mpc::RelativeState& truth, double true_error) {
   if (initial_true_error_m_ < 0.0) initial_true_error_m_ = true_error;
   char text[200];
-  if (!truth.toVector().allFinite() || truth.p_N_m.norm() > 1000.0) {
-    decide(FlightOutcome::kDiverged, t, "", "the relative state left the simulation's range (|p| > 1000 m or not finite)");
+  if (!truth.toVector().allFinite() || truth.p_N_m.norm() > kSimulationRange_m) {
+    decide(FlightOutcome::kDiverged, t, "",
+           "the relative state left the simulation's range (|p| > " + formatNumber(kSimulationRange_m) + " m or not finite)");
     return false;
   }
   if (true_error > initial_true_error_m_ + options_.divergence_error_m) {

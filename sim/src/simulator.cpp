@@ -11,6 +11,10 @@
 namespace coni::sim {
 namespace {
 
+// pi rounded up at four decimals, not pi itself: a config may write a half turn as 3.1416,
+// and every config accepted so far stays accepted.
+constexpr double kMaxInitialRotation_rad = 3.1416;
+
 const SimulatorConfig& validated(const SimulatorConfig& config) {
   config.validate();
   return config;
@@ -56,7 +60,8 @@ void SimulatorConfig::validate() const {
     requireField(std::abs(initial_velocity_N_mps(i)) <= 30.0, "initial_velocity_N_mps", "within +-30 on each axis",
                  initial_velocity_N_mps(i));
   }
-  requireField(initial_rotation_N_rad.norm() <= 3.1416, "initial_rotation_N_rad", "of norm <= pi", initial_rotation_N_rad.norm());
+  requireField(initial_rotation_N_rad.norm() <= kMaxInitialRotation_rad, "initial_rotation_N_rad", "of norm <= pi",
+               initial_rotation_N_rad.norm());
   motion.validate();
   try {
     vehicle.validate();

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <string_view>
 #include <thread>
 #include <vector>
@@ -16,6 +17,7 @@
 
 #include "coni/common/error.hpp"
 #include "coni/common/files.hpp"
+#include "coni/common/text.hpp"
 
 namespace coni {
 namespace {
@@ -261,6 +263,20 @@ TEST(Escape, ControlCharactersAreShownEscapedOnOneLine) {
   EXPECT_EQ(fnv1a64Hex(""), "14650fb0739d0383");
   EXPECT_EQ(fnv1a64Hex("a"), "44bd8ad473cd9906");
   EXPECT_NE(fnv1a64Hex("ab"), fnv1a64Hex("aa"));
+}
+
+// The pages' and reports' bytes: exactly & < > " become entities, ' and the rest stay.
+TEST(Escape, HtmlEscapesTheFourCharactersThePagesNeed) {
+  EXPECT_EQ(escapeHtml("a<b>&\"c\"'d\xc3\xa9"), "a&lt;b&gt;&amp;&quot;c&quot;'d\xc3\xa9");
+  EXPECT_EQ(escapeHtml(""), "");
+}
+
+TEST(Escape, FixedWritesTheDigitsAsked) {
+  EXPECT_EQ(formatFixed(0.30, 2), "0.30");
+  EXPECT_EQ(formatFixed(2.0 / 3.0, 3), "0.667");
+  EXPECT_EQ(formatFixed(-1.25, 0), "-1");
+  EXPECT_EQ(formatFixed(std::numeric_limits<double>::quiet_NaN(), 1), "nan");
+  EXPECT_EQ(formatFixed(-std::numeric_limits<double>::infinity(), 1), "-inf");
 }
 
 }  // namespace

@@ -9,6 +9,7 @@
 #include "coni/common/error.hpp"
 #include "coni/common/files.hpp"
 #include "coni/common/json.hpp"
+#include "coni/common/text.hpp"
 #include "coni/geometry/clearance.hpp"
 #include "coni/mpc/controller.hpp"
 #include "web_assets.hpp"
@@ -206,20 +207,6 @@ std::string escapeScriptText(const std::string& json) {
   for (char c : json) {
     if (c == '<') out += "\\u003c";
     else out += c;
-  }
-  return out;
-}
-
-std::string escapeHtml(const std::string& text) {
-  std::string out;
-  for (char c : text) {
-    switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
-    }
   }
   return out;
 }

@@ -16,6 +16,7 @@
 #include "coni/common/error.hpp"
 #include "coni/common/files.hpp"
 #include "coni/common/json_read.hpp"
+#include "coni/common/text.hpp"
 #include "coni/study/results.hpp"
 
 extern char** environ;
@@ -34,24 +35,8 @@ double number(const std::string& text) {
   }
 }
 
-std::string htmlEscape(const std::string& text) {
-  std::string out;
-  for (const char c : text) {
-    if (c == '<') out += "&lt;";
-    else if (c == '>') out += "&gt;";
-    else if (c == '&') out += "&amp;";
-    else if (c == '"') out += "&quot;";
-    else out += c;
-  }
-  return out;
-}
-
-std::string fixed(double value, int digits) {
-  if (!std::isfinite(value)) return "n/a";
-  char buffer[64];
-  std::snprintf(buffer, sizeof buffer, "%.*f", digits, value);
-  return buffer;
-}
+// A report cell: a missing number (no runs, no error) reads "n/a", not "nan".
+std::string fixedOrNa(double value, int digits) { return std::isfinite(value) ? formatFixed(value, digits) : "n/a"; }
 
 // One results file, parsed for the report.
 struct Table {
@@ -189,7 +174,7 @@ std::string panelSvg(const Table& t, const Panel& p, int table_index, std::set<c
           << "\" height=\"" << cell << "\" fill=\"" << colour(e, t.threshold, present, failed) << "\" data-table=\""
           << table_index << "\" data-runs=\"" << runs << "\"><title>" << kAxisKey[p.x_axis] << " "
           << t.axis_text[p.x_axis][ix] << ", " << kAxisKey[p.y_axis] << " " << t.axis_text[p.y_axis][iy] << ": e "
-          << (present ? fixed(e, 3) + " m" : std::string("not run")) << "</title></rect>";
+          << (present ? fixedOrNa(e, 3) + " m" : std::string("not run")) << "</title></rect>";
     }
   const int step_x = std::max(1, nx / 5), step_y = std::max(1, ny / 5);
   for (int ix = 0; ix < nx; ix += step_x)
@@ -360,10 +345,10 @@ std::vector<SchemeSummary> writeReport(const ReportOptions& options) {
       summary_csv += t.name + "," + t.scheme + "," + formatNumber(po.omega_radps) + "," + std::to_string(po.runs) + "," +
                      std::to_string(po.failed) + "," + formatNumber(1.0 - static_cast<double>(po.failed) / po.runs) + "\n";
 
-    body << "<section><h2>" << htmlEscape(t.name) << " (" << htmlEscape(t.scheme) << ")</h2>\n<p>" << s.runs << " of "
-         << s.grid_runs << " runs in " << htmlEscape(t.file.path) << "; profile " << htmlEscape(t.profile) << ", motion "
-         << htmlEscape(t.motion) << "; success (mean error e &le; " << fixed(t.threshold, 2) << " m): "
-         << fixed(100.0 * success, 1) << " %. Dark red: failed; grey: not run. Click a cell for its runs.</p>\n<div class=\"panels\">";
+    body << "<section><h2>" << escapeHtml(t.name) << " (" << escapeHtml(t.scheme) << ")</h2>\n<p>" << s.runs << " of "
+         << s.grid_runs << " runs in " << escapeHtml(t.file.path) << "; profile " << escapeHtml(t.profile) << ", motion "
+         << escapeHtml(t.motion) << "; success (mean error e &le; " << fixedOrNa(t.threshold, 2) << " m): "
+         << fixedOrNa(100.0 * success, 1) << " %. Dark red: failed; grey: not run. Click a cell for its runs.</p>\n<div class=\"panels\">";
     std::set<const ResultRow*> shown;
     const char letters[] = "abcdefghijkl";
     int k = 0;
@@ -375,7 +360,7 @@ std::vector<SchemeSummary> writeReport(const ReportOptions& options) {
     body << "</div>\n<table class=\"summary\"><tr><th>omega [rad/s]</th><th>runs</th><th>failed</th><th>success</th></tr>";
     for (const auto& po : s.per_omega)
       body << "<tr><td>" << formatNumber(po.omega_radps) << "</td><td>" << po.runs << "</td><td>" << po.failed << "</td><td>"
-           << fixed(100.0 * (1.0 - static_cast<double>(po.failed) / po.runs), 1) << " %</td></tr>";
+           << fixedOrNa(100.0 * (1.0 - static_cast<double>(po.failed) / po.runs), 1) << " %</td></tr>";
     body << "</table></section>\n";
 
     // The runs behind the cells, and how to replay one.
@@ -416,7 +401,7 @@ std::vector<SchemeSummary> writeReport(const ReportOptions& options) {
           ".legend span{display:inline-block;width:2.2em;height:1em;vertical-align:middle}\n</style></head><body>\n"
           "<h1>coni sweep report</h1>\n<p class=\"legend\">Mean tracking error e (the paper's e-bar): ";
   for (int i = 0; i <= 4; ++i)
-    html << "<span style=\"background:" << colour(0.075 * i, 0.30, true, false) << "\"></span> " << fixed(0.075 * i, 3)
+    html << "<span style=\"background:" << colour(0.075 * i, 0.30, true, false) << "\"></span> " << fixedOrNa(0.075 * i, 3)
          << (i == 4 ? "" : " ");
   html << " m (relative to each sweep's threshold), <span style=\"background:#8b0000\"></span> failed, "
           "<span style=\"background:#dddddd\"></span> not run.</p>\n"

@@ -2,10 +2,10 @@
 
 #include <chrono>
 #include <cmath>
-#include <cstdio>
 
 #include "coni/common/physics.hpp"
 #include "coni/common/rotation.hpp"
+#include "coni/common/text.hpp"
 #include "coni/flatness/flatness.hpp"
 #include "coni/trajectories/yaw_profile.hpp"
 
@@ -23,12 +23,6 @@ void requireLimit(double value, const char* field, double low, double high) {
   if (!(value == 0.0 || (value >= low && value <= high)))
     throw InputError(std::string(field) + ": must be 0 (none) or in [" + formatNumber(low) + ", " + formatNumber(high) +
                      "], got " + formatNumber(value));
-}
-
-std::string fixed(double value, int digits) {
-  char text[64];
-  std::snprintf(text, sizeof text, "%.*f", digits, value);
-  return text;
 }
 
 }  // namespace
@@ -232,7 +226,7 @@ AuthorResult author(const TrajectorySpec& spec, const std::string& origin, const
     const double duration = trajectory.duration();
     const double count = std::floor(duration / spec.sample_step_s) + 2;
     if (count > static_cast<double>(kMaxSamples))
-      throw InputError("sample_step_s: " + formatNumber(spec.sample_step_s) + " s over " + fixed(duration, 1) + " s makes " +
+      throw InputError("sample_step_s: " + formatNumber(spec.sample_step_s) + " s over " + formatFixed(duration, 1) + " s makes " +
                        formatNumber(std::floor(count)) + " samples, above the budget of " + std::to_string(kMaxSamples));
     // Sample times: k * step; a non-periodic trajectory also gets its end, a periodic one stops
     // short of its period (the first sample stands for it).
@@ -302,11 +296,11 @@ AuthorResult author(const TrajectorySpec& spec, const std::string& origin, const
     }
     if (const auto& bad = result.check.inconsistency)
       throw InputError("sample_step_s: " + formatNumber(spec.sample_step_s) + " s is too coarse for this trajectory: its " +
-                       bad->what + " columns disagree at t = " + fixed(bad->time_s, 3) + " s (residual " +
+                       bad->what + " columns disagree at t = " + formatFixed(bad->time_s, 3) + " s (residual " +
                        formatNumber(bad->residual) + ", tolerance " + formatNumber(bad->tolerance) + ")");
     const Violation& v = result.check.violations.front();
     const std::string what = "limits." + std::string(v.limit.rfind("attitude_", 0) == 0 ? "max_" + v.limit.substr(9) : v.limit) +
-                             ": " + formatNumber(v.value) + " at t = " + fixed(v.time_s, 3) + " s exceeds " + formatNumber(v.bound);
+                             ": " + formatNumber(v.value) + " at t = " + formatFixed(v.time_s, 3) + " s exceeds " + formatNumber(v.bound);
     if (problem.time_mode != minco::TimeMode::kOptimise)
       throw InputError(what + (problem.time_mode == minco::TimeMode::kFixed ? " with the fixed durations" : " within time.total_s") +
                        " (the yaw of the sampled reference)");
@@ -323,16 +317,16 @@ AuthorResult author(const TrajectorySpec& spec, const std::string& origin, const
   const double v = spec.limits.max_speed_mps, a = spec.limits.max_accel_mps2;
   const double line_time = std::max(v > 0.0 ? length / v : 0.0, a > 0.0 ? 2.0 * std::sqrt(length / a) : 0.0);
   if (line_time > 0.0 && duration > 3.0 * line_time)
-    result.warnings.push_back("the trajectory lasts " + fixed(duration, 1) + " s, " + fixed(duration / line_time, 1) +
-                              " times the " + fixed(line_time, 1) +
+    result.warnings.push_back("the trajectory lasts " + formatFixed(duration, 1) + " s, " + formatFixed(duration / line_time, 1) +
+                              " times the " + formatFixed(line_time, 1) +
                               " s its path needs at the speed and acceleration limits (" +
                               (spec.time.mode == "optimise" ? "time.rho too small?"
                                : spec.time.mode == "total"  ? "time.total_s longer than needed?"
                                                             : "time.durations_s longer than needed?") +
                               ")");
   if (duration > 60.0 && length / duration < 0.1)
-    result.warnings.push_back("the trajectory lasts " + fixed(duration, 1) + " s at a mean speed of " +
-                              fixed(length / duration, 4) + " m/s (limits.max_speed_mps " + formatNumber(v) +
+    result.warnings.push_back("the trajectory lasts " + formatFixed(duration, 1) + " s at a mean speed of " +
+                              formatFixed(length / duration, 4) + " m/s (limits.max_speed_mps " + formatNumber(v) +
                               ", limits.max_accel_mps2 " + formatNumber(a) + ")");
   const LimitSpec paper;  // the paper vehicle's limits, coni check's defaults
   if (spec.limits.thrust_min_mps2 < paper.thrust_min_mps2 || spec.limits.thrust_max_mps2 == 0.0 ||

@@ -6,9 +6,14 @@
 #include "coni/common/physics.hpp"
 
 #include "coni/common/rotation.hpp"
+#include "coni/sim/seed_streams.hpp"
 
 namespace coni::sim {
 namespace {
+
+// pi rounded up at four decimals, not pi itself: a config may write a half turn as 3.1416,
+// and every config accepted so far stays accepted.
+constexpr double kMaxInitialRotation_rad = 3.1416;
 
 const SimulatorConfig& validated(const SimulatorConfig& config) {
   config.validate();
@@ -55,7 +60,8 @@ void SimulatorConfig::validate() const {
     requireField(std::abs(initial_velocity_N_mps(i)) <= 30.0, "initial_velocity_N_mps", "within +-30 on each axis",
                  initial_velocity_N_mps(i));
   }
-  requireField(initial_rotation_N_rad.norm() <= 3.1416, "initial_rotation_N_rad", "of norm <= pi", initial_rotation_N_rad.norm());
+  requireField(initial_rotation_N_rad.norm() <= kMaxInitialRotation_rad, "initial_rotation_N_rad", "of norm <= pi",
+               initial_rotation_N_rad.norm());
   motion.validate();
   try {
     vehicle.validate();
@@ -106,18 +112,18 @@ void SimulatorConfig::validate() const {
 
 Simulator::Simulator(const SimulatorConfig& config, double horizon_s)
     : config_(validated(config)),
-      motion_(config.motion, deriveSeed(config.seed, 1)),
+      motion_(config.motion, deriveSeed(config.seed, seed_streams::kTargetMotion)),
       target_(motion_.at(0.0)),
       quadrotor_(config.quadrotor, config.vehicle,
                  worldStateFromRelative(target_, mpc::RelativeState{config.initial_position_N_m, config.initial_velocity_N_mps,
                                                                     quaternionFromRotationVector(config.initial_rotation_N_rad)}),
-                 config.effects(), deriveSeed(config.seed, 6)),
-      imu_(config.imu, deriveSeed(config.seed, 2)),
-      estimator_(config.estimate, deriveSeed(config.seed, 3)),
-      faults_(config.faults, horizon_s, deriveSeed(config.seed, 7)),
+                 config.effects(), deriveSeed(config.seed, seed_streams::kQuadrotor)),
+      imu_(config.imu, deriveSeed(config.seed, seed_streams::kTargetImu)),
+      estimator_(config.estimate, deriveSeed(config.seed, seed_streams::kRelativeEstimate)),
+      faults_(config.faults, horizon_s, deriveSeed(config.seed, seed_streams::kFaults)),
       imu_period_steps_(std::lround(1.0 / (config.imu.rate_hz * config.step_s))),
-      gusts_(config.wind.gust_sigma_W_mps, config.wind.gust_time_constant_s, config.step_s, deriveSeed(config.seed, 4)),
-      delay_draws_(deriveSeed(config.seed, 5)) {
+      gusts_(config.wind.gust_sigma_W_mps, config.wind.gust_time_constant_s, config.step_s, deriveSeed(config.seed, seed_streams::kWindGusts)),
+      delay_draws_(deriveSeed(config.seed, seed_streams::kComputationDelay)) {
   imu_.sample(target_, activeFaults(), config_.faults.imu_outlier.accel_mps2, config_.faults.imu_outlier.gyro_radps);
   if (config_.wind.enabled()) wind_W_mps_ = config_.wind.mean_W_mps + gusts_.value();
   applied_.thrust_mps2 = kGravity_mps2;

@@ -91,7 +91,7 @@ void BM_RiccatiQpSolve(benchmark::State& state) {
   start.p_N_m = {-1.5, 0.4, 1.6};
   start.v_N_mps = {0.3, -0.2, 0.0};
   start.q_NB = Eigen::Quaterniond(Eigen::AngleAxisd(0.2, Eigen::Vector3d(1, 2, 3).normalized()));
-  mpc::Trajectory plan;
+  mpc::Plan plan;
   plan.resize(N);
   plan.x[0] = start.toVector();
   for (int k = 0; k < N; ++k) {

@@ -89,7 +89,7 @@ TEST(Controller, ConvergedSqpAgreesWithIpopt) {
 
     OptimalControlProblem ocp(config);
     ocp.setFrame(c.imu);
-    Trajectory guess;  // hover from the estimate: Ipopt starts from scratch, not from SQP's answer
+    Plan guess;  // hover from the estimate: Ipopt starts from scratch, not from SQP's answer
     guess.resize(ocp.horizon());
     guess.x[0] = c.estimate.toVector();
     for (int k = 0; k < ocp.horizon(); ++k) {
@@ -112,7 +112,7 @@ TEST(Controller, IpoptReadsNoOptionsFileFromTheWorkingFolder) {
   OptimalControlProblem ocp(config);
   const RandomCase c = randomCase(engine, ocp.horizon());
   ocp.setFrame(c.imu);
-  auto solve = [&](Trajectory& plan) {
+  auto solve = [&](Plan& plan) {
     plan.resize(ocp.horizon());
     plan.x[0] = c.estimate.toVector();
     for (int k = 0; k < ocp.horizon(); ++k) {
@@ -122,7 +122,7 @@ TEST(Controller, IpoptReadsNoOptionsFileFromTheWorkingFolder) {
     int iterations = 0;
     return solveWithIpopt(ocp, c.references, c.estimate.toVector(), plan, iterations, 1e-10);
   };
-  Trajectory here, elsewhere;
+  Plan here, elsewhere;
   ASSERT_TRUE(solve(here));
   const std::filesystem::path home = std::filesystem::current_path();
   const std::filesystem::path folder = std::filesystem::temp_directory_path() / ("coni-ipopt-opt-" + std::to_string(::getpid()));

@@ -160,7 +160,7 @@ TEST(FastKernels, Rk4SensitivitiesReuseTheFramePartExactly) {
 
 // A trajectory and references away from each other, the attitude turned, as in a flight.
 struct Linearisation {
-  Trajectory t;
+  Plan t;
   std::vector<StageReference> references;
   StateVector x0;
 };

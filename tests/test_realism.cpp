@@ -275,7 +275,7 @@ TEST(RelativeEstimate, CorrelatedNoiseHasItsSigmaAndExponentialAutocorrelation) 
   config.rate_hz = 50.0;
   config.correlated.position_m = 0.1;
   config.correlated.time_constant_s = 0.5;
-  RelativeEstimator estimator(config, 3);
+  SimulatedLocalisation estimator(config, 3);
   const mpc::RelativeState truth;
   std::vector<double> x;
   RelativeMeasurement m;
@@ -297,7 +297,7 @@ TEST(RelativeEstimate, OutliersAndDropoutsComeAtTheirRates) {
   config.outlier_probability = 0.05;
   config.outlier_m = 0.7;
   config.dropout_probability = 0.1;
-  RelativeEstimator estimator(config, 11);
+  SimulatedLocalisation estimator(config, 11);
   const mpc::RelativeState truth;
   int outliers = 0, dropped = 0, n = 100000;
   RelativeMeasurement m;
@@ -427,7 +427,7 @@ TEST(Realistic, SwitchingOneEffectOffDoesNotShiftAnothersDraws) {
   EstimateNoiseConfig quiet = config;
   quiet.outlier_probability = 0.0;
   quiet.dropout_probability = 0.0;
-  RelativeEstimator a(config, 5), b(quiet, 5);
+  SimulatedLocalisation a(config, 5), b(quiet, 5);
   RelativeMeasurement ma, mb;
   int compared = 0;
   for (int k = 0; k < 1000; ++k) {

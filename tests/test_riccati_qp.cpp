@@ -26,7 +26,7 @@ QpProblem realisticQp(std::mt19937_64& engine, ControllerConfig config,
   frame.rate_N_radps = {0.0, 0.0, 0.7};
   frame.specific_force_N_mps2 = {0.2, 0.5, 9.81};
   ocp.setFrame(frame);
-  Trajectory t;
+  Plan t;
   t.resize(N);
   RelativeState start;
   start.p_N_m = {-1.0, 0.5, 2.0};

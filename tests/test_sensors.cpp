@@ -40,7 +40,7 @@ void expectGaussian(const Moments& m, double sigma, const char* what) {
 
 TEST(RelativeEstimate, NoiseHasThePapersSigmasAndZeroMean) {
   const EstimateNoiseConfig config;  // the paper's: 0.025 m, 0.025 m/s, 0.044 rad
-  RelativeEstimator estimator(config, 42);
+  SimulatedLocalisation estimator(config, 42);
   mpc::RelativeState truth;
   truth.p_N_m = {-1.0, 0.5, 2.0};
   truth.v_N_mps = {0.2, 0.0, -0.1};
@@ -137,7 +137,7 @@ TEST(RelativeEstimate, LatencyReturnsTheTruthFromThatLongAgo) {
   EstimateNoiseConfig config;
   config.position_m = config.velocity_mps = config.attitude_rad = 0.0;
   config.latency_s = 0.03;
-  RelativeEstimator estimator(config, 1);
+  SimulatedLocalisation estimator(config, 1);
   for (int k = 0; k <= 50; ++k) {
     mpc::RelativeState truth;
     truth.p_N_m = {0.01 * k, 0.0, 0.0};

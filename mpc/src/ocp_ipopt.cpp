@@ -19,7 +19,7 @@ constexpr double kIpoptInfinity = 2e19;
 class OcpNlp final : public Ipopt::TNLP {
  public:
   OcpNlp(const OptimalControlProblem& ocp, const std::vector<StageReference>& references, const StateVector& x0,
-         Trajectory& trajectory)
+         Plan& trajectory)
       : ocp_(ocp), references_(references), x0_(x0), trajectory_(trajectory), N_(ocp.horizon()) {
     scratch_.resize(N_);
   }
@@ -29,7 +29,7 @@ class OcpNlp final : public Ipopt::TNLP {
   int stateIndex(int k) const { return kStateSize * k; }
   int inputIndex(int k) const { return kStateSize * (N_ + 1) + kInputSize * k; }
 
-  void unpack(const double* z, Trajectory& t) const {
+  void unpack(const double* z, Plan& t) const {
     for (int k = 0; k <= N_; ++k) t.x[k] = Eigen::Map<const StateVector>(z + stateIndex(k));
     for (int k = 0; k < N_; ++k) t.u[k] = Eigen::Map<const InputVector>(z + inputIndex(k));
   }
@@ -130,16 +130,16 @@ class OcpNlp final : public Ipopt::TNLP {
   const OptimalControlProblem& ocp_;
   const std::vector<StageReference>& references_;
   StateVector x0_;
-  Trajectory& trajectory_;
+  Plan& trajectory_;
   int N_;
-  Trajectory scratch_;
+  Plan scratch_;
   QpProblem qp_;
 };
 
 }  // namespace
 
 bool solveWithIpopt(const OptimalControlProblem& ocp, const std::vector<StageReference>& references, const StateVector& x0,
-                    Trajectory& trajectory, int& iterations, double tolerance) {
+                    Plan& trajectory, int& iterations, double tolerance) {
   Ipopt::SmartPtr<OcpNlp> nlp = new OcpNlp(ocp, references, x0, trajectory);
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
   app->Options()->SetIntegerValue("print_level", 0);

@@ -70,7 +70,7 @@ void EstimateNoiseConfig::validate() const {
                dropout_probability);
 }
 
-RelativeEstimator::RelativeEstimator(const EstimateNoiseConfig& config, std::uint64_t seed)
+SimulatedLocalisation::SimulatedLocalisation(const EstimateNoiseConfig& config, std::uint64_t seed)
     : config_(config),
       position_noise_(deriveSeed(seed, seed_streams::kEstimatePositionNoise)),
       velocity_noise_(deriveSeed(seed, seed_streams::kEstimateVelocityNoise)),
@@ -82,7 +82,7 @@ RelativeEstimator::RelativeEstimator(const EstimateNoiseConfig& config, std::uin
   config_.validate();
 }
 
-mpc::RelativeState RelativeEstimator::estimate(double t_s, const mpc::RelativeState& truth, double extra_latency_s) {
+mpc::RelativeState SimulatedLocalisation::estimate(double t_s, const mpc::RelativeState& truth, double extra_latency_s) {
   history_.emplace_back(t_s, truth);
   // Keep the newest sample that is old enough, and everything after it. A tiny slack
   // keeps a latency that is a whole number of steps from losing a step to round-off.
@@ -95,14 +95,14 @@ mpc::RelativeState RelativeEstimator::estimate(double t_s, const mpc::RelativeSt
   return estimate;
 }
 
-bool RelativeEstimator::measure(double t_s, const mpc::RelativeState& truth, unsigned fault_mask, double extra_latency_s,
+bool SimulatedLocalisation::measure(double t_s, const mpc::RelativeState& truth, unsigned fault_mask, double extra_latency_s,
                                 double fault_outlier_m, RelativeMeasurement& out) {
   out.state = estimate(t_s, truth, extra_latency_s);
   out.arrival_s = t_s;
   return finish(history_.front().first, fault_mask, fault_outlier_m, out);
 }
 
-bool RelativeEstimator::measureNow(double stamp_s, const mpc::RelativeState& truth, unsigned fault_mask, double fault_outlier_m,
+bool SimulatedLocalisation::measureNow(double stamp_s, const mpc::RelativeState& truth, unsigned fault_mask, double fault_outlier_m,
                                    RelativeMeasurement& out) {
   out.state = truth;
   out.state.p_N_m += position_noise_.gaussian3(config_.position_m);
@@ -111,7 +111,7 @@ bool RelativeEstimator::measureNow(double stamp_s, const mpc::RelativeState& tru
   return finish(stamp_s, fault_mask, fault_outlier_m, out);
 }
 
-bool RelativeEstimator::finish(double stamp_s, unsigned fault_mask, double fault_outlier_m, RelativeMeasurement& out) {
+bool SimulatedLocalisation::finish(double stamp_s, unsigned fault_mask, double fault_outlier_m, RelativeMeasurement& out) {
   out.stamp_s = stamp_s;
   // The Gauss-Markov error, exactly discretised over the time since its last draw.
   const CorrelatedNoiseConfig& c = config_.correlated;

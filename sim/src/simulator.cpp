@@ -119,7 +119,7 @@ Simulator::Simulator(const SimulatorConfig& config, double horizon_s)
                                                                     quaternionFromRotationVector(config.initial_rotation_N_rad)}),
                  config.effects(), deriveSeed(config.seed, seed_streams::kQuadrotor)),
       imu_(config.imu, deriveSeed(config.seed, seed_streams::kTargetImu)),
-      estimator_(config.estimate, deriveSeed(config.seed, seed_streams::kRelativeEstimate)),
+      localisation_(config.estimate, deriveSeed(config.seed, seed_streams::kRelativeEstimate)),
       faults_(config.faults, horizon_s, deriveSeed(config.seed, seed_streams::kFaults)),
       imu_period_steps_(std::lround(1.0 / (config.imu.rate_hz * config.step_s))),
       gusts_(config.wind.gust_sigma_W_mps, config.wind.gust_time_constant_s, config.step_s, deriveSeed(config.seed, seed_streams::kWindGusts)),
@@ -132,7 +132,7 @@ Simulator::Simulator(const SimulatorConfig& config, double horizon_s)
     estimate_period_steps_ = std::lround(1.0 / (config_.estimate.rate_hz * config_.step_s));
     // As if the localisation had been running: a measurement of the start, arrived at t = 0.
     RelativeMeasurement first;
-    if (estimator_.measureNow(0.0, trueRelativeState(), activeFaults(), config_.faults.estimate_outlier.magnitude_m, first)) {
+    if (localisation_.measureNow(0.0, trueRelativeState(), activeFaults(), config_.faults.estimate_outlier.magnitude_m, first)) {
       first.arrival_s = 0.0;
       newest_ = first;
       measurement_arrived_ = true;
@@ -188,7 +188,7 @@ void Simulator::worldStep() {
   }
   if (estimate_period_steps_ > 0 && step_count_ % estimate_period_steps_ == 0) {
     RelativeMeasurement m;
-    if (estimator_.measureNow(time_s(), trueRelativeState(), now_mask, config_.faults.estimate_outlier.magnitude_m, m)) {
+    if (localisation_.measureNow(time_s(), trueRelativeState(), now_mask, config_.faults.estimate_outlier.magnitude_m, m)) {
       const double extra = (now_mask & kFaultLatencyStep) ? config_.faults.latency_step.extra_latency_s : 0.0;
       m.arrival_s = m.stamp_s + config_.estimate.latency_s + extra;
       in_flight_.push_back(m);
@@ -204,7 +204,7 @@ const std::vector<RelativeMeasurement>& Simulator::pollMeasurements() {
     // The paper's estimate: taken at the control step, of the truth latency_s ago.
     const double extra = (mask & kFaultLatencyStep) ? config_.faults.latency_step.extra_latency_s : 0.0;
     RelativeMeasurement m;
-    if (estimator_.measure(now, trueRelativeState(), mask, extra, config_.faults.estimate_outlier.magnitude_m, m))
+    if (localisation_.measure(now, trueRelativeState(), mask, extra, config_.faults.estimate_outlier.magnitude_m, m))
       arrived_.push_back(m);
   } else {
     for (auto it = in_flight_.begin(); it != in_flight_.end();) {

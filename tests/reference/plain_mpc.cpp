@@ -249,7 +249,7 @@ void stateResidual(const StateVector& x, const StageReference& reference, Residu
   }
 }
 
-void linearise(const OptimalControlProblem& ocp, const Trajectory& t, const std::vector<StageReference>& references,
+void linearise(const OptimalControlProblem& ocp, const Plan& t, const std::vector<StageReference>& references,
                const StateVector& x0, QpProblem& qp) {
   const ControllerConfig& config_ = ocp.config();
   const int N_ = ocp.horizon();

@@ -16,7 +16,7 @@ StateVector discreteStep(const StateVector& x, const InputVector& u, const Frame
 void stateResidual(const StateVector& x, const StageReference& reference, ResidualVector& r, ResidualJacobian* J);
 
 // OptimalControlProblem::linearise with dense J'WJ products and the plain discreteStep.
-void linearise(const OptimalControlProblem& ocp, const Trajectory& trajectory, const std::vector<StageReference>& references,
+void linearise(const OptimalControlProblem& ocp, const Plan& trajectory, const std::vector<StageReference>& references,
                const StateVector& x0, QpProblem& qp);
 
 // The Riccati active-set solver with the dense recursion.
@@ -42,7 +42,7 @@ class Controller {
   int horizon() const { return ocp_.horizon(); }
   Command step(double t_s, const RelativeState& estimate, const FrameMotion& imu,
                const std::vector<StageReference>& references, SolveInfo& info) noexcept;
-  const Trajectory& plan() const { return plan_; }
+  const Plan& plan() const { return plan_; }
 
  private:
   void prepare(double t_s, const FrameMotion& imu, const std::vector<StageReference>& references);
@@ -56,7 +56,7 @@ class Controller {
   QpProblem qp_;
   RiccatiQpSolver qp_solver_;
   QpSolution qp_solution_;
-  Trajectory plan_, good_plan_;
+  Plan plan_, good_plan_;
   const std::vector<StageReference>* references_ = nullptr;
   bool have_plan_ = false, have_good_ = false, prepared_ = false;
   double plan_time_s_ = 0.0, good_time_s_ = 0.0, step_time_s_ = 0.0;

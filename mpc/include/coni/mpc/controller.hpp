@@ -46,7 +46,7 @@ struct SolveInfo {
 // The Ipopt backend (ocp_ipopt.cpp): solves the whole NLP from `guess`; returns false when
 // Ipopt fails. Exposed for the SQP-against-Ipopt test.
 bool solveWithIpopt(const OptimalControlProblem& ocp, const std::vector<StageReference>& references,
-                    const StateVector& x0, Trajectory& guess_and_solution, int& iterations, double tolerance = 1e-10);
+                    const StateVector& x0, Plan& guess_and_solution, int& iterations, double tolerance = 1e-10);
 
 class Controller {
  public:
@@ -67,7 +67,7 @@ class Controller {
                const Eigen::Vector3d& world_fixed_N_mps2 = Eigen::Vector3d::Zero());
   Command feedback(const RelativeState& estimate, SolveInfo& info);
 
-  const Trajectory& plan() const { return plan_; }
+  const Plan& plan() const { return plan_; }
   void reset() { have_plan_ = have_good_ = false; }
 
  private:
@@ -82,7 +82,7 @@ class Controller {
   QpSettings qp_settings_;
   RiccatiQpSolver qp_solver_;
   QpSolution qp_solution_;
-  Trajectory plan_, good_plan_;
+  Plan plan_, good_plan_;
   const std::vector<StageReference>* references_ = nullptr;
   bool have_plan_ = false, have_good_ = false, prepared_ = false;
   double plan_time_s_ = 0.0, good_time_s_ = 0.0, step_time_s_ = 0.0;

@@ -51,10 +51,12 @@ struct RelativeMeasurement {
   bool outlier = false;  // the truth about it: an injected outlier (random or a fault)
 };
 
-// The noise, outliers and dropouts of the measurements; the timing is the simulator's.
-class RelativeEstimator {
+// The localisation system the simulator stands in for (motion capture, vision, UWB): the noise,
+// outliers and dropouts of its relative estimates; the timing is the simulator's. Not the
+// controller's filter (estimation::RelativeStateEstimator).
+class SimulatedLocalisation {
  public:
-  RelativeEstimator(const EstimateNoiseConfig& config, std::uint64_t seed);
+  SimulatedLocalisation(const EstimateNoiseConfig& config, std::uint64_t seed);
   // The paper's estimate (rate_hz 0): records the truth at time t_s (call at every control
   // step, in time order) and returns the newest recorded truth at least latency_s +
   // extra_latency_s old, with fresh noise.

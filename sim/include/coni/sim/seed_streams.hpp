@@ -16,7 +16,7 @@ namespace coni::sim::seed_streams {
 // From the flight seed: each component's seed.
 inline constexpr std::uint64_t kTargetMotion = 1;      // TargetMotion: the random motion's sinusoids
 inline constexpr std::uint64_t kTargetImu = 2;         // TargetImu: the vehicle IMU's noise
-inline constexpr std::uint64_t kRelativeEstimate = 3;  // RelativeEstimator: the estimate's noise
+inline constexpr std::uint64_t kRelativeEstimate = 3;  // SimulatedLocalisation: the estimate's noise
 inline constexpr std::uint64_t kWindGusts = 4;         // the wind gusts' Gauss-Markov process
 inline constexpr std::uint64_t kComputationDelay = 5;  // the controller's computation time, each step
 inline constexpr std::uint64_t kQuadrotor = 6;         // Quadrotor: its rate gyro's noise
@@ -31,7 +31,7 @@ inline constexpr std::uint64_t kImuGyroNoise = 202;        // white noise on the
 inline constexpr std::uint64_t kImuVibrationPhases = 203;  // the vibration's phases, drawn once
 inline constexpr std::uint64_t kImuOutliers = 204;         // the outlier fault's spike directions
 
-// From RelativeEstimator's seed.
+// From SimulatedLocalisation's seed.
 inline constexpr std::uint64_t kEstimatePositionNoise = 301;    // white noise on p
 inline constexpr std::uint64_t kEstimateVelocityNoise = 302;    // white noise on v
 inline constexpr std::uint64_t kEstimateAttitudeNoise = 303;    // white noise on q

@@ -65,7 +65,7 @@ class Simulator {
   const QuadrotorState& quadrotor() const { return quadrotor_.state(); }
   mpc::RelativeState trueRelativeState() const { return relativeStateFromWorld(target_, quadrotor_.state()); }
   // The paper's estimate: draws fresh estimate noise (rate_hz 0 only; call once per control step).
-  mpc::RelativeState estimatedRelativeState() { return estimator_.estimate(time_s(), trueRelativeState()); }
+  mpc::RelativeState estimatedRelativeState() { return localisation_.estimate(time_s(), trueRelativeState()); }
   // The relative measurements that have arrived by now since the last call, oldest first
   // (with rate_hz 0, the one taken now, unless dropped). Call once per control step.
   const std::vector<RelativeMeasurement>& pollMeasurements();
@@ -93,7 +93,7 @@ class Simulator {
   TargetState target_;
   Quadrotor quadrotor_;
   TargetImu imu_;
-  RelativeEstimator estimator_;
+  SimulatedLocalisation localisation_;
   FaultSchedule faults_;
   long step_count_ = 0;
   long imu_period_steps_;

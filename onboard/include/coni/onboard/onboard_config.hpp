@@ -75,7 +75,8 @@ OnboardConfig controllerPreset(const std::string& name);
 // The vehicle the controller models: `flown`, or the one model.vehicle names (loaded; an
 // InputError names it when it cannot be).
 vehicles::VehicleDescription modelledVehicle(const OnboardConfig& config, const vehicles::VehicleDescription& flown);
-// The MPC's config on the modelled vehicle: its limits as the input bounds.
+// The MPC's config as the controller flies it: the modelled vehicle's limits as the input
+// bounds, and beta.hold_s as the horizon's beta hold (neither is an MPC key of its own).
 mpc::ControllerConfig mpcOnVehicle(const OnboardConfig& config, const vehicles::VehicleDescription& modelled);
 // The rotor drag the controller models (zero with model.rotor_drag false).
 Eigen::Vector3d modelledRotorDrag_B_per_s(const OnboardConfig& config, const vehicles::VehicleDescription& modelled);

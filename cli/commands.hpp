@@ -21,6 +21,7 @@ int sweepCommand(const std::vector<std::string>& arguments, std::ostream& out);
 int controllerConfigCommand(const std::vector<std::string>& arguments, std::ostream& out);
 int playbackCommand(const std::vector<std::string>& arguments, std::ostream& out);
 int vehicleCommand(const std::vector<std::string>& arguments, std::ostream& out);
+int onboardCommand(const std::vector<std::string>& arguments, std::ostream& out);
 
 // Options shared by every subcommand that runs the simulator: --profile, --vehicle, --sim-config, --set, --seed, --v, --omega.
 std::vector<Option> simulatorOptions();

@@ -21,6 +21,7 @@ const Subcommand kSubcommands[] = {
     {"check", "check a reference file against the controller's limits", coni::cli::checkCommand},
     {"fly", "fly CoNi-MPC in closed loop against a moving target", coni::cli::flyCommand},
     {"sweep", "the paper's (r, v, omega) study: resumable, parallel, sharded; merge, compare, report", coni::cli::sweepCommand},
+    {"onboard", "fly CoNi-MPC on a companion computer: a real PX4 quadrotor over MAVLink", coni::cli::onboardCommand},
     {"playback", "write a flight's playback page: one HTML file with 3D view, timeline and plots", coni::cli::playbackCommand},
     {"paper-table", "the paper's Table I in simulation, beside its real-world errors", coni::cli::paperTableCommand},
     {"model-check", "check the relative model against the world-frame simulation", coni::cli::modelCheckCommand},

@@ -3,6 +3,7 @@
 // STATUSTEXT naming it, no command after it, exit 1 after the linger), the retries of a refused
 // arming, and the property that no arm, disarm or mode command comes without --arm over
 // randomised input sequences.
+#include <cstdio>
 #include <cstring>
 #include <functional>
 #include <random>
@@ -50,11 +51,9 @@ struct Harness {
   // One tick with inputs stamped 20 ms ago; returns its actions (copied: the next call reuses them).
   MissionActions tick() {
     in.now_s = t;
-    if (fresh) {
-      in.relative_stamp_s = t - 0.02;
-      in.imu_stamp_s = t - 0.005;
-      if (heartbeats) in.heartbeat_arrival_s = t;
-    }
+    if (fresh) in.relative_stamp_s = t - 0.02;
+    if (fresh_imu) in.imu_stamp_s = t - 0.005;
+    if (heartbeats) in.heartbeat_arrival_s = t;
     MissionActions a = mission.tick(in);
     record(a);
     if (a.guidance != Guidance::kNone && a.guidance != Guidance::kMinimumThrust) {
@@ -120,7 +119,7 @@ struct Harness {
   MissionInputs in;
   StepCheck step;
   double t = 100.0;  // the monotonic clock's origin is arbitrary
-  bool fresh = true, heartbeats = true, autopilot_answers = true;
+  bool fresh = true, fresh_imu = true, heartbeats = true, autopilot_answers = true;
   int refuse_arming = 0;
   std::vector<mavlink::CommandLong> commands;
   std::vector<std::string> texts;
@@ -227,7 +226,7 @@ TEST(Mission, EveryAbortStopsTheStreamSendsItsCriticalTextAndExitsOneAfterTheLin
   const std::vector<AbortCase> cases = {
       {"signal", false, Phase::kTracking, [](Harness& h) { h.in.stop_signals = 1; }, AbortReason::kSignal},
       {"stale-relative", false, Phase::kTracking, [](Harness& h) { h.fresh = false; }, AbortReason::kStaleRelativeState},
-      {"stale-imu", false, Phase::kGoingToStart, [](Harness& h) { h.in.imu_stamp_s = h.t - 0.2; h.fresh = false; h.in.relative_stamp_s = h.t; },
+      {"stale-imu", false, Phase::kGoingToStart, [](Harness& h) { h.fresh_imu = false; },
        AbortReason::kStaleTargetImu},
       {"nan-relative", false, Phase::kTracking, [](Harness& h) { h.in.non_finite_relative = true; }, AbortReason::kNonFiniteRelativeState},
       {"nan-imu", false, Phase::kStreaming, [](Harness& h) { h.in.non_finite_imu = true; }, AbortReason::kNonFiniteTargetImu},
@@ -308,6 +307,7 @@ TEST(Mission, ASignalDuringTheLingerEndsItAtOnce) {
 // one is produced only in switching-mode, arming and disarming.
 TEST(Mission, NoArmOrModeCommandWithoutArmOverRandomisedInputs) {
   for (const bool arm : {false, true}) {
+    int engaged = 0;  // runs that reached going-to-start: the sequences exercise the flight's phases too
     for (std::uint64_t seed = 1; seed <= 60; ++seed) {
       std::mt19937_64 rng(seed);
       std::uniform_real_distribution<double> u(0.0, 1.0);
@@ -319,6 +319,7 @@ TEST(Mission, NoArmOrModeCommandWithoutArmOverRandomisedInputs) {
         if (u(rng) < 0.3) h.in.p_N_m = u(rng) < 0.5 ? h.mission.setup().start_N_m : Eigen::Vector3d(u(rng) - 0.5, u(rng) - 0.5, 2 * u(rng) - 0.2);
         h.in.v_N_mps = u(rng) < 0.8 ? Eigen::Vector3d::Zero() : Eigen::Vector3d(u(rng), 0.0, 0.0);
         h.fresh = u(rng) < 0.995;
+        h.fresh_imu = u(rng) < 0.995;
         h.heartbeats = u(rng) < 0.999;
         h.in.non_finite_relative = u(rng) < 0.0005;
         h.step.fallback = u(rng) < 0.05;
@@ -332,8 +333,12 @@ TEST(Mission, NoArmOrModeCommandWithoutArmOverRandomisedInputs) {
         }
         if (h.mission.phase() == Phase::kAborted && a.finished) break;
       }
-      if (!arm) EXPECT_TRUE(h.commands.empty()) << "seed " << seed;
+      if (!arm) {
+        EXPECT_TRUE(h.commands.empty()) << "seed " << seed;
+      }
+      for (const Transition& t : h.mission.transitions()) engaged += t.to == Phase::kGoingToStart;
     }
+    EXPECT_GE(engaged, 10);
   }
 }
 

@@ -139,7 +139,7 @@ void Mission::guidance(double now_s) {
     actions_.finished = true;
     actions_.exit_code = 0;
   } else if (phase_ == Phase::kAborted) {
-    actions_.finished = now_s - phase_start_s_ >= config_.mission.abort_linger_s;
+    actions_.finished = linger_cut_ || now_s - phase_start_s_ >= config_.mission.abort_linger_s;
     actions_.exit_code = 1;
   }
 }
@@ -158,7 +158,7 @@ const MissionActions& Mission::tick(const MissionInputs& in) {
 
   if (phase_ == Phase::kAborted) {
     // A signal after the abort ends the linger at once.
-    if (in.stop_signals > signals_at_abort_) phase_start_s_ = now - timing.abort_linger_s;
+    if (in.stop_signals > signals_at_abort_) linger_cut_ = true;
     guidance(now);
     return actions_;
   }

@@ -147,6 +147,7 @@ class Mission {
   std::uint64_t commands_sent_ = 0;
   int fallback_streak_ = 0;
   int signals_at_abort_ = 0;
+  bool linger_cut_ = false;
   int stop_signals_ = 0;  // as of the last tick
   Touchdown touchdown_;
   std::vector<Transition> transitions_;

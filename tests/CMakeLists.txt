@@ -124,3 +124,9 @@ add_executable(coni_mavlink_crosscheck_tool mavlink_crosscheck_tool.cpp)
 target_link_libraries(coni_mavlink_crosscheck_tool PRIVATE coni_mavlink)
 add_test(NAME mavlink_crosscheck
          COMMAND ${CONI_NODE} ${PROJECT_SOURCE_DIR}/mavlink/crosscheck/crosscheck.mjs $<TARGET_FILE:coni_mavlink_crosscheck_tool>)
+
+# coni onboard's loop against a fake vehicle, every allocation counted.
+add_executable(coni_runtime_allocation_tests test_runtime_allocation.cpp support/counting_new.cpp)
+target_include_directories(coni_runtime_allocation_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(coni_runtime_allocation_tests PRIVATE coni_runtime GTest::gtest_main)
+gtest_discover_tests(coni_runtime_allocation_tests DISCOVERY_TIMEOUT 60)

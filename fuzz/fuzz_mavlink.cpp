@@ -43,7 +43,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   Parser whole;
   whole.feed(std::span(data, size), [&](const Frame& frame) { frames.push_back(frame); });
   const ParserStats& s = whole.stats();
-  if (s.bytes != size || s.bytes != s.frame_bytes + s.skipped_bytes + s.garbage_bytes + whole.pending())
+  if (s.bytes != size || s.bytes != s.frame_bytes + s.other_bytes + s.skipped_bytes + s.garbage_bytes + whole.pending())
     coni::fuzz::fail("the parser's byte counts do not add up");
   if (s.frames != frames.size()) coni::fuzz::fail("the parser counts frames it did not hand out");
 

@@ -3,6 +3,8 @@
 //                        frame's header and fields as a JSON line, then the parser's counts
 //   encode SEED COUNT    COUNT messages of each kind with random fields; prints each one's
 //                        fields and its frame as hex, a JSON line each
+//   table                the compiled common message table (commonMessages()), a JSON line an
+//                        entry
 // Fields are printed under their common.xml names, each from its member by hand (not through
 // the codec's field lists), so that a member bound to the wrong field shows. Floats print as
 // their IEEE bits (exact), 64-bit integers as strings, STATUSTEXT's text as the hex of its bytes
@@ -213,12 +215,13 @@ int decodeStdin() {
   const ParserStats& s = parser.stats();
   std::printf("{\"stats\":{\"bytes\":%llu,\"frames\":%llu,\"garbage_bytes\":%llu,\"bad_checksum\":%llu,"
               "\"unknown_message_id\":%llu,\"bad_length\":%llu,\"unsupported_incompat_flags\":%llu,\"pending\":%zu,"
-              "\"sequence_gaps\":%llu}}\n",
+              "\"sequence_gaps\":%llu,\"other_frames\":%llu,\"other_bytes\":%llu}}\n",
               static_cast<unsigned long long>(s.bytes), static_cast<unsigned long long>(s.frames),
               static_cast<unsigned long long>(s.garbage_bytes), static_cast<unsigned long long>(s.bad_checksum),
               static_cast<unsigned long long>(s.unknown_message_id), static_cast<unsigned long long>(s.bad_length),
               static_cast<unsigned long long>(s.unsupported_incompat_flags), parser.pending(),
-              static_cast<unsigned long long>(s.sequence_gaps));
+              static_cast<unsigned long long>(s.sequence_gaps), static_cast<unsigned long long>(s.other_frames),
+              static_cast<unsigned long long>(s.other_bytes));
   return all_printed ? 0 : 1;
 }
 
@@ -265,8 +268,16 @@ void encodeRandom(std::mt19937_64& random, int count, std::uint8_t& sequence) {
 
 }  // namespace
 
+int printTable() {
+  for (const MessageInfo& info : commonMessages())
+    std::printf("{\"id\":%u,\"name\":\"%s\",\"crc_extra\":%u,\"base_length\":%u,\"full_length\":%u}\n", info.id,
+                info.name, info.crc_extra, info.base_length, info.full_length);
+  return 0;
+}
+
 int main(int argc, char** argv) {
   const std::string mode = argc > 1 ? argv[1] : "";
+  if (mode == "table" && argc == 2) return printTable();
   if (mode == "decode" && argc == 2) return decodeStdin();
   if (mode == "encode" && argc == 4) {
     std::mt19937_64 random(std::stoull(argv[2]));
@@ -283,6 +294,6 @@ int main(int argc, char** argv) {
     encodeRandom<Statustext>(random, count, sequence);
     return 0;
   }
-  std::fprintf(stderr, "usage: %s decode < frames.hex | %s encode SEED COUNT\n", argv[0], argv[0]);
+  std::fprintf(stderr, "usage: %s decode < frames.hex | %s encode SEED COUNT | %s table\n", argv[0], argv[0], argv[0]);
   return 2;
 }

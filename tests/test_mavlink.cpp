@@ -54,7 +54,7 @@ Parsed parse(const Bytes& stream) {
 
 void expectCountsAddUp(const Parser& parser) {
   const ParserStats& s = parser.stats();
-  EXPECT_EQ(s.bytes, s.frame_bytes + s.skipped_bytes + s.garbage_bytes + parser.pending());
+  EXPECT_EQ(s.bytes, s.frame_bytes + s.other_bytes + s.skipped_bytes + s.garbage_bytes + parser.pending());
 }
 
 void append(Bytes& to, const Bytes& from) { to.insert(to.end(), from.begin(), from.end()); }
@@ -83,6 +83,36 @@ TEST(MavlinkCodec, KnowsTheNineMessagesByIdWithTheirPublishedCrcExtra) {
     EXPECT_EQ(findMessage(id)->crc_extra, crc_extra) << id;
   }
   EXPECT_EQ(findMessage(1), nullptr);  // SYS_STATUS: not one of ours
+}
+
+TEST(MavlinkCodec, TheCommonTableHoldsEveryCommonMessageSortedWithTheNineAsComputed) {
+  const std::span<const MessageInfo> common = commonMessages();
+  // mavlink-mappings 1.0.21-20250824-1: 214 messages of common.xml, HEARTBEAT (minimal.xml) and
+  // AUTOPILOT_VERSION (standard.xml). mavlink_crosscheck compares every entry with the package.
+  EXPECT_EQ(common.size(), 216u);
+  for (std::size_t i = 0; i < common.size(); ++i) {
+    if (i > 0) {
+      EXPECT_LT(common[i - 1].id, common[i].id);
+    }
+    EXPECT_LE(common[i].base_length, common[i].full_length) << common[i].name;
+    EXPECT_EQ(findCommonMessage(common[i].id), &common[i]);
+  }
+  for (const MessageInfo& info : knownMessages()) {
+    const MessageInfo* entry = findCommonMessage(info.id);
+    ASSERT_NE(entry, nullptr) << info.name;
+    EXPECT_EQ(std::string_view(entry->name), info.name);
+    EXPECT_EQ(entry->crc_extra, info.crc_extra);
+    EXPECT_EQ(entry->base_length, info.base_length);
+    EXPECT_EQ(entry->full_length, info.full_length);
+  }
+  // Published values of the generated C headers (MAVLINK_MSG_ID_SYS_STATUS_CRC, _MIN_LEN, _LEN).
+  ASSERT_NE(findCommonMessage(1), nullptr);
+  EXPECT_EQ(std::string_view(findCommonMessage(1)->name), "SYS_STATUS");
+  EXPECT_EQ(findCommonMessage(1)->crc_extra, 124);
+  EXPECT_EQ(findCommonMessage(1)->base_length, 31);
+  EXPECT_EQ(findCommonMessage(1)->full_length, 43);
+  EXPECT_EQ(findCommonMessage(3), nullptr);      // no message 3 in the common set
+  EXPECT_EQ(findCommonMessage(11000), nullptr);  // ardupilotmega.xml's, not common's
 }
 
 TEST(MavlinkCodec, AHeartbeatIsTheFrameWrittenByHandFromTheSpecification) {
@@ -297,9 +327,11 @@ TEST(MavlinkParser, RefusesAndCountsEachKindOfFrameItCannotHandOut) {
   flagged[2] = 0x02;
   reseal(flagged, heartbeat_crc);
   append(stream, flagged);
-  // An id coni does not speak (SYS_STATUS, 1): its checksum cannot be checked.
+  // An id outside the common set (11000 = 0x002AF8, ardupilotmega.xml's): its checksum cannot be checked.
   Bytes unknown = good;
-  unknown[7] = 1;
+  unknown[7] = 0xF8;
+  unknown[8] = 0x2A;
+  ASSERT_EQ(findCommonMessage(11000), nullptr);
   append(stream, unknown);
   // A HEARTBEAT one byte longer than the message.
   Bytes longer = good;
@@ -331,6 +363,55 @@ TEST(MavlinkParser, RefusesAndCountsEachKindOfFrameItCannotHandOut) {
   expectCountsAddUp(parsed.parser);
 }
 
+// A frame of a common message by hand: header, payload as given, checksum with its CRC_EXTRA.
+Bytes commonFrame(std::uint32_t id, const Bytes& payload, std::uint8_t sequence) {
+  Bytes frame = {kMagicV2, static_cast<std::uint8_t>(payload.size()), 0, 0, sequence, 1, 1,
+                 static_cast<std::uint8_t>(id), static_cast<std::uint8_t>(id >> 8), static_cast<std::uint8_t>(id >> 16)};
+  append(frame, payload);
+  frame.resize(frame.size() + kChecksumBytes);
+  reseal(frame, findCommonMessage(id)->crc_extra);
+  return frame;
+}
+
+TEST(MavlinkParser, ChecksAndSkipsWholeTheCommonMessagesItDoesNotDecode) {
+  std::mt19937_64 random(2102);
+  Bytes stream;
+  std::size_t other_bytes = 0;
+  std::size_t others = 0;
+  std::uint8_t sequence = 0;
+  // Every common message coni does not decode, at full length and truncated, between HEARTBEATs.
+  for (const MessageInfo& info : commonMessages()) {
+    if (findMessage(info.id) != nullptr) continue;
+    for (const std::size_t length : {std::size_t{info.full_length}, std::size_t{1} + random() % info.full_length}) {
+      Bytes payload(length);
+      for (std::uint8_t& byte : payload) byte = static_cast<std::uint8_t>(random());
+      payload[0] = kMagicV2;  // a magic inside a skipped frame must start no candidate
+      const Bytes other = commonFrame(info.id, payload, sequence++);
+      append(stream, other);
+      other_bytes += other.size();
+      ++others;
+      append(stream, encoded(Heartbeat{.custom_mode = sequence}, {.sequence = sequence++, .system_id = 1, .component_id = 1}));
+    }
+  }
+  // A corrupted SYS_STATUS is refused like any bad checksum.
+  Bytes corrupted = commonFrame(1, Bytes(31, 7), sequence);
+  corrupted.back() ^= 1;
+  append(stream, corrupted);
+
+  Parsed parsed;
+  feed(parsed, stream, random, 64);
+  const ParserStats& s = parsed.parser.stats();
+  EXPECT_EQ(parsed.frames.size(), others);  // the HEARTBEATs alone
+  for (const Frame& frame : parsed.frames) EXPECT_EQ(frame.header.message_id, Heartbeat::kId);
+  EXPECT_EQ(s.other_frames, others);
+  EXPECT_EQ(s.other_bytes, other_bytes);
+  EXPECT_EQ(s.bad_checksum, 1u);
+  EXPECT_EQ(s.garbage_bytes, corrupted.size());
+  EXPECT_EQ(s.sequence_gaps, 0u);  // skipped frames are followed too
+  EXPECT_EQ(s.unknown_message_id, 0u);
+  expectCountsAddUp(parsed.parser);
+}
+
 TEST(MavlinkParser, CountsSequenceGapsPerSystemAndComponent) {
   Bytes stream;
   for (const int sequence : {0, 1, 2, 5, 6, 255}) append(stream, encoded(Heartbeat{}, {.sequence = static_cast<std::uint8_t>(sequence), .system_id = 1, .component_id = 1}));
@@ -353,6 +434,7 @@ TEST(MavlinkParser, AFloodOfRandomBytesInventsNoFrame) {
   EXPECT_EQ(s.bytes, flood.size());
   EXPECT_EQ(s.skipped_bytes, 0u);
   EXPECT_EQ(s.mavlink1_frames, 0u);
+  EXPECT_EQ(s.other_frames, 0u);
   // About one byte in 256 is a magic 0xFD, and each is refused for one reason.
   const std::uint64_t refused = s.bad_checksum + s.unknown_message_id + s.bad_length + s.unsupported_incompat_flags;
   EXPECT_NEAR(static_cast<double>(refused), flood.size() / 256.0, flood.size() / 256.0 * 0.1);

@@ -122,6 +122,46 @@ constexpr std::array kMessages{infoOf<Heartbeat>(),   infoOf<SetAttitudeTarget>(
                                infoOf<HighresImu>(),  infoOf<Odometry>(),          infoOf<Timesync>(),
                                infoOf<CommandLong>(), infoOf<CommandAck>(),        infoOf<Statustext>()};
 
+// Every message of the common message set, sorted by id (generated from mavlink-mappings by
+// mavlink/tools/gen_common_table.mjs; mavlink_crosscheck checks it against the package).
+constexpr MessageInfo kCommonMessages[] = {
+#include "common_messages.inc"
+};
+
+constexpr bool sortedById() {
+  for (std::size_t i = 1; i < std::size(kCommonMessages); ++i)
+    if (kCommonMessages[i - 1].id >= kCommonMessages[i].id) return false;
+  return true;
+}
+static_assert(sortedById(), "findCommonMessage's binary search needs the table sorted by id");
+
+constexpr const MessageInfo* commonEntry(std::uint32_t id) {
+  std::size_t low = 0, high = std::size(kCommonMessages);
+  while (low < high) {
+    const std::size_t middle = (low + high) / 2;
+    if (kCommonMessages[middle].id < id) {
+      low = middle + 1;
+    } else {
+      high = middle;
+    }
+  }
+  return low < std::size(kCommonMessages) && kCommonMessages[low].id == id ? &kCommonMessages[low] : nullptr;
+}
+
+// The nine decoded messages, computed from their field lists, are the table's entries: the
+// generated table and the hand-written field lists agree.
+constexpr bool inCommonTable(const MessageInfo& info) {
+  const MessageInfo* entry = commonEntry(info.id);
+  return entry != nullptr && std::string_view(entry->name) == info.name && entry->crc_extra == info.crc_extra &&
+         entry->base_length == info.base_length && entry->full_length == info.full_length;
+}
+constexpr bool allInCommonTable() {
+  for (const MessageInfo& info : kMessages)
+    if (!inCommonTable(info)) return false;
+  return true;
+}
+static_assert(allInCommonTable());
+
 template <class T>
 std::uint64_t bitsOf(T value) {
   if constexpr (std::is_same_v<T, float>) {
@@ -184,6 +224,10 @@ struct Reader {
 }  // namespace
 
 std::span<const MessageInfo> knownMessages() { return kMessages; }
+
+std::span<const MessageInfo> commonMessages() { return kCommonMessages; }
+
+const MessageInfo* findCommonMessage(std::uint32_t message_id) { return commonEntry(message_id); }
 
 const MessageInfo* findMessage(std::uint32_t message_id) {
   for (const MessageInfo& info : kMessages)

@@ -50,7 +50,7 @@ const Frame* Parser::next() {
     if (b[0] == kMagicV1) {
       // 0xFE len seq sysid compid msgid payload crc: recognised only when it checks.
       if (size_ < 6) return nullptr;
-      const MessageInfo* info = findMessage(b[5]);
+      const MessageInfo* info = findCommonMessage(b[5]);
       const std::size_t total = 8 + std::size_t{b[1]};
       if (info != nullptr && b[1] <= info->full_length) {
         if (size_ < total) return nullptr;
@@ -75,7 +75,7 @@ const Frame* Parser::next() {
     const std::uint8_t length = b[1];
     const std::uint8_t incompat = b[2];
     const std::uint32_t id = b[7] | (std::uint32_t{b[8]} << 8) | (std::uint32_t{b[9]} << 16);
-    const MessageInfo* info = findMessage(id);
+    const MessageInfo* info = findCommonMessage(id);
     std::uint64_t* refused = nullptr;
     if ((incompat & ~kIncompatSigned) != 0) {
       refused = &stats_.unsupported_incompat_flags;
@@ -95,6 +95,13 @@ const Frame* Parser::next() {
         stats_.skipped_bytes += total;
         followSequence(b[5], b[6], b[4]);
         drop(total);
+        continue;
+      } else if (findMessage(id) == nullptr) {
+        // A common message coni does not decode (SYS_STATUS, ALTITUDE, ...): checked, skipped whole.
+        ++stats_.other_frames;
+        stats_.other_bytes += unsigned_total;
+        followSequence(b[5], b[6], b[4]);
+        drop(unsigned_total);
         continue;
       } else {
         frame_.header = {b[4], b[5], b[6], b[3], id, length};

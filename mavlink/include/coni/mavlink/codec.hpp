@@ -40,8 +40,9 @@ struct Frame {
   std::uint8_t payload[kMaxPayloadBytes] = {};
 };
 
-// What the codec knows of a message: its CRC_EXTRA (computed from the field list at compile
-// time and checked against common.xml's) and its payload lengths without and with extensions.
+// What the codec knows of a message: its CRC_EXTRA and its payload lengths without and with
+// extensions (for the nine decoded messages computed from the field list at compile time and
+// checked against common.xml's).
 struct MessageInfo {
   std::uint32_t id;
   const char* name;
@@ -49,8 +50,14 @@ struct MessageInfo {
   std::uint8_t base_length;
   std::uint8_t full_length;
 };
-std::span<const MessageInfo> knownMessages();
+std::span<const MessageInfo> knownMessages();              // the nine coni encodes and decodes
 const MessageInfo* findMessage(std::uint32_t message_id);  // nullptr for an id coni does not speak
+
+// Every message of MAVLink's common message set (common.xml with standard.xml and minimal.xml
+// that it includes), sorted by id: what the parser needs to check and skip a frame it does not
+// decode. Generated from mavlink-mappings (mavlink/tools/gen_common_table.mjs).
+std::span<const MessageInfo> commonMessages();
+const MessageInfo* findCommonMessage(std::uint32_t message_id);  // nullptr outside the common set
 
 // CRC-16/MCRF4XX, continuing from crc (0xFFFF starts one).
 std::uint16_t crc16Mcrf4xx(std::span<const std::uint8_t> bytes, std::uint16_t crc = 0xFFFF);

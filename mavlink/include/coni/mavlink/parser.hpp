@@ -4,14 +4,17 @@
 // - a byte that starts no frame is garbage, and so is the magic of a candidate that fails a
 //   check; the search then restarts at the byte after that magic, so a frame hidden inside a
 //   corrupted one is still found;
-// - a candidate fails on unknown incompatibility flags, an id coni does not speak (without its
-//   CRC_EXTRA its checksum cannot be checked), a payload longer than the message's, or its
-//   checksum;
+// - a candidate fails on unknown incompatibility flags, an id outside the common message set
+//   (without its CRC_EXTRA its checksum cannot be checked), a payload longer than the
+//   message's, or its checksum;
+// - a frame of a common message coni does not decode (SYS_STATUS, ALTITUDE, ...) whose checksum
+//   holds is skipped whole and counted as other: it is not handed out;
 // - a signed frame (incompatibility flag 0x01) whose checksum holds is skipped whole, signature
 //   included, and counted as unsupported: coni does not verify signatures, and accepting one
 //   unverified would defeat the signing;
-// - a MAVLink 1 frame (0xFE) of a known id whose checksum holds is counted and skipped whole.
-// Every fed byte is counted once: bytes == frame_bytes + skipped_bytes + garbage_bytes + pending().
+// - a MAVLink 1 frame (0xFE) of a common id whose checksum holds is counted and skipped whole.
+// Every fed byte is counted once:
+//   bytes == frame_bytes + other_bytes + skipped_bytes + garbage_bytes + pending().
 #include <cstddef>
 #include <cstdint>
 #include <span>
@@ -24,10 +27,12 @@ struct ParserStats {
   std::uint64_t bytes = 0;             // fed
   std::uint64_t frames = 0;            // handed out
   std::uint64_t frame_bytes = 0;       // theirs
+  std::uint64_t other_frames = 0;      // checked frames of common messages coni does not decode
+  std::uint64_t other_bytes = 0;       // theirs
   std::uint64_t skipped_bytes = 0;     // of checked frames not handed out (signed, MAVLink 1)
   std::uint64_t garbage_bytes = 0;
   std::uint64_t bad_checksum = 0;      // candidates refused, by reason
-  std::uint64_t unknown_message_id = 0;
+  std::uint64_t unknown_message_id = 0;  // outside the common message set
   std::uint64_t bad_length = 0;
   std::uint64_t unsupported_incompat_flags = 0;  // signed frames and unknown flags
   std::uint64_t mavlink1_frames = 0;

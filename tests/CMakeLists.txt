@@ -33,8 +33,10 @@ add_executable(coni_tests
   test_study.cpp
   test_playback.cpp
   test_vehicle.cpp
-  test_mavlink.cpp)
-target_link_libraries(coni_tests PRIVATE coni_px4 coni_mavlink coni_study coni_sim coni_estimation coni_minco coni_flatness coni_trajectories coni_geometry coni_playback GTest::gtest_main)
+  test_mavlink.cpp
+  test_link.cpp
+  test_link_clock.cpp)
+target_link_libraries(coni_tests PRIVATE coni_px4 coni_mavlink coni_link coni_study coni_sim coni_estimation coni_minco coni_flatness coni_trajectories coni_geometry coni_playback GTest::gtest_main)
 target_compile_definitions(coni_tests PRIVATE CONI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(coni_tests DISCOVERY_TIMEOUT 60)
 
@@ -90,6 +92,12 @@ add_executable(coni_mavlink_allocation_tests test_mavlink_allocation.cpp support
 target_include_directories(coni_mavlink_allocation_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(coni_mavlink_allocation_tests PRIVATE coni_mavlink GTest::gtest_main)
 gtest_discover_tests(coni_mavlink_allocation_tests DISCOVERY_TIMEOUT 60)
+
+# The link room's send, poll and clocks over loopback UDP, counted the same way.
+add_executable(coni_link_allocation_tests test_link_allocation.cpp support/counting_new.cpp)
+target_include_directories(coni_link_allocation_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(coni_link_allocation_tests PRIVATE coni_link GTest::gtest_main)
+gtest_discover_tests(coni_link_allocation_tests DISCOVERY_TIMEOUT 60)
 
 # coni as a library: install into a temporary prefix and build a consumer with find_package(coni).
 add_test(NAME install_and_consume COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})

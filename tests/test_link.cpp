@@ -4,7 +4,9 @@
 #include <gtest/gtest.h>
 
 #include <fcntl.h>
+#include <signal.h>
 #include <stdlib.h>
+#include <sys/time.h>
 #include <unistd.h>
 
 #include <cstring>
@@ -307,6 +309,28 @@ TEST(LinkEndpoint, WaitReadableTimesOutAtTheDeadlineAndWakesOnADatagram) {
   Link raw(parseLinkUrl(loopback("udpout", vehicle.link(0).localPort())));
   ASSERT_TRUE(raw.send(encoded(mavlink::Heartbeat{})));
   EXPECT_TRUE(vehicle.waitReadable(monotonicNow_s() + 2.0));
+}
+
+volatile sig_atomic_t alarm_rang = 0;
+void onAlarm(int) { alarm_rang = 1; }
+
+TEST(LinkEndpoint, ASignalInterruptsWaitReadableSoThatItsFlagCanBeChecked) {
+  const LinkUrl in_url = parseLinkUrl("udpin://127.0.0.1:0");
+  Endpoint vehicle(std::span(&in_url, 1), 1, 1);
+  struct sigaction action{}, previous{};
+  action.sa_handler = onAlarm;  // no SA_RESTART: ppoll returns EINTR
+  ASSERT_EQ(::sigaction(SIGALRM, &action, &previous), 0);
+  alarm_rang = 0;
+  itimerval timer{};
+  timer.it_value.tv_usec = 50000;
+  ASSERT_EQ(::setitimer(ITIMER_REAL, &timer, nullptr), 0);
+  const double deadline_s = monotonicNow_s() + 30.0;
+  const bool readable = vehicle.waitReadable(deadline_s);
+  const double woke_s = monotonicNow_s();
+  ::sigaction(SIGALRM, &previous, nullptr);
+  EXPECT_FALSE(readable);
+  EXPECT_EQ(alarm_rang, 1);
+  EXPECT_LT(woke_s, deadline_s);  // woken by the signal, not the deadline
 }
 
 // A pseudo-terminal pair: the master is the far end of the serial line.

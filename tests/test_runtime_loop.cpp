@@ -13,6 +13,8 @@
 #include "coni/mpc/reference_window.hpp"
 #include "coni/onboard/onboard_config.hpp"
 #include "coni/runtime/runtime.hpp"
+#include "coni/sim/flight_log.hpp"
+#include "coni/common/files.hpp"
 #include "coni/vehicles/vehicle.hpp"
 #include "support/fake_vehicle.hpp"
 
@@ -101,6 +103,18 @@ TEST(RuntimeLoop, AWholeMissionWithArmOverLoopbackUdp) {
   EXPECT_EQ(r.latency_us.count, r.setpoints_sent);
   EXPECT_GT(r.latency_us.median, 0.0);
   EXPECT_EQ(r.log.size(), r.setpoints_sent);
+  // The rows make a flight log its reader takes: time increasing, quaternions unit, every value
+  // finite but e and e_x0 of the minimum-thrust rows (no step: NaN, which the reader allows there).
+  const std::string text = sim::formatFlightLog(r.log);
+  InputLines lines{std::string_view(text)};
+  sim::FlightLogRules rules;
+  rules.every_column = true;
+  rules.version_1 = false;
+  sim::FlightLogReader reader(lines, "log", rules);
+  std::vector<double> values;
+  std::size_t rows = 0;
+  while (reader.next(values)) ++rows;
+  EXPECT_EQ(rows, r.log.size());
 }
 
 TEST(RuntimeLoop, AStaleRelativeStateAbortsStopsTheStreamAndSendsNoCommandWithoutArm) {

@@ -281,6 +281,19 @@ grep -qF '"motion":"s-curve","v_mps":0.5,"omega_radps":null' "$work/out" || { ec
 expect 0 "fly the random motion: the JSON echoes neither v nor omega" -- fly --point -1,0,2 --motion random --duration 1 --json
 grep -qF '"motion":"random","v_mps":null,"omega_radps":null' "$work/out" || { echo "FAIL: $(head -c 300 "$work/out")"; failures=$((failures + 1)); }
 
+# coni onboard: bad input is one line and exit 2; a run whose inputs never come aborts, exit 1,
+# with its JSON report (the closed-loop runs against coni vehicle-sim are their own test).
+expect 2 "onboard: no link" -- onboard --point -1,0,1
+expect 2 "onboard: a bad link URL" -- onboard --point -1,0,1 --link udp://127.0.0.1:1
+expect 2 "onboard: both --ref and --point" -- onboard --point -1,0,1 --ref "$work/none.csv" --link udpin://127.0.0.1:0
+expect 2 "onboard: a missing reference" -- onboard --ref "$work/none.csv" --link udpin://127.0.0.1:0
+expect 2 "onboard: a runtime key out of range" -- onboard --point -1,0,1 --link udpin://127.0.0.1:0 --set runtime.stale.relative_state_s=0
+expect 2 "onboard: a simulator key" -- onboard --point -1,0,1 --link udpin://127.0.0.1:0 --set motion.speed_mps=1
+expect 1 "onboard: no inputs within the timeout aborts" -- onboard --point -1,0,1 --link udpin://127.0.0.1:0 --json \
+  --set runtime.mission.wait_inputs_timeout_s=0.3 --set runtime.mission.abort_linger_s=0.1 --set runtime.realtime=false
+grep -qF '"outcome":"aborted","abort_reason":"no-inputs","exit_code":1' "$work/out" || { echo "FAIL: $(head -c 300 "$work/out")"; failures=$((failures + 1)); }
+grep -qF '"realtime":{"scheduling":false,"scheduling_note":"not tried (realtime: false)"' "$work/out" || { echo "FAIL: $(tail -c 300 "$work/out")"; failures=$((failures + 1)); }
+
 if [ "$failures" -gt 0 ]; then
   echo "$failures CLI check(s) failed"
   exit 1

@@ -1,5 +1,6 @@
 // coni onboard: the runtime that flies a real PX4 quadrotor over MAVLink (docs/onboard-runtime.md).
 // The CLI parses, loads, installs the signal handler and reports; the loop is coni::runtime's.
+#include <algorithm>
 #include <csignal>
 #include <cmath>
 #include <cstdio>
@@ -139,6 +140,14 @@ std::string resultJson(const Inputs& inputs, const runtime::RuntimeSetup& setup,
     if (t.reason == runtime::AbortReason::kNone) json.null("reason");
     else json.value("reason", runtime::abortReasonName(t.reason));
     json.endObject();
+  }
+  json.endArray();
+  json.beginArray("statustexts");
+  for (const runtime::ReceivedText& t : r.statustexts) {
+    mavlink::Statustext text;
+    std::copy(t.text.begin(), t.text.begin() + text.text.size(), text.text.begin());
+    json.beginObject().value("t_s", t.t_s).value("system", static_cast<int>(t.system_id)).value("severity", static_cast<int>(t.severity));
+    json.value("text", statusText(text)).endObject();
   }
   json.endArray();
   if (r.tracking_start_s < 0.0) json.null("tracking_start_s");
@@ -308,6 +317,9 @@ int onboardCommand(const std::vector<std::string>& argv, std::ostream& out) {
       case runtime::RuntimeEventKind::kStatustext:
         std::snprintf(line, sizeof line, "%9.3f s  statustext from system %u (severity %u): %s", e.t_s, static_cast<unsigned>(e.system_id),
                       static_cast<unsigned>(e.text.severity), statusText(e.text).c_str());
+        break;
+      case runtime::RuntimeEventKind::kAutopilotState:
+        std::snprintf(line, sizeof line, "%9.3f s  autopilot: %s, %s", e.t_s, e.armed ? "armed" : "disarmed", px4::modeName(e.custom_mode).c_str());
         break;
       default:
         return;

@@ -58,6 +58,14 @@ TEST(RuntimeLoop, AWholeMissionWithArmOverLoopbackUdp) {
 
   ASSERT_EQ(r.phase, Phase::kDone) << abortReasonName(r.reason);
   EXPECT_EQ(r.exit_code, 0);
+  // The loop's figures, for the record (--gtest_output=xml); speed is not asserted here.
+  RecordProperty("steps", std::to_string(r.steps));
+  RecordProperty("overruns", std::to_string(r.overruns));
+  RecordProperty("latency_median_us", std::to_string(r.latency_us.median));
+  RecordProperty("latency_p99_us", std::to_string(r.latency_us.p99));
+  RecordProperty("cpu_median_us", std::to_string(r.cpu_us.median));
+  RecordProperty("cpu_p99_us", std::to_string(r.cpu_us.p99));
+  RecordProperty("step_median_us", std::to_string(r.step_us.median));
   const std::vector<Phase> expected = {Phase::kStreaming, Phase::kSwitchingMode, Phase::kArming, Phase::kGoingToStart, Phase::kTracking,
                                        Phase::kLanding, Phase::kMinimumThrust, Phase::kDisarming, Phase::kDone};
   EXPECT_EQ(printed, expected);
@@ -74,6 +82,9 @@ TEST(RuntimeLoop, AWholeMissionWithArmOverLoopbackUdp) {
   EXPECT_GE(arms, 2);
   EXPECT_EQ(disarms, 1);
   EXPECT_TRUE(fake.saw_done);
+  ASSERT_FALSE(r.statustexts.empty());  // PX4 said why it refused to arm
+  EXPECT_STREQ(r.statustexts.front().text.data(), "Arming denied: offboard not yet streaming");
+  EXPECT_EQ(r.statustexts.front().system_id, 1);
   EXPECT_GE(fake.tracking_s, 0.0);
 
   // Setpoints: every one well formed, at the control rate from the first to the last.

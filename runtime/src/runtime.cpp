@@ -122,6 +122,8 @@ RuntimeResult runOnboard(const RuntimeSetup& setup, const std::atomic<int>& stop
   cpu.values.reserve(capacity);
   step_time.values.reserve(capacity);
   if (setup.keep_log) result.log.reserve(capacity);
+  result.statustexts.reserve(RuntimeResult::kMaxTexts);
+  std::optional<mavlink::Heartbeat> autopilot_state;  // the last HEARTBEAT's armed flag and mode, for kAutopilotState
   tryRealtime(config, result);
 
   RuntimeEvent event;
@@ -187,11 +189,31 @@ RuntimeResult runOnboard(const RuntimeSetup& setup, const std::atomic<int>& stop
         event.ack = inputs.lastAck();
         emit(RuntimeEventKind::kCommandAck, arrival_s - t0);
         break;
-      case InputKind::kStatustext:
+      case InputKind::kStatustext: {
         event.text = inputs.lastStatustext();
         event.system_id = inputs.lastStatustextSystem();
+        if (result.statustexts.size() < result.statustexts.capacity()) {
+          ReceivedText kept;
+          kept.t_s = arrival_s - t0;
+          kept.system_id = event.system_id;
+          kept.severity = event.text.severity;
+          std::copy(event.text.text.begin(), event.text.text.end(), kept.text.begin());
+          result.statustexts.push_back(kept);
+        }
         emit(RuntimeEventKind::kStatustext, arrival_s - t0);
         break;
+      }
+      case InputKind::kHeartbeat: {
+        const mavlink::Heartbeat& h = *inputs.heartbeat();
+        if (!autopilot_state || px4::isArmed(h) != px4::isArmed(*autopilot_state) || h.custom_mode != autopilot_state->custom_mode ||
+            px4::isOffboard(h) != px4::isOffboard(*autopilot_state)) {
+          autopilot_state = h;
+          event.armed = px4::isArmed(h);
+          event.custom_mode = h.custom_mode;
+          emit(RuntimeEventKind::kAutopilotState, arrival_s - t0);
+        }
+        break;
+      }
       default:
         break;
     }

@@ -6,6 +6,7 @@
 // allocates (the buffers are sized before it starts) or throws; overruns, the input-to-setpoint
 // latency and the CPU time of each period are counted. SCHED_FIFO and mlockall are tried and
 // their outcome reported, never fatal. A library never prints: what happens goes to on_event.
+#include <array>
 #include <atomic>
 #include <cstdint>
 #include <functional>
@@ -45,6 +46,7 @@ enum class RuntimeEventKind {
   kCommandSent,     // a COMMAND_LONG (only with --arm)
   kCommandAck,      // from the autopilot
   kStatustext,      // received (from the autopilot or anyone else)
+  kAutopilotState,  // the autopilot's HEARTBEAT changed its armed flag or custom mode
   kLoopEnded,       // right after the last period
 };
 
@@ -56,6 +58,15 @@ struct RuntimeEvent {
   mavlink::CommandAck ack;             // kCommandAck
   mavlink::Statustext text;            // kStatustext
   std::uint8_t system_id = 0;          // kStatustext's sender
+  bool armed = false;                  // kAutopilotState
+  std::uint32_t custom_mode = 0;       // kAutopilotState: PX4's (px4::modeName)
+};
+
+// A STATUSTEXT received, as the report keeps it.
+struct ReceivedText {
+  double t_s = 0.0;  // since the loop started
+  std::uint8_t system_id = 0, severity = 0;
+  std::array<char, 51> text{};  // NUL-terminated
 };
 
 // Median, p99 and max of what each period recorded.
@@ -75,6 +86,8 @@ struct RuntimeResult {
   AbortReason reason = AbortReason::kNone;
   int exit_code = 1;
   std::vector<Transition> transitions;     // t_s since the loop started
+  static constexpr std::size_t kMaxTexts = 256;
+  std::vector<ReceivedText> statustexts;   // the first kMaxTexts received
   Touchdown touchdown;                     // t_s since the loop started
   double tracking_start_s = -1.0;          // since the loop started; -1 when tracking never began
   double duration_s = 0.0;                 // the loop's

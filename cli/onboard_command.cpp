@@ -17,6 +17,7 @@
 #include "coni/runtime/runtime.hpp"
 #include "coni/sim/closed_loop.hpp"
 #include "coni/sim/flight_rules.hpp"
+#include "coni/trajectories/check.hpp"
 #include "commands.hpp"
 
 namespace coni::cli {
@@ -86,6 +87,32 @@ const char* commandName(std::uint16_t command, float param1) {
 
 void writeDistribution(JsonWriter& json, std::string_view key, const runtime::Distribution& d) {
   json.beginObject(key).value("count", d.count).value("median", d.median).value("p99", d.p99).value("max", d.max).endObject();
+}
+
+// A reference beyond the controller's limits on the flown vehicle is refused before anything
+// is sent (coni check's test, as coni fly applies it).
+void requireFeasible(const Reference& reference, const std::string& path, const onboard::OnboardConfig& controller,
+                     const vehicles::VehicleDescription& vehicle) {
+  const mpc::ControllerConfig c = onboard::mpcOnVehicle(controller, onboard::modelledVehicle(controller, vehicle));
+  trajectories::CheckLimits limits;
+  limits.max_speed_mps = reference.max_speed_mps;
+  limits.max_accel_mps2 = reference.max_accel_mps2;
+  limits.thrust_min_mps2 = c.thrust_min_mps2;
+  limits.thrust_max_mps2 = c.thrust_max_mps2;
+  limits.max_rate_xy_radps = c.rate_max_xy_radps;
+  limits.max_rate_z_radps = c.rate_max_z_radps;
+  const trajectories::CheckReport report = trajectories::checkReference(reference, limits);
+  if (report.feasible()) return;
+  char line[300];
+  if (report.violations.empty()) {
+    std::snprintf(line, sizeof line, "%s: fails coni check: its %s columns disagree at t = %.3f s; --force flies it anyway", path.c_str(),
+                  report.inconsistency->what.c_str(), report.inconsistency->time_s);
+  } else {
+    const trajectories::Violation& v = report.violations.front();
+    std::snprintf(line, sizeof line, "%s: fails coni check against the controller's limits: %s %.4g at t = %.3f s beyond %.4g; --force flies it anyway",
+                  path.c_str(), v.limit.c_str(), v.value, v.time_s, v.bound);
+  }
+  throw InputError(line);
 }
 
 struct Inputs {
@@ -236,6 +263,7 @@ int onboardCommand(const std::vector<std::string>& argv, std::ostream& out) {
       {"set", "KEY=VALUE", "override a config key: runtime.KEY for the runtime, controller.KEY for the controller", true},
       {"o", "LOG.csv", "write the flight log (no truth columns)"},
       {"json", "", "print one JSON object at the end instead of a line per transition"},
+      {"force", "", "fly a reference that fails coni check against the controller's limits on this vehicle"},
   };
   for (Option& option : controllerOptions()) options.push_back(option);
   Arguments arguments("coni onboard (--ref REF.csv | --point X,Y,Z) --link URL [--link URL ...] [--vehicle V.yaml] [--controller NAME] [--arm] [--duration S] [-o LOG.csv] [--json]",
@@ -277,6 +305,7 @@ int onboardCommand(const std::vector<std::string>& argv, std::ostream& out) {
     inputs.scheme = "fixed-plan";
     inputs.reference_path = arguments.text("ref");
     Reference reference = parseReference(readInputFile(inputs.reference_path, kMaxCsvBytes), inputs.reference_path);
+    if (!arguments.has("force")) requireFeasible(reference, inputs.reference_path, setup.controller, setup.vehicle);
     rules = sim::fixedPlanRules(reference);
     window = std::make_unique<mpc::FixedPlanWindow>(std::move(reference));
   }

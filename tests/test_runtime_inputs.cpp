@@ -4,6 +4,7 @@
 // off unit norm, a stamp from the past, an own echo, garbage) is counted by reason.
 #include <cmath>
 #include <limits>
+#include <random>
 #include <span>
 #include <vector>
 
@@ -189,6 +190,65 @@ TEST(InputMapping, AnAckForAnotherSystemIsNotOurs) {
   ack.target_component = px4::kOnboardComputerComponent;
   EXPECT_EQ(mapper.handle(frameOf(ack, 1, 1), 1.0).kind, InputKind::kCommandAck);
   EXPECT_EQ(mapper.handle(frameOf(ack, 2, 1), 1.0).refusal, Refusal::kWrongSystem);  // only the autopilot's ACKs count
+}
+
+}  // namespace
+
+namespace {
+
+// Frames of the nine messages with random payloads from random senders: whatever the mapping
+// accepts is finite, a unit quaternion and increasing in time; every frame is counted once, as
+// accepted, ignored or refused.
+TEST(InputMapping, RandomPayloadsNeverGiveANonFiniteOrOutOfOrderInput) {
+  using namespace coni;
+  using namespace coni::runtime;
+  InputMapper mapper(RuntimeConfig{}, 1, px4::kOnboardComputerComponent);
+  std::mt19937_64 rng(20261220);
+  std::uniform_int_distribution<int> byte(0, 255), message(0, static_cast<int>(kMessageKinds) - 1), system(1, 4);
+  double last_relative = -1e300, last_imu = -1e300;
+  std::uint64_t events = 0;
+  for (int i = 0; i < 20000; ++i) {
+    mavlink::Frame frame;
+    frame.header.message_id = kCountedMessages[message(rng)].id;
+    frame.header.system_id = static_cast<std::uint8_t>(system(rng));
+    frame.header.component_id = byte(rng) < 200 ? 1 : static_cast<std::uint8_t>(byte(rng));
+    frame.header.payload_length = static_cast<std::uint8_t>(mavlink::findMessage(frame.header.message_id)->full_length);
+    for (std::size_t k = 0; k < frame.header.payload_length; ++k) frame.payload[k] = static_cast<std::uint8_t>(byte(rng));
+    // Half the ODOMETRY and IMU frames well formed with random stamps (some from the past), so
+    // that some pass the checks and the stamps are tested.
+    const auto stamp_us = static_cast<std::uint64_t>(1e6 * (1000.0 + 0.001 * i) + 1000.0 * (byte(rng) - 200));
+    if (frame.header.message_id == mavlink::Odometry::kId && byte(rng) < 128) {
+      mpc::RelativeState s;
+      s.p_N_m = {byte(rng) / 100.0, -1.0, 1.0};
+      frame = frameOf(px4::odometryFromRelativeState(s, stamp_us), frame.header.system_id, frame.header.component_id);
+    }
+    if (frame.header.message_id == mavlink::HighresImu::kId && byte(rng) < 128)
+      frame = frameOf(px4::highresImuFromFlu({0.0, 0.0, byte(rng) / 10.0}, {0.0, 0.0, 0.1}, stamp_us), frame.header.system_id,
+                      frame.header.component_id);
+    const double arrival = 1000.0 + 0.001 * i;
+    const InputEvent e = mapper.handle(frame, arrival);
+    ++events;
+    if (e.kind == InputKind::kRelativeState) {
+      const StampedRelativeState& r = *mapper.relativeState();
+      EXPECT_TRUE(r.state.p_N_m.allFinite() && r.state.v_N_mps.allFinite());
+      EXPECT_NEAR(r.state.q_NB.norm(), 1.0, 1e-9);
+      EXPECT_GT(r.stamp_s, last_relative);
+      last_relative = r.stamp_s;
+    }
+    if (e.kind == InputKind::kTargetImu) {
+      const StampedImu& s = *mapper.targetImu();
+      EXPECT_TRUE(s.raw.specific_force_N_mps2.allFinite() && s.raw.rate_N_radps.allFinite());
+      EXPECT_GT(s.stamp_s, last_imu);
+      last_imu = s.stamp_s;
+    }
+  }
+  std::uint64_t counted = 0;
+  for (const auto& by_system : mapper.counts().frames)
+    for (std::uint64_t n : by_system) counted += n;
+  EXPECT_EQ(counted, events);
+  EXPECT_GT(mapper.counts().relative_states, 100u);  // the well-formed ones from system 3 that were not from the past
+  EXPECT_GT(mapper.counts().target_imu_samples, 100u);
+  EXPECT_GT(mapper.counts().refused[static_cast<std::size_t>(Refusal::kStampNotIncreasing)], 100u);
 }
 
 }  // namespace

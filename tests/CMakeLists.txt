@@ -59,6 +59,10 @@ add_test(NAME sweep_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sweep_test.sh $
 # daemons cannot start here.
 add_test(NAME slurm_sweep COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm_test.sh $<TARGET_FILE:coni> ${PROJECT_SOURCE_DIR})
 set_tests_properties(slurm_sweep PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
+# The sweep report's page script (study/web/report.js) on a report coni writes, in Node with a
+# stand-in for the DOM calls it makes: the clicked cell's runs and replay commands.
+add_test(NAME sweep_report_page COMMAND bash ${PROJECT_SOURCE_DIR}/study/test/report_page_test.sh $<TARGET_FILE:coni>)
+set_tests_properties(sweep_report_page PROPERTIES ENVIRONMENT "CONI_NODE=${CONI_NODE}")
 
 # Counts every allocation in its process, so it is a program of its own.
 add_executable(coni_allocation_tests test_no_allocation.cpp support/counting_new.cpp)

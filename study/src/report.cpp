@@ -12,12 +12,14 @@
 #include <limits>
 #include <set>
 #include <sstream>
+#include <string_view>
 
 #include "coni/common/error.hpp"
 #include "coni/common/files.hpp"
 #include "coni/common/json_read.hpp"
 #include "coni/common/text.hpp"
 #include "coni/study/results.hpp"
+#include "report_web.hpp"  // generated from study/web/ by CMake
 
 extern char** environ;
 
@@ -25,6 +27,18 @@ namespace coni::study {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// The style and the script are inlined into the page: neither may close its element early.
+constexpr bool closes(std::string_view text, std::string_view tag) {
+  for (std::size_t i = 0; i + tag.size() <= text.size(); ++i) {
+    std::size_t k = 0;
+    while (k < tag.size() && (text[i + k] | 0x20) == tag[k]) ++k;  // ASCII case-insensitive; tag in lower case
+    if (k == tag.size()) return true;
+  }
+  return false;
+}
+static_assert(!closes(kWebReportCss, "</style"), "study/web/report.css closes its <style> element");
+static_assert(!closes(kWebReportJs, "</script"), "study/web/report.js closes its <script> element");
 
 double number(const std::string& text) {
   if (text.empty()) return kNaN;
@@ -393,12 +407,7 @@ std::vector<SchemeSummary> writeReport(const ReportOptions& options) {
 
   std::ostringstream html;
   html << "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>coni sweep report</title><style>\n"
-          "body{font-family:sans-serif;margin:1.5em;color:#222}figure{display:inline-block;margin:0 1em 1em 0}"
-          "figcaption{font-size:12px;text-align:center}.cell{cursor:pointer}.cell:hover{stroke:#000;stroke-width:1}"
-          "table{border-collapse:collapse;font-size:12px}td,th{border:1px solid #ccc;padding:2px 6px;text-align:right}"
-          "#detail{position:sticky;bottom:0;background:#f6f6f6;border-top:2px solid #888;padding:.5em;max-height:45vh;overflow:auto}"
-          "code{display:block;white-space:pre-wrap;background:#fff;border:1px solid #ccc;padding:.4em;margin:.4em 0}"
-          ".legend span{display:inline-block;width:2.2em;height:1em;vertical-align:middle}\n</style></head><body>\n"
+       << kWebReportCss << "</style></head><body>\n"
           "<h1>coni sweep report</h1>\n<p class=\"legend\">Mean tracking error e (the paper's e-bar): ";
   for (int i = 0; i <= 4; ++i)
     html << "<span style=\"background:" << colour(0.075 * i, 0.30, true, false) << "\"></span> " << fixedOrNa(0.075 * i, 3)
@@ -406,16 +415,9 @@ std::vector<SchemeSummary> writeReport(const ReportOptions& options) {
   html << " m (relative to each sweep's threshold), <span style=\"background:#8b0000\"></span> failed, "
           "<span style=\"background:#dddddd\"></span> not run.</p>\n"
        << body.str() << "<div id=\"detail\">Click a cell to see its runs and the command that replays each.</div>\n"
+       // The page's script reads the sweeps' runs from SWEEPS, written here before it.
        << "<script>\nconst SWEEPS=[" << data.str() << "];\n"
-       << "document.querySelectorAll('.cell').forEach(function(cell){cell.addEventListener('click',function(){\n"
-          "const t=SWEEPS[+cell.dataset.table];const runs=cell.dataset.runs.split(' ').filter(function(x){return x;});\n"
-          "const d=document.getElementById('detail');if(!runs.length){d.textContent='This cell was not run.';return;}\n"
-          "let h='';runs.forEach(function(run){const f=t.rows[run];let cmd=t.replay;\n"
-          "t.columns.forEach(function(c,i){cmd=cmd.split('{'+c+'}').join(f[i]);});\n"
-          "h+='<b>run '+run+'</b><code>'+cmd.replace(/&/g,'&amp;').replace(/</g,'&lt;')+'</code><table><tr>';\n"
-          "t.columns.forEach(function(c){h+='<th>'+c+'</th>';});h+='</tr><tr>';\n"
-          "f.forEach(function(v){h+='<td>'+(v===''?'null':v)+'</td>';});h+='</tr></table>';});\n"
-          "d.innerHTML=h;});});\n</script>\n</body></html>\n";
+       << kWebReportJs << "</script>\n</body></html>\n";
   const std::string html_path = (std::filesystem::path(options.out_dir) / "index.html").string();
   writeFileAtomically(html_path, html.str());
   const std::string csv_path = (std::filesystem::path(options.out_dir) / "summary.csv").string();

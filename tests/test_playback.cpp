@@ -19,6 +19,7 @@
 #include "coni/playback/flight_log.hpp"
 #include "coni/playback/page.hpp"
 #include "coni/sim/closed_loop.hpp"
+#include "coni/sim/flight_log.hpp"
 
 namespace coni {
 namespace {
@@ -110,19 +111,23 @@ TEST(PlaybackLog, ReadsEveryColumnBackBitForBit) {
 
 TEST(PlaybackLog, EachFaultIsOneErrorNamingFileLineAndColumn) {
   const std::string text = logText();  // line 1 format, 2 run, 3 columns, 4.. rows
-  // A missing column: e_true, from the column row and every row.
+  // A missing column: e_x0, from the column row and every row.
   std::string missing;
   for (std::size_t start = 0; start < text.size();) {
     const std::size_t end = text.find('\n', start);
     std::string row = text.substr(start, end - start);
     if (row[0] != '#') {
-      row = replaceField(row, columnIndex("e_true"), "\x01");
+      row = replaceField(row, columnIndex("e_x0"), "\x01");
       row.erase(row.find(",\x01"), 2);
     }
     missing += row + "\n";
     start = end + 1;
   }
-  EXPECT_EQ(errorOf(missing), "flight.csv:3: column 'e_true' is missing");
+  EXPECT_EQ(errorOf(missing), "flight.csv:3: column 'e_x0' is missing");
+  // A real flight's log (no truth group): the page draws the truth, so it refuses it for now.
+  EXPECT_EQ(errorOf(sim::formatFlightLog(flight(), kRun, sim::FlightLogContent::kOnboard)),
+            "flight.csv: no truth columns (a real flight's log): the playback page draws the simulator's truth (target_w_*, "
+            "quad_w_*, rel_true_*) and cannot show a real flight yet");
   EXPECT_EQ(errorOf(editLine(text, 13, [](std::string r) { return replaceField(r, columnIndex("rel_true_px"), "nan"); })),
             "flight.csv:13: rel_true_px: expected a finite number, got 'nan'");
   EXPECT_EQ(errorOf(editLine(text, 9, [](std::string r) { return replaceField(r, columnIndex("e"), "1e999"); })),

@@ -8,11 +8,13 @@
 
 #include <cstdio>
 #include <cstring>
+#include <functional>
 #include <cmath>
 #include <limits>
 #include <random>
 
 #include "coni/common/config.hpp"
+#include "coni/common/csv.hpp"
 #include "coni/common/error.hpp"
 #include "coni/common/files.hpp"
 #include "coni/common/json.hpp"
@@ -22,6 +24,7 @@
 #include "coni/geometry/scene.hpp"
 #include "coni/mpc/ocp.hpp"
 #include "coni/sim/closed_loop.hpp"
+#include "coni/sim/flight_log.hpp"
 #include "coni/sim/simulator.hpp"
 #include "coni/trajectories/spec.hpp"
 
@@ -285,14 +288,20 @@ TEST(RoundTrip, AFlightLogReadsBackExactly) {
   std::remove(path.c_str());
 }
 
-// The clearance check's log reader streams and stops at the row limit: the row after the
-// limit is refused by its line number, whatever follows (a pipe of ten million rows).
-TEST(RoundTrip, TheLogPoseReaderRefusesTheRowAfterTheLimit) {
-  std::string text = std::string("# format: ") + sim::kFlightLogFormat + "\nt,rel_true_px,rel_true_py,rel_true_pz,rel_true_qw,rel_true_qx,rel_true_qy,rel_true_qz\n";
-  for (std::size_t k = 0; k <= sim::kMaxFlightLogRows; ++k) text += std::to_string(k + 1) + ",0,0,0,1,0,0,0\n";
+// The flight-log reader (the clearance check's, the page's) streams and stops at the row
+// limit: the row after the limit is refused by its line number, whatever follows (a pipe of
+// ten million rows). A narrow log keeps the test quick: two columns of a real flight's log.
+TEST(RoundTrip, TheLogReaderRefusesTheRowAfterTheLimit) {
+  std::string text = std::string("# format: ") + sim::kFlightLogFormat + "\nt,e\n";
+  for (std::size_t k = 0; k <= sim::kMaxFlightLogRows; ++k) text += std::to_string(k + 1) + ",0\n";
+  sim::FlightLogRules rules{false, {"t", "rel_true_px"}, true, true};
+  rules.truth_required = false;
   InputLines in{std::string_view(text)};
   try {
-    sim::readFlightLogPoses(in, "big.csv");
+    sim::FlightLogReader reader(in, "big.csv", rules);
+    std::vector<double> row;
+    while (reader.next(row)) {
+    }
     ADD_FAILURE() << "a log over the row limit was read";
   } catch (const InputError& error) {
     EXPECT_EQ(std::string(error.what()), "big.csv:" + std::to_string(sim::kMaxFlightLogRows + 3) + ": more than " +
@@ -341,6 +350,156 @@ TEST(RoundTrip, TheFlightLogReaderKeepsEachCallersRules) {
   std::vector<sim::FlightLogRow> off = log;
   off[2].truth.q_NB = Eigen::Quaterniond(2.0, 0.0, 0.0, 0.0);
   EXPECT_EQ(errorUnder(sim::formatFlightLog(off), check_rules), "log.csv:5: rel_true_qw..z: norm 2, expected 1");
+}
+
+// The log's text with the columns `drop` names taken out of its column row and every row.
+std::string withoutColumns(const std::string& text, const std::function<bool(std::string_view)>& drop) {
+  std::string out;
+  std::vector<bool> dropped;
+  std::vector<std::string_view> fields;
+  std::size_t start = 0;
+  while (start < text.size()) {
+    const std::size_t end = text.find('\n', start);
+    const std::string_view line(text.data() + start, end - start);
+    start = end + 1;
+    if (line.empty() || line[0] == '#') {
+      out += std::string(line) + "\n";
+      continue;
+    }
+    splitCsvFields(line, fields);
+    if (dropped.empty())
+      for (const std::string_view name : fields) dropped.push_back(drop(name));
+    std::string row;
+    for (std::size_t i = 0; i < fields.size(); ++i)
+      if (!dropped[i]) row.append(row.empty() ? "" : ",").append(fields[i]);
+    out += row + "\n";
+  }
+  return out;
+}
+
+std::string readError(const std::string& bytes, const sim::FlightLogRules& rules) {
+  try {
+    InputLines in{std::string_view(bytes)};
+    sim::FlightLogReader reader(in, "log.csv", rules);
+    std::vector<double> row;
+    while (reader.next(row)) {
+    }
+  } catch (const InputError& error) {
+    return error.what();
+  }
+  return "no error";
+}
+
+// Forty rows, every field of each a different value (truth and estimate alike).
+std::vector<sim::FlightLogRow> randomLog() {
+  std::mt19937_64 engine(5);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  auto vec = [&] { return Eigen::Vector3d(u(engine), u(engine), u(engine)); };
+  auto rotation = [&] { return quaternionFromRotationVector(vec()); };
+  std::vector<sim::FlightLogRow> log(40);
+  for (std::size_t k = 0; k < log.size(); ++k) {
+    sim::FlightLogRow& r = log[k];
+    r.t_s = 0.01 * static_cast<double>(k);
+    r.target.position_W_m = vec(), r.target.q_WN = rotation(), r.target.velocity_W_mps = vec();
+    r.quadrotor.position_W_m = vec(), r.quadrotor.q_WB = rotation(), r.quadrotor.velocity_W_mps = vec();
+    r.quadrotor.rate_B_radps = vec(), r.quadrotor.thrust_mps2 = 9.81 + u(engine);
+    r.truth.p_N_m = vec(), r.truth.v_N_mps = vec(), r.truth.q_NB = rotation();
+    r.estimate.p_N_m = vec(), r.estimate.v_N_mps = vec(), r.estimate.q_NB = rotation();
+    r.measured_p_N_m = vec();
+    r.imu.specific_force_N_mps2 = vec(), r.imu.rate_N_radps = vec(), r.imu.angular_accel_N_radps2 = vec();
+    r.reference.p_N_m = vec(), r.reference.v_N_mps = vec(), r.reference.q_NB = rotation();
+    r.command.thrust_mps2 = 9.81 + u(engine), r.command.rate_B_radps = vec();
+    r.info.status = static_cast<mpc::SolveStatus>(k % mpc::kSolveStatusCount);
+    r.info.fallback = k % 3 == 0, r.info.time_us = 100.0 + u(engine), r.info.sqp_iterations = 1 + static_cast<int>(k % 3);
+    r.info.qp_iterations = 5 + static_cast<int>(k % 7), r.info.gap_norm = std::abs(u(engine));
+    r.error_m = std::abs(u(engine)), r.true_error_m = std::abs(u(engine)), r.x0_error_m = std::abs(u(engine));
+    r.input_time_us = 50.0 + u(engine), r.step_time_us = 70.0 + u(engine), r.estimate_stamp_s = r.t_s - 0.005;
+    r.faults = static_cast<unsigned>(k % 4), r.contact_force_N = std::abs(u(engine)), r.wind_W_mps = vec();
+    r.command_delay_s = 0.002 + 0.001 * u(engine);
+  }
+  return log;
+}
+
+// A real flight's log leaves the truth group out: the writer's onboard log is the log with
+// truth less those columns, every other in the same order with the same bytes; read back
+// (truth not required) it has no truth column and every value equal, exactly, to the row's.
+TEST(RoundTrip, AFlightLogWithoutTruthReadsBackWithoutIt) {
+  const std::vector<sim::FlightLogRow> log = randomLog();
+  const std::string with_truth = sim::formatFlightLog(log, "{\"steps\":40}");
+  const std::string onboard = sim::formatFlightLog(log, "{\"steps\":40}", sim::FlightLogContent::kOnboard);
+  EXPECT_EQ(onboard, withoutColumns(with_truth, sim::isFlightLogTruthColumn));
+  const std::vector<std::string> truth = {
+      "target_w_px", "target_w_py", "target_w_pz", "target_w_qw", "target_w_qx", "target_w_qy", "target_w_qz",
+      "target_w_vx", "target_w_vy", "target_w_vz", "quad_w_px", "quad_w_py", "quad_w_pz", "quad_w_qw", "quad_w_qx",
+      "quad_w_qy", "quad_w_qz", "quad_w_vx", "quad_w_vy", "quad_w_vz", "quad_b_wx", "quad_b_wy", "quad_b_wz",
+      "quad_thrust_mps2", "rel_true_px", "rel_true_py", "rel_true_pz", "rel_true_vx", "rel_true_vy", "rel_true_vz",
+      "rel_true_qw", "rel_true_qx", "rel_true_qy", "rel_true_qz", "e_true", "faults", "contact_force_n",
+      "wind_w_vx", "wind_w_vy", "wind_w_vz"};
+  EXPECT_EQ(sim::flightLogTruthColumns(), truth);  // the group docs/flight-log.md marks
+  EXPECT_EQ(sim::flightLogColumns(sim::FlightLogContent::kOnboard).size(), sim::flightLogColumns().size() - truth.size());
+
+  sim::FlightLogRules rules{true, {}, false, false};
+  rules.truth_required = false;
+  InputLines in{std::string_view(onboard)};
+  sim::FlightLogReader reader(in, "onboard.csv", rules);
+  EXPECT_FALSE(reader.hasTruth());
+  EXPECT_EQ(reader.columns(), sim::flightLogColumns(sim::FlightLogContent::kOnboard));
+  EXPECT_EQ(reader.runJson(), "{\"steps\":40}");
+  for (const std::string& name : truth) EXPECT_EQ(reader.column(name), reader.columns().size()) << name;
+  auto at = [&](const std::vector<double>& values, const char* name) { return values.at(reader.column(name)); };
+  std::vector<double> v;
+  std::size_t k = 0;
+  for (; reader.next(v); ++k) {
+    const sim::FlightLogRow& r = log.at(k);
+    const double expected[] = {r.t_s, r.estimate.p_N_m.x(), r.estimate.v_N_mps.z(), r.estimate.q_NB.w(), r.measured_p_N_m.y(),
+                               r.imu.angular_accel_N_radps2.z(), r.reference.q_NB.x(), r.command.thrust_mps2,
+                               static_cast<double>(r.info.status), r.info.fallback ? 1.0 : 0.0, r.info.gap_norm, r.error_m,
+                               r.x0_error_m, r.estimate_stamp_s, r.command_delay_s, r.input_time_us, r.step_time_us};
+    const char* names[] = {"t", "rel_est_px", "rel_est_vz", "rel_est_qw", "meas_py", "imu_n_betaz", "ref_qx", "cmd_thrust_mps2",
+                           "solver_status", "solver_fallback", "solver_gap", "e", "e_x0", "est_stamp", "cmd_delay_s",
+                           "input_time_us", "step_time_us"};
+    for (std::size_t i = 0; i < std::size(names); ++i) EXPECT_EQ(at(v, names[i]), expected[i]) << names[i] << " row " << k;
+  }
+  EXPECT_EQ(k, log.size());
+
+  // The same log with truth reads as one with truth under the same rules.
+  InputLines in_truth{std::string_view(with_truth)};
+  EXPECT_TRUE(sim::FlightLogReader(in_truth, "sim.csv", rules).hasTruth());
+}
+
+// A reader that needs the truth refuses a real flight's log in one line naming the file and
+// what it needs; any reader refuses a part of the truth group, naming its first missing column.
+TEST(RoundTrip, AFlightLogReaderRefusesAMissingOrPartialTruthGroup) {
+  const std::vector<sim::FlightLogRow> log = randomLog();
+  const std::string onboard = sim::formatFlightLog(log, "", sim::FlightLogContent::kOnboard);
+  InputLines in{std::string_view(onboard)};
+  try {
+    sim::readFlightLogPoses(in, "real.csv");
+    ADD_FAILURE() << "the clearance check read a log without truth";
+  } catch (const InputError& error) {
+    EXPECT_EQ(std::string(error.what()),
+              "real.csv: no truth columns (a real flight's log): the clearance check needs the true relative poses rel_true_p*, "
+              "rel_true_q*");
+  }
+  const sim::FlightLogRules page_rules{true, {}, false, false};
+  EXPECT_EQ(readError(onboard, page_rules),
+            "log.csv: no truth columns (a real flight's log): this reader needs the simulator's truth");
+
+  const std::string with_truth = sim::formatFlightLog(log);
+  const std::string partial = withoutColumns(with_truth, [](std::string_view name) { return name == "quad_w_qx" || name == "wind_w_vz"; });
+  sim::FlightLogRules lenient{false, {"t"}, true, true};
+  lenient.truth_required = false;
+  const std::string why = ": a log has the truth group (target_w_px ... wind_w_vz) whole or not at all";
+  EXPECT_EQ(readError(partial, lenient), "log.csv:2: column 'quad_w_qx' is missing" + why);
+  EXPECT_EQ(readError(partial, page_rules), "log.csv:2: column 'quad_w_qx' is missing" + why);
+  const std::string one = withoutColumns(with_truth, [](std::string_view name) { return sim::isFlightLogTruthColumn(name) && name != "faults"; });
+  EXPECT_EQ(readError(one, lenient), "log.csv:2: column 'target_w_px' is missing" + why);
+  // A column this reader asks for and an onboard log lacks is still named.
+  sim::FlightLogRules wants_meas = lenient;
+  wants_meas.required = {"t", "rel_true_px", "meas_px"};
+  EXPECT_EQ(readError(onboard, wants_meas), "no error");  // a truth column is asked only of a log with truth
+  EXPECT_EQ(readError(withoutColumns(onboard, [](std::string_view name) { return name == "meas_px"; }), wants_meas),
+            "log.csv:2: column 'meas_px' is missing");
 }
 
 // JSON carries names too (--json, the flight log's run line): quoted so that any bytes give

@@ -11,39 +11,92 @@
 
 namespace coni::sim {
 
-std::string formatFlightLog(const std::vector<FlightLogRow>& log, const std::string& run_json) {
+namespace {
+
+// The column row of the log with truth; a real flight's is the same without the truth group.
+constexpr const char* kColumnRow =
+    "t,target_w_px,target_w_py,target_w_pz,target_w_qw,target_w_qx,target_w_qy,target_w_qz,"
+    "target_w_vx,target_w_vy,target_w_vz,"
+    "quad_w_px,quad_w_py,quad_w_pz,quad_w_qw,quad_w_qx,quad_w_qy,quad_w_qz,quad_w_vx,quad_w_vy,quad_w_vz,"
+    "quad_b_wx,quad_b_wy,quad_b_wz,quad_thrust_mps2,"
+    "rel_true_px,rel_true_py,rel_true_pz,rel_true_vx,rel_true_vy,rel_true_vz,"
+    "rel_true_qw,rel_true_qx,rel_true_qy,rel_true_qz,"
+    "rel_est_px,rel_est_py,rel_est_pz,rel_est_vx,rel_est_vy,rel_est_vz,"
+    "rel_est_qw,rel_est_qx,rel_est_qy,rel_est_qz,"
+    "imu_n_fx,imu_n_fy,imu_n_fz,imu_n_wx,imu_n_wy,imu_n_wz,imu_n_betax,imu_n_betay,imu_n_betaz,"
+    "ref_px,ref_py,ref_pz,ref_vx,ref_vy,ref_vz,ref_qw,ref_qx,ref_qy,ref_qz,"
+    "cmd_thrust_mps2,cmd_wx,cmd_wy,cmd_wz,solver_status,solver_fallback,solver_time_us,sqp_iterations,"
+    "qp_iterations,solver_gap,e,e_true,"
+    "est_stamp,faults,contact_force_n,wind_w_vx,wind_w_vy,wind_w_vz,cmd_delay_s,"
+    "meas_px,meas_py,meas_pz,e_x0,input_time_us,step_time_us";
+
+std::vector<std::string> splitColumnRow(std::string_view row) {
+  std::vector<std::string_view> fields;
+  splitCsvFields(row, fields);
+  return std::vector<std::string>(fields.begin(), fields.end());
+}
+
+}  // namespace
+
+bool isFlightLogTruthColumn(std::string_view name) {
+  // The simulator's truth: both world bodies and the quadrotor's actual rates and thrust (what
+  // its rotors and rate loop really did, not a sensor's reading), the true relative state and
+  // the error on it, and the world it flew in (faults injected, deck contact, wind).
+  for (const std::string_view prefix : {"target_w_", "quad_w_", "quad_b_", "rel_true_", "wind_w_"})
+    if (name.substr(0, prefix.size()) == prefix) return true;
+  return name == "quad_thrust_mps2" || name == "e_true" || name == "faults" || name == "contact_force_n";
+}
+
+const std::vector<std::string>& flightLogTruthColumns() {
+  static const std::vector<std::string> truth = [] {
+    std::vector<std::string> out;
+    for (const std::string& name : flightLogColumns())
+      if (isFlightLogTruthColumn(name)) out.push_back(name);
+    return out;
+  }();
+  return truth;
+}
+
+const std::vector<std::string>& flightLogColumns(FlightLogContent content) {
+  static const std::vector<std::string> with_truth = splitColumnRow(kColumnRow);
+  static const std::vector<std::string> onboard = [] {
+    std::vector<std::string> out;
+    for (const std::string& name : with_truth)
+      if (!isFlightLogTruthColumn(name)) out.push_back(name);
+    return out;
+  }();
+  return content == FlightLogContent::kWithTruth ? with_truth : onboard;
+}
+
+std::string formatFlightLog(const std::vector<FlightLogRow>& log, const std::string& run_json, FlightLogContent content) {
   std::string out = std::string("# format: ") + kFlightLogFormat + "\n";
   if (!run_json.empty()) {
     if (run_json.find('\n') != std::string::npos) throw std::logic_error("formatFlightLog: the run JSON must be one line");
     out += "# run: " + run_json + "\n";
   }
-  out +=
-      "t,target_w_px,target_w_py,target_w_pz,target_w_qw,target_w_qx,target_w_qy,target_w_qz,"
-      "target_w_vx,target_w_vy,target_w_vz,"
-      "quad_w_px,quad_w_py,quad_w_pz,quad_w_qw,quad_w_qx,quad_w_qy,quad_w_qz,quad_w_vx,quad_w_vy,quad_w_vz,"
-      "quad_b_wx,quad_b_wy,quad_b_wz,quad_thrust_mps2,"
-      "rel_true_px,rel_true_py,rel_true_pz,rel_true_vx,rel_true_vy,rel_true_vz,"
-      "rel_true_qw,rel_true_qx,rel_true_qy,rel_true_qz,"
-      "rel_est_px,rel_est_py,rel_est_pz,rel_est_vx,rel_est_vy,rel_est_vz,"
-      "rel_est_qw,rel_est_qx,rel_est_qy,rel_est_qz,"
-      "imu_n_fx,imu_n_fy,imu_n_fz,imu_n_wx,imu_n_wy,imu_n_wz,imu_n_betax,imu_n_betay,imu_n_betaz,"
-      "ref_px,ref_py,ref_pz,ref_vx,ref_vy,ref_vz,ref_qw,ref_qx,ref_qy,ref_qz,"
-      "cmd_thrust_mps2,cmd_wx,cmd_wy,cmd_wz,solver_status,solver_fallback,solver_time_us,sqp_iterations,"
-      "qp_iterations,solver_gap,e,e_true,"
-      "est_stamp,faults,contact_force_n,wind_w_vx,wind_w_vy,wind_w_vz,cmd_delay_s,"
-      "meas_px,meas_py,meas_pz,e_x0,input_time_us,step_time_us\n";
+  const bool truth = content == FlightLogContent::kWithTruth;
+  if (truth) {
+    out += kColumnRow;
+  } else {
+    const std::vector<std::string>& columns = flightLogColumns(content);
+    for (std::size_t i = 0; i < columns.size(); ++i) out.append(i ? "," : "").append(columns[i]);
+  }
+  out += '\n';
   auto put = [&out](double value) {
     out += formatNumber(value);
     out += ',';
   };
   auto put3 = [&](const Eigen::Vector3d& v) { put(v.x()), put(v.y()), put(v.z()); };
   auto put4 = [&](const Eigen::Quaterniond& q) { put(q.w()), put(q.x()), put(q.y()), put(q.z()); };
+  // The values in kColumnRow's order; the truth group's only into a log with truth.
   for (const FlightLogRow& r : log) {
     put(r.t_s);
-    put3(r.target.position_W_m), put4(r.target.q_WN), put3(r.target.velocity_W_mps);
-    put3(r.quadrotor.position_W_m), put4(r.quadrotor.q_WB), put3(r.quadrotor.velocity_W_mps);
-    put3(r.quadrotor.rate_B_radps), put(r.quadrotor.thrust_mps2);
-    put3(r.truth.p_N_m), put3(r.truth.v_N_mps), put4(r.truth.q_NB);
+    if (truth) {
+      put3(r.target.position_W_m), put4(r.target.q_WN), put3(r.target.velocity_W_mps);
+      put3(r.quadrotor.position_W_m), put4(r.quadrotor.q_WB), put3(r.quadrotor.velocity_W_mps);
+      put3(r.quadrotor.rate_B_radps), put(r.quadrotor.thrust_mps2);
+      put3(r.truth.p_N_m), put3(r.truth.v_N_mps), put4(r.truth.q_NB);
+    }
     put3(r.estimate.p_N_m), put3(r.estimate.v_N_mps), put4(r.estimate.q_NB);
     put3(r.imu.specific_force_N_mps2), put3(r.imu.rate_N_radps), put3(r.imu.angular_accel_N_radps2);
     put3(r.reference.p_N_m), put3(r.reference.v_N_mps), put4(r.reference.q_NB);
@@ -53,8 +106,9 @@ std::string formatFlightLog(const std::vector<FlightLogRow>& log, const std::str
     put(r.info.fallback ? 1.0 : 0.0), put(r.info.time_us), put(r.info.sqp_iterations), put(r.info.qp_iterations);
     put(r.info.gap_norm);
     put(r.error_m);
-    put(r.true_error_m);
-    put(r.estimate_stamp_s), put(static_cast<double>(r.faults)), put(r.contact_force_N), put3(r.wind_W_mps);
+    if (truth) put(r.true_error_m);
+    put(r.estimate_stamp_s);
+    if (truth) put(static_cast<double>(r.faults)), put(r.contact_force_N), put3(r.wind_W_mps);
     put(r.command_delay_s);
     put3(r.measured_p_N_m), put(r.x0_error_m), put(r.input_time_us);
     out += formatNumber(r.step_time_us);
@@ -63,8 +117,9 @@ std::string formatFlightLog(const std::vector<FlightLogRow>& log, const std::str
   return out;
 }
 
-void writeFlightLog(const std::string& path, const std::vector<FlightLogRow>& log, const std::string& run_json) {
-  writeFileAtomically(path, formatFlightLog(log, run_json));
+void writeFlightLog(const std::string& path, const std::vector<FlightLogRow>& log, const std::string& run_json,
+                    FlightLogContent content) {
+  writeFileAtomically(path, formatFlightLog(log, run_json, content));
 }
 
 bool looksLikeFlightLog(const std::string& path) {
@@ -74,18 +129,6 @@ bool looksLikeFlightLog(const std::string& path) {
   std::string first(wanted.size(), '\0');  // a bounded look: the file may have no line end at all
   in.read(first.data(), static_cast<std::streamsize>(first.size()));
   return in.gcount() == static_cast<std::streamsize>(wanted.size()) && (first == wanted || first == wanted_v1);
-}
-
-const std::vector<std::string>& flightLogColumns() {
-  // The writer's own column row (its empty log): one source of truth for the column set.
-  static const std::vector<std::string> columns = [] {
-    const std::string text = formatFlightLog({}, "");
-    const std::size_t first = text.find('\n') + 1;
-    std::vector<std::string_view> fields;
-    splitCsvFields(std::string_view(text).substr(first, text.find('\n', first) - first), fields);
-    return std::vector<std::string>(fields.begin(), fields.end());
-  }();
-  return columns;
 }
 
 namespace {
@@ -136,16 +179,29 @@ FlightLogReader::FlightLogReader(InputLines& in, std::string source, const Fligh
 
   splitCsvFields(line_, fields_);
   columns_.assign(fields_.begin(), fields_.end());  // copied: the line lives until the next one only
-  const std::vector<std::string>& written = flightLogColumns();
+  const std::vector<std::string>& all = flightLogColumns();
   for (std::size_t i = 0; i < columns_.size(); ++i) {
     const std::string& name = columns_[i];
-    if (rules_.every_column && std::find(written.begin(), written.end(), name) == written.end())
+    if (rules_.every_column && std::find(all.begin(), all.end(), name) == all.end())
       throw InputError(where() + "column " + std::to_string(i + 1) + " '" + name + "' is not a flight-log column");
     if (std::find(columns_.begin(), columns_.begin() + static_cast<long>(i), name) != columns_.begin() + static_cast<long>(i))
       throw InputError(where() + "column '" + name + "' appears twice");
   }
+  // The truth group is there whole (a simulated flight) or not at all (a real flight's log).
+  const std::vector<std::string>& truth = flightLogTruthColumns();
+  const auto absent = [&](const std::string& name) { return column(name) == columns_.size(); };
+  has_truth_ = !std::all_of(truth.begin(), truth.end(), absent);
+  if (has_truth_) {
+    if (const auto missing = std::find_if(truth.begin(), truth.end(), absent); missing != truth.end())
+      throw InputError(where() + "column '" + *missing + "' is missing: a log has the truth group (" + truth.front() + " ... " +
+                       truth.back() + ") whole or not at all");
+  } else if (rules_.truth_required) {
+    throw InputError(source_ + ": no truth columns (a real flight's log): " + rules_.truth_needed_for);
+  }
+  const std::vector<std::string>& written = flightLogColumns(has_truth_ ? FlightLogContent::kWithTruth : FlightLogContent::kOnboard);
   for (const std::string& name : rules_.every_column ? written : rules_.required)
-    if (column(name) == columns_.size()) throw InputError(where() + "column '" + name + "' is missing");
+    if (absent(name) && (has_truth_ || !isFlightLogTruthColumn(name)))
+      throw InputError(where() + "column '" + name + "' is missing");
   t_column_ = column("t");
   status_column_ = column("solver_status");
   for (const std::string& name : columns_) may_be_nan_.push_back(rules_.estimates_may_be_nan && anEstimate(name));
@@ -206,7 +262,9 @@ bool FlightLogReader::next(std::vector<double>& row) {
 std::vector<LoggedPose> readFlightLogPoses(InputLines& in, const std::string& path) {
   static const std::vector<std::string> truth = {"t",           "rel_true_px", "rel_true_py", "rel_true_pz",
                                                  "rel_true_qw", "rel_true_qx", "rel_true_qy", "rel_true_qz"};
-  FlightLogReader reader(in, path, {false, truth, true, true});
+  FlightLogRules rules{false, truth, true, true};
+  rules.truth_needed_for = "the clearance check needs the true relative poses rel_true_p*, rel_true_q*";
+  FlightLogReader reader(in, path, rules);
   std::size_t column[8];
   for (int i = 0; i < 8; ++i) column[i] = reader.column(truth[static_cast<std::size_t>(i)]);
   std::vector<LoggedPose> poses;

@@ -21,8 +21,8 @@ struct FlightLog {
 // Budgets: a log longer than an hour at 100 Hz would make a page of hundreds of MB.
 inline constexpr std::size_t kMaxLogRows = 360000;
 
-// Throws InputError "path:line: column: what" for the first fault: no format line, a missing,
-// repeated or unknown column, a row of the wrong width, a value that is not a finite number,
+// Throws InputError "path:line: column: what" for the first fault: no format line, no truth
+// group (a real flight's log: "path: no truth columns ..."), a missing, repeated or unknown column, a row of the wrong width, a value that is not a finite number,
 // an unknown solver status, a quaternion off unit norm, time that does not increase, a file cut
 // off mid-row, more than kMaxLogRows rows, or a '# run:' line that is not one JSON object.
 FlightLog readFlightLog(const std::string& path);

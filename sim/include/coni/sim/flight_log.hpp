@@ -40,13 +40,25 @@ struct FlightLogRow {
 // mass. Readers take both.
 inline constexpr const char* kFlightLogFormat = "coni-flight-log 2";
 inline constexpr const char* kFlightLogFormatV1 = "coni-flight-log 1";
-std::string formatFlightLog(const std::vector<FlightLogRow>& log, const std::string& run_json = "");
+
+// What a log carries. The simulator knows the truth (both bodies in W, the true relative state,
+// e_true, the faults it injected, contact, wind: the truth group, docs/flight-log.md); a real
+// flight's log knows what the onboard computer knew and leaves the truth group out, every other
+// column in the same order. Its column row tells a reader which kind a log is.
+// kOnboard leaves the rows' truth fields unread (target, quadrotor, truth, true_error_m,
+// faults, contact_force_N, wind_W_mps).
+enum class FlightLogContent { kWithTruth, kOnboard };
+
+std::string formatFlightLog(const std::vector<FlightLogRow>& log, const std::string& run_json = "",
+                            FlightLogContent content = FlightLogContent::kWithTruth);
 // Atomically (temporary file, then rename).
-void writeFlightLog(const std::string& path, const std::vector<FlightLogRow>& log, const std::string& run_json = "");
+void writeFlightLog(const std::string& path, const std::vector<FlightLogRow>& log, const std::string& run_json = "",
+                    FlightLogContent content = FlightLogContent::kWithTruth);
 
 // The true relative poses of a flight log, for the clearance check. Throws InputError
 // "path:line: column: what" for a missing column, a malformed or non-finite value, or time
-// that does not increase.
+// that does not increase; "path: no truth columns (a real flight's log): ..." for a log
+// without the truth group (the check is of the true poses, not the estimate's).
 struct LoggedPose {
   double t_s;
   Eigen::Vector3d p_N_m;
@@ -60,17 +72,23 @@ std::vector<LoggedPose> readFlightLogPoses(const std::string& path);
 std::vector<LoggedPose> readFlightLogPoses(InputLines& in, const std::string& source);
 bool looksLikeFlightLog(const std::string& path);  // its first line is the flight-log format line
 
-// The columns formatFlightLog writes, in its order.
-const std::vector<std::string>& flightLogColumns();
+// The columns formatFlightLog writes for `content`, in its order.
+const std::vector<std::string>& flightLogColumns(FlightLogContent content = FlightLogContent::kWithTruth);
+// The truth group, in the writer's order: the columns a real flight's log leaves out.
+const std::vector<std::string>& flightLogTruthColumns();
+bool isFlightLogTruthColumn(std::string_view name);
 
 // What a reader asks of a log. The clearance check reads the truth poses of either version
 // (and of a log whose estimate went NaN under a fault); the playback page every column of
-// this version, each value finite.
+// this version, each value finite. Both need the truth. A log has the truth group whole or
+// not at all: a part of it is refused whatever the rules, naming the first column missing.
 struct FlightLogRules {
-  bool every_column = false;            // the writer's columns, each once, nothing else; else `required` among others
-  std::vector<std::string> required;
+  bool every_column = false;            // the writer's columns (of the log's kind), each once, nothing else; else `required` among others
+  std::vector<std::string> required;    // a truth column here is required only of a log with truth
   bool version_1 = true;                // kFlightLogFormatV1 is read too
   bool estimates_may_be_nan = true;     // rel_est_*, meas_*, e and e_x0 may be NaN
+  bool truth_required = true;           // a log without the truth group (a real flight's) is refused
+  std::string truth_needed_for = "this reader needs the simulator's truth";  // the refusal's reason
 };
 
 // The one flight-log reader: it streams the lines once (a pipe works) and refuses as it goes,
@@ -82,6 +100,7 @@ class FlightLogReader {
   FlightLogReader(InputLines& in, std::string source, const FlightLogRules& rules);
   const std::vector<std::string>& columns() const { return columns_; }
   std::size_t column(std::string_view name) const;  // its index; columns().size() when absent
+  bool hasTruth() const { return has_truth_; }  // false: a real flight's log (the truth group absent)
   const std::string& runJson() const { return run_json_; }  // the '# run:' line's text, unchecked; empty when absent
   int runLine() const { return run_line_; }
   // The next row's values in column order (solver_status as its mpc::SolveStatus code); false
@@ -103,6 +122,7 @@ class FlightLogReader {
   std::vector<std::string> columns_;
   std::string run_json_;
   int run_line_ = 0;
+  bool has_truth_ = true;
   std::size_t rows_ = 0, t_column_ = 0, status_column_ = 0;
   std::vector<bool> may_be_nan_;
   std::vector<std::array<std::size_t, 4>> quaternions_;  // the w, x, y, z columns present

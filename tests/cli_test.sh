@@ -239,6 +239,45 @@ expect 0 "check a flight log against the rings" -- check "$work/rings-flight.csv
 expect 2 "check a flight log without a scene" -- check "$work/rings-flight.csv"
 sed '7s/,-\{0,1\}[0-9.e-]*,/,nan,/' "$work/rings-flight.csv" >"$work/nan-flight.csv"
 expect 2 "a NaN in a flight log" -- check "$work/nan-flight.csv" --scene "$specs/rings.yaml"
+# A real flight's log: the ring flight's without the truth group (what the writer's onboard
+# log is: RoundTrip.AFlightLogWithoutTruthReadsBackWithoutIt). The clearance check, the
+# playback page and the drag fit need the truth: each refuses it in one line naming the file
+# and what it needs. A log with part of the group is refused naming its first missing column.
+/usr/bin/python3 - "$work/rings-flight.csv" "$work/real-flight.csv" "$work/part-truth.csv" <<'PY'
+import sys
+def truth(name):
+    return name.startswith(("target_w_", "quad_w_", "quad_b_", "rel_true_", "wind_w_")) or \
+        name in ("quad_thrust_mps2", "e_true", "faults", "contact_force_n")
+def write(path, drop):
+    with open(sys.argv[1]) as f, open(path, "w") as out:
+        keep = None
+        for line in f:
+            if line.startswith("#"):
+                out.write(line)
+                continue
+            fields = line.rstrip("\n").split(",")
+            if keep is None:
+                keep = [i for i, name in enumerate(fields) if not drop(name)]
+            out.write(",".join(fields[i] for i in keep) + "\n")
+write(sys.argv[2], truth)
+write(sys.argv[3], lambda name: name.startswith("wind_w_"))
+PY
+expect 2 "check a real flight's log (no truth) against the rings" -- check "$work/real-flight.csv" --scene "$specs/rings.yaml"
+grep -qxF "coni check: $work/real-flight.csv: no truth columns (a real flight's log): the clearance check needs the true relative poses rel_true_p*, rel_true_q*" "$work/err" ||
+  { echo "FAIL: the clearance check of a real flight's log: $(cat "$work/err")"; failures=$((failures + 1)); }
+expect 2 "playback of a real flight's log (no truth)" -- playback "$work/real-flight.csv" -o "$work/real-flight.html"
+grep -qF "$work/real-flight.csv: no truth columns (a real flight's log): the playback page draws the simulator's truth" "$work/err" ||
+  { echo "FAIL: playback of a real flight's log: $(cat "$work/err")"; failures=$((failures + 1)); }
+[ -e "$work/real-flight.html" ] && { echo "FAIL: a refused playback wrote its page"; failures=$((failures + 1)); }
+expect 2 "check a log with part of the truth group" -- check "$work/part-truth.csv" --scene "$specs/rings.yaml"
+grep -qF "part-truth.csv:3: column 'wind_w_vx' is missing: a log has the truth group" "$work/err" ||
+  { echo "FAIL: a part of the truth group: $(cat "$work/err")"; failures=$((failures + 1)); }
+/usr/bin/python3 "$specs/../scripts/fit-rotor-drag" "$work/real-flight.csv" >"$work/out" 2>"$work/err"
+if [ $? = 2 ] && [ "$(wc -l <"$work/err")" = 1 ] && grep -qF "$work/real-flight.csv: no truth columns (a real flight's log)" "$work/err"; then
+  echo "ok: fit-rotor-drag of a real flight's log: $(cat "$work/err")"
+else
+  echo "FAIL: fit-rotor-drag of a real flight's log: $(cat "$work/err")"; failures=$((failures + 1))
+fi
 printf 'name: bad\nrings:\n  - {name: r, centre_N_m: [0, 0, 1], normal_N: [0, 0, 0]}\n' >"$work/bad-scene.yaml"
 expect 2 "a ring with a zero normal" -- check "$work/figure8.csv" --scene "$work/bad-scene.yaml"
 printf 'name: bad\nrings:\n  - {name: r, centre: [0, 0, 1]}\n' >"$work/typo-scene.yaml"

@@ -358,9 +358,8 @@ int onboardCommand(const std::vector<std::string>& argv, std::ostream& out) {
   const runtime::RuntimeResult result = runtime::runOnboard(setup, g_stop_signals, on_event);
   const std::string report = resultJson(inputs, setup, result);
   if (arguments.has("o")) {
-    // TODO(merge report): sim::writeFlightLog(path, result.log, run_json, sim::FlightLogContent::kOnboard) once the
-    // flight-log writer can leave the truth columns out; until then the log is written with its truth group at zero.
-    sim::writeFlightLog(arguments.text("o"), result.log, report);
+    // What the onboard computer knows: the truth group left out (docs/flight-log.md).
+    sim::writeFlightLog(arguments.text("o"), result.log, report, sim::FlightLogContent::kOnboard);
   }
   if (json) {
     out << report << '\n';

@@ -114,14 +114,17 @@ TEST(RuntimeLoop, AWholeMissionWithArmOverLoopbackUdp) {
   EXPECT_EQ(r.latency_us.count, r.setpoints_sent);
   EXPECT_GT(r.latency_us.median, 0.0);
   EXPECT_EQ(r.log.size(), r.setpoints_sent);
-  // The rows make a flight log its reader takes: time increasing, quaternions unit, every value
+  // The rows make a real flight's log (no truth group) that its reader takes: time increasing, quaternions unit, every value
   // finite but e and e_x0 of the minimum-thrust rows (no step: NaN, which the reader allows there).
-  const std::string text = sim::formatFlightLog(r.log);
+  const std::string text = sim::formatFlightLog(r.log, "", sim::FlightLogContent::kOnboard);
   InputLines lines{std::string_view(text)};
   sim::FlightLogRules rules;
   rules.every_column = true;
   rules.version_1 = false;
+  rules.truth_required = false;
   sim::FlightLogReader reader(lines, "log", rules);
+  EXPECT_FALSE(reader.hasTruth());
+  EXPECT_EQ(reader.columns(), sim::flightLogColumns(sim::FlightLogContent::kOnboard));
   std::vector<double> values;
   std::size_t rows = 0;
   while (reader.next(values)) ++rows;

@@ -219,6 +219,7 @@ std::string resultJson(const Inputs& inputs, const runtime::RuntimeSetup& setup,
     json.beginObject("parser").value("bytes", p.bytes).value("frames", p.frames).value("garbage_bytes", p.garbage_bytes);
     json.value("bad_checksum", p.bad_checksum).value("unknown_message_id", p.unknown_message_id).value("bad_length", p.bad_length);
     json.value("unsupported_incompat_flags", p.unsupported_incompat_flags).value("mavlink1_frames", p.mavlink1_frames);
+    json.value("other_frames", p.other_frames).value("other_bytes", p.other_bytes);
     json.value("sequence_gaps", p.sequence_gaps).value("sequence_missed", p.sequence_missed).endObject();
     json.endObject();
   }

@@ -35,8 +35,11 @@ add_executable(coni_tests
   test_vehicle.cpp
   test_mavlink.cpp
   test_link.cpp
-  test_link_clock.cpp)
-target_link_libraries(coni_tests PRIVATE coni_px4 coni_mavlink coni_link coni_study coni_sim coni_estimation coni_minco coni_flatness coni_trajectories coni_geometry coni_playback GTest::gtest_main)
+  test_link_clock.cpp
+  test_runtime_mission.cpp
+  test_runtime_inputs.cpp
+  test_runtime_loop.cpp)
+target_link_libraries(coni_tests PRIVATE coni_runtime coni_px4 coni_mavlink coni_link coni_study coni_sim coni_estimation coni_minco coni_flatness coni_trajectories coni_geometry coni_playback GTest::gtest_main)
 target_compile_definitions(coni_tests PRIVATE CONI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(coni_tests DISCOVERY_TIMEOUT 60)
 
@@ -125,3 +128,9 @@ add_executable(coni_mavlink_crosscheck_tool mavlink_crosscheck_tool.cpp)
 target_link_libraries(coni_mavlink_crosscheck_tool PRIVATE coni_mavlink)
 add_test(NAME mavlink_crosscheck
          COMMAND ${CONI_NODE} ${PROJECT_SOURCE_DIR}/mavlink/crosscheck/crosscheck.mjs $<TARGET_FILE:coni_mavlink_crosscheck_tool>)
+
+# coni onboard's loop against a fake vehicle, every allocation counted.
+add_executable(coni_runtime_allocation_tests test_runtime_allocation.cpp support/counting_new.cpp)
+target_include_directories(coni_runtime_allocation_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(coni_runtime_allocation_tests PRIVATE coni_runtime GTest::gtest_main)
+gtest_discover_tests(coni_runtime_allocation_tests DISCOVERY_TIMEOUT 60)

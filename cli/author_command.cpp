@@ -42,26 +42,30 @@ class ProgressLine {
 }  // namespace
 
 int authorCommand(const std::vector<std::string>& argv, std::ostream& out) {
-  Arguments arguments("coni author SPEC.yaml -o REF.csv [--set KEY=VALUE ...] [--accept-unconverged] [--json]",
+  CommandLine command("coni author SPEC.yaml -o REF.csv [--set KEY=VALUE ...] [--accept-unconverged] [--json]",
                       "Authors a relative trajectory: MINCO minimum jerk under the spec's limits (speed,\n"
                       "acceleration, thrust range, body rates), a continuous yaw, then differential flatness for\n"
                       "attitude, thrust and body rates, written as a reference file that passes `coni check`\n"
                       "(docs/trajectory-spec.md, docs/reference-format.md). Nothing is written on an error.\n"
-                      "Exit 1 when the optimiser did not converge (unless --accept-unconverged).",
-                      {{"o", "REF.csv", "the reference file to write"},
-                       {"set", "KEY=VALUE", "override a spec field, e.g. --set start.position=[-3.3,0,2]", true},
-                       {"accept-unconverged", "", "write the optimiser's last iterate (made feasible) even if it did not converge"},
-                       {"json", "", "print one JSON object"}});
-  if (!arguments.parseOrHelp(argv, out, 1, "one SPEC.yaml")) return 0;
-  if (!arguments.has("o")) throw InputError("option '-o REF.csv' is required");
-  const std::string spec_path = arguments.positional()[0], output = arguments.text("o");
-  const bool accept_unconverged = arguments.has("accept-unconverged");
+                      "Exit 1 when the optimiser did not converge (unless --accept-unconverged).");
+  std::string spec_path;
+  std::optional<std::string> output_option;
+  std::vector<std::string> set;
+  bool accept_unconverged = false, json_output = false;
+  command.positional("SPEC.yaml", spec_path, "the trajectory spec (docs/trajectory-spec.md)", "one SPEC.yaml");
+  command.option("-o", output_option, "REF.csv", "the reference file to write");
+  command.option("--set", set, "KEY=VALUE", "override a spec field, e.g. --set start.position=[-3.3,0,2]");
+  command.flag("--accept-unconverged", accept_unconverged, "write the optimiser's last iterate (made feasible) even if it did not converge");
+  command.flag("--json", json_output, "print one JSON object");
+  if (!command.parse(argv, out)) return 0;
+  if (!output_option) throw InputError("option '-o REF.csv' is required");
+  const std::string& output = *output_option;
   requireOutputPath(output);  // before the (long) optimisation
   requireDistinctOutputs({{"SPEC", spec_path}, {"-o", output}});  // the reference written over its own spec
 
   std::vector<ConfigOverride> overrides;
   std::string origin = spec_path;
-  for (const std::string& text : arguments.all("set")) {
+  for (const std::string& text : set) {
     overrides.push_back(parseConfigOverride(text));
     origin += " --set " + text;
   }
@@ -91,11 +95,11 @@ int authorCommand(const std::vector<std::string>& argv, std::ostream& out) {
 
   const minco::TrajectoryExtrema& e = info.extrema;
   const trajectories::CheckReport& check = result.check;
-  if (arguments.has("json")) {
+  if (json_output) {
     JsonWriter json;
     json.beginObject().value("spec", spec_path);
     json.beginArray("set");
-    for (const std::string& text : arguments.all("set")) json.value("", text);
+    for (const std::string& text : set) json.value("", text);
     json.endArray();
     json.value("accept_unconverged", accept_unconverged).value("name", spec.name);
     if (written) json.value("output", output);

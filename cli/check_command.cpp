@@ -12,16 +12,6 @@
 namespace coni::cli {
 namespace {
 
-// An option's value in its documented range, or a one-line error naming the option.
-double rangedNumber(const Arguments& arguments, const char* name, double fallback, double low, double high, bool open_low,
-                    const char* range) {
-  const double value = arguments.number(name, fallback);
-  if (!arguments.has(name)) return value;
-  if (!((open_low ? value > low : value >= low) && value <= high))
-    throw InputError(std::string("option '--") + name + "': must be " + range + ", got " + formatNumber(value));
-  return value;
-}
-
 // A limit of 0 means none: null in the JSON.
 void limitValue(JsonWriter& json, const char* key, double value) {
   if (value > 0.0) json.value(key, value);
@@ -31,7 +21,7 @@ void limitValue(JsonWriter& json, const char* key, double value) {
 }  // namespace
 
 int checkCommand(const std::vector<std::string>& argv, std::ostream& out) {
-  Arguments arguments("coni check (REF.csv | LOG.csv) [limits] [--scene SCENE.yaml] [--json]",
+  CommandLine command("coni check (REF.csv | LOG.csv) [limits] [--scene SCENE.yaml] [--json]",
                       "Checks a reference file against the controller's limits: speed, acceleration, thrust\n"
                       "range, roll/pitch and yaw rates at every sample, and the rates its attitude column implies\n"
                       "between samples (and across a lap's seam); and that its columns agree (position with\n"
@@ -40,47 +30,48 @@ int checkCommand(const std::vector<std::string>& argv, std::ostream& out) {
                       "acceleration to those\n"
                       "the reference was authored under. With --scene, also the quadrotor's clearance to every\n"
                       "ring and box along it (for a flight log: along the flown, true path). Exit 1 on any\n"
-                      "violation or inconsistency.",
-                      {{"scene", "SCENE.yaml", "check clearance against a scene (docs/scene.md)"},
-                       {"margin", "M", "clearance margin in [0, 1] m (default: the scene's, 0.05 m)"},
-                       {"max-speed", "MPS", "speed limit, 0 (none) or up to 1000 (default: the reference's own, else none)"},
-                       {"max-accel", "MPS2", "acceleration limit, 0 (none) or up to 1000 (default: the reference's own)"},
-                       {"vehicle", "V.yaml", "the vehicle whose limits apply: paper (the default), realistic or a vehicle YAML"},
-                       {"thrust-min", "MPS2", "lowest thrust, in [0, 1000) (default: the vehicle's, 2 for paper)"},
-                       {"thrust-max", "MPS2", "highest thrust, in (0, 1000], above --thrust-min (default: the vehicle's, 19.9 for paper)"},
-                       {"max-rate-xy", "RADPS", "roll and pitch rate limit per axis, in (0, 1000] (default: the vehicle's, 3.14)"},
-                       {"max-rate-z", "RADPS", "yaw rate limit, in (0, 1000] (default: the vehicle's, 3.14)"},
-                       {"json", "", "print one JSON object"}});
-  if (!arguments.parseOrHelp(argv, out, 1, "one REF.csv or LOG.csv")) return 0;
-  const std::string path = arguments.positional()[0];
-  const bool json_output = arguments.has("json");
-  const double margin = rangedNumber(arguments, "margin", 0.0, 0.0, 1.0, false, "in [0, 1] m");
-  if (arguments.has("vehicle") && arguments.text("vehicle").empty()) throw InputError("--vehicle: empty value");
-  const vehicles::VehicleDescription vehicle = vehicles::loadVehicle(arguments.text("vehicle", vehicles::kDefaultVehicle));
+                      "violation or inconsistency.");
+  std::string path;
+  std::optional<std::string> scene_path, vehicle_name;
+  std::optional<double> margin, max_speed, max_accel, thrust_min, thrust_max, rate_xy, rate_z;
+  bool json_output = false;
+  command.positional("REF.csv", path, "a reference file, or a flight log (checked against --scene)", "one REF.csv or LOG.csv");
+  command.option("--scene", scene_path, "SCENE.yaml", "check clearance against a scene (docs/scene.md)");
+  command.option("--margin", margin, "M", "clearance margin in [0, 1] m (default: the scene's, 0.05 m)")->check(inRange(0.0, 1.0, "m"));
+  command.option("--max-speed", max_speed, "MPS", "speed limit, 0 (none) or up to 1000 (default: the reference's own, else none)")
+      ->check(mustBe("0 (none) or in (0, 1000] m/s", [](double x) { return x >= 0.0 && x <= 1000.0; }));
+  command.option("--max-accel", max_accel, "MPS2", "acceleration limit, 0 (none) or up to 1000 (default: the reference's own)")
+      ->check(mustBe("0 (none) or in (0, 1000] m/s^2", [](double x) { return x >= 0.0 && x <= 1000.0; }));
+  command.option("--vehicle", vehicle_name, "V.yaml", "the vehicle whose limits apply: paper (the default), realistic or a vehicle YAML");
+  command.option("--thrust-min", thrust_min, "MPS2", "lowest thrust, in [0, 1000) (default: the vehicle's, 2 for paper)")
+      ->check(mustBe("in [0, 1000) m/s^2", [](double x) { return x >= 0.0 && x <= 1000.0; }));
+  command.option("--thrust-max", thrust_max, "MPS2", "highest thrust, in (0, 1000], above --thrust-min (default: the vehicle's, 19.9 for paper)")
+      ->check(inRange(0.0, 1000.0, "m/s^2", Interval::kOpenLow));
+  command.option("--max-rate-xy", rate_xy, "RADPS", "roll and pitch rate limit per axis, in (0, 1000] (default: the vehicle's, 3.14)")
+      ->check(inRange(0.0, 1000.0, "rad/s", Interval::kOpenLow));
+  command.option("--max-rate-z", rate_z, "RADPS", "yaw rate limit, in (0, 1000] (default: the vehicle's, 3.14)")
+      ->check(inRange(0.0, 1000.0, "rad/s", Interval::kOpenLow));
+  command.flag("--json", json_output, "print one JSON object");
+  if (!command.parse(argv, out)) return 0;
+  if (vehicle_name && vehicle_name->empty()) throw InputError("--vehicle: empty value");
+  const vehicles::VehicleDescription vehicle = vehicles::loadVehicle(vehicle_name.value_or(vehicles::kDefaultVehicle));
   trajectories::CheckLimits limits;
-  limits.thrust_min_mps2 = vehicle.limits.thrust_min_mps2;
-  limits.thrust_max_mps2 = vehicle.limits.thrust_max_mps2;
-  limits.max_rate_xy_radps = vehicle.limits.rate_max_xy_radps;
-  limits.max_rate_z_radps = vehicle.limits.rate_max_z_radps;
-  // Ranges first, before any file is read: a bad option is bad input whatever the file.
-  rangedNumber(arguments, "max-speed", 0.0, 0.0, 1000.0, false, "0 (none) or in (0, 1000] m/s");
-  rangedNumber(arguments, "max-accel", 0.0, 0.0, 1000.0, false, "0 (none) or in (0, 1000] m/s^2");
-  limits.thrust_min_mps2 = rangedNumber(arguments, "thrust-min", limits.thrust_min_mps2, 0.0, 1000.0, false, "in [0, 1000) m/s^2");
-  limits.thrust_max_mps2 = rangedNumber(arguments, "thrust-max", limits.thrust_max_mps2, 0.0, 1000.0, true, "in (0, 1000] m/s^2");
+  limits.thrust_min_mps2 = thrust_min.value_or(vehicle.limits.thrust_min_mps2);
+  limits.thrust_max_mps2 = thrust_max.value_or(vehicle.limits.thrust_max_mps2);
   if (!(limits.thrust_min_mps2 < limits.thrust_max_mps2))
     throw InputError("options '--thrust-min " + formatNumber(limits.thrust_min_mps2) + "' and '--thrust-max " +
                      formatNumber(limits.thrust_max_mps2) + "': the lowest thrust must be below the highest");
-  limits.max_rate_xy_radps = rangedNumber(arguments, "max-rate-xy", limits.max_rate_xy_radps, 0.0, 1000.0, true, "in (0, 1000] rad/s");
-  limits.max_rate_z_radps = rangedNumber(arguments, "max-rate-z", limits.max_rate_z_radps, 0.0, 1000.0, true, "in (0, 1000] rad/s");
+  limits.max_rate_xy_radps = rate_xy.value_or(vehicle.limits.rate_max_xy_radps);
+  limits.max_rate_z_radps = rate_z.value_or(vehicle.limits.rate_max_z_radps);
 
   geometry::Scene scene;
-  const bool with_scene = arguments.has("scene");
+  const bool with_scene = scene_path.has_value();
   if (with_scene) {
-    scene = geometry::loadScene(arguments.text("scene"));
-    if (arguments.has("margin")) scene.margin_m = margin;
+    scene = geometry::loadScene(*scene_path);
+    if (margin) scene.margin_m = *margin;
   }
   auto echoScene = [&](JsonWriter& json) {
-    if (with_scene) json.value("scene", arguments.text("scene")).value("margin_m", scene.margin_m);
+    if (with_scene) json.value("scene", *scene_path).value("margin_m", scene.margin_m);
     else json.null("scene").null("margin_m");
   };
   // Read once, told apart by a look ahead: a pipe (/dev/stdin) gives its bytes once. A log is
@@ -104,8 +95,8 @@ int checkCommand(const std::vector<std::string>& argv, std::ostream& out) {
   const Reference reference = parseReference(input.rest(), path);
   std::vector<geometry::Pose> poses;
   for (const auto& s : reference.samples) poses.push_back({s.t_s, s.p_N_m, s.q_NB});
-  limits.max_speed_mps = arguments.number("max-speed", reference.max_speed_mps);
-  limits.max_accel_mps2 = arguments.number("max-accel", reference.max_accel_mps2);
+  limits.max_speed_mps = max_speed.value_or(reference.max_speed_mps);
+  limits.max_accel_mps2 = max_accel.value_or(reference.max_accel_mps2);
   try {
     limits.validate();
   } catch (const InputError& error) {  // a header's limit out of range

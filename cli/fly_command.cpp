@@ -56,51 +56,55 @@ void writeFlightText(const sim::FlightMetrics& m, std::ostream& out);
 void writeModelText(const sim::SimulatorConfig& simulator, const onboard::OnboardConfig& controller, std::ostream& out);
 
 int flyCommand(const std::vector<std::string>& argv, std::ostream& out) {
-  std::vector<Option> options = {
-      {"ref", "REF.csv", "fly a reference file (the fixed-plan scheme)"},
-      {"point", "X,Y,Z", "hold a point of N (the fixed-point scheme), level, yaw 0"},
-      {"motion", "NAME", "target motion: still, circle, s-curve, random, deck (default: the simulator config's, still)"},
-      {"duration", "S", "simulated time (default: 20 s for a point, the reference plus 5 s, or 3 laps)"},
-      {"o", "LOG.csv", "write the flight log"},
-      {"scene", "SCENE.yaml", "check the flown (true) path's clearance to a scene, ring crossings per lap"},
-      {"json", "", "print one JSON object"},
-      {"fail-above", "M", "a flight whose mean error e is above M fails, exit 1 (default 0.30 m, the paper's)"},
-      {"force", "", "fly a reference that fails coni check against the controller's limits, or a thrust bound the vehicle cannot give"},
-      {"playback", "FLIGHT.html", "write the flight's playback page (coni playback)"},
-  };
-  for (Option& option : controllerOptions()) options.push_back(option);
-  for (Option& option : simulatorOptions()) options.push_back(option);
-  Arguments arguments("coni fly (--ref REF.csv | --point X,Y,Z) [--motion NAME --v V --omega W] [--controller NAME] [--controller-config CONTROLLER.yaml] [options]",
+  CommandLine command("coni fly (--ref REF.csv | --point X,Y,Z) [--motion NAME --v V --omega W] [--controller NAME] [--controller-config CONTROLLER.yaml] [options]",
                       "Flies CoNi-MPC in closed loop against the world-frame simulation (the profile's effects:\n"
                       "'paper' by default, the paper's sensor noise and IMU filter, 100 Hz control) and reports\n"
                       "the paper's tracking error and the flight's outcome. Exit 1 for a failed flight (diverged,\n"
                       "collision, ground strike, no or hard touchdown, most steps fell back) or mean e above\n"
                       "--fail-above. --set keys starting with 'controller.' go to the controller config, the\n"
-                      "others to the simulator.",
-                      options);
-  if (!arguments.parseOrHelp(argv, out)) return 0;
-  if (arguments.has("ref") == arguments.has("point")) throw InputError("give exactly one of --ref REF.csv and --point X,Y,Z");
+                      "others to the simulator.");
+  sim::FlightOptions flight;
+  std::optional<std::string> ref, point, motion, scene_path, log_path, page_path;
+  std::optional<double> duration_s;
+  double fail_above = 0.30;
+  bool json_output = false, force = false;
+  command.option("--ref", ref, "REF.csv", "fly a reference file (the fixed-plan scheme)");
+  command.option("--point", point, "X,Y,Z", "hold a point of N (the fixed-point scheme), level, yaw 0")
+      ->check(CLI::Validator([](std::string& text) { return parsePoint(text), std::string(); }, ""));
+  command.option("--motion", motion, "NAME", "target motion: still, circle, s-curve, random, deck (default: the simulator config's, still)");
+  command.option("--duration", duration_s, "S", "simulated time (default: 20 s for a point, the reference plus 5 s, or 3 laps)")
+      ->check(mustBe("in [" + formatNumber(flight.control_period_s) + ", 3600] s (at least one control step)",
+                     [&flight](double s) { return s >= flight.control_period_s && s <= 3600.0; }));
+  command.option("-o", log_path, "LOG.csv", "write the flight log");
+  command.option("--scene", scene_path, "SCENE.yaml", "check the flown (true) path's clearance to a scene, ring crossings per lap");
+  command.flag("--json", json_output, "print one JSON object");
+  command.option("--fail-above", fail_above, "M", "a flight whose mean error e is above M fails, exit 1 (default 0.30 m, the paper's)")
+      ->check(inRange(0.0, 100.0, "m", Interval::kOpenLow));
+  command.flag("--force", force, "fly a reference that fails coni check against the controller's limits, or a thrust bound the vehicle cannot give");
+  command.option("--playback", page_path, "FLIGHT.html", "write the flight's playback page (coni playback)");
+  ControllerOptions controller;
+  controller.declare(command);
+  SimulatorOptions simulator;
+  simulator.declare(command);
+  if (!command.parse(argv, out)) return 0;
+  if (ref.has_value() == point.has_value()) throw InputError("give exactly one of --ref REF.csv and --point X,Y,Z");
   // The outputs before the flight: a folder or a device, or one file named twice, is refused
   // before minutes of flying, not after (the page would overwrite the log).
-  for (const char* name : {"o", "playback"})
-    if (arguments.has(name)) requireOutputPath(arguments.text(name));
-  requireDistinctOutputs({{"-o", arguments.text("o")}, {"--playback", arguments.text("playback")}});
+  for (const std::optional<std::string>* path : {&log_path, &page_path})
+    if (*path) requireOutputPath(**path);
+  requireDistinctOutputs({{"-o", log_path.value_or("")}, {"--playback", page_path.value_or("")}});
 
-  std::vector<ConfigOverride> simulator_set = setOverrides(arguments);
+  std::vector<ConfigOverride> simulator_set = setOverrides(simulator.set);
   const std::vector<ConfigOverride> controller_overrides = takeControllerOverrides(simulator_set);
-  sim::SimulatorConfig simulator_config = loadSimulatorConfig(arguments, simulator_set);
-  if (arguments.has("motion")) {
-    simulator_config.motion.type = arguments.text("motion");
+  sim::SimulatorConfig simulator_config = loadSimulatorConfig(simulator, simulator_set);
+  if (motion) {
+    simulator_config.motion.type = *motion;
     simulator_config.validate();
   }
-  requireMotionOptionsRead(arguments, simulator_set, simulator_config.motion.type);
-  const onboard::OnboardConfig onboard_config = loadControllerConfig(arguments, controller_overrides);
+  requireMotionOptionsRead(simulator, simulator_set, simulator_config.motion.type);
+  const onboard::OnboardConfig onboard_config = loadControllerConfig(controller, controller_overrides);
   const vehicles::VehicleDescription modelled = onboard::modelledVehicle(onboard_config, simulator_config.vehicle);
   const mpc::ControllerConfig controller_config = onboard::mpcOnVehicle(onboard_config, modelled);
-  const double fail_above = arguments.number("fail-above", 0.30);
-  if (!(fail_above > 0.0 && fail_above <= 100.0))
-    throw InputError("option '--fail-above': must be in (0, 100] m, got " + formatNumber(fail_above));
-  const bool force = arguments.has("force");
   if (!force) {
     try {
       sim::requireThrustTheVehicleGives(simulator_config, onboard_config);
@@ -109,19 +113,18 @@ int flyCommand(const std::vector<std::string>& argv, std::ostream& out) {
     }
   }
 
-  sim::FlightOptions flight;
   std::unique_ptr<mpc::ReferenceWindow> window;
   sim::FlightRules rules;
   sim::RunInputs inputs;
   Reference flown_reference;
-  if (arguments.has("point")) {
+  if (point) {
     inputs.scheme = "fixed-point";
-    inputs.point_N_m = parsePoint(arguments.text("point"));
+    inputs.point_N_m = parsePoint(*point);
     window = std::make_unique<mpc::FixedPointWindow>(inputs.point_N_m);
     rules = sim::fixedPointRules();
   } else {
     inputs.scheme = "fixed-plan";
-    inputs.reference_path = arguments.text("ref");
+    inputs.reference_path = *ref;
     const std::string text = readInputFile(inputs.reference_path, kMaxCsvBytes);  // once: a pipe works
     inputs.reference_fnv1a64 = fnv1a64Hex(text);
     Reference reference = parseReference(text, inputs.reference_path);
@@ -148,46 +151,43 @@ int flyCommand(const std::vector<std::string>& argv, std::ostream& out) {
   }
   flight.stop_at_touchdown = rules.stop_at_touchdown;
   const double lap_period_s = rules.lap_period_s;
-  flight.duration_s = arguments.number("duration", rules.duration_s);
-  if (!(flight.duration_s >= flight.control_period_s && flight.duration_s <= 3600.0))
-    throw InputError("option '--duration': must be in [" + formatNumber(flight.control_period_s) +
-                     ", 3600] s (at least one control step), got " + formatNumber(flight.duration_s));
+  flight.duration_s = duration_s.value_or(rules.duration_s);
   geometry::Scene scene;
-  if (arguments.has("scene")) {
-    const std::string text = readInputFile(arguments.text("scene"), kMaxYamlBytes);
+  if (scene_path) {
+    const std::string text = readInputFile(*scene_path, kMaxYamlBytes);
     inputs.scene_fnv1a64 = fnv1a64Hex(text);
-    scene = geometry::parseScene(text, arguments.text("scene"));
+    scene = geometry::parseScene(text, *scene_path);
     flight.scene = &scene;
   }
-  flight.keep_log = arguments.has("o") || arguments.has("scene") || arguments.has("playback");  // the scene check reads the true poses
-  inputs.scene_path = arguments.text("scene");
+  flight.keep_log = log_path || scene_path || page_path;  // the scene check reads the true poses
+  inputs.scene_path = scene_path.value_or("");
   inputs.duration_s = flight.duration_s;
-  inputs.profile = arguments.text("profile", sim::kDefaultSimulatorProfile);
+  inputs.profile = simulator.profile.value_or(sim::kDefaultSimulatorProfile);
   inputs.simulator = simulator_config;
-  inputs.controller_preset = arguments.text("controller", onboard::kDefaultControllerPreset);
+  inputs.controller_preset = controller.preset.value_or(onboard::kDefaultControllerPreset);
   inputs.controller = onboard_config;
   const sim::FlightResult result = sim::fly(simulator_config, onboard_config, *window, flight);
-  if (arguments.has("o")) sim::writeFlightLog(arguments.text("o"), result.log, sim::runJson(inputs, result.metrics));
-  if (arguments.has("playback")) writeFlightPage(arguments.text("playback"), arguments.text("o", "coni fly"), result, inputs, flown_reference, scene);
+  if (log_path) sim::writeFlightLog(*log_path, result.log, sim::runJson(inputs, result.metrics));
+  if (page_path) writeFlightPage(*page_path, log_path.value_or("coni fly"), result, inputs, flown_reference, scene);
   std::vector<geometry::Pose> poses;
   for (const auto& row : result.log) poses.push_back({row.t_s, row.truth.p_N_m, row.truth.q_NB});
   bool scene_passed = true;
   const sim::FlightMetrics& m = result.metrics;
   const bool flight_ok = sim::flightSucceeded(m.outcome.outcome);
   const bool error_ok = std::isfinite(m.mean_error_m) && m.mean_error_m <= fail_above;
-  if (arguments.has("json")) {
+  if (json_output) {
     JsonWriter json;
     json.beginObject();
     sim::writeRunInputsJson(json, inputs);
     sim::writeFlightMetricsJson(json, m);
     json.value("fail_above_m", fail_above).value("error_passed", error_ok);
-    if (arguments.has("scene")) scene_passed = reportScene(scene, poses, flight.stop_at_touchdown, lap_period_s, &json, out).empty();
+    if (scene_path) scene_passed = reportScene(scene, poses, flight.stop_at_touchdown, lap_period_s, &json, out).empty();
     json.value("passed", flight_ok && error_ok && scene_passed);
     out << json.endObject().text() << "\n";
   } else {
     writeModelText(simulator_config, onboard_config, out);
     writeFlightText(m, out);
-    if (arguments.has("scene")) scene_passed = reportScene(scene, poses, flight.stop_at_touchdown, lap_period_s, nullptr, out).empty();
+    if (scene_path) scene_passed = reportScene(scene, poses, flight.stop_at_touchdown, lap_period_s, nullptr, out).empty();
     if (!error_ok && !std::isfinite(m.mean_error_m)) {
       out << "FAILED: mean error e not measurable: no finite estimate reached the controller\n";
     } else if (!error_ok) {

@@ -7,26 +7,23 @@
 namespace coni::cli {
 
 int modelCheckCommand(const std::vector<std::string>& argv, std::ostream& out) {
-  std::vector<Option> options = {
-      {"motion", "NAME", "still, circle, s-curve, random, deck, or all (default all)"},
-      {"seconds", "S", "simulated time per motion (default 10)"},
-      {"tolerance", "X", "largest error that passes, in m, m/s and rad (default 1e-6)"},
-      {"json", "", "print one JSON object"},
-  };
-  for (Option& option : simulatorOptions()) options.push_back(option);
-  Arguments arguments("coni model-check [--motion NAME|all] [--seconds S] [options]",
+  CommandLine command("coni model-check [--motion NAME|all] [--seconds S] [options]",
                       "Checks the relative model (paper eqs. v_dot_imu, rotdot) against the world-frame\n"
                       "simulation: the simulator flies smooth varying commands in ideal mode, the model is\n"
                       "integrated alongside from the same relative state with the exact target IMU.\n"
-                      "Exit 0 when every error is within the tolerance, 1 otherwise.",
-                      options);
-  if (!arguments.parseOrHelp(argv, out)) return 0;
-  const double seconds = arguments.number("seconds", 10.0);
-  if (!(seconds > 0.0 && seconds <= 3600.0)) throw InputError("option '--seconds': must be in (0, 3600], got " + formatNumber(seconds));
-  const double tolerance = arguments.number("tolerance", 1e-6);
-  if (!(tolerance > 0.0)) throw InputError("option '--tolerance': must be > 0, got " + formatNumber(tolerance));
+                      "Exit 0 when every error is within the tolerance, 1 otherwise.");
+  std::string motion = "all";
+  double seconds = 10.0, tolerance = 1e-6;
+  bool json_output = false;
+  command.option("--motion", motion, "NAME", "still, circle, s-curve, random, deck, or all (default all)");
+  command.option("--seconds", seconds, "S", "simulated time per motion (default 10)")->check(inRange(0.0, 3600.0, "", Interval::kOpenLow));
+  command.option("--tolerance", tolerance, "X", "largest error that passes, in m, m/s and rad (default 1e-6)")
+      ->check(mustBe("> 0", [](double x) { return x > 0.0; }));
+  command.flag("--json", json_output, "print one JSON object");
+  SimulatorOptions simulator;
+  simulator.declare(command);
+  if (!command.parse(argv, out)) return 0;
 
-  const std::string motion = arguments.text("motion", "all");
   std::vector<std::string> motions;
   if (motion == "all") {
     motions = sim::motionTypes();
@@ -36,10 +33,10 @@ int modelCheckCommand(const std::vector<std::string>& argv, std::ostream& out) {
     if (!known) throw InputError("option '--motion': unknown motion '" + motion + "' (known: still, circle, s-curve, random, deck, all)");
     motions = {motion};
   }
-  const std::vector<ConfigOverride> set = setOverrides(arguments);
-  sim::SimulatorConfig config = loadSimulatorConfig(arguments, set);
+  const std::vector<ConfigOverride> set = setOverrides(simulator.set);
+  sim::SimulatorConfig config = loadSimulatorConfig(simulator, set);
   // One motion: its options must be ones it reads. All: each motion reads those it does.
-  if (motions.size() == 1) requireMotionOptionsRead(arguments, set, motions.front());
+  if (motions.size() == 1) requireMotionOptionsRead(simulator, set, motions.front());
 
   std::vector<sim::ModelCheckResult> results;
   bool passed = true;
@@ -54,7 +51,7 @@ int modelCheckCommand(const std::vector<std::string>& argv, std::ostream& out) {
       passed = false;
   }
 
-  if (arguments.has("json")) {
+  if (json_output) {
     JsonWriter json;
     json.beginObject();
     const bool single = results.size() == 1;

@@ -49,22 +49,7 @@ std::string meanSd(const study::SeedStatistics& s) {
 }  // namespace
 
 int paperTableCommand(const std::vector<std::string>& argv, std::ostream& out) {
-  std::vector<Option> options = {
-      {"seeds", "N", "flights per row and controller, seeds --seed, +1, ... (default 10): mean and sd over them"},
-      {"rows", "LIST", "Table I's rows to fly, numbered 1 to 12 (1-6 fixed point, 7-12 fixed plan), e.g. 1,7 (default all)"},
-      {"landing", "SPEC.yaml", "the fixed-plan spec, started at (-r, 0, 2) (default: the shipped trajectories/landing.yaml)"},
-      {"point-z", "M", "height of the fixed point (-r, 0, z) (default 1 m in the realistic profile, the paper's real flights; else 2 m)"},
-      {"point-duration", "S", "simulated time of a fixed-point row (default 20)"},
-      {"jobs", "N", "threads (default: every CPU)"},
-      {"json", "", "print one JSON object"},
-  };
-  for (Option& option : controllerOptions()) options.push_back(option);
-  for (Option& option : simulatorOptions()) {
-    if (option.name == "profile")
-      option.help = "simulator profile: realistic (against the paper's real flights), paper or ideal (its simulation); default both realistic and paper";
-    if (option.name != "v" && option.name != "omega") options.push_back(option);
-  }
-  Arguments arguments("coni paper-table [--profile NAME] [--seeds N] [--controller NAME] [--json] [options]",
+  CommandLine command("coni paper-table [--profile NAME] [--seeds N] [--controller NAME] [--json] [options]",
                       "Flies the twelve configurations of the paper's Table I, the target on a circle of speed v and\n"
                       "yaw rate omega; fixed point at (-r, 0, z), fixed plan = the landing spec started at (-r, 0, 2);\n"
                       "each over --seeds seeds with the controller (--controller, --controller-config) and with the\n"
@@ -72,50 +57,56 @@ int paperTableCommand(const std::vector<std::string>& argv, std::ostream& out) {
                       "In the realistic profile z = 1 m and rows stand beside the paper's real-world errors; in the\n"
                       "paper profile (its simulation) z = 2 m, with no real-world value. Without --profile both, as\n"
                       "two tables (rows name their profile). Exit 1 when a\n"
-                      "flight of the controller failed (diverged, crashed, no or a hard touchdown).",
-                      options);
-  if (!arguments.parseOrHelp(argv, out)) return 0;
+                      "flight of the controller failed (diverged, crashed, no or a hard touchdown).");
+  study::PaperTableOptions common;
+  std::uint64_t seeds = 10;
+  std::optional<std::string> rows, landing;
+  std::optional<double> point_z;
+  int jobs = 0;
+  bool json_output = false;
+  command.option("--seeds", seeds, "N", "flights per row and controller, seeds --seed, +1, ... (default 10): mean and sd over them")
+      ->check(wholeInRange(1, study::kMaxPaperTableSeeds));
+  command.option("--rows", rows, "LIST", "Table I's rows to fly, numbered 1 to 12 (1-6 fixed point, 7-12 fixed plan), e.g. 1,7 (default all)")
+      ->check(CLI::Validator([](std::string& text) { return parseRows(text), std::string(); }, ""));
+  command.option("--landing", landing, "SPEC.yaml", "the fixed-plan spec, started at (-r, 0, 2) (default: the shipped trajectories/landing.yaml)");
+  command.option("--point-z", point_z, "M", "height of the fixed point (-r, 0, z) (default 1 m in the realistic profile, the paper's real flights; else 2 m)")
+      ->check(inRange(0.2, 100.0, "m"));
+  command.option("--point-duration", common.point_duration_s, "S", "simulated time of a fixed-point row (default 20)")
+      ->check(inRange(1.0, 3600.0, "s"));
+  command.option("--jobs", jobs, "N", "threads (default: every CPU)")->check(wholeInRange(1, kMaxJobs, " threads"));
+  command.flag("--json", json_output, "print one JSON object");
+  ControllerOptions controller;
+  controller.declare(command);
+  // Each row sets the motion, its speed and yaw rate: no --v or --omega.
+  SimulatorOptions simulator;
+  simulator.declare(command, false,
+                    "simulator profile: realistic (against the paper's real flights), paper or ideal (its simulation); default both realistic and paper");
+  if (!command.parse(argv, out)) return 0;
   // Without --profile: the real-world comparison (realistic, z = 1 m) and the paper's
   // simulation (paper, z = 2 m), as two tables.
   std::vector<std::string> profiles = {"realistic", "paper"};
-  if (arguments.has("profile")) profiles = {arguments.text("profile")};
+  if (simulator.profile) profiles = {*simulator.profile};
   // Read once for every profile: a pipe gives it once (the second profile got an empty file).
-  const std::string sim_config = arguments.has("sim-config") && !arguments.text("sim-config").empty()
-                                     ? readInputFile(arguments.text("sim-config"), kMaxYamlBytes)
+  const std::string sim_config = simulator.sim_config && !simulator.sim_config->empty()
+                                     ? readInputFile(*simulator.sim_config, kMaxYamlBytes)
                                      : std::string();
-  study::PaperTableOptions common;
-  const std::string preset = arguments.text("controller", onboard::kDefaultControllerPreset);
-  std::vector<ConfigOverride> simulator_set = setOverrides(arguments);
+  const std::string preset = controller.preset.value_or(onboard::kDefaultControllerPreset);
+  std::vector<ConfigOverride> simulator_set = setOverrides(simulator.set);
   const std::vector<ConfigOverride> controller_set = takeControllerOverrides(simulator_set);
-  loadSimulatorConfig(arguments, simulator_set, profiles.front(), &sim_config);  // its errors before the controller's
-  common.controller = loadControllerConfig(arguments, controller_set);
-  requireMotionOptionsRead(arguments, simulator_set, "circle");  // every row flies a circle
-  // Each row sets the motion, its speed and yaw rate: a value given for them would be replaced
-  // without a word.
-  for (const char* option : {"v", "omega"})
-    if (arguments.has(option))
-      throw InputError(std::string("option '--") + option + "': each row flies its own (r, v, omega): not an option of paper-table");
-  for (const std::string& text : arguments.all("set")) {
+  loadSimulatorConfig(simulator, simulator_set, profiles.front(), &sim_config);  // its errors before the controller's
+  common.controller = loadControllerConfig(controller, controller_set);
+  requireMotionOptionsRead(simulator, simulator_set, "circle");  // every row flies a circle
+  for (const std::string& text : simulator.set) {
     const ConfigOverride o = parseConfigOverride(text);
     if (o.path == "motion" || o.path == "motion.type" || o.path == "motion.speed_mps" || o.path == "motion.yaw_rate_radps")
       throw InputError("--set " + o.path + ": each row sets the target's motion, speed and yaw rate: not a key of paper-table");
   }
   common.baseline = onboard::controllerPreset("baseline");
-  const std::uint64_t seeds = arguments.wholeNumber("seeds", 10);
-  if (seeds < 1 || seeds > study::kMaxPaperTableSeeds)
-    throw InputError("option '--seeds': must be in [1, " + std::to_string(study::kMaxPaperTableSeeds) + "], got " + std::to_string(seeds));
   common.seeds = static_cast<int>(seeds);
-  if (arguments.has("rows")) common.rows = parseRows(arguments.text("rows"));
-  common.landing_spec = arguments.text("landing", shippedFile("landing.yaml"));
-  if (arguments.has("point-z")) {
-    common.point_z_m = arguments.number("point-z", 1.0);
-    if (!(common.point_z_m >= 0.2 && common.point_z_m <= 100.0))
-      throw InputError("option '--point-z': must be in [0.2, 100] m, got " + formatNumber(common.point_z_m));
-  }
-  common.point_duration_s = arguments.number("point-duration", common.point_duration_s);
-  if (!(common.point_duration_s >= 1.0 && common.point_duration_s <= 3600.0))
-    throw InputError("option '--point-duration': must be in [1, 3600] s, got " + formatNumber(common.point_duration_s));
-  common.jobs = arguments.jobs();
+  if (rows) common.rows = parseRows(*rows);
+  common.landing_spec = landing.value_or(shippedFile("landing.yaml"));
+  if (point_z) common.point_z_m = *point_z;
+  common.jobs = jobs;
   if (isatty(STDERR_FILENO) == 1)
     common.progress = [](int done, int total) {
       std::fprintf(stderr, "\rconi paper-table: %d/%d flights   %s", done, total, done == total ? "\n" : "");
@@ -130,8 +121,8 @@ int paperTableCommand(const std::vector<std::string>& argv, std::ostream& out) {
   for (const std::string& profile : profiles) {  // every input is checked before the first flight
     Table t{common, {}};
     t.options.profile = profile;
-    t.options.simulator = loadSimulatorConfig(arguments, simulator_set, profile, &sim_config);
-    if (!arguments.has("point-z")) t.options.point_z_m = study::paperTablePointZ(profile);
+    t.options.simulator = loadSimulatorConfig(simulator, simulator_set, profile, &sim_config);
+    if (!point_z) t.options.point_z_m = study::paperTablePointZ(profile);
     t.options.validate();
     tables.push_back(std::move(t));
   }
@@ -148,7 +139,7 @@ int paperTableCommand(const std::vector<std::string>& argv, std::ostream& out) {
     }
   }
 
-  if (arguments.has("json")) {
+  if (json_output) {
     JsonWriter json;
     json.beginObject().beginObject("inputs");
     json.beginArray("profiles");
@@ -161,7 +152,7 @@ int paperTableCommand(const std::vector<std::string>& argv, std::ostream& out) {
       if (common.rows.empty() || std::find(common.rows.begin(), common.rows.end(), i) != common.rows.end())
         json.value("", static_cast<int>(i) + 1);
     json.endArray();
-    if (arguments.has("point-z")) json.value("point_z_m", common.point_z_m);
+    if (point_z) json.value("point_z_m", common.point_z_m);
     else json.null("point_z_m");  // per profile: each row's z_m
     json.value("plan_start_z_m", common.plan_start_z_m)
         .value("point_duration_s", common.point_duration_s)

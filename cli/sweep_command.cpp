@@ -67,50 +67,52 @@ class ProgressView {
 };
 
 int runCommand(const std::vector<std::string>& argv, std::ostream& out) {
-  Arguments arguments("coni sweep SWEEP.yaml -o RESULTS.csv [--set KEY=VALUE] [--jobs N] [--shard K/N] [--json]",
+  CommandLine command("coni sweep SWEEP.yaml -o RESULTS.csv [--set KEY=VALUE] [--jobs N] [--shard K/N] [--json]",
                       "Flies every run of the sweep's (r, v, omega, seed) grid that RESULTS does not hold yet, in this\n"
                       "process on N threads, appending one row per run (docs/sweeps.md). Run it again to resume;\n"
                       "a changed spec against an existing RESULTS is refused, naming the difference.\n"
-                      "Also: coni sweep merge, coni sweep compare, coni sweep report (each with --help).",
-                      {
-                          {"o", "RESULTS.csv", "the results file (created, or resumed)"},
-                          {"set", "KEY=VALUE", "override a sweep key (v_mps.to=1), a simulator key (imu.rate_hz=200) "
-                                               "or a controller key (controller.solver=sqp)", true},
-                          {"vehicle", "V.yaml", "the vehicle flown: paper, realistic or a vehicle YAML (the spec's simulator.vehicle)"},
-                          {"jobs", "N", "threads (default: every CPU this process may use)"},
-                          {"shard", "K/N", "fly only shard K of N: the runs with run % N == K - 1"},
-                          {"max-runs", "N", "stop after flying N runs (the rest stays for a resume)"},
-                          {"no-progress", "", "no progress bar or lines on stderr"},
-                          {"json", "", "print a summary as one JSON object"},
-                      });
-  if (!arguments.parseOrHelp(argv, out, 1, "one sweep spec SWEEP.yaml")) return 0;
-  if (!arguments.has("o")) throw InputError("option '-o': the results file is required");
-  std::vector<ConfigOverride> overrides;
-  for (const std::string& text : arguments.all("set")) overrides.push_back(parseConfigOverride(text));
-  if (arguments.has("vehicle")) {
-    if (arguments.text("vehicle").empty()) throw InputError("--vehicle: empty value");
-    overrides.push_back({"simulator.vehicle", yamlQuoted(arguments.text("vehicle")), "--vehicle"});
+                      "Also: coni sweep merge, coni sweep compare, coni sweep report (each with --help).");
+  std::string sweep_file;
+  std::optional<std::string> results, vehicle, shard;
+  std::vector<std::string> set;
+  int jobs = 0;
+  std::optional<std::uint64_t> max_runs;
+  bool no_progress = false, json_output = false;
+  command.positional("SWEEP.yaml", sweep_file, "the sweep spec (docs/sweeps.md)", "one sweep spec SWEEP.yaml");
+  command.option("-o", results, "RESULTS.csv", "the results file (created, or resumed)");
+  command.option("--set", set, "KEY=VALUE", "override a sweep key (v_mps.to=1), a simulator key (imu.rate_hz=200) "
+                                            "or a controller key (controller.solver=sqp)");
+  command.option("--vehicle", vehicle, "V.yaml", "the vehicle flown: paper, realistic or a vehicle YAML (the spec's simulator.vehicle)");
+  command.option("--jobs", jobs, "N", "threads (default: every CPU this process may use)")->check(wholeInRange(1, kMaxJobs, " threads"));
+  command.option("--shard", shard, "K/N", "fly only shard K of N: the runs with run % N == K - 1");
+  command.option("--max-runs", max_runs, "N", "stop after flying N runs (the rest stays for a resume)");
+  command.flag("--no-progress", no_progress, "no progress bar or lines on stderr");
+  command.flag("--json", json_output, "print a summary as one JSON object");
+  if (!command.parse(argv, out)) return 0;
+  if (!results) throw InputError("option '-o': the results file is required");
+  std::vector<ConfigOverride> overrides = setOverrides(set);
+  if (vehicle) {
+    if (vehicle->empty()) throw InputError("--vehicle: empty value");
+    overrides.push_back({"simulator.vehicle", yamlQuoted(*vehicle), "--vehicle"});
   }
-  const std::string sweep_file = arguments.positional()[0];
   const study::SweepPlan plan(study::loadSweepSpec(sweep_file, overrides), sweep_file);
   study::SweepOptions options;
-  options.results_path = arguments.text("o");
-  const int jobs = arguments.jobs();
+  options.results_path = *results;
   options.jobs = jobs;
-  if (arguments.has("shard")) options.shard = study::parseShard(arguments.text("shard"));
-  if (arguments.has("max-runs")) options.max_runs = static_cast<std::int64_t>(arguments.wholeNumber("max-runs", 0));
-  ProgressView view(!arguments.has("no-progress"));
+  if (shard) options.shard = study::parseShard(*shard);
+  if (max_runs) options.max_runs = static_cast<std::int64_t>(*max_runs);
+  ProgressView view(!no_progress);
   options.progress = [&view](const study::SweepProgress& p) { view(p); };
   const study::SweepSummary s = study::runSweep(plan, options);
 
-  if (arguments.has("json")) {
+  if (json_output) {
     JsonWriter json;
     json.beginObject().beginObject("inputs").value("sweep", std::string_view(sweep_file));
     json.value("results", std::string_view(options.results_path)).value("shard", options.shard.text());
     json.value("jobs_asked", static_cast<std::int64_t>(jobs)).value("max_runs", options.max_runs);
     json.value("spec_hash", std::string_view(plan.specHash()));
     json.beginArray("set");
-    for (const std::string& text : arguments.all("set")) json.value("", std::string_view(text));
+    for (const std::string& text : set) json.value("", std::string_view(text));
     json.endArray().endObject();
     json.value("grid_runs", plan.runCount()).value("runs", s.runs).value("skipped", s.skipped).value("flown", s.flown);
     json.value("remaining", s.remaining).value("failed", s.failed).value("jobs", s.jobs);
@@ -133,42 +135,44 @@ int runCommand(const std::vector<std::string>& argv, std::ostream& out) {
 }
 
 int mergeCommand(const std::vector<std::string>& argv, std::ostream& out) {
-  Arguments arguments("coni sweep merge A.csv B.csv ... -o ALL.csv [--json]",
+  CommandLine command("coni sweep merge A.csv B.csv ... -o ALL.csv [--json]",
                       "Joins the results of a sweep's shards into one file, in run order, checking that they\n"
-                      "hold the same spec and that every run of the grid is there exactly once.",
-                      {{"o", "ALL.csv", "the merged results (written atomically)"}, {"json", "", "print one JSON object"}});
-  arguments.parse(argv);
-  if (arguments.helpRequested()) {
-    out << arguments.help();
-    return 0;
-  }
-  if (arguments.positional().empty()) throw InputError("expected one or more results files (see --help)");
-  if (!arguments.has("o")) throw InputError("option '-o': the merged results file is required");
-  requireOutputPath(arguments.text("o"));  // a device or a folder before the inputs are read
-  const study::MergeSummary s = study::mergeResults(arguments.positional(), arguments.text("o"));
-  if (arguments.has("json")) {
+                      "hold the same spec and that every run of the grid is there exactly once.");
+  std::vector<std::string> inputs;
+  std::optional<std::string> merged;
+  bool json_output = false;
+  command.positionals("RESULTS.csv", inputs, "the shards' results files", "one or more results files");
+  command.option("-o", merged, "ALL.csv", "the merged results (written atomically)");
+  command.flag("--json", json_output, "print one JSON object");
+  if (!command.parse(argv, out)) return 0;
+  if (!merged) throw InputError("option '-o': the merged results file is required");
+  requireOutputPath(*merged);  // a device or a folder before the inputs are read
+  const study::MergeSummary s = study::mergeResults(inputs, *merged);
+  if (json_output) {
     JsonWriter json;
     json.beginObject().beginObject("inputs").beginArray("results");
-    for (const std::string& p : arguments.positional()) json.value("", std::string_view(p));
-    json.endArray().value("output", arguments.text("o")).endObject();
+    for (const std::string& p : inputs) json.value("", std::string_view(p));
+    json.endArray().value("output", *merged).endObject();
     json.value("files", s.files).value("runs", s.runs).value("failed", s.failed).value("torn_rows_dropped", s.torn_rows_dropped);
     out << json.endObject().text() << "\n";
   } else {
-    out << "merged " << s.files << " files: " << s.runs << " runs, " << s.failed << " failed -> " << arguments.text("o") << "\n";
+    out << "merged " << s.files << " files: " << s.runs << " runs, " << s.failed << " failed -> " << *merged << "\n";
   }
   return 0;
 }
 
 int compareCommand(const std::vector<std::string>& argv, std::ostream& out) {
-  Arguments arguments("coni sweep compare A.csv B.csv [--json]",
+  CommandLine command("coni sweep compare A.csv B.csv [--json]",
                       "Whether two results files hold the same spec and the same runs with the same rows, the\n"
-                      "timing columns (solver times, wall_s, check) aside. Exit 0 when they do, 1 otherwise.",
-                      {{"json", "", "print one JSON object"}});
-  if (!arguments.parseOrHelp(argv, out, 2, "two results files A.csv B.csv")) return 0;
-  const std::string& a = arguments.positional()[0];
-  const std::string& b = arguments.positional()[1];
+                      "timing columns (solver times, wall_s, check) aside. Exit 0 when they do, 1 otherwise.");
+  std::string a, b;
+  bool json_output = false;
+  command.positional("A.csv", a, "one results file", "two results files A.csv B.csv");
+  command.positional("B.csv", b, "the other", "two results files A.csv B.csv");
+  command.flag("--json", json_output, "print one JSON object");
+  if (!command.parse(argv, out)) return 0;
   const std::string difference = study::compareResults(a, b);
-  if (arguments.has("json")) {
+  if (json_output) {
     JsonWriter json;
     json.beginObject().beginObject("inputs").value("a", std::string_view(a)).value("b", std::string_view(b)).endObject();
     json.value("same", difference.empty());
@@ -196,26 +200,24 @@ std::string figureScript() {
 }
 
 int reportCommand(const std::vector<std::string>& argv, std::ostream& out) {
-  Arguments arguments("coni sweep report RESULTS.csv [MORE.csv ...] -o DIR [--at KEY=A,B] [--json]",
+  CommandLine command("coni sweep report RESULTS.csv [MORE.csv ...] -o DIR [--at KEY=A,B] [--json]",
                       "The paper's figures from results files: heatmaps of the mean error over two parameters with\n"
                       "the third at two example values, the 3D scatter of all runs (PNG and SVG, by matplotlib),\n"
                       "one self-contained HTML page (click a cell: its runs' metrics and replay commands), and\n"
-                      "the success fraction per scheme and per omega (summary.csv).",
-                      {{"o", "DIR", "the report folder"},
-                       {"at", "KEY=A,B", "example values of a fixed parameter (r_m, v_mps, omega_radps)", true},
-                       {"no-figures", "", "skip the PNG and SVG figures (no python3-matplotlib needed)"},
-                       {"json", "", "print one JSON object"}});
-  arguments.parse(argv);
-  if (arguments.helpRequested()) {
-    out << arguments.help();
-    return 0;
-  }
-  if (arguments.positional().empty()) throw InputError("expected one or more results files (see --help)");
-  if (!arguments.has("o")) throw InputError("option '-o': the report folder is required");
+                      "the success fraction per scheme and per omega (summary.csv).");
   study::ReportOptions options;
-  options.results = arguments.positional();
-  options.out_dir = arguments.text("o");
-  for (const std::string& text : arguments.all("at")) {
+  std::optional<std::string> out_dir;
+  std::vector<std::string> at;
+  bool no_figures = false, json_output = false;
+  command.positionals("RESULTS.csv", options.results, "results files (coni sweep -o)", "one or more results files");
+  command.option("-o", out_dir, "DIR", "the report folder");
+  command.option("--at", at, "KEY=A,B", "example values of a fixed parameter (r_m, v_mps, omega_radps)");
+  command.flag("--no-figures", no_figures, "skip the PNG and SVG figures (no python3-matplotlib needed)");
+  command.flag("--json", json_output, "print one JSON object");
+  if (!command.parse(argv, out)) return 0;
+  if (!out_dir) throw InputError("option '-o': the report folder is required");
+  options.out_dir = *out_dir;
+  for (const std::string& text : at) {
     const std::size_t equals = text.find('=');
     if (equals == std::string::npos) throw InputError("option '--at': expected KEY=A,B, got '" + text + "'");
     std::vector<double>& values = options.at[text.substr(0, equals)];
@@ -229,13 +231,13 @@ int reportCommand(const std::vector<std::string>& argv, std::ostream& out) {
       values.push_back(x);
     }
   }
-  if (!arguments.has("no-figures")) {
+  if (!no_figures) {
     options.figure_script = figureScript();
     if (!std::filesystem::exists(options.figure_script))
       throw InputError("figures: no script at " + options.figure_script + " (set CONI_SWEEP_FIGURES, or --no-figures)");
   }
   const std::vector<study::SchemeSummary> summaries = study::writeReport(options);
-  if (arguments.has("json")) {
+  if (json_output) {
     JsonWriter json;
     json.beginObject().beginObject("inputs").beginArray("results");
     for (const std::string& p : options.results) json.value("", std::string_view(p));

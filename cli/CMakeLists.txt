@@ -1,6 +1,11 @@
+# The command line's layer over CLI11, apart so that tests/ checks its errors; not installed
+# (the libraries' users need no CLI11).
+add_library(coni_command_line STATIC command_line.cpp)
+target_include_directories(coni_command_line PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(coni_command_line PUBLIC CLI11::CLI11 PRIVATE coni_common)
+
 add_executable(coni
   main.cpp
-  command_line.cpp
   shipped_files.cpp
   model_check_command.cpp
   sim_config_command.cpp
@@ -12,7 +17,7 @@ add_executable(coni
   controller_config_command.cpp
   scene_report.cpp
   playback_command.cpp)
-target_link_libraries(coni PRIVATE CLI11::CLI11 coni_study coni_sim coni_trajectories coni_geometry coni_playback)
+target_link_libraries(coni PRIVATE coni_command_line coni_study coni_sim coni_trajectories coni_geometry coni_playback)
 # Where the shipped specs are found: beside an installed coni (bin/../share/coni), else the source tree.
 file(RELATIVE_PATH coni_data_from_bin ${CMAKE_INSTALL_FULL_BINDIR} ${CMAKE_INSTALL_PREFIX}/${CONI_INSTALL_DATADIR})
 target_compile_definitions(coni PRIVATE CONI_SOURCE_DIR="${PROJECT_SOURCE_DIR}" CONI_DATA_FROM_BIN="${coni_data_from_bin}")

@@ -28,6 +28,19 @@
 // throws InputError naming the option). Several positionals fill in the order declared;
 // positionals() takes a list. One option that several commands share belongs to one function
 // (SimulatorOptions::declare in commands.hpp).
+//
+// From the former Arguments API: Option{name, value_name, help, repeatable} is one option()
+// or flag() call (repeatable: a std::vector<std::string>); has(name) is a std::optional's
+// has_value(); text(name, fallback) is value_or(fallback); all(name) the vector; number() a
+// double, wholeNumber() a std::uint64_t; jobs() an int checked by wholeInRange(1, kMaxJobs,
+// " threads"); parseOrHelp(argv, out, 1, "one X") is positional(..., "one X") and parse();
+// simulatorOptions()/controllerOptions() are SimulatorOptions/ControllerOptions::declare.
+//
+// Kept by hand, and why: CLI11 reads "--NAME=" as --NAME and takes the next word for its
+// value, where coni took an empty value (parse() splits it first); CLI11's numbers go
+// through long double and read a leading 0 as octal (finiteNumber(), wholeNumber()); its
+// messages are not coni's (parse() gives them in coni's words). One difference remains: a
+// positional argument that starts with '-' (-name.csv) follows "--", as CLI11 reads it.
 #include <CLI/CLI.hpp>
 
 #include <cstdint>

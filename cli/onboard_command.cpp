@@ -17,8 +17,8 @@
 #include "coni/runtime/runtime.hpp"
 #include "coni/sim/closed_loop.hpp"
 #include "coni/sim/flight_rules.hpp"
-#include "coni/trajectories/check.hpp"
 #include "commands.hpp"
+#include "flight_inputs.hpp"
 
 namespace coni::cli {
 namespace {
@@ -35,23 +35,6 @@ void installStopHandlers() {
   action.sa_flags = 0;  // no SA_RESTART: a wait is interrupted and the loop sees the flag
   sigaction(SIGINT, &action, nullptr);
   sigaction(SIGTERM, &action, nullptr);
-}
-
-Eigen::Vector3d parsePointOption(const std::string& text) {
-  Eigen::Vector3d p;
-  std::vector<std::string> items;
-  std::stringstream stream(text);
-  std::string item;
-  while (std::getline(stream, item, ',')) items.push_back(item);
-  if (!text.empty() && text.back() == ',') items.push_back("");
-  bool ok = items.size() == 3;
-  for (int i = 0; ok && i < 3; ++i) {
-    char* end = nullptr;
-    p(i) = std::strtod(items[i].c_str(), &end);
-    ok = !items[i].empty() && *end == '\0' && std::isfinite(p(i)) && std::abs(p(i)) <= 100.0;
-  }
-  if (!ok) throw InputError("option '--point': expected X,Y,Z in metres in N (three numbers within +-100), got '" + text + "'");
-  return p;
 }
 
 // The --set keys under "runtime.", the prefix removed; the rest stays.
@@ -87,32 +70,6 @@ const char* commandName(std::uint16_t command, float param1) {
 
 void writeDistribution(JsonWriter& json, std::string_view key, const runtime::Distribution& d) {
   json.beginObject(key).value("count", d.count).value("median", d.median).value("p99", d.p99).value("max", d.max).endObject();
-}
-
-// A reference beyond the controller's limits on the flown vehicle is refused before anything
-// is sent (coni check's test, as coni fly applies it).
-void requireFeasible(const Reference& reference, const std::string& path, const onboard::OnboardConfig& controller,
-                     const vehicles::VehicleDescription& vehicle) {
-  const mpc::ControllerConfig c = onboard::mpcOnVehicle(controller, onboard::modelledVehicle(controller, vehicle));
-  trajectories::CheckLimits limits;
-  limits.max_speed_mps = reference.max_speed_mps;
-  limits.max_accel_mps2 = reference.max_accel_mps2;
-  limits.thrust_min_mps2 = c.thrust_min_mps2;
-  limits.thrust_max_mps2 = c.thrust_max_mps2;
-  limits.max_rate_xy_radps = c.rate_max_xy_radps;
-  limits.max_rate_z_radps = c.rate_max_z_radps;
-  const trajectories::CheckReport report = trajectories::checkReference(reference, limits);
-  if (report.feasible()) return;
-  char line[300];
-  if (report.violations.empty()) {
-    std::snprintf(line, sizeof line, "%s: fails coni check: its %s columns disagree at t = %.3f s; --force flies it anyway", path.c_str(),
-                  report.inconsistency->what.c_str(), report.inconsistency->time_s);
-  } else {
-    const trajectories::Violation& v = report.violations.front();
-    std::snprintf(line, sizeof line, "%s: fails coni check against the controller's limits: %s %.4g at t = %.3f s beyond %.4g; --force flies it anyway",
-                  path.c_str(), v.limit.c_str(), v.value, v.time_s, v.bound);
-  }
-  throw InputError(line);
 }
 
 struct Inputs {
@@ -253,67 +210,71 @@ std::string resultJson(const Inputs& inputs, const runtime::RuntimeSetup& setup,
 }  // namespace
 
 int onboardCommand(const std::vector<std::string>& argv, std::ostream& out) {
-  std::vector<Option> options = {
-      {"ref", "REF.csv", "fly a reference file (the fixed-plan scheme)"},
-      {"point", "X,Y,Z", "hold a point of N (the fixed-point scheme), level, yaw 0, then land"},
-      {"link", "URL", "a MAVLink link: udpin://IP:PORT, udpout://IP:PORT or serial://DEVICE:BAUD", true},
-      {"vehicle", "V.yaml", "the vehicle flown (a shipped name or a file; default paper): its hover throttle scales the thrust"},
-      {"arm", "", "switch to OFFBOARD, arm and disarm (each COMMAND_ACK checked); without it coni waits for a pilot"},
-      {"duration", "S", "tracking's length (default: 20 s for a point; the reference plus 5 s, or 3 laps)"},
-      {"runtime-config", "RUNTIME.yaml", "the runtime config (system ids, thresholds, timings; docs/onboard-runtime.md)"},
-      {"set", "KEY=VALUE", "override a config key: runtime.KEY for the runtime, controller.KEY for the controller", true},
-      {"o", "LOG.csv", "write the flight log (no truth columns)"},
-      {"json", "", "print one JSON object at the end instead of a line per transition"},
-      {"force", "", "fly a reference that fails coni check against the controller's limits on this vehicle"},
-  };
-  for (Option& option : controllerOptions()) options.push_back(option);
-  Arguments arguments("coni onboard (--ref REF.csv | --point X,Y,Z) --link URL [--link URL ...] [--vehicle V.yaml] [--controller NAME] [--arm] [--duration S] [-o LOG.csv] [--json]",
+  CommandLine command("coni onboard (--ref REF.csv | --point X,Y,Z) --link URL [--link URL ...] [--vehicle V.yaml] [--controller NAME] [--arm] [--duration S] [-o LOG.csv] [--json]",
                       "Flies CoNi-MPC on a companion computer: the relative state (ODOMETRY, system 3) and the\n"
                       "target's IMU (HIGHRES_IMU, system 2) in, SET_ATTITUDE_TARGET to PX4 (system 1) out at 100 Hz.\n"
                       "Waits for inputs, streams, (with --arm: switches to OFFBOARD and arms), goes to the\n"
-                      "reference's start, tracks, lands. Exit 0 completed, 1 aborted, 2 bad input.",
-                      options);
-  if (!arguments.parseOrHelp(argv, out)) return 0;
-  if (arguments.has("ref") == arguments.has("point")) throw InputError("give exactly one of --ref REF.csv and --point X,Y,Z");
-  if (!arguments.has("link")) throw InputError("give at least one --link URL (udpin://IP:PORT, udpout://IP:PORT, serial://DEVICE:BAUD)");
-  if (arguments.has("o")) requireOutputPath(arguments.text("o"));
+                      "reference's start, tracks, lands. Exit 0 completed, 1 aborted, 2 bad input.");
+  std::optional<std::string> ref, point, vehicle, runtime_config, log_path;
+  std::vector<std::string> links, set;
+  std::optional<double> duration_s;
+  bool arm = false, json = false, force = false;
+  command.option("--ref", ref, "REF.csv", "fly a reference file (the fixed-plan scheme)");
+  command.option("--point", point, "X,Y,Z", "hold a point of N (the fixed-point scheme), level, yaw 0, then land")
+      ->check(CLI::Validator([](std::string& text) { return parsePointOption(text), std::string(); }, ""));
+  command.option("--link", links, "URL", "a MAVLink link: udpin://IP:PORT, udpout://IP:PORT or serial://DEVICE:BAUD");
+  command.option("--vehicle", vehicle, "V.yaml", "the vehicle flown (a shipped name or a file; default paper): its hover throttle scales the thrust");
+  command.flag("--arm", arm, "switch to OFFBOARD, arm and disarm (each COMMAND_ACK checked); without it coni waits for a pilot");
+  command.option("--duration", duration_s, "S", "tracking's length (default: 20 s for a point; the reference plus 5 s, or 3 laps)")
+      ->check(inRange(0.0, 3600.0, "s"));
+  command.option("--runtime-config", runtime_config, "RUNTIME.yaml", "the runtime config (system ids, thresholds, timings; docs/onboard-runtime.md)");
+  command.option("--set", set, "KEY=VALUE", "override a config key: runtime.KEY for the runtime, controller.KEY for the controller");
+  command.option("-o", log_path, "LOG.csv", "write the flight log (no truth columns)");
+  command.flag("--json", json, "print one JSON object at the end instead of a line per transition");
+  command.flag("--force", force, "fly a reference that fails coni check against the controller's limits on this vehicle");
+  ControllerOptions controller;
+  controller.declare(command);
+  if (!command.parse(argv, out)) return 0;
+  if (ref.has_value() == point.has_value()) throw InputError("give exactly one of --ref REF.csv and --point X,Y,Z");
+  if (links.empty()) throw InputError("give at least one --link URL (udpin://IP:PORT, udpout://IP:PORT, serial://DEVICE:BAUD)");
+  if (log_path) requireOutputPath(*log_path);
 
   runtime::RuntimeSetup setup;
   Inputs inputs;
-  for (const std::string& text : arguments.all("link")) {
+  for (const std::string& text : links) {
     setup.links.push_back(link::parseLinkUrl(text));
     inputs.links.push_back(text);
   }
-  std::vector<ConfigOverride> overrides = setOverrides(arguments);
+  std::vector<ConfigOverride> overrides = setOverrides(set);
   const std::vector<ConfigOverride> controller_overrides = takeControllerOverrides(overrides);
   const std::vector<ConfigOverride> runtime_overrides = takeRuntimeOverrides(overrides);
   if (!overrides.empty())
     throw InputError("--set " + overrides.front().path + ": coni onboard takes runtime.KEY and controller.KEY keys only");
-  loadConfig(arguments.text("runtime-config"), runtime_overrides, setup.config);
-  setup.controller = loadControllerConfig(arguments, controller_overrides);
-  inputs.controller_preset = arguments.text("controller", onboard::kDefaultControllerPreset);
-  inputs.vehicle = arguments.text("vehicle", vehicles::kDefaultVehicle);
+  loadConfig(runtime_config.value_or(""), runtime_overrides, setup.config);
+  setup.controller = loadControllerConfig(controller, controller_overrides);
+  inputs.controller_preset = controller.preset.value_or(onboard::kDefaultControllerPreset);
+  inputs.vehicle = vehicle.value_or(vehicles::kDefaultVehicle);
   setup.vehicle = vehicles::loadVehicle(inputs.vehicle);
 
   std::unique_ptr<mpc::ReferenceWindow> window;
   sim::FlightRules rules;
-  if (arguments.has("point")) {
+  if (point) {
     inputs.scheme = "fixed-point";
-    inputs.point_N_m = parsePointOption(arguments.text("point"));
+    inputs.point_N_m = parsePointOption(*point);
     window = std::make_unique<mpc::FixedPointWindow>(inputs.point_N_m);
     rules = sim::fixedPointRules();
   } else {
     inputs.scheme = "fixed-plan";
-    inputs.reference_path = arguments.text("ref");
+    inputs.reference_path = *ref;
     Reference reference = parseReference(readInputFile(inputs.reference_path, kMaxCsvBytes), inputs.reference_path);
-    if (!arguments.has("force")) requireFeasible(reference, inputs.reference_path, setup.controller, setup.vehicle);
+    if (!force)
+      requireReferenceWithinLimits(reference, inputs.reference_path,
+                                   onboard::mpcOnVehicle(setup.controller, onboard::modelledVehicle(setup.controller, setup.vehicle)));
     rules = sim::fixedPlanRules(reference);
     window = std::make_unique<mpc::FixedPlanWindow>(std::move(reference));
   }
-  inputs.duration_s = arguments.number("duration", rules.duration_s);
-  if (!(inputs.duration_s >= 0.0 && inputs.duration_s <= 3600.0))
-    throw InputError("option '--duration': must be in [0, 3600] s, got " + formatNumber(inputs.duration_s));
-  inputs.arm = arguments.has("arm");
+  inputs.duration_s = duration_s.value_or(rules.duration_s);
+  inputs.arm = arm;
   inputs.reference_lands = rules.stop_at_touchdown;
   setup.reference = window.get();
   setup.arm = inputs.arm;
@@ -322,8 +283,7 @@ int onboardCommand(const std::vector<std::string>& argv, std::ostream& out) {
   const sim::FlightOptions flight_rules;  // the simulator's pad and touchdown rules
   setup.pad_radius_m = flight_rules.pad_radius_m;
   setup.touchdown_max_speed_mps = flight_rules.touchdown_max_speed_mps;
-  setup.keep_log = arguments.has("o");
-  const bool json = arguments.has("json");
+  setup.keep_log = log_path.has_value();
 
   installStopHandlers();
   const auto on_event = [&](const runtime::RuntimeEvent& e) {
@@ -358,9 +318,9 @@ int onboardCommand(const std::vector<std::string>& argv, std::ostream& out) {
   };
   const runtime::RuntimeResult result = runtime::runOnboard(setup, g_stop_signals, on_event);
   const std::string report = resultJson(inputs, setup, result);
-  if (arguments.has("o")) {
+  if (log_path) {
     // What the onboard computer knows: the truth group left out (docs/flight-log.md).
-    sim::writeFlightLog(arguments.text("o"), result.log, report, sim::FlightLogContent::kOnboard);
+    sim::writeFlightLog(*log_path, result.log, report, sim::FlightLogContent::kOnboard);
   }
   if (json) {
     out << report << '\n';

@@ -1,0 +1,21 @@
+#pragma once
+// What coni fly and coni onboard read alike: the --point option and the check of a --ref
+// against the controller's limits (coni check's test), so that both refuse the same input the
+// same way.
+#include <string>
+
+#include <Eigen/Core>
+
+#include "coni/common/reference.hpp"
+#include "coni/mpc/controller_config.hpp"
+
+namespace coni::cli {
+
+// "X,Y,Z" in metres in N, each within +-100 m; throws InputError naming --point otherwise.
+Eigen::Vector3d parsePointOption(const std::string& text);
+
+// Throws InputError ("PATH: fails coni check ...; --force flies it anyway") when the reference
+// breaks the controller's thrust, rate, speed or acceleration limits or its columns disagree.
+void requireReferenceWithinLimits(const Reference& reference, const std::string& path, const mpc::ControllerConfig& controller);
+
+}  // namespace coni::cli

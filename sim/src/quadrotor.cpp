@@ -56,9 +56,17 @@ Quadrotor::Quadrotor(const QuadrotorConfig& config, const vehicles::VehicleDescr
   true_allocation_.row(1).array() -= c.y();
   true_allocation_.row(2).array() += c.x();
   true_mass_kg_ = vehicle_.mass_kg * (1.0 + effects_.mismatch.mass_error);
+  restart(initial);
+}
+
+void Quadrotor::reset(const QuadrotorState& state) { restart(state); }
+
+void Quadrotor::restart(const QuadrotorState& initial) {
+  state_ = initial;
   const double hover_rotor_N = vehicle_.mass_kg * kGravity_mps2 / 4.0;
   state_.rotor_thrust_N.setConstant(hover_rotor_N);
   state_.thrust_mps2 = ideal_ ? initial.thrust_mps2 : actualThrust_mps2(state_.rotor_thrust_N, Eigen::Vector4d::Constant(1.0 + effects_.mismatch.thrust_coefficient_error), 1.0);
+  rate_error_integral_.setZero();
   previous_rate_B_radps_ = state_.rate_B_radps;
 }
 

@@ -162,6 +162,13 @@ void Simulator::submit(const mpc::Command& command) {
   }
 }
 
+void Simulator::placeQuadrotor(const mpc::RelativeState& relative) {
+  quadrotor_.reset(worldStateFromRelative(target_, relative));
+  pending_commands_.clear();
+  applied_ = mpc::Command{};
+  applied_.thrust_mps2 = kGravity_mps2;
+}
+
 void Simulator::advance(double duration_s) {
   const long steps = std::lround(duration_s / config_.step_s);
   for (long i = 0; i < steps; ++i) worldStep();

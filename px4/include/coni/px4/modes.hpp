@@ -34,6 +34,8 @@ enum class CommandResult : std::uint8_t {
 const char* commandResultName(std::uint8_t result);  // "accepted", "temporarily-rejected", ...; "unknown" beyond
 // MAV_FRAME_BODY_FRD: the frame of the relative ODOMETRY's pose and velocity.
 inline constexpr std::uint8_t kFrameBodyFrd = 12;
+// MAV_FRAME_LOCAL_NED: the frame of the autopilot's own ODOMETRY (not the relative state).
+inline constexpr std::uint8_t kFrameLocalNed = 1;
 // MAV_SEVERITY
 inline constexpr std::uint8_t kSeverityCritical = 2;
 inline constexpr std::uint8_t kSeverityWarning = 4;

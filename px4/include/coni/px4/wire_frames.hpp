@@ -19,6 +19,9 @@ namespace coni::px4 {
 inline Eigen::Vector3d flipFluFrd(const Eigen::Vector3d& v) { return {v.x(), -v.y(), -v.z()}; }
 // The rotation between two bodies, q_AB with both FLU from both FRD (its own inverse).
 Eigen::Quaterniond flipFluFrd(const Eigen::Quaterniond& q_AB);
+// A world vector between W (ENU) and PX4's local NED: (y, x, -z) (the map is its own inverse).
+inline Eigen::Vector3d nedFromWorld(const Eigen::Vector3d& v_W) { return {v_W.y(), v_W.x(), -v_W.z()}; }
+inline Eigen::Vector3d worldFromNed(const Eigen::Vector3d& v_ned) { return {v_ned.y(), v_ned.x(), -v_ned.z()}; }
 // The quadrotor's world attitude: q_WB (W ENU, B FLU) from PX4's q (NED to FRD body), and back.
 Eigen::Quaterniond worldFluFromNedFrd(const Eigen::Quaterniond& q_ned_frd);
 Eigen::Quaterniond nedFrdFromWorldFlu(const Eigen::Quaterniond& q_WB);

@@ -65,11 +65,15 @@ class Quadrotor {
             const QuadrotorEffects& effects = {}, std::uint64_t seed = 0);
   // Holds `command` for h_s (one RK4 step; the rate loop updates once per call).
   void step(const mpc::Command& command, double h_s, const Environment& environment = {});
+  // Restarts the body at `state` as the constructor starts it (rotors at hover, the rate
+  // loop's integral and memory cleared): a body held from outside (the vehicle simulator's pilot).
+  void reset(const QuadrotorState& state);
   const QuadrotorState& state() const { return state_; }
   const QuadrotorConfig& config() const { return config_; }
   const vehicles::VehicleDescription& vehicle() const { return vehicle_; }
 
  private:
+  void restart(const QuadrotorState& initial);
   double actualThrust_mps2(const Eigen::Vector4d& rotor_thrust_N, const Eigen::Vector4d& rotor_factor, double ground_gain) const;
   QuadrotorConfig config_;
   vehicles::VehicleDescription vehicle_;

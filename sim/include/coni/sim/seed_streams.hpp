@@ -21,6 +21,7 @@ inline constexpr std::uint64_t kWindGusts = 4;         // the wind gusts' Gauss-
 inline constexpr std::uint64_t kComputationDelay = 5;  // the controller's computation time, each step
 inline constexpr std::uint64_t kQuadrotor = 6;         // Quadrotor: its rate gyro's noise
 inline constexpr std::uint64_t kFaults = 7;            // FaultSchedule: the faults' windows
+inline constexpr std::uint64_t kVehicleSimInjections = 8;  // coni vehicle-sim's injected garbage (vehicle_sim/runner.hpp)
 
 // From TargetMotion's seed.
 inline constexpr std::uint64_t kMotionSinusoids = 101;  // the random motion's weights, frequencies, phases
@@ -62,7 +63,8 @@ inline constexpr StreamRange kAllStreams[] = {
     {kTargetMotion, 1},          {kTargetImu, 1},
     {kRelativeEstimate, 1},      {kWindGusts, 1},
     {kComputationDelay, 1},      {kQuadrotor, 1},
-    {kFaults, 1},                {kMotionSinusoids, 1},
+    {kFaults, 1},                {kVehicleSimInjections, 1},
+    {kMotionSinusoids, 1},
     {kImuAccelNoise, 1},         {kImuGyroNoise, 1},
     {kImuVibrationPhases, 1},    {kImuOutliers, 1},
     {kEstimatePositionNoise, 1}, {kEstimateVelocityNoise, 1},

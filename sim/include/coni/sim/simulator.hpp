@@ -60,6 +60,11 @@ class Simulator {
   // Runs duration_s on, applying submitted commands when their time comes.
   void advance(double duration_s);
 
+  // Puts the quadrotor at `relative` to the target now (Quadrotor::reset) and drops the
+  // commands on their way, hover applied: a body held in place from outside the simulation
+  // (the vehicle simulator's pilot, docs/vehicle-sim.md). The sensors and the world go on.
+  void placeQuadrotor(const mpc::RelativeState& relative);
+
   double time_s() const { return step_count_ * config_.step_s; }
   const TargetState& target() const { return target_; }
   const QuadrotorState& quadrotor() const { return quadrotor_.state(); }

@@ -21,6 +21,11 @@ int sweepCommand(const std::vector<std::string>& arguments, std::ostream& out);
 int controllerConfigCommand(const std::vector<std::string>& arguments, std::ostream& out);
 int playbackCommand(const std::vector<std::string>& arguments, std::ostream& out);
 int vehicleCommand(const std::vector<std::string>& arguments, std::ostream& out);
+int vehicleSimCommand(const std::vector<std::string>& arguments, std::ostream& out);
+
+// A point of N given as X,Y,Z by option --NAME: three finite numbers within +-100 m (InputError
+// naming the option otherwise).
+Eigen::Vector3d parsePointOption(const std::string& option, const std::string& text);
 
 // Options shared by every subcommand that runs the simulator: --profile, --vehicle, --sim-config, --set, --seed, --v, --omega.
 std::vector<Option> simulatorOptions();

@@ -16,9 +16,8 @@
 #include "scene_report.hpp"
 
 namespace coni::cli {
-namespace {
 
-Eigen::Vector3d parsePoint(const std::string& text) {
+Eigen::Vector3d parsePointOption(const std::string& option, const std::string& text) {
   Eigen::Vector3d p;
   std::vector<std::string> items;
   std::stringstream stream(text);
@@ -31,12 +30,14 @@ Eigen::Vector3d parsePoint(const std::string& text) {
     p(i) = std::strtod(items[i].c_str(), &end);
     ok = !items[i].empty() && *end == '\0' && std::isfinite(p(i));
   }
-  if (!ok) throw InputError("option '--point': expected X,Y,Z in metres in N (three numbers), got '" + text + "'");
+  if (!ok) throw InputError("option '--" + option + "': expected X,Y,Z in metres in N (three numbers), got '" + text + "'");
   for (int i = 0; i < 3; ++i)
     if (std::abs(p(i)) > 100.0)
-      throw InputError("option '--point': each coordinate must be within +-100 m, got " + formatNumber(p(i)));
+      throw InputError("option '--" + option + "': each coordinate must be within +-100 m, got " + formatNumber(p(i)));
   return p;
 }
+
+namespace {
 
 // The controller's limits as coni check takes them.
 trajectories::CheckLimits controllerLimits(const Reference& reference, const mpc::ControllerConfig& c) {
@@ -116,7 +117,7 @@ int flyCommand(const std::vector<std::string>& argv, std::ostream& out) {
   Reference flown_reference;
   if (arguments.has("point")) {
     inputs.scheme = "fixed-point";
-    inputs.point_N_m = parsePoint(arguments.text("point"));
+    inputs.point_N_m = parsePointOption("point", arguments.text("point"));
     window = std::make_unique<mpc::FixedPointWindow>(inputs.point_N_m);
     rules = sim::fixedPointRules();
   } else {

@@ -27,6 +27,7 @@ const Subcommand kSubcommands[] = {
     {"controller-config", "print the controller config (defaults, or a file checked and completed)", coni::cli::controllerConfigCommand},
     {"sim-config", "print the simulator config (defaults, or a file checked and completed)", coni::cli::simConfigCommand},
     {"vehicle", "print a vehicle description (the quadrotor's physical facts and their sources)", coni::cli::vehicleCommand},
+    {"vehicle-sim", "the simulator as PX4, the target and the localisation towards a MAVLink link", coni::cli::vehicleSimCommand},
 };
 
 void printUsage(std::ostream& out) {

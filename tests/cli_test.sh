@@ -281,6 +281,19 @@ grep -qF '"motion":"s-curve","v_mps":0.5,"omega_radps":null' "$work/out" || { ec
 expect 0 "fly the random motion: the JSON echoes neither v nor omega" -- fly --point -1,0,2 --motion random --duration 1 --json
 grep -qF '"motion":"random","v_mps":null,"omega_radps":null' "$work/out" || { echo "FAIL: $(head -c 300 "$work/out")"; failures=$((failures + 1)); }
 
+# coni vehicle-sim: bad input is one line and exit 2; a short run reports what it saw.
+expect 2 "vehicle-sim: no link" -- vehicle-sim --duration 0.1
+expect 2 "vehicle-sim: a bad link URL" -- vehicle-sim --link tcp://127.0.0.1:1 --duration 0.1
+expect 2 "vehicle-sim: an unknown injection" -- vehicle-sim --link udpout://127.0.0.1:9 --inject lightning:5 --duration 0.1
+grep -qF "unknown kind in 'lightning:5'" "$work/err" || { echo "FAIL: $(cat "$work/err")"; failures=$((failures + 1)); }
+expect 2 "vehicle-sim: a negative duration" -- vehicle-sim --link udpout://127.0.0.1:9 --duration -1
+expect 2 "vehicle-sim: --v for the still target" -- vehicle-sim --link udpout://127.0.0.1:9 --motion still --v 1 --duration 0.1
+expect 0 "vehicle-sim: a short run" -- vehicle-sim --link udpout://127.0.0.1:9 --duration 0.3 --point -1,0,2 --json -o "$work/truth.csv"
+for key in '"commands":[]' '"mode_history":[{' '"failsafe_after_setpoint_s":null' '"e_true":{"mean_m":null' '"touchdown":null'; do
+  grep -qF "$key" "$work/out" || { echo "FAIL: vehicle-sim --json lacks $key: $(head -c 300 "$work/out")"; failures=$((failures + 1)); }
+done
+head -1 "$work/truth.csv" | grep -qx "# format: coni-vehicle-sim-truth 1" || { echo "FAIL: the truth log's format line: $(head -1 "$work/truth.csv")"; failures=$((failures + 1)); }
+
 if [ "$failures" -gt 0 ]; then
   echo "$failures CLI check(s) failed"
   exit 1

@@ -164,3 +164,23 @@ TEST(Px4Modes, CustomModeHeartbeatFlagsAndCommandsAreThoseOfPx4AndMavlink) {
 }
 
 }  // namespace
+
+namespace coni::px4 {
+namespace {
+
+TEST(Px4Frames, AWorldVectorInLocalNedIsNorthEastDownAndAgreesWithTheAttitudeConversion) {
+  // W is ENU: east (1, 0, 0) is NED's y, north (0, 1, 0) its x, up its -z.
+  EXPECT_EQ(nedFromWorld(Eigen::Vector3d(1.0, 0.0, 0.0)), Eigen::Vector3d(0.0, 1.0, 0.0));
+  EXPECT_EQ(nedFromWorld(Eigen::Vector3d(0.0, 1.0, 0.0)), Eigen::Vector3d(1.0, 0.0, 0.0));
+  EXPECT_EQ(nedFromWorld(Eigen::Vector3d(0.0, 0.0, 1.0)), Eigen::Vector3d(0.0, 0.0, -1.0));
+  const Eigen::Vector3d v(0.3, -1.7, 2.9);
+  EXPECT_EQ(worldFromNed(nedFromWorld(v)), v);
+  // A body's FRD axes rotated into NED by the attitude conversion are its FLU axes in W, mapped.
+  const Eigen::Quaterniond q_WB = Eigen::Quaterniond(Eigen::AngleAxisd(0.7, Eigen::Vector3d(0.2, -0.5, 0.8).normalized()));
+  const Eigen::Quaterniond q_ned_frd = nedFrdFromWorldFlu(q_WB);
+  for (const Eigen::Vector3d& axis : {Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitY(), Eigen::Vector3d::UnitZ()})
+    EXPECT_LT((q_ned_frd * flipFluFrd(axis) - nedFromWorld(q_WB * axis)).norm(), 1e-12);
+}
+
+}  // namespace
+}  // namespace coni::px4

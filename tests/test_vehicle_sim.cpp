@@ -11,6 +11,8 @@
 #include "coni/mavlink/codec.hpp"
 #include "coni/mavlink/parser.hpp"
 #include "coni/px4/wire_frames.hpp"
+#include "coni/onboard/onboard_controller.hpp"
+#include "coni/sim/closed_loop.hpp"
 #include "coni/sim/profiles.hpp"
 #include "coni/vehicle_sim/autopilot.hpp"
 #include "coni/vehicle_sim/vehicle_simulation.hpp"
@@ -415,6 +417,91 @@ TEST(VehicleSimulation, TheHoldBringsADisplacedVehicleBackAndLevel) {
   EXPECT_NEAR(c.thrust_mps2, kGravity_mps2, 1e-9);  // level now: the thrust along z_B is the weight
   const mpc::Command at = VehicleSimulation::holdCommand(quad, quad.position_W_m, 0.0, 19.9);
   EXPECT_LT(at.rate_B_radps.norm(), 1e-12);
+}
+
+}  // namespace
+}  // namespace coni::vehicle_sim
+
+namespace coni::vehicle_sim {
+namespace {
+
+// The onboard controller of `coni fly` on what the vehicle simulator sends, decoded from its
+// frames and converted back by coni::px4 (the stamps mapped back to simulation time as a
+// runtime's clocks would), its commands sent as setpoints: the world against coni fly's.
+double flyThroughTheVehicleSim(const sim::SimulatorConfig& config, const Eigen::Vector3d& point, double track_s) {
+  VehicleSimOptions options;
+  options.start_N_m = point;
+  const mpc::FixedPointWindow window(point);
+  options.reference = &window;
+  options.flight_duration_s = track_s;
+  options.keep_truth = false;
+  VehicleSimulation simulation(config, AutopilotConfig{}, options);
+  const onboard::OnboardConfig onboard_config = onboard::controllerPreset("default");
+  onboard::OnboardController controller(onboard_config, onboard::modelledVehicle(onboard_config, config.vehicle), 0.0);
+  sim::MovingAverage accel(config.imu.filter_window), gyro(config.imu.filter_window);
+  mpc::RelativeState newest = simulation.simulator().trueRelativeState();
+  mpc::FrameMotion filtered;
+  const double tracking_at = 2.0;  // past the autopilot's 2 s boot refusal, setpoints streaming from 0.5 s
+  mpc::Command command;
+  for (long k = 0; k * 0.01 < tracking_at + track_s + 0.005; ++k) {
+    const double t = 0.01 * k;
+    simulation.advanceTo(t);
+    for (const Outgoing& o : simulation.takeOutgoing()) {
+      std::uint8_t bytes[mavlink::kMaxFrameBytes];
+      const std::size_t size =
+          std::visit([&](const auto& m) { return mavlink::encode(m, {0, o.system_id, o.component_id}, bytes); }, o.message);
+      mavlink::Parser parser;
+      parser.feed(std::span<const std::uint8_t>(bytes, size), [&](const mavlink::Frame& frame) {
+        mavlink::HighresImu imu;
+        mavlink::Odometry odometry;
+        if (frame.header.system_id == kTargetSystem && mavlink::decode(frame, imu)) {
+          mpc::FrameMotion raw;
+          ASSERT_EQ(px4::frameMotionFromHighresImu(imu, raw), px4::ImuCheck::kOk);
+          controller.addImu(static_cast<double>(imu.time_usec) * 1e-6 - options.target_boot_age_s, t, raw);
+          filtered.specific_force_N_mps2 = accel.push(raw.specific_force_N_mps2);
+          filtered.rate_N_radps = gyro.push(raw.rate_N_radps);
+        } else if (frame.header.system_id == kLocalisationSystem && mavlink::decode(frame, odometry)) {
+          mpc::RelativeState state;
+          ASSERT_EQ(px4::relativeStateFromOdometry(odometry, state), px4::OdometryCheck::kOk);
+          controller.addMeasurement(static_cast<double>(odometry.time_usec) * 1e-6 - options.unix_at_start_s, t, state);
+          newest = state;
+        }
+      });
+    }
+    if (t >= tracking_at - 1e-9) {
+      onboard::OnboardStepInfo info;
+      command = controller.step(t, newest, filtered, window, info);
+    }
+    if (t >= 0.5 - 1e-9) simulation.receive(frameOf(px4::setpointFromCommand(command, config.vehicle.hover_throttle, 0, 1, 1)), t);
+    if (std::abs(t - tracking_at) < 1e-9) {
+      simulation.receive(frameOf(px4::setOffboardModeCommand(1)), t);
+      simulation.receive(frameOf(px4::armDisarmCommand(1, true)), t);
+      simulation.receive(frameOf(statustext(px4::kSeverityInfo, "coni: tracking")), t);
+    }
+  }
+  EXPECT_TRUE(simulation.autopilot().obeysSetpoints());
+  EXPECT_NEAR(simulation.trueErrorSteps(), std::lround(track_s / 0.01), 1);
+  return simulation.meanTrueError_m();
+}
+
+TEST(VehicleSimulation, TheOnboardControllerOnItsMessagesTracksACirclingTargetAsCloselyAsInFly) {
+  const Eigen::Vector3d point(-1.0, 0.0, 2.0);
+  const double track_s = 8.0;
+  for (const char* name : {"paper", "realistic"}) {
+    sim::SimulatorConfig config = profile(name, "circle");
+    const double through = flyThroughTheVehicleSim(config, point, track_s);
+    sim::FlightOptions flight;
+    flight.duration_s = track_s;
+    flight.keep_log = false;
+    const sim::FlightResult fly = sim::fly(config, onboard::controllerPreset("default"), mpc::FixedPointWindow(point), flight);
+    const double in_fly = fly.metrics.mean_true_error_m;
+    // The same world, controller and reference; what differs: the noise draws (the streams
+    // start 2 s before tracking here), the 1 ms step a setpoint waits for, the wire's float32,
+    // and the start (held in place here, on the reference's first state in fly) and in the
+    // realistic profile the command delay the link replaces (none here, 6.6 ms in fly).
+    std::printf("%s: e_true %.4f m through the vehicle simulator, %.4f m in fly\n", name, through, in_fly);
+    EXPECT_NEAR(through, in_fly, 0.5 * in_fly + 0.005) << name;
+  }
 }
 
 }  // namespace

@@ -206,7 +206,8 @@ void writeReport(JsonWriter& json, const vehicle_sim::VehicleSimulation& s, cons
       .value("obeys_setpoints", a.obeysSetpoints())
       .value("failsafe", a.inFailsafe())
       .value("landed", a.landed())
-      .value("held", s.held());
+      .value("held", s.held())
+      .value("grounded", s.grounded());
   writeVector(json, "rel_true_p_N_m", s.simulator().trueRelativeState().p_N_m);
   json.endObject();
 }

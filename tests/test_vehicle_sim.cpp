@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <optional>
 
 #include <gtest/gtest.h>
 
@@ -13,7 +14,9 @@
 #include "coni/px4/wire_frames.hpp"
 #include "coni/onboard/onboard_controller.hpp"
 #include "coni/sim/closed_loop.hpp"
+#include "coni/sim/flight_rules.hpp"
 #include "coni/sim/profiles.hpp"
+#include "coni/trajectories/spec.hpp"
 #include "coni/vehicle_sim/autopilot.hpp"
 #include "coni/vehicle_sim/vehicle_simulation.hpp"
 
@@ -408,6 +411,52 @@ TEST(VehicleSimulation, FliesATrivialOffboardControllerAndHoldsAfterItsFailsafe)
   EXPECT_LT((simulation.simulator().trueRelativeState().p_N_m - options.start_N_m).norm(), 0.1);
 }
 
+TEST(VehicleSimulation, ALandedVehicleIsDisarmedOnlyAfterThreeSecondsOnTheDeckAtLowThrust) {
+  // Armed in OFFBOARD 5 cm above the pad (the paper's skid point 2 cm below the body), sinking
+  // on a little less than hover, then at the controller's minimum thrust on the deck.
+  VehicleSimOptions options;
+  options.start_N_m = {0.0, 0.0, 0.05};
+  const mpc::FixedPointWindow pad(Eigen::Vector3d::Zero());
+  options.reference = &pad;
+  const sim::SimulatorConfig config = profile("paper");
+  VehicleSimulation simulation(config, AutopilotConfig{}, options);
+  mpc::Command sink;
+  sink.thrust_mps2 = 9.0;
+  mpc::Command idle;
+  idle.thrust_mps2 = 2.0;
+  std::optional<double> disarmed_at;
+  for (long k = 0; k < 1000 && !disarmed_at; ++k) {
+    const double t = 0.01 * k;
+    simulation.advanceTo(t);
+    const bool down = simulation.touchdown().reached;
+    simulation.receive(frameOf(px4::setpointFromCommand(down ? idle : sink, config.vehicle.hover_throttle, 0, 1, 1)), t);
+    if (k == 250) {
+      simulation.receive(frameOf(px4::setOffboardModeCommand(1)), t);
+      simulation.receive(frameOf(px4::armDisarmCommand(1, true)), t);
+      simulation.receive(frameOf(statustext(px4::kSeverityInfo, "coni: tracking")), t);
+    }
+    if (down && k % 10 == 0) {  // a runtime asking to disarm every 100 ms once down
+      simulation.receive(frameOf(px4::armDisarmCommand(1, false)), t);
+      if (!simulation.autopilot().armed()) disarmed_at = t;
+    }
+  }
+  ASSERT_TRUE(simulation.touchdown().reached);
+  EXPECT_TRUE(simulation.touchdown().on_pad && simulation.touchdown().soft);
+  ASSERT_TRUE(disarmed_at.has_value());
+  // 3 s of the land detector from the first low-thrust step on the deck, to the next request.
+  EXPECT_NEAR(*disarmed_at - simulation.touchdown().t_s, 3.0, 0.12);
+  int refused = 0;
+  for (const ReceivedCommand& c : simulation.autopilot().commands())
+    refused += c.command.command == px4::kCommandComponentArmDisarm && c.command.param1 == 0.0f &&
+               c.result == static_cast<std::uint8_t>(px4::CommandResult::kDenied);
+  EXPECT_GE(refused, 28);
+  // Disarmed on the deck it stays there, moving with it.
+  const Eigen::Vector3d landed = simulation.simulator().trueRelativeState().p_N_m;
+  simulation.advanceTo(simulation.time_s() + 1.0);
+  EXPECT_LT((simulation.simulator().trueRelativeState().p_N_m - landed).norm(), 1e-9);
+  EXPECT_TRUE(simulation.grounded());
+}
+
 TEST(VehicleSimulation, TheHoldBringsADisplacedVehicleBackAndLevel) {
   sim::QuadrotorState quad;
   quad.position_W_m = {1.0, 0.0, 2.0};
@@ -426,14 +475,20 @@ namespace coni::vehicle_sim {
 namespace {
 
 // The onboard controller of `coni fly` on what the vehicle simulator sends, decoded from its
-// frames and converted back by coni::px4 (the stamps mapped back to simulation time as a
-// runtime's clocks would), its commands sent as setpoints: the world against coni fly's.
-double flyThroughTheVehicleSim(const sim::SimulatorConfig& config, const Eigen::Vector3d& point, double track_s) {
+// frames and converted back by coni::px4 (the stamps mapped to the controller's clock, 0 at
+// "coni: tracking", as a runtime's clocks would), its commands sent as setpoints: the world
+// against coni fly's.
+struct ThroughTheVehicleSim {
+  double mean_true_error_m;
+  TouchdownReport touchdown;
+};
+ThroughTheVehicleSim flyThroughTheVehicleSim(const sim::SimulatorConfig& config, const mpc::ReferenceWindow& window, double track_s,
+                                             bool landing = false) {
   VehicleSimOptions options;
-  options.start_N_m = point;
-  const mpc::FixedPointWindow window(point);
+  options.start_N_m = window.at(0.0, false).p_N_m;
   options.reference = &window;
   options.flight_duration_s = track_s;
+  options.landing = landing;
   options.keep_truth = false;
   VehicleSimulation simulation(config, AutopilotConfig{}, options);
   const onboard::OnboardConfig onboard_config = onboard::controllerPreset("default");
@@ -443,7 +498,7 @@ double flyThroughTheVehicleSim(const sim::SimulatorConfig& config, const Eigen::
   mpc::FrameMotion filtered;
   const double tracking_at = 2.0;  // past the autopilot's 2 s boot refusal, setpoints streaming from 0.5 s
   mpc::Command command;
-  for (long k = 0; k * 0.01 < tracking_at + track_s + 0.005; ++k) {
+  for (long k = 0; k * 0.01 < tracking_at + track_s + 0.005 && !(landing && simulation.touchdown().reached); ++k) {
     const double t = 0.01 * k;
     simulation.advanceTo(t);
     for (const Outgoing& o : simulation.takeOutgoing()) {
@@ -457,20 +512,21 @@ double flyThroughTheVehicleSim(const sim::SimulatorConfig& config, const Eigen::
         if (frame.header.system_id == kTargetSystem && mavlink::decode(frame, imu)) {
           mpc::FrameMotion raw;
           ASSERT_EQ(px4::frameMotionFromHighresImu(imu, raw), px4::ImuCheck::kOk);
-          controller.addImu(static_cast<double>(imu.time_usec) * 1e-6 - options.target_boot_age_s, t, raw);
+          controller.addImu(static_cast<double>(imu.time_usec) * 1e-6 - options.target_boot_age_s - tracking_at, t - tracking_at, raw);
           filtered.specific_force_N_mps2 = accel.push(raw.specific_force_N_mps2);
           filtered.rate_N_radps = gyro.push(raw.rate_N_radps);
         } else if (frame.header.system_id == kLocalisationSystem && mavlink::decode(frame, odometry)) {
           mpc::RelativeState state;
           ASSERT_EQ(px4::relativeStateFromOdometry(odometry, state), px4::OdometryCheck::kOk);
-          controller.addMeasurement(static_cast<double>(odometry.time_usec) * 1e-6 - options.unix_at_start_s, t, state);
+          controller.addMeasurement(static_cast<double>(odometry.time_usec) * 1e-6 - options.unix_at_start_s - tracking_at,
+                                    t - tracking_at, state);
           newest = state;
         }
       });
     }
     if (t >= tracking_at - 1e-9) {
       onboard::OnboardStepInfo info;
-      command = controller.step(t, newest, filtered, window, info);
+      command = controller.step(t - tracking_at, newest, filtered, window, info);
     }
     if (t >= 0.5 - 1e-9) simulation.receive(frameOf(px4::setpointFromCommand(command, config.vehicle.hover_throttle, 0, 1, 1)), t);
     if (std::abs(t - tracking_at) < 1e-9) {
@@ -480,8 +536,8 @@ double flyThroughTheVehicleSim(const sim::SimulatorConfig& config, const Eigen::
     }
   }
   EXPECT_TRUE(simulation.autopilot().obeysSetpoints());
-  EXPECT_NEAR(simulation.trueErrorSteps(), std::lround(track_s / 0.01), 1);
-  return simulation.meanTrueError_m();
+  if (!landing) EXPECT_NEAR(simulation.trueErrorSteps(), std::lround(track_s / 0.01), 1);
+  return {simulation.meanTrueError_m(), simulation.touchdown()};
 }
 
 TEST(VehicleSimulation, TheOnboardControllerOnItsMessagesTracksACirclingTargetAsCloselyAsInFly) {
@@ -489,7 +545,7 @@ TEST(VehicleSimulation, TheOnboardControllerOnItsMessagesTracksACirclingTargetAs
   const double track_s = 8.0;
   for (const char* name : {"paper", "realistic"}) {
     sim::SimulatorConfig config = profile(name, "circle");
-    const double through = flyThroughTheVehicleSim(config, point, track_s);
+    const double through = flyThroughTheVehicleSim(config, mpc::FixedPointWindow(point), track_s).mean_true_error_m;
     sim::FlightOptions flight;
     flight.duration_s = track_s;
     flight.keep_log = false;
@@ -501,6 +557,38 @@ TEST(VehicleSimulation, TheOnboardControllerOnItsMessagesTracksACirclingTargetAs
     // realistic profile the command delay the link replaces (none here, 6.6 ms in fly).
     std::printf("%s: e_true %.4f m through the vehicle simulator, %.4f m in fly\n", name, through, in_fly);
     EXPECT_NEAR(through, in_fly, 0.5 * in_fly + 0.005) << name;
+  }
+}
+
+TEST(VehicleSimulation, TheOnboardControllerOnItsMessagesLandsOnACirclingTargetAsInFly) {
+  const auto authored =
+      trajectories::author(trajectories::loadSpec(std::string(CONI_SOURCE_DIR) + "/trajectories/landing.yaml", {}), "landing");
+  const sim::FlightRules rules = sim::fixedPlanRules(authored.reference);
+  ASSERT_TRUE(rules.stop_at_touchdown);
+  const mpc::FixedPlanWindow window(authored.reference);
+  for (const char* name : {"paper", "realistic"}) {
+    sim::SimulatorConfig config = profile(name, "circle");
+    const ThroughTheVehicleSim through = flyThroughTheVehicleSim(config, window, rules.duration_s, true);
+    sim::FlightOptions flight;
+    flight.duration_s = rules.duration_s;
+    flight.stop_at_touchdown = true;
+    flight.keep_log = false;
+    const sim::FlightResult fly = sim::fly(config, onboard::controllerPreset("default"), window, flight);
+    const sim::Touchdown& in_fly = fly.metrics.touchdown;
+    std::printf("%s: touchdown at %.2f s, %.4f m from the centre at %.3f m/s through the vehicle simulator; at %.2f s, %.4f m, %.3f m/s in fly\n",
+                name, through.touchdown.track_t_s, through.touchdown.position_error_m, through.touchdown.speed_mps, in_fly.time_s,
+                in_fly.position_error_m, in_fly.relative_speed_mps);
+    ASSERT_TRUE(through.touchdown.reached);
+    ASSERT_TRUE(in_fly.reached);
+    EXPECT_TRUE(through.touchdown.on_pad && through.touchdown.soft);
+    // The plan's end is fixed in time: the touchdown within a tenth of a second of fly's and 0.1
+    // m/s of its speed. Its place is the localisation's error then, as the estimator filters it,
+    // drawn differently in the two runs (see above): within twice its horizontal sigma (both
+    // profiles' white and correlated parts: 2.5 cm per axis, 3.5 cm horizontally).
+    const double sigma = std::hypot(config.estimate.position_m, config.estimate.correlated.position_m) * std::sqrt(2.0);
+    EXPECT_NEAR(through.touchdown.track_t_s, in_fly.time_s, 0.1);
+    EXPECT_NEAR(through.touchdown.position_error_m, in_fly.position_error_m, 2.0 * sigma);
+    EXPECT_NEAR(through.touchdown.speed_mps, in_fly.relative_speed_mps, 0.1);
   }
 }
 

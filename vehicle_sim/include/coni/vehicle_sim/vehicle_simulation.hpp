@@ -127,7 +127,8 @@ class VehicleSimulation {
   double step_s() const { return simulator_.config().step_s; }
   const Autopilot& autopilot() const { return autopilot_; }
   const sim::Simulator& simulator() const { return simulator_; }
-  bool held() const { return phase_ == Phase::kHeld; }
+  bool held() const { return phase_ == Phase::kHeld; }          // at the start, before setpoints are obeyed
+  bool grounded() const { return phase_ == Phase::kGrounded; }  // on the deck, moving with it
   std::optional<double> trackingStart_s() const { return tracking_start_s_; }
   const TouchdownReport& touchdown() const { return touchdown_; }
   // e_true over the counted steps (NaN when none).

@@ -92,6 +92,7 @@ void writeReport(JsonWriter& json, const vehicle_sim::VehicleSimulation& s, cons
       .value("statustexts", c.statustexts)
       .value("target_imu", c.target_imu)
       .value("odometry", c.odometry)
+      .value("forwarded_heartbeats", c.forwarded_heartbeats)
       .value("target_imu_withheld", c.imu_samples_withheld)
       .value("odometry_withheld", c.measurements_withheld)
       .endObject();
@@ -228,6 +229,7 @@ int vehicleSimCommand(const std::vector<std::string>& argv, std::ostream& out) {
       {"arming-refused-for", "S", "arming refused (Preflight Fail) for S s after boot (default 2)"},
       {"offboard-loss-timeout", "S", "COM_OF_LOSS_T: the failsafe after S s without a setpoint (default 1)"},
       {"ack-once", "", "ACK a mode change once (default: twice, as PX4 sometimes does)"},
+      {"no-forward", "", "do not forward the mission computer's HEARTBEAT back (default: forwarded, as PX4 routes it)"},
       {"stop-odometry-at", "S", "test hook: the relative ODOMETRY stops at S s"},
       {"stop-target-imu-at", "S", "test hook: the target's IMU stops at S s"},
       {"inject", "KIND:RATE", "test hook: garbage, bad-checksum, wrong-system, stale-stamp or flood at RATE Hz", true},
@@ -279,6 +281,7 @@ int vehicleSimCommand(const std::vector<std::string>& argv, std::ostream& out) {
   sim_options.pad_radius_m = flight_defaults.pad_radius_m;
   sim_options.touchdown_max_speed_mps = flight_defaults.touchdown_max_speed_mps;
   sim_options.keep_truth = arguments.has("o");
+  sim_options.forward_heartbeats = !arguments.has("no-forward");
 
   vehicle_sim::AutopilotConfig autopilot;
   autopilot.pilot_offboard_at_s = arguments.number("pilot-offboard-at", -1.0);
@@ -327,7 +330,7 @@ int vehicleSimCommand(const std::vector<std::string>& argv, std::ostream& out) {
   else json.null("reference").null("reference_fnv1a64");
   if (point) writeVector(json, "point_N_m", *point);
   else json.null("point_N_m");
-  json.value("landing", sim_options.landing);
+  json.value("landing", sim_options.landing).value("forward_heartbeats", sim_options.forward_heartbeats);
   if (std::isnan(sim_options.stop_odometry_at_s)) json.null("stop_odometry_at_s");
   else json.value("stop_odometry_at_s", sim_options.stop_odometry_at_s);
   if (std::isnan(sim_options.stop_target_imu_at_s)) json.null("stop_target_imu_at_s");

@@ -29,7 +29,8 @@ struct Peer {
   link::Link socket{link::parseLinkUrl("udpin://127.0.0.1:0")};
   mavlink::Parser parser;
   std::uint8_t sequence = 0;
-  std::map<std::pair<int, std::uint32_t>, std::vector<double>> arrivals;  // (system, id) -> arrival times
+  std::map<std::pair<int, std::uint32_t>, std::vector<double>> arrivals;  // (system, id) -> arrival times, component 1
+  std::map<std::pair<int, int>, int> from_other_components;              // (system, component) -> frames
   std::vector<mavlink::HighresImu> target_imu;
   std::vector<mavlink::Odometry> relative, local;
   std::vector<mavlink::CommandAck> acks;
@@ -52,7 +53,10 @@ struct Peer {
     while (const std::size_t size = socket.receive(buffer)) {
       const double t = link::monotonicNow_s() - t0;
       parser.feed(std::span<const std::uint8_t>(buffer, size), [&](const mavlink::Frame& frame) {
-        arrivals[{frame.header.system_id, frame.header.message_id}].push_back(t);
+        if (frame.header.component_id == px4::kAutopilotComponent)
+          arrivals[{frame.header.system_id, frame.header.message_id}].push_back(t);
+        else
+          ++from_other_components[{frame.header.system_id, frame.header.component_id}];
         mavlink::HighresImu imu;
         mavlink::Odometry odometry;
         mavlink::CommandAck ack;
@@ -103,13 +107,20 @@ TEST(VehicleSimLink, StreamsTheThreeSystemsOnLoopbackAndFliesAndFailsOverATrivia
   // after 1.1 s of them, silent from 3.6 s.
   mpc::Command hover;
   const mavlink::SetAttitudeTarget setpoint = px4::setpointFromCommand(hover, config.vehicle.hover_throttle, 0, 1, 1);
-  bool commanded = false;
+  bool commanded = false, heartbeat_sent = false;
   double next_setpoint = 0.0;
   while (link::monotonicNow_s() - t0 < run_options.duration_s + 0.2) {
     const double t = link::monotonicNow_s() - t0;
     if (t < 3.6 && t >= next_setpoint) {
       peer.send(setpoint);
       next_setpoint += 0.01;
+    }
+    if (!heartbeat_sent && t >= 0.2) {
+      mavlink::Heartbeat heartbeat;
+      heartbeat.type = px4::kTypeOnboardController;
+      heartbeat.autopilot = px4::kAutopilotInvalid;
+      peer.send(heartbeat);
+      heartbeat_sent = true;
     }
     if (!commanded && t >= 1.1) {
       peer.send(px4::setOffboardModeCommand(1));
@@ -159,6 +170,9 @@ TEST(VehicleSimLink, StreamsTheThreeSystemsOnLoopbackAndFliesAndFailsOverATrivia
   EXPECT_NEAR(static_cast<double>(peer.timesync_requests.size()), 50.0, 6.0);
   ASSERT_GT(simulation.timesyncRoundTrips_s().size(), 30u);
   for (double rtt : simulation.timesyncRoundTrips_s()) EXPECT_LT(rtt, 0.1);
+  // Our HEARTBEAT forwarded back under our own ids, as PX4 routes it.
+  EXPECT_EQ((peer.from_other_components[{1, kConiComponent}]), 1);
+  EXPECT_EQ(simulation.sent().forwarded_heartbeats, 1u);
   EXPECT_EQ(stats.send_failures, 0u);
   EXPECT_GE(stats.loop_turns, 1000u);
 }

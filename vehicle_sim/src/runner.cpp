@@ -22,16 +22,19 @@ constexpr std::size_t kReceiveBytes = 65536;
 constexpr int kMaxReadsPerTurn = 256;  // so that a flood from the peer cannot hold the world back
 constexpr std::size_t kGarbageBytes = 40;
 
-// One sequence counter per sending system, as each of the three systems has its own.
+// One sequence counter per sender (system, component), as each of the three systems has its
+// own and a receiver follows each sender's apart (a forwarded frame gets one of its sender's).
 class Framer {
  public:
+  Framer() : sequence_(256 * 256, 0) {}
   template <class Message>
   std::size_t frame(const Message& message, std::uint8_t system, std::uint8_t component, std::span<std::uint8_t> out) {
-    return mavlink::encode(message, {.sequence = sequence_[system]++, .system_id = system, .component_id = component}, out);
+    std::uint8_t& sequence = sequence_[system * 256u + component];
+    return mavlink::encode(message, {.sequence = sequence++, .system_id = system, .component_id = component}, out);
   }
 
  private:
-  std::uint8_t sequence_[256] = {};
+  std::vector<std::uint8_t> sequence_;
 };
 
 struct Injector {

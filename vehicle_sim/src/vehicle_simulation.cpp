@@ -155,6 +155,10 @@ void VehicleSimulation::receive(const mavlink::Frame& frame, double t_s) {
     ++received_.heartbeats;
     if (heartbeat.type == px4::kTypeOnboardController || component == px4::kOnboardComputerComponent)
       autopilot_.missionComputerHeartbeat(t_s);
+    if (options_.forward_heartbeats) {
+      outgoing_.push_back({system, component, heartbeat});
+      ++sent_.forwarded_heartbeats;
+    }
   } else if (mavlink::decode(frame, text)) {
     ++received_.statustexts;
     texts_.push_back({t_s, system, component, text.severity, statustextText(text)});

@@ -1,7 +1,7 @@
 #pragma once
 // VehicleSimulation on a real link in wall-clock time (docs/vehicle-sim.md): the world kept on
 // CLOCK_MONOTONIC in the simulator's own steps, received frames handed in at their arrival,
-// each outgoing message one datagram framed with its system's own sequence counter, and the
+// each outgoing message one datagram framed with its sender's own sequence counter, and the
 // test hooks' injections (garbage, broken checksums, foreign systems, stale stamps, a flood).
 #include <csignal>
 #include <cstdint>

@@ -56,6 +56,9 @@ struct VehicleSimOptions {
   bool landing = false;
   double pad_radius_m = 0.25;             // sim::FlightOptions's
   double touchdown_max_speed_mps = 1.0;   // sim::FlightOptions's
+  // PX4 forwards other components' messages: the mission computer's HEARTBEAT comes back to
+  // it under its own ids (system 1, component 191), which it must take for an echo.
+  bool forward_heartbeats = true;
   double truth_period_s = 0.01;           // a truth-log row this often
   bool keep_truth = true;
   void validate() const;
@@ -100,7 +103,7 @@ struct ReceivedText {
 
 struct StreamCounts {
   std::uint64_t autopilot_heartbeat = 0, autopilot_imu = 0, attitude = 0, local_odometry = 0, timesync_requests = 0,
-                timesync_answers = 0, acks = 0, statustexts = 0, target_imu = 0, odometry = 0;
+                timesync_answers = 0, acks = 0, statustexts = 0, target_imu = 0, odometry = 0, forwarded_heartbeats = 0;
   std::uint64_t imu_samples_withheld = 0, measurements_withheld = 0;  // after the test hooks' stops
 };
 

@@ -284,15 +284,19 @@ int vehicleSimCommand(const std::vector<std::string>& argv, std::ostream& out) {
   sim_options.forward_heartbeats = !arguments.has("no-forward");
 
   vehicle_sim::AutopilotConfig autopilot;
-  autopilot.pilot_offboard_at_s = arguments.number("pilot-offboard-at", -1.0);
-  autopilot.arming_refused_after_boot_s = arguments.number("arming-refused-for", autopilot.arming_refused_after_boot_s);
-  autopilot.offboard_loss_timeout_s = arguments.number("offboard-loss-timeout", autopilot.offboard_loss_timeout_s);
+  // Each option checked as it is set, so that its error names it.
+  const auto setAutopilot = [&](const char* option, double& field) {
+    field = arguments.number(option, field);
+    try {
+      autopilot.validate();
+    } catch (const InputError& error) {
+      throw InputError(std::string("option '--") + option + "': " + error.what());
+    }
+  };
+  setAutopilot("pilot-offboard-at", autopilot.pilot_offboard_at_s);
+  setAutopilot("arming-refused-for", autopilot.arming_refused_after_boot_s);
+  setAutopilot("offboard-loss-timeout", autopilot.offboard_loss_timeout_s);
   autopilot.ack_mode_change_twice = !arguments.has("ack-once");
-  try {
-    autopilot.validate();
-  } catch (const InputError& error) {
-    throw InputError(std::string("autopilot: ") + error.what());
-  }
 
   vehicle_sim::RunOptions run_options;
   run_options.duration_s = arguments.number("duration", 60.0);

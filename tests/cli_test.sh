@@ -287,6 +287,8 @@ expect 2 "vehicle-sim: a bad link URL" -- vehicle-sim --link tcp://127.0.0.1:1 -
 expect 2 "vehicle-sim: an unknown injection" -- vehicle-sim --link udpout://127.0.0.1:9 --inject lightning:5 --duration 0.1
 grep -qF "unknown kind in 'lightning:5'" "$work/err" || { echo "FAIL: $(cat "$work/err")"; failures=$((failures + 1)); }
 expect 2 "vehicle-sim: a negative duration" -- vehicle-sim --link udpout://127.0.0.1:9 --duration -1
+expect 2 "vehicle-sim: a failsafe timeout too short" -- vehicle-sim --link udpout://127.0.0.1:9 --offboard-loss-timeout 0.01 --duration 0.1
+grep -qF "option '--offboard-loss-timeout': offboard_loss_timeout_s" "$work/err" || { echo "FAIL: $(cat "$work/err")"; failures=$((failures + 1)); }
 expect 2 "vehicle-sim: --v for the still target" -- vehicle-sim --link udpout://127.0.0.1:9 --motion still --v 1 --duration 0.1
 expect 0 "vehicle-sim: a short run" -- vehicle-sim --link udpout://127.0.0.1:9 --duration 0.3 --point -1,0,2 --json -o "$work/truth.csv"
 for key in '"commands":[]' '"mode_history":[{' '"failsafe_after_setpoint_s":null' '"e_true":{"mean_m":null' '"touchdown":null'; do

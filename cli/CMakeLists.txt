@@ -18,8 +18,9 @@ add_executable(coni
   scene_report.cpp
   playback_command.cpp
   onboard_command.cpp
+  vehicle_sim_command.cpp
   flight_inputs.cpp)
-target_link_libraries(coni PRIVATE coni_command_line coni_runtime coni_study coni_sim coni_trajectories coni_geometry coni_playback)
+target_link_libraries(coni PRIVATE coni_command_line coni_runtime coni_vehicle_sim coni_study coni_sim coni_trajectories coni_geometry coni_playback)
 # Where the shipped specs are found: beside an installed coni (bin/../share/coni), else the source tree.
 file(RELATIVE_PATH coni_data_from_bin ${CMAKE_INSTALL_FULL_BINDIR} ${CMAKE_INSTALL_PREFIX}/${CONI_INSTALL_DATADIR})
 target_compile_definitions(coni PRIVATE CONI_SOURCE_DIR="${PROJECT_SOURCE_DIR}" CONI_DATA_FROM_BIN="${coni_data_from_bin}")

@@ -24,6 +24,7 @@ int controllerConfigCommand(const std::vector<std::string>& arguments, std::ostr
 int playbackCommand(const std::vector<std::string>& arguments, std::ostream& out);
 int vehicleCommand(const std::vector<std::string>& arguments, std::ostream& out);
 int onboardCommand(const std::vector<std::string>& arguments, std::ostream& out);
+int vehicleSimCommand(const std::vector<std::string>& arguments, std::ostream& out);
 
 // The options of every subcommand that runs the simulator, declared once here.
 struct SimulatorOptions {

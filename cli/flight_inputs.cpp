@@ -11,7 +11,7 @@
 
 namespace coni::cli {
 
-Eigen::Vector3d parsePointOption(const std::string& text) {
+Eigen::Vector3d parsePointOption(const std::string& option, const std::string& text) {
   Eigen::Vector3d p;
   std::vector<std::string> items;
   std::stringstream stream(text);
@@ -24,10 +24,10 @@ Eigen::Vector3d parsePointOption(const std::string& text) {
     p(i) = std::strtod(items[i].c_str(), &end);
     ok = !items[i].empty() && *end == '\0' && std::isfinite(p(i));
   }
-  if (!ok) throw InputError("option '--point': expected X,Y,Z in metres in N (three numbers), got '" + text + "'");
+  if (!ok) throw InputError("option '--" + option + "': expected X,Y,Z in metres in N (three numbers), got '" + text + "'");
   for (int i = 0; i < 3; ++i)
     if (std::abs(p(i)) > 100.0)
-      throw InputError("option '--point': each coordinate must be within +-100 m, got " + formatNumber(p(i)));
+      throw InputError("option '--" + option + "': each coordinate must be within +-100 m, got " + formatNumber(p(i)));
   return p;
 }
 

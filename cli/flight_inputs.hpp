@@ -11,8 +11,8 @@
 
 namespace coni::cli {
 
-// "X,Y,Z" in metres in N, each within +-100 m; throws InputError naming --point otherwise.
-Eigen::Vector3d parsePointOption(const std::string& text);
+// "X,Y,Z" in metres in N, each within +-100 m, given by option --OPTION; throws InputError naming it otherwise.
+Eigen::Vector3d parsePointOption(const std::string& option, const std::string& text);
 
 // Throws InputError ("PATH: fails coni check ...; --force flies it anyway") when the reference
 // breaks the controller's thrust, rate, speed or acceleration limits or its columns disagree.

@@ -36,7 +36,7 @@ int flyCommand(const std::vector<std::string>& argv, std::ostream& out) {
   bool json_output = false, force = false;
   command.option("--ref", ref, "REF.csv", "fly a reference file (the fixed-plan scheme)");
   command.option("--point", point, "X,Y,Z", "hold a point of N (the fixed-point scheme), level, yaw 0")
-      ->check(CLI::Validator([](std::string& text) { return parsePointOption(text), std::string(); }, ""));
+      ->check(CLI::Validator([](std::string& text) { return parsePointOption("point", text), std::string(); }, ""));
   command.option("--motion", motion, "NAME", "target motion: still, circle, s-curve, random, deck (default: the simulator config's, still)");
   command.option("--duration", duration_s, "S", "simulated time (default: 20 s for a point, the reference plus 5 s, or 3 laps)")
       ->check(mustBe("in [" + formatNumber(flight.control_period_s) + ", 3600] s (at least one control step)",
@@ -85,7 +85,7 @@ int flyCommand(const std::vector<std::string>& argv, std::ostream& out) {
   Reference flown_reference;
   if (point) {
     inputs.scheme = "fixed-point";
-    inputs.point_N_m = parsePointOption(*point);
+    inputs.point_N_m = parsePointOption("point", *point);
     window = std::make_unique<mpc::FixedPointWindow>(inputs.point_N_m);
     rules = sim::fixedPointRules();
   } else {

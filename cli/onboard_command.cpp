@@ -221,7 +221,7 @@ int onboardCommand(const std::vector<std::string>& argv, std::ostream& out) {
   bool arm = false, json = false, force = false;
   command.option("--ref", ref, "REF.csv", "fly a reference file (the fixed-plan scheme)");
   command.option("--point", point, "X,Y,Z", "hold a point of N (the fixed-point scheme), level, yaw 0, then land")
-      ->check(CLI::Validator([](std::string& text) { return parsePointOption(text), std::string(); }, ""));
+      ->check(CLI::Validator([](std::string& text) { return parsePointOption("point", text), std::string(); }, ""));
   command.option("--link", links, "URL", "a MAVLink link: udpin://IP:PORT, udpout://IP:PORT or serial://DEVICE:BAUD");
   command.option("--vehicle", vehicle, "V.yaml", "the vehicle flown (a shipped name or a file; default paper): its hover throttle scales the thrust");
   command.flag("--arm", arm, "switch to OFFBOARD, arm and disarm (each COMMAND_ACK checked); without it coni waits for a pilot");
@@ -260,7 +260,7 @@ int onboardCommand(const std::vector<std::string>& argv, std::ostream& out) {
   sim::FlightRules rules;
   if (point) {
     inputs.scheme = "fixed-point";
-    inputs.point_N_m = parsePointOption(*point);
+    inputs.point_N_m = parsePointOption("point", *point);
     window = std::make_unique<mpc::FixedPointWindow>(inputs.point_N_m);
     rules = sim::fixedPointRules();
   } else {

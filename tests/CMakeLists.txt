@@ -39,8 +39,10 @@ add_executable(coni_tests
   test_runtime_mission.cpp
   test_runtime_inputs.cpp
   test_runtime_loop.cpp
-  test_command_line.cpp)
-target_link_libraries(coni_tests PRIVATE coni_runtime coni_px4 coni_mavlink coni_link coni_study coni_sim coni_estimation coni_minco coni_flatness coni_trajectories coni_geometry coni_playback coni_command_line GTest::gtest_main)
+  test_command_line.cpp
+  test_vehicle_sim.cpp
+  test_vehicle_sim_link.cpp)
+target_link_libraries(coni_tests PRIVATE coni_runtime coni_vehicle_sim coni_px4 coni_mavlink coni_link coni_study coni_sim coni_estimation coni_minco coni_flatness coni_trajectories coni_geometry coni_playback coni_command_line GTest::gtest_main)
 target_compile_definitions(coni_tests PRIVATE CONI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(coni_tests DISCOVERY_TIMEOUT 60)
 

@@ -271,6 +271,7 @@ int onboardCommand(const std::vector<std::string>& argv, std::ostream& out) {
       requireReferenceWithinLimits(reference, inputs.reference_path,
                                    onboard::mpcOnVehicle(setup.controller, onboard::modelledVehicle(setup.controller, setup.vehicle)));
     rules = sim::fixedPlanRules(reference);
+    setup.reference_end_s = reference.samples.back().t_s;
     window = std::make_unique<mpc::FixedPlanWindow>(std::move(reference));
   }
   inputs.duration_s = duration_s.value_or(rules.duration_s);

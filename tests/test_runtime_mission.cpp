@@ -12,6 +12,7 @@
 #include <gtest/gtest.h>
 
 #include "coni/px4/modes.hpp"
+#include "coni/runtime/guidance_windows.hpp"
 #include "coni/runtime/mission.hpp"
 
 namespace {
@@ -159,7 +160,7 @@ TEST(Mission, StreamingStartsBeforeTheModeSwitchAndTheSetpointsFollowThePhase) {
   Harness h(true);
   ASSERT_TRUE(h.runUntil(Phase::kStreaming));
   const double streaming_at = h.t - kDt;
-  EXPECT_EQ(h.tick().guidance, Guidance::kStartPoint);
+  EXPECT_EQ(h.tick().guidance, Guidance::kHoldHere);  // where it is, until it engages
   ASSERT_TRUE(h.runUntil(Phase::kSwitchingMode));
   // PX4 refuses OFFBOARD arming until setpoints have streamed: the switch waits stream_before_switch_s.
   EXPECT_NEAR(h.t - kDt - streaming_at, h.config.mission.stream_before_switch_s, kDt + 1e-9);
@@ -171,10 +172,41 @@ TEST(Mission, StreamingStartsBeforeTheModeSwitchAndTheSetpointsFollowThePhase) {
   EXPECT_EQ(h.tick().guidance, Guidance::kMinimumThrust);
 }
 
+// A pilot may switch to OFFBOARD metres from the reference's start: the stream held the vehicle
+// where it was until then, and going to start is a straight line from there at
+// transfer_speed_mps, not a step that the controller would chase at full thrust.
+TEST(Mission, GoingToStartIsAStraightLineFromWhereItEngagedAtTheTransferSpeed) {
+  Harness h(false);
+  ASSERT_TRUE(h.runUntil(Phase::kWaitingForPilot));
+  const Eigen::Vector3d engaged_at(-4.0, 1.0, 2.0);  // 3.2 m from the start (-1, 0, 1)
+  h.in.p_N_m = engaged_at;
+  EXPECT_EQ(h.tick().guidance, Guidance::kHoldHere);
+  h.in.armed = h.in.offboard = true;
+  const MissionActions engaged = h.tick();
+  ASSERT_EQ(h.mission.phase(), Phase::kGoingToStart);
+  EXPECT_EQ(engaged.guidance, Guidance::kToStart);
+  EXPECT_EQ(h.mission.transferFrom(), engaged_at);
+  const double length_m = (h.mission.setup().start_N_m - engaged_at).norm();
+  EXPECT_NEAR(h.mission.transferDuration_s(), length_m / h.config.mission.transfer_speed_mps, 1e-12);
+  // The window the runtime flies it on: at the transfer speed along the line, then held.
+  StraightLineWindow line(h.config.mission.transfer_speed_mps);
+  line.begin(engaged_at, h.mission.setup().start_N_m, 10.0);
+  EXPECT_NEAR((line.at(10.0, false).p_N_m - engaged_at).norm(), 0.0, 1e-12);
+  const mpc::StageReference halfway = line.at(10.0 + 0.5 * h.mission.transferDuration_s(), false);
+  EXPECT_NEAR((halfway.p_N_m - 0.5 * (engaged_at + h.mission.setup().start_N_m)).norm(), 0.0, 1e-9);
+  EXPECT_NEAR(halfway.v_N_mps.norm(), h.config.mission.transfer_speed_mps, 1e-12);
+  const mpc::StageReference after = line.at(10.0 + h.mission.transferDuration_s() + 1.0, false);
+  EXPECT_NEAR((after.p_N_m - h.mission.setup().start_N_m).norm(), 0.0, 1e-12);
+  EXPECT_EQ(after.v_N_mps, Eigen::Vector3d::Zero());
+  // Not reached is counted from the transfer's end, not from the engagement.
+  for (double t = 0.0; t < h.mission.transferDuration_s() + 0.5 * h.config.mission.start_timeout_s; t += kDt) h.tick();
+  EXPECT_EQ(h.mission.phase(), Phase::kGoingToStart);
+}
+
 TEST(Mission, WithoutArmItWaitsForThePilotAndSendsNoCommand) {
   Harness h(false);
   ASSERT_TRUE(h.runUntil(Phase::kWaitingForPilot));
-  for (int i = 0; i < 100; ++i) EXPECT_EQ(h.tick().guidance, Guidance::kStartPoint);  // streams while it waits
+  for (int i = 0; i < 100; ++i) EXPECT_EQ(h.tick().guidance, Guidance::kHoldHere);  // streams while it waits
   EXPECT_EQ(h.mission.phase(), Phase::kWaitingForPilot);
   h.in.armed = h.in.offboard = true;  // the pilot switches
   ASSERT_TRUE(h.flyTo(Phase::kDone));

@@ -49,6 +49,10 @@ Mission::Mission(const MissionSetup& setup, const RuntimeConfig& config) : setup
   transitions_.reserve(kMaxTransitions);
 }
 
+double Mission::transferDuration_s() const {
+  return (setup_.start_N_m - transfer_from_N_m_).norm() / config_.mission.transfer_speed_mps;
+}
+
 double Mission::landingDuration_s() const { return setup_.end_N_m.norm() / config_.mission.landing_speed_mps; }
 
 bool Mission::flying() const {
@@ -120,8 +124,12 @@ void Mission::guidance(double now_s) {
       actions_.guidance = Guidance::kNone;
       break;
     case Phase::kStreaming: case Phase::kSwitchingMode: case Phase::kArming: case Phase::kWaitingForPilot:
+      // Where the vehicle is: a pilot may switch to OFFBOARD anywhere, and the stream must not
+      // pull it towards a start metres away the instant it does.
+      actions_.guidance = Guidance::kHoldHere;
+      break;
     case Phase::kGoingToStart:
-      actions_.guidance = Guidance::kStartPoint;
+      actions_.guidance = Guidance::kToStart;
       break;
     case Phase::kTracking:
       actions_.guidance = Guidance::kReference;
@@ -216,6 +224,7 @@ const MissionActions& Mission::tick(const MissionInputs& in) {
       break;
     case Phase::kArming:
       if (in.armed && in.offboard) {
+        transfer_from_N_m_ = in.p_N_m;
         enter(Phase::kGoingToStart, now);
       } else if (!in.offboard) {
         // OFFBOARD was confirmed before arming began: a HEARTBEAT without it since is the pilot's or the failsafe's.
@@ -227,7 +236,10 @@ const MissionActions& Mission::tick(const MissionInputs& in) {
       }
       break;
     case Phase::kWaitingForPilot:
-      if (in.armed && in.offboard) enter(Phase::kGoingToStart, now);
+      if (in.armed && in.offboard) {
+        transfer_from_N_m_ = in.p_N_m;
+        enter(Phase::kGoingToStart, now);
+      }
       else if (in_phase > timing.wait_pilot_timeout_s) abort(AbortReason::kNoPilot, now);
       break;
     case Phase::kGoingToStart: {
@@ -235,19 +247,21 @@ const MissionActions& Mission::tick(const MissionInputs& in) {
       if (!near) settle_since_s_.reset();
       else if (!settle_since_s_) settle_since_s_ = now;
       if (settle_since_s_ && now - *settle_since_s_ >= timing.start_settle_s) enter(Phase::kTracking, now);
-      else if (in_phase > timing.start_timeout_s) abort(AbortReason::kStartNotReached, now);
+      else if (in_phase > transferDuration_s() + timing.start_timeout_s) abort(AbortReason::kStartNotReached, now);
       break;
     }
     case Phase::kTracking:
       if (setup_.reference_lands) {
-        if (checkTouchdown(in)) enter(Phase::kMinimumThrust, now);
+        // Only once the reference has reached the pad: before, a low measurement is noise or a
+        // skid still above the deck, and cutting the thrust there drops the vehicle onto it.
+        if (in_phase >= setup_.reference_end_s && checkTouchdown(in)) enter(Phase::kMinimumThrust, now);
         else if (in_phase > setup_.track_duration_s) abort(AbortReason::kNoTouchdown, now);
       } else if (in_phase >= setup_.track_duration_s) {
         enter(Phase::kLanding, now);
       }
       break;
     case Phase::kLanding:
-      if (checkTouchdown(in)) enter(Phase::kMinimumThrust, now);
+      if (in_phase >= landingDuration_s() && checkTouchdown(in)) enter(Phase::kMinimumThrust, now);  // as above
       else if (in_phase > landingDuration_s() + timing.landing_timeout_margin_s) abort(AbortReason::kNoTouchdown, now);
       break;
     case Phase::kMinimumThrust:

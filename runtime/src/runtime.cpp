@@ -76,9 +76,10 @@ mavlink::Heartbeat ourHeartbeat(Phase phase) {
 double longestRun_s(const RuntimeConfig& config, const RuntimeSetup& setup) {
   const MissionTimings& m = config.mission;
   const double engage = setup.arm ? m.mode_switch_timeout_s + m.arm_timeout_s : m.wait_pilot_timeout_s;
-  // The descent from anywhere inside the fence.
   const double fence_m = std::hypot(config.geofence.radius_m, config.geofence.max_height_m);
-  return m.wait_inputs_timeout_s + m.stream_before_switch_s + engage + m.start_timeout_s + setup.track_duration_s +
+  // The transfer to the start across the fence, then the descent from anywhere inside it.
+  return m.wait_inputs_timeout_s + m.stream_before_switch_s + engage + 2.0 * fence_m / m.transfer_speed_mps + m.start_timeout_s +
+         setup.track_duration_s +
          fence_m / m.landing_speed_mps + m.landing_timeout_margin_s + m.min_thrust_hold_s + m.disarm_timeout_s + m.abort_linger_s +
          10.0;
 }
@@ -107,13 +108,15 @@ RuntimeResult runOnboard(const RuntimeSetup& setup, const std::atomic<int>& stop
   mission_setup.end_N_m = reference.at(setup.track_duration_s, feedforward).p_N_m;
   mission_setup.track_duration_s = setup.track_duration_s;
   mission_setup.reference_lands = setup.reference_lands;
+  mission_setup.reference_end_s = setup.reference_end_s;
   mission_setup.pad_radius_m = setup.pad_radius_m;
   mission_setup.touchdown_max_speed_mps = setup.touchdown_max_speed_mps;
   Mission mission(mission_setup, config);
 
-  const mpc::FixedPointWindow start_window(mission_setup.start_N_m);
+  StraightLineWindow hold_window(config.mission.transfer_speed_mps);  // from = to: held
+  StraightLineWindow start_window(config.mission.transfer_speed_mps);
   ShiftedWindow tracking_window(reference);
-  DescentWindow descent_window(config.mission.landing_speed_mps);
+  StraightLineWindow descent_window(config.mission.landing_speed_mps);
 
   RuntimeResult result;
   const auto capacity = static_cast<std::size_t>(std::ceil(longestRun_s(config, setup) / config.control_period_s));
@@ -155,7 +158,10 @@ RuntimeResult runOnboard(const RuntimeSetup& setup, const std::atomic<int>& stop
       event.transition = *actions.transition;
       event.transition.t_s -= t0;
       if (actions.transition->to == Phase::kTracking) tracking_window.setOrigin(actions.transition->t_s);
-      if (actions.transition->to == Phase::kLanding) descent_window.begin(mission_setup.end_N_m, actions.transition->t_s);
+      if (actions.transition->to == Phase::kGoingToStart)
+        start_window.begin(mission.transferFrom(), mission_setup.start_N_m, actions.transition->t_s);
+      if (actions.transition->to == Phase::kLanding)
+        descent_window.begin(mission_setup.end_N_m, Eigen::Vector3d::Zero(), actions.transition->t_s);
       emit(RuntimeEventKind::kTransition, actions.transition->t_s - t0);
     }
     if (actions.command) {
@@ -276,7 +282,9 @@ RuntimeResult runOnboard(const RuntimeSetup& setup, const std::atomic<int>& stop
     bool stepped = false;
     double error_m = std::numeric_limits<double>::quiet_NaN(), x0_error_m = error_m, step_us = 0.0;
     if (guidance != Guidance::kNone && guidance != Guidance::kMinimumThrust && relative) {
-      const mpc::ReferenceWindow& window = guidance == Guidance::kStartPoint  ? static_cast<const mpc::ReferenceWindow&>(start_window)
+      if (guidance == Guidance::kHoldHere) hold_window.begin(relative->state.p_N_m, relative->state.p_N_m, now);
+      const mpc::ReferenceWindow& window = guidance == Guidance::kHoldHere    ? static_cast<const mpc::ReferenceWindow&>(hold_window)
+                                           : guidance == Guidance::kToStart   ? static_cast<const mpc::ReferenceWindow&>(start_window)
                                            : guidance == Guidance::kReference ? static_cast<const mpc::ReferenceWindow&>(tracking_window)
                                                                               : static_cast<const mpc::ReferenceWindow&>(descent_window);
       const auto step_start = std::chrono::steady_clock::now();

@@ -63,7 +63,8 @@ void MissionTimings::visit(ConfigVisitor& v) {
   v.field("start_tolerance_m", start_tolerance_m, "the start is reached within this distance (m)");
   v.field("start_speed_mps", start_speed_mps, "... at a relative speed below this (m/s)");
   v.field("start_settle_s", start_settle_s, "... held this long (s)");
-  v.field("start_timeout_s", start_timeout_s, "abort when the start is not reached within this (s)");
+  v.field("start_timeout_s", start_timeout_s, "abort when the start is not reached within this after the transfer (s)");
+  v.field("transfer_speed_mps", transfer_speed_mps, "going to start: a straight line from where the vehicle engaged, at this speed (m/s)");
   v.field("landing_speed_mps", landing_speed_mps, "after a reference that does not land: straight to the pad at this speed (m/s)");
   v.field("landing_timeout_margin_s", landing_timeout_margin_s, "abort without touchdown by the descent's time plus this (s)");
   v.field("touchdown_height_m", touchdown_height_m, "touchdown: the relative height at most this (m)");
@@ -82,6 +83,7 @@ void MissionTimings::validate() const {
   positive("mission.start_speed_mps", start_speed_mps);
   require(std::isfinite(start_settle_s) && start_settle_s >= 0.0, "mission.start_settle_s", start_settle_s, "must be >= 0");
   positive("mission.start_timeout_s", start_timeout_s);
+  positive("mission.transfer_speed_mps", transfer_speed_mps);
   positive("mission.landing_speed_mps", landing_speed_mps);
   positive("mission.landing_timeout_margin_s", landing_timeout_margin_s);
   positive("mission.touchdown_height_m", touchdown_height_m);

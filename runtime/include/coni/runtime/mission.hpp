@@ -38,7 +38,8 @@ const char* abortReasonName(AbortReason reason);  // "stale-relative-state", ...
 // What the stream carries while it runs.
 enum class Guidance {
   kNone,           // not streaming
-  kStartPoint,     // the controller, holding the reference's start
+  kHoldHere,       // the controller, holding where the vehicle is (the newest relative state), before it engages
+  kToStart,        // the controller on a straight line from where it engaged to the reference's start, then there
   kReference,      // the controller on the reference, at reference time now - tracking start
   kLanding,        // the controller on the straight descent to the pad, at time now - landing start
   kMinimumThrust,  // thrust 0, rates 0: on the deck, for the land detector
@@ -51,6 +52,7 @@ struct MissionSetup {
   Eigen::Vector3d end_N_m = Eigen::Vector3d::Zero();    // the reference's point when tracking ends
   double track_duration_s = 20.0;                         // tracking's length (the reference's time)
   bool reference_lands = false;                           // the reference ends on the pad: no descent after it
+  double reference_end_s = 0.0;                           // its last sample: the guidance has reached the pad
   double pad_radius_m = 0.25;                             // the simulator's flight rules (sim::FlightOptions)
   double touchdown_max_speed_mps = 1.0;                   // ditto
 };
@@ -119,6 +121,9 @@ class Mission {
   std::optional<double> trackingStart_s() const { return tracking_start_s_; }
   const MissionSetup& setup() const { return setup_; }
   double landingDuration_s() const;  // the descent's, from end_N_m to the pad
+  // Going to start: where the vehicle was when it engaged, and the transfer's length in time.
+  const Eigen::Vector3d& transferFrom() const { return transfer_from_N_m_; }
+  double transferDuration_s() const;
   std::uint64_t commandsSent() const { return commands_sent_; }
 
  private:
@@ -139,6 +144,7 @@ class Mission {
   std::optional<double> tracking_start_s_;
   double landing_start_s_ = 0.0;
   std::optional<double> settle_since_s_;
+  Eigen::Vector3d transfer_from_N_m_ = Eigen::Vector3d::Zero();
   // The pending command's state: when last sent, its newest ACK.
   std::uint16_t pending_command_ = 0;
   std::optional<double> last_sent_s_;

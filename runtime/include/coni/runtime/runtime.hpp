@@ -35,6 +35,7 @@ struct RuntimeSetup {
   bool arm = false;
   double track_duration_s = 20.0;
   bool reference_lands = false;
+  double reference_end_s = 0.0;  // a landing reference's last sample (touchdown is taken from then on)
   double pad_radius_m = 0.25;            // sim::FlightOptions' flight rules
   double touchdown_max_speed_mps = 1.0;
   bool keep_log = false;                 // the flight-log rows (-o)

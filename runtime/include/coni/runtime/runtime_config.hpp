@@ -47,7 +47,8 @@ struct MissionTimings {
   double start_tolerance_m = 0.15;        // go to start: within this of the reference's start
   double start_speed_mps = 0.25;          // ... and slower than this
   double start_settle_s = 1.0;            // ... for this long
-  double start_timeout_s = 30.0;          // else abort
+  double start_timeout_s = 30.0;          // else abort, counted from the transfer's end
+  double transfer_speed_mps = 0.5;        // going to start: a straight line from where it engaged, at this speed
   double landing_speed_mps = 0.3;         // a reference that does not land: straight to the pad at this speed
   double landing_timeout_margin_s = 10.0; // touchdown within the descent's time plus this
   double touchdown_height_m = 0.06;       // touchdown: relative height at most this (paper skids 0.02 m below the centre, noise 0.025 m)

@@ -12,10 +12,9 @@ namespace {
 // the default controller flies it).
 void BM_EstimatorControlPeriod(benchmark::State& state) {
   coni::estimation::EstimatorConfig config;
-  config.forward_delay_s = 0.02;
   config.frame_source = state.range(0) == 0 ? "filtered" : "raw";
   config.estimate_world_bias = state.range(0) == 2;
-  coni::estimation::RelativeStateEstimator estimator(config);
+  coni::estimation::RelativeStateEstimator estimator(config, 0.02);
   coni::mpc::FrameMotion imu;
   imu.rate_N_radps = {0.0, 0.0, 0.4};
   coni::mpc::RelativeState measured;

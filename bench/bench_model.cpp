@@ -70,7 +70,7 @@ void BM_SimulatorFlight20s(benchmark::State& state) {
   coni::sim::FlightOptions options;
   options.duration_s = 20.0;
   const coni::sim::FlightResult flight =
-      coni::sim::flyPaperLoop(config, coni::mpc::ControllerConfig{}, coni::mpc::FixedPointWindow({-1.0, 0.0, 1.0}), options);
+      coni::sim::flyPaperLoop(config, coni::mpc::FixedPointWindow({-1.0, 0.0, 1.0}), options);
   for (auto _ : state) {
     coni::sim::Simulator simulator(config, options.duration_s);
     for (const auto& row : flight.log) {

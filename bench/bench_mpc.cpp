@@ -158,7 +158,7 @@ void BM_FlightFixedPoint(benchmark::State& state) {
   int steps = 0;
   for (auto _ : state) {
     timer.start();
-    const sim::FlightResult result = sim::flyPaperLoop(circlingTarget(), mpc::ControllerConfig{}, window, options);
+    const sim::FlightResult result = sim::flyPaperLoop(circlingTarget(), window, options);
     timer.stop(state);
     steps = result.metrics.steps;
   }
@@ -193,8 +193,8 @@ BENCHMARK(BM_FlightFixedPointDefault)->Name("Flight/fixed_point_20s/default")->U
 // the inputs' share (docs/performance.md).
 void BM_OnboardDefaultPeriod(benchmark::State& state) {
   sim::SimulatorConfig sim_config = circlingTarget();
-  sim_config.estimate.rate_hz = 100.0;
-  sim_config.estimate.latency_s = 0.02;
+  sim_config.localisation.rate_hz = 100.0;
+  sim_config.localisation.latency_s = 0.02;
   const mpc::FixedPointWindow window({-1.0, 0.0, 2.0});
   sim_config.initial_position_N_m = window.at(0.0, false).p_N_m;
   const onboard::OnboardConfig config = onboard::controllerPreset("default");

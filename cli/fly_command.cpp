@@ -91,7 +91,7 @@ int flyCommand(const std::vector<std::string>& argv, std::ostream& out) {
   sim::SimulatorConfig simulator_config = loadSimulatorConfig(arguments, simulator_set);
   if (arguments.has("motion")) {
     simulator_config.motion.type = arguments.text("motion");
-    simulator_config.validate();
+    validateConfig(simulator_config);
   }
   requireMotionOptionsRead(arguments, simulator_set, simulator_config.motion.type);
   const onboard::OnboardConfig onboard_config = loadControllerConfig(arguments, controller_overrides);

@@ -45,7 +45,7 @@ int modelCheckCommand(const std::vector<std::string>& argv, std::ostream& out) {
   bool passed = true;
   for (const std::string& name : motions) {
     config.motion.type = name;
-    config.validate();
+    validateConfig(config);
     results.push_back(sim::runModelCheck(config, seconds));
     const auto& r = results.back();
     // Written as !(x <= tol) so that a NaN fails.

@@ -32,7 +32,8 @@ expect 2 "no subcommand" --
 expect 2 "unknown subcommand" -- fly-to-the-moon
 expect 2 "unknown option" -- model-check --bogus
 expect 2 "unknown motion" -- model-check --motion spiral
-expect 2 "negative sigma" -- model-check --set estimate.position_m=-0.1
+expect 2 "negative sigma" -- model-check --set localisation.position_m=-0.1
+expect 2 "the renamed estimate section" -- fly --point -1,0,2 --duration 1 --set estimate.latency_s=0.1
 expect 2 "negative seconds" -- model-check --seconds -1
 expect 2 "not a number" -- model-check --v fast
 expect 2 "missing file" -- model-check --sim-config "$work/none.yaml"
@@ -165,7 +166,7 @@ expect 2 "fly: a deck rolling 0.9 rad" -- fly --point -1,0,2 --motion deck --set
 printf 'name: weak\nthrust_to_weight: 1.2\n' >"$work/weak.yaml"
 expect 2 "fly: a thrust bound the vehicle cannot give" -- fly --point -1,0,2 --vehicle "$work/weak.yaml"
 expect 2 "fly: an unknown profile" -- fly --point -1,0,2 --profile heroic
-expect 1 "fly: 0.3 s of estimate latency diverges the paper's controller" -- fly --point -1,0,2 --motion circle --set estimate.latency_s=0.3 --controller baseline
+expect 1 "fly: 0.3 s of estimate latency diverges the paper's controller" -- fly --point -1,0,2 --motion circle --set localisation.latency_s=0.3 --controller baseline
 grep -q "outcome: diverged (FAILED)" "$work/out" || { echo "FAIL: the diverged flight does not say so: $(cat "$work/out")"; failures=$((failures + 1)); }
 expect 1 "fly: --fail-above below the flight's error" -- fly --point -1,0,2 --duration 2 --fail-above 0.001
 grep -q "FAILED: mean error e .* above --fail-above" "$work/out" || { echo "FAIL: --fail-above does not say so: $(cat "$work/out")"; failures=$((failures + 1)); }

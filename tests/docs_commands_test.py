@@ -86,5 +86,42 @@ for page in pages:
             if result.returncode != 0:
                 print(f"FAIL: {where}: exit {result.returncode}: {result.stderr.strip()}")
                 failures += 1
+
+# Every config key a page names in backticks (`motion.speed_mps`, `controller.beta.hold_s=2`)
+# is a key the program declares: the keys and their ranges come from the configs' visit(),
+# which `coni sim-config` and `coni controller-config` print, each with its doc and range.
+def declared_keys(argv):
+    text = subprocess.run([coni] + argv, capture_output=True, text=True, check=True).stdout
+    keys, stack = set(), []
+    for line in text.splitlines():
+        match = re.match(r"^( *)(?:- )?([A-Za-z_][\w]*):", line)
+        if not match:
+            continue
+        depth = len(match.group(1)) // 2
+        stack = stack[:depth] + [match.group(2)]
+        keys.add(".".join(stack))
+    return keys
+
+simulator_keys = declared_keys(["sim-config", "--profile", "realistic"])
+controller_keys = declared_keys(["controller-config"])
+known = simulator_keys | controller_keys | {"controller." + key for key in controller_keys}
+sections = {key.split(".")[0] for key in known if "." in key}
+retired = {"estimate": "localisation"}  # sections renamed: the program refuses the old name
+keys_checked = 0
+for page in pages:
+    relative = os.path.relpath(page, source)
+    for number, line in enumerate(open(page, encoding="utf-8").read().splitlines(), 1):
+        for token in re.findall(r"`([A-Za-z_][\w.]*\.[A-Za-z_][\w]*)(?:=[^`]*)?`", line):
+            if token.split(".")[0] in retired:
+                print(f"FAIL: {relative}:{number}: `{token}`: {token.split('.')[0]} is renamed to {retired[token.split('.')[0]]}")
+                failures += 1
+                continue
+            if token.split(".")[0] not in sections or re.search(r"\.(hpp|cpp|md|yaml|csv|html|json|py|sh)$", token):
+                continue
+            keys_checked += 1
+            if token not in known:
+                print(f"FAIL: {relative}:{number}: `{token}` is no key of coni sim-config or controller-config")
+                failures += 1
+print(f"{keys_checked} config keys checked against the declarations")
 print(f"{checked} commands checked in {len(pages)} pages, {failures} failures")
 sys.exit(1 if failures else 0)

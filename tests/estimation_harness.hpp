@@ -39,6 +39,8 @@ struct FlightSetup {
   sim::SimulatorConfig simulator;
   LocalisationModel localisation;
   EstimatorConfig estimator;
+  double forward_delay_s = 0.0;  // the estimator's inputs beside its config
+  Eigen::Vector3d rotor_drag_B_per_s = Eigen::Vector3d::Zero();
   double duration_s = 4.0;
   double command_delay_s = 0.0;  // the simulator applies a command this long after it is computed; the estimator knows
   std::uint64_t seed = 1;
@@ -93,10 +95,10 @@ inline std::vector<FlightSample> fly(const FlightSetup& setup) {
   config.initial_position_N_m = p0;
   config.initial_velocity_N_mps = v0;
   config.imu.filter_window = 1;  // the estimator takes the raw samples
-  config.estimate.position_m = config.estimate.velocity_mps = config.estimate.attitude_rad = 0.0;
-  config.estimate.latency_s = 0.0;
+  config.localisation.position_m = config.localisation.velocity_mps = config.localisation.attitude_rad = 0.0;
+  config.localisation.latency_s = 0.0;
   sim::Simulator simulator(config);
-  RelativeStateEstimator estimator(setup.estimator);
+  RelativeStateEstimator estimator(setup.estimator, setup.forward_delay_s, setup.rotor_drag_B_per_s);
 
   const LocalisationModel& loc = setup.localisation;
   RandomStream white_p(deriveSeed(setup.seed, sim::seed_streams::kHarnessPositionNoise)), white_v(deriveSeed(setup.seed, sim::seed_streams::kHarnessVelocityNoise)),

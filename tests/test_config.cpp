@@ -17,7 +17,7 @@ SimulatorConfig readText(const std::string& yaml, const std::vector<ConfigOverri
   reader.applyOverrides(overrides);
   config.visit(reader);
   reader.finish();
-  config.validate();
+  validateConfig(config);
   return config;
 }
 
@@ -66,7 +66,10 @@ TEST(Config, WrongTypesNameFieldAndValue) {
 }
 
 TEST(Config, InvalidValuesNameFieldAndValue) {
-  EXPECT_EQ(errorOf("estimate: {position_m: -0.1}\n"), "estimate.position_m: must be in [0, 10], got -0.1");
+  EXPECT_EQ(errorOf("localisation: {position_m: -0.1}\n"), "localisation.position_m: must be in [0, 10], got -0.1");
+  // A section's rule between fields, named under the section's path by the checker.
+  EXPECT_EQ(errorOf("delay: {computation_min_s: 0.02, computation_max_s: 0.01}\n"),
+            "delay.computation_min_s: must be in [0, computation_max_s], got 0.02");
   EXPECT_NE(errorOf("motion: {type: spiral}\n").find("unknown motion 'spiral'"), std::string::npos);
   EXPECT_NE(errorOf("imu: {rate_hz: 300}\n").find("whole number of steps"), std::string::npos);
 }
@@ -81,8 +84,8 @@ TEST(Config, AbsurdMagnitudesAreRefusedWithTheirRange) {
   EXPECT_NE(errorOf("quadrotor: {mass_kg: 0.6}\n").find("mass_kg"), std::string::npos);
   EXPECT_NE(errorOf("motion: {speed_mps: 1e9}\n").find("motion.speed_mps: must be in [0, 30]"), std::string::npos);
   EXPECT_NE(errorOf("motion: {yaw_rate_radps: 1e9}\n").find("motion.yaw_rate_radps: must be within +-10"), std::string::npos);
-  EXPECT_NE(errorOf("motion: {deck: {roll_amplitude_rad: 0.9}}\n").find("within +-0.5 rad"), std::string::npos);
-  EXPECT_NE(errorOf("estimate: {rate_hz: 30}\n").find("whole number of steps"), std::string::npos);
+  EXPECT_NE(errorOf("motion: {deck: {roll_amplitude_rad: 0.9}}\n").find("motion.deck.roll_amplitude_rad: must be within +-0.5, got 0.9"), std::string::npos);
+  EXPECT_NE(errorOf("localisation: {rate_hz: 30}\n").find("whole number of steps"), std::string::npos);
   EXPECT_NE(errorOf("contact: {enabled: true, stiffness_N_per_m: 1e5}\nstep_s: 0.01\nimu: {rate_hz: 100}\n").find("contact.stiffness_N_per_m"),
             std::string::npos);
 }
@@ -119,7 +122,7 @@ TEST(Config, WrittenDefaultsReadBackToTheSameConfig) {
   changed.seed = 99;
   changed.motion.type = "random";
   changed.motion.random.components = 6;
-  changed.estimate.attitude_rad = 0.01;
+  changed.localisation.attitude_rad = 0.01;
   changed.initial_position_N_m = {-2.0, 0.5, 1.25};
   YamlConfigWriter writer;
   changed.visit(writer);
@@ -221,6 +224,23 @@ TEST(Config, ValidationErrorsNameTheLineOfTheField) {
             "sim.yaml:2: wind.gust_time_constant_s: must be in [0.01, 1000] on each axis, got -1");
 }
 
+// The simulator's `estimate:` (the localisation's noise) is `localisation:`, apart from the
+// controller's `estimator:`: the old key is refused with one line naming the new one.
+TEST(Config, TheRenamedEstimateSectionIsRefusedNamingItsNewKey) {
+  auto load = [](const std::string& yaml, const std::vector<ConfigOverride>& overrides = {}) {
+    try {
+      SimulatorConfig config;
+      loadConfigText(yaml, "sim.yaml", overrides, config);
+    } catch (const InputError& error) {
+      return std::string(error.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(load("seed: 1\nestimate:\n  latency_s: 0.1\n"), "sim.yaml:2: estimate: renamed to localisation");
+  EXPECT_EQ(load("{}", {{"estimate.latency_s", "0.1"}}), "--set estimate.latency_s: estimate: renamed to localisation");
+  EXPECT_EQ(load("localisation:\n  latency_s: 0.1\n"), "no error");
+}
+
 TEST(Config, RunawayDocumentsAreRefusedQuickly) {
   // Nine aliases of nine aliases ...: a few hundred bytes that expand to 9^9 nodes.
   std::string bomb = "a0: &a0 [x, x, x, x, x, x, x, x, x]\n";
@@ -260,11 +280,11 @@ TEST(Config, ADirectoryIsRefusedBeforeYamlReadsIt) {
 TEST(Config, InitialRotationUpToAHalfTurnWrittenAt4Decimals) {
   SimulatorConfig config;
   config.initial_rotation_N_rad = {0.0, 3.1416, 0.0};
-  EXPECT_NO_THROW(config.validate());
+  EXPECT_NO_THROW(validateConfig(config));
   config.initial_rotation_N_rad = {0.0, 0.0, -3.1416};
-  EXPECT_NO_THROW(config.validate());
+  EXPECT_NO_THROW(validateConfig(config));
   config.initial_rotation_N_rad = {0.0, 3.14161, 0.0};
-  EXPECT_THROW(config.validate(), InputError);
+  EXPECT_THROW(validateConfig(config), InputError);
 }
 
 // A periodic plan flies three laps; any other its duration plus 5 s, a landing when it ends

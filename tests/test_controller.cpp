@@ -206,13 +206,13 @@ TEST(ControllerConfig, TheSolverNamesAreTheTablesInTheCheckItsErrorAndTheDocs) {
   ControllerConfig config;
   for (const SolverKindName& entry : kSolverKindNames) {
     config.solver = std::string(entry.name);
-    EXPECT_NO_THROW(config.validate()) << entry.name;
+    EXPECT_NO_THROW(validateConfig(config)) << entry.name;
     EXPECT_EQ(parseSolverKind(entry.name), entry.kind);
   }
   config.solver = "acado";
   std::string message;
   try {
-    config.validate();
+    validateConfig(config);
   } catch (const InputError& e) {
     message = e.what();
   }
@@ -247,7 +247,7 @@ TEST(ControllerConfig, RefusesValuesOutsideTheDocumentedRanges) {
     ControllerConfig config;
     change(config);
     try {
-      config.validate();
+      validateConfig(config);
     } catch (const InputError&) {
       return true;
     }
@@ -311,7 +311,7 @@ FlightMetrics flyPoint(const std::string& motion, double v, double omega, double
   FlightOptions options;
   options.duration_s = seconds;
   options.keep_log = false;
-  return flyPaperLoop(config, mpc::ControllerConfig{}, mpc::FixedPointWindow({-1.0, 0.0, 2.0}), options).metrics;
+  return flyPaperLoop(config, mpc::FixedPointWindow({-1.0, 0.0, 2.0}), options).metrics;
 }
 
 TEST(ClosedLoop, HoldsTheFixedPointOverAStillTarget) {
@@ -341,7 +341,7 @@ TEST(ClosedLoop, LandsWithinFiveCentimetresOfThePad) {
   options.duration_s = authored.reference.duration_s + 5.0;
   options.stop_at_touchdown = true;
   options.keep_log = false;
-  const FlightMetrics m = flyPaperLoop(config, mpc::ControllerConfig{}, mpc::FixedPlanWindow(authored.reference), options).metrics;
+  const FlightMetrics m = flyPaperLoop(config, mpc::FixedPlanWindow(authored.reference), options).metrics;
   EXPECT_TRUE(m.touchdown.reached);
   EXPECT_LT(m.touchdown.position_error_m, 0.05);
   EXPECT_LT(m.touchdown.relative_speed_mps, 0.5);
@@ -353,7 +353,7 @@ TEST(ClosedLoop, SameSeedSameFlightBitForBit) {
     config.motion.type = "random";
     FlightOptions options;
     options.duration_s = 1.0;
-    const FlightResult r = flyPaperLoop(config, mpc::ControllerConfig{}, mpc::FixedPointWindow({-1.0, 0.0, 2.0}), options);
+    const FlightResult r = flyPaperLoop(config, mpc::FixedPointWindow({-1.0, 0.0, 2.0}), options);
     std::vector<double> out;
     for (const auto& row : r.log) out.insert(out.end(), {row.command.thrust_mps2, row.command.rate_B_radps.x(), row.truth.p_N_m.y()});
     return out;

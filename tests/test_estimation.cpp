@@ -50,10 +50,17 @@ FlightSetup noisyFlight(double latency_s) {
 
 TEST(EstimatorConfig, DefaultsValidateAndEveryFieldRoundTripsThroughYaml) {
   EstimatorConfig config;
-  EXPECT_NO_THROW(config.validate());
+  EXPECT_NO_THROW(validateConfig(config));
   const std::string yaml = defaultsAsYaml<EstimatorConfig>();
-  EXPECT_NE(yaml.find("forward_delay_s"), std::string::npos);
+  EXPECT_NE(yaml.find("max_extrapolation_s"), std::string::npos);
   EXPECT_NE(yaml.find("beta_rate_noise_radps3_rthz"), std::string::npos);
+  // The forward delay is an input beside the config (the constructor's), not a key of it; the
+  // writer prints each key's declared range after its doc.
+  EXPECT_EQ(yaml.find("forward_delay_s"), std::string::npos);
+  EXPECT_NE(yaml.find("gate_probability: 0.9995  # chi-square gate: the share of consistent measurements it accepts; 1 turns "
+                      "it off; in [0.9, 1]"),
+            std::string::npos)
+      << yaml;
   EstimatorConfig read;
   read.gate_probability = 0.95;  // overwritten by the document
   YamlConfigReader reader = YamlConfigReader::fromString(yaml, "defaults");
@@ -67,7 +74,7 @@ TEST(EstimatorConfig, RefusesValuesThatMakeNoSenseNamingTheField) {
     EstimatorConfig config;
     change(config);
     try {
-      config.validate();
+      validateConfig(config);  // the declared ranges, then the rules
     } catch (const InputError& error) {
       return std::string(error.what());
     }
@@ -77,9 +84,8 @@ TEST(EstimatorConfig, RefusesValuesThatMakeNoSenseNamingTheField) {
   EXPECT_NE(message([](EstimatorConfig& c) { c.gate_probability = 0.5; }).find("gate_probability"), std::string::npos);
   EXPECT_NE(message([](EstimatorConfig& c) { c.imu_history = 1000000; }).find("imu_history"), std::string::npos);
   EXPECT_NE(message([](EstimatorConfig& c) { c.frame_source = "smoothed"; }).find("frame_source"), std::string::npos);
-  EXPECT_NE(message([](EstimatorConfig& c) { c.forward_delay_s = std::nan(""); }).find("forward_delay_s"), std::string::npos);
   EXPECT_NE(message([](EstimatorConfig& c) {
-              c.forward_delay_s = 0.2;
+              c.imu_latency_s = 0.2;
               c.max_extrapolation_s = 0.15;
             }).find("max_extrapolation_s"),
             std::string::npos);
@@ -91,6 +97,19 @@ TEST(EstimatorConfig, RefusesValuesThatMakeNoSenseNamingTheField) {
                  return c;
                }()),
                InputError);
+  // The inputs beside the config: the forward delay (and the extrapolation it needs), the drag.
+  const auto inputError = [](double forward_delay_s, const Eigen::Vector3d& drag) {
+    try {
+      RelativeStateEstimator estimator(EstimatorConfig{}, forward_delay_s, drag);
+    } catch (const InputError& error) {
+      return std::string(error.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_NE(inputError(std::nan(""), Eigen::Vector3d::Zero()).find("forward delay"), std::string::npos);
+  EXPECT_NE(inputError(0.3, Eigen::Vector3d::Zero()).find("max_extrapolation_s"), std::string::npos);  // 0.25 s by default
+  EXPECT_NE(inputError(0.02, Eigen::Vector3d::Constant(3.0)).find("rotor drag"), std::string::npos);
+  EXPECT_EQ(inputError(0.02, Eigen::Vector3d::Constant(0.5)), "accepted");
 }
 
 TEST(ChiSquare, QuantilesMatchTheTables) {
@@ -223,7 +242,7 @@ TEST(Estimator, PredictsForwardOverTheCommandDelay) {
   // up to ~0.1 rad/s^2): 0.5 |dbeta| |p| (20 ms)^2 ~ 4e-5 m.
   FlightSetup setup = noiselessFlight("raw");
   setup.command_delay_s = 0.02;
-  setup.estimator.forward_delay_s = 0.02;
+  setup.forward_delay_s = 0.02;
   const std::vector<FlightSample> samples = fly(setup);
   double worst = 0.0, moved = 0.0;
   for (const FlightSample& s : samples) {
@@ -616,7 +635,7 @@ TEST(Estimator, ModelledRotorDragLeavesTheBiasOnlyTheTargetsOwnMotion) {
   setup.duration_s = 10.0;
   setup.estimator.initial_bias_sigma_mps2 = 1.0;
   FlightSetup without = setup;
-  setup.estimator.rotor_drag_B_per_s = Eigen::Vector3d::Constant(k);
+  setup.rotor_drag_B_per_s = Eigen::Vector3d::Constant(k);
   const std::vector<FlightSample> with_model = fly(setup), no_model = fly(without);
   const Eigen::Vector3d expected(-k * setup.simulator.motion.speed_mps, 0.0, 0.0);
   auto biasError = [&](const std::vector<FlightSample>& samples, double& mean, double& worst) {

@@ -18,9 +18,8 @@ namespace {
 TEST(EstimatorStep, AllocatesNothing) {
   ASSERT_TRUE(test::counterSeesAllocations());
   EstimatorConfig config;
-  config.forward_delay_s = 0.02;
   config.max_speed_mps = 10.0;
-  RelativeStateEstimator estimator(config);
+  RelativeStateEstimator estimator(config, 0.02);
   // Inputs made up front by the relative model itself: a target turning, a quadrotor on its
   // axis turning with it and bobbing. 6 s at 200 Hz.
   const int samples = 1200;

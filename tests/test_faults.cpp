@@ -82,7 +82,7 @@ class Faults : public ::testing::TestWithParam<FaultCase> {};
 
 // The paper's loop (the MPC on the newest measurement).
 TEST_P(Faults, FiniteBoundedCommandsStatusAndRecovery) {
-  checkFault(GetParam(), onboard::OnboardConfig::paperLoop(mpc::ControllerConfig{}), true);
+  checkFault(GetParam(), onboard::OnboardConfig::paperLoop(), true);
 }
 
 // The default controller: the relative-state estimator in the loop, which gates, predicts
@@ -99,7 +99,7 @@ TEST(Faults, AStartAwayFromTheReferenceIsFlownFromThereAndRecovers) {
   config.start_offset_N_m = {0.8, -0.5, -0.6};
   FlightOptions options;
   options.duration_s = 6.0;
-  const FlightResult r = flyPaperLoop(config, mpc::ControllerConfig{}, mpc::FixedPointWindow({-1.0, 0.0, 2.0}), options);
+  const FlightResult r = flyPaperLoop(config, mpc::FixedPointWindow({-1.0, 0.0, 2.0}), options);
   EXPECT_LT((r.metrics.start_N_m - Eigen::Vector3d(-0.2, -0.5, 1.4)).norm(), 1e-12);
   EXPECT_LT((r.log.front().truth.p_N_m - Eigen::Vector3d(-0.2, -0.5, 1.4)).norm(), 1e-9);  // it really started there
   EXPECT_EQ(r.metrics.outcome.outcome, FlightOutcome::kCompleted);
@@ -117,10 +117,10 @@ TEST(Outcome, ALargeEstimateLatencyEndsAsDiverged) {
   // 0.3 s of latency runs away (issue 13's 250 m): the flight must end as diverged, early.
   SimulatorConfig config;
   config.motion.type = "circle";
-  config.estimate.latency_s = 0.3;
+  config.localisation.latency_s = 0.3;
   FlightOptions options;
   options.duration_s = 20.0;
-  const FlightMetrics m = flyPaperLoop(config, mpc::ControllerConfig{}, mpc::FixedPointWindow({-1.0, 0.0, 2.0}), options).metrics;
+  const FlightMetrics m = flyPaperLoop(config, mpc::FixedPointWindow({-1.0, 0.0, 2.0}), options).metrics;
   EXPECT_EQ(m.outcome.outcome, FlightOutcome::kDiverged) << m.outcome.reason;
   EXPECT_LT(m.max_true_error_m, 2.0 + 1.0);  // stopped at the bound, not 250 m out
 }
@@ -135,7 +135,7 @@ TEST(Outcome, AFlightWithNoMeasurementHasNoErrorE) {
   config.faults.estimate_dropout.duration_s = 2.0;
   FlightOptions options;
   options.duration_s = 2.0;
-  const FlightMetrics m = flyPaperLoop(config, mpc::ControllerConfig{}, mpc::FixedPointWindow({-1.0, 0.0, 2.0}), options).metrics;
+  const FlightMetrics m = flyPaperLoop(config, mpc::FixedPointWindow({-1.0, 0.0, 2.0}), options).metrics;
   EXPECT_EQ(m.estimate_steps, 0);
   EXPECT_TRUE(std::isnan(m.mean_error_m));
   EXPECT_GT(m.steps, 0);
@@ -155,14 +155,14 @@ TEST(Outcome, FlyingIntoASceneObjectIsACollisionNamingIt) {
   FlightOptions options;
   options.duration_s = 6.0;
   options.scene = &scene;
-  const FlightMetrics m = flyPaperLoop(config, mpc::ControllerConfig{}, mpc::FixedPointWindow({1.0, 0.0, 2.0}), options).metrics;
+  const FlightMetrics m = flyPaperLoop(config, mpc::FixedPointWindow({1.0, 0.0, 2.0}), options).metrics;
   EXPECT_EQ(m.outcome.outcome, FlightOutcome::kCollision);
   EXPECT_EQ(m.outcome.object, "post");
   EXPECT_GT(m.outcome.time_s, 0.3);
   EXPECT_LT(m.outcome.time_s, 3.0);
   // Beside the post, with clearance, no collision.
   scene.boxes[0].centre_N_m = {0.0, 1.0, 2.0};
-  EXPECT_EQ(flyPaperLoop(config, mpc::ControllerConfig{}, mpc::FixedPointWindow({1.0, 0.0, 2.0}), options).metrics.outcome.outcome,
+  EXPECT_EQ(flyPaperLoop(config, mpc::FixedPointWindow({1.0, 0.0, 2.0}), options).metrics.outcome.outcome,
             FlightOutcome::kCompleted);
 }
 
@@ -175,7 +175,7 @@ TEST(Outcome, AStartThatWouldBeIgnoredIsRefused) {
   options.duration_s = 0.1;
   const mpc::FixedPointWindow window({1.0, 0.0, 2.0});
   try {
-    flyPaperLoop(config, mpc::ControllerConfig{}, window, options);
+    flyPaperLoop(config, window, options);
     ADD_FAILURE() << "an ignored initial_position_N_m was flown";
   } catch (const InputError& error) {
     EXPECT_EQ(std::string(error.what()).rfind("initial_position_N_m: given, but start_from_reference is true", 0), 0u) << error.what();
@@ -183,9 +183,9 @@ TEST(Outcome, AStartThatWouldBeIgnoredIsRefused) {
   const SimulatorConfig defaults;
   config.initial_position_N_m = defaults.initial_position_N_m;
   config.initial_velocity_N_mps = {0.0, 1.0, 0.0};
-  EXPECT_THROW(flyPaperLoop(config, mpc::ControllerConfig{}, window, options), InputError);
+  EXPECT_THROW(flyPaperLoop(config, window, options), InputError);
   config.start_from_reference = false;  // there it is the start
-  EXPECT_NO_THROW(flyPaperLoop(config, mpc::ControllerConfig{}, window, options));
+  EXPECT_NO_THROW(flyPaperLoop(config, window, options));
 }
 
 TEST(Outcome, AStartBelowTheDeckIsRefused) {
@@ -195,14 +195,14 @@ TEST(Outcome, AStartBelowTheDeckIsRefused) {
   FlightOptions options;
   options.duration_s = 0.2;
   try {
-    flyPaperLoop(config, mpc::ControllerConfig{}, mpc::FixedPointWindow({0.0, 0.0, -1.0}), options);
+    flyPaperLoop(config, mpc::FixedPointWindow({0.0, 0.0, -1.0}), options);
     ADD_FAILURE() << "a start 1 m below the deck was flown";
   } catch (const InputError& error) {
     EXPECT_EQ(std::string(error.what()).rfind("start_N_m: [0, 0, -1] puts a skid", 0), 0u) << error.what();
   }
   double lowest_skid_B = 0.0;
   for (int k = 0; k < config.contact.skidCount(); ++k) lowest_skid_B = std::min(lowest_skid_B, config.contact.skid_B_m(k).z());
-  EXPECT_NO_THROW(flyPaperLoop(config, mpc::ControllerConfig{}, mpc::FixedPointWindow({0.0, 0.0, -lowest_skid_B}), options));
+  EXPECT_NO_THROW(flyPaperLoop(config, mpc::FixedPointWindow({0.0, 0.0, -lowest_skid_B}), options));
 }
 
 TEST(Outcome, DifferentSeedsOfFaultWindowsAtARateAreDrawnPerSeed) {
@@ -231,20 +231,20 @@ TEST(Faults, ARotorLossInTheIdealModeIsRefused) {
   config.faults.rotor_loss.duration_s = 3.0;
   config.faults.rotor_loss.fraction = 0.5;
   try {
-    config.validate();
+    validateConfig(config);
     ADD_FAILURE() << "a rotor loss in the ideal mode was accepted";
   } catch (const InputError& error) {
     EXPECT_EQ(std::string(error.what()).rfind("faults.rotor_loss: acts only in quadrotor.mode rate-loop (the mode is 'ideal')", 0), 0u)
         << error.what();
   }
   config.faults.rotor_loss.fraction = 0.0;  // off: nothing to refuse
-  EXPECT_NO_THROW(config.validate());
+  EXPECT_NO_THROW(validateConfig(config));
   config.rate_gyro.noise_radps = 0.01;  // the rate loop's gyro, too
-  EXPECT_THROW(config.validate(), InputError);
+  EXPECT_THROW(validateConfig(config), InputError);
   config.rate_gyro.noise_radps = 0.0;
   config.quadrotor.mode = "rate-loop";
   config.faults.rotor_loss.fraction = 0.5;
-  EXPECT_NO_THROW(config.validate());
+  EXPECT_NO_THROW(validateConfig(config));
 }
 
 // A window is within the flight: one that opens at or after its end is refused, one that
@@ -268,7 +268,7 @@ TEST(Faults, AWindowFromTheFlightsEndOnIsRefusedAndOneRunningPastItIsClipped) {
   config.faults = faults;
   FlightOptions options;
   options.duration_s = 1.0;
-  const FlightMetrics m = flyPaperLoop(config, mpc::ControllerConfig{}, mpc::FixedPointWindow({-1.0, 0.0, 2.0}), options).metrics;
+  const FlightMetrics m = flyPaperLoop(config, mpc::FixedPointWindow({-1.0, 0.0, 2.0}), options).metrics;
   EXPECT_EQ(m.faults.last_end_s, 1.0);
   EXPECT_LE(m.faults.fault_steps, 50);
 }

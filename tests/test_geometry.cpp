@@ -333,7 +333,7 @@ TEST(Geometry, AScenesNonPhysicalValuesAreRefused) {
     scene.boxes = {box};
     change(scene);
     try {
-      scene.validate();
+      validateConfig(scene);
     } catch (const InputError&) {
       return true;
     }

@@ -51,12 +51,23 @@ TEST(OnboardConfig, PresetsThenFileThenOverrides) {
   EXPECT_FALSE(baseline.mpc.feedforward);
   EXPECT_FALSE(baseline.mpc.vz_bound.enabled);
   EXPECT_EQ(baseline.beta.source, "imu");
-  // The baseline preset is the paper's loop around the MPC's own (paper) defaults.
-  const OnboardConfig paper = OnboardConfig::paperLoop(mpc::ControllerConfig{});
-  EXPECT_EQ(paper.estimator.enabled, baseline.estimator.enabled);
-  EXPECT_EQ(paper.beta.source, baseline.beta.source);
-  EXPECT_EQ(paper.mpc.feedforward, baseline.mpc.feedforward);
-  EXPECT_EQ(paper.mpc.vz_bound.enabled, baseline.mpc.vz_bound.enabled);
+  // The paper's loop is the baseline preset, key for key, and differs from the defaults in
+  // exactly the switches the preset names.
+  EXPECT_EQ(configAsYaml(OnboardConfig::paperLoop()), configAsYaml(baseline));
+  OnboardConfig switched;
+  switched.mpc.feedforward = false;
+  switched.mpc.vz_bound.enabled = false;
+  switched.estimator.enabled = false;
+  switched.beta.source = "imu";
+  switched.model.rotor_drag = false;
+  EXPECT_EQ(configAsYaml(switched), configAsYaml(baseline));
+  // The default preset is the built-in defaults: its YAML sets no key.
+  EXPECT_EQ(configAsYaml(defaults), configAsYaml(OnboardConfig{}));
+  YamlConfigReader preset = YamlConfigReader::fromString(controllerPresetYaml("default"), "default");
+  OnboardConfig read;
+  read.visit(preset);
+  preset.finish();
+  EXPECT_TRUE(preset.keysRead().empty());
   // Overrides as --set controller.KEY=VALUE gives them (the prefix removed).
   const OnboardConfig set = loadOnboardConfig("baseline", "", {{"estimator.enabled", "true"},
                                                                {"estimator.gate_probability", "0.999"},
@@ -149,8 +160,8 @@ sim::SimulatorConfig noiselessDelayedConfig() {
   c.motion.speed_mps = 1.0;
   c.motion.yaw_rate_radps = 0.5;
   c.quadrotor.mode = "ideal";  // the commanded rates exactly: the estimator's model is the truth's
-  c.estimate.rate_hz = 50.0;
-  c.estimate.latency_s = 0.03;
+  c.localisation.rate_hz = 50.0;
+  c.localisation.latency_s = 0.03;
   c.imu.latency_s = 0.02;
   c.delay.transport_s = 0.01;
   return c;
@@ -197,10 +208,10 @@ TEST(EstimatorInTheLoop, OutliersAreRejectedInFlight) {
   sim::SimulatorConfig c = sim::loadSimulatorConfig("paper", "", {});
   c.motion.type = "circle";
   c.motion.yaw_rate_radps = 0.71;
-  c.estimate.rate_hz = 50.0;
-  c.estimate.latency_s = 0.03;
-  c.estimate.outlier_probability = 0.05;
-  c.estimate.outlier_m = 0.5;  // 20 sigma of the measurement noise
+  c.localisation.rate_hz = 50.0;
+  c.localisation.latency_s = 0.03;
+  c.localisation.outlier_probability = 0.05;
+  c.localisation.outlier_m = 0.5;  // 20 sigma of the measurement noise
   sim::FlightOptions options;
   options.duration_s = 8.0;
   // The worst distance of the MPC's x0 from the truth at the time it describes (after 1 s).
@@ -380,7 +391,7 @@ TEST(OnboardConfig, TheBaselinePresetFliesThePapersLoopBitForBit) {
 TEST(EstimatorInTheLoop, ALateEstimateFliesOnTheEstimator) {
   // 0.3 s of estimate latency: the paper's loop diverges (issue 13: 250 m); the estimator
   // predicts over it.
-  sim::SimulatorConfig c = sim::loadSimulatorConfig("paper", "", {{"estimate.latency_s", "0.3"}});
+  sim::SimulatorConfig c = sim::loadSimulatorConfig("paper", "", {{"localisation.latency_s", "0.3"}});
   c.motion.type = "circle";
   sim::FlightOptions options;
   options.duration_s = 10.0;

@@ -35,7 +35,7 @@ const std::vector<sim::FlightLogRow>& flight(std::uint64_t seed = 1) {
     config.seed = seed;
     sim::FlightOptions options;
     options.duration_s = 0.3;
-    log = sim::flyPaperLoop(config, mpc::ControllerConfig{}, mpc::FixedPointWindow({-1.0, 0.0, 2.0}), options).log;
+    log = sim::flyPaperLoop(config, mpc::FixedPointWindow({-1.0, 0.0, 2.0}), options).log;
   }
   return log;
 }

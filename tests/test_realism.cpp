@@ -157,7 +157,7 @@ TEST(Contact, TouchdownIsTheFirstSkidContactAndLandsOnThePad) {
   FlightOptions options;
   options.duration_s = 8.0;
   options.stop_at_touchdown = true;
-  const FlightResult r = flyPaperLoop(config, mpc::ControllerConfig{}, mpc::FixedPointWindow({0.0, 0.0, -0.01}), options);
+  const FlightResult r = flyPaperLoop(config, mpc::FixedPointWindow({0.0, 0.0, -0.01}), options);
   ASSERT_EQ(r.metrics.outcome.outcome, FlightOutcome::kLanded) << r.metrics.outcome.reason;
   ASSERT_GE(r.log.size(), 2u);
   auto lowestSkid = [&](const FlightLogRow& row) {
@@ -178,7 +178,7 @@ TEST(Contact, ADeckContactOffThePadIsAGroundStrike) {
   FlightOptions options;
   options.duration_s = 8.0;
   options.stop_at_touchdown = true;
-  const FlightMetrics m = flyPaperLoop(config, mpc::ControllerConfig{}, mpc::FixedPointWindow({2.0, 0.0, -0.3}), options).metrics;
+  const FlightMetrics m = flyPaperLoop(config, mpc::FixedPointWindow({2.0, 0.0, -0.3}), options).metrics;
   EXPECT_EQ(m.outcome.outcome, FlightOutcome::kGroundStrike) << m.outcome.reason;
   EXPECT_FALSE(m.touchdown.on_pad);
 }
@@ -270,7 +270,7 @@ double autocorrelation(const std::vector<double>& x, int lag) {
 TEST(RelativeEstimate, CorrelatedNoiseHasItsSigmaAndExponentialAutocorrelation) {
   // 50 Hz, tau 0.5 s: a = exp(-0.04) per sample. 4e5 samples are about 8000 independent
   // ones: the sigma's standard error is 0.8 %, an autocorrelation's about 0.011.
-  EstimateNoiseConfig config;
+  LocalisationConfig config;
   config.position_m = config.velocity_mps = config.attitude_rad = 0.0;
   config.rate_hz = 50.0;
   config.correlated.position_m = 0.1;
@@ -291,7 +291,7 @@ TEST(RelativeEstimate, CorrelatedNoiseHasItsSigmaAndExponentialAutocorrelation) 
 
 TEST(RelativeEstimate, OutliersAndDropoutsComeAtTheirRates) {
   // 1e5 draws: a rate's standard error is sqrt(p (1 - p) / n) <= 0.001; 5 of them allowed.
-  EstimateNoiseConfig config;
+  LocalisationConfig config;
   config.position_m = config.velocity_mps = config.attitude_rad = 0.0;
   config.rate_hz = 50.0;
   config.outlier_probability = 0.05;
@@ -319,8 +319,8 @@ TEST(RelativeEstimate, OutliersAndDropoutsComeAtTheirRates) {
 
 TEST(RelativeEstimate, MeasurementsArriveAtTheirRateAndLatencyWithTheirStamps) {
   SimulatorConfig config;
-  config.estimate.rate_hz = 50.0;
-  config.estimate.latency_s = 0.03;
+  config.localisation.rate_hz = 50.0;
+  config.localisation.latency_s = 0.03;
   Simulator simulator(config);
   std::vector<RelativeMeasurement> all;
   for (int k = 0; k < 100; ++k) {
@@ -364,11 +364,11 @@ TEST(Profiles, EachLoadsAndPaperIsTheDefaults) {
   EXPECT_EQ(yaml(loadSimulatorConfig("paper", "", {})), yaml(defaults));
   EXPECT_EQ(yaml(loadSimulatorConfig("", "", {})), yaml(defaults));
   const SimulatorConfig ideal = loadSimulatorConfig("ideal", "", {});
-  EXPECT_EQ(ideal.estimate.position_m, 0.0);
+  EXPECT_EQ(ideal.localisation.position_m, 0.0);
   EXPECT_EQ(ideal.imu.gyro_noise_radps, 0.0);
   const SimulatorConfig r = loadSimulatorConfig("realistic", "", {{"seed", "4"}});
   EXPECT_TRUE(r.vehicle.drag.any() && r.wind.enabled() && r.mismatch.enabled() && r.rate_gyro.enabled() && r.delay.enabled());
-  EXPECT_TRUE(r.ground_effect.enabled && r.contact.enabled && r.estimate.rate_hz > 0.0 && r.imu.lever_arm_N_m.any());
+  EXPECT_TRUE(r.ground_effect.enabled && r.contact.enabled && r.localisation.rate_hz > 0.0 && r.imu.lever_arm_N_m.any());
   EXPECT_EQ(r.seed, 4u);  // the overrides come last
   EXPECT_THROW(loadSimulatorConfig("heroic", "", {}), InputError);
   // A file's YAML read once and given as text loads as the file does, over each profile.
@@ -390,7 +390,7 @@ FlightResult realisticFlight(const std::vector<ConfigOverride>& overrides, doubl
   options.duration_s = seconds;
   SimulatorConfig c = config;
   c.motion.type = "circle";
-  return flyPaperLoop(c, mpc::ControllerConfig{}, mpc::FixedPointWindow({-1.0, 0.0, 1.0}), options);
+  return flyPaperLoop(c, mpc::FixedPointWindow({-1.0, 0.0, 1.0}), options);
 }
 
 TEST(Realistic, SameSeedSameLogByteForByte) {
@@ -418,13 +418,13 @@ TEST(Realistic, SwitchingOneEffectOffDoesNotShiftAnothersDraws) {
     return trace;
   };
   EXPECT_EQ(imuTrace({}), imuTrace({{"wind.mean_W_mps", "[0,0,0]"}, {"wind.gust_sigma_W_mps", "[0,0,0]"},
-                                    {"rate_gyro.noise_radps", "0"}, {"estimate.outlier_probability", "0"}}));
+                                    {"rate_gyro.noise_radps", "0"}, {"localisation.outlier_probability", "0"}}));
   // The estimate's white noise with outliers on and off: equal wherever no outlier was drawn.
-  EstimateNoiseConfig config;
+  LocalisationConfig config;
   config.rate_hz = 50.0;
   config.outlier_probability = 0.2;
   config.dropout_probability = 0.1;
-  EstimateNoiseConfig quiet = config;
+  LocalisationConfig quiet = config;
   quiet.outlier_probability = 0.0;
   quiet.dropout_probability = 0.0;
   SimulatedLocalisation a(config, 5), b(quiet, 5);

@@ -42,7 +42,7 @@ TEST(RingCrossing, ClosedLoopOverAnSCurveAtThePapersSpeedsThreadsEveryRing) {
   config.motion.s_curve.speed_second_harmonic_mps = 0.04;
   sim::FlightOptions options;
   options.duration_s = figure8().duration_s;  // one lap: the test stays short
-  const sim::FlightResult flight = sim::flyPaperLoop(config, mpc::ControllerConfig{}, mpc::FixedPlanWindow(figure8()), options);
+  const sim::FlightResult flight = sim::flyPaperLoop(config, mpc::FixedPlanWindow(figure8()), options);
   const geometry::Scene scene = geometry::loadScene(kDir + "rings.yaml");
   std::vector<geometry::Pose> poses;
   for (const auto& row : flight.log) poses.push_back({row.t_s, row.truth.p_N_m, row.truth.q_NB});

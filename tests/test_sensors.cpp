@@ -39,7 +39,7 @@ void expectGaussian(const Moments& m, double sigma, const char* what) {
 }
 
 TEST(RelativeEstimate, NoiseHasThePapersSigmasAndZeroMean) {
-  const EstimateNoiseConfig config;  // the paper's: 0.025 m, 0.025 m/s, 0.044 rad
+  const LocalisationConfig config;  // the paper's: 0.025 m, 0.025 m/s, 0.044 rad
   SimulatedLocalisation estimator(config, 42);
   mpc::RelativeState truth;
   truth.p_N_m = {-1.0, 0.5, 2.0};
@@ -134,7 +134,7 @@ TEST(TargetImu, BetaEstimateFollowsAConstantAngularAcceleration) {
 }
 
 TEST(RelativeEstimate, LatencyReturnsTheTruthFromThatLongAgo) {
-  EstimateNoiseConfig config;
+  LocalisationConfig config;
   config.position_m = config.velocity_mps = config.attitude_rad = 0.0;
   config.latency_s = 0.03;
   SimulatedLocalisation estimator(config, 1);

@@ -32,7 +32,7 @@ TEST(Vehicle, EveryShippedFactHasASourceAndIsValid) {
   for (const std::string& name : vehicles::shippedVehicleNames()) {
     const vehicles::VehicleDescription vehicle = vehicles::loadVehicle(name);
     EXPECT_EQ(vehicle.name, name);
-    EXPECT_NO_THROW(vehicle.validate());
+    EXPECT_NO_THROW(validateConfig(vehicle));
     EXPECT_TRUE(vehicle.sources.missing().empty()) << name << ": no source for " << vehicle.sources.missing().front();
   }
   // The check can fail: a description without sources names every fact.
@@ -53,11 +53,11 @@ TEST(Vehicle, ThePaperVehicleIsTheBuiltInDefault) {
 TEST(Vehicle, AThrustBoundTheRotorsCannotGiveIsRefused) {
   vehicles::VehicleDescription vehicle;
   vehicle.limits.thrust_max_mps2 = 20.0;  // 2.03 g is 19.91
-  EXPECT_NE(errorOf([&] { vehicle.validate(); }).find("limits.thrust_max_mps2: must be in (g, thrust_to_weight g = 19.9143]"),
+  EXPECT_NE(errorOf([&] { validateConfig(vehicle); }).find("limits.thrust_max_mps2: must be in (g, thrust_to_weight g = 19.9143]"),
             std::string::npos);
   vehicle.limits.thrust_max_mps2 = 19.9;
   vehicle.hover_throttle = 1.2;
-  EXPECT_NE(errorOf([&] { vehicle.validate(); }).find("hover_throttle: must be in (0, 1), got 1.2"), std::string::npos);
+  EXPECT_NE(errorOf([&] { validateConfig(vehicle); }).find("hover_throttle: must be in (0, 1), got 1.2"), std::string::npos);
 }
 
 TEST(Vehicle, AFileIsReadStrictlyAndNamedInItsErrors) {
@@ -110,7 +110,7 @@ TEST(Vehicle, TheControllerModelsTheVehicleItFliesUnlessToldOtherwise) {
   wrong.model.vehicle = "paper";
   EXPECT_EQ(onboard::modelledVehicle(wrong, realistic).name, "paper");
   wrong.model.vehicle = "zeppelin";
-  EXPECT_NE(errorOf([&] { wrong.validate(); }).find("model.vehicle: unknown vehicle 'zeppelin'"), std::string::npos);
+  EXPECT_NE(errorOf([&] { validateConfig(wrong); }).find("model.vehicle: unknown vehicle 'zeppelin'"), std::string::npos);
 }
 
 TEST(Vehicle, TheLoggedThrustIsTheTrueForceOverTheTrueMass) {

@@ -508,6 +508,19 @@ void YamlConfigReader::enterItem(int index) {
   impl_->stack.push_back({item, path});
 }
 
+void YamlConfigReader::renamed(std::string_view old_name, std::string_view new_name) {
+  const Impl::Frame& frame = impl_->stack.back();
+  const std::string path = joinPath(frame.path, old_name);
+  const std::string what = ": renamed to " + std::string(new_name);
+  // Set by --set (the key or one below it): named by that --set.
+  for (auto o = impl_->overrides.rbegin(); o != impl_->overrides.rend(); ++o)
+    if (o->path == path || o->path.rfind(path + ".", 0) == 0) throw InputError(Impl::label(*o) + ": " + path + what);
+  if (!frame.node.IsMap()) return;
+  for (auto it = frame.node.begin(); it != frame.node.end(); ++it)  // the key's own line, not its value's
+    if (it->first.IsScalar() && it->first.Scalar() == old_name)
+      throw InputError(where(impl_->source, it->first.Mark()) + ": " + path + what);
+}
+
 void YamlConfigReader::leaveItem() { impl_->stack.pop_back(); }
 void YamlConfigReader::leaveList() { impl_->stack.pop_back(); }
 
@@ -526,12 +539,87 @@ ConfigOverride parseConfigOverride(std::string_view text) {
   return {key, std::string(text.substr(equals + 1)), key};
 }
 
+namespace {
+
+// "on each axis" after a vector's range, "each" after a list's.
+std::string rangeText(const Range& range, bool each_axis, bool each_item) {
+  return range.text() + (each_axis ? " on each axis" : each_item ? " each" : "");
+}
+
+}  // namespace
+
+bool Range::contains(double value) const {
+  if (zero_too && value == 0.0) return true;
+  const bool above = low_open ? value > low : value >= low;
+  const bool below = high_open ? value < high : value <= high;
+  return above && below;  // false for NaN
+}
+
+// A bound as people write it: 1e-4 and 1e6 rather than 0.0001 and 1000000, otherwise as is.
+static std::string boundText(double value) {
+  const double magnitude = std::abs(value);
+  if (magnitude > 0.0 && std::isfinite(magnitude) && (magnitude < 1e-3 || magnitude >= 1e5)) {
+    const int exponent = static_cast<int>(std::floor(std::log10(magnitude) + 1e-12));
+    const double mantissa = value / std::pow(10.0, exponent);
+    if (std::abs(mantissa - std::round(mantissa)) < 1e-9)
+      return formatNumber(std::round(mantissa)) + "e" + std::to_string(exponent);
+  }
+  return formatNumber(value);
+}
+
+std::string Range::text() const {
+  if (symmetric) return "within +-" + boundText(high);
+  std::string text;
+  if (std::isinf(high) && !std::isinf(low)) text = low_open ? "> " + boundText(low) : "at least " + boundText(low);
+  else if (std::isinf(low) && !std::isinf(high)) text = high_open ? "< " + boundText(high) : "at most " + boundText(high);
+  else
+    text = std::string("in ") + (low_open ? "(" : "[") + boundText(low) + ", " + boundText(high) + (high_open ? ")" : "]");
+  return zero_too ? "0 or " + text : text;
+}
+
+void ConfigChecker::declareRange(std::string_view name, const double* values, std::size_t count, RangeOf of,
+                                 const Range& range) {
+  for (std::size_t i = 0; i < count; ++i) {
+    if (range.contains(values[i])) continue;
+    const std::string field = of == RangeOf::kEachItem ? path(name) + "[" + std::to_string(i) + "]" : path(name);
+    throw InputError(field + ": must be " + rangeText(range, of == RangeOf::kEachAxis, false) + ", got " +
+                     formatNumber(values[i]));
+  }
+}
+
+std::string ConfigChecker::path(std::string_view name) const {
+  return paths_.empty() ? std::string(name) : joinPath(paths_.back(), name);
+}
+
+std::string ConfigChecker::inSection(std::string_view message) const {
+  return paths_.empty() ? std::string(message) : paths_.back() + "." + std::string(message);
+}
+
+bool ConfigChecker::enterSection(std::string_view name, std::string_view) {
+  paths_.push_back(path(name));
+  return true;
+}
+
+int ConfigChecker::enterList(std::string_view name, std::string_view, int current_size) {
+  paths_.push_back(path(name));
+  return current_size;
+}
+
+void ConfigChecker::enterItem(int index) { paths_.push_back(paths_.back() + "[" + std::to_string(index) + "]"); }
+
+void YamlConfigWriter::declareRange(std::string_view, const double*, std::size_t, RangeOf of, const Range& range) {
+  range_ = rangeText(range, of == RangeOf::kEachAxis, of == RangeOf::kEachItem);
+}
+
 void YamlConfigWriter::line(std::string_view name, const std::string& value, std::string_view doc) {
   std::string indent(2 * depth_, ' ');
   if (item_start_ && indent.size() >= 2) indent.replace(indent.size() - 2, 2, "- ");
   item_start_ = false;
   text_ += indent + std::string(name) + ": " + value;
-  if (!doc.empty()) text_ += "  # " + std::string(doc);
+  std::string comment(doc);
+  if (!range_.empty()) comment += (comment.empty() ? "" : "; ") + range_;
+  range_.clear();
+  if (!comment.empty()) text_ += "  # " + comment;
   text_ += "\n";
 }
 

@@ -20,21 +20,12 @@ Eigen::Matrix2d predictCovariance(const Eigen::Matrix2d& P, double dt, double q2
 }  // namespace
 
 void FrameFilterConfig::visit(ConfigVisitor& v) {
-  v.field("gyro_sigma_radps", gyro_sigma_radps, "1 sigma per axis of one target gyro sample");
+  v.field("gyro_sigma_radps", gyro_sigma_radps, "1 sigma per axis of one target gyro sample", Range::openLow(0.0, 10.0));
   v.field("beta_rate_noise_radps3_rthz", beta_rate_noise_radps3_rthz,
-          "white noise driving d(beta)/dt (rad/s^3 per root Hz): larger follows faster, with more noise");
-  v.field("accel_sigma_mps2", accel_sigma_mps2, "1 sigma per axis of one target accelerometer sample");
+          "white noise driving d(beta)/dt (rad/s^3 per root Hz): larger follows faster, with more noise", Range::openLow(0.0, 1000.0));
+  v.field("accel_sigma_mps2", accel_sigma_mps2, "1 sigma per axis of one target accelerometer sample", Range::openLow(0.0, 100.0));
   v.field("f_slope_rate_noise_mps4_rthz", f_slope_rate_noise_mps4_rthz,
-          "white noise driving d^2 f / dt^2 (m/s^4 per root Hz)");
-}
-
-void FrameFilterConfig::validate() const {
-  requireField(gyro_sigma_radps > 0.0 && gyro_sigma_radps <= 10.0, "frame.gyro_sigma_radps", "in (0, 10]", gyro_sigma_radps);
-  requireField(beta_rate_noise_radps3_rthz > 0.0 && beta_rate_noise_radps3_rthz <= 1000.0, "frame.beta_rate_noise_radps3_rthz",
-               "in (0, 1000]", beta_rate_noise_radps3_rthz);
-  requireField(accel_sigma_mps2 > 0.0 && accel_sigma_mps2 <= 100.0, "frame.accel_sigma_mps2", "in (0, 100]", accel_sigma_mps2);
-  requireField(f_slope_rate_noise_mps4_rthz > 0.0 && f_slope_rate_noise_mps4_rthz <= 10000.0,
-               "frame.f_slope_rate_noise_mps4_rthz", "in (0, 10000]", f_slope_rate_noise_mps4_rthz);
+          "white noise driving d^2 f / dt^2 (m/s^4 per root Hz)", Range::openLow(0.0, 10000.0));
 }
 
 SlopeFilter::SlopeFilter(double sample_sigma, double slope_rate_noise_rthz)
@@ -89,7 +80,7 @@ double SlopeFilter::slopeLag_s(double period_s) const {
 FrameMotionFilter::FrameMotionFilter(const FrameFilterConfig& config)
     : rate_(config.gyro_sigma_radps, config.beta_rate_noise_radps3_rthz),
       force_(config.accel_sigma_mps2, config.f_slope_rate_noise_mps4_rthz) {
-  config.validate();
+  validateConfig(config);
 }
 
 void FrameMotionFilter::add(double t_s, const mpc::FrameMotion& raw) {

@@ -15,8 +15,13 @@ namespace {
 // error after another): the state moves by less than 1e-9 of its rate.
 constexpr double kTinyStep_s = 1e-9;
 
-const EstimatorConfig& validated(const EstimatorConfig& config) {
-  config.validate();
+const EstimatorConfig& validated(const EstimatorConfig& config, double forward_delay_s, const Eigen::Vector3d& rotor_drag_B_per_s) {
+  validateConfig(config);
+  // The inputs beside the config, from the loop the estimator serves.
+  requireField(forward_delay_s >= 0.0 && forward_delay_s <= 0.5, "forward delay", "in [0, 0.5] s", forward_delay_s);
+  requireField(config.max_extrapolation_s > config.imu_latency_s + forward_delay_s, "max_extrapolation_s",
+               "above imu_latency_s + the forward delay (" + formatNumber(forward_delay_s) + " s)", config.max_extrapolation_s);
+  requireEach(rotor_drag_B_per_s, 0.0, 2.0, "rotor drag", "in [0, 2] 1/s on each axis");
   return config;
 }
 
@@ -79,92 +84,55 @@ const char* resetReasonName(ResetReason reason) {
 }
 
 void EstimatorConfig::visit(ConfigVisitor& v) {
-  v.field("forward_delay_s", forward_delay_s, "the output is predicted this far past the time asked: until the next command applies");
-  v.field("measurement_latency_s", measurement_latency_s, "addMeasurementReceived: a measurement describes this long before it arrives");
-  v.field("imu_latency_s", imu_latency_s, "addImuReceived: an IMU sample describes this long before it arrives");
-  v.field("position_sigma_m", position_sigma_m, "measurement noise on p, 1 sigma per axis");
-  v.field("velocity_sigma_mps", velocity_sigma_mps, "measurement noise on v, 1 sigma per axis");
-  v.field("attitude_sigma_rad", attitude_sigma_rad, "measurement noise on the attitude, 1 sigma per axis of the rotation vector");
-  v.field("gate_probability", gate_probability, "chi-square gate: the share of consistent measurements it accepts; 1 turns it off");
-  v.field("reset_after_rejections", reset_after_rejections, "this many gate rejections in a row re-anchor the filter at the last one");
-  v.field("accel_noise_mps2_rthz", accel_noise_mps2_rthz, "process noise: white acceleration on v (m/s^2 per root Hz)");
-  v.field("rate_noise_radps_rthz", rate_noise_radps_rthz, "process noise: white body rate on the attitude (rad/s per root Hz)");
+  v.field("measurement_latency_s", measurement_latency_s, "addMeasurementReceived: a measurement describes this long before it arrives", Range::closed(0.0, 1.0));
+  v.field("imu_latency_s", imu_latency_s, "addImuReceived: an IMU sample describes this long before it arrives", Range::closed(0.0, 1.0));
+  v.field("position_sigma_m", position_sigma_m, "measurement noise on p, 1 sigma per axis", Range::openLow(0.0, 10.0));
+  v.field("velocity_sigma_mps", velocity_sigma_mps, "measurement noise on v, 1 sigma per axis", Range::openLow(0.0, 10.0));
+  v.field("attitude_sigma_rad", attitude_sigma_rad, "measurement noise on the attitude, 1 sigma per axis of the rotation vector", Range::openLow(0.0, 1.0));
+  v.field("gate_probability", gate_probability, "chi-square gate: the share of consistent measurements it accepts; 1 turns it off", Range::closed(0.9, 1.0));
+  v.field("reset_after_rejections", reset_after_rejections, "this many gate rejections in a row re-anchor the filter at the last one", Range::closed(1, 10000));
+  v.field("accel_noise_mps2_rthz", accel_noise_mps2_rthz, "process noise: white acceleration on v (m/s^2 per root Hz)", Range::openLow(0.0, 100.0));
+  v.field("rate_noise_radps_rthz", rate_noise_radps_rthz, "process noise: white body rate on the attitude (rad/s per root Hz)", Range::openLow(0.0, 10.0));
   v.field("estimate_bias", estimate_bias, "estimate a specific-force bias in N (IMU bias, thrust scale, drag)");
-  v.field("bias_walk_mps3_rthz", bias_walk_mps3_rthz, "white noise driving the bias's rate (m/s^3 per root Hz)");
+  v.field("bias_walk_mps3_rthz", bias_walk_mps3_rthz, "white noise driving the bias's rate (m/s^3 per root Hz)", Range::openLow(0.0, 10.0));
   v.field("estimate_world_bias", estimate_world_bias,
           "estimate a second bias constant in W (drag in a steady wind), which turns in N at the frame's rate");
-  v.field("world_bias_walk_mps3_rthz", world_bias_walk_mps3_rthz, "white noise driving the W-fixed bias's rate (m/s^3 per root Hz)");
-  v.field("initial_world_bias_sigma_mps2", initial_world_bias_sigma_mps2, "W-fixed bias sigma at a start");
-  v.field("initial_velocity_sigma_mps", initial_velocity_sigma_mps, "velocity sigma at a start from a measurement without velocity");
-  v.field("initial_bias_sigma_mps2", initial_bias_sigma_mps2, "bias sigma at a start");
+  v.field("world_bias_walk_mps3_rthz", world_bias_walk_mps3_rthz, "white noise driving the W-fixed bias's rate (m/s^3 per root Hz)", Range::openLow(0.0, 10.0));
+  v.field("initial_world_bias_sigma_mps2", initial_world_bias_sigma_mps2, "W-fixed bias sigma at a start", Range::openLow(0.0, 10.0));
+  v.field("initial_velocity_sigma_mps", initial_velocity_sigma_mps, "velocity sigma at a start from a measurement without velocity", Range::openLow(0.0, 100.0));
+  v.field("initial_bias_sigma_mps2", initial_bias_sigma_mps2, "bias sigma at a start", Range::openLow(0.0, 10.0));
   v.field("frame_source", frame_source, "Omega for prediction and output: filtered (the frame filter) or raw (the samples)");
-  v.field("max_step_s", max_step_s, "longest RK4 step of the prediction");
-  v.field("measurement_timeout_s", measurement_timeout_s, "status predicting when the newest fused measurement is older than this");
-  v.field("max_imu_gap_s", max_imu_gap_s, "a longer gap between IMU samples resets the filter");
-  v.field("max_extrapolation_s", max_extrapolation_s, "the output is predicted at most this far past the newest IMU sample");
-  v.field("max_position_sigma_m", max_position_sigma_m, "a larger position sigma counts as diverged: reset");
-  v.field("max_range_m", max_range_m, "a larger |p| counts as diverged: reset; a measurement with one is invalid");
-  v.field("max_speed_mps", max_speed_mps, "a larger |v| counts as diverged: reset; a measurement with one is invalid");
-  v.field("max_specific_force_mps2", max_specific_force_mps2, "an IMU sample's |f| or a command's thrust beyond is invalid");
-  v.field("max_rate_radps", max_rate_radps, "an IMU sample's |Omega| or a command's |w| beyond is invalid");
-  v.field("imu_history", imu_history, "IMU samples (with their states) kept for roll-back");
-  v.field("measurement_history", measurement_history, "measurements kept for re-fusion after a roll-back");
-  v.field("command_history", command_history, "commands kept");
+  v.field("max_step_s", max_step_s, "longest RK4 step of the prediction", Range::closed(1e-4, 0.05));
+  v.field("measurement_timeout_s", measurement_timeout_s, "status predicting when the newest fused measurement is older than this", Range::openLow(0.0, 10.0));
+  v.field("max_imu_gap_s", max_imu_gap_s, "a longer gap between IMU samples resets the filter", Range::openLow(0.0, 1.0));
+  v.field("max_extrapolation_s", max_extrapolation_s,
+          "the output is predicted at most this far past the newest IMU sample (more than imu_latency_s and the forward delay)",
+          Range::openLow(0.0, 1.0));
+  v.field("max_position_sigma_m", max_position_sigma_m, "a larger position sigma counts as diverged: reset", Range::openLow(0.0, 1000.0));
+  v.field("max_range_m", max_range_m, "a larger |p| counts as diverged: reset; a measurement with one is invalid", Range::openLow(0.0, 1e6));
+  v.field("max_speed_mps", max_speed_mps, "a larger |v| counts as diverged: reset; a measurement with one is invalid", Range::openLow(0.0, 1e4));
+  v.field("max_specific_force_mps2", max_specific_force_mps2, "an IMU sample's |f| or a command's thrust beyond is invalid", Range::openLow(kGravity_mps2, 1e4));
+  v.field("max_rate_radps", max_rate_radps, "an IMU sample's |Omega| or a command's |w| beyond is invalid", Range::openLow(0.0, 1e3));
+  // About 1.3 kB a state: 10000 is 13 MB.
+  v.field("imu_history", imu_history, "IMU samples (with their states) kept for roll-back", Range::closed(4, 10000));
+  v.field("measurement_history", measurement_history, "measurements kept for re-fusion after a roll-back", Range::closed(2, 1000));
+  v.field("command_history", command_history, "commands kept", Range::closed(2, 10000));
   v.section("frame", frame, "the frame filter: f, Omega and beta for the output");
 }
 
 void EstimatorConfig::validate() const {
-  requireField(forward_delay_s >= 0.0 && forward_delay_s <= 0.5, "forward_delay_s", "in [0, 0.5]", forward_delay_s);
-  requireField(measurement_latency_s >= 0.0 && measurement_latency_s <= 1.0, "measurement_latency_s", "in [0, 1]",
-               measurement_latency_s);
-  requireField(imu_latency_s >= 0.0 && imu_latency_s <= 1.0, "imu_latency_s", "in [0, 1]", imu_latency_s);
-  requireField(position_sigma_m > 0.0 && position_sigma_m <= 10.0, "position_sigma_m", "in (0, 10]", position_sigma_m);
-  requireField(velocity_sigma_mps > 0.0 && velocity_sigma_mps <= 10.0, "velocity_sigma_mps", "in (0, 10]", velocity_sigma_mps);
-  requireField(attitude_sigma_rad > 0.0 && attitude_sigma_rad <= 1.0, "attitude_sigma_rad", "in (0, 1]", attitude_sigma_rad);
-  requireField(gate_probability >= 0.9 && gate_probability <= 1.0, "gate_probability", "in [0.9, 1]", gate_probability);
-  requireField(reset_after_rejections >= 1 && reset_after_rejections <= 10000, "reset_after_rejections", "in [1, 10000]",
-               reset_after_rejections);
-  requireField(accel_noise_mps2_rthz > 0.0 && accel_noise_mps2_rthz <= 100.0, "accel_noise_mps2_rthz", "in (0, 100]",
-               accel_noise_mps2_rthz);
-  requireField(rate_noise_radps_rthz > 0.0 && rate_noise_radps_rthz <= 10.0, "rate_noise_radps_rthz", "in (0, 10]",
-               rate_noise_radps_rthz);
-  requireField(bias_walk_mps3_rthz > 0.0 && bias_walk_mps3_rthz <= 10.0, "bias_walk_mps3_rthz", "in (0, 10]", bias_walk_mps3_rthz);
-  requireField(world_bias_walk_mps3_rthz > 0.0 && world_bias_walk_mps3_rthz <= 10.0, "world_bias_walk_mps3_rthz", "in (0, 10]",
-               world_bias_walk_mps3_rthz);
-  requireField(initial_world_bias_sigma_mps2 > 0.0 && initial_world_bias_sigma_mps2 <= 10.0, "initial_world_bias_sigma_mps2",
-               "in (0, 10]", initial_world_bias_sigma_mps2);
-  requireField(initial_velocity_sigma_mps > 0.0 && initial_velocity_sigma_mps <= 100.0, "initial_velocity_sigma_mps",
-               "in (0, 100]", initial_velocity_sigma_mps);
-  requireField(initial_bias_sigma_mps2 > 0.0 && initial_bias_sigma_mps2 <= 10.0, "initial_bias_sigma_mps2", "in (0, 10]",
-               initial_bias_sigma_mps2);
   if (frame_source != "filtered" && frame_source != "raw")
     throw InputError("frame_source: unknown source '" + frame_source + "' (known: filtered, raw)");
-  requireField(max_step_s >= 1e-4 && max_step_s <= 0.05, "max_step_s", "in [1e-4, 0.05]", max_step_s);
-  requireField(measurement_timeout_s > 0.0 && measurement_timeout_s <= 10.0, "measurement_timeout_s", "in (0, 10]",
-               measurement_timeout_s);
-  requireField(max_imu_gap_s > 0.0 && max_imu_gap_s <= 1.0, "max_imu_gap_s", "in (0, 1]", max_imu_gap_s);
-  requireField(max_extrapolation_s > imu_latency_s + forward_delay_s && max_extrapolation_s <= 1.0, "max_extrapolation_s",
-               "in (imu_latency_s + forward_delay_s, 1]", max_extrapolation_s);
-  requireField(max_position_sigma_m > 0.0 && max_position_sigma_m <= 1000.0, "max_position_sigma_m", "in (0, 1000]",
-               max_position_sigma_m);
-  requireField(max_range_m > 0.0 && max_range_m <= 1e6, "max_range_m", "in (0, 1e6]", max_range_m);
-  requireField(max_speed_mps > 0.0 && max_speed_mps <= 1e4, "max_speed_mps", "in (0, 1e4]", max_speed_mps);
-  requireField(max_specific_force_mps2 > kGravity_mps2 && max_specific_force_mps2 <= 1e4, "max_specific_force_mps2",
-               "in (9.81, 1e4]", max_specific_force_mps2);
-  requireField(max_rate_radps > 0.0 && max_rate_radps <= 1e3, "max_rate_radps", "in (0, 1e3]", max_rate_radps);
-  // About 1.3 kB a state: 10000 is 13 MB.
-  requireField(imu_history >= 4 && imu_history <= 10000, "imu_history", "in [4, 10000]", imu_history);
-  requireField(measurement_history >= 2 && measurement_history <= 1000, "measurement_history", "in [2, 1000]",
-               measurement_history);
-  requireField(command_history >= 2 && command_history <= 10000, "command_history", "in [2, 10000]", command_history);
-  requireEach(rotor_drag_B_per_s, 0.0, 2.0, "rotor_drag_B_per_s", "in [0, 2] on each axis");
-  frame.validate();
+  requireField(max_extrapolation_s > imu_latency_s, "max_extrapolation_s", "above imu_latency_s", max_extrapolation_s);
 }
 
-RelativeStateEstimator::RelativeStateEstimator(const EstimatorConfig& config)
-    : config_(validated(config)),
+RelativeStateEstimator::RelativeStateEstimator(const EstimatorConfig& config, double forward_delay_s,
+                                               const Eigen::Vector3d& rotor_drag_B_per_s)
+    : config_(validated(config, forward_delay_s, rotor_drag_B_per_s)),
+      forward_delay_s_(forward_delay_s),
+      rotor_drag_B_per_s_(rotor_drag_B_per_s),
       filtered_frame_(config.frame_source == "filtered"),
-      drag_(config.rotor_drag_B_per_s.any()),
+      drag_(rotor_drag_B_per_s.any()),
       gate_with_velocity_(gateThreshold(9, config.gate_probability)),
       gate_without_velocity_(gateThreshold(6, config.gate_probability)),
       frame_filter_(config.frame),
@@ -359,7 +327,7 @@ void RelativeStateEstimator::predict(FilterState& s, ErrorMatrix& P, double t_fr
       frame.specific_force_N_mps2 = line.f0 + line.f_slope * (t + 0.5 * h - line.t0_s);  // exact mean of a linear f
       frame.rate_N_radps = line.omega0 + line.beta * (t - line.t0_s);
       frame.angular_accel_N_radps2 = line.beta;
-      if (drag_) frame.drag_N_per_s = mpc::rotorDragInN(fromWxyz(s.x.segment<4>(6)), config_.rotor_drag_B_per_s);
+      if (drag_) frame.drag_N_per_s = mpc::rotorDragInN(fromWxyz(s.x.segment<4>(6)), rotor_drag_B_per_s_);
       ErrorMatrix Phi;
       s = predictStep(s, u, frame, h, &Phi);
       P = Phi * P * Phi.transpose();
@@ -570,7 +538,7 @@ EstimatorOutput RelativeStateEstimator::estimate(double t_s) noexcept {
     last_output_.counts = counts_;
     return last_output_;
   }
-  const double t_out = t_s + config_.forward_delay_s;
+  const double t_out = t_s + forward_delay_s_;
   if (node_count_ == 0 || !node(node_count_ - 1).valid) {
     last_output_ = uninitialisedOutput(t_out);
     return last_output_;

@@ -28,7 +28,7 @@ void Scene::visit(ConfigVisitor& v) {
   v.list("rings", rings, "rings fixed to the target");
   v.list("boxes", boxes, "boxes fixed to the target: the vehicle's body, posts, the pad");
   v.section("body", body, "the quadrotor's body");
-  v.field("margin_m", margin_m, "a clearance below this fails the check");
+  v.field("margin_m", margin_m, "a clearance below this fails the check", Range::closed(0.0, 100.0));
 }
 
 namespace {
@@ -72,7 +72,6 @@ void Scene::validate() const {
   for (const BoxConfig& b : boxes) landing_targets += b.landing_target;
   requireField(landing_targets <= 1, "boxes[].landing_target", "true on at most one box", landing_targets);
   for (int k = 0; k < 3; ++k) requireField(body.size_m(k) > 0.0 && body.size_m(k) <= 10.0, "body.size_m", "in (0, 10] m on each axis", body.size_m(k));
-  requireField(margin_m >= 0.0 && margin_m <= 100.0, "margin_m", "in [0, 100] m", margin_m);
 }
 
 Scene loadScene(const std::string& path, const std::vector<ConfigOverride>& overrides) {

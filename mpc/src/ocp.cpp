@@ -54,7 +54,7 @@ void stateResidual(const StateVector& x, const StageReference& reference, Residu
 
 OptimalControlProblem::OptimalControlProblem(const ControllerConfig& config)
     : config_(config), N_(config.horizon()), frames_(N_ + 1) {
-  config_.validate();
+  validateConfig(config_);
 }
 
 void OptimalControlProblem::setFrame(const FrameMotion& imu, const Eigen::Vector3d& world_fixed_N_mps2) {

@@ -40,16 +40,19 @@ void EstimatorSection::visit(ConfigVisitor& v) {
   v.field("turn_world_bias", turn_world_bias,
           "the MPC turns the estimator's W-fixed bias (estimate_world_bias) with W over its horizon, as drag in a steady "
           "wind turns in N (false: f held over the horizon, as in the paper)");
-  filter.visit(v);  // the estimator's own keys (docs/estimator.md) beside these two
+  v.field("forward_delay_s", forward_delay_s,
+          "with known_delays false: the output is predicted this far past the time asked, until the next command applies",
+          Range::closed(0.0, 0.5));
+  filter.visit(v);  // the estimator's own keys (docs/estimator.md) beside these
 }
 
 void EstimatorSection::validate() const {
-  try {
-    filter.validate();
-  } catch (const InputError& error) {
-    throw InputError(std::string("estimator.") + error.what());
-  }
+  filter.validate();
+  requireField(filter.max_extrapolation_s > filter.imu_latency_s + forward_delay_s, "max_extrapolation_s",
+               "above imu_latency_s + forward_delay_s", filter.max_extrapolation_s);
 }
+
+double EstimatorSection::forwardDelay_s(double command_delay_s) const { return known_delays ? command_delay_s : forward_delay_s; }
 
 void BetaSection::visit(ConfigVisitor& v) {
   v.field("source", source,
@@ -57,13 +60,12 @@ void BetaSection::visit(ConfigVisitor& v) {
           "IMU stream gives it: zero, as in the paper)");
   v.field("hold_s", hold_s,
           "how far into the horizon the frame's rate follows beta, Omega(t) = Omega + beta min(t, hold_s), then held: an "
-          "angular acceleration rarely lasts the whole horizon (at least horizon_s: over the whole horizon, as in the paper)");
+          "angular acceleration rarely lasts the whole horizon (at least horizon_s: over the whole horizon, as in the paper)", Range::closed(0.0, 1e3));
 }
 
 void BetaSection::validate() const {
   if (source != "frame-filter" && source != "imu")
-    throw InputError("beta.source: unknown source '" + source + "' (known: frame-filter, imu)");
-  requireField(hold_s >= 0.0 && hold_s <= 1e3, "beta.hold_s", "in [0, 1000] s", hold_s);
+    throw InputError("source: unknown source '" + source + "' (known: frame-filter, imu)");
 }
 
 void ModelSection::visit(ConfigVisitor& v) {
@@ -76,11 +78,11 @@ void ModelSection::visit(ConfigVisitor& v) {
 }
 
 void ModelSection::validate() const {
-  if (vehicle.empty()) throw InputError("model.vehicle: empty (flown, a shipped vehicle or a vehicle YAML)");
+  if (vehicle.empty()) throw InputError("vehicle: empty (flown, a shipped vehicle or a vehicle YAML)");
   if (modelsFlownVehicle() || vehicles::namesVehicleFile(vehicle)) return;
   const auto& names = vehicles::shippedVehicleNames();
   if (std::find(names.begin(), names.end(), vehicle) == names.end())
-    throw InputError("model.vehicle: unknown vehicle '" + vehicle + "' (flown, paper, realistic, or the path of a vehicle YAML)");
+    throw InputError("vehicle: unknown vehicle '" + vehicle + "' (flown, paper, realistic, or the path of a vehicle YAML)");
 }
 
 vehicles::VehicleDescription modelledVehicle(const OnboardConfig& config, const vehicles::VehicleDescription& flown) {
@@ -106,19 +108,9 @@ Eigen::Vector3d modelledRotorDrag_B_per_s(const OnboardConfig& config, const veh
   return config.model.rotor_drag ? modelled.drag.rotor_drag_B_per_s : Eigen::Vector3d::Zero();
 }
 
-mpc::ControllerConfig OnboardConfig::defaultMpc() {
-  mpc::ControllerConfig mpc;
-  mpc.feedforward = true;  // the reference's flatness T and w: measured in docs/controller.md
-  return mpc;
-}
-
-OnboardConfig OnboardConfig::paperLoop(const mpc::ControllerConfig& mpc) {
-  OnboardConfig config;
-  config.mpc = mpc;
-  config.estimator.enabled = false;
-  config.beta.source = "imu";
-  config.model.rotor_drag = false;
-  return config;
+OnboardConfig OnboardConfig::paperLoop() {
+  static const OnboardConfig baseline = controllerPreset("baseline");  // presets/baseline.yaml defines it
+  return baseline;
 }
 
 void OnboardConfig::visit(ConfigVisitor& v) {
@@ -129,10 +121,7 @@ void OnboardConfig::visit(ConfigVisitor& v) {
 }
 
 void OnboardConfig::validate() const {
-  mpc.validate();
-  estimator.validate();
-  beta.validate();
-  model.validate();
+  mpc.validate();  // visited at the top level, so not a section validateConfig() runs
 }
 
 const std::vector<std::string>& controllerPresetNames() {

@@ -6,13 +6,13 @@ namespace coni::onboard {
 namespace {
 
 const OnboardConfig& validated(const OnboardConfig& config) {
-  config.validate();
+  validateConfig(config);
   return config;
 }
 
 const vehicles::VehicleDescription& validated(const vehicles::VehicleDescription& vehicle) {
   try {
-    vehicle.validate();
+    validateConfig(vehicle);
   } catch (const InputError& error) {
     throw InputError("modelled vehicle '" + vehicle.name + "': " + error.what());
   }
@@ -31,18 +31,15 @@ OnboardController::OnboardController(const OnboardConfig& config, const vehicles
       frame_filter_(config.estimator.filter.frame) {
   requireField(std::isfinite(command_delay_s) && command_delay_s >= 0.0 && command_delay_s <= 0.5, "command delay",
                "in [0, 0.5] s", command_delay_s);
-  forward_delay_s_ = config_.estimator.known_delays ? command_delay_s : config_.estimator.filter.forward_delay_s;
+  forward_delay_s_ = config_.estimator.forwardDelay_s(command_delay_s);
   if (config_.estimator.enabled) {
-    estimation::EstimatorConfig filter = config_.estimator.filter;
-    filter.forward_delay_s = forward_delay_s_;
-    filter.rotor_drag_B_per_s = rotor_drag_B_per_s_;
+    // The filter's tuning as configured; how far it predicts and the drag it models are the
+    // loop's and the modelled vehicle's.
     try {
-      filter.validate();
+      estimator_.emplace(config_.estimator.filter, forward_delay_s_, rotor_drag_B_per_s_);
     } catch (const InputError& error) {
-      throw InputError(std::string("estimator.") + error.what() + " (with the command delay " + formatNumber(forward_delay_s_) +
-                       " s as forward_delay_s)");
+      throw InputError(std::string("estimator.") + error.what());
     }
-    estimator_.emplace(filter);
   }
 }
 

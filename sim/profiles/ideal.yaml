@@ -3,7 +3,7 @@
 # specific force and rate at N's origin, unfiltered. No drag, wind, mismatch or delay.
 # Use it to see what the controller does when nothing is uncertain.
 vehicle: paper
-estimate:
+localisation:
   position_m: 0.0
   velocity_mps: 0.0
   attitude_rad: 0.0

@@ -5,9 +5,9 @@
 vehicle: paper
 quadrotor:
   mode: rate-loop
-# The simulated relative estimate: Gaussian white noise with the paper's sigmas, a fresh
-# estimate at every control step (100 Hz), no latency.
-estimate:
+# The simulated relative localisation: Gaussian white noise with the paper's sigmas, a fresh
+# measurement at every control step (100 Hz), no latency.
+localisation:
   position_m: 0.025     # sigma(p) per axis
   velocity_mps: 0.025   # sigma(v) per axis
   attitude_rad: 0.044   # sigma(theta(q)) per axis, 5 degrees

@@ -51,7 +51,7 @@ delay:
 # one): 50 Hz, 30 ms from the image to the estimate, its error part white and part slowly
 # varying (the two add up to about the paper's sigmas), 1 % outliers of 0.5 m (a
 # misidentified marker) and 2 % of the measurements lost.
-estimate:
+localisation:
   rate_hz: 50.0
   latency_s: 0.03
   position_m: 0.015

@@ -48,9 +48,8 @@ double meanCommandDelay_s(const DelayConfig& delay) {
   return mean;
 }
 
-FlightResult flyPaperLoop(SimulatorConfig simulator_config, const mpc::ControllerConfig& mpc_config,
-                          const mpc::ReferenceWindow& window, const FlightOptions& options) {
-  return fly(std::move(simulator_config), onboard::OnboardConfig::paperLoop(mpc_config), window, options);
+FlightResult flyPaperLoop(SimulatorConfig simulator_config, const mpc::ReferenceWindow& window, const FlightOptions& options) {
+  return fly(std::move(simulator_config), onboard::OnboardConfig::paperLoop(), window, options);
 }
 
 namespace {
@@ -66,8 +65,8 @@ double microsecondsSince(std::chrono::steady_clock::time_point start) {
 // metrics closed (flight_stages.hpp).
 FlightResult fly(SimulatorConfig simulator_config, const onboard::OnboardConfig& onboard_config,
                  const mpc::ReferenceWindow& window, const FlightOptions& options) {
-  simulator_config.validate();
-  onboard_config.validate();
+  validateConfig(simulator_config);
+  validateConfig(onboard_config);
   const vehicles::VehicleDescription modelled = onboard::modelledVehicle(onboard_config, simulator_config.vehicle);
   const mpc::ControllerConfig controller_config = onboard::mpcOnVehicle(onboard_config, modelled);
   options.validate(simulator_config.step_s);

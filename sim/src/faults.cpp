@@ -13,37 +13,32 @@
 namespace coni::sim {
 
 void FaultWindow::visitWindow(ConfigVisitor& v) {
-  v.field("start_s", start_s, "the (first) window opens at this time");
-  v.field("duration_s", duration_s, "each window's length; 0 = off");
-  v.field("rate_per_s", rate_per_s, "0: one window; > 0: windows open as a Poisson process of this rate from start_s");
-}
-
-void FaultWindow::validateWindow(const std::string& name) const {
-  requireField(start_s >= 0.0 && start_s <= 3600.0, "faults." + name + ".start_s", "in [0, 3600]", start_s);
-  requireField(duration_s >= 0.0 && duration_s <= 3600.0, "faults." + name + ".duration_s", "in [0, 3600]", duration_s);
-  requireField(rate_per_s >= 0.0 && rate_per_s <= 10.0, "faults." + name + ".rate_per_s", "in [0, 10]", rate_per_s);
+  v.field("start_s", start_s, "the (first) window opens at this time", Range::closed(0.0, 3600.0));
+  v.field("duration_s", duration_s, "each window's length; 0 = off", Range::closed(0.0, 3600.0));
+  v.field("rate_per_s", rate_per_s, "0: one window; > 0: windows open as a Poisson process of this rate from start_s",
+          Range::closed(0.0, 10.0));
 }
 
 void EstimateOutlierFault::visit(ConfigVisitor& v) {
   visitWindow(v);
-  v.field("magnitude_m", magnitude_m, "each estimate's position is this far off, in a random direction");
+  v.field("magnitude_m", magnitude_m, "each estimate's position is this far off, in a random direction", Range::closed(0.0, 100.0));
 }
 
 void ImuOutlierFault::visit(ConfigVisitor& v) {
   visitWindow(v);
-  v.field("accel_mps2", accel_mps2, "spike on the specific force, random direction");
-  v.field("gyro_radps", gyro_radps, "spike on the gyro, random direction");
+  v.field("accel_mps2", accel_mps2, "spike on the specific force, random direction", Range::closed(0.0, 1000.0));
+  v.field("gyro_radps", gyro_radps, "spike on the gyro, random direction", Range::closed(0.0, 100.0));
 }
 
 void LatencyStepFault::visit(ConfigVisitor& v) {
   visitWindow(v);
-  v.field("extra_latency_s", extra_latency_s, "added to the estimate's latency");
+  v.field("extra_latency_s", extra_latency_s, "added to the estimate's latency", Range::closed(0.0, 1.0));
 }
 
 void RotorLossFault::visit(ConfigVisitor& v) {
   visitWindow(v);
-  v.field("rotor", rotor, "which rotor, 0..3");
-  v.field("fraction", fraction, "the fraction of its thrust lost");
+  v.field("rotor", rotor, "which rotor", Range::closed(0, 3));
+  v.field("fraction", fraction, "the fraction of its thrust lost", Range::closed(0.0, 1.0));
 }
 
 void FaultsConfig::visit(ConfigVisitor& v) {
@@ -54,27 +49,6 @@ void FaultsConfig::visit(ConfigVisitor& v) {
   v.section("imu_outlier", imu_outlier, "the target IMU's samples carry spikes");
   v.section("latency_step", latency_step, "the estimate's latency steps up");
   v.section("rotor_loss", rotor_loss, "one rotor loses part of its thrust (rate-loop mode)");
-}
-
-void FaultsConfig::validate() const {
-  estimate_dropout.validateWindow("estimate_dropout");
-  estimate_nan.validateWindow("estimate_nan");
-  estimate_outlier.validateWindow("estimate_outlier");
-  requireField(estimate_outlier.magnitude_m >= 0.0 && estimate_outlier.magnitude_m <= 100.0, "faults.estimate_outlier.magnitude_m",
-               "in [0, 100]", estimate_outlier.magnitude_m);
-  imu_dropout.validateWindow("imu_dropout");
-  imu_outlier.validateWindow("imu_outlier");
-  requireField(imu_outlier.accel_mps2 >= 0.0 && imu_outlier.accel_mps2 <= 1000.0, "faults.imu_outlier.accel_mps2", "in [0, 1000]",
-               imu_outlier.accel_mps2);
-  requireField(imu_outlier.gyro_radps >= 0.0 && imu_outlier.gyro_radps <= 100.0, "faults.imu_outlier.gyro_radps", "in [0, 100]",
-               imu_outlier.gyro_radps);
-  latency_step.validateWindow("latency_step");
-  requireField(latency_step.extra_latency_s >= 0.0 && latency_step.extra_latency_s <= 1.0, "faults.latency_step.extra_latency_s",
-               "in [0, 1]", latency_step.extra_latency_s);
-  rotor_loss.validateWindow("rotor_loss");
-  requireField(rotor_loss.rotor >= 0 && rotor_loss.rotor <= 3, "faults.rotor_loss.rotor", "in 0..3", rotor_loss.rotor);
-  requireField(rotor_loss.fraction >= 0.0 && rotor_loss.fraction <= 1.0, "faults.rotor_loss.fraction", "in [0, 1]",
-               rotor_loss.fraction);
 }
 
 void FaultsConfig::validateWithin(double duration_s) const {
@@ -103,7 +77,7 @@ const char* faultName(unsigned bit) {
 }
 
 FaultSchedule::FaultSchedule(const FaultsConfig& config, double horizon_s, std::uint64_t seed) : config_(config) {
-  config_.validate();
+  validateConfig(config_);
   config_.validateWithin(horizon_s);
   const std::pair<unsigned, const FaultWindow*> faults[] = {
       {kFaultEstimateDropout, &config_.estimate_dropout}, {kFaultEstimateNan, &config_.estimate_nan},

@@ -30,19 +30,19 @@ void QuadrotorConfig::visit(ConfigVisitor& v) {
 
 void QuadrotorConfig::validate() const {
   if (mode != "rate-loop" && mode != "ideal")
-    throw InputError("quadrotor.mode: unknown mode '" + mode + "' (known: rate-loop, ideal)");
+    throw InputError("mode: unknown mode '" + mode + "' (known: rate-loop, ideal)");
 }
 
 Quadrotor::Quadrotor(const QuadrotorConfig& config, const vehicles::VehicleDescription& vehicle, const QuadrotorState& initial,
                      const QuadrotorEffects& effects, std::uint64_t seed)
     : config_(config), vehicle_(vehicle), effects_(effects), ideal_(config.mode == "ideal"), gyro_noise_(deriveSeed(seed, seed_streams::kQuadrotorGyroNoise)),
       state_(initial) {
-  config_.validate();
-  vehicle_.validate();
-  effects_.mismatch.validate();
-  effects_.rate_gyro.validate();
-  effects_.ground_effect.validate();
-  effects_.contact.validate();
+  validateConfig(config_);
+  validateConfig(vehicle_);
+  validateConfig(effects_.mismatch);
+  validateConfig(effects_.rate_gyro);
+  validateConfig(effects_.ground_effect);
+  validateConfig(effects_.contact);
   // Quad-X: rotors at (+l,-l), (-l,+l), (+l,+l), (-l,-l); the first two spin one way, the others the other.
   const double l = vehicle_.arm_length_m, k = vehicle_.yaw_torque_per_thrust_m;
   allocation_ << 1.0, 1.0, 1.0, 1.0,

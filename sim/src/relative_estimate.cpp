@@ -32,45 +32,25 @@ QuadrotorState worldStateFromRelative(const TargetState& target, const mpc::Rela
 }
 
 void CorrelatedNoiseConfig::visit(ConfigVisitor& v) {
-  v.field("position_m", position_m, "stationary 1 sigma per axis of a Gauss-Markov error on p; 0 = off");
-  v.field("velocity_mps", velocity_mps, "the same on v");
-  v.field("time_constant_s", time_constant_s, "its correlation time: autocorrelation exp(-lag / this)");
+  v.field("position_m", position_m, "stationary 1 sigma per axis of a Gauss-Markov error on p; 0 = off", Range::closed(0.0, 10.0));
+  v.field("velocity_mps", velocity_mps, "the same on v", Range::closed(0.0, 10.0));
+  v.field("time_constant_s", time_constant_s, "its correlation time: autocorrelation exp(-lag / this)", Range::closed(0.001, 1000.0));
 }
 
-void CorrelatedNoiseConfig::validate() const {
-  requireField(position_m >= 0.0 && position_m <= 10.0, "estimate.correlated.position_m", "in [0, 10]", position_m);
-  requireField(velocity_mps >= 0.0 && velocity_mps <= 10.0, "estimate.correlated.velocity_mps", "in [0, 10]", velocity_mps);
-  requireField(time_constant_s >= 0.001 && time_constant_s <= 1000.0, "estimate.correlated.time_constant_s", "in [0.001, 1000]",
-               time_constant_s);
-}
-
-void EstimateNoiseConfig::visit(ConfigVisitor& v) {
-  v.field("position_m", position_m, "white noise, 1 sigma per axis on p");
-  v.field("velocity_mps", velocity_mps, "white noise, 1 sigma per axis on v");
-  v.field("attitude_rad", attitude_rad, "1 sigma per axis of the attitude error's rotation vector");
-  v.field("latency_s", latency_s, "the estimate describes the truth this long ago");
-  v.field("rate_hz", rate_hz, "0: a fresh estimate at every control step (the paper's); else measurements at this rate");
+void LocalisationConfig::visit(ConfigVisitor& v) {
+  v.field("position_m", position_m, "white noise, 1 sigma per axis on p", Range::closed(0.0, 10.0));
+  v.field("velocity_mps", velocity_mps, "white noise, 1 sigma per axis on v", Range::closed(0.0, 10.0));
+  v.field("attitude_rad", attitude_rad, "1 sigma per axis of the attitude error's rotation vector", Range::closed(0.0, 1.0));
+  v.field("latency_s", latency_s, "a measurement describes the truth this long ago", Range::closed(0.0, 1.0));
+  v.field("rate_hz", rate_hz, "0: a fresh measurement at every control step (the paper's); else measurements at this rate",
+          Range::closed(1.0, 1000.0).orZero());
   v.section("correlated", correlated, "noise correlated in time (Gauss-Markov)");
-  v.field("outlier_probability", outlier_probability, "per measurement, the chance it is an outlier");
-  v.field("outlier_m", outlier_m, "an outlier's position error, in a random direction");
-  v.field("dropout_probability", dropout_probability, "per measurement, the chance it never arrives");
+  v.field("outlier_probability", outlier_probability, "per measurement, the chance it is an outlier", Range::closed(0.0, 1.0));
+  v.field("outlier_m", outlier_m, "an outlier's position error, in a random direction", Range::closed(0.0, 100.0));
+  v.field("dropout_probability", dropout_probability, "per measurement, the chance it never arrives", Range::openHigh(0.0, 1.0));
 }
 
-void EstimateNoiseConfig::validate() const {
-  requireField(position_m >= 0.0 && position_m <= 10.0, "estimate.position_m", "in [0, 10]", position_m);
-  requireField(velocity_mps >= 0.0 && velocity_mps <= 10.0, "estimate.velocity_mps", "in [0, 10]", velocity_mps);
-  requireField(attitude_rad >= 0.0 && attitude_rad <= 1.0, "estimate.attitude_rad", "in [0, 1]", attitude_rad);
-  requireField(latency_s >= 0.0 && latency_s <= 1.0, "estimate.latency_s", "in [0, 1]", latency_s);
-  requireField(rate_hz == 0.0 || (rate_hz >= 1.0 && rate_hz <= 1000.0), "estimate.rate_hz", "0 or in [1, 1000]", rate_hz);
-  correlated.validate();
-  requireField(outlier_probability >= 0.0 && outlier_probability <= 1.0, "estimate.outlier_probability", "in [0, 1]",
-               outlier_probability);
-  requireField(outlier_m >= 0.0 && outlier_m <= 100.0, "estimate.outlier_m", "in [0, 100]", outlier_m);
-  requireField(dropout_probability >= 0.0 && dropout_probability < 1.0, "estimate.dropout_probability", "in [0, 1)",
-               dropout_probability);
-}
-
-SimulatedLocalisation::SimulatedLocalisation(const EstimateNoiseConfig& config, std::uint64_t seed)
+SimulatedLocalisation::SimulatedLocalisation(const LocalisationConfig& config, std::uint64_t seed)
     : config_(config),
       position_noise_(deriveSeed(seed, seed_streams::kEstimatePositionNoise)),
       velocity_noise_(deriveSeed(seed, seed_streams::kEstimateVelocityNoise)),
@@ -79,7 +59,7 @@ SimulatedLocalisation::SimulatedLocalisation(const EstimateNoiseConfig& config, 
       outlier_draws_(deriveSeed(seed, seed_streams::kEstimateOutliers)),
       dropout_draws_(deriveSeed(seed, seed_streams::kEstimateDropouts)),
       fault_draws_(deriveSeed(seed, seed_streams::kEstimateFaultOutliers)) {
-  config_.validate();
+  validateConfig(config_);
 }
 
 mpc::RelativeState SimulatedLocalisation::estimate(double t_s, const mpc::RelativeState& truth, double extra_latency_s) {

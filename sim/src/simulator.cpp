@@ -16,7 +16,7 @@ namespace {
 constexpr double kMaxInitialRotation_rad = 3.1416;
 
 const SimulatorConfig& validated(const SimulatorConfig& config) {
-  config.validate();
+  validateConfig(config);
   return config;
 }
 
@@ -24,12 +24,13 @@ const SimulatorConfig& validated(const SimulatorConfig& config) {
 
 void SimulatorConfig::visit(ConfigVisitor& v) {
   v.field("seed", seed, "every random draw of a run follows from it");
-  v.field("step_s", step_s, "world integration step (RK4) and rate-loop period");
+  v.field("step_s", step_s, "world integration step (RK4) and rate-loop period", Range::closed(1e-4, 0.01));
   v.field("start_from_reference", start_from_reference,
           "fly: start on the reference's first state (true) or at initial_position/velocity/rotation (false)");
-  v.field("start_offset_N_m", start_offset_N_m, "fly: added to the start position, a start away from the reference");
-  v.field("initial_position_N_m", initial_position_N_m, "quadrotor start relative to the target, in N");
-  v.field("initial_velocity_N_mps", initial_velocity_N_mps, "its relative velocity dp/dt in N");
+  v.field("start_offset_N_m", start_offset_N_m, "fly: added to the start position, a start away from the reference",
+          Range::within(100.0));
+  v.field("initial_position_N_m", initial_position_N_m, "quadrotor start relative to the target, in N", Range::within(100.0));
+  v.field("initial_velocity_N_mps", initial_velocity_N_mps, "its relative velocity dp/dt in N", Range::within(30.0));
   v.field("initial_rotation_N_rad", initial_rotation_N_rad, "rotation vector of its attitude q_NB");
   v.section("motion", motion, "the target's motion in W");
   std::string vehicle_given = vehicle_source;
@@ -41,7 +42,8 @@ void SimulatorConfig::visit(ConfigVisitor& v) {
   }
   v.section("quadrotor", quadrotor, "how the vehicle is flown");
   v.section("imu", imu, "the target IMU and its filter");
-  v.section("estimate", estimate, "the relative estimate: rate, latency, noise, outliers, dropouts");
+  v.renamed("estimate", "localisation");  // the localisation's noise, not the controller's estimator
+  v.section("localisation", localisation, "the relative localisation system's measurements: rate, latency, noise, outliers, dropouts");
   v.section("wind", wind, "mean wind and gusts (off: 0)");
   v.section("mismatch", mismatch, "the true vehicle against its description, which the rate loop and the controller assume (off: 0)");
   v.section("rate_gyro", rate_gyro, "noise and bias of the quadrotor's own gyro in its rate loop (off: 0)");
@@ -52,32 +54,13 @@ void SimulatorConfig::visit(ConfigVisitor& v) {
 }
 
 void SimulatorConfig::validate() const {
-  requireField(step_s >= 1e-4 && step_s <= 0.01, "step_s", "in [1e-4, 0.01]", step_s);
-  for (int i = 0; i < 3; ++i) {
-    requireField(std::abs(start_offset_N_m(i)) <= 100.0, "start_offset_N_m", "within +-100 on each axis", start_offset_N_m(i));
-    requireField(std::abs(initial_position_N_m(i)) <= 100.0, "initial_position_N_m", "within +-100 on each axis",
-                 initial_position_N_m(i));
-    requireField(std::abs(initial_velocity_N_mps(i)) <= 30.0, "initial_velocity_N_mps", "within +-30 on each axis",
-                 initial_velocity_N_mps(i));
-  }
   requireField(initial_rotation_N_rad.norm() <= kMaxInitialRotation_rad, "initial_rotation_N_rad", "of norm <= pi",
                initial_rotation_N_rad.norm());
-  motion.validate();
   try {
-    vehicle.validate();
+    validateConfig(vehicle);  // loaded, not visited: checked on its own
   } catch (const InputError& error) {
     throw InputError("vehicle '" + vehicle.name + "': " + error.what());
   }
-  quadrotor.validate();
-  imu.validate();
-  estimate.validate();
-  wind.validate();
-  mismatch.validate();
-  rate_gyro.validate();
-  delay.validate();
-  ground_effect.validate();
-  contact.validate();
-  faults.validate();
   if (quadrotor.mode != "rate-loop") {
     // What acts only through the rate loop's rotors and gyro would have no effect, yet be
     // counted (300 fault steps of a rotor loss that changes nothing): refused.
@@ -101,7 +84,7 @@ void SimulatorConfig::validate() const {
                        formatNumber(rate_hz) + " Hz");
   };
   wholeSteps(imu.rate_hz, "imu.rate_hz");
-  if (estimate.rate_hz > 0.0) wholeSteps(estimate.rate_hz, "estimate.rate_hz");
+  if (localisation.rate_hz > 0.0) wholeSteps(localisation.rate_hz, "localisation.rate_hz");
   if (contact.enabled) {
     // RK4 on the skid spring is stable and accurate while omega h stays well below its limit.
     const double omega = std::sqrt(4.0 * contact.stiffness_N_per_m / (vehicle.mass_kg * (1.0 + mismatch.mass_error)));
@@ -119,7 +102,7 @@ Simulator::Simulator(const SimulatorConfig& config, double horizon_s)
                                                                     quaternionFromRotationVector(config.initial_rotation_N_rad)}),
                  config.effects(), deriveSeed(config.seed, seed_streams::kQuadrotor)),
       imu_(config.imu, deriveSeed(config.seed, seed_streams::kTargetImu)),
-      localisation_(config.estimate, deriveSeed(config.seed, seed_streams::kRelativeEstimate)),
+      localisation_(config.localisation, deriveSeed(config.seed, seed_streams::kRelativeEstimate)),
       faults_(config.faults, horizon_s, deriveSeed(config.seed, seed_streams::kFaults)),
       imu_period_steps_(std::lround(1.0 / (config.imu.rate_hz * config.step_s))),
       gusts_(config.wind.gust_sigma_W_mps, config.wind.gust_time_constant_s, config.step_s, deriveSeed(config.seed, seed_streams::kWindGusts)),
@@ -128,8 +111,8 @@ Simulator::Simulator(const SimulatorConfig& config, double horizon_s)
   if (config_.wind.enabled()) wind_W_mps_ = config_.wind.mean_W_mps + gusts_.value();
   applied_.thrust_mps2 = kGravity_mps2;
   newest_.state = trueRelativeState();
-  if (config_.estimate.rate_hz > 0.0) {
-    estimate_period_steps_ = std::lround(1.0 / (config_.estimate.rate_hz * config_.step_s));
+  if (config_.localisation.rate_hz > 0.0) {
+    estimate_period_steps_ = std::lround(1.0 / (config_.localisation.rate_hz * config_.step_s));
     // As if the localisation had been running: a measurement of the start, arrived at t = 0.
     RelativeMeasurement first;
     if (localisation_.measureNow(0.0, trueRelativeState(), activeFaults(), config_.faults.estimate_outlier.magnitude_m, first)) {
@@ -190,7 +173,7 @@ void Simulator::worldStep() {
     RelativeMeasurement m;
     if (localisation_.measureNow(time_s(), trueRelativeState(), now_mask, config_.faults.estimate_outlier.magnitude_m, m)) {
       const double extra = (now_mask & kFaultLatencyStep) ? config_.faults.latency_step.extra_latency_s : 0.0;
-      m.arrival_s = m.stamp_s + config_.estimate.latency_s + extra;
+      m.arrival_s = m.stamp_s + config_.localisation.latency_s + extra;
       in_flight_.push_back(m);
     }
   }

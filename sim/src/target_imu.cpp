@@ -9,53 +9,28 @@
 namespace coni::sim {
 
 void VibrationConfig::visit(ConfigVisitor& v) {
-  v.field("frequency_hz", frequency_hz, "of the vibration (an engine's or motor's); aliases above half the sample rate");
-  v.field("accel_mps2", accel_mps2, "amplitude per axis on the specific force; 0 = off");
-  v.field("gyro_radps", gyro_radps, "amplitude per axis on the gyro");
+  v.field("frequency_hz", frequency_hz, "of the vibration (an engine's or motor's); aliases above half the sample rate", Range::closed(0.0, 10000.0));
+  v.field("accel_mps2", accel_mps2, "amplitude per axis on the specific force; 0 = off", Range::closed(0.0, 100.0));
+  v.field("gyro_radps", gyro_radps, "amplitude per axis on the gyro", Range::closed(0.0, 10.0));
 }
 
-void VibrationConfig::validate() const {
-  requireField(frequency_hz >= 0.0 && frequency_hz <= 10000.0, "imu.vibration.frequency_hz", "in [0, 10000]", frequency_hz);
-  for (int i = 0; i < 3; ++i) {
-    requireField(accel_mps2(i) >= 0.0 && accel_mps2(i) <= 100.0, "imu.vibration.accel_mps2", "in [0, 100] on each axis", accel_mps2(i));
-    requireField(gyro_radps(i) >= 0.0 && gyro_radps(i) <= 10.0, "imu.vibration.gyro_radps", "in [0, 10] on each axis", gyro_radps(i));
-  }
-}
 
 void ImuConfig::visit(ConfigVisitor& v) {
-  v.field("rate_hz", rate_hz, "IMU sample rate");
-  v.field("accel_noise_mps2", accel_noise_mps2, "1 sigma per axis on the specific force");
-  v.field("gyro_noise_radps", gyro_noise_radps, "1 sigma per axis on the body rate");
-  v.field("filter_window", filter_window, "samples in the moving-average filter (1: none)");
+  v.field("rate_hz", rate_hz, "IMU sample rate", Range::closed(10.0, 2000.0));
+  v.field("accel_noise_mps2", accel_noise_mps2, "1 sigma per axis on the specific force", Range::closed(0.0, 10.0));
+  v.field("gyro_noise_radps", gyro_noise_radps, "1 sigma per axis on the body rate", Range::closed(0.0, 1.0));
+  v.field("filter_window", filter_window, "samples in the moving-average filter (1: none)", Range::closed(1, 1000));
   v.field("estimate_beta", estimate_beta, "estimate beta from the filtered gyro (the paper feeds zero)");
-  v.field("lever_arm_N_m", lever_arm_N_m, "where the IMU sits in N (the paper: at N's origin)");
-  v.field("misalignment_rad", misalignment_rad, "rotation vector from N's axes to the IMU's");
-  v.field("accel_scale_error", accel_scale_error, "the accelerometer reads (1 + this) times, per axis");
-  v.field("gyro_scale_error", gyro_scale_error, "the gyro reads (1 + this) times, per axis");
-  v.field("accel_bias_mps2", accel_bias_mps2, "accelerometer bias, per axis");
-  v.field("gyro_bias_radps", gyro_bias_radps, "gyro bias, per axis");
+  v.field("lever_arm_N_m", lever_arm_N_m, "where the IMU sits in N (the paper: at N's origin)", Range::within(10.0));
+  v.field("misalignment_rad", misalignment_rad, "rotation vector from N's axes to the IMU's", Range::within(0.2));
+  v.field("accel_scale_error", accel_scale_error, "the accelerometer reads (1 + this) times, per axis", Range::within(0.2));
+  v.field("gyro_scale_error", gyro_scale_error, "the gyro reads (1 + this) times, per axis", Range::within(0.2));
+  v.field("accel_bias_mps2", accel_bias_mps2, "accelerometer bias, per axis", Range::within(5.0));
+  v.field("gyro_bias_radps", gyro_bias_radps, "gyro bias, per axis", Range::within(0.5));
   v.section("vibration", vibration, "a sinusoidal vibration at the engine's frequency");
-  v.field("latency_s", latency_s, "the controller gets each filtered sample this much later");
+  v.field("latency_s", latency_s, "the controller gets each filtered sample this much later", Range::closed(0.0, 1.0));
 }
 
-void ImuConfig::validate() const {
-  requireField(rate_hz >= 10.0 && rate_hz <= 2000.0, "imu.rate_hz", "in [10, 2000]", rate_hz);
-  requireField(accel_noise_mps2 >= 0.0 && accel_noise_mps2 <= 10.0, "imu.accel_noise_mps2", "in [0, 10]", accel_noise_mps2);
-  requireField(gyro_noise_radps >= 0.0 && gyro_noise_radps <= 1.0, "imu.gyro_noise_radps", "in [0, 1]", gyro_noise_radps);
-  requireField(filter_window >= 1 && filter_window <= 1000, "imu.filter_window", "in [1, 1000]", filter_window);
-  auto each = [](const Eigen::Vector3d& value, double bound, const char* field) {
-    for (int i = 0; i < 3; ++i)
-      requireField(std::abs(value(i)) <= bound, field, "within +-" + formatNumber(bound) + " on each axis", value(i));
-  };
-  each(lever_arm_N_m, 10.0, "imu.lever_arm_N_m");
-  each(misalignment_rad, 0.2, "imu.misalignment_rad");
-  each(accel_scale_error, 0.2, "imu.accel_scale_error");
-  each(gyro_scale_error, 0.2, "imu.gyro_scale_error");
-  each(accel_bias_mps2, 5.0, "imu.accel_bias_mps2");
-  each(gyro_bias_radps, 0.5, "imu.gyro_bias_radps");
-  vibration.validate();
-  requireField(latency_s >= 0.0 && latency_s <= 1.0, "imu.latency_s", "in [0, 1]", latency_s);
-}
 
 MovingAverage::MovingAverage(int window) : buffer_(static_cast<std::size_t>(window), Eigen::Vector3d::Zero()) {}
 
@@ -89,7 +64,7 @@ TargetImu::TargetImu(const ImuConfig& config, std::uint64_t seed)
       accel_filter_(config.filter_window),
       gyro_filter_(config.filter_window),
       filtered_gyro_history_(static_cast<std::size_t>(config.filter_window) + 1, Eigen::Vector3d::Zero()) {
-  config_.validate();
+  validateConfig(config_);
   constexpr double kTwoPi = 6.283185307179586;
   for (int i = 0; i < 3; ++i) accel_phase_(i) = vibration_phases_.uniform(0.0, kTwoPi);
   for (int i = 0; i < 3; ++i) gyro_phase_(i) = vibration_phases_.uniform(0.0, kTwoPi);

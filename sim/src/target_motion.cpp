@@ -27,74 +27,47 @@ constexpr double kWeights[4] = {0.3626837833783620, 0.3137066458778873, 0.222381
 }  // namespace
 
 void SCurveConfig::visit(ConfigVisitor& v) {
-  v.field("heading_amplitude_rad", heading_amplitude_rad, "heading swings +- this about the initial yaw");
-  v.field("period_s", period_s, "period of the heading swing");
-  v.field("speed_amplitude_mps", speed_amplitude_mps, "A in speed = speed_mps + A sin(x) - B cos(2x), x = 2 pi t / speed_period_s");
-  v.field("speed_second_harmonic_mps", speed_second_harmonic_mps, "B in the speed above");
-  v.field("speed_period_s", speed_period_s, "period of the speed variation");
+  v.field("heading_amplitude_rad", heading_amplitude_rad, "heading swings +- this about the initial yaw", Range::closed(0.0, 3.2));
+  v.field("period_s", period_s, "period of the heading swing", Range::closed(0.5, 3600.0));
+  v.field("speed_amplitude_mps", speed_amplitude_mps, "A in speed = speed_mps + A sin(x) - B cos(2x), x = 2 pi t / speed_period_s", Range::closed(0.0, 30.0));
+  v.field("speed_second_harmonic_mps", speed_second_harmonic_mps, "B in the speed above", Range::within(30.0));
+  v.field("speed_period_s", speed_period_s, "period of the speed variation", Range::closed(0.5, 3600.0));
 }
 
-void SCurveConfig::validate(double speed_mps) const {
-  requireField(heading_amplitude_rad >= 0.0 && heading_amplitude_rad <= 3.2, "motion.s_curve.heading_amplitude_rad", "in [0, 3.2]",
-               heading_amplitude_rad);
-  requireField(period_s >= 0.5 && period_s <= 3600.0, "motion.s_curve.period_s", "in [0.5, 3600]", period_s);
-  requireField(speed_amplitude_mps >= 0.0 && speed_amplitude_mps <= 30.0, "motion.s_curve.speed_amplitude_mps", "in [0, 30]",
-               speed_amplitude_mps);
-  requireField(std::abs(speed_second_harmonic_mps) <= 30.0, "motion.s_curve.speed_second_harmonic_mps", "within +-30",
-               speed_second_harmonic_mps);
+double SCurveConfig::leastSpeed_mps(double speed_mps) const {
   // speed = v - B + A s + 2 B s^2 with s = sin(x) in [-1, 1]: its least value must be >= 0.
   const double v = speed_mps, A = speed_amplitude_mps, B = speed_second_harmonic_mps;
   auto at = [&](double s) { return v - B + A * s + 2.0 * B * s * s; };
   double least = std::min(at(-1.0), at(1.0));
   if (B > 0.0 && std::abs(A / (4.0 * B)) <= 1.0) least = std::min(least, at(-A / (4.0 * B)));
-  requireField(least >= -1e-12, "motion.s_curve.speed_amplitude_mps", "small enough that the speed stays >= 0 (least speed shown)", least);
-  requireField(speed_period_s >= 0.5 && speed_period_s <= 3600.0, "motion.s_curve.speed_period_s", "in [0.5, 3600]", speed_period_s);
+  return least;
 }
 
 void RandomMotionConfig::visit(ConfigVisitor& v) {
-  v.field("max_speed_mps", max_speed_mps, "speed stays in [0, max]");
-  v.field("max_accel_mps2", max_accel_mps2, "bound on |d speed/dt| after the ramp");
-  v.field("max_yaw_rate_radps", max_yaw_rate_radps, "bound on |yaw rate|");
-  v.field("max_yaw_accel_radps2", max_yaw_accel_radps2, "bound on |yaw acceleration|");
-  v.field("components", components, "number of sinusoids in speed and in heading");
-}
-
-void RandomMotionConfig::validate() const {
-  requireField(max_speed_mps >= 0.0 && max_speed_mps <= 30.0, "motion.random.max_speed_mps", "in [0, 30]", max_speed_mps);
-  requireField(max_accel_mps2 >= 0.0 && max_accel_mps2 <= 20.0, "motion.random.max_accel_mps2", "in [0, 20]", max_accel_mps2);
-  requireField(max_yaw_rate_radps >= 0.0 && max_yaw_rate_radps <= 10.0, "motion.random.max_yaw_rate_radps", "in [0, 10]",
-               max_yaw_rate_radps);
-  requireField(max_yaw_accel_radps2 >= 0.0 && max_yaw_accel_radps2 <= 20.0, "motion.random.max_yaw_accel_radps2", "in [0, 20]",
-               max_yaw_accel_radps2);
-  requireField(components >= 1 && components <= 32, "motion.random.components", "in [1, 32]", components);
+  v.field("max_speed_mps", max_speed_mps, "speed stays in [0, max]", Range::closed(0.0, 30.0));
+  v.field("max_accel_mps2", max_accel_mps2, "bound on |d speed/dt| after the ramp", Range::closed(0.0, 20.0));
+  v.field("max_yaw_rate_radps", max_yaw_rate_radps, "bound on |yaw rate|", Range::closed(0.0, 10.0));
+  v.field("max_yaw_accel_radps2", max_yaw_accel_radps2, "bound on |yaw acceleration|", Range::closed(0.0, 20.0));
+  v.field("components", components, "number of sinusoids in speed and in heading", Range::closed(1, 32));
 }
 
 void DeckConfig::visit(ConfigVisitor& v) {
-  v.field("roll_amplitude_rad", roll_amplitude_rad, "roll = this * sin(2 pi t / roll_period_s)");
-  v.field("roll_period_s", roll_period_s, "");
-  v.field("pitch_amplitude_rad", pitch_amplitude_rad, "pitch = this * sin(2 pi t / pitch_period_s + 1)");
-  v.field("pitch_period_s", pitch_period_s, "");
-  v.field("heave_amplitude_m", heave_amplitude_m, "height = this * sin(2 pi t / heave_period_s)");
-  v.field("heave_period_s", heave_period_s, "");
-}
-
-void DeckConfig::validate() const {
   // A ship in heavy seas rolls up to about 0.3 rad; beyond 0.5 rad no landing deck is flown.
-  requireField(std::abs(roll_amplitude_rad) <= 0.5, "motion.deck.roll_amplitude_rad", "within +-0.5 rad", roll_amplitude_rad);
-  requireField(std::abs(pitch_amplitude_rad) <= 0.5, "motion.deck.pitch_amplitude_rad", "within +-0.5 rad", pitch_amplitude_rad);
-  requireField(std::abs(heave_amplitude_m) <= 10.0, "motion.deck.heave_amplitude_m", "within +-10 m", heave_amplitude_m);
-  requireField(roll_period_s >= 1.0 && roll_period_s <= 3600.0, "motion.deck.roll_period_s", "in [1, 3600]", roll_period_s);
-  requireField(pitch_period_s >= 1.0 && pitch_period_s <= 3600.0, "motion.deck.pitch_period_s", "in [1, 3600]", pitch_period_s);
-  requireField(heave_period_s >= 1.0 && heave_period_s <= 3600.0, "motion.deck.heave_period_s", "in [1, 3600]", heave_period_s);
+  v.field("roll_amplitude_rad", roll_amplitude_rad, "roll = this * sin(2 pi t / roll_period_s)", Range::within(0.5));
+  v.field("roll_period_s", roll_period_s, "", Range::closed(1.0, 3600.0));
+  v.field("pitch_amplitude_rad", pitch_amplitude_rad, "pitch = this * sin(2 pi t / pitch_period_s + 1)", Range::within(0.5));
+  v.field("pitch_period_s", pitch_period_s, "", Range::closed(1.0, 3600.0));
+  v.field("heave_amplitude_m", heave_amplitude_m, "height = this * sin(2 pi t / heave_period_s)", Range::within(10.0));
+  v.field("heave_period_s", heave_period_s, "", Range::closed(1.0, 3600.0));
 }
 
 void MotionConfig::visit(ConfigVisitor& v) {
   v.field("type", type, "still, circle, s-curve, random or deck");
-  v.field("speed_mps", speed_mps, "v: circle and deck speed, s-curve mean speed");
-  v.field("yaw_rate_radps", yaw_rate_radps, "omega: circle and deck yaw rate (circle radius v/omega)");
-  v.field("ramp_s", ramp_s, "speed (and circle yaw rate) rise smoothly from rest over this time");
-  v.field("initial_position_W_m", initial_position_W_m, "target position at t = 0, in W");
-  v.field("initial_yaw_rad", initial_yaw_rad, "target heading at t = 0");
+  v.field("speed_mps", speed_mps, "v: circle and deck speed, s-curve mean speed", Range::closed(0.0, 30.0));
+  v.field("yaw_rate_radps", yaw_rate_radps, "omega: circle and deck yaw rate (circle radius v/omega)", Range::within(10.0));
+  v.field("ramp_s", ramp_s, "speed (and circle yaw rate) rise smoothly from rest over this time", Range::closed(0.0, 600.0));
+  v.field("initial_position_W_m", initial_position_W_m, "target position at t = 0, in W", Range::within(1e6));
+  v.field("initial_yaw_rad", initial_yaw_rad, "target heading at t = 0", Range::within(100.0));
   v.section("s_curve", s_curve, "type s-curve");
   v.section("random", random, "type random (seeded by the simulation seed)");
   v.section("deck", deck, "type deck: a circle that also rolls, pitches and heaves");
@@ -143,18 +116,10 @@ std::string motionKeysRead(const std::string& type) {
 void MotionConfig::validate() const {
   bool known = false;
   for (const auto& name : motionTypes()) known = known || name == type;
-  if (!known) throw InputError("motion.type: unknown motion '" + type + "' (known: still, circle, s-curve, random, deck)");
-  requireField(speed_mps >= 0.0 && speed_mps <= 30.0, "motion.speed_mps", "in [0, 30]", speed_mps);
-  requireField(std::abs(yaw_rate_radps) <= 10.0, "motion.yaw_rate_radps", "within +-10", yaw_rate_radps);
-  requireField(ramp_s >= 0.0 && ramp_s <= 600.0, "motion.ramp_s", "in [0, 600]", ramp_s);
-  for (int i = 0; i < 3; ++i)
-    requireField(std::abs(initial_position_W_m(i)) <= 1e6, "motion.initial_position_W_m", "within +-1e6 on each axis",
-                 initial_position_W_m(i));
-  requireField(std::abs(initial_yaw_rad) <= 100.0, "motion.initial_yaw_rad", "within +-100", initial_yaw_rad);
+  if (!known) throw InputError("type: unknown motion '" + type + "' (known: still, circle, s-curve, random, deck)");
   // Every section is checked, flown or not, so that a config never carries nonsense.
-  s_curve.validate(speed_mps);
-  random.validate();
-  deck.validate();
+  requireField(s_curve.leastSpeed_mps(speed_mps) >= -1e-12, "s_curve.speed_amplitude_mps",
+               "small enough that the speed stays >= 0 (least speed shown)", s_curve.leastSpeed_mps(speed_mps));
 }
 
 mpc::FrameMotion TargetState::exactImu() const {
@@ -166,7 +131,7 @@ mpc::FrameMotion TargetState::exactImu() const {
 }
 
 TargetMotion::TargetMotion(const MotionConfig& config, std::uint64_t seed) : config_(config) {
-  config_.validate();
+  validateConfig(config_);
   const std::string& t = config_.type;
   type_ = t == "still" ? Type::kStill : t == "circle" ? Type::kCircle : t == "s-curve" ? Type::kSCurve
         : t == "random" ? Type::kRandom : Type::kDeck;

@@ -63,9 +63,9 @@ void PaperTableOptions::validate() const {
   if (simulator.seed > std::numeric_limits<std::uint64_t>::max() - static_cast<std::uint64_t>(std::max(seeds, 1) - 1))
     throw InputError("seed: with seeds " + std::to_string(seeds) + " the last seed seed + " + std::to_string(seeds - 1) +
                      " is beyond 2^64 - 1, got " + std::to_string(simulator.seed));
-  simulator.validate();
-  controller.validate();
-  baseline.validate();
+  validateConfig(simulator);
+  validateConfig(controller);
+  validateConfig(baseline);
   // As coni fly: neither controller may ask more thrust than the flown vehicle gives.
   sim::requireThrustTheVehicleGives(simulator, controller);
   try {

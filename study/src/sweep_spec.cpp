@@ -110,7 +110,7 @@ void SweepSpec::visit(ConfigVisitor& v) {
   v.section("r_m", r_m, "range r: the point (or the reference's start) at x = -r in N, m, in [0, 100]");
   v.section("v_mps", v_mps, "the target's speed on its circle, m/s, in [0, 10]");
   v.section("omega_radps", omega_radps, "the target's yaw rate (circle radius v / omega), rad/s, in [-10, 10]");
-  v.field("seeds", seeds, "runs per (r, v, omega) cell, with seeds first_seed, first_seed + 1, ... (1 to 1000)");
+  v.field("seeds", seeds, "runs per (r, v, omega) cell, with seeds first_seed, first_seed + 1, ... (1 to 1000)", Range::closed(1, kMaxSeedsPerCell));
   v.field("first_seed", first_seed, "the first cell seed (the simulator seed of the run)");
   v.field("duration_s", duration_s, "simulated time; 0: 20 s for a point, the reference + 5 s (3 laps if periodic)");
   v.field("profile", profile, "simulator profile, applied before the simulator keys");
@@ -133,7 +133,6 @@ void SweepSpec::validate() const {
   } else if (reference_spec.empty() == reference_file.empty()) {
     throw InputError("reference_spec, reference_file: a fixed-plan sweep needs exactly one of them");
   }
-  requireField(seeds >= 1 && seeds <= kMaxSeedsPerCell, "seeds", "in [1, 1000]", seeds);
   // The seeds first_seed .. first_seed + seeds - 1 must not wrap past 2^64 - 1 to 0.
   if (first_seed > std::numeric_limits<std::uint64_t>::max() - static_cast<std::uint64_t>(seeds - 1))
     throw InputError("first_seed: with seeds " + std::to_string(seeds) + " the last seed first_seed + " +
@@ -150,8 +149,7 @@ void SweepSpec::validate() const {
   if (runs > static_cast<double>(kMaxRuns))
     throw InputError("r_m, v_mps, omega_radps, seeds: " + formatNumber(runs) + " runs, more than the limit " +
                      std::to_string(kMaxRuns) + " per sweep (shard a larger study into several sweeps)");
-  simulator.validate();
-  controller.validate();
+  // simulator and controller are sections: validateConfig() checks them, named under their keys.
 }
 
 sim::SimulatorConfig simulatorProfile(const std::string& name) {
@@ -200,7 +198,7 @@ SweepSpec loadSweepSpec(const std::string& path, const std::vector<ConfigOverrid
   for (std::string* file : {&spec.reference_spec, &spec.reference_file})
     if (!file->empty() && std::filesystem::path(*file).is_relative()) *file = (folder / *file).lexically_normal().string();
   try {
-    spec.validate();
+    validateConfig(spec);
   } catch (const InputError& error) {
     throw InputError(path + ": " + error.what());
   }
@@ -214,7 +212,7 @@ SweepSpec loadSweepSpec(const std::string& path, const std::vector<ConfigOverrid
 }
 
 SweepPlan::SweepPlan(SweepSpec spec, std::string sweep_file) : spec_(std::move(spec)), sweep_file_(std::move(sweep_file)) {
-  spec_.validate();
+  validateConfig(spec_);
   r_ = spec_.r_m.expand("r_m", 0.0, 100.0);
   v_ = spec_.v_mps.expand("v_mps", 0.0, 10.0);
   omega_ = spec_.omega_radps.expand("omega_radps", -10.0, 10.0);
@@ -247,7 +245,7 @@ SweepPlan::SweepPlan(SweepSpec spec, std::string sweep_file) : spec_(std::move(s
         trajectories::TrajectorySpec at_r = base;
         at_r.start.position.x() = -r;
         try {
-          at_r.validate();
+          validateConfig(at_r);
           reference = trajectories::author(at_r, spec_.reference_spec + " with start.position x = -" + formatNumber(r)).reference;
         } catch (const InputError& error) {
           throw InputError(spec_.reference_spec + ": r_m " + formatNumber(r) + ": " + error.what());
@@ -299,7 +297,7 @@ SweepPlan::SweepPlan(SweepSpec spec, std::string sweep_file) : spec_(std::move(s
       RunPoint p;
       p.v_mps = v_[iv], p.omega_radps = omega_[iw], p.seed = spec_.first_seed;
       try {
-        simulatorConfig(p).validate();
+        validateConfig(simulatorConfig(p));
       } catch (const InputError& error) {
         throw InputError("v_mps " + formatNumber(p.v_mps) + ", omega_radps " + formatNumber(p.omega_radps) + ": " + error.what());
       }

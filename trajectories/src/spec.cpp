@@ -37,7 +37,7 @@ void TimeSpec::visit(ConfigVisitor& v) {
   v.field("mode", mode, "optimise (rho trades time for smoothness), fixed (durations_s) or total (total_s)");
   v.field("durations_s", durations_s, "fixed: one duration per piece (waypoints + 1)");
   v.field("total_s", total_s, "total: the sum of the durations");
-  v.field("rho", rho, "optimise: weight of the total time against the jerk energy");
+  v.field("rho", rho, "optimise: weight of the total time against the jerk energy", Range::openLow(0.0, 1e6));
 }
 
 void LimitSpec::visit(ConfigVisitor& v) {
@@ -90,14 +90,14 @@ void TrajectorySpec::visit(ConfigVisitor& v) {
   v.section("goal", goal, "state at the end (ignored when periodic)");
   v.field("waypoints", waypoints, "intermediate positions [[x, y, z], ...], in N");
   v.field("free_waypoints", free_waypoints, "let the optimiser move the waypoints");
-  v.field("free_waypoints_radius_m", free_waypoints_radius_m, "free_waypoints: how far each may move from where it is given");
+  v.field("free_waypoints_radius_m", free_waypoints_radius_m, "free_waypoints: how far each may move from where it is given", Range::openLow(0.0, 100.0));
   v.field("periodic", periodic, "a lap that closes on itself, continuous through snap at its seam");
   v.section("time", time, "time allocation");
   v.section("limits", limits, "the authored trajectory never breaks them");
   v.section("yaw", yaw, "yaw of the quadrotor along the trajectory");
-  v.field("sample_step_s", sample_step_s, "step of the reference file");
-  v.field("samples_per_piece", samples_per_piece, "limit samples per piece in the optimiser");
-  v.field("max_iterations", max_iterations, "the optimiser's iteration budget; beyond it authoring fails as unconverged");
+  v.field("sample_step_s", sample_step_s, "step of the reference file", Range::closed(0.001, 1.0));
+  v.field("samples_per_piece", samples_per_piece, "limit samples per piece in the optimiser", Range::closed(2, 64));
+  v.field("max_iterations", max_iterations, "the optimiser's iteration budget; beyond it authoring fails as unconverged", Range::closed(1, 100000));
 }
 
 void TrajectorySpec::validate() const {
@@ -121,8 +121,6 @@ void TrajectorySpec::validate() const {
   for (std::size_t i = 0; i < waypoints.size(); ++i)
     requireVector(waypoints[i], "waypoints[" + std::to_string(i) + "]", kMaxCoordinate_m, "m");
   requireVector(yaw.point_N_m, "yaw.point_N_m", kMaxCoordinate_m, "m");
-  requireField(free_waypoints_radius_m > 0.0 && free_waypoints_radius_m <= 100.0, "free_waypoints_radius_m", "in (0, 100]",
-               free_waypoints_radius_m);
   const std::size_t pieces = waypoints.size() + 1;
   if (time.mode == "fixed") {
     if (time.durations_s.size() != pieces)
@@ -140,7 +138,6 @@ void TrajectorySpec::validate() const {
     throw InputError("time.durations_s: given, but time.mode is '" + time.mode + "' (durations_s needs mode fixed)");
   }
   if (time.mode == "total") requireField(time.total_s > 0.0 && time.total_s <= minco::kMaxDuration_s, "time.total_s", "in (0, 3600]", time.total_s);
-  requireField(time.rho > 0.0 && time.rho <= 1e6, "time.rho", "in (0, 1e6]", time.rho);
   requireLimit(limits.max_speed_mps, "limits.max_speed_mps", 0.01, 100.0);
   requireLimit(limits.max_accel_mps2, "limits.max_accel_mps2", 0.01, 100.0);
   requireLimit(limits.max_horizontal_speed_mps, "limits.max_horizontal_speed_mps", 0.01, 100.0);
@@ -156,9 +153,6 @@ void TrajectorySpec::validate() const {
   if (yaw.mode != "constant" && yaw.mode != "velocity" && yaw.mode != "face-point")
     throw InputError("yaw.mode: unknown mode '" + yaw.mode + "' (known: constant, velocity, face-point)");
   requireField(std::abs(yaw.value_rad) <= 100.0, "yaw.value_rad", "in [-100, 100]", yaw.value_rad);
-  requireField(sample_step_s >= 0.001 && sample_step_s <= 1.0, "sample_step_s", "in [0.001, 1]", sample_step_s);
-  requireField(samples_per_piece >= 2 && samples_per_piece <= 64, "samples_per_piece", "in [2, 64]", samples_per_piece);
-  requireField(max_iterations >= 1 && max_iterations <= 100000, "max_iterations", "in [1, 100000]", max_iterations);
   if (periodic && waypoints.empty()) throw InputError("waypoints: a periodic trajectory needs at least one waypoint");
   const bool at_rest = start.velocity.isZero() && start.acceleration.isZero() && goal.velocity.isZero() &&
                        goal.acceleration.isZero();
@@ -184,7 +178,7 @@ TrajectorySpec loadSpec(const std::string& path, const std::vector<ConfigOverrid
 }
 
 AuthorResult author(const TrajectorySpec& spec, const std::string& origin, const AuthorOptions& options) {
-  spec.validate();
+  validateConfig(spec);
   const auto started = std::chrono::steady_clock::now();
   auto report = [&](const std::string& stage, int iterations) {
     if (options.progress)

@@ -8,37 +8,24 @@
 namespace coni::vehicles {
 
 void RateLoopGains::visit(ConfigVisitor& v) {
-  v.field("kp_per_s", kp_per_s, "proportional gain: angular accel per rate error (1/s), each in [0, 200]");
-  v.field("ki_per_s2", ki_per_s2, "integral gain (1/s^2), each in [0, 1000]");
-  v.field("kd", kd, "derivative gain on the measured rate, each in [0, 1]");
-  v.field("integral_limit_rad", integral_limit_rad, "anti-windup clamp of the integral, per axis, in [0, 10] rad");
-}
-
-void RateLoopGains::validate() const {
-  requireEach(kp_per_s, 0.0, 200.0, "rate_loop.kp_per_s", "in [0, 200] on each axis");
-  requireEach(ki_per_s2, 0.0, 1000.0, "rate_loop.ki_per_s2", "in [0, 1000] on each axis");
-  requireEach(kd, 0.0, 1.0, "rate_loop.kd", "in [0, 1] on each axis");
-  requireField(integral_limit_rad >= 0.0 && integral_limit_rad <= 10.0, "rate_loop.integral_limit_rad", "in [0, 10]",
-               integral_limit_rad);
+  v.field("kp_per_s", kp_per_s, "proportional gain: angular accel per rate error (1/s)", Range::closed(0.0, 200.0));
+  v.field("ki_per_s2", ki_per_s2, "integral gain (1/s^2)", Range::closed(0.0, 1000.0));
+  v.field("kd", kd, "derivative gain on the measured rate", Range::closed(0.0, 1.0));
+  v.field("integral_limit_rad", integral_limit_rad, "anti-windup clamp of the integral, per axis (rad)", Range::closed(0.0, 10.0));
 }
 
 void VehicleDrag::visit(ConfigVisitor& v) {
   v.field("rotor_drag_B_per_s", rotor_drag_B_per_s,
-          "kx, ky, kz: rotor drag a = -R diag(k) R^T v_air (mass-normalised, 1/s), each in [0, 2]; 0: none");
-  v.field("body_drag_per_m", body_drag_per_m, "c: body drag a = -c |v_air| v_air (1/m), in [0, 1]; 0: none");
-}
-
-void VehicleDrag::validate() const {
-  requireEach(rotor_drag_B_per_s, 0.0, 2.0, "drag.rotor_drag_B_per_s", "in [0, 2] on each axis");
-  requireField(body_drag_per_m >= 0.0 && body_drag_per_m <= 1.0, "drag.body_drag_per_m", "in [0, 1]", body_drag_per_m);
+          "kx, ky, kz: rotor drag a = -R diag(k) R^T v_air (mass-normalised, 1/s); 0: none", Range::closed(0.0, 2.0));
+  v.field("body_drag_per_m", body_drag_per_m, "c: body drag a = -c |v_air| v_air (1/m); 0: none", Range::closed(0.0, 1.0));
 }
 
 void VehicleLimits::visit(ConfigVisitor& v) {
   v.field("thrust_min_mps2", thrust_min_mps2, "the least mass-normalised thrust the controller commands (m/s^2), in [0, g)");
   v.field("thrust_max_mps2", thrust_max_mps2,
           "the most mass-normalised thrust the controller commands (m/s^2), in (g, thrust_to_weight g]");
-  v.field("rate_max_xy_radps", rate_max_xy_radps, "|wx|, |wy| the controller commands (rad/s), in (0, 50]");
-  v.field("rate_max_z_radps", rate_max_z_radps, "|wz| the controller commands (rad/s), in (0, 50]");
+  v.field("rate_max_xy_radps", rate_max_xy_radps, "|wx|, |wy| the controller commands (rad/s)", Range::openLow(0.0, 50.0));
+  v.field("rate_max_z_radps", rate_max_z_radps, "|wz| the controller commands (rad/s)", Range::openLow(0.0, 50.0));
 }
 
 void VehicleSources::visit(ConfigVisitor& v) {
@@ -82,13 +69,13 @@ std::vector<std::string> VehicleSources::missing() const {
 
 void VehicleDescription::visit(ConfigVisitor& v) {
   v.field("name", name, "what reports call this vehicle");
-  v.field("mass_kg", mass_kg, "the vehicle's mass (kg), in [0.05, 50]");
-  v.field("thrust_to_weight", thrust_to_weight, "all rotors at full thrust over the weight, in (1, 10]");
-  v.field("hover_throttle", hover_throttle, "the autopilot's normalised thrust (0..1) that holds a hover, in (0, 1)");
-  v.field("inertia_kgm2", inertia_kgm2, "diagonal of the inertia in B (kg m^2), each in [1e-6, 10]");
-  v.field("arm_length_m", arm_length_m, "rotor offset from the centre along x and along y (m), in [0.01, 2]");
-  v.field("yaw_torque_per_thrust_m", yaw_torque_per_thrust_m, "rotor drag torque per unit rotor thrust (m), in (0, 0.5]");
-  v.field("motor_time_constant_s", motor_time_constant_s, "first-order lag of each rotor's thrust (s), in [0.002, 1]");
+  v.field("mass_kg", mass_kg, "the vehicle's mass (kg)", Range::closed(0.05, 50.0));
+  v.field("thrust_to_weight", thrust_to_weight, "all rotors at full thrust over the weight (above 1 to hover)", Range::openLow(1.0, 10.0));
+  v.field("hover_throttle", hover_throttle, "the autopilot's normalised thrust (0..1) that holds a hover", Range::open(0.0, 1.0));
+  v.field("inertia_kgm2", inertia_kgm2, "diagonal of the inertia in B (kg m^2)", Range::closed(1e-6, 10.0));
+  v.field("arm_length_m", arm_length_m, "rotor offset from the centre along x and along y (m)", Range::closed(0.01, 2.0));
+  v.field("yaw_torque_per_thrust_m", yaw_torque_per_thrust_m, "rotor drag torque per unit rotor thrust (m)", Range::openLow(0.0, 0.5));
+  v.field("motor_time_constant_s", motor_time_constant_s, "first-order lag of each rotor's thrust (s), at least two 1 ms steps", Range::closed(0.002, 1.0));
   v.section("rate_loop", rate_loop, "the autopilot's body-rate PID");
   v.section("drag", drag, "drag of the body moving through the air");
   v.section("limits", limits, "the controller's input bounds on this vehicle");
@@ -97,28 +84,12 @@ void VehicleDescription::visit(ConfigVisitor& v) {
 
 void VehicleDescription::validate() const {
   requireField(!name.empty() && name.find_first_of("\n\r\t") == std::string::npos, "name", "a non-empty one-line name", 0.0);
-  requireField(mass_kg >= 0.05 && mass_kg <= 50.0, "mass_kg", "in [0.05, 50]", mass_kg);
-  requireField(thrust_to_weight > 1.0 && thrust_to_weight <= 10.0, "thrust_to_weight", "in (1, 10] (> 1 to hover)",
-               thrust_to_weight);
-  requireField(hover_throttle > 0.0 && hover_throttle < 1.0, "hover_throttle", "in (0, 1)", hover_throttle);
-  requireEach(inertia_kgm2, 1e-6, 10.0, "inertia_kgm2", "in [1e-6, 10] on each axis");
-  requireField(arm_length_m >= 0.01 && arm_length_m <= 2.0, "arm_length_m", "in [0.01, 2]", arm_length_m);
-  requireField(yaw_torque_per_thrust_m > 0.0 && yaw_torque_per_thrust_m <= 0.5, "yaw_torque_per_thrust_m", "in (0, 0.5]",
-               yaw_torque_per_thrust_m);
-  requireField(motor_time_constant_s >= 0.002 && motor_time_constant_s <= 1.0, "motor_time_constant_s",
-               "in [0.002, 1] (at least two 1 ms steps)", motor_time_constant_s);
-  rate_loop.validate();
-  drag.validate();
   requireField(limits.thrust_min_mps2 >= 0.0 && limits.thrust_min_mps2 < kGravity_mps2, "limits.thrust_min_mps2",
                "in [0, g) (below hover)", limits.thrust_min_mps2);
   // A bound the rotors cannot give would be flown as if it could: refused.
   requireField(limits.thrust_max_mps2 > kGravity_mps2 && limits.thrust_max_mps2 <= maxThrust_mps2() + 1e-12,
                "limits.thrust_max_mps2",
                "in (g, thrust_to_weight g = " + formatNumber(maxThrust_mps2()) + "] (what the rotors give)", limits.thrust_max_mps2);
-  requireField(limits.rate_max_xy_radps > 0.0 && limits.rate_max_xy_radps <= 50.0, "limits.rate_max_xy_radps", "in (0, 50]",
-               limits.rate_max_xy_radps);
-  requireField(limits.rate_max_z_radps > 0.0 && limits.rate_max_z_radps <= 50.0, "limits.rate_max_z_radps", "in (0, 50]",
-               limits.rate_max_z_radps);
 }
 
 double VehicleDescription::maxThrust_mps2() const { return thrust_to_weight * kGravity_mps2; }

@@ -51,7 +51,7 @@ imu:   # the target IMU and its filter
     accel_mps2: [0, 0, 0]  # amplitude per axis on the specific force; 0 = off
     gyro_radps: [0, 0, 0]  # amplitude per axis on the gyro
   latency_s: 0  # the controller gets each filtered sample this much later
-estimate:   # the relative estimate: rate, latency, noise, outliers, dropouts
+localisation:   # the relative localisation system's measurements: rate, latency, noise, outliers, dropouts
   position_m: 0.025  # white noise, 1 sigma per axis on p
   velocity_mps: 0.025  # white noise, 1 sigma per axis on v
   attitude_rad: 0.044  # 1 sigma per axis of the attitude error's rotation vector

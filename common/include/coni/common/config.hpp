@@ -1,14 +1,24 @@
 #pragma once
 // Config structs in the style of Drake: in-class defaults, a visit() that names every field
-// with a one-line doc, a validate() that throws InputError naming field and value. One
-// visitor reads YAML (unknown keys are errors), another writes the documented defaults.
+// with a one-line doc and, where it has one, its range; a validate() (optional) that throws
+// InputError for the rules between fields. One visitor reads YAML (unknown keys are errors),
+// one writes the documented defaults with their ranges, one checks every declared range and
+// runs each section's validate(), naming a field by its full path from the sections.
 //
 //   struct Gains {
 //     double kp = 2.0;
-//     void visit(ConfigVisitor& v) { v.field("kp", kp, "proportional gain (1/s)"); }
-//     void validate() const;
+//     double ki = 0.0;
+//     void visit(ConfigVisitor& v) {
+//       v.field("kp", kp, "proportional gain (1/s)", Range::closed(0, 200));
+//       v.field("ki", ki, "integral gain (1/s^2)", Range::closed(0, 100));
+//     }
+//     void validate() const { requireField(ki <= kp, "ki", "at most kp", ki); }  // a rule between fields
 //   };
+//
+// A config is checked by validateConfig(config) (loadConfig does it): the ranges, then the
+// rules of every section and of the config itself.
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <string>
 #include <string_view>
@@ -20,6 +30,31 @@
 #include "coni/common/error.hpp"
 
 namespace coni {
+
+// The values a field allows, declared with it in visit(): the YAML writer prints it after the
+// doc, validateConfig() refuses a value outside it ("motion.speed_mps: must be in [0, 30], got
+// 31"); every component of a vector or list must lie in it. NaN lies in none.
+struct Range {
+  double low = -std::numeric_limits<double>::infinity();
+  double high = std::numeric_limits<double>::infinity();
+  bool low_open = false;
+  bool high_open = false;
+  bool zero_too = false;   // 0 (off) allowed besides [low, high]
+  bool symmetric = false;  // [-high, high], written "within +-high"
+
+  static constexpr Range closed(double low, double high) { return {low, high, false, false}; }       // [low, high]
+  static constexpr Range openLow(double low, double high) { return {low, high, true, false}; }       // (low, high]
+  static constexpr Range openHigh(double low, double high) { return {low, high, false, true}; }      // [low, high)
+  static constexpr Range open(double low, double high) { return {low, high, true, true}; }           // (low, high)
+  static constexpr Range within(double bound) { return {-bound, bound, false, false, false, true}; }  // [-bound, bound]
+  constexpr Range orZero() const {  // "0 or in [low, high]"
+    Range range = *this;
+    range.zero_too = true;
+    return range;
+  }
+  bool contains(double value) const;
+  std::string text() const;  // "in [0, 30]", "in (0, 1]", "within +-10", "0 or in [1, 1000]"
+};
 
 class ConfigVisitor {
  public:
@@ -33,11 +68,41 @@ class ConfigVisitor {
   virtual void field(std::string_view name, std::vector<double>& value, std::string_view doc) = 0;
   virtual void field(std::string_view name, std::vector<Eigen::Vector3d>& value, std::string_view doc) = 0;
 
-  // A nested config struct: a YAML map under `name`.
+  // A field with its range (struct Range): the field as above, and its range declared.
+  void field(std::string_view name, double& value, std::string_view doc, const Range& range) {
+    declareRange(name, &value, 1, RangeOf::kValue, range);
+    field(name, value, doc);
+  }
+  void field(std::string_view name, int& value, std::string_view doc, const Range& range) {
+    const double as_double = value;
+    declareRange(name, &as_double, 1, RangeOf::kValue, range);
+    field(name, value, doc);
+  }
+  void field(std::string_view name, std::uint64_t& value, std::string_view doc, const Range& range) {
+    const double as_double = static_cast<double>(value);
+    declareRange(name, &as_double, 1, RangeOf::kValue, range);
+    field(name, value, doc);
+  }
+  void field(std::string_view name, Eigen::Vector3d& value, std::string_view doc, const Range& range) {
+    declareRange(name, value.data(), 3, RangeOf::kEachAxis, range);
+    field(name, value, doc);
+  }
+  void field(std::string_view name, std::vector<double>& value, std::string_view doc, const Range& range) {
+    declareRange(name, value.data(), value.size(), RangeOf::kEachItem, range);
+    field(name, value, doc);
+  }
+
+  // A key this config no longer has, renamed: a reader refuses it with one line naming the new
+  // key ("file:3: estimate: renamed to localisation"); other visitors ignore it.
+  virtual void renamed(std::string_view /*old_name*/, std::string_view /*new_name*/) {}
+
+  // A nested config struct: a YAML map under `name`. A visitor that checks (validateConfig)
+  // runs its validate() there too, naming its fields under the section's path.
   template <class Config>
   void section(std::string_view name, Config& config, std::string_view doc) {
     if (enterSection(name, doc)) {
       config.visit(*this);
+      checkRules(config);
       leaveSection();
     }
   }
@@ -51,12 +116,23 @@ class ConfigVisitor {
     for (int i = 0; i < count; ++i) {
       enterItem(i);
       items[static_cast<std::size_t>(i)].visit(*this);
+      checkRules(items[static_cast<std::size_t>(i)]);
       leaveItem();
     }
     leaveList();
   }
 
  protected:
+  enum class RangeOf { kValue, kEachAxis, kEachItem };
+  // A ranged field's values, before the field itself is visited: the writer prints the range,
+  // the checker checks the values; the others need not look.
+  virtual void declareRange(std::string_view /*name*/, const double* /*values*/, std::size_t /*count*/, RangeOf /*of*/,
+                            const Range& /*range*/) {}
+  // Whether section() and list() run validate(), and the message of a rule that failed there
+  // with the section's path in front ("motion.ramp_s: ...").
+  virtual bool checksRules() const { return false; }
+  virtual std::string inSection(std::string_view message) const { return std::string(message); }
+
   // Returns false when the section is absent and need not be visited.
   virtual bool enterSection(std::string_view name, std::string_view doc) = 0;
   virtual void leaveSection() = 0;
@@ -65,7 +141,60 @@ class ConfigVisitor {
   virtual void enterItem(int index) = 0;
   virtual void leaveItem() = 0;
   virtual void leaveList() = 0;
+
+ private:
+  template <class Config>
+  void checkRules(const Config& config) {
+    if constexpr (requires { config.validate(); }) {
+      if (!checksRules()) return;
+      try {
+        config.validate();
+      } catch (const InputError& error) {
+        throw InputError(inSection(error.what()));
+      }
+    }
+  }
 };
+
+// Checks every declared range of a config, with its full path from the sections
+// ("wind.gust_sigma_W_mps: must be in [0, 10] on each axis, got 12"), and runs each section's
+// validate() (a list item's too), its messages under the section's path.
+class ConfigChecker final : public ConfigVisitor {
+ public:
+  using ConfigVisitor::field;
+  void field(std::string_view, double&, std::string_view) override {}
+  void field(std::string_view, int&, std::string_view) override {}
+  void field(std::string_view, std::uint64_t&, std::string_view) override {}
+  void field(std::string_view, bool&, std::string_view) override {}
+  void field(std::string_view, std::string&, std::string_view) override {}
+  void field(std::string_view, Eigen::Vector3d&, std::string_view) override {}
+  void field(std::string_view, std::vector<double>&, std::string_view) override {}
+  void field(std::string_view, std::vector<Eigen::Vector3d>&, std::string_view) override {}
+
+ protected:
+  void declareRange(std::string_view name, const double* values, std::size_t count, RangeOf of, const Range& range) override;
+  bool checksRules() const override { return true; }
+  std::string inSection(std::string_view message) const override;
+  bool enterSection(std::string_view name, std::string_view doc) override;
+  void leaveSection() override { paths_.pop_back(); }
+  int enterList(std::string_view name, std::string_view doc, int current_size) override;
+  void enterItem(int index) override;
+  void leaveItem() override { paths_.pop_back(); }
+  void leaveList() override { paths_.pop_back(); }
+
+ private:
+  std::string path(std::string_view name) const;
+  std::vector<std::string> paths_;  // the open sections' and items' full paths
+};
+
+// A config checked: its declared ranges, each section's validate() and its own (a copy is
+// visited: visit() is not const). Throws InputError naming the field by its full path.
+template <class Config>
+void validateConfig(Config config) {
+  ConfigChecker checker;
+  config.visit(checker);
+  if constexpr (requires { config.validate(); }) config.validate();
+}
 
 // Dotted path = YAML value, as given on the command line by --set (motion.speed_mps=1.0).
 struct ConfigOverride {
@@ -91,6 +220,7 @@ class YamlConfigReader final : public ConfigVisitor {
   static YamlConfigReader fromFile(const std::string& path);
   static YamlConfigReader fromString(const std::string& yaml_text, std::string source);
   YamlConfigReader(YamlConfigReader&&) noexcept;
+  using ConfigVisitor::field;
   ~YamlConfigReader() override;
 
   void applyOverrides(const std::vector<ConfigOverride>& overrides);
@@ -113,6 +243,7 @@ class YamlConfigReader final : public ConfigVisitor {
   void field(std::string_view name, Eigen::Vector3d& value, std::string_view doc) override;
   void field(std::string_view name, std::vector<double>& value, std::string_view doc) override;
   void field(std::string_view name, std::vector<Eigen::Vector3d>& value, std::string_view doc) override;
+  void renamed(std::string_view old_name, std::string_view new_name) override;
 
  protected:
   bool enterSection(std::string_view name, std::string_view doc) override;
@@ -132,6 +263,7 @@ class YamlConfigReader final : public ConfigVisitor {
 class YamlConfigWriter final : public ConfigVisitor {
  public:
   std::string text() const { return text_; }
+  using ConfigVisitor::field;
 
   void field(std::string_view name, double& value, std::string_view doc) override;
   void field(std::string_view name, int& value, std::string_view doc) override;
@@ -143,6 +275,8 @@ class YamlConfigWriter final : public ConfigVisitor {
   void field(std::string_view name, std::vector<Eigen::Vector3d>& value, std::string_view doc) override;
 
  protected:
+  // The range goes into the next line's doc comment.
+  void declareRange(std::string_view, const double*, std::size_t, RangeOf of, const Range& range) override;
   bool enterSection(std::string_view name, std::string_view doc) override;
   void leaveSection() override;
   int enterList(std::string_view name, std::string_view doc, int current_size) override;
@@ -151,6 +285,7 @@ class YamlConfigWriter final : public ConfigVisitor {
   void leaveList() override;
 
  private:
+  std::string range_;  // the declared range of the field about to be written, as its doc ends
   void line(std::string_view name, const std::string& value, std::string_view doc);
   std::string text_;
   int depth_ = 0;
@@ -165,7 +300,7 @@ void loadConfigFrom(YamlConfigReader& reader, const std::vector<ConfigOverride>&
   config.visit(reader);
   reader.finish();
   try {
-    config.validate();
+    validateConfig(config);
   } catch (const InputError& error) {
     throw InputError(reader.placeMessage(error.what()));
   }

@@ -12,6 +12,7 @@ namespace coni {
 class JsonConfigWriter final : public ConfigVisitor {
  public:
   explicit JsonConfigWriter(JsonWriter& json) : json_(json) {}
+  using ConfigVisitor::field;
 
   void field(std::string_view name, double& value, std::string_view doc) override;
   void field(std::string_view name, int& value, std::string_view doc) override;

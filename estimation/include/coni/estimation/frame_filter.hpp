@@ -15,8 +15,7 @@ struct FrameFilterConfig {
   double beta_rate_noise_radps3_rthz = 0.1;    // white noise driving d(beta)/dt: larger follows faster, noisier
   double accel_sigma_mps2 = 0.025;             // 1 sigma per axis of one accelerometer sample
   double f_slope_rate_noise_mps4_rthz = 1.0;   // white noise driving d^2 f / dt^2
-  void visit(ConfigVisitor& v);
-  void validate() const;
+  void visit(ConfigVisitor& v);  // every field's range
 };
 
 // x = [s, s_dot] per axis, s_dot a random walk of density q; a sample measures s with sigma r.

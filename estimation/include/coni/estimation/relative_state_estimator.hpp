@@ -14,7 +14,6 @@
 namespace coni::estimation {
 
 struct EstimatorConfig {
-  double forward_delay_s = 0.0;            // output predicted this far past the time asked (when the next command applies)
   double measurement_latency_s = 0.0;      // addMeasurementReceived(): the measurement describes this long before arrival
   double imu_latency_s = 0.0;              // addImuReceived(): the sample describes this long before arrival
   double position_sigma_m = 0.025;         // measurement noise, 1 sigma per axis
@@ -45,12 +44,8 @@ struct EstimatorConfig {
   int measurement_history = 32;            // measurements kept for re-fusion after a roll-back
   int command_history = 128;               // commands kept
   FrameFilterConfig frame;                 // f, Omega, beta for the output
-  // Rotor drag in B (1/s, mass-normalised) the prediction models (mpc::FrameMotion::drag_N_per_s
-  // at the predicted attitude); 0: none. Not a key: the onboard controller sets it from its
-  // drag.rotor_drag_B_per_s, so that the estimator and the MPC share one model.
-  Eigen::Vector3d rotor_drag_B_per_s = Eigen::Vector3d::Zero();
-  void visit(ConfigVisitor& v);
-  void validate() const;
+  void visit(ConfigVisitor& v);  // every field's range
+  void validate() const;         // frame_source known
 };
 
 enum class EstimatorStatus {
@@ -91,8 +86,15 @@ struct EstimatorOutput {
 
 class RelativeStateEstimator {
  public:
-  explicit RelativeStateEstimator(const EstimatorConfig& config);  // throws InputError for an invalid config
+  // The config is the filter's tuning; the two inputs beside it come from the loop it serves:
+  // the output is predicted `forward_delay_s` past the time asked (when the next command
+  // applies, in [0, 0.5] s), and the prediction models the rotor drag `rotor_drag_B_per_s` (in
+  // B, mass-normalised 1/s, each in [0, 2]; mpc::FrameMotion::drag_N_per_s at the predicted
+  // attitude), the same as the MPC's. Throws InputError for an invalid config or input.
+  explicit RelativeStateEstimator(const EstimatorConfig& config, double forward_delay_s = 0.0,
+                                  const Eigen::Vector3d& rotor_drag_B_per_s = Eigen::Vector3d::Zero());
   const EstimatorConfig& config() const { return config_; }
+  double forwardDelay_s() const { return forward_delay_s_; }
 
   // A target IMU sample (raw: its beta is ignored), stamped with the time it describes.
   void addImu(double stamp_s, const mpc::FrameMotion& imu) noexcept;
@@ -156,6 +158,8 @@ class RelativeStateEstimator {
   bool plausible(const mpc::FrameMotion& imu) const;
 
   EstimatorConfig config_;
+  double forward_delay_s_;
+  Eigen::Vector3d rotor_drag_B_per_s_;
   bool filtered_frame_;
   bool drag_;  // the prediction models rotor drag
   double gate_with_velocity_, gate_without_velocity_;

@@ -18,8 +18,7 @@ struct WeightsConfig {
   double rate_xy = 10.0;                          // on wx, wy
   double rate_z = 10.0;                           // on wz
   double terminal_scale = 1.0;                    // Q_N = scale * Q
-  void visit(ConfigVisitor& v);
-  void validate() const;
+  void visit(ConfigVisitor& v);  // every field's range
 };
 
 // The authors' |v_z| <= b state bound, soft: a one-sided penalty w max(0, |v_z| - b)^2 at
@@ -27,10 +26,9 @@ struct WeightsConfig {
 // adds to Q and q on v_z alone, where the bound is exceeded).
 struct VerticalSpeedBoundConfig {
   bool enabled = false;
-  double max_mps = 1.0;    // b, in [0.05, 20] m/s
-  double weight = 1e5;     // w, in [1e-3, 1e7] (s^2/m^2): against the position's 500, a 3 m step down held 5 % over b
-  void visit(ConfigVisitor& v);
-  void validate() const;
+  double max_mps = 1.0;    // b
+  double weight = 1e5;     // w (s^2/m^2): against the position's 500, a 3 m step down held 5 % over b
+  void visit(ConfigVisitor& v);  // every field's range
 };
 
 struct ControllerConfig {
@@ -49,7 +47,7 @@ struct ControllerConfig {
   // held. Infinite: the paper's beta held over the whole horizon. In a flight it is the
   // controller's beta.hold_s (onboard::mpcOnVehicle; not an MPC key).
   double beta_hold_s = std::numeric_limits<double>::infinity();
-  bool feedforward = false;          // u_ref from the reference's flatness T, w instead of hover
+  bool feedforward = true;           // u_ref from the reference's flatness T, w (false: hover, the paper)
   VerticalSpeedBoundConfig vz_bound;
   int qp_max_iterations = QpSettings{}.max_iterations;  // active-set iterations per QP
   int sqp_max_iterations = 50;       // solver sqp

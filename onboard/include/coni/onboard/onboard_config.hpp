@@ -5,9 +5,10 @@
 // and `beta:` (the frame's angular acceleration from the target gyro). The flatness
 // feed-forward (`feedforward`) and the soft |v_z| bound (`vz_bound:`) are the MPC's own keys.
 // and `model:` (what it models of the vehicle; the MPC's input bounds are the vehicle's limits).
-// Presets (`--controller NAME`): `default` (the features docs/controller.md measures, on; equal
-// to OnboardConfig{}) and `baseline` (the paper's formulation), each a YAML over the built-in
-// defaults.
+// Presets (`--controller NAME`): `default` (the features docs/controller.md measures, on: the
+// built-in defaults, OnboardConfig{}; its YAML sets nothing) and `baseline` (the paper's
+// formulation, OnboardConfig::paperLoop(); its YAML is the only definition), each a YAML over
+// the built-in defaults.
 #include <string>
 #include <vector>
 
@@ -22,9 +23,13 @@ struct EstimatorSection {
   bool enabled = true;       // the MPC runs on the estimator's output; false: on the newest measurement and the filtered IMU (the paper)
   bool known_delays = true;  // the closed loop: inputs fused at their stamps, forward_delay_s = the mean command delay
   bool turn_world_bias = true;  // the MPC turns the estimator's W-fixed bias with W over its horizon (false: f held, as in the paper)
-  estimation::EstimatorConfig filter = defaultFilter();  // its keys sit beside the two above
+  double forward_delay_s = 0.0;  // with known_delays false: how far past the time asked the output is predicted
+  estimation::EstimatorConfig filter = defaultFilter();  // its keys sit beside the ones above
   void visit(ConfigVisitor& v);
   void validate() const;
+  // How far the estimator predicts: with known_delays the mean command delay the vehicle knows,
+  // else forward_delay_s.
+  double forwardDelay_s(double command_delay_s) const;
   static estimation::EstimatorConfig defaultFilter();
 };
 
@@ -50,16 +55,15 @@ struct ModelSection {
 };
 
 struct OnboardConfig {
-  mpc::ControllerConfig mpc = defaultMpc();  // visited at the top level
+  mpc::ControllerConfig mpc;  // visited at the top level
   EstimatorSection estimator;
   BetaSection beta;
   ModelSection model;
   void visit(ConfigVisitor& v);
   void validate() const;
-  static mpc::ControllerConfig defaultMpc();
-  // The paper's formulation around a given MPC config: no estimator, beta as the IMU stream
-  // gives it; the MPC's own keys (feed-forward, the |v_z| bound) as given.
-  static OnboardConfig paperLoop(const mpc::ControllerConfig& mpc);
+  // The paper's formulation, the `baseline` preset (presets/baseline.yaml): no estimator, beta
+  // as the IMU stream gives it (zero), hover as the input reference, no |v_z| bound, no drag.
+  static OnboardConfig paperLoop();
 };
 
 inline constexpr const char* kDefaultControllerPreset = "default";

@@ -34,8 +34,9 @@ class OnboardController {
   // `modelled`: the vehicle the controller models (modelledVehicle(config, flown)): its limits
   // bound the MPC's inputs, its rotor drag enters the model unless model.rotor_drag is false.
   // `command_delay_s`: the known mean delay from the step to when its command applies (with
-  // estimator.known_delays it replaces estimator.forward_delay_s). Throws InputError for an
-  // invalid config or vehicle.
+  // estimator.known_delays the estimator's forward delay, else estimator.forward_delay_s). The
+  // estimator gets both as inputs beside its config. Throws InputError for an invalid config
+  // or vehicle.
   OnboardController(const OnboardConfig& config, const vehicles::VehicleDescription& modelled, double command_delay_s);
   const OnboardConfig& config() const { return config_; }
   const vehicles::VehicleDescription& modelledVehicle() const { return modelled_; }

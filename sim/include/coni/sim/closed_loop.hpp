@@ -147,13 +147,12 @@ struct FlightResult {
 // duration, at touchdown (stop_at_touchdown), or when it fails (metrics.outcome). The
 // controller models the vehicle it flies (simulator_config.vehicle) unless its model section
 // names another. `controller_config` names the preset: onboard::controllerPreset("default")
-// (equal to OnboardConfig{}, the CLI's default) or ("baseline"), or OnboardConfig::paperLoop.
+// (equal to OnboardConfig{}, the CLI's default) or ("baseline", equal to OnboardConfig::paperLoop()).
 // Throws InputError for invalid configs or options.
 FlightResult fly(SimulatorConfig simulator_config, const onboard::OnboardConfig& controller_config,
                  const mpc::ReferenceWindow& window, const FlightOptions& options);
-// The paper's loop around an MPC config: fly() with OnboardConfig::paperLoop(mpc_config).
-FlightResult flyPaperLoop(SimulatorConfig simulator_config, const mpc::ControllerConfig& mpc_config,
-                          const mpc::ReferenceWindow& window, const FlightOptions& options);
+// The paper's loop: fly() with OnboardConfig::paperLoop(), the baseline preset.
+FlightResult flyPaperLoop(SimulatorConfig simulator_config, const mpc::ReferenceWindow& window, const FlightOptions& options);
 // The delay after which a command computed now applies, on average: transport plus the mean
 // computation time (when drawn). What the vehicle knows of its own delays.
 double meanCommandDelay_s(const DelayConfig& delay);

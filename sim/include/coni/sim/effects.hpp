@@ -19,7 +19,6 @@ struct WindConfig {
   Eigen::Vector3d gust_sigma_W_mps = Eigen::Vector3d::Zero();  // stationary 1 sigma per axis, in [0, 10]
   Eigen::Vector3d gust_time_constant_s{5.0, 5.0, 1.0};          // tau per axis, in [0.01, 1000]
   void visit(ConfigVisitor& v);
-  void validate() const;
   bool enabled() const { return mean_W_mps.any() || gust_sigma_W_mps.any(); }
 };
 
@@ -30,7 +29,6 @@ struct MismatchConfig {
   double thrust_curve_nonlinearity = 0.0;  // u -> u + c u (1 - u), u = command / max, c in [-0.9, 0.9]
   Eigen::Vector3d cog_offset_B_m = Eigen::Vector3d::Zero();  // centre of gravity from the rotors' centre, |each| <= 0.05
   void visit(ConfigVisitor& v);
-  void validate() const;
   bool enabled() const {
     return mass_error != 0.0 || thrust_coefficient_error != 0.0 || thrust_curve_nonlinearity != 0.0 || cog_offset_B_m.any();
   }
@@ -41,7 +39,6 @@ struct RateGyroConfig {
   double noise_radps = 0.0;                             // 1 sigma per axis per rate-loop sample, in [0, 1]
   Eigen::Vector3d bias_B_radps = Eigen::Vector3d::Zero();  // |each| <= 0.5
   void visit(ConfigVisitor& v);
-  void validate() const;
   bool enabled() const { return noise_radps > 0.0 || bias_B_radps.any(); }
 };
 
@@ -54,9 +51,9 @@ struct DelayConfig {
   double computation_sd_s = 0.0012;     // and its spread, 1.2 ms
   double computation_min_s = 0.001;     // in [0, max_s]
   double computation_max_s = 0.01;      // in [min_s, 0.1]
-  double transport_s = 0.0;             // in [0, 0.1]: the link from the computer to the rate loop
+  double transport_s = 0.0;             // the link from the computer to the rate loop
   void visit(ConfigVisitor& v);
-  void validate() const;
+  void validate() const;  // min_s <= max_s
   bool enabled() const { return computation_enabled || transport_s > 0.0; }
 };
 
@@ -66,7 +63,6 @@ struct GroundEffectConfig {
   bool enabled = false;
   double rotor_radius_m = 0.0635;  // 5-inch propellers; in (0, 0.5]
   void visit(ConfigVisitor& v);
-  void validate() const;
   double gain(double height_m) const;  // the thrust factor at a height above the deck
 };
 
@@ -82,7 +78,6 @@ struct ContactConfig {
   double damping_Ns_per_m = 40.0;     // per skid, in [0, 1000]
   double friction = 0.6;              // Coulomb coefficient, in [0, 2]
   void visit(ConfigVisitor& v);
-  void validate() const;
   int skidCount() const { return skid_half_x_m == 0.0 && skid_half_y_m == 0.0 ? 1 : 4; }
   Eigen::Vector3d skid_B_m(int i) const;
 };

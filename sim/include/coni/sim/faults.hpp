@@ -16,11 +16,10 @@ namespace coni::sim {
 // [start_s, start_s + duration_s); with rate_per_s > 0, windows of duration_s that start as a
 // Poisson process of that rate from start_s on (seeded).
 struct FaultWindow {
-  double start_s = 0.0;     // in [0, 3600]
-  double duration_s = 0.0;  // in [0, 3600]; 0 = off
-  double rate_per_s = 0.0;  // in [0, 10]
-  void visitWindow(ConfigVisitor& v);
-  void validateWindow(const std::string& name) const;
+  double start_s = 0.0;
+  double duration_s = 0.0;  // 0 = off
+  double rate_per_s = 0.0;
+  void visitWindow(ConfigVisitor& v);  // the three fields with their ranges
   bool enabled() const { return duration_s > 0.0; }
 };
 
@@ -31,24 +30,24 @@ struct EstimateNanFault : FaultWindow {  // every estimate that arrives is NaN
   void visit(ConfigVisitor& v) { visitWindow(v); }
 };
 struct EstimateOutlierFault : FaultWindow {  // every estimate is off by magnitude_m in a random direction
-  double magnitude_m = 1.0;                  // in [0, 100]
+  double magnitude_m = 1.0;
   void visit(ConfigVisitor& v);
 };
 struct ImuDropoutFault : FaultWindow {  // the target IMU delivers no sample (the filter holds)
   void visit(ConfigVisitor& v) { visitWindow(v); }
 };
 struct ImuOutlierFault : FaultWindow {  // every IMU sample carries a spike in a random direction
-  double accel_mps2 = 20.0;             // in [0, 1000]
-  double gyro_radps = 2.0;              // in [0, 100]
+  double accel_mps2 = 20.0;
+  double gyro_radps = 2.0;
   void visit(ConfigVisitor& v);
 };
 struct LatencyStepFault : FaultWindow {  // the estimate's latency grows by extra_latency_s
-  double extra_latency_s = 0.1;          // in [0, 1]
+  double extra_latency_s = 0.1;
   void visit(ConfigVisitor& v);
 };
 struct RotorLossFault : FaultWindow {  // one rotor loses a fraction of its thrust
   int rotor = 0;                       // 0..3
-  double fraction = 0.3;               // in [0, 1]
+  double fraction = 0.3;
   void visit(ConfigVisitor& v);
 };
 
@@ -60,8 +59,7 @@ struct FaultsConfig {
   ImuOutlierFault imu_outlier;
   LatencyStepFault latency_step;
   RotorLossFault rotor_loss;
-  void visit(ConfigVisitor& v);
-  void validate() const;
+  void visit(ConfigVisitor& v);  // every window's range: validateConfig() checks them
   // Throws InputError naming the fault's start_s when a fault on opens at or after a flight
   // of `duration_s` ends: it would never act, yet be counted (docs/simulator.md).
   void validateWithin(double duration_s) const;

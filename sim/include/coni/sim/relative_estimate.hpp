@@ -21,25 +21,25 @@ QuadrotorState worldStateFromRelative(const TargetState& target, const mpc::Rela
 // A slowly varying error (a first-order Gauss-Markov process per axis), as a camera or
 // radio localisation's error drifts with the geometry rather than being new at each sample.
 struct CorrelatedNoiseConfig {
-  double position_m = 0.0;       // stationary 1 sigma per axis, in [0, 10]; 0 = off
-  double velocity_mps = 0.0;     // in [0, 10]
-  double time_constant_s = 1.0;  // in [0.001, 1000]
-  void visit(ConfigVisitor& v);
-  void validate() const;
+  double position_m = 0.0;       // stationary 1 sigma per axis; 0 = off
+  double velocity_mps = 0.0;
+  double time_constant_s = 1.0;
+  void visit(ConfigVisitor& v);  // the fields with their ranges
 };
 
-struct EstimateNoiseConfig {
-  double position_m = 0.025;    // white, 1 sigma per axis, in [0, 10]
-  double velocity_mps = 0.025;  // white, 1 sigma per axis, in [0, 10]
-  double attitude_rad = 0.044;  // 1 sigma per axis of the rotation vector (a rotation about a random axis), in [0, 1]
-  double latency_s = 0.0;       // the estimate describes the truth this long ago, in [0, 1]
-  double rate_hz = 0.0;         // 0: a fresh estimate at every control step (the paper's); else in [1, 1000]
+// The simulated localisation system (YAML `localisation:`): its measurements' noise,
+// outliers, dropouts, rate and latency. Not the controller's estimator (`estimator:`).
+struct LocalisationConfig {
+  double position_m = 0.025;    // white, 1 sigma per axis
+  double velocity_mps = 0.025;  // white, 1 sigma per axis
+  double attitude_rad = 0.044;  // 1 sigma per axis of the rotation vector (a rotation about a random axis)
+  double latency_s = 0.0;       // a measurement describes the truth this long ago
+  double rate_hz = 0.0;         // 0: a fresh measurement at every control step (the paper's)
   CorrelatedNoiseConfig correlated;
-  double outlier_probability = 0.0;  // per measurement, in [0, 1]
-  double outlier_m = 0.5;            // an outlier's position error, random direction, in [0, 100]
-  double dropout_probability = 0.0;  // per measurement: it never arrives, in [0, 1)
-  void visit(ConfigVisitor& v);
-  void validate() const;
+  double outlier_probability = 0.0;  // per measurement
+  double outlier_m = 0.5;            // an outlier's position error, random direction
+  double dropout_probability = 0.0;  // per measurement: it never arrives
+  void visit(ConfigVisitor& v);  // the fields with their ranges
 };
 
 // One relative measurement as a localisation system delivers it: the state it describes at
@@ -56,7 +56,7 @@ struct RelativeMeasurement {
 // controller's filter (estimation::RelativeStateEstimator).
 class SimulatedLocalisation {
  public:
-  SimulatedLocalisation(const EstimateNoiseConfig& config, std::uint64_t seed);
+  SimulatedLocalisation(const LocalisationConfig& config, std::uint64_t seed);
   // The paper's estimate (rate_hz 0): records the truth at time t_s (call at every control
   // step, in time order) and returns the newest recorded truth at least latency_s +
   // extra_latency_s old, with fresh noise.
@@ -68,11 +68,11 @@ class SimulatedLocalisation {
   // A measurement of `truth` taken now (rate_hz > 0): noise, outliers and faults as above.
   bool measureNow(double stamp_s, const mpc::RelativeState& truth, unsigned fault_mask, double fault_outlier_m,
                   RelativeMeasurement& out);
-  const EstimateNoiseConfig& config() const { return config_; }
+  const LocalisationConfig& config() const { return config_; }
 
  private:
   bool finish(double stamp_s, unsigned fault_mask, double fault_outlier_m, RelativeMeasurement& out);
-  EstimateNoiseConfig config_;
+  LocalisationConfig config_;
   RandomStream position_noise_, velocity_noise_, attitude_noise_;
   RandomStream correlated_noise_, outlier_draws_, dropout_draws_, fault_draws_;
   Eigen::Vector3d correlated_p_ = Eigen::Vector3d::Zero(), correlated_v_ = Eigen::Vector3d::Zero();

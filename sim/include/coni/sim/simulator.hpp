@@ -31,7 +31,7 @@ struct SimulatorConfig {
   vehicles::VehicleDescription vehicle;
   QuadrotorConfig quadrotor;
   ImuConfig imu;
-  EstimateNoiseConfig estimate;
+  LocalisationConfig localisation;
   WindConfig wind;
   MismatchConfig mismatch;
   RateGyroConfig rate_gyro;

@@ -23,7 +23,6 @@ struct VibrationConfig {
   Eigen::Vector3d accel_mps2 = Eigen::Vector3d::Zero();  // amplitude per axis, in [0, 100]; 0 = off
   Eigen::Vector3d gyro_radps = Eigen::Vector3d::Zero();  // in [0, 10]
   void visit(ConfigVisitor& v);
-  void validate() const;
   bool enabled() const { return accel_mps2.any() || gyro_radps.any(); }
 };
 
@@ -42,7 +41,6 @@ struct ImuConfig {
   VibrationConfig vibration;
   double latency_s = 0.0;            // the controller gets the filtered sample this much later, in [0, 1]
   void visit(ConfigVisitor& v);
-  void validate() const;
 };
 
 // One raw sample with its time, for an estimator.

@@ -26,7 +26,7 @@ struct SCurveConfig {
                                            // ring run (mean 0.15 m/s, max 0.38 m/s, never reversing)
   double speed_period_s = 10.0;
   void visit(ConfigVisitor& v);
-  void validate(double speed_mps) const;
+  double leastSpeed_mps(double speed_mps) const;  // over a period, at the mean speed speed_mps
 };
 
 struct RandomMotionConfig {
@@ -36,7 +36,6 @@ struct RandomMotionConfig {
   double max_yaw_accel_radps2 = 0.5;
   int components = 4;                  // sinusoids each in speed and heading
   void visit(ConfigVisitor& v);
-  void validate() const;
 };
 
 struct DeckConfig {
@@ -47,7 +46,6 @@ struct DeckConfig {
   double heave_amplitude_m = 0.2;
   double heave_period_s = 8.0;
   void visit(ConfigVisitor& v);
-  void validate() const;
 };
 
 struct MotionConfig {
@@ -61,7 +59,7 @@ struct MotionConfig {
   RandomMotionConfig random;
   DeckConfig deck;
   void visit(ConfigVisitor& v);
-  void validate() const;
+  void validate() const;  // type known, the s-curve's speed never below 0
 };
 
 const std::vector<std::string>& motionTypes();

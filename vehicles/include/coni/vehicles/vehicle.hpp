@@ -16,21 +16,19 @@ namespace coni::vehicles {
 // The autopilot's body-rate loop, a PID on the measured rate (derivative on the measurement,
 // the integral clamped per axis).
 struct RateLoopGains {
-  Eigen::Vector3d kp_per_s{20.0, 20.0, 8.0};     // angular accel per rate error, each in [0, 200]
-  Eigen::Vector3d ki_per_s2{5.0, 5.0, 2.0};      // each in [0, 1000]
-  Eigen::Vector3d kd{0.0, 0.0, 0.0};             // each in [0, 1]
-  double integral_limit_rad = 0.3;               // anti-windup clamp, in [0, 10]
-  void visit(ConfigVisitor& v);
-  void validate() const;
+  Eigen::Vector3d kp_per_s{20.0, 20.0, 8.0};     // angular accel per rate error
+  Eigen::Vector3d ki_per_s2{5.0, 5.0, 2.0};    
+  Eigen::Vector3d kd{0.0, 0.0, 0.0};
+  double integral_limit_rad = 0.3;               // anti-windup clamp
+  void visit(ConfigVisitor& v);  // the fields with their ranges
 };
 
 // Drag of the body moving through air: rotor drag linear in the body-frame air velocity
 // (a = -R diag(k) R^T v_air, mass-normalised), body drag quadratic (a = -c |v_air| v_air).
 struct VehicleDrag {
-  Eigen::Vector3d rotor_drag_B_per_s = Eigen::Vector3d::Zero();  // kx, ky, kz, each in [0, 2]
-  double body_drag_per_m = 0.0;                                   // c = rho Cd A / (2 m), in [0, 1]
-  void visit(ConfigVisitor& v);
-  void validate() const;
+  Eigen::Vector3d rotor_drag_B_per_s = Eigen::Vector3d::Zero();  // kx, ky, kz
+  double body_drag_per_m = 0.0;                                   // c = rho Cd A / (2 m)
+  void visit(ConfigVisitor& v);  // the fields with their ranges
   bool any() const { return rotor_drag_B_per_s.any() || body_drag_per_m > 0.0; }
 };
 

@@ -259,7 +259,8 @@ class YamlConfigReader final : public ConfigVisitor {
   std::unique_ptr<Impl> impl_;
 };
 
-// Writes the visited values as commented YAML: the documented defaults of a config.
+// Writes the visited values as commented YAML: the documented defaults of a config, each
+// declared range after its doc ("step_s: 0.1  # shooting interval (s); in [0.001, 1]").
 class YamlConfigWriter final : public ConfigVisitor {
  public:
   std::string text() const { return text_; }

@@ -3,6 +3,7 @@
 // its own that is off by default (the paper's simulation) so that a study can switch them on
 // one at a time: wind (drag is the vehicle's, vehicles/vehicle.hpp), model mismatch, the rate loop's gyro, computation and
 // transport delay, ground effect, and skid contact with the deck.
+// Each field's range is declared with its doc in visit() (`coni sim-config` prints both).
 #include <cstdint>
 
 #include <Eigen/Core>
@@ -15,19 +16,19 @@ namespace coni::sim {
 // Wind in W: a mean plus a first-order Gauss-Markov gust per axis (the Dryden spectrum's
 // first-order form): gust' = -gust / tau + sigma sqrt(2 / tau) w.
 struct WindConfig {
-  Eigen::Vector3d mean_W_mps = Eigen::Vector3d::Zero();        // |each| <= 20
-  Eigen::Vector3d gust_sigma_W_mps = Eigen::Vector3d::Zero();  // stationary 1 sigma per axis, in [0, 10]
-  Eigen::Vector3d gust_time_constant_s{5.0, 5.0, 1.0};          // tau per axis, in [0.01, 1000]
+  Eigen::Vector3d mean_W_mps = Eigen::Vector3d::Zero();
+  Eigen::Vector3d gust_sigma_W_mps = Eigen::Vector3d::Zero();  // stationary 1 sigma per axis
+  Eigen::Vector3d gust_time_constant_s{5.0, 5.0, 1.0};          // tau per axis
   void visit(ConfigVisitor& v);
   bool enabled() const { return mean_W_mps.any() || gust_sigma_W_mps.any(); }
 };
 
 // The true vehicle differs from its description (what its rate loop and the controller assume).
 struct MismatchConfig {
-  double mass_error = 0.0;              // true mass = mass_kg (1 + this), in [-0.5, 0.5]
-  double thrust_coefficient_error = 0.0;  // each rotor gives (1 + this) times its commanded thrust, in [-0.5, 0.5]
-  double thrust_curve_nonlinearity = 0.0;  // u -> u + c u (1 - u), u = command / max, c in [-0.9, 0.9]
-  Eigen::Vector3d cog_offset_B_m = Eigen::Vector3d::Zero();  // centre of gravity from the rotors' centre, |each| <= 0.05
+  double mass_error = 0.0;              // true mass = mass_kg (1 + this)
+  double thrust_coefficient_error = 0.0;  // each rotor gives (1 + this) times its commanded thrust
+  double thrust_curve_nonlinearity = 0.0;  // c in u -> u + c u (1 - u), u = command / max
+  Eigen::Vector3d cog_offset_B_m = Eigen::Vector3d::Zero();  // centre of gravity from the rotors' centre
   void visit(ConfigVisitor& v);
   bool enabled() const {
     return mass_error != 0.0 || thrust_coefficient_error != 0.0 || thrust_curve_nonlinearity != 0.0 || cog_offset_B_m.any();
@@ -36,8 +37,8 @@ struct MismatchConfig {
 
 // The gyro of the quadrotor's own rate loop: the PID sees rate + bias + white noise.
 struct RateGyroConfig {
-  double noise_radps = 0.0;                             // 1 sigma per axis per rate-loop sample, in [0, 1]
-  Eigen::Vector3d bias_B_radps = Eigen::Vector3d::Zero();  // |each| <= 0.5
+  double noise_radps = 0.0;                             // 1 sigma per axis per rate-loop sample
+  Eigen::Vector3d bias_B_radps = Eigen::Vector3d::Zero();
   void visit(ConfigVisitor& v);
   bool enabled() const { return noise_radps > 0.0 || bias_B_radps.any(); }
 };
@@ -61,7 +62,7 @@ struct DelayConfig {
 // rotor plane's height above the deck, held at its value for h = R / 2 closer in.
 struct GroundEffectConfig {
   bool enabled = false;
-  double rotor_radius_m = 0.0635;  // 5-inch propellers; in (0, 0.5]
+  double rotor_radius_m = 0.0635;  // 5-inch propellers
   void visit(ConfigVisitor& v);
   double gain(double height_m) const;  // the thrust factor at a height above the deck
 };
@@ -71,18 +72,18 @@ struct GroundEffectConfig {
 // the plane is pushed out by a spring-damper with Coulomb friction (smoothed below 1 cm/s).
 struct ContactConfig {
   bool enabled = false;
-  double skid_half_x_m = 0.0;    // in [0, 0.5]
-  double skid_half_y_m = 0.0;    // in [0, 0.5]
-  double skid_height_m = 0.02;   // from the body's centre down to the skids, in [0, 0.5]
-  double stiffness_N_per_m = 5000.0;  // per skid, in [10, 1e5] (stable with the 1 ms step)
-  double damping_Ns_per_m = 40.0;     // per skid, in [0, 1000]
-  double friction = 0.6;              // Coulomb coefficient, in [0, 2]
+  double skid_half_x_m = 0.0;
+  double skid_half_y_m = 0.0;
+  double skid_height_m = 0.02;   // from the body's centre down to the skids
+  double stiffness_N_per_m = 5000.0;  // per skid (stable with the 1 ms step)
+  double damping_Ns_per_m = 40.0;     // per skid
+  double friction = 0.6;              // Coulomb coefficient
   void visit(ConfigVisitor& v);
   int skidCount() const { return skid_half_x_m == 0.0 && skid_half_y_m == 0.0 ? 1 : 4; }
   Eigen::Vector3d skid_B_m(int i) const;
 };
 
-// First-order Gauss-Markov process per axis, exactly discretised: x' = a x + sigma sqrt(1 - a^2) w,
+// First-order Gauss-Markov process per axis, exactly discretised: x' = a x + sigma sqrt(1 - a^2) w
 // a = exp(-dt / tau). Stationary from the first draw.
 class GaussMarkov3 {
  public:

@@ -1,5 +1,5 @@
 #pragma once
-// The world-frame simulation: the target and the quadrotor integrated independently in W,
+// The world-frame simulation: the target and the quadrotor integrated independently in W
 // the target IMU and the relative estimate derived from them. It never uses the relative
 // model, so that it can test it.
 #include <cstdint>
@@ -18,11 +18,11 @@ namespace coni::sim {
 
 struct SimulatorConfig {
   std::uint64_t seed = 1;                    // every random draw of a run follows from it
-  double step_s = 0.001;                     // world integration step (RK4) and rate-loop period, in [1e-4, 0.01]
+  double step_s = 0.001;                     // world integration step (RK4) and rate-loop period
   bool start_from_reference = true;          // fly(): start on the reference's first state; false: at the initial_* below
   Eigen::Vector3d start_offset_N_m = Eigen::Vector3d::Zero();       // added to the start: a start away from the reference
-  Eigen::Vector3d initial_position_N_m{-1.0, 0.0, 2.0};  // quadrotor start, relative to the target, |each| <= 100
-  Eigen::Vector3d initial_velocity_N_mps = Eigen::Vector3d::Zero();  // its dp/dt in N, |each| <= 30
+  Eigen::Vector3d initial_position_N_m{-1.0, 0.0, 2.0};  // quadrotor start, relative to the target
+  Eigen::Vector3d initial_velocity_N_mps = Eigen::Vector3d::Zero();  // its dp/dt in N
   Eigen::Vector3d initial_rotation_N_rad = Eigen::Vector3d::Zero();  // rotation vector of its q_NB, |.| <= pi
   MotionConfig motion;
   // The vehicle flown (YAML key `vehicle`: a shipped name or a vehicle YAML's path, read into

@@ -4,6 +4,7 @@
 // has no error but its noise; the realistic profile adds a lever arm (the IMU at r in N reads
 // f + beta x r + Omega x (Omega x r)), misalignment, scale error, bias, vibration at the
 // engine's frequency and a latency.
+// Each field's range is declared with its doc in visit() (`coni sim-config` prints both).
 #include <cstdint>
 #include <deque>
 #include <vector>
@@ -19,27 +20,27 @@ namespace coni::sim {
 
 // A sinusoidal vibration per axis at one frequency, each axis its own (seeded) phase.
 struct VibrationConfig {
-  double frequency_hz = 0.0;  // in [0, 10000]; above half the sample rate it aliases, as on a real IMU
-  Eigen::Vector3d accel_mps2 = Eigen::Vector3d::Zero();  // amplitude per axis, in [0, 100]; 0 = off
-  Eigen::Vector3d gyro_radps = Eigen::Vector3d::Zero();  // in [0, 10]
+  double frequency_hz = 0.0;  // above half the sample rate it aliases, as on a real IMU
+  Eigen::Vector3d accel_mps2 = Eigen::Vector3d::Zero();  // amplitude per axis; 0 = off
+  Eigen::Vector3d gyro_radps = Eigen::Vector3d::Zero();
   void visit(ConfigVisitor& v);
   bool enabled() const { return accel_mps2.any() || gyro_radps.any(); }
 };
 
 struct ImuConfig {
-  double rate_hz = 200.0;            // in [10, 2000], a whole number of simulation steps
-  double accel_noise_mps2 = 0.025;   // 1 sigma per axis, on the specific force, in [0, 10]
-  double gyro_noise_radps = 0.044;   // 1 sigma per axis, on Omega, in [0, 1]
-  int filter_window = 10;            // samples in the moving average; 1 = no filter; in [1, 1000]
+  double rate_hz = 200.0;            // a whole number of simulation steps
+  double accel_noise_mps2 = 0.025;   // 1 sigma per axis, on the specific force
+  double gyro_noise_radps = 0.044;   // 1 sigma per axis, on Omega
+  int filter_window = 10;            // samples in the moving average; 1 = no filter
   bool estimate_beta = false;        // beta from the filtered gyro; the paper feeds zero
-  Eigen::Vector3d lever_arm_N_m = Eigen::Vector3d::Zero();       // where the IMU is in N, |each| <= 10
-  Eigen::Vector3d misalignment_rad = Eigen::Vector3d::Zero();    // rotation vector from N's axes to the IMU's, |each| <= 0.2
-  Eigen::Vector3d accel_scale_error = Eigen::Vector3d::Zero();   // reads (1 + this) times, per axis, |each| <= 0.2
-  Eigen::Vector3d gyro_scale_error = Eigen::Vector3d::Zero();    // |each| <= 0.2
-  Eigen::Vector3d accel_bias_mps2 = Eigen::Vector3d::Zero();     // |each| <= 5
-  Eigen::Vector3d gyro_bias_radps = Eigen::Vector3d::Zero();     // |each| <= 0.5
+  Eigen::Vector3d lever_arm_N_m = Eigen::Vector3d::Zero();       // where the IMU is in N
+  Eigen::Vector3d misalignment_rad = Eigen::Vector3d::Zero();    // rotation vector from N's axes to the IMU's
+  Eigen::Vector3d accel_scale_error = Eigen::Vector3d::Zero();   // reads (1 + this) times, per axis
+  Eigen::Vector3d gyro_scale_error = Eigen::Vector3d::Zero();
+  Eigen::Vector3d accel_bias_mps2 = Eigen::Vector3d::Zero();
+  Eigen::Vector3d gyro_bias_radps = Eigen::Vector3d::Zero();
   VibrationConfig vibration;
-  double latency_s = 0.0;            // the controller gets the filtered sample this much later, in [0, 1]
+  double latency_s = 0.0;            // the controller gets the filtered sample this much later
   void visit(ConfigVisitor& v);
 };
 

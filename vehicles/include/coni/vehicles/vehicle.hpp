@@ -13,7 +13,7 @@
 
 namespace coni::vehicles {
 
-// The autopilot's body-rate loop, a PID on the measured rate (derivative on the measurement,
+// The autopilot's body-rate loop, a PID on the measured rate (derivative on the measurement
 // the integral clamped per axis).
 struct RateLoopGains {
   Eigen::Vector3d kp_per_s{20.0, 20.0, 8.0};     // angular accel per rate error
@@ -36,8 +36,8 @@ struct VehicleDrag {
 struct VehicleLimits {
   double thrust_min_mps2 = 2.0;     // in [0, g)
   double thrust_max_mps2 = 19.9;    // in (g, thrust_to_weight g]: what the rotors give
-  double rate_max_xy_radps = 3.14;  // |wx|, |wy|, in (0, 50]
-  double rate_max_z_radps = 3.14;   // |wz|, in (0, 50]
+  double rate_max_xy_radps = 3.14;  // |wx|, |wy|
+  double rate_max_z_radps = 3.14;   // |wz|
   void visit(ConfigVisitor& v);
 };
 
@@ -53,13 +53,13 @@ struct VehicleSources {
 
 struct VehicleDescription {
   std::string name = "paper";           // what reports call it
-  double mass_kg = 0.5918;              // in [0.05, 50]
-  double thrust_to_weight = 2.03;       // all rotors at full thrust over the weight, in (1, 10]
-  double hover_throttle = 0.4926;       // the autopilot's normalised thrust (0..1) that hovers, in (0, 1)
-  Eigen::Vector3d inertia_kgm2{2.3e-3, 2.4e-3, 4.0e-3};  // diagonal, in B; each in [1e-6, 10]
-  double arm_length_m = 0.072;          // rotor offset from the centre along x and along y, in [0.01, 2]
-  double yaw_torque_per_thrust_m = 0.016;  // rotor drag torque per rotor thrust, in (0, 0.5]
-  double motor_time_constant_s = 0.03;  // first-order lag of each rotor's thrust, in [0.002, 1]
+  double mass_kg = 0.5918;
+  double thrust_to_weight = 2.03;       // all rotors at full thrust over the weight
+  double hover_throttle = 0.4926;       // the autopilot's normalised thrust (0..1) that hovers
+  Eigen::Vector3d inertia_kgm2{2.3e-3, 2.4e-3, 4.0e-3};  // diagonal, in B
+  double arm_length_m = 0.072;          // rotor offset from the centre along x and along y
+  double yaw_torque_per_thrust_m = 0.016;  // rotor drag torque per rotor thrust
+  double motor_time_constant_s = 0.03;  // first-order lag of each rotor's thrust
   RateLoopGains rate_loop;
   VehicleDrag drag;
   VehicleLimits limits;

@@ -22,8 +22,10 @@ Eigen::Matrix2d predictCovariance(const Eigen::Matrix2d& P, double dt, double q2
 void FrameFilterConfig::visit(ConfigVisitor& v) {
   v.field("gyro_sigma_radps", gyro_sigma_radps, "1 sigma per axis of one target gyro sample", Range::openLow(0.0, 10.0));
   v.field("beta_rate_noise_radps3_rthz", beta_rate_noise_radps3_rthz,
-          "white noise driving d(beta)/dt (rad/s^3 per root Hz): larger follows faster, with more noise", Range::openLow(0.0, 1000.0));
-  v.field("accel_sigma_mps2", accel_sigma_mps2, "1 sigma per axis of one target accelerometer sample", Range::openLow(0.0, 100.0));
+          "white noise driving d(beta)/dt (rad/s^3 per root Hz): larger follows faster, with more noise",
+          Range::openLow(0.0, 1000.0));
+  v.field("accel_sigma_mps2", accel_sigma_mps2, "1 sigma per axis of one target accelerometer sample",
+          Range::openLow(0.0, 100.0));
   v.field("f_slope_rate_noise_mps4_rthz", f_slope_rate_noise_mps4_rthz,
           "white noise driving d^2 f / dt^2 (m/s^4 per root Hz)", Range::openLow(0.0, 10000.0));
 }

@@ -84,38 +84,56 @@ const char* resetReasonName(ResetReason reason) {
 }
 
 void EstimatorConfig::visit(ConfigVisitor& v) {
-  v.field("measurement_latency_s", measurement_latency_s, "addMeasurementReceived: a measurement describes this long before it arrives", Range::closed(0.0, 1.0));
-  v.field("imu_latency_s", imu_latency_s, "addImuReceived: an IMU sample describes this long before it arrives", Range::closed(0.0, 1.0));
+  v.field("measurement_latency_s", measurement_latency_s, "addMeasurementReceived: a measurement describes this long before it arrives",
+          Range::closed(0.0, 1.0));
+  v.field("imu_latency_s", imu_latency_s, "addImuReceived: an IMU sample describes this long before it arrives",
+          Range::closed(0.0, 1.0));
   v.field("position_sigma_m", position_sigma_m, "measurement noise on p, 1 sigma per axis", Range::openLow(0.0, 10.0));
   v.field("velocity_sigma_mps", velocity_sigma_mps, "measurement noise on v, 1 sigma per axis", Range::openLow(0.0, 10.0));
-  v.field("attitude_sigma_rad", attitude_sigma_rad, "measurement noise on the attitude, 1 sigma per axis of the rotation vector", Range::openLow(0.0, 1.0));
-  v.field("gate_probability", gate_probability, "chi-square gate: the share of consistent measurements it accepts; 1 turns it off", Range::closed(0.9, 1.0));
-  v.field("reset_after_rejections", reset_after_rejections, "this many gate rejections in a row re-anchor the filter at the last one", Range::closed(1, 10000));
-  v.field("accel_noise_mps2_rthz", accel_noise_mps2_rthz, "process noise: white acceleration on v (m/s^2 per root Hz)", Range::openLow(0.0, 100.0));
-  v.field("rate_noise_radps_rthz", rate_noise_radps_rthz, "process noise: white body rate on the attitude (rad/s per root Hz)", Range::openLow(0.0, 10.0));
+  v.field("attitude_sigma_rad", attitude_sigma_rad, "measurement noise on the attitude, 1 sigma per axis of the rotation vector",
+          Range::openLow(0.0, 1.0));
+  v.field("gate_probability", gate_probability, "chi-square gate: the share of consistent measurements it accepts; 1 turns it off",
+          Range::closed(0.9, 1.0));
+  v.field("reset_after_rejections", reset_after_rejections, "this many gate rejections in a row re-anchor the filter at the last one",
+          Range::closed(1, 10000));
+  v.field("accel_noise_mps2_rthz", accel_noise_mps2_rthz, "process noise: white acceleration on v (m/s^2 per root Hz)",
+          Range::openLow(0.0, 100.0));
+  v.field("rate_noise_radps_rthz", rate_noise_radps_rthz, "process noise: white body rate on the attitude (rad/s per root Hz)",
+          Range::openLow(0.0, 10.0));
   v.field("estimate_bias", estimate_bias, "estimate a specific-force bias in N (IMU bias, thrust scale, drag)");
-  v.field("bias_walk_mps3_rthz", bias_walk_mps3_rthz, "white noise driving the bias's rate (m/s^3 per root Hz)", Range::openLow(0.0, 10.0));
+  v.field("bias_walk_mps3_rthz", bias_walk_mps3_rthz, "white noise driving the bias's rate (m/s^3 per root Hz)",
+          Range::openLow(0.0, 10.0));
   v.field("estimate_world_bias", estimate_world_bias,
           "estimate a second bias constant in W (drag in a steady wind), which turns in N at the frame's rate");
-  v.field("world_bias_walk_mps3_rthz", world_bias_walk_mps3_rthz, "white noise driving the W-fixed bias's rate (m/s^3 per root Hz)", Range::openLow(0.0, 10.0));
-  v.field("initial_world_bias_sigma_mps2", initial_world_bias_sigma_mps2, "W-fixed bias sigma at a start", Range::openLow(0.0, 10.0));
-  v.field("initial_velocity_sigma_mps", initial_velocity_sigma_mps, "velocity sigma at a start from a measurement without velocity", Range::openLow(0.0, 100.0));
+  v.field("world_bias_walk_mps3_rthz", world_bias_walk_mps3_rthz, "white noise driving the W-fixed bias's rate (m/s^3 per root Hz)",
+          Range::openLow(0.0, 10.0));
+  v.field("initial_world_bias_sigma_mps2", initial_world_bias_sigma_mps2, "W-fixed bias sigma at a start",
+          Range::openLow(0.0, 10.0));
+  v.field("initial_velocity_sigma_mps", initial_velocity_sigma_mps, "velocity sigma at a start from a measurement without velocity",
+          Range::openLow(0.0, 100.0));
   v.field("initial_bias_sigma_mps2", initial_bias_sigma_mps2, "bias sigma at a start", Range::openLow(0.0, 10.0));
   v.field("frame_source", frame_source, "Omega for prediction and output: filtered (the frame filter) or raw (the samples)");
   v.field("max_step_s", max_step_s, "longest RK4 step of the prediction", Range::closed(1e-4, 0.05));
-  v.field("measurement_timeout_s", measurement_timeout_s, "status predicting when the newest fused measurement is older than this", Range::openLow(0.0, 10.0));
+  v.field("measurement_timeout_s", measurement_timeout_s, "status predicting when the newest fused measurement is older than this",
+          Range::openLow(0.0, 10.0));
   v.field("max_imu_gap_s", max_imu_gap_s, "a longer gap between IMU samples resets the filter", Range::openLow(0.0, 1.0));
   v.field("max_extrapolation_s", max_extrapolation_s,
           "the output is predicted at most this far past the newest IMU sample (more than imu_latency_s and the forward delay)",
           Range::openLow(0.0, 1.0));
-  v.field("max_position_sigma_m", max_position_sigma_m, "a larger position sigma counts as diverged: reset", Range::openLow(0.0, 1000.0));
-  v.field("max_range_m", max_range_m, "a larger |p| counts as diverged: reset; a measurement with one is invalid", Range::openLow(0.0, 1e6));
-  v.field("max_speed_mps", max_speed_mps, "a larger |v| counts as diverged: reset; a measurement with one is invalid", Range::openLow(0.0, 1e4));
-  v.field("max_specific_force_mps2", max_specific_force_mps2, "an IMU sample's |f| or a command's thrust beyond is invalid", Range::openLow(kGravity_mps2, 1e4));
-  v.field("max_rate_radps", max_rate_radps, "an IMU sample's |Omega| or a command's |w| beyond is invalid", Range::openLow(0.0, 1e3));
+  v.field("max_position_sigma_m", max_position_sigma_m, "a larger position sigma counts as diverged: reset",
+          Range::openLow(0.0, 1000.0));
+  v.field("max_range_m", max_range_m, "a larger |p| counts as diverged: reset; a measurement with one is invalid",
+          Range::openLow(0.0, 1e6));
+  v.field("max_speed_mps", max_speed_mps, "a larger |v| counts as diverged: reset; a measurement with one is invalid",
+          Range::openLow(0.0, 1e4));
+  v.field("max_specific_force_mps2", max_specific_force_mps2, "an IMU sample's |f| or a command's thrust beyond is invalid",
+          Range::openLow(kGravity_mps2, 1e4));
+  v.field("max_rate_radps", max_rate_radps, "an IMU sample's |Omega| or a command's |w| beyond is invalid",
+          Range::openLow(0.0, 1e3));
   // About 1.3 kB a state: 10000 is 13 MB.
   v.field("imu_history", imu_history, "IMU samples (with their states) kept for roll-back", Range::closed(4, 10000));
-  v.field("measurement_history", measurement_history, "measurements kept for re-fusion after a roll-back", Range::closed(2, 1000));
+  v.field("measurement_history", measurement_history, "measurements kept for re-fusion after a roll-back",
+          Range::closed(2, 1000));
   v.field("command_history", command_history, "commands kept", Range::closed(2, 10000));
   v.section("frame", frame, "the frame filter: f, Omega and beta for the output");
 }

@@ -60,7 +60,8 @@ void BetaSection::visit(ConfigVisitor& v) {
           "IMU stream gives it: zero, as in the paper)");
   v.field("hold_s", hold_s,
           "how far into the horizon the frame's rate follows beta, Omega(t) = Omega + beta min(t, hold_s), then held: an "
-          "angular acceleration rarely lasts the whole horizon (at least horizon_s: over the whole horizon, as in the paper)", Range::closed(0.0, 1e3));
+          "angular acceleration rarely lasts the whole horizon (at least horizon_s: over the whole horizon, as in the paper)",
+          Range::closed(0.0, 1e3));
 }
 
 void BetaSection::validate() const {

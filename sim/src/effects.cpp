@@ -7,20 +7,25 @@ namespace coni::sim {
 
 void WindConfig::visit(ConfigVisitor& v) {
   v.field("mean_W_mps", mean_W_mps, "mean wind in W; 0 with no gusts = off", Range::within(20.0));
-  v.field("gust_sigma_W_mps", gust_sigma_W_mps, "gusts: stationary 1 sigma per axis of a first-order Gauss-Markov process", Range::closed(0.0, 10.0));
-  v.field("gust_time_constant_s", gust_time_constant_s, "gusts: correlation time per axis (Dryden: length scale / airspeed)", Range::closed(0.01, 1000.0));
+  v.field("gust_sigma_W_mps", gust_sigma_W_mps, "gusts: stationary 1 sigma per axis of a first-order Gauss-Markov process",
+          Range::closed(0.0, 10.0));
+  v.field("gust_time_constant_s", gust_time_constant_s, "gusts: correlation time per axis (Dryden: length scale / airspeed)",
+          Range::closed(0.01, 1000.0));
 }
 
 void MismatchConfig::visit(ConfigVisitor& v) {
   v.field("mass_error", mass_error, "true mass = quadrotor.mass_kg (1 + this)", Range::within(0.5));
-  v.field("thrust_coefficient_error", thrust_coefficient_error, "each rotor gives (1 + this) times the thrust asked of it", Range::within(0.5));
+  v.field("thrust_coefficient_error", thrust_coefficient_error, "each rotor gives (1 + this) times the thrust asked of it",
+          Range::within(0.5));
   v.field("thrust_curve_nonlinearity", thrust_curve_nonlinearity,
           "c: a rotor asked for u of its maximum gives u + c u (1 - u) (rate-loop mode)", Range::within(0.9));
-  v.field("cog_offset_B_m", cog_offset_B_m, "centre of gravity from the rotors' centre, in B (rate-loop mode)", Range::within(0.05));
+  v.field("cog_offset_B_m", cog_offset_B_m, "centre of gravity from the rotors' centre, in B (rate-loop mode)",
+          Range::within(0.05));
 }
 
 void RateGyroConfig::visit(ConfigVisitor& v) {
-  v.field("noise_radps", noise_radps, "1 sigma per axis of the rate loop's gyro, per rate-loop sample; 0 = off", Range::closed(0.0, 1.0));
+  v.field("noise_radps", noise_radps, "1 sigma per axis of the rate loop's gyro, per rate-loop sample; 0 = off",
+          Range::closed(0.0, 1.0));
   v.field("bias_B_radps", bias_B_radps, "its bias, in B", Range::within(0.5));
 }
 
@@ -50,9 +55,11 @@ double GroundEffectConfig::gain(double height_m) const {
 
 void ContactConfig::visit(ConfigVisitor& v) {
   v.field("enabled", enabled, "skids in the deck plane are pushed out (spring-damper, Coulomb friction)");
-  v.field("skid_half_x_m", skid_half_x_m, "skids at (+-half_x, +-half_y, -height) in B; both halves 0: one point", Range::closed(0.0, 0.5));
+  v.field("skid_half_x_m", skid_half_x_m, "skids at (+-half_x, +-half_y, -height) in B; both halves 0: one point",
+          Range::closed(0.0, 0.5));
   v.field("skid_half_y_m", skid_half_y_m, "", Range::closed(0.0, 0.5));
-  v.field("skid_height_m", skid_height_m, "from the body's centre down to the skids; touchdown is a skid on the deck", Range::closed(0.0, 0.5));
+  v.field("skid_height_m", skid_height_m, "from the body's centre down to the skids; touchdown is a skid on the deck",
+          Range::closed(0.0, 0.5));
   v.field("stiffness_N_per_m", stiffness_N_per_m, "per skid", Range::closed(10.0, 1e5));
   v.field("damping_Ns_per_m", damping_Ns_per_m, "per skid, on the normal speed", Range::closed(0.0, 1000.0));
   v.field("friction", friction, "Coulomb coefficient", Range::closed(0.0, 2.0));

@@ -21,7 +21,8 @@ void FaultWindow::visitWindow(ConfigVisitor& v) {
 
 void EstimateOutlierFault::visit(ConfigVisitor& v) {
   visitWindow(v);
-  v.field("magnitude_m", magnitude_m, "each estimate's position is this far off, in a random direction", Range::closed(0.0, 100.0));
+  v.field("magnitude_m", magnitude_m, "each estimate's position is this far off, in a random direction",
+          Range::closed(0.0, 100.0));
 }
 
 void ImuOutlierFault::visit(ConfigVisitor& v) {

@@ -32,9 +32,11 @@ QuadrotorState worldStateFromRelative(const TargetState& target, const mpc::Rela
 }
 
 void CorrelatedNoiseConfig::visit(ConfigVisitor& v) {
-  v.field("position_m", position_m, "stationary 1 sigma per axis of a Gauss-Markov error on p; 0 = off", Range::closed(0.0, 10.0));
+  v.field("position_m", position_m, "stationary 1 sigma per axis of a Gauss-Markov error on p; 0 = off",
+          Range::closed(0.0, 10.0));
   v.field("velocity_mps", velocity_mps, "the same on v", Range::closed(0.0, 10.0));
-  v.field("time_constant_s", time_constant_s, "its correlation time: autocorrelation exp(-lag / this)", Range::closed(0.001, 1000.0));
+  v.field("time_constant_s", time_constant_s, "its correlation time: autocorrelation exp(-lag / this)",
+          Range::closed(0.001, 1000.0));
 }
 
 void LocalisationConfig::visit(ConfigVisitor& v) {
@@ -45,9 +47,11 @@ void LocalisationConfig::visit(ConfigVisitor& v) {
   v.field("rate_hz", rate_hz, "0: a fresh measurement at every control step (the paper's); else measurements at this rate",
           Range::closed(1.0, 1000.0).orZero());
   v.section("correlated", correlated, "noise correlated in time (Gauss-Markov)");
-  v.field("outlier_probability", outlier_probability, "per measurement, the chance it is an outlier", Range::closed(0.0, 1.0));
+  v.field("outlier_probability", outlier_probability, "per measurement, the chance it is an outlier",
+          Range::closed(0.0, 1.0));
   v.field("outlier_m", outlier_m, "an outlier's position error, in a random direction", Range::closed(0.0, 100.0));
-  v.field("dropout_probability", dropout_probability, "per measurement, the chance it never arrives", Range::openHigh(0.0, 1.0));
+  v.field("dropout_probability", dropout_probability, "per measurement, the chance it never arrives",
+          Range::openHigh(0.0, 1.0));
 }
 
 SimulatedLocalisation::SimulatedLocalisation(const LocalisationConfig& config, std::uint64_t seed)

@@ -29,7 +29,8 @@ void SimulatorConfig::visit(ConfigVisitor& v) {
           "fly: start on the reference's first state (true) or at initial_position/velocity/rotation (false)");
   v.field("start_offset_N_m", start_offset_N_m, "fly: added to the start position, a start away from the reference",
           Range::within(100.0));
-  v.field("initial_position_N_m", initial_position_N_m, "quadrotor start relative to the target, in N", Range::within(100.0));
+  v.field("initial_position_N_m", initial_position_N_m, "quadrotor start relative to the target, in N",
+          Range::within(100.0));
   v.field("initial_velocity_N_mps", initial_velocity_N_mps, "its relative velocity dp/dt in N", Range::within(30.0));
   v.field("initial_rotation_N_rad", initial_rotation_N_rad, "rotation vector of its attitude q_NB");
   v.section("motion", motion, "the target's motion in W");

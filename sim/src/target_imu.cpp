@@ -9,7 +9,8 @@
 namespace coni::sim {
 
 void VibrationConfig::visit(ConfigVisitor& v) {
-  v.field("frequency_hz", frequency_hz, "of the vibration (an engine's or motor's); aliases above half the sample rate", Range::closed(0.0, 10000.0));
+  v.field("frequency_hz", frequency_hz, "of the vibration (an engine's or motor's); aliases above half the sample rate",
+          Range::closed(0.0, 10000.0));
   v.field("accel_mps2", accel_mps2, "amplitude per axis on the specific force; 0 = off", Range::closed(0.0, 100.0));
   v.field("gyro_radps", gyro_radps, "amplitude per axis on the gyro", Range::closed(0.0, 10.0));
 }

@@ -27,9 +27,11 @@ constexpr double kWeights[4] = {0.3626837833783620, 0.3137066458778873, 0.222381
 }  // namespace
 
 void SCurveConfig::visit(ConfigVisitor& v) {
-  v.field("heading_amplitude_rad", heading_amplitude_rad, "heading swings +- this about the initial yaw", Range::closed(0.0, 3.2));
+  v.field("heading_amplitude_rad", heading_amplitude_rad, "heading swings +- this about the initial yaw",
+          Range::closed(0.0, 3.2));
   v.field("period_s", period_s, "period of the heading swing", Range::closed(0.5, 3600.0));
-  v.field("speed_amplitude_mps", speed_amplitude_mps, "A in speed = speed_mps + A sin(x) - B cos(2x), x = 2 pi t / speed_period_s", Range::closed(0.0, 30.0));
+  v.field("speed_amplitude_mps", speed_amplitude_mps, "A in speed = speed_mps + A sin(x) - B cos(2x), x = 2 pi t / speed_period_s",
+          Range::closed(0.0, 30.0));
   v.field("speed_second_harmonic_mps", speed_second_harmonic_mps, "B in the speed above", Range::within(30.0));
   v.field("speed_period_s", speed_period_s, "period of the speed variation", Range::closed(0.5, 3600.0));
 }

@@ -110,7 +110,8 @@ void SweepSpec::visit(ConfigVisitor& v) {
   v.section("r_m", r_m, "range r: the point (or the reference's start) at x = -r in N, m, in [0, 100]");
   v.section("v_mps", v_mps, "the target's speed on its circle, m/s, in [0, 10]");
   v.section("omega_radps", omega_radps, "the target's yaw rate (circle radius v / omega), rad/s, in [-10, 10]");
-  v.field("seeds", seeds, "runs per (r, v, omega) cell, with seeds first_seed, first_seed + 1, ... (1 to 1000)", Range::closed(1, kMaxSeedsPerCell));
+  v.field("seeds", seeds, "runs per (r, v, omega) cell, with seeds first_seed, first_seed + 1, ... (1 to 1000)",
+          Range::closed(1, kMaxSeedsPerCell));
   v.field("first_seed", first_seed, "the first cell seed (the simulator seed of the run)");
   v.field("duration_s", duration_s, "simulated time; 0: 20 s for a point, the reference + 5 s (3 laps if periodic)");
   v.field("profile", profile, "simulator profile, applied before the simulator keys");

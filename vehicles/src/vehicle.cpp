@@ -11,7 +11,8 @@ void RateLoopGains::visit(ConfigVisitor& v) {
   v.field("kp_per_s", kp_per_s, "proportional gain: angular accel per rate error (1/s)", Range::closed(0.0, 200.0));
   v.field("ki_per_s2", ki_per_s2, "integral gain (1/s^2)", Range::closed(0.0, 1000.0));
   v.field("kd", kd, "derivative gain on the measured rate", Range::closed(0.0, 1.0));
-  v.field("integral_limit_rad", integral_limit_rad, "anti-windup clamp of the integral, per axis (rad)", Range::closed(0.0, 10.0));
+  v.field("integral_limit_rad", integral_limit_rad, "anti-windup clamp of the integral, per axis (rad)",
+          Range::closed(0.0, 10.0));
 }
 
 void VehicleDrag::visit(ConfigVisitor& v) {
@@ -70,12 +71,16 @@ std::vector<std::string> VehicleSources::missing() const {
 void VehicleDescription::visit(ConfigVisitor& v) {
   v.field("name", name, "what reports call this vehicle");
   v.field("mass_kg", mass_kg, "the vehicle's mass (kg)", Range::closed(0.05, 50.0));
-  v.field("thrust_to_weight", thrust_to_weight, "all rotors at full thrust over the weight (above 1 to hover)", Range::openLow(1.0, 10.0));
-  v.field("hover_throttle", hover_throttle, "the autopilot's normalised thrust (0..1) that holds a hover", Range::open(0.0, 1.0));
+  v.field("thrust_to_weight", thrust_to_weight, "all rotors at full thrust over the weight (above 1 to hover)",
+          Range::openLow(1.0, 10.0));
+  v.field("hover_throttle", hover_throttle, "the autopilot's normalised thrust (0..1) that holds a hover",
+          Range::open(0.0, 1.0));
   v.field("inertia_kgm2", inertia_kgm2, "diagonal of the inertia in B (kg m^2)", Range::closed(1e-6, 10.0));
   v.field("arm_length_m", arm_length_m, "rotor offset from the centre along x and along y (m)", Range::closed(0.01, 2.0));
-  v.field("yaw_torque_per_thrust_m", yaw_torque_per_thrust_m, "rotor drag torque per unit rotor thrust (m)", Range::openLow(0.0, 0.5));
-  v.field("motor_time_constant_s", motor_time_constant_s, "first-order lag of each rotor's thrust (s), at least two 1 ms steps", Range::closed(0.002, 1.0));
+  v.field("yaw_torque_per_thrust_m", yaw_torque_per_thrust_m, "rotor drag torque per unit rotor thrust (m)",
+          Range::openLow(0.0, 0.5));
+  v.field("motor_time_constant_s", motor_time_constant_s, "first-order lag of each rotor's thrust (s), at least two 1 ms steps",
+          Range::closed(0.002, 1.0));
   v.section("rate_loop", rate_loop, "the autopilot's body-rate PID");
   v.section("drag", drag, "drag of the body moving through the air");
   v.section("limits", limits, "the controller's input bounds on this vehicle");

@@ -65,7 +65,7 @@ int flyCommand(const std::vector<std::string>& argv, std::ostream& out) {
   sim::SimulatorConfig simulator_config = loadSimulatorConfig(simulator, simulator_set);
   if (motion) {
     simulator_config.motion.type = *motion;
-    simulator_config.validate();
+    validateConfig(simulator_config);
   }
   requireMotionOptionsRead(simulator, simulator_set, simulator_config.motion.type);
   const onboard::OnboardConfig onboard_config = loadControllerConfig(controller, controller_overrides);

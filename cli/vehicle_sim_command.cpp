@@ -253,7 +253,7 @@ int vehicleSimCommand(const std::vector<std::string>& argv, std::ostream& out) {
   sim::SimulatorConfig simulator_config = loadSimulatorConfig(simulator, simulator_set);
   if (motion) {
     simulator_config.motion.type = *motion;
-    simulator_config.validate();
+    validateConfig(simulator_config);
   }
   requireMotionOptionsRead(simulator, simulator_set, simulator_config.motion.type);
 
@@ -352,7 +352,7 @@ int vehicleSimCommand(const std::vector<std::string>& argv, std::ostream& out) {
       .value("local_odometry_hz", sim_options.rates.local_odometry_hz)
       .value("timesync_hz", sim_options.rates.timesync_hz)
       .value("target_imu_hz", simulator_config.imu.rate_hz)
-      .value("odometry_hz", simulator_config.estimate.rate_hz > 0.0 ? simulator_config.estimate.rate_hz
+      .value("odometry_hz", simulator_config.localisation.rate_hz > 0.0 ? simulator_config.localisation.rate_hz
                                                                      : 1.0 / sim_options.measurement_period_s)
       .endObject();
   writeConfigJson(json, "simulator", simulator_config);

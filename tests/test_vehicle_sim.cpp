@@ -585,7 +585,7 @@ TEST(VehicleSimulation, TheOnboardControllerOnItsMessagesLandsOnACirclingTargetA
     // m/s of its speed. Its place is the localisation's error then, as the estimator filters it,
     // drawn differently in the two runs (see above): within twice its horizontal sigma (both
     // profiles' white and correlated parts: 2.5 cm per axis, 3.5 cm horizontally).
-    const double sigma = std::hypot(config.estimate.position_m, config.estimate.correlated.position_m) * std::sqrt(2.0);
+    const double sigma = std::hypot(config.localisation.position_m, config.localisation.correlated.position_m) * std::sqrt(2.0);
     EXPECT_NEAR(through.touchdown.track_t_s, in_fly.time_s, 0.1);
     EXPECT_NEAR(through.touchdown.position_error_m, in_fly.position_error_m, 2.0 * sigma);
     EXPECT_NEAR(through.touchdown.speed_mps, in_fly.relative_speed_mps, 0.1);

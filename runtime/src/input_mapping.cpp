@@ -32,7 +32,7 @@ InputMapper::InputMapper(const RuntimeConfig& config, std::uint8_t own_system, s
       timesync_(config.timesync),
       relative_clock_(config.arrival_clock),
       imu_clock_(config.arrival_clock) {
-  config_.validate();
+  validateConfig(config_);
 }
 
 InputEvent InputMapper::refuse(Refusal refusal) {

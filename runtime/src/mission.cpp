@@ -43,7 +43,7 @@ const char* abortReasonName(AbortReason reason) {
 }
 
 Mission::Mission(const MissionSetup& setup, const RuntimeConfig& config) : setup_(setup), config_(config) {
-  config_.validate();
+  validateConfig(config_);
   if (!(setup_.track_duration_s >= 0.0) || !setup_.start_N_m.allFinite() || !setup_.end_N_m.allFinite())
     throw std::invalid_argument("Mission: a finite start, end and duration >= 0");
   transitions_.reserve(kMaxTransitions);

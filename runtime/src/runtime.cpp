@@ -88,8 +88,8 @@ RuntimeResult runOnboard(const RuntimeSetup& setup, const std::atomic<int>& stop
                          const std::function<void(const RuntimeEvent&)>& on_event) {
   if (setup.reference == nullptr) throw std::invalid_argument("runOnboard: no reference");
   const RuntimeConfig& config = setup.config;
-  config.validate();
-  setup.controller.validate();
+  validateConfig(config);
+  validateConfig(setup.controller);
   const std::uint8_t own_system = static_cast<std::uint8_t>(config.systems.autopilot);
   const std::uint8_t autopilot = own_system;
 

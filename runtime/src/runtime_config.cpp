@@ -22,9 +22,9 @@ void SystemIds::visit(ConfigVisitor& v) {
   v.field("localisation", localisation, "the relative localisation's system id: its body-FRD ODOMETRY");
 }
 void SystemIds::validate() const {
-  systemId("systems.autopilot", autopilot);
-  systemId("systems.target", target);
-  systemId("systems.localisation", localisation);
+  systemId("autopilot", autopilot);
+  systemId("target", target);
+  systemId("localisation", localisation);
   if (target == autopilot || localisation == autopilot || target == localisation)
     throw InputError("systems: the autopilot, target and localisation ids must differ, got " + std::to_string(autopilot) + ", " +
                      std::to_string(target) + ", " + std::to_string(localisation));
@@ -36,9 +36,9 @@ void StaleLimits::visit(ConfigVisitor& v) {
   v.field("autopilot_heartbeat_s", autopilot_heartbeat_s, "abort when no autopilot HEARTBEAT arrived for this long (s)");
 }
 void StaleLimits::validate() const {
-  positive("stale.relative_state_s", relative_state_s);
-  positive("stale.target_imu_s", target_imu_s);
-  positive("stale.autopilot_heartbeat_s", autopilot_heartbeat_s);
+  positive("relative_state_s", relative_state_s);
+  positive("target_imu_s", target_imu_s);
+  positive("autopilot_heartbeat_s", autopilot_heartbeat_s);
 }
 
 void Geofence::visit(ConfigVisitor& v) {
@@ -47,9 +47,9 @@ void Geofence::visit(ConfigVisitor& v) {
   v.field("min_height_m", min_height_m, "abort below this height, the floor (m; the pad is 0)");
 }
 void Geofence::validate() const {
-  positive("geofence.radius_m", radius_m);
-  positive("geofence.max_height_m", max_height_m);
-  require(std::isfinite(min_height_m) && min_height_m < 0.0, "geofence.min_height_m", min_height_m,
+  positive("radius_m", radius_m);
+  positive("max_height_m", max_height_m);
+  require(std::isfinite(min_height_m) && min_height_m < 0.0, "min_height_m", min_height_m,
           "must be below the pad (< 0), or a touchdown would leave the fence");
 }
 
@@ -73,23 +73,23 @@ void MissionTimings::visit(ConfigVisitor& v) {
   v.field("abort_linger_s", abort_linger_s, "after an abort, heartbeat and logging go on this long before exit 1 (s)");
 }
 void MissionTimings::validate() const {
-  positive("mission.wait_inputs_timeout_s", wait_inputs_timeout_s);
-  positive("mission.stream_before_switch_s", stream_before_switch_s);
-  positive("mission.command_retry_s", command_retry_s);
-  positive("mission.mode_switch_timeout_s", mode_switch_timeout_s);
-  positive("mission.arm_timeout_s", arm_timeout_s);
-  positive("mission.wait_pilot_timeout_s", wait_pilot_timeout_s);
-  positive("mission.start_tolerance_m", start_tolerance_m);
-  positive("mission.start_speed_mps", start_speed_mps);
-  require(std::isfinite(start_settle_s) && start_settle_s >= 0.0, "mission.start_settle_s", start_settle_s, "must be >= 0");
-  positive("mission.start_timeout_s", start_timeout_s);
-  positive("mission.transfer_speed_mps", transfer_speed_mps);
-  positive("mission.landing_speed_mps", landing_speed_mps);
-  positive("mission.landing_timeout_margin_s", landing_timeout_margin_s);
-  positive("mission.touchdown_height_m", touchdown_height_m);
-  require(std::isfinite(min_thrust_hold_s) && min_thrust_hold_s >= 0.0, "mission.min_thrust_hold_s", min_thrust_hold_s, "must be >= 0");
-  positive("mission.disarm_timeout_s", disarm_timeout_s);
-  require(std::isfinite(abort_linger_s) && abort_linger_s >= 0.0, "mission.abort_linger_s", abort_linger_s, "must be >= 0");
+  positive("wait_inputs_timeout_s", wait_inputs_timeout_s);
+  positive("stream_before_switch_s", stream_before_switch_s);
+  positive("command_retry_s", command_retry_s);
+  positive("mode_switch_timeout_s", mode_switch_timeout_s);
+  positive("arm_timeout_s", arm_timeout_s);
+  positive("wait_pilot_timeout_s", wait_pilot_timeout_s);
+  positive("start_tolerance_m", start_tolerance_m);
+  positive("start_speed_mps", start_speed_mps);
+  require(std::isfinite(start_settle_s) && start_settle_s >= 0.0, "start_settle_s", start_settle_s, "must be >= 0");
+  positive("start_timeout_s", start_timeout_s);
+  positive("transfer_speed_mps", transfer_speed_mps);
+  positive("landing_speed_mps", landing_speed_mps);
+  positive("landing_timeout_margin_s", landing_timeout_margin_s);
+  positive("touchdown_height_m", touchdown_height_m);
+  require(std::isfinite(min_thrust_hold_s) && min_thrust_hold_s >= 0.0, "min_thrust_hold_s", min_thrust_hold_s, "must be >= 0");
+  positive("disarm_timeout_s", disarm_timeout_s);
+  require(std::isfinite(abort_linger_s) && abort_linger_s >= 0.0, "abort_linger_s", abort_linger_s, "must be >= 0");
 }
 
 void DivergenceRule::visit(ConfigVisitor& v) {
@@ -99,9 +99,9 @@ void DivergenceRule::visit(ConfigVisitor& v) {
           "abort when the MPC's x0 is this far from the newest measured position (m)");
 }
 void DivergenceRule::validate() const {
-  require(max_resets >= 1, "divergence.max_resets", max_resets, "must be >= 1");
-  require(max_fallback_steps >= 1, "divergence.max_fallback_steps", max_fallback_steps, "must be >= 1");
-  positive("divergence.max_x0_from_measurement_m", max_x0_from_measurement_m);
+  require(max_resets >= 1, "max_resets", max_resets, "must be >= 1");
+  require(max_fallback_steps >= 1, "max_fallback_steps", max_fallback_steps, "must be >= 1");
+  positive("max_x0_from_measurement_m", max_x0_from_measurement_m);
 }
 
 void RuntimeConfig::visit(ConfigVisitor& v) {
@@ -119,8 +119,8 @@ void RuntimeConfig::visit(ConfigVisitor& v) {
   v.field("realtime", realtime, "try SCHED_FIFO and mlockall (reported, never fatal)");
   v.field("realtime_priority", realtime_priority, "the SCHED_FIFO priority");
 }
+// The sections' own rules run in validateConfig, each under its section's path.
 void RuntimeConfig::validate() const {
-  systems.validate();
   require(std::isfinite(control_period_s) && control_period_s >= 0.001 && control_period_s <= 0.1, "control_period_s",
           control_period_s, "must be in [0.001, 0.1] s");
   require(std::isfinite(heartbeat_period_s) && heartbeat_period_s > 0.0 && heartbeat_period_s <= 2.0, "heartbeat_period_s",
@@ -128,20 +128,6 @@ void RuntimeConfig::validate() const {
   require(std::isfinite(command_delay_s) && command_delay_s >= 0.0 && command_delay_s <= 0.2, "command_delay_s", command_delay_s,
           "must be in [0, 0.2] s");
   require(imu_filter_window >= 1 && imu_filter_window <= 1000, "imu_filter_window", imu_filter_window, "must be in [1, 1000]");
-  stale.validate();
-  geofence.validate();
-  mission.validate();
-  divergence.validate();
-  try {
-    timesync.validate();
-  } catch (const InputError& error) {
-    throw InputError(std::string("timesync.") + error.what());
-  }
-  try {
-    arrival_clock.validate();
-  } catch (const InputError& error) {
-    throw InputError(std::string("arrival_clock.") + error.what());
-  }
   require(realtime_priority >= 1 && realtime_priority <= 99, "realtime_priority", realtime_priority, "must be in [1, 99]");
 }
 

@@ -86,7 +86,7 @@ VehicleSimulation::VehicleSimulation(const sim::SimulatorConfig& simulator, cons
       attitude_period_steps_(periodSteps(options.rates.attitude_hz, config_.step_s)),
       odometry_period_steps_(periodSteps(options.rates.local_odometry_hz, config_.step_s)),
       timesync_period_steps_(periodSteps(options.rates.timesync_hz, config_.step_s)),
-      measurement_period_steps_(config_.estimate.rate_hz > 0.0 ? 1 : periodSteps(1.0 / options.measurement_period_s, config_.step_s)),
+      measurement_period_steps_(config_.localisation.rate_hz > 0.0 ? 1 : periodSteps(1.0 / options.measurement_period_s, config_.step_s)),
       truth_period_steps_(periodSteps(1.0 / options.truth_period_s, config_.step_s)) {
   simulator_.keepImuSamples(true);
   held_relative_ = simulator_.trueRelativeState();

@@ -47,7 +47,7 @@ struct VehicleSimOptions {
   // Clocks: the target's boot time and the UNIX time at simulation time 0.
   double target_boot_age_s = 1000.0;
   double unix_at_start_s = 1.7e9;
-  // The paper's estimate (estimate.rate_hz 0) is drawn at this period: ODOMETRY at 100 Hz.
+  // The paper's estimate (localisation.rate_hz 0) is drawn at this period: ODOMETRY at 100 Hz.
   double measurement_period_s = 0.01;
   // e_true against the reference (null: not measured) from the arrival of "coni: tracking",
   // over the flight's length (sim::FlightRules: 20 s for a point); a landing ends at touchdown.

@@ -1,7 +1,6 @@
 #include "coni/playback/flight_log.hpp"
 
 #include <algorithm>
-#include <optional>
 #include <stdexcept>
 
 #include "coni/common/error.hpp"
@@ -54,30 +53,9 @@ FlightLog parseFlightLog(const std::string& text, const std::string& source) {
   return parseFlightLog(in, source);
 }
 
-namespace {
-
-// A string (or null) input of the run, `"inputs":{..."key":"text"...}`: nullopt when the key is
-// absent (or the log has no run line); "" for null. The run line was checked when read.
-std::optional<std::string> runInput(const std::string& run_json, const std::string& key) {
-  if (run_json.empty()) return std::nullopt;
-  for (const JsonLeaf& leaf : flattenJson(run_json, '.'))
-    if (leaf.key == "inputs." + key) return leaf.text;
-  return std::nullopt;
-}
-
-}  // namespace
-
 void requireFlownFile(const FlightLog& log, const std::string& what, const std::string& option, const std::string& path,
                       const std::string& digest) {
-  const std::optional<std::string> flown = runInput(log.run_json, what + "_fnv1a64");
-  if (!flown || *flown == digest) return;
-  const std::string flown_path = runInput(log.run_json, what).value_or("");
-  if (flown->empty())
-    throw InputError(option + " " + path + ": " + log.source + " was flown without a " + what + " (its run line: " + what +
-                     " null), so this is not the one it flew");
-  throw InputError(option + " " + path + ": not the " + what + " " + log.source + " flew: its bytes' fnv1a64 is " + digest +
-                   ", the log's run line records " + (flown_path.empty() ? std::string("one") : "'" + flown_path + "'") +
-                   " with fnv1a64 " + *flown);
+  sim::requireFlownFile(log.run_json, log.source, what, option, path, digest);
 }
 
 FlightLog readFlightLog(const std::string& path) {

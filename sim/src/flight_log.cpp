@@ -4,10 +4,12 @@
 #include <charconv>
 #include <cmath>
 #include <fstream>
+#include <optional>
 #include <stdexcept>
 
 #include "coni/common/csv.hpp"
 #include "coni/common/error.hpp"
+#include "coni/common/json_read.hpp"
 
 namespace coni::sim {
 
@@ -279,6 +281,32 @@ std::vector<LoggedPose> readFlightLogPoses(InputLines& in, const std::string& pa
 std::vector<LoggedPose> readFlightLogPoses(const std::string& path) {
   InputLines in(path, kMaxCsvBytes);  // a directory or a device is refused before it is read
   return readFlightLogPoses(in, path);
+}
+
+namespace {
+
+// A string (or null) input of the run, `"inputs":{..."key":"text"...}`: nullopt when the key is
+// absent (or the log has no run line); "" for null. The run line was checked when read.
+std::optional<std::string> runInput(const std::string& run_json, const std::string& key) {
+  if (run_json.empty()) return std::nullopt;
+  for (const JsonLeaf& leaf : flattenJson(run_json, '.'))
+    if (leaf.key == "inputs." + key) return leaf.text;
+  return std::nullopt;
+}
+
+}  // namespace
+
+void requireFlownFile(const std::string& run_json, const std::string& log_source, const std::string& what,
+                      const std::string& option, const std::string& path, const std::string& digest) {
+  const std::optional<std::string> flown = runInput(run_json, what + "_fnv1a64");
+  if (!flown || *flown == digest) return;
+  const std::string flown_path = runInput(run_json, what).value_or("");
+  if (flown->empty())
+    throw InputError(option + " " + path + ": " + log_source + " was flown without a " + what + " (its run line: " + what +
+                     " null), so this is not the one it flew");
+  throw InputError(option + " " + path + ": not the " + what + " " + log_source + " flew: its bytes' fnv1a64 is " + digest +
+                   ", the log's run line records " + (flown_path.empty() ? std::string("one") : "'" + flown_path + "'") +
+                   " with fnv1a64 " + *flown);
 }
 
 }  // namespace coni::sim

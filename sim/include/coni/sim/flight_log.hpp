@@ -78,6 +78,14 @@ const std::vector<std::string>& flightLogColumns(FlightLogContent content = Flig
 const std::vector<std::string>& flightLogTruthColumns();
 bool isFlightLogTruthColumn(std::string_view name);
 
+// Throws InputError unless the file given as `option` (`path`, its bytes' FNV-1a 64 `digest`)
+// is the `what` ("reference" or "scene") that the log read from `log_source` flew, by its run
+// line's inputs (`reference_fnv1a64`, `scene_fnv1a64`; `run_json` checked as one JSON object):
+// another file, or one given for a log that flew none, is refused naming both. A log without
+// that record (no run line, an older coni) passes.
+void requireFlownFile(const std::string& run_json, const std::string& log_source, const std::string& what,
+                      const std::string& option, const std::string& path, const std::string& digest);
+
 // What a reader asks of a log. The clearance check reads the truth poses of either version
 // (and of a log whose estimate went NaN under a fault); the playback page every column of
 // this version, each value finite. Both need the truth. A log has the truth group whole or

@@ -166,6 +166,7 @@ add_subdirectory(sim)
 add_subdirectory(trajectories)
 add_subdirectory(study)
 add_subdirectory(playback)
+add_subdirectory(export)
 add_subdirectory(cli)
 
 install(EXPORT coniTargets NAMESPACE coni:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/coni)

@@ -35,8 +35,9 @@ add_executable(coni_tests
   test_vehicle.cpp
   test_mavlink.cpp
   test_link.cpp
-  test_link_clock.cpp)
-target_link_libraries(coni_tests PRIVATE coni_px4 coni_mavlink coni_link coni_study coni_sim coni_estimation coni_minco coni_flatness coni_trajectories coni_geometry coni_playback GTest::gtest_main)
+  test_link_clock.cpp
+  test_export.cpp)
+target_link_libraries(coni_tests PRIVATE coni_px4 coni_mavlink coni_link coni_study coni_sim coni_estimation coni_minco coni_flatness coni_trajectories coni_geometry coni_playback coni_export GTest::gtest_main)
 target_compile_definitions(coni_tests PRIVATE CONI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(coni_tests DISCOVERY_TIMEOUT 60)
 

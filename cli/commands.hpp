@@ -20,6 +20,7 @@ int paperTableCommand(const std::vector<std::string>& arguments, std::ostream& o
 int sweepCommand(const std::vector<std::string>& arguments, std::ostream& out);
 int controllerConfigCommand(const std::vector<std::string>& arguments, std::ostream& out);
 int playbackCommand(const std::vector<std::string>& arguments, std::ostream& out);
+int exportCommand(const std::vector<std::string>& arguments, std::ostream& out);
 int vehicleCommand(const std::vector<std::string>& arguments, std::ostream& out);
 
 // Options shared by every subcommand that runs the simulator: --profile, --vehicle, --sim-config, --set, --seed, --v, --omega.

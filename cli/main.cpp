@@ -22,6 +22,7 @@ const Subcommand kSubcommands[] = {
     {"fly", "fly CoNi-MPC in closed loop against a moving target", coni::cli::flyCommand},
     {"sweep", "the paper's (r, v, omega) study: resumable, parallel, sharded; merge, compare, report", coni::cli::sweepCommand},
     {"playback", "write a flight's playback page: one HTML file with 3D view, timeline and plots", coni::cli::playbackCommand},
+    {"export", "write a flight as MCAP for Foxglove Studio: frames, scene, paths and time series", coni::cli::exportCommand},
     {"paper-table", "the paper's Table I in simulation, beside its real-world errors", coni::cli::paperTableCommand},
     {"model-check", "check the relative model against the world-frame simulation", coni::cli::modelCheckCommand},
     {"controller-config", "print the controller config (defaults, or a file checked and completed)", coni::cli::controllerConfigCommand},

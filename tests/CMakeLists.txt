@@ -126,3 +126,10 @@ add_executable(coni_mavlink_crosscheck_tool mavlink_crosscheck_tool.cpp)
 target_link_libraries(coni_mavlink_crosscheck_tool PRIVATE coni_mavlink)
 add_test(NAME mavlink_crosscheck
          COMMAND ${CONI_NODE} ${PROJECT_SOURCE_DIR}/mavlink/crosscheck/crosscheck.mjs $<TARGET_FILE:coni_mavlink_crosscheck_tool>)
+
+# coni export read back by @mcap/core, Foxglove's MCAP library (its npm pins in export/readback/,
+# installed by scripts/setup): a landing and its truth-less twin, every schema, channel, count,
+# log time and a sample of values against the log.
+coni_require_npm_modules(${PROJECT_SOURCE_DIR}/export/readback)
+add_test(NAME mcap_export
+         COMMAND ${CONI_NODE} ${PROJECT_SOURCE_DIR}/export/readback/readback_test.mjs $<TARGET_FILE:coni> ${PROJECT_SOURCE_DIR}/trajectories)

@@ -1,0 +1,70 @@
+#include "coni/common/files.hpp"
+#include "coni/common/json.hpp"
+#include "coni/export/foxglove.hpp"
+#include "coni/sim/flight_log.hpp"
+#include "commands.hpp"
+
+namespace coni::cli {
+
+int exportCommand(const std::vector<std::string>& argv, std::ostream& out) {
+  Arguments arguments("coni export LOG.csv [--ref REF.csv] [--scene SCENE.yaml] -o FLIGHT.mcap",
+                      "Writes the flight as MCAP for Foxglove Studio: the frames W, N and B as transforms, the\n"
+                      "scene, the quadrotor and the reference, flown and estimated paths for the 3D panel, and\n"
+                      "the log's time series (errors, command, frame motion, solver, estimate, timings) for the\n"
+                      "Plot panel. A real flight's log (no truth columns) exports what it has (docs/foxglove.md).",
+                      {{"ref", "REF.csv", "draw this reference file's path (default: the log's reference points)"},
+                       {"scene", "SCENE.yaml", "draw this scene's vehicle, pad, rings and posts (default: a stand-in vehicle and pad)"},
+                       {"o", "FLIGHT.mcap", "the MCAP file to write"},
+                       {"json", "", "print one JSON object"}});
+  if (!arguments.parseOrHelp(argv, out, 1, "flight log LOG.csv")) return 0;
+  if (!arguments.has("o")) throw InputError("option '-o FLIGHT.mcap' is required: the file to write");
+  const std::string log_path = arguments.positional()[0], output = arguments.text("o");
+  requireOutputPath(output);  // before the log is read
+  requireDistinctOutputs({{"-o", output}, {"log", log_path}});
+  if (arguments.has("ref")) requireDistinctOutputs({{"-o", output}, {"--ref", arguments.text("ref")}});
+  if (arguments.has("scene")) requireDistinctOutputs({{"-o", output}, {"--scene", arguments.text("scene")}});
+
+  InputLines lines(log_path, kMaxCsvBytes);  // read once: a pipe works
+  const exporter::FlightTable log = exporter::readFlightTable(lines, log_path);
+  exporter::FlightExportInputs inputs;
+  inputs.log = &log;
+  // Each file read once, its own faults first, then refused when the log records another one
+  // as flown. A reference of another length than the flight is fine: it is drawn as a path.
+  if (arguments.has("ref")) {
+    const std::string path = arguments.text("ref"), text = readInputFile(path, kMaxCsvBytes);
+    inputs.reference = parseReference(text, path);
+    inputs.reference_source = path;
+    sim::requireFlownFile(log.run_json, log.source, "reference", "--ref", path, fnv1a64Hex(text));
+  }
+  if (arguments.has("scene")) {
+    const std::string path = arguments.text("scene"), text = readInputFile(path, kMaxYamlBytes);
+    inputs.scene = geometry::parseScene(text, path);
+    inputs.scene_source = path;
+    sim::requireFlownFile(log.run_json, log.source, "scene", "--scene", path, fnv1a64Hex(text));
+  }
+  const exporter::FlightExport result = exporter::exportFlight(inputs);
+  writeFileAtomically(output, result.mcap);
+
+  std::uint64_t messages = 0;
+  for (const auto& channel : result.channels) messages += channel.messages;
+  if (arguments.has("json")) {
+    JsonWriter json;
+    json.beginObject().beginObject("inputs").value("log", log_path);
+    if (arguments.has("ref")) json.value("reference", arguments.text("ref")); else json.null("reference");
+    if (arguments.has("scene")) json.value("scene", arguments.text("scene")); else json.null("scene");
+    json.endObject();
+    json.value("mcap", output).value("bytes", static_cast<std::uint64_t>(result.mcap.size()));
+    json.value("rows", static_cast<std::uint64_t>(log.rows())).value("truth", log.has_truth).value("messages", messages);
+    json.beginArray("channels");
+    for (const auto& channel : result.channels)
+      json.beginObject().value("topic", channel.topic).value("schema", channel.schema).value("messages", channel.messages).endObject();
+    out << json.endArray().endObject().text() << "\n";
+  } else {
+    out << "wrote " << output << " (" << result.mcap.size() << " bytes, " << result.channels.size() << " channels, " << messages
+        << " messages from " << log.rows() << " rows" << (log.has_truth ? "" : "; a real flight's log: no truth, no frame W")
+        << ")\n";
+  }
+  return 0;
+}
+
+}  // namespace coni::cli

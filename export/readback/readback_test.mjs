@@ -264,6 +264,27 @@ check(realAbout.get('truth').startsWith('no') && realAbout.get('frame_W').starts
 const standIn = Object.fromEntries(realMcap.byTopic.get('/scene')[0].json.entities.map((e) => [e.id, e]));
 check(standIn.vehicle && standIn.pad && standIn.pad.metadata[0].key === 'stand-in', 'no --scene: the stand-in vehicle and pad');
 
+// --- An estimate under a NaN fault (two rows): no B_est transform there, null in the series.
+const nanLog = path.join(work, 'nan.csv');
+{
+  const lines = fs.readFileSync(log, 'utf8').split('\n');
+  const header = lines.findIndex((l) => l && !l.startsWith('#'));
+  const columns = lines[header].split(',');
+  const estimates = columns.map((c, i) => (/^(rel_est_|meas_)/.test(c) || c === 'e' || c === 'e_x0' ? i : -1)).filter((i) => i >= 0);
+  for (const r of [header + 11, header + 12]) {
+    const fields = lines[r].split(',');
+    for (const i of estimates) fields[i] = 'nan';
+    lines[r] = fields.join(',');
+  }
+  fs.writeFileSync(nanLog, lines.join('\n'));
+}
+const nanOut = path.join(work, 'nan.mcap');
+exportJson([nanLog, '-o', nanOut]);
+const nanMcap = await readMcap(nanOut);
+check(nanMcap.byTopic.get('/tf/N_B_est').length === rows - 2, `NaN estimates: ${nanMcap.byTopic.get('/tf/N_B_est').length} B_est transforms, expected ${rows - 2}`);
+check(nanMcap.byTopic.get('/estimate').length === rows && nanMcap.byTopic.get('/estimate')[10].json.p_N_m.x === null, 'NaN estimates: null in /estimate');
+check(nanMcap.byTopic.get('/errors')[11].json.e_m === null && nanMcap.byTopic.get('/errors')[11].json.e_true_m === csv.num('e_true')[11], 'NaN estimates: e null, e_true kept');
+
 // --- Refusals: one line, exit 2, nothing written.
 const refused = path.join(work, 'refused.mcap');
 const refuse = (args, what) => {

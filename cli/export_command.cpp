@@ -42,8 +42,8 @@ int exportCommand(const std::vector<std::string>& argv, std::ostream& out) {
     inputs.scene_source = path;
     sim::requireFlownFile(log.run_json, log.source, "scene", "--scene", path, fnv1a64Hex(text));
   }
-  const exporter::FlightExport result = exporter::exportFlight(inputs);
-  writeFileAtomically(output, result.mcap);
+  exporter::FlightExport result;
+  writeFileAtomically(output, [&](std::ostream& file) { result = exporter::exportFlight(inputs, file); });
 
   std::uint64_t messages = 0;
   for (const auto& channel : result.channels) messages += channel.messages;
@@ -53,14 +53,14 @@ int exportCommand(const std::vector<std::string>& argv, std::ostream& out) {
     if (arguments.has("ref")) json.value("reference", arguments.text("ref")); else json.null("reference");
     if (arguments.has("scene")) json.value("scene", arguments.text("scene")); else json.null("scene");
     json.endObject();
-    json.value("mcap", output).value("bytes", static_cast<std::uint64_t>(result.mcap.size()));
+    json.value("mcap", output).value("bytes", result.bytes);
     json.value("rows", static_cast<std::uint64_t>(log.rows())).value("truth", log.has_truth).value("messages", messages);
     json.beginArray("channels");
     for (const auto& channel : result.channels)
       json.beginObject().value("topic", channel.topic).value("schema", channel.schema).value("messages", channel.messages).endObject();
     out << json.endArray().endObject().text() << "\n";
   } else {
-    out << "wrote " << output << " (" << result.mcap.size() << " bytes, " << result.channels.size() << " channels, " << messages
+    out << "wrote " << output << " (" << result.bytes << " bytes, " << result.channels.size() << " channels, " << messages
         << " messages from " << log.rows() << " rows" << (log.has_truth ? "" : "; a real flight's log: no truth, no frame W")
         << ")\n";
   }

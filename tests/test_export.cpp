@@ -2,7 +2,7 @@
 // the serialisations, the CRCs); the whole file is read back by @mcap/core in the mcap_export test.
 #include <gtest/gtest.h>
 
-#include <cstring>
+#include <sstream>
 #include <string>
 
 #include "coni/export/mcap_writer.hpp"
@@ -56,8 +56,11 @@ TEST(McapWriter, RecordIsOpcodeLengthContent) {
 }
 
 TEST(McapWriter, StartsWithMagicAndHeaderAndEndsWithFooterAndMagic) {
-  McapWriter writer("x");
-  const std::string file = writer.finish();
+  std::ostringstream out;
+  McapWriter writer(out, "x");
+  writer.finish();
+  const std::string file = out.str();
+  EXPECT_EQ(writer.bytesWritten(), file.size());
   ASSERT_GT(file.size(), 16u);
   // The magic, then the Header: opcode 1, length 9, profile "" and library "x".
   EXPECT_EQ(file.substr(0, 8), kMagic);
@@ -78,14 +81,16 @@ TEST(McapWriter, StartsWithMagicAndHeaderAndEndsWithFooterAndMagic) {
 }
 
 TEST(McapWriter, MessageLivesInAChunkWithItsIndex) {
-  McapWriter writer("x");
+  std::ostringstream out;
+  McapWriter writer(out, "x");
   const std::uint16_t schema = writer.addSchema("s", "jsonschema", "{}");
   const std::uint16_t channel = writer.addChannel(schema, "/t", "json");
   EXPECT_EQ(schema, 1);
   EXPECT_EQ(channel, 1);
   writer.addMessage(channel, 5, 5, "{}");
   EXPECT_EQ(writer.messageCount(channel), 1u);
-  const std::string file = writer.finish();
+  writer.finish();
+  const std::string file = out.str();
   // The Message record by hand: opcode 5, length 2+4+8+8+2 = 24, channel 1, sequence 0, times 5, "{}".
   const std::string message = bytes({0x05, 24, 0, 0, 0, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0, 5, 0, 0, 0, 0, 0, 0, 0,
                                      5, 0, 0, 0, 0, 0, 0, 0, '{', '}'});
@@ -107,12 +112,15 @@ TEST(McapWriter, MessageLivesInAChunkWithItsIndex) {
 }
 
 TEST(McapWriter, RefusesDecreasingLogTimesAndUnknownChannels) {
-  McapWriter writer("x");
+  std::ostringstream out;
+  McapWriter writer(out, "x");
   const std::uint16_t channel = writer.addChannel(0, "/t", "json");
   writer.addMessage(channel, 10, 10, "{}");
   EXPECT_THROW(writer.addMessage(channel, 9, 9, "{}"), std::logic_error);
   EXPECT_THROW(writer.addMessage(2, 10, 10, "{}"), std::logic_error);
   EXPECT_THROW(writer.addChannel(7, "/u", "json"), std::logic_error);
+  writer.finish();
+  EXPECT_THROW(writer.addMessage(channel, 11, 11, "{}"), std::logic_error);
 }
 
 }  // namespace

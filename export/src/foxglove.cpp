@@ -455,11 +455,11 @@ struct TransformChannel {
 
 }  // namespace
 
-FlightExport exportFlight(const FlightExportInputs& inputs) {
+FlightExport exportFlight(const FlightExportInputs& inputs, std::ostream& out) {
   if (inputs.log == nullptr) throw std::invalid_argument("exportFlight: no log");
   const FlightTable& log = *inputs.log;
   const bool truth = log.has_truth;
-  McapWriter writer("coni export");
+  McapWriter writer(out, "coni export");
   FlightExport result;
   const auto channel = [&](std::uint16_t schema, const std::string& topic, const std::string& schema_name, const McapMap& metadata) {
     const std::uint16_t id = writer.addChannel(schema, topic, "json", metadata);
@@ -553,7 +553,8 @@ FlightExport exportFlight(const FlightExportInputs& inputs) {
     for (const auto& [id, fields] : series) writer.addMessage(id, ns, ns, seriesMessage(fields, row));
   }
   for (std::size_t i = 0; i < result.channels.size(); ++i) result.channels[i].messages = writer.messageCount(static_cast<std::uint16_t>(i + 1));
-  result.mcap = writer.finish();
+  writer.finish();
+  result.bytes = writer.bytesWritten();
   return result;
 }
 

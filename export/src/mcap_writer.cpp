@@ -63,13 +63,19 @@ std::string mcapRecord(Opcode opcode, std::string_view content) {
   return record;
 }
 
-McapWriter::McapWriter(std::string_view library, std::string_view profile, std::size_t chunk_bytes)
-    : chunk_bytes_(chunk_bytes) {
-  file_.assign(kMcapMagic, kMagicBytes);
+McapWriter::McapWriter(std::ostream& out, std::string_view library, std::string_view profile, std::size_t chunk_bytes)
+    : out_(out), chunk_bytes_(chunk_bytes) {
+  write(std::string_view(kMcapMagic, kMagicBytes));
   std::string header;
   putString(header, profile);
   putString(header, library);
-  file_ += mcapRecord(Opcode::kHeader, header);
+  write(mcapRecord(Opcode::kHeader, header));
+}
+
+void McapWriter::write(std::string_view bytes) {
+  out_.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  data_crc_ = crc32(bytes, data_crc_);
+  offset_ += bytes.size();
 }
 
 void McapWriter::requireOpen() const {
@@ -88,7 +94,7 @@ std::uint16_t McapWriter::addSchema(std::string_view name, std::string_view enco
   content.append(data);
   const std::string record = mcapRecord(Opcode::kSchema, content);
   closeChunk();  // written in the data section, before any message that needs it
-  file_ += record;
+  write(record);
   schema_records_ += record;  // and again in the summary
   return id;
 }
@@ -107,7 +113,7 @@ std::uint16_t McapWriter::addChannel(std::uint16_t schema_id, std::string_view t
   putMap(content, metadata);
   const std::string record = mcapRecord(Opcode::kChannel, content);
   closeChunk();
-  file_ += record;
+  write(record);
   channel_records_ += record;
   message_counts_.push_back(0);
   return id;
@@ -148,19 +154,19 @@ void McapWriter::closeChunk() {
   putString(content, "");            // no compression
   putU64(content, chunk_.size());
   content += chunk_;
-  ChunkIndex index{chunk_start_ns_, chunk_end_ns_, file_.size(), 0, 0, chunk_.size(), {}};
-  file_ += mcapRecord(Opcode::kChunk, content);
-  index.length = file_.size() - index.offset;
-  const std::size_t indexes_start = file_.size();
+  ChunkIndex index{chunk_start_ns_, chunk_end_ns_, offset_, 0, 0, chunk_.size(), {}};
+  write(mcapRecord(Opcode::kChunk, content));
+  index.length = offset_ - index.offset;
+  const std::uint64_t indexes_start = offset_;
   for (const auto& [channel, entries] : chunk_messages_) {  // by channel id, one record each
     std::string record;
     putU16(record, channel);
     putU32(record, narrowLength(entries.size() * 16, "a message index"));
     for (const auto& [time_ns, offset] : entries) putU64(record, time_ns), putU64(record, offset);
-    index.index_offsets.emplace_back(channel, file_.size());
-    file_ += mcapRecord(Opcode::kMessageIndex, record);
+    index.index_offsets.emplace_back(channel, offset_);
+    write(mcapRecord(Opcode::kMessageIndex, record));
   }
-  index.index_length = file_.size() - indexes_start;
+  index.index_length = offset_ - indexes_start;
   chunk_indexes_.push_back(std::move(index));
   chunk_.clear();
   chunk_messages_.clear();
@@ -172,9 +178,9 @@ void McapWriter::addMetadata(std::string_view name, const McapMap& metadata) {
   std::string content;
   putString(content, name);
   putMap(content, metadata);
-  const std::size_t offset = file_.size();
-  file_ += mcapRecord(Opcode::kMetadata, content);
-  metadata_offsets_.emplace_back(offset, file_.size() - offset);
+  const std::uint64_t offset = offset_;
+  write(mcapRecord(Opcode::kMetadata, content));
+  metadata_offsets_.emplace_back(offset, offset_ - offset);
   metadata_names_.emplace_back(name);
 }
 
@@ -183,20 +189,22 @@ std::uint64_t McapWriter::messageCount(std::uint16_t channel_id) const {
   return message_counts_[channel_id - 1];
 }
 
-std::string McapWriter::finish() {
+void McapWriter::finish() {
   requireOpen();
   closeChunk();
   std::string data_end;
-  putU32(data_end, crc32(file_));  // every byte from the file's start up to Data End
-  file_ += mcapRecord(Opcode::kDataEnd, data_end);
+  putU32(data_end, data_crc_);  // every byte from the file's start up to Data End
+  write(mcapRecord(Opcode::kDataEnd, data_end));
 
-  // The summary, grouped by opcode, each group located by a Summary Offset record.
-  const std::uint64_t summary_start = file_.size();
+  // The summary, grouped by opcode, each group located by a Summary Offset record; kept to
+  // take its CRC.
+  const std::uint64_t summary_start = offset_;
+  std::string summary;
   std::vector<std::pair<Opcode, std::pair<std::uint64_t, std::uint64_t>>> groups;
   const auto group = [&](Opcode opcode, const std::string& records) {
     if (records.empty()) return;
-    groups.push_back({opcode, {file_.size(), records.size()}});
-    file_ += records;
+    groups.push_back({opcode, {summary_start + summary.size(), records.size()}});
+    summary += records;
   };
   group(Opcode::kSchema, schema_records_);
   group(Opcode::kChannel, channel_records_);
@@ -244,13 +252,13 @@ std::string McapWriter::finish() {
   }
   group(Opcode::kChunkIndex, chunk_indexes);
 
-  const std::uint64_t summary_offset_start = file_.size();
+  const std::uint64_t summary_offset_start = summary_start + summary.size();
   for (const auto& [opcode, span] : groups) {
     std::string content;
     content += static_cast<char>(opcode);
     putU64(content, span.first);
     putU64(content, span.second);
-    file_ += mcapRecord(Opcode::kSummaryOffset, content);
+    summary += mcapRecord(Opcode::kSummaryOffset, content);
   }
   // The footer; its CRC covers the summary through the footer's summary_offset_start.
   std::string footer_fields;
@@ -258,12 +266,11 @@ std::string McapWriter::finish() {
   putU64(footer_fields, summary_offset_start);
   std::string footer = mcapRecord(Opcode::kFooter, footer_fields + std::string(4, '\0'));
   footer.resize(footer.size() - 4);
-  const std::uint32_t summary_crc = crc32(footer, crc32(std::string_view(file_).substr(summary_start)));
-  putU32(footer, summary_crc);
-  file_ += footer;
-  file_.append(kMcapMagic, kMagicBytes);
+  putU32(footer, crc32(footer, crc32(summary)));
+  write(summary);
+  write(footer);
+  write(std::string_view(kMcapMagic, kMagicBytes));
   finished_ = true;
-  return std::move(file_);
 }
 
 }  // namespace coni::exporter

@@ -5,6 +5,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <optional>
+#include <ostream>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -47,11 +48,12 @@ struct ExportedChannel {
 };
 
 struct FlightExport {
-  std::string mcap;                       // the file's bytes
+  std::uint64_t bytes = 0;                // the file's size
   std::vector<ExportedChannel> channels;  // in channel-id order
 };
 
-// Same inputs, same bytes.
-FlightExport exportFlight(const FlightExportInputs& inputs);
+// The MCAP file, streamed to `out` (the log's table and one chunk in memory). Same inputs,
+// same bytes.
+FlightExport exportFlight(const FlightExportInputs& inputs, std::ostream& out);
 
 }  // namespace coni::exporter

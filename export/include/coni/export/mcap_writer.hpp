@@ -1,11 +1,12 @@
 #pragma once
-// An MCAP writer (the MCAP format, major version 0; docs/foxglove.md): the file built in memory,
-// messages in uncompressed chunks with their message indexes, a summary section (schemas,
+// An MCAP writer (the MCAP format, major version 0; docs/foxglove.md): the file streamed to an
+// ostream as it is written (a chunk at a time in memory), messages in uncompressed chunks with their message indexes, a summary section (schemas,
 // channels, statistics, metadata and chunk indexes, grouped, with summary offsets) and the
 // footer, so that an indexed reader (Foxglove Studio, @mcap/core's McapIndexedReader) seeks in
 // it. Integers little-endian; every CRC the format carries is filled in.
 #include <cstdint>
 #include <map>
+#include <ostream>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -48,9 +49,10 @@ void putMap(std::string& out, const McapMap& map);        // uint32 byte length,
 
 class McapWriter {
  public:
-  // Writes the magic and the Header record (`profile` empty: none of the well-known profiles).
-  explicit McapWriter(std::string_view library, std::string_view profile = "",
-                      std::size_t chunk_bytes = kDefaultChunkBytes);
+  // Writes the magic and the Header record to `out` (`profile` empty: none of the well-known
+  // profiles). `out` must outlive the writer; its failures are the caller's to check.
+  McapWriter(std::ostream& out, std::string_view library, std::string_view profile = "",
+             std::size_t chunk_bytes = kDefaultChunkBytes);
   static constexpr std::size_t kDefaultChunkBytes = std::size_t{1} << 20;
 
   // Ids count from 1. Throws std::logic_error after finish() or past 65535 of either.
@@ -62,10 +64,11 @@ class McapWriter {
   void addMessage(std::uint16_t channel_id, std::uint64_t log_time_ns, std::uint64_t publish_time_ns,
                   std::string_view data);
   void addMetadata(std::string_view name, const McapMap& metadata);
-  // Closes the last chunk, writes Data End, the summary, the footer and the magic; returns the file.
-  std::string finish();
+  // Closes the last chunk, writes Data End, the summary, the footer and the magic.
+  void finish();
 
   std::uint64_t messageCount(std::uint16_t channel_id) const;
+  std::uint64_t bytesWritten() const { return offset_; }
 
  private:
   struct ChunkIndex {
@@ -74,8 +77,12 @@ class McapWriter {
   };
   void closeChunk();
   void requireOpen() const;
+  void write(std::string_view bytes);  // to the file, counted, and into the data section's CRC until Data End
 
-  std::string file_, chunk_, schema_records_, channel_records_;
+  std::ostream& out_;
+  std::uint64_t offset_ = 0;
+  std::uint32_t data_crc_ = 0;
+  std::string chunk_, schema_records_, channel_records_;
   std::size_t chunk_bytes_;
   std::uint16_t schemas_ = 0, channels_ = 0;
   std::vector<std::uint64_t> message_counts_;  // per channel id - 1

@@ -85,11 +85,33 @@ const schemaOf = (reader, topic) => {
   return { channel, schema: reader.schemasById.get(channel.schemaId) };
 };
 
+// What Foxglove Studio asks of a JSON Schema to derive a channel's fields: an object with
+// properties; each field one type name of boolean, string, number, integer, object (with
+// properties) or array (of items so typed), or a oneOf of numeric constants (an enum). A type
+// list such as ["number", "null"] it refuses, and so the channel.
+function checkReadableSchema(schema, where) {
+  if (schema.type !== 'object' || typeof schema.properties !== 'object') return fail(`${where}: not an object with properties`);
+  for (const [name, field] of Object.entries(schema.properties)) {
+    const at = `${where}.${name}`;
+    if (Array.isArray(field.oneOf)) {
+      check(field.oneOf.every((a) => typeof a.const === 'number'), `${at}: a oneOf of other than numbers`);
+    } else if (field.type === 'object') {
+      checkReadableSchema(field, at);
+    } else if (field.type === 'array') {
+      if (field.items?.type === 'object') checkReadableSchema(field.items, at + '[]');
+      else check(['boolean', 'string', 'number', 'integer'].includes(field.items?.type), `${at}: array items of type ${JSON.stringify(field.items?.type)}`);
+    } else {
+      check(['boolean', 'string', 'number', 'integer'].includes(field.type), `${at}: type ${JSON.stringify(field.type)}`);
+    }
+  }
+}
+
 // The fields each Foxglove schema must have (docs.foxglove.dev, message schemas).
 function checkFoxgloveSchemas(reader) {
   for (const schema of reader.schemasById.values()) {
     check(schema.encoding === 'jsonschema', `schema ${schema.name}: encoding ${schema.encoding}`);
     const json = JSON.parse(new TextDecoder().decode(schema.data));
+    checkReadableSchema(json, schema.name);
     check(json.title === schema.name, `schema ${schema.name}: title ${json.title}`);
     const has = (object, names, where) => {
       for (const name of names) check(object?.properties?.[name] !== undefined, `schema ${schema.name}: ${where} lacks ${name}`);
@@ -300,9 +322,9 @@ run(['author', path.join(specs, 'landing.yaml'), '--set', 'start.position=[-2,0,
 check(refuse([log, '--ref', other], 'another reference').includes('not the reference'), 'a reference not flown: not refused as such');
 run(['export', log], 2);
 
-fs.rmSync(work, { recursive: true, force: true });
+if (!failures) fs.rmSync(work, { recursive: true, force: true });
 if (failures) {
-  console.log(`${failures} failure(s)`);
+  console.log(`${failures} failure(s); the files are in ${work}`);
   process.exit(1);
 }
 console.log(`mcap_export: ${rows} rows, ${mcap.reader.channelsById.size} channels, ${mcap.reader.statistics.messageCount} messages, ${mcap.bytes.length} bytes; the real flight's ${realMcap.reader.channelsById.size} channels; all checks passed`);

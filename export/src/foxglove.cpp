@@ -99,10 +99,11 @@ std::string sceneUpdateSchema() {
       kPoseSchema + R"(,"thickness":{"type":"number"},"scale_invariant":{"type":"boolean"},"points":{"type":"array","items":)" +
       kPoint3Schema + R"(},"color":)" + kColorSchema + R"(,"colors":{"type":"array","items":)" + kColorSchema +
       R"(},"indices":{"type":"array","items":{"type":"integer","minimum":0}}}})";
-  // coni writes no arrows, spheres, cylinders, triangles, texts or models: empty arrays.
+  // coni writes no arrows, spheres, cylinders, triangles, texts or models: empty arrays, their
+  // items objects of no fields (a reader of the schema needs an object's properties).
   std::string unused;
   for (const char* name : {"arrows", "spheres", "cylinders", "triangles", "texts", "models"})
-    unused += std::string(",\"") + name + "\":{\"type\":\"array\",\"items\":{\"type\":\"object\"}}";
+    unused += std::string(",\"") + name + "\":{\"type\":\"array\",\"items\":{\"type\":\"object\",\"properties\":{}}}";
   const std::string entity =
       R"({"title":"foxglove.SceneEntity","type":"object","properties":{"timestamp":)" + kTimeSchema +
       R"(,"frame_id":{"type":"string"},"id":{"type":"string"},"lifetime":)" + kDurationSchema +
@@ -201,12 +202,15 @@ std::string fieldSchema(const Field& field) {
   std::string type;
   switch (field.kind) {
     case FieldKind::kNumber: type = "\"number\""; break;
-    case FieldKind::kMaybeNull: type = "[\"number\",\"null\"]"; break;
+    case FieldKind::kMaybeNull: type = "\"number\""; break;  // null in a message where the log has NaN
     case FieldKind::kInteger: type = "\"integer\""; break;
     case FieldKind::kBool: type = "\"boolean\""; break;
     case FieldKind::kStatusName: type = "\"string\""; break;
   }
-  return "{\"type\":" + type + ",\"description\":" + jsonQuote("column " + field.column) + "}";
+  // One type each: Foxglove reads a field's "type" as one name (a list such as ["number", "null"]
+  // it refuses), so a NaN's null is said in the description.
+  const std::string nan_note = field.kind == FieldKind::kMaybeNull ? " (null where the log has NaN)" : "";
+  return "{\"type\":" + type + ",\"description\":" + jsonQuote("column " + field.column + nan_note) + "}";
 }
 
 std::string seriesSchema(const SeriesChannel& channel, const std::vector<Field>& fields) {

@@ -23,6 +23,7 @@ const Subcommand kSubcommands[] = {
     {"sweep", "the paper's (r, v, omega) study: resumable, parallel, sharded; merge, compare, report", coni::cli::sweepCommand},
     {"onboard", "fly CoNi-MPC on a companion computer: a real PX4 quadrotor over MAVLink", coni::cli::onboardCommand},
     {"playback", "write a flight's playback page: one HTML file with 3D view, timeline and plots", coni::cli::playbackCommand},
+    {"export", "write a flight as MCAP for Foxglove Studio: frames, scene, paths and time series", coni::cli::exportCommand},
     {"paper-table", "the paper's Table I in simulation, beside its real-world errors", coni::cli::paperTableCommand},
     {"model-check", "check the relative model against the world-frame simulation", coni::cli::modelCheckCommand},
     {"controller-config", "print the controller config (defaults, or a file checked and completed)", coni::cli::controllerConfigCommand},

@@ -41,8 +41,9 @@ add_executable(coni_tests
   test_runtime_loop.cpp
   test_command_line.cpp
   test_vehicle_sim.cpp
-  test_vehicle_sim_link.cpp)
-target_link_libraries(coni_tests PRIVATE coni_runtime coni_vehicle_sim coni_px4 coni_mavlink coni_link coni_study coni_sim coni_estimation coni_minco coni_flatness coni_trajectories coni_geometry coni_playback coni_command_line GTest::gtest_main)
+  test_vehicle_sim_link.cpp
+  test_export.cpp)
+target_link_libraries(coni_tests PRIVATE coni_runtime coni_vehicle_sim coni_px4 coni_mavlink coni_link coni_study coni_sim coni_estimation coni_minco coni_flatness coni_trajectories coni_geometry coni_playback coni_command_line coni_export GTest::gtest_main)
 target_compile_definitions(coni_tests PRIVATE CONI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(coni_tests DISCOVERY_TIMEOUT 60)
 
@@ -137,3 +138,9 @@ add_executable(coni_runtime_allocation_tests test_runtime_allocation.cpp support
 target_include_directories(coni_runtime_allocation_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(coni_runtime_allocation_tests PRIVATE coni_runtime GTest::gtest_main)
 gtest_discover_tests(coni_runtime_allocation_tests DISCOVERY_TIMEOUT 60)
+# coni export read back by @mcap/core, Foxglove's MCAP library (its npm pins in export/readback/,
+# installed by scripts/setup): a landing and its truth-less twin, every schema, channel, count,
+# log time and a sample of values against the log.
+coni_require_npm_modules(${PROJECT_SOURCE_DIR}/export/readback)
+add_test(NAME mcap_export
+         COMMAND ${CONI_NODE} ${PROJECT_SOURCE_DIR}/export/readback/readback_test.mjs $<TARGET_FILE:coni> ${PROJECT_SOURCE_DIR}/trajectories)

@@ -144,3 +144,11 @@ gtest_discover_tests(coni_runtime_allocation_tests DISCOVERY_TIMEOUT 60)
 coni_require_npm_modules(${PROJECT_SOURCE_DIR}/export/readback)
 add_test(NAME mcap_export
          COMMAND ${CONI_NODE} ${PROJECT_SOURCE_DIR}/export/readback/readback_test.mjs $<TARGET_FILE:coni> ${PROJECT_SOURCE_DIR}/trajectories)
+
+# coni onboard against coni vehicle-sim: two processes on loopback sockets and a serial line
+# through pseudo-terminals (tests/onboard_link_test.py: a hold and a landing against coni fly,
+# kill -9, stale inputs, a hostile link, no --arm). Alone on the machine: its checks are on
+# deadlines and on the failsafe's timing, which a neighbour's load would blur.
+add_test(NAME onboard_link COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/onboard_link_test.py $<TARGET_FILE:coni>
+                                   ${CMAKE_CURRENT_BINARY_DIR}/onboard_link)
+set_tests_properties(onboard_link PROPERTIES RUN_SERIAL TRUE TIMEOUT 600)

@@ -211,7 +211,7 @@ def case_hostile():
     check("hostile", "garbage counted and dropped", parser["garbage_bytes"] > 0, f"{parser['garbage_bytes']} bytes")
     check("hostile", "bad checksums counted and dropped", parser["bad_checksum"] > 0, f"{parser['bad_checksum']}")
     check("hostile", "wrong system ids refused", ob["refused"]["wrong-system"] > 0, f"{ob['refused']['wrong-system']}")
-    stale = ob["refused"]["stamp-too-old"] + ob["refused"]["stamp-not-increasing"]
+    stale = ob["refused"]["stamp-too-old"] + ob["refused"]["stamp-not-increasing"] + ob["refused"]["stamp-jump"]
     check("hostile", "stamps from the past refused", stale > 0, f"{stale}")
     check("hostile", "no missed deadline under the flood", ob["overruns"] == 0, f"{ob['overruns']} overruns")
     check("hostile", "the injections went out", all(v > 0 for v in sim["injected"].values()), json.dumps(sim["injected"]))
@@ -230,15 +230,21 @@ def case_no_arm():
 
 
 def bridge(a, b, stop):
-    """Copies bytes both ways between two pseudo-terminal masters: a null-modem cable."""
+    """Copies bytes both ways between two pseudo-terminal masters: a null-modem cable. The
+    masters are non-blocking: once a process has exited, nothing reads its side, and bytes for
+    it are dropped as a cable with nobody at its end would."""
+    for fd in (a, b):
+        os.set_blocking(fd, False)
     while not stop.is_set():
         ready, _, _ = select.select([a, b], [], [], 0.05)
         for fd in ready:
             try:
                 data = os.read(fd, 65536)
+                os.write(b if fd == a else a, data)
+            except BlockingIOError:
+                pass
             except OSError:
                 return
-            os.write(b if fd == a else a, data)
 
 
 def case_serial():

@@ -148,6 +148,17 @@ TEST(InputMapping, StampsInUnixAndBootTimeMapOntoTheMonotonicClockAndThePastIsRe
   const auto past_us = static_cast<std::uint64_t>(std::llround((t - 0.05 + unix_offset_s) * 1e6));
   EXPECT_EQ(mapper.handle(frameOf(px4::odometryFromRelativeState(someState(), past_us), 3), t).refusal, Refusal::kStampNotIncreasing);
   EXPECT_EQ(refused(mapper, Refusal::kStampNotIncreasing), 1u);
+  // 5 s back (a stale frame well past the clock's 0.5 s jump) and 100 s ahead (a corrupt stamp):
+  // both refused before they reach the clock, which would have taken either for a restart and
+  // then found every true stamp old; the clock keeps its offset and the next true stamp passes.
+  const auto far_past_us = static_cast<std::uint64_t>(std::llround((t - 5.0 + unix_offset_s) * 1e6));
+  EXPECT_EQ(mapper.handle(frameOf(px4::odometryFromRelativeState(someState(), far_past_us), 3), t).refusal,
+            Refusal::kStampNotIncreasing);
+  const auto ahead_us = static_cast<std::uint64_t>(std::llround((t + 100.0 + unix_offset_s) * 1e6));
+  EXPECT_EQ(mapper.handle(frameOf(px4::odometryFromRelativeState(someState(), ahead_us), 3), t).refusal, Refusal::kStampJump);
+  EXPECT_EQ(mapper.relativeClock().resets(), 0u);
+  const auto next_us = static_cast<std::uint64_t>(std::llround((t + unix_offset_s) * 1e6));
+  EXPECT_EQ(mapper.handle(frameOf(px4::odometryFromRelativeState(someState(), next_us), 3), t + 0.005).kind, InputKind::kRelativeState);
   // The moving average of a constant IMU is that IMU.
   EXPECT_NEAR(mapper.filteredImu().specific_force_N_mps2.z(), 9.81, 1e-5);
 }

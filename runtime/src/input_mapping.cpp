@@ -7,7 +7,7 @@ namespace coni::runtime {
 namespace {
 
 constexpr const char* kRefusalNames[] = {"own-echo", "wrong-system", "wrong-frame", "non-finite", "not-unit-quaternion",
-                                         "missing-fields", "stamp-not-increasing", "stamp-too-old", "not-for-us"};
+                                         "missing-fields", "stamp-not-increasing", "stamp-jump", "stamp-too-old", "not-for-us"};
 static_assert(std::size(kRefusalNames) == static_cast<std::size_t>(Refusal::kCount));
 
 std::size_t messageIndex(std::uint32_t id) {
@@ -131,11 +131,16 @@ InputEvent InputMapper::handleOdometry(const mavlink::Frame& frame, double arriv
     case px4::OdometryCheck::kNotUnitQuaternion: return refuse(Refusal::kNotUnitQuaternion);
   }
   const double remote_s = static_cast<double>(odometry.time_usec) * kMicroseconds_s;
+  if (relative_remote_s_ && remote_s <= *relative_remote_s_) return refuse(Refusal::kStampNotIncreasing);
+  if (relative_remote_s_ && remote_s - *relative_remote_s_ > arrival_s - relative_remote_arrival_s_ + config_.arrival_clock.jump_s)
+    return refuse(Refusal::kStampJump);
   relative_clock_.observe(remote_s, arrival_s);
   const double stamp_s = relative_clock_.toLocal_s(remote_s);
   if (relative_ && stamp_s <= relative_->stamp_s) return refuse(Refusal::kStampNotIncreasing);
   if (arrival_s - stamp_s > config_.stale.relative_state_s) return refuse(Refusal::kStampTooOld);
   relative_ = StampedRelativeState{stamp_s, arrival_s, state};
+  relative_remote_s_ = remote_s;
+  relative_remote_arrival_s_ = arrival_s;
   ++counts_.relative_states;
   InputEvent event;
   event.kind = InputKind::kRelativeState;
@@ -152,11 +157,16 @@ InputEvent InputMapper::handleImu(const mavlink::Frame& frame, double arrival_s)
     case px4::ImuCheck::kNonFinite: non_finite_imu_ = true; return refuse(Refusal::kNonFinite);
   }
   const double remote_s = static_cast<double>(imu.time_usec) * kMicroseconds_s;
+  if (imu_remote_s_ && remote_s <= *imu_remote_s_) return refuse(Refusal::kStampNotIncreasing);
+  if (imu_remote_s_ && remote_s - *imu_remote_s_ > arrival_s - imu_remote_arrival_s_ + config_.arrival_clock.jump_s)
+    return refuse(Refusal::kStampJump);
   imu_clock_.observe(remote_s, arrival_s);
   const double stamp_s = imu_clock_.toLocal_s(remote_s);
   if (imu_ && stamp_s <= imu_->stamp_s) return refuse(Refusal::kStampNotIncreasing);
   if (arrival_s - stamp_s > config_.stale.target_imu_s) return refuse(Refusal::kStampTooOld);
   imu_ = StampedImu{stamp_s, arrival_s, raw};
+  imu_remote_s_ = remote_s;
+  imu_remote_arrival_s_ = arrival_s;
   filterImu(raw);
   ++counts_.target_imu_samples;
   InputEvent event;

@@ -163,6 +163,8 @@ void VehicleSimulation::receive(const mavlink::Frame& frame, double t_s) {
     ++received_.statustexts;
     texts_.push_back({t_s, system, component, text.severity, statustextText(text)});
     if (!tracking_start_s_ && texts_.back().text == kTrackingText) tracking_start_s_ = t_s;
+    // The next phase coni announces (landing, minimum thrust, an abort) ends what the reference covers.
+    else if (tracking_start_s_ && !tracking_end_s_ && texts_.back().text.rfind("coni: ", 0) == 0) tracking_end_s_ = t_s;
   } else if (mavlink::decode(frame, timesync)) {
     const auto now_ns = static_cast<std::int64_t>(std::llround(t_s * 1e9));
     if (timesync.tc1_ns == 0) {
@@ -398,8 +400,8 @@ void VehicleSimulation::afterStep() {
   if (tracking_start_s_ && options_.reference) {
     const double track_t = t - *tracking_start_s_;
     row.track_t_s = track_t;
-    const bool counted = track_t <= options_.flight_duration_s + 1e-9 && !(options_.landing && touchdown_.reached &&
-                                                                             touchdown_.t_s < t);
+    const bool counted = track_t <= options_.flight_duration_s + 1e-9 && !(tracking_end_s_ && *tracking_end_s_ < t) &&
+                         !(options_.landing && touchdown_.reached && touchdown_.t_s < t);
     row.reference_N_m = options_.reference->at(track_t, false).p_N_m;
     row.true_error_m = (row.truth.p_N_m - row.reference_N_m).norm();
     if (counted) {

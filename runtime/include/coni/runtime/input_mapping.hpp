@@ -27,6 +27,7 @@ enum class Refusal {
   kNotUnitQuaternion,
   kMissingFields,       // a HIGHRES_IMU without its accelerometer and gyro fields
   kStampNotIncreasing,  // not newer than the newest accepted from its source
+  kStampJump,           // a stamp ahead of its source's last by more than the time between their arrivals plus arrival_clock.jump_s
   kStampTooOld,         // describes a time older than the stale limit on arrival
   kNotForUs,            // a command or setpoint for another system, an ACK for another
   kCount
@@ -115,6 +116,11 @@ class InputMapper {
   std::uint8_t own_system_, own_component_;
   link::TimesyncClock timesync_;
   link::ArrivalClock relative_clock_, imu_clock_;
+  // The newest accepted stamp of each, in the source's own time, and its arrival: a stamp from
+  // the past, or one far ahead of it, is refused before it reaches its clock, which would take
+  // either for a restart of the source and follow it.
+  std::optional<double> relative_remote_s_, imu_remote_s_;
+  double relative_remote_arrival_s_ = 0.0, imu_remote_arrival_s_ = 0.0;
   std::optional<StampedRelativeState> relative_;
   std::optional<StampedImu> imu_;
   std::optional<mavlink::Heartbeat> heartbeat_;

@@ -178,6 +178,7 @@ class VehicleSimulation {
   Eigen::Vector3d previous_velocity_W_mps_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d local_origin_W_m_;
   std::optional<double> tracking_start_s_;
+  std::optional<double> tracking_end_s_;  // coni's next phase text after tracking
   double true_error_sum_m_ = 0.0, max_true_error_m_ = 0.0;
   long true_error_steps_ = 0;
   TouchdownReport touchdown_;

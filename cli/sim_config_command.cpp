@@ -100,7 +100,7 @@ int vehicleCommand(const std::vector<std::string>& argv, std::ostream& out) {
   command.positionals("NAME", given, "a shipped vehicle (paper, realistic) or a vehicle YAML", "", 0);
   if (!command.parse(argv, out)) return 0;
   if (given.size() > 1)
-    throw InputError("coni vehicle: expected at most one vehicle (a name or a file), got " + std::to_string(given.size()));
+    throw InputError("expected at most one vehicle (a name or a file), got " + std::to_string(given.size()));
   out << configAsYaml(vehicles::loadVehicle(given.empty() ? vehicles::kDefaultVehicle : given[0]));
   return 0;
 }

@@ -65,6 +65,7 @@ void writeReport(JsonWriter& json, const vehicle_sim::VehicleSimulation& s, cons
       .value("frames", r.frames)
       .value("setpoints", r.setpoints)
       .value("setpoints_not_ours", r.setpoints_not_ours)
+      .value("setpoints_non_finite", r.setpoints_non_finite)
       .value("heartbeats", r.heartbeats)
       .value("commands", r.commands)
       .value("statustexts", r.statustexts)

@@ -214,6 +214,8 @@ def case_hostile():
     stale = ob["refused"]["stamp-too-old"] + ob["refused"]["stamp-not-increasing"] + ob["refused"]["stamp-jump"]
     check("hostile", "stamps from the past refused", stale > 0, f"{stale}")
     check("hostile", "no missed deadline under the flood", ob["overruns"] == 0, f"{ob['overruns']} overruns")
+    check("hostile", "no non-finite setpoint reached the autopilot", sim["received"]["setpoints_non_finite"] == 0 and sim["received"]["setpoints"] > 0,
+          f"{sim['received']['setpoints_non_finite']} of {sim['received']['setpoints']}")
     check("hostile", "the injections went out", all(v > 0 for v in sim["injected"].values()), json.dumps(sim["injected"]))
     check("hostile", "tracked (e_true within 0.05 m)", sim["e_true"]["mean_m"] is not None and sim["e_true"]["mean_m"] < 0.05,
           f"{sim['e_true']['mean_m']}")

@@ -143,6 +143,10 @@ void VehicleSimulation::receive(const mavlink::Frame& frame, double t_s) {
     if (setpoint.target_system == Autopilot::kSystemId &&
         (setpoint.target_component == px4::kAutopilotComponent || setpoint.target_component == 0)) {
       ++received_.setpoints;
+      // What a test asserts never happens: a rate or thrust that is not a number.
+      if (!std::isfinite(setpoint.body_roll_rate_radps) || !std::isfinite(setpoint.body_pitch_rate_radps) ||
+          !std::isfinite(setpoint.body_yaw_rate_radps) || !std::isfinite(setpoint.thrust_normalised))
+        ++received_.setpoints_non_finite;
       setpoint_times_s_.push_back(t_s);
       autopilot_.setpoint(setpoint, t_s);
     } else {

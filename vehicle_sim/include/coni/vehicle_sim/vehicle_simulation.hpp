@@ -108,7 +108,7 @@ struct StreamCounts {
 };
 
 struct ReceivedCounts {
-  std::uint64_t frames = 0, setpoints = 0, setpoints_not_ours = 0, heartbeats = 0, timesync_requests = 0, timesync_replies = 0,
+  std::uint64_t frames = 0, setpoints = 0, setpoints_not_ours = 0, setpoints_non_finite = 0, heartbeats = 0, timesync_requests = 0, timesync_replies = 0,
                 commands = 0, statustexts = 0, echoes = 0, other = 0;
 };
 

@@ -203,42 +203,35 @@ TEST(Config, ValuesFromSetAreNamedAsSuch) {
   EXPECT_EQ(errorOf("{}", {{"motion.typo", "1"}}).rfind("--set motion.typo: unknown key 'motion.typo'", 0), 0u);
 }
 
+// A simulator config's load from `yaml` as sim.yaml: its error, or "no error".
+std::string simulatorLoadError(const std::string& yaml, const std::vector<ConfigOverride>& overrides = {}) {
+  try {
+    SimulatorConfig config;
+    loadConfigText(yaml, "sim.yaml", overrides, config);
+  } catch (const InputError& error) {
+    return std::string(error.what());
+  }
+  return std::string("no error");
+}
+
 // validate() names a field; the loader says where that field was given.
 TEST(Config, ValidationErrorsNameTheLineOfTheField) {
-  auto load = [](const std::string& yaml, const std::vector<ConfigOverride>& overrides = {}) {
-    try {
-      SimulatorConfig config;
-      loadConfigText(yaml, "sim.yaml", overrides, config);
-    } catch (const InputError& error) {
-      return std::string(error.what());
-    }
-    return std::string("no error");
-  };
-  EXPECT_EQ(load("seed: 1\nmotion:\n  speed_mps: -1\n"), "sim.yaml:3: motion.speed_mps: must be in [0, 30], got -1");
-  EXPECT_EQ(load("seed: 1\n", {{"motion.speed_mps", "-1"}}), "--set motion.speed_mps: must be in [0, 30], got -1");
-  EXPECT_EQ(load("seed: 1\n"), "no error");
-  EXPECT_EQ(load("{}", {{"motion", "{speed_mps: -1}"}}), "--set motion: motion.speed_mps: must be in [0, 30], got -1");
+  EXPECT_EQ(simulatorLoadError("seed: 1\nmotion:\n  speed_mps: -1\n"), "sim.yaml:3: motion.speed_mps: must be in [0, 30], got -1");
+  EXPECT_EQ(simulatorLoadError("seed: 1\n", {{"motion.speed_mps", "-1"}}), "--set motion.speed_mps: must be in [0, 30], got -1");
+  EXPECT_EQ(simulatorLoadError("seed: 1\n"), "no error");
+  EXPECT_EQ(simulatorLoadError("{}", {{"motion", "{speed_mps: -1}"}}), "--set motion: motion.speed_mps: must be in [0, 30], got -1");
   // A shorthand option named as the origin is named as such.
-  EXPECT_EQ(load("{}", {{"motion.speed_mps", "-1", "--v"}}), "--v: motion.speed_mps: must be in [0, 30], got -1");
-  EXPECT_EQ(load("wind:\n  gust_time_constant_s: [1, -1, 1]\n"),
+  EXPECT_EQ(simulatorLoadError("{}", {{"motion.speed_mps", "-1", "--v"}}), "--v: motion.speed_mps: must be in [0, 30], got -1");
+  EXPECT_EQ(simulatorLoadError("wind:\n  gust_time_constant_s: [1, -1, 1]\n"),
             "sim.yaml:2: wind.gust_time_constant_s: must be in [0.01, 1000] on each axis, got -1");
 }
 
 // The simulator's `estimate:` (the localisation's noise) is `localisation:`, apart from the
 // controller's `estimator:`: the old key is refused with one line naming the new one.
 TEST(Config, TheRenamedEstimateSectionIsRefusedNamingItsNewKey) {
-  auto load = [](const std::string& yaml, const std::vector<ConfigOverride>& overrides = {}) {
-    try {
-      SimulatorConfig config;
-      loadConfigText(yaml, "sim.yaml", overrides, config);
-    } catch (const InputError& error) {
-      return std::string(error.what());
-    }
-    return std::string("no error");
-  };
-  EXPECT_EQ(load("seed: 1\nestimate:\n  latency_s: 0.1\n"), "sim.yaml:2: estimate: renamed to localisation");
-  EXPECT_EQ(load("{}", {{"estimate.latency_s", "0.1"}}), "--set estimate.latency_s: estimate: renamed to localisation");
-  EXPECT_EQ(load("localisation:\n  latency_s: 0.1\n"), "no error");
+  EXPECT_EQ(simulatorLoadError("seed: 1\nestimate:\n  latency_s: 0.1\n"), "sim.yaml:2: estimate: renamed to localisation");
+  EXPECT_EQ(simulatorLoadError("{}", {{"estimate.latency_s", "0.1"}}), "--set estimate.latency_s: estimate: renamed to localisation");
+  EXPECT_EQ(simulatorLoadError("localisation:\n  latency_s: 0.1\n"), "no error");
 }
 
 TEST(Config, RunawayDocumentsAreRefusedQuickly) {

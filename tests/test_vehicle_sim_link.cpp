@@ -189,10 +189,14 @@ TEST(VehicleSimLink, InjectsGarbageBrokenChecksumsForeignSystemsStaleStampsAndAF
   std::thread runner([&] { stats = run(simulation, link, options, nullptr); });
   while (link::monotonicNow_s() - t0 < options.duration_s + 0.2) peer.receive(0.005, t0);
   runner.join();
-  // Each kind at its rate over 1 s (the first at 1 / rate), the count the runner decides.
-  for (std::size_t k = 0; k < std::size(kInjectionKinds); ++k)
-    EXPECT_NEAR(static_cast<double>(stats.injected[k]), kInjectionKinds[k] == InjectionKind::kFlood ? 1000.0 : 20.0, 2.0)
+  // Each kind at its rate over 1 s (the first at 1 / rate), the count the runner decides; a
+  // runner that fell behind the clock (a loaded machine) ends with up to rate x its lateness
+  // still due.
+  for (std::size_t k = 0; k < std::size(kInjectionKinds); ++k) {
+    const double rate_hz = kInjectionKinds[k] == InjectionKind::kFlood ? 1000.0 : 20.0;
+    EXPECT_NEAR(static_cast<double>(stats.injected[k]), rate_hz, 2.0 + rate_hz * stats.max_behind_s)
         << injectionKindName(kInjectionKinds[k]);
+  }
   const mavlink::ParserStats& p = peer.parser.stats();
   EXPECT_GE(p.bad_checksum, stats.injected[1]);  // every broken frame refused (garbage may add more)
   EXPECT_GT(p.garbage_bytes, 0u);

@@ -12,6 +12,7 @@
 #include "coni/common/text.hpp"
 #include "coni/geometry/clearance.hpp"
 #include "coni/mpc/controller.hpp"
+#include "coni/sim/faults.hpp"
 #include "web_assets.hpp"
 
 namespace coni::playback {
@@ -28,6 +29,14 @@ constexpr const char* kPageColumns[] = {
     "cmd_thrust_mps2", "cmd_wx", "cmd_wy", "cmd_wz",
     "solver_status", "solver_fallback", "solver_time_us", "sqp_iterations", "qp_iterations", "solver_gap",
     "e", "e_true", "input_time_us", "step_time_us"};
+// The columns only the plots' chooser offers, each written when the log has it (a real flight's
+// log lacks the truth ones), so the page offers what the log holds and nothing drawn as zeros.
+constexpr const char* kPlotColumns[] = {
+    "rel_true_vx", "rel_true_vy", "rel_true_vz", "rel_est_vx", "rel_est_vy", "rel_est_vz", "ref_vx", "ref_vy", "ref_vz",
+    "rel_est_qw", "rel_est_qx", "rel_est_qy", "rel_est_qz", "ref_qw", "ref_qx", "ref_qy", "ref_qz",
+    "meas_px", "meas_py", "meas_pz", "quad_b_wx", "quad_b_wy", "quad_b_wz", "quad_thrust_mps2",
+    "imu_n_fx", "imu_n_fy", "imu_n_fz", "imu_n_wx", "imu_n_wy", "imu_n_wz",
+    "faults", "contact_force_n", "wind_w_vx", "wind_w_vy", "wind_w_vz", "cmd_delay_s", "e_x0"};
 constexpr double kSameReferenceTolerance_m = 1e-6;
 
 std::string base64(const unsigned char* data, std::size_t size) {
@@ -169,6 +178,15 @@ std::string logJson(const FlightLog& log, const std::optional<geometry::Scene>& 
     out += std::string(first ? "" : ",") + "\"" + name + "\":\"" + float32Base64(log.column(name)) + "\"";
     first = false;
   }
+  for (const char* name : kPlotColumns)
+    if (std::find(log.columns.begin(), log.columns.end(), name) != log.columns.end())
+      out += std::string(",\"") + name + "\":\"" + float32Base64(log.column(name)) + "\"";
+  // The estimate's age, taken in double: as Float32 a stamp an hour in is off by 0.2 ms.
+  const std::vector<double>& t = log.column(kTimeColumn);
+  const std::vector<double>& stamp = log.column("est_stamp");
+  std::vector<double> latency(t.size());
+  for (std::size_t i = 0; i < t.size(); ++i) latency[i] = t[i] - stamp[i];
+  out += ",\"est_latency_s\":\"" + float32Base64(latency) + "\"";
   out += "},\"clearance\":" + (scene ? clearanceJson(*scene, log) : std::string("null"));
   return out + "}";
 }
@@ -228,7 +246,11 @@ std::string renderPage(const PageInputs& inputs) {
   std::string status_names;
   for (int s = 0; s < mpc::kSolveStatusCount; ++s)
     status_names += std::string(s ? "," : "") + jsonQuote(mpc::solveStatusName(static_cast<mpc::SolveStatus>(s)));
-  std::string data = "{\"format\":\"coni-playback 1\",\"status_names\":[" + status_names + "],\"body_size_m\":" + vector3(body.size_m) +
+  std::string fault_names;  // the faults column's bits, lowest first (docs/simulator.md#faults)
+  for (unsigned bit = 1; std::string(sim::faultName(bit)) != "unknown"; bit <<= 1)
+    fault_names += std::string(bit > 1 ? "," : "") + jsonQuote(sim::faultName(bit));
+  std::string data = "{\"format\":\"coni-playback 1\",\"status_names\":[" + status_names + "],\"fault_names\":[" + fault_names +
+                     "],\"body_size_m\":" + vector3(body.size_m) +
                      ",\"scene\":" + (inputs.scene ? sceneJson(*inputs.scene) : std::string("null")) +
                      ",\"reference\":" + (inputs.reference ? referenceJson(*inputs.reference) : std::string("null")) + ",\"logs\":[";
   for (std::size_t k = 0; k < inputs.logs.size(); ++k) {

@@ -78,7 +78,7 @@ function main() {
   }
 
   const state = { time: start, playing: false, speed: 1, view: 'N', indices: logs.map(() => 0) };
-  const plots = new Plots(plotsBox, data, (time) => seek(time, true));
+  const plots = new Plots(plotsBox, data, (time) => seek(time, true), { timeline: scrubBox });
   performance.mark('coni:plots');
 
   function formatReadout() {
@@ -224,6 +224,9 @@ function main() {
     sceneObjects: () => view3d ? view3d.sceneObjects.map((o) => ({ name: o.name, kind: o.userData.kind, ...view3d.poseOf(o) })) : [],
     pathPoints: (k = 0) => view3d && Object.fromEntries(Object.entries(view3d.tracks[k].lines[state.view]).map(([n, l]) => [n, l.geometry.drawRange.count])),
     plots: () => plots.info(),
+    plotValues: (id, k) => plots.values(id, k),
+    offeredPlots: () => plots.offered(),
+    zoom: (min, max) => plots.zoom(min, max),
     framesRendered: () => (view3d ? view3d.frames : 0),
   };
   performance.mark('coni:ready');

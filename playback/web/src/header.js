@@ -1,5 +1,7 @@
 // The header: each flight's inputs and metrics from its log's '# run:' line (the object that
-// `coni fly --json` prints), and in compare mode the inputs that differ between the flights.
+// `coni fly --json` prints), and in compare mode the inputs that differ between the flights,
+// beside the flights so that the table is in view without scrolling.
+import { kFlightDashes } from './plots.js';
 
 function el(tag, className, text) {
   const e = document.createElement(tag);
@@ -62,11 +64,31 @@ function facts(list, pairs) {
   }
 }
 
+// The flight's line in the plots (compare: dash by flight, colour by signal) as a small sample.
+function dashSample(index) {
+  const ns = 'http://www.w3.org/2000/svg';
+  const svg = document.createElementNS(ns, 'svg');
+  svg.setAttribute('width', '34');
+  svg.setAttribute('height', '8');
+  svg.setAttribute('class', 'dash-sample');
+  const line = document.createElementNS(ns, 'line');
+  for (const [k, v] of [['x1', 1], ['y1', 4], ['x2', 33], ['y2', 4], ['stroke', '#39414b'], ['stroke-width', 1.5]]) line.setAttribute(k, String(v));
+  const dash = kFlightDashes[index % kFlightDashes.length];
+  if (dash) line.setAttribute('stroke-dasharray', dash.join(' '));
+  svg.appendChild(line);
+  const title = document.createElementNS(ns, 'title');
+  title.textContent = 'this flight\u2019s line in the plots';
+  svg.appendChild(title);
+  return svg;
+}
+
 function m(v, digits = 4) {
   return v == null ? 'null' : v.toFixed(digits) + ' m';
 }
 
-export function buildHeader(root, data) {
+export function buildHeader(header, data) {
+  const root = el('div', 'flights');
+  header.appendChild(root);
   const title = el('h1', null, 'coni playback');
   const reference = data.logs[0].run && data.logs[0].run.inputs ? data.logs[0].run.inputs.reference_name : null;
   title.appendChild(el('span', 'subtitle', ' ' + [reference || (data.reference && data.reference.name) || '',
@@ -78,7 +100,9 @@ export function buildHeader(root, data) {
     const name = el('div', 'log-name');
     const swatch = el('span', 'swatch');
     swatch.style.background = log.colour;
-    name.append(swatch, el('span', null, log.name));
+    name.append(swatch);
+    if (data.logs.length > 1) name.append(dashSample(log.index));
+    name.append(el('span', null, log.name));
     card.appendChild(name);
     const run = log.run;
     const inputs = el('div', 'facts');
@@ -169,6 +193,8 @@ export function buildHeader(root, data) {
       for (const f of flat) row.appendChild(el('td', null, f[key] ?? '-'));
       table.appendChild(row);
     }
-    root.appendChild(table);
+    const box = el('div', 'differs-box');
+    box.appendChild(table);
+    header.appendChild(box);
   }
 }

@@ -1,19 +1,22 @@
 // Browser test of the playback page, in Debian's Chromium driven by playwright-core:
-//   node browser.mjs OUT_DIR FLIGHT.html FLIGHT.csv SCENE.yaml COMPARE.html CHECK.json LANDING.html LANDING-PAD.html
+//   node browser.mjs OUT_DIR FLIGHT.html FLIGHT.csv SCENE.yaml COMPARE.html CHECK.json LANDING.html LANDING-PAD.html FAULT.html FAULT.csv
 // FLIGHT.csv is the flight the page was made from, read here independently of the generator;
 // CHECK.json is `coni check FLIGHT.csv --scene SCENE.yaml --json` (its ring passes).
 // Asserts: no console error, no request, every scene object at its pose, the quadrotor at the
 // log's true pose at three scrubbed times (1 mm, 1e-4 rad) in frame N and frame W, the
 // controls (keys, speed, plots moving the timeline), the plots' point counts, compare mode,
 // a screenshot that is not blank (saved in OUT_DIR); a landing without a scene; a landing on
-// a scene's pad (LANDING-PAD.html) whose touchdown is not marked as a failure.
+// a scene's pad (LANDING-PAD.html) whose touchdown is not marked as a failure. The plots
+// (their own block at the end): axis labels, zoom, the chooser, fault shading (FAULT.html of
+// FAULT.csv, a flight with faults), labels that never overlap, compare's colours and dashes,
+// the differing inputs in view at 1280x800.
 import { chromium } from 'playwright-core';
 import { readFileSync, writeFileSync, mkdirSync } from 'node:fs';
 import { resolve } from 'node:path';
 import { pathToFileURL } from 'node:url';
 import { inflateSync } from 'node:zlib';
 
-const [outDir, pagePath, logPath, scenePath, comparePath, checkPath, landingPath, landingPadPath] = process.argv.slice(2);
+const [outDir, pagePath, logPath, scenePath, comparePath, checkPath, landingPath, landingPadPath, faultPagePath, faultLogPath] = process.argv.slice(2);
 mkdirSync(outDir, { recursive: true });
 let failures = 0;
 function check(condition, what) {
@@ -185,6 +188,7 @@ try {
   check(plots.find((p) => p.id === 'error').hlines.includes(0.3), 'the error plot has the 0.30 m failure line');
   check(plots.find((p) => p.id === 'thrust').hlines.length === 2, 'the thrust plot has its two bounds');
   check(plots.find((p) => p.id === 'clearance').vlines.length === passes && passes > 0, `each of the ${passes} ring passes is marked`);
+  check(plots.find((p) => p.id === 'clearance').passes.length === passes, `each of the ${passes} ring passes is labelled with its clearance`);
 
   // A click on a plot moves the timeline there; the timeline moves the plots' line.
   const over = page.locator('[data-plot="error"] .u-over');
@@ -270,6 +274,224 @@ try {
   check(clearancePlot && clearancePlot.vlines.some((v) => /^touchdown: pad$/.test(v.label)) &&
     !clearancePlot.vlines.some((v) => /contact/.test(v.label)), `landing on the pad: the clearance plot marks the touchdown, no contact (${clearancePlot && clearancePlot.vlines.map((v) => v.label).join(', ')})`);
   check(onPadErrors.length === 0, `landing on the pad: no console error${onPadErrors.length ? ': ' + onPadErrors.join(' | ') : ''}`);
+
+  // ---- The plots ----
+  // In a context of their own: the chooser's choice is kept in the browser's storage, for
+  // every page of that browser; the pages above stay with the defaults.
+  const plotContext = await browser.newContext({ viewport: { width: 1400, height: 900 } });
+  const openPage = async (path, viewport) => {
+    const p = await plotContext.newPage();
+    const pageErrors = [];
+    p.on('console', (m) => m.type() === 'error' && pageErrors.push(m.text()));
+    p.on('pageerror', (e) => pageErrors.push(String(e)));
+    p.on('request', (r) => r.url() !== pathToFileURL(resolve(path)).href && pageErrors.push('request ' + r.url()));
+    if (viewport) await p.setViewportSize(viewport);
+    await p.goto(pathToFileURL(resolve(path)).href);
+    await p.waitForFunction(() => window.coniPlayback && window.coniPlayback.ready, null, { timeout: 20000 });
+    return { p, pageErrors, info: () => p.evaluate(() => window.coniPlayback.plots()) };
+  };
+  const flightStart = rows[0].t, flightEnd = rows[rows.length - 1].t;
+  // Every label each plot shows, as the browser lays it out, against its plot's area.
+  const labelBoxes = (p) => p.evaluate(() => [...document.querySelectorAll('section.plot')].map((box) => {
+    const over = box.querySelector('.u-over').getBoundingClientRect();
+    const labels = [...box.querySelectorAll('.guide-label')].filter((l) => getComputedStyle(l).display !== 'none')
+      .map((l) => ({ text: l.textContent, r: l.getBoundingClientRect().toJSON() }));
+    return { id: box.dataset.plot, over: over.toJSON(), labels };
+  }));
+  const intersect = (a, b) => a.left < b.right && b.left < a.right && a.top < b.bottom && b.top < a.bottom;
+  const checkLabels = async (p, what) => {
+    for (const plot of await labelBoxes(p)) {
+      const clash = [];
+      for (let i = 0; i < plot.labels.length; ++i)
+        for (let j = i + 1; j < plot.labels.length; ++j)
+          if (intersect(plot.labels[i].r, plot.labels[j].r)) clash.push(`'${plot.labels[i].text}' x '${plot.labels[j].text}'`);
+      const outside = plot.labels.filter(({ r }) => r.left < plot.over.left - 0.5 || r.right > plot.over.right + 0.5 ||
+        r.top < plot.over.top - 0.5 || r.bottom > plot.over.bottom + 0.5);
+      check(clash.length === 0 && outside.length === 0, `${what}: plot ${plot.id}: ${plot.labels.length} labels, no two overlap, all inside the plot` +
+        (clash.length ? ` (overlap: ${clash.join(', ')})` : '') + (outside.length ? ` (outside: ${outside.map((l) => l.text).join(', ')})` : ''));
+    }
+  };
+  // The share of a plot's pixel column at time t painted in the fault shade (on the canvas);
+  // over [from, to], the most of 7 columns across it (a series crossing a column hides it).
+  const shadeOver = async (p, id, from, to) => {
+    let most = 0;
+    for (let k = 1; k <= 7; ++k) most = Math.max(most, await shadeAt(p, id, from + ((to - from) * k) / 8));
+    return most;
+  };
+  const shadeAt = (p, id, t) => p.evaluate(([id, t]) => {
+    const plot = window.coniPlayback.plots().find((q) => q.id === id);
+    const box = document.querySelector(`section.plot[data-plot="${id}"]`);
+    const canvas = box.querySelector('canvas'), over = box.querySelector('.u-over').getBoundingClientRect();
+    const cr = canvas.getBoundingClientRect(), ratio = canvas.width / cr.width;
+    const [min, max] = plot.xRange;
+    const x = Math.round((over.left - cr.left + ((t - min) / (max - min)) * over.width) * ratio);
+    const top = Math.round((over.top - cr.top) * ratio) + 2, height = Math.round(over.height * ratio) - 4;
+    const px = canvas.getContext('2d').getImageData(x, top, 1, height).data;
+    let shaded = 0;  // rgba(224, 138, 0, 0.18) on the transparent canvas
+    for (let i = 0; i < px.length; i += 4)
+      if (Math.abs(px[i] - 224) <= 4 && Math.abs(px[i + 1] - 138) <= 4 && px[i + 2] <= 4 && Math.abs(px[i + 3] - 46) <= 3) ++shaded;
+    return shaded / height;
+  }, [id, t]);
+
+  {
+    const { p, pageErrors, info } = await openPage(pagePath);
+    const full = await info();
+    // Axis labels with units on every plot (uPlot's axes, which it draws on the canvas).
+    for (const plot of full) {
+      check(plot.axisLabels[0] === 't (s)' && /\(.+\)$/.test(plot.axisLabels[1]), `plot ${plot.id}: axes labelled '${plot.axisLabels.join("', '")}'`);
+      check(Math.abs(plot.xRange[0] - flightStart) < 1e-9 && Math.abs(plot.xRange[1] - flightEnd) < 1e-9, `plot ${plot.id}: the whole flight at first`);
+    }
+    // The clearance plot shows centimetres: its top at 0.5 m, each pass labelled with its
+    // clearance (coni check's, to 0.1 cm), the margin and contact labels shown, none overlapping.
+    const clearance = full.find((q) => q.id === 'clearance');
+    check(clearance.yRange[1] === 0.5 && clearance.yRange[0] < 0 && clearance.yRange[0] > -0.05, `clearance plot from ${clearance.yRange[0].toFixed(3)} to ${clearance.yRange[1]} m`);
+    const checked = JSON.parse(readFileSync(checkPath, 'utf8')).scene.rings.flatMap((ring) => ring.passes.map((q) => ({ ring: ring.name, ...q })));
+    for (const pass of checked) {
+      const label = clearance.labels.find((l) => l.text.startsWith(`${pass.ring} `));
+      const cm = label && Number(/([\d.]+) cm/.exec(label.text)[1]);
+      check(label && label.visible && Math.abs(cm - 100 * pass.clearance_m) <= 0.051, `clearance plot: pass of ${pass.ring} labelled '${label && label.text}' (coni check: ${pass.clearance_m.toFixed(4)} m), shown`);
+    }
+    check(clearance.labels.filter((l) => /^(margin|contact)/.test(l.text)).every((l) => l.visible), 'clearance plot: the margin and contact labels shown');
+    await checkLabels(p, 'whole flight');
+    check((await shadeOver(p, 'error', 2, 4.3)) < 0.02 && full.every((q) => q.faults.length === 0), 'a flight without faults: no fault shading');
+
+    // Zoom: a drag along x on one plot sets every plot's x range to the selection, and the
+    // timeline marks it; a double-click gives the whole flight back.
+    const over = await p.locator('[data-plot="error"] .u-over').boundingBox();
+    const ax = Math.round(over.x + over.width * 0.25), bx = Math.round(over.x + over.width * 0.6), y = Math.round(over.y + over.height / 2);
+    const tOf = (px) => flightStart + ((px - over.x) / over.width) * (flightEnd - flightStart);
+    const timeBefore = await p.evaluate(() => window.coniPlayback.time());
+    await p.mouse.move(ax, y);
+    await p.mouse.down();
+    await p.mouse.move(bx, y, { steps: 10 });
+    await p.mouse.up();
+    const zoomed = await info();
+    const [zMin, zMax] = [tOf(ax), tOf(bx)];
+    for (const plot of zoomed)
+      check(Math.abs(plot.xRange[0] - zMin) < 1e-3 && Math.abs(plot.xRange[1] - zMax) < 1e-3,
+        `zoom: plot ${plot.id} shows ${plot.xRange[0].toFixed(4)} to ${plot.xRange[1].toFixed(4)} s (the drag: ${zMin.toFixed(4)} to ${zMax.toFixed(4)} s)`);
+    check((await p.evaluate(() => window.coniPlayback.time())) === timeBefore, 'zoom: a drag does not move the timeline');
+    const track = await p.locator('.zoom-track').boundingBox(), mark = await p.locator('.zoom-window').boundingBox();
+    const markLeft = track.x + (track.width * (zMin - flightStart)) / (flightEnd - flightStart);
+    const markRight = track.x + (track.width * (zMax - flightStart)) / (flightEnd - flightStart);
+    check(mark && Math.abs(mark.x - markLeft) < 1 && Math.abs(mark.x + mark.width - markRight) < 1,
+      `zoom: the timeline marks the window (${mark && mark.x.toFixed(1)} to ${mark && (mark.x + mark.width).toFixed(1)} px, expected ${markLeft.toFixed(1)} to ${markRight.toFixed(1)})`);
+    await checkLabels(p, 'zoomed');
+
+    // The chooser: a signal the defaults leave out is offered; choosing it adds its plot, in
+    // the zoomed range, one point per row, each value the log's column (stored as Float32:
+    // equal to the column rounded to Float32 to 1e-9, and within its rounding, 2^-24 relative).
+    const offered = await p.evaluate(() => window.coniPlayback.offeredPlots());
+    check(['px', 'vx', 'roll', 'wind', 'contact', 'latency', 'rates-actual', 'imu-f'].every((id) => offered.some((o) => o.id === id && !o.shown)),
+      `the chooser offers ${offered.length} plots (${offered.filter((o) => o.shown).map((o) => o.id).join(', ')} shown)`);
+    check(!offered.some((o) => o.id === 'landing'), 'the chooser offers no landing plot for a flight that does not land');
+    await p.click('.chooser summary');
+    await p.check('.chooser input[data-plot="vx"]');
+    const vx = (await info()).find((q) => q.id === 'vx');
+    check(vx && Math.abs(vx.xRange[0] - zMin) < 1e-3 && Math.abs(vx.xRange[1] - zMax) < 1e-3, 'chooser: the new plot joins the zoomed range');
+    const columns = { true: 'rel_true_vx', estimate: 'rel_est_vx', reference: 'ref_vx' };
+    check(vx && vx.series.map((q) => q.label).join() === 'true,estimate,reference', `chooser: vx draws ${vx && vx.series.map((q) => q.label).join(', ')}`);
+    for (const [k, series] of (vx ? vx.series : []).entries()) {
+      const values = await p.evaluate(([k]) => window.coniPlayback.plotValues('vx', k), [k]);
+      const name = columns[series.label];
+      let worstF32 = 0, worstRelative = 0;
+      rows.forEach((r, i) => {
+        worstF32 = Math.max(worstF32, Math.abs(values[i] - Math.fround(r[name])));
+        worstRelative = Math.max(worstRelative, Math.abs(values[i] - r[name]) / Math.max(Math.abs(r[name]), 1e-30));
+      });
+      check(values.length === rows.length && series.points === rows.length && worstF32 <= 1e-9 && worstRelative <= 2 ** -24,
+        `chooser: vx ${series.label}: ${series.points} points, the log's ${name} (Float32 of it to ${worstF32.toExponential(1)}, ${worstRelative.toExponential(1)} relative)`);
+    }
+    // A double-click: every plot and the timeline back to the whole flight; the choice stays.
+    const overNow = await p.locator('[data-plot="error"] .u-over').boundingBox();  // the open chooser moved it
+    await p.mouse.dblclick(Math.round(overNow.x + overNow.width / 2), Math.round(overNow.y + overNow.height / 2));
+    const restored = await info();
+    check(restored.every((q) => Math.abs(q.xRange[0] - flightStart) < 1e-9 && Math.abs(q.xRange[1] - flightEnd) < 1e-9),
+      `double-click: every plot back to ${flightStart} to ${flightEnd} s`);
+    check((await p.locator('.zoom-window').boundingBox()) === null, 'double-click: the timeline\u2019s zoom mark is gone');
+    check(restored.some((q) => q.id === 'vx'), 'the choice is kept when the zoom is undone');
+    await p.screenshot({ path: `${outDir}/plots.png` });
+    check(pageErrors.length === 0, `plots: no console error, no request${pageErrors.length ? ': ' + pageErrors.join(' | ') : ''}`);
+  }
+
+  // Faults: every plot, each chosen, shaded over each fault window of the log (its faults
+  // column, read here), and not outside them.
+  {
+    const { p, pageErrors, info } = await openPage(faultPagePath);
+    await p.click('.chooser summary');
+    for (const input of await p.locator('.chooser input').all()) await input.check();
+    const all = await info();
+    const faultRows = readLog(faultLogPath);
+    const expected = [];
+    for (let b = 0; b < 7; ++b)
+      for (let i = 0; i < faultRows.length; ++i) {
+        if (!(faultRows[i].faults & (1 << b))) continue;
+        let j = i;
+        while (j + 1 < faultRows.length && faultRows[j + 1].faults & (1 << b)) ++j;
+        expected.push({ bit: b, from: faultRows[i].t, to: faultRows[Math.min(j + 1, faultRows.length - 1)].t });
+        i = j;
+      }
+    const windows = all[0].faults;
+    check(expected.length === 2 && windows.length === expected.length && expected.every((e, k) => Math.abs(windows[k].from - e.from) < 1e-9 && Math.abs(windows[k].to - e.to) < 1e-9),
+      `faults: the page's windows ${windows.map((w) => `${w.name} ${w.from}-${w.to} s`).join(', ')} are the log's`);
+    const quiet = faultRows[Math.floor(faultRows.length / 6)].t;  // 1 s: before any fault
+    check(expected.every((e) => quiet + 0.2 < e.from || quiet - 0.2 > e.to), `faults: ${quiet - 0.2} to ${quiet + 0.2} s is outside every window`);
+    for (const plot of all) {
+      check(plot.series.filter((q) => !q.marker).every((q) => q.points === faultRows.length), `faults page: plot ${plot.id}: one point per row in each of its ${plot.series.length} series`);
+      const inside = [];
+      for (const e of expected) inside.push(await shadeOver(p, plot.id, e.from, e.to));
+      const outside = await shadeOver(p, plot.id, quiet - 0.2, quiet + 0.2);
+      // At least a quarter of a column (series and grid lines cross the rest: a log scale's grid
+      // and IMU spikes cover half), next to none outside (an orange marker's smoothed edge may match).
+      check(inside.every((f) => f > 0.25) && outside < 0.02, `faults: plot ${plot.id} shaded inside the windows (${inside.map((f) => (100 * f).toFixed(0) + ' %').join(', ')} of its height) and not outside (${(100 * outside).toFixed(0)} %)`);
+    }
+    check(all.length === (await p.evaluate(() => window.coniPlayback.offeredPlots())).length, `faults page: all ${all.length} offered plots drawn`);
+    await checkLabels(p, 'faults page, every plot');
+    await p.screenshot({ path: `${outDir}/faults.png`, fullPage: true });
+    check(pageErrors.length === 0, `faults page: no console error, no request${pageErrors.length ? ': ' + pageErrors.join(' | ') : ''}`);
+  }
+
+  // Compare at 1280x800: colour says the signal, dash the flight; the inputs that differ in
+  // view without scrolling; the choice made on another page kept (vx above).
+  {
+    const { p, pageErrors, info } = await openPage(comparePath, { width: 1280, height: 800 });
+    const all = await info();
+    check(all.some((q) => q.id === 'vx'), 'compare: the plot chosen on another page is shown');
+    for (const plot of all) {
+      const keys = [...new Set(plot.series.map((q) => q.key))];
+      let apart = true;
+      for (const key of keys) {
+        const same = plot.series.filter((q) => q.key === key);
+        if (same.length > 1) apart &&= new Set(same.map((q) => JSON.stringify(q.dash))).size === same.length && new Set(same.map((q) => q.log)).size === same.length;
+      }
+      for (const log of [0, 1]) {
+        const one = plot.series.filter((q) => q.log === log);
+        apart &&= new Set(one.map((q) => q.stroke)).size === one.length;
+      }
+      check(apart && plot.series.some((q) => q.log === 1), `compare: plot ${plot.id}: each signal its colour, each flight its dash (${plot.series.map((q) => `${q.label} ${q.stroke} ${q.dash ? q.dash.join('-') : 'solid'}`).join('; ')})`);
+    }
+    const markers = await p.locator('[data-plot="error"] .u-legend .u-series').evaluateAll((rowsOf) => rowsOf.slice(1).map((r) => ({
+      text: r.textContent, style: getComputedStyle(r.querySelector('.u-marker')).borderTopStyle })));
+    check(markers.length === 4 && markers.every((m) => (m.style === 'dashed') === m.text.includes('flight-seed2.csv')),
+      `compare: the legend's markers dashed for the second flight (${markers.map((m) => m.style).join(', ')})`);
+    const samples = await p.locator('.log-card .dash-sample line').evaluateAll((ls) => ls.map((l) => l.getAttribute('stroke-dasharray')));
+    check(samples.length === 2 && samples[0] !== samples[1], `compare: the header shows each flight's dash (${samples.join(' | ')})`);
+    const table = await p.locator('.differs-box').boundingBox();
+    const header = await p.locator('#header').boundingBox();
+    const seen = await p.evaluate(() => {
+      const r = document.querySelector('.differs-box').getBoundingClientRect();
+      const hit = document.elementFromPoint(r.left + r.width / 2, r.top + r.height / 2);
+      return { onTop: !!hit && !!hit.closest('.differs-box'), scroll: document.scrollingElement.scrollTop + document.getElementById('header').scrollTop,
+        text: document.querySelector('table.differs').textContent };
+    });
+    check(table && table.x >= 0 && table.y >= 0 && table.x + table.width <= 1280 && table.y + table.height <= 800 &&
+      table.y >= header.y && table.y + table.height <= header.y + header.height && seen.onTop && seen.scroll === 0 && /seed/.test(seen.text),
+      `compare at 1280x800: the differing inputs (${table && `${table.width.toFixed(0)}x${table.height.toFixed(0)} px at ${table.x.toFixed(0)}, ${table.y.toFixed(0)}`}) in view without scrolling`);
+    await checkLabels(p, 'compare');
+    await p.screenshot({ path: `${outDir}/compare-1280x800.png` });
+    check(pageErrors.length === 0, `compare 1280x800: no console error, no request${pageErrors.length ? ': ' + pageErrors.join(' | ') : ''}`);
+  }
+  await plotContext.close();
 } finally {
   await browser.close();
 }

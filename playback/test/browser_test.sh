@@ -12,6 +12,9 @@ work=$out
 . "$source/playback/test/flight.sh"
 fly -o "$work/flight.csv" --playback "$work/flight.html" || true
 fly -o "$work/flight-seed2.csv" --seed 2 || true
+# Two faults (an estimate dropout, IMU outliers): the plots shade their windows.
+fly -o "$work/fault.csv" --playback "$work/fault.html" --set faults.estimate_dropout.start_s=2 --set faults.estimate_dropout.duration_s=0.6 \
+  --set faults.imu_outlier.start_s=4 --set faults.imu_outlier.duration_s=0.3 || true
 "$coni" playback "$work/flight.csv" "$work/flight-seed2.csv" --ref "$work/figure8.csv" \
   --scene "$source/trajectories/rings.yaml" -o "$work/compare.html" >/dev/null
 # A landing without a scene: the stand-in vehicle, the height plot with the touchdown.
@@ -26,4 +29,5 @@ printf '%s\n' 'name: pad' 'rings:' '  - {name: side, centre_N_m: [0.0, 2.0, 1.0]
 "$coni" fly --ref "$work/landing.csv" --motion circle --v 1 --omega 0.31 --scene "$work/pad.yaml" --playback "$work/landing-pad.html" >/dev/null
 "$coni" check "$work/flight.csv" --scene "$source/trajectories/rings.yaml" --json >"$work/check.json" || true
 "${CONI_NODE:-node}" "$source/playback/test/browser.mjs" "$out" "$work/flight.html" "$work/flight.csv" \
-  "$source/trajectories/rings.yaml" "$work/compare.html" "$work/check.json" "$work/landing.html" "$work/landing-pad.html"
+  "$source/trajectories/rings.yaml" "$work/compare.html" "$work/check.json" "$work/landing.html" "$work/landing-pad.html" \
+  "$work/fault.html" "$work/fault.csv"

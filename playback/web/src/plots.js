@@ -223,13 +223,18 @@ function catalogue(data) {
   return defs;
 }
 
+// Whether a log holds a signal's columns.
+function holds(signal, log) {
+  return signal.cols.every((name) => log.c[name]) && (!signal.when || signal.when(log));
+}
+
 // The series one plot draws: a signal for every log that has its columns.
 function seriesOf(def, logs) {
   const many = logs.length > 1;
   const out = [];
   def.signals.forEach((signal, k) => {
     for (const log of logs) {
-      if (!signal.cols.every((name) => log.c[name]) || (signal.when && !signal.when(log))) continue;
+      if (!holds(signal, log)) continue;
       out.push({
         key: signal.key, log, marker: !!signal.marker,
         label: many && !signal.shared ? `${signal.label} \u00b7 ${log.name}` : signal.label,
@@ -297,7 +302,7 @@ export class Plots {
     this.end = Math.max(...data.logs.map((log) => log.t[log.rows - 1]));
     this.range = null;  // null: the whole flight
     this.faults = faultWindows(data);
-    this.defs = catalogue(data).filter((def) => seriesOf(def, data.logs).length > 0);
+    this.defs = catalogue(data).filter((def) => def.signals.some((signal) => data.logs.some((log) => holds(signal, log))));
     this.plots = [];
     this.width = null;
     this.buildChooser();
@@ -324,8 +329,9 @@ export class Plots {
   buildChooser() {
     let stored = { added: [], removed: [] };
     try {
-      stored = { ...stored, ...JSON.parse(localStorage.getItem(kStorageKey) || '{}') };
-    } catch (e) { /* no storage (a sandboxed viewer): the defaults */ }
+      const saved = JSON.parse(localStorage.getItem(kStorageKey) || '{}');
+      for (const key of ['added', 'removed']) if (Array.isArray(saved[key])) stored[key] = saved[key].filter((id) => typeof id === 'string');
+    } catch (e) { /* no storage (a sandboxed viewer) or not ours: the defaults */ }
     this.stored = stored;
     this.chosen = new Set(this.defs.filter((d) => (d.byDefault || stored.added.includes(d.id)) && !stored.removed.includes(d.id)).map((d) => d.id));
     const box = document.createElement('details');
@@ -528,7 +534,10 @@ export class Plots {
     for (const g of def.vlines || []) add('v', g.label, g.colour, () => ({ x: u.valToPos(g.time, 'x') }));
     const many = this.data.logs.length > 1;
     for (const f of this.faults)
-      add('v', `fault: ${f.name}${many ? ' (' + this.data.logs[f.log].name + ')' : ''}`, kFaultText, () => ({ x: u.valToPos(Math.max(f.from, u.scales.x.min), 'x') }));
+      add('v', `fault: ${f.name}${many ? ' (' + this.data.logs[f.log].name + ')' : ''}`, kFaultText, () => {
+        const { min, max } = u.scales.x;  // at the window's start, or the plot's left edge inside it
+        return { x: f.to < min || f.from > max ? -1 : u.valToPos(Math.max(f.from, min), 'x') };
+      });
     let downX = null;
     u.over.addEventListener('mousedown', (event) => {
       downX = event.clientX;

@@ -414,6 +414,33 @@ try {
     check(pageErrors.length === 0, `plots: no console error, no request${pageErrors.length ? ': ' + pageErrors.join(' | ') : ''}`);
   }
 
+  // Absent columns: the page of this flight with the columns only the plots use taken out
+  // (as a log without them would give): their plots are not offered, a plot keeps the
+  // signals it still has, nothing is drawn for what is missing.
+  {
+    const html = readFileSync(pagePath, 'utf8');
+    const open = '<script type="application/json" id="coni-data">';
+    const from = html.indexOf(open) + open.length, to = html.indexOf('</script>', from);
+    const embedded = JSON.parse(html.slice(from, to));
+    const dropped = ['wind_w_vx', 'wind_w_vy', 'wind_w_vz', 'contact_force_n', 'quad_b_wx', 'quad_b_wy', 'quad_b_wz', 'quad_thrust_mps2', 'faults', 'meas_px'];
+    for (const name of dropped) delete embedded.logs[0].f32[name];
+    const strippedPath = `${outDir}/stripped.html`;
+    writeFileSync(strippedPath, html.slice(0, from) + JSON.stringify(embedded).replace(/</g, '\\u003c') + html.slice(to));
+    const { p, pageErrors, info } = await openPage(strippedPath);
+    const offered = (await p.evaluate(() => window.coniPlayback.offeredPlots())).map((o) => o.id);
+    check(!['wind', 'contact', 'rates-actual'].some((id) => offered.includes(id)) && ['px', 'thrust'].every((id) => offered.includes(id)),
+      `without wind, contact, actual rates: not offered (${offered.join(', ')})`);
+    const thrust = (await info()).find((q) => q.id === 'thrust');
+    check(thrust && thrust.series.map((q) => q.label).join() === 'T cmd', `without the actual thrust: the thrust plot draws ${thrust && thrust.series.map((q) => q.label).join(', ')}`);
+    await p.click('.chooser summary');
+    await p.check('.chooser input[data-plot="px"]');
+    const px = (await info()).find((q) => q.id === 'px');
+    check(px && px.series.map((q) => q.label).join() === 'true,estimate,reference' && px.faults.length === 0,
+      `without meas_px: the px plot draws ${px && px.series.map((q) => q.label).join(', ')}; without faults, no fault window`);
+    check(pageErrors.length === 0, `without those columns: no console error${pageErrors.length ? ': ' + pageErrors.join(' | ') : ''}`);
+    await p.close();
+  }
+
   // Faults: every plot, each chosen, shaded over each fault window of the log (its faults
   // column, read here), and not outside them.
   {

@@ -272,6 +272,12 @@ function faultWindows(data) {
   return out;
 }
 
+// The plotting area in CSS pixels, from uPlot's own box (no layout read).
+function plotArea(u) {
+  const ratio = uPlot.pxRatio || 1;
+  return { W: u.bbox.width / ratio, H: u.bbox.height / ratio };
+}
+
 function overlaps(a, b) {
   return a.left < b.left + b.width + 1 && b.left < a.left + a.width + 1 && a.top < b.top + b.height + 1 && b.top < a.top + a.height + 1;
 }
@@ -609,13 +615,14 @@ export class Plots {
   // faults); one with no free place is hidden, its line or point still drawn.
   placeLabels(plot) {
     if (!plot.layer) return;
-    const W = plot.u.over.clientWidth, H = plot.u.over.clientHeight;
+    const { W, H } = plotArea(plot.u);
+    // Sizes read once, all in one layout (reading each after a write would lay out each time).
+    const unmeasured = plot.labels.filter((l) => l.w == null);
+    for (const label of unmeasured) label.el.style.display = '';
+    for (const label of unmeasured) [label.w, label.h] = [label.el.offsetWidth, label.el.offsetHeight];
     const placed = [];
     for (const label of plot.labels) {
       const el = label.el;
-      el.style.display = '';
-      label.w ??= el.offsetWidth;
-      label.h ??= el.offsetHeight;
       const a = label.anchor();
       let spot = null;
       const inView = label.kind === 'h' ? a.y >= 0 && a.y <= H : a.x >= 0 && a.x <= W;
@@ -633,6 +640,7 @@ export class Plots {
         continue;
       }
       placed.push(spot);
+      el.style.display = '';
       el.style.left = `${spot.left}px`;
       el.style.top = `${spot.top}px`;
     }
@@ -681,7 +689,7 @@ export class Plots {
     }
     const idx = x[hi] <= time + 1e-9 ? hi : lo;
     const left = plot.u.valToPos(time, 'x');
-    plot.now.style.display = left >= 0 && left <= plot.u.over.clientWidth ? '' : 'none';  // outside the zoomed range
+    plot.now.style.display = left >= 0 && left <= plotArea(plot.u).W ? '' : 'none';  // outside the zoomed range
     plot.now.style.left = `${left}px`;
     plot.u.setLegend({ idx });
   }

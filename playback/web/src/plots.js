@@ -362,7 +362,10 @@ export class Plots {
       input.type = 'checkbox';
       input.dataset.plot = def.id;
       input.checked = this.chosen.has(def.id);
-      input.addEventListener('change', () => this.choose(def.id, input.checked));
+      input.addEventListener('change', () => {
+        this.choose(def.id, input.checked);
+        input.blur();  // space is play/pause again
+      });
       label.append(input, document.createTextNode(def.name));
       groups.get(def.group).appendChild(label);
     }
@@ -505,10 +508,8 @@ export class Plots {
         }],
         setSelect: [(u) => {
           const { left, width } = u.select;
-          if (width < kDragMin_px) return;
-          const min = u.posToVal(left, 'x'), max = u.posToVal(left + width, 'x');
-          u.setSelect({ left: 0, top: 0, width: 0, height: 0 }, false);
-          this.zoom(min, max);
+          u.setSelect({ left: 0, top: 0, width: 0, height: 0 }, false);  // the zoom shows it; a jitter leaves no box
+          if (width >= kDragMin_px) this.zoom(u.posToVal(left, 'x'), u.posToVal(left + width, 'x'));
         }],
       },
     };

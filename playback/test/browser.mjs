@@ -288,6 +288,8 @@ try {
     if (viewport) await p.setViewportSize(viewport);
     await p.goto(pathToFileURL(resolve(path)).href);
     await p.waitForFunction(() => window.coniPlayback && window.coniPlayback.ready, null, { timeout: 20000 });
+    // The choice kept in the browser is applied once the page is on screen.
+    await p.waitForFunction(() => window.coniPlayback.offeredPlots()[0].restored, null, { timeout: 20000 });
     return { p, pageErrors, info: () => p.evaluate(() => window.coniPlayback.plots()) };
   };
   const flightStart = rows[0].t, flightEnd = rows[rows.length - 1].t;

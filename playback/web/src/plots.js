@@ -272,6 +272,17 @@ function faultWindows(data) {
   return out;
 }
 
+// The labels' font, box height and padding (style.css: .guide-label, with a pixel to spare).
+const kLabelFont = '11px system-ui, sans-serif';
+const kLabelHeight_px = 13;
+const kLabelPadding_px = 6;
+let measureContext = null;
+function textWidth(text) {
+  measureContext ??= document.createElement('canvas').getContext('2d');
+  measureContext.font = kLabelFont;
+  return measureContext.measureText(text).width;
+}
+
 // The plotting area in CSS pixels, from uPlot's own box (no layout read).
 function plotArea(u) {
   const ratio = uPlot.pxRatio || 1;
@@ -328,18 +339,16 @@ export class Plots {
     }
     for (const def of this.defs) if (this.chosen.has(def.id)) this.add(def);
     new ResizeObserver(() => this.resize()).observe(container);
+    this.restored = false;
+    const later = window.requestIdleCallback || ((f) => setTimeout(f, 50));
+    later(() => this.restored || this.restoreChoice(), { timeout: 1000 });
   }
 
   // The chooser: every plot the logs can fill, grouped; the defaults plus what the user added
   // and minus what they removed on any page (kept in the browser's storage).
   buildChooser() {
-    let stored = { added: [], removed: [] };
-    try {
-      const saved = JSON.parse(localStorage.getItem(kStorageKey) || '{}');
-      for (const key of ['added', 'removed']) if (Array.isArray(saved[key])) stored[key] = saved[key].filter((id) => typeof id === 'string');
-    } catch (e) { /* no storage (a sandboxed viewer) or not ours: the defaults */ }
-    this.stored = stored;
-    this.chosen = new Set(this.defs.filter((d) => (d.byDefault || stored.added.includes(d.id)) && !stored.removed.includes(d.id)).map((d) => d.id));
+    this.stored = { added: [], removed: [] };
+    this.chosen = new Set(this.defs.filter((d) => d.byDefault).map((d) => d.id));
     const box = document.createElement('details');
     box.className = 'chooser';
     const summary = document.createElement('summary');
@@ -383,6 +392,23 @@ export class Plots {
     this.updateSummary();
   }
 
+  // The user's choice from the browser's storage, once the page is on screen: its first read
+  // on a page waits for the browser's storage process (3 to 50 ms measured here).
+  restoreChoice() {
+    let saved = {};
+    try {
+      saved = JSON.parse(localStorage.getItem(kStorageKey) || '{}') || {};
+    } catch (e) { /* no storage (a sandboxed viewer) or not ours: the defaults */ }
+    const stored = { added: [], removed: [] };
+    for (const key of ['added', 'removed']) if (Array.isArray(saved[key])) stored[key] = saved[key].filter((id) => typeof id === 'string');
+    this.stored = stored;
+    for (const def of this.defs) {
+      if (stored.added.includes(def.id)) this.choose(def.id, true, false);
+      if (stored.removed.includes(def.id)) this.choose(def.id, false, false);
+    }
+    this.restored = true;
+  }
+
   updateSummary() {
     this.chooserSummary.textContent = `plots: ${this.chosen.size} of ${this.defs.length} shown (choose) \u00b7 drag along a plot to zoom, double-click for the whole flight`;
   }
@@ -395,6 +421,7 @@ export class Plots {
   }
 
   choose(id, on, remember = true) {
+    if (remember && !this.restored) this.restoreChoice();  // a choice before the stored one arrived
     const def = this.defs.find((d) => d.id === id);
     if (!def || on === this.chosen.has(id)) return;
     if (on) {
@@ -533,8 +560,13 @@ export class Plots {
       el.className = 'guide-label';
       el.textContent = text;
       el.style.color = colour;
+      // Its box from the text's width in the label's font: reading it from the DOM would lay
+      // the page out once per plot while it is being built.
+      const w = Math.ceil(textWidth(text)) + kLabelPadding_px, h = kLabelHeight_px;
+      el.style.width = `${w}px`;
+      el.style.height = `${h}px`;
       plot.layer.appendChild(el);
-      plot.labels.push({ kind, text, el, anchor });
+      plot.labels.push({ kind, text, el, anchor, w, h });
     };
     for (const g of def.hlines || []) add('h', g.label, g.colour, () => ({ y: u.valToPos(g.value, 'y') }));
     for (const p of def.passes || []) add('point', p.label, '#1d232a', () => ({ x: u.valToPos(p.time, 'x'), y: u.valToPos(Math.min(p.value, kClearanceTop_m), 'y') }));
@@ -617,10 +649,6 @@ export class Plots {
   placeLabels(plot) {
     if (!plot.layer) return;
     const { W, H } = plotArea(plot.u);
-    // Sizes read once, all in one layout (reading each after a write would lay out each time).
-    const unmeasured = plot.labels.filter((l) => l.w == null);
-    for (const label of unmeasured) label.el.style.display = '';
-    for (const label of unmeasured) [label.w, label.h] = [label.el.offsetWidth, label.el.offsetHeight];
     const placed = [];
     for (const label of plot.labels) {
       const el = label.el;
@@ -729,6 +757,6 @@ export class Plots {
 
   // What the chooser offers.
   offered() {
-    return this.defs.map((d) => ({ id: d.id, group: d.group, name: d.name, shown: this.chosen.has(d.id), byDefault: !!d.byDefault }));
+    return this.defs.map((d) => ({ id: d.id, group: d.group, name: d.name, shown: this.chosen.has(d.id), byDefault: !!d.byDefault, restored: this.restored }));
   }
 }

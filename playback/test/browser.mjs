@@ -518,6 +518,14 @@ try {
       `compare at 1280x800: the differing inputs (${table && `${table.width.toFixed(0)}x${table.height.toFixed(0)} px at ${table.x.toFixed(0)}, ${table.y.toFixed(0)}`}) in view without scrolling`);
     await checkLabels(p, 'compare');
     await p.screenshot({ path: `${outDir}/compare-1280x800.png` });
+    // "defaults" goes back to the default plots, here and on the next page.
+    await p.click('.chooser summary');
+    await p.click('.chooser-reset');
+    const defaults = (await p.evaluate(() => window.coniPlayback.offeredPlots())).filter((o) => o.byDefault).map((o) => o.id).join();
+    check((await info()).map((q) => q.id).join() === defaults, `compare: 'defaults' shows ${defaults} again`);
+    const next = await openPage(comparePath);
+    check((await next.info()).map((q) => q.id).join() === defaults, 'compare: the next page opens with the defaults');
+    await next.p.close();
     check(pageErrors.length === 0, `compare 1280x800: no console error, no request${pageErrors.length ? ': ' + pageErrors.join(' | ') : ''}`);
   }
   await plotContext.close();

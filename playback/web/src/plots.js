@@ -318,6 +318,7 @@ export class Plots {
     this.start = Math.min(...data.logs.map((log) => log.t[0]));
     this.end = Math.max(...data.logs.map((log) => log.t[log.rows - 1]));
     this.range = null;  // null: the whole flight
+    this.restored = false;  // the choice kept in the browser applied (restoreChoice)
     this.faults = faultWindows(data);
     this.defs = catalogue(data).filter((def) => def.signals.some((signal) => data.logs.some((log) => holds(signal, log))));
     this.plots = [];
@@ -339,7 +340,6 @@ export class Plots {
     }
     for (const def of this.defs) if (this.chosen.has(def.id)) this.add(def);
     new ResizeObserver(() => this.resize()).observe(container);
-    this.restored = false;
     const later = window.requestIdleCallback || ((f) => setTimeout(f, 50));
     later(() => this.restored || this.restoreChoice(), { timeout: 1000 });
   }

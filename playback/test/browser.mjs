@@ -388,7 +388,7 @@ try {
       `the chooser offers ${offered.length} plots (${offered.filter((o) => o.shown).map((o) => o.id).join(', ')} shown)`);
     check(!offered.some((o) => o.id === 'landing'), 'the chooser offers no landing plot for a flight that does not land');
     await p.click('.chooser summary');
-    await p.check('.chooser input[data-plot="vx"]');
+    await p.check('.chooser input[data-choose="vx"]');
     const vx = (await info()).find((q) => q.id === 'vx');
     check(vx && Math.abs(vx.xRange[0] - zMin) < 1e-3 && Math.abs(vx.xRange[1] - zMax) < 1e-3, 'chooser: the new plot joins the zoomed range');
     const columns = { true: 'rel_true_vx', estimate: 'rel_est_vx', reference: 'ref_vx' };
@@ -435,7 +435,7 @@ try {
     const thrust = (await info()).find((q) => q.id === 'thrust');
     check(thrust && thrust.series.map((q) => q.label).join() === 'T cmd', `without the actual thrust: the thrust plot draws ${thrust && thrust.series.map((q) => q.label).join(', ')}`);
     await p.click('.chooser summary');
-    await p.check('.chooser input[data-plot="px"]');
+    await p.check('.chooser input[data-choose="px"]');
     const px = (await info()).find((q) => q.id === 'px');
     check(px && px.series.map((q) => q.label).join() === 'true,estimate,reference' && px.faults.length === 0,
       `without meas_px: the px plot draws ${px && px.series.map((q) => q.label).join(', ')}; without faults, no fault window`);
@@ -475,6 +475,28 @@ try {
       check(inside.every((f) => f > 0.25) && outside < 0.02, `faults: plot ${plot.id} shaded inside the windows (${inside.map((f) => (100 * f).toFixed(0) + ' %').join(', ')} of its height) and not outside (${(100 * outside).toFixed(0)} %)`);
     }
     check(all.length === (await p.evaluate(() => window.coniPlayback.offeredPlots())).length, `faults page: all ${all.length} offered plots drawn`);
+    // Attitude: roll, pitch, yaw of the log's q_NB (Rz Ry Rx, degrees; yaw to a whole turn,
+    // never a step of half a turn or more), to 1e-3 degrees (the page's quaternions are Float32).
+    const deg = 180 / Math.PI;
+    const eulerOf = (r, p) => {
+      const [w, x, y, z] = [r[p + 'w'], r[p + 'x'], r[p + 'y'], r[p + 'z']];
+      return [Math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y)) * deg, Math.asin(Math.max(-1, Math.min(1, 2 * (w * y - z * x)))) * deg,
+        Math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z)) * deg];
+    };
+    for (const [k, id] of ['roll', 'pitch', 'yaw'].entries()) {
+      const plot = all.find((q) => q.id === id);
+      for (const [s, prefix] of [[0, 'rel_true_q'], [2, 'ref_q']]) {
+        const values = await p.evaluate(([id, s]) => window.coniPlayback.plotValues(id, s), [id, s]);
+        let worst = 0, step = 0;
+        faultRows.forEach((r, i) => {
+          const d = values[i] - eulerOf(r, prefix)[k];
+          worst = Math.max(worst, Math.abs(d - 360 * Math.round(d / 360)));
+          if (i) step = Math.max(step, Math.abs(values[i] - values[i - 1]));
+        });
+        check(plot.series[s].label === (s ? 'reference' : 'true') && worst < 1e-3 && step < 180,
+          `attitude: ${id} of ${prefix}: the log's to ${worst.toExponential(1)} degrees, largest step ${step.toFixed(2)} degrees`);
+      }
+    }
     await checkLabels(p, 'faults page, every plot');
     await p.screenshot({ path: `${outDir}/faults.png`, fullPage: true });
     check(pageErrors.length === 0, `faults page: no console error, no request${pageErrors.length ? ': ' + pageErrors.join(' | ') : ''}`);

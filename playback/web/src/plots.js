@@ -63,6 +63,31 @@ function eulerDegrees(log, prefix, axis) {
   return out;
 }
 
+// Yaw made continuous (a turn past 180 degrees goes on to 181, not back to -179: no line drawn
+// across the plot), its first value within 180 degrees of `near`, so that the truth, the
+// estimate and the reference that start together stay together.
+function unwrapped(yaw, near) {
+  const out = new Float64Array(yaw.length);
+  let offset = 0, last = NaN;
+  for (let i = 0; i < yaw.length; ++i) {
+    const v = yaw[i];
+    if (!Number.isFinite(v)) {
+      out[i] = NaN;
+      continue;
+    }
+    if (Number.isFinite(last)) offset += v - last > 180 ? -360 : v - last < -180 ? 360 : 0;
+    else if (Number.isFinite(near)) offset = 360 * Math.round((near - v) / 360);
+    last = v;
+    out[i] = v + offset;
+  }
+  return out;
+}
+
+function firstFinite(values) {
+  for (const v of values) if (Number.isFinite(v)) return v;
+  return NaN;
+}
+
 // One signal: a column as it is unless `values` derives it; `cols` must all be in a log for
 // the signal to be drawn for it; `shared` (the reference, one for every compared flight) is
 // drawn once, from the first log.
@@ -105,15 +130,23 @@ function catalogue(data) {
       signals: [column('rel_true_v' + a, 'true'), column('rel_est_v' + a, 'estimate'),
         column('ref_v' + a, 'reference', { shared: true, colour: kReferenceColour })],
     });
-  ['roll', 'pitch', 'yaw'].forEach((angle, k) => defs.push({
-    id: angle, group: 'attitude q_NB', name: angle, title: `attitude ${angle} of q_NB (R = Rz(yaw) Ry(pitch) Rx(roll)): truth, estimate, reference`,
-    y: `${angle} (\u00b0)`, digits: 2, unit: '\u00b0',
-    signals: [
-      { key: 'rel_true_q', label: 'true', cols: ['rel_true_qw', 'rel_true_qx', 'rel_true_qy', 'rel_true_qz'], values: (log) => eulerDegrees(log, 'rel_true_q', k) },
-      { key: 'rel_est_q', label: 'estimate', cols: ['rel_est_qw', 'rel_est_qx', 'rel_est_qy', 'rel_est_qz'], values: (log) => eulerDegrees(log, 'rel_est_q', k) },
-      { key: 'ref_q', label: 'reference', cols: ['ref_qw', 'ref_qx', 'ref_qy', 'ref_qz'], values: (log) => eulerDegrees(log, 'ref_q', k), shared: true, colour: kReferenceColour },
-    ],
-  }));
+  ['roll', 'pitch', 'yaw'].forEach((angle, k) => {
+    // Yaw unwrapped near the reference's first yaw (every log has the reference).
+    const angles = (log, prefix) => {
+      const raw = eulerDegrees(log, prefix, k);
+      return k === 2 ? unwrapped(raw, firstFinite(eulerDegrees(log, 'ref_q', 2))) : raw;
+    };
+    defs.push({
+      id: angle, group: 'attitude q_NB', name: angle,
+      title: `attitude ${angle} of q_NB (R = Rz(yaw) Ry(pitch) Rx(roll)${k === 2 ? '; continuous over turns' : ''}): truth, estimate, reference`,
+      y: `${angle} (\u00b0)`, digits: 2, unit: '\u00b0',
+      signals: [
+        { key: 'rel_true_q', label: 'true', cols: ['rel_true_qw', 'rel_true_qx', 'rel_true_qy', 'rel_true_qz'], values: (log) => angles(log, 'rel_true_q') },
+        { key: 'rel_est_q', label: 'estimate', cols: ['rel_est_qw', 'rel_est_qx', 'rel_est_qy', 'rel_est_qz'], values: (log) => angles(log, 'rel_est_q') },
+        { key: 'ref_q', label: 'reference', cols: ['ref_qw', 'ref_qx', 'ref_qy', 'ref_qz'], values: (log) => angles(log, 'ref_q'), shared: true, colour: kReferenceColour },
+      ],
+    });
+  });
   defs.push({
     id: 'thrust', group: 'commands', name: 'thrust', title: 'thrust, mass-normalised: commanded and actual (the rotors\u2019 true force over the true mass)',
     y: 'T (m/s\u00b2)', digits: 2, unit: 'm/s\u00b2', byDefault: true,
@@ -369,7 +402,7 @@ export class Plots {
       label.title = def.title;
       const input = document.createElement('input');
       input.type = 'checkbox';
-      input.dataset.plot = def.id;
+      input.dataset.choose = def.id;
       input.checked = this.chosen.has(def.id);
       input.addEventListener('change', () => {
         this.choose(def.id, input.checked);
@@ -385,7 +418,7 @@ export class Plots {
     reset.addEventListener('click', () => {
       for (const def of this.defs) this.choose(def.id, !!def.byDefault, false);
       this.store({ added: [], removed: [] });
-      for (const input of box.querySelectorAll('input')) input.checked = this.chosen.has(input.dataset.plot);
+      for (const input of box.querySelectorAll('input')) input.checked = this.chosen.has(input.dataset.choose);
     });
     box.appendChild(reset);
     this.container.appendChild(box);
@@ -441,7 +474,7 @@ export class Plots {
       else removed.add(id);
       this.store({ added: [...added], removed: [...removed] });
     }
-    const input = this.container.querySelector(`.chooser input[data-plot="${id}"]`);
+    const input = this.container.querySelector(`.chooser input[data-choose="${id}"]`);
     if (input) input.checked = on;
     this.updateSummary();
   }

@@ -412,6 +412,9 @@ try {
       `double-click: every plot back to ${flightStart} to ${flightEnd} s`);
     check((await p.locator('.zoom-window').boundingBox()) === null, 'double-click: the timeline\u2019s zoom mark is gone');
     check(restored.some((q) => q.id === 'vx'), 'the choice is kept when the zoom is undone');
+    await p.evaluate(([a, b]) => window.coniPlayback.zoom(a, b), [zMin, zMax]);
+    await p.keyboard.press('Escape');
+    check((await info()).every((q) => Math.abs(q.xRange[0] - flightStart) < 1e-9 && Math.abs(q.xRange[1] - flightEnd) < 1e-9), 'Esc: every plot back to the whole flight');
     await p.screenshot({ path: `${outDir}/plots.png` });
     check(pageErrors.length === 0, `plots: no console error, no request${pageErrors.length ? ': ' + pageErrors.join(' | ') : ''}`);
   }

@@ -373,6 +373,7 @@ export class Plots {
     }
     for (const def of this.defs) if (this.chosen.has(def.id)) this.add(def);
     new ResizeObserver(() => this.resize()).observe(container);
+    document.addEventListener('keydown', (event) => event.key === 'Escape' && this.range && this.zoom(null));
     const later = window.requestIdleCallback || ((f) => setTimeout(f, 50));
     later(() => this.restored || this.restoreChoice(), { timeout: 1000 });
   }
@@ -443,7 +444,7 @@ export class Plots {
   }
 
   updateSummary() {
-    this.chooserSummary.textContent = `plots: ${this.chosen.size} of ${this.defs.length} shown (choose) \u00b7 drag along a plot to zoom, double-click for the whole flight`;
+    this.chooserSummary.textContent = `plots: ${this.chosen.size} of ${this.defs.length} shown (choose) \u00b7 drag along a plot to zoom, double-click or Esc for the whole flight`;
   }
 
   store(stored) {

@@ -33,11 +33,13 @@ int playbackCommand(const std::vector<std::string>& argv, std::ostream& out) {
   if (ref_path) {
     const std::string path = *ref_path, text = readInputFile(path, kMaxCsvBytes);
     inputs.reference = parseReference(text, path);
+    inputs.reference_path = path;
     for (const playback::FlightLog& log : inputs.logs) playback::requireFlownFile(log, "reference", "--ref", path, fnv1a64Hex(text));
   }
   if (scene_path) {
     const std::string path = *scene_path, text = readInputFile(path, kMaxYamlBytes);
     inputs.scene = geometry::parseScene(text, path);
+    inputs.scene_path = path;
     for (const playback::FlightLog& log : inputs.logs) playback::requireFlownFile(log, "scene", "--scene", path, fnv1a64Hex(text));
   }
   const std::string page = playback::renderPage(inputs);
@@ -62,6 +64,8 @@ void writeFlightPage(const std::string& page_path, const std::string& log_name, 
   page.logs.push_back(playback::parseFlightLog(sim::formatFlightLog(result.log, sim::runJson(inputs, result.metrics)), log_name));
   if (!inputs.reference_path.empty()) page.reference = reference;  // as flown, not read again (a pipe gives it once)
   if (!inputs.scene_path.empty()) page.scene = scene;
+  page.reference_path = inputs.reference_path;  // as the user typed them
+  page.scene_path = inputs.scene_path;
   playback::writePage(page_path, page);
 }
 

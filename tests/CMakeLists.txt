@@ -119,9 +119,13 @@ add_test(NAME docs_commands COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}
 # The playback page: its command line (bad logs, determinism), and the page in a real browser
 # (Debian's Chromium driven by playwright-core), whose pages and screenshots stay in
 # build/playback-test/.
-add_test(NAME playback_cli COMMAND bash ${PROJECT_SOURCE_DIR}/playback/test/cli_test.sh $<TARGET_FILE:coni>)
+# playback_onboard_log writes a real flight's log (no truth group) with the library's writer.
+add_executable(playback_onboard_log ${PROJECT_SOURCE_DIR}/playback/test/onboard_log.cpp)
+target_link_libraries(playback_onboard_log PRIVATE coni_sim coni_mpc coni_common)
+add_test(NAME playback_cli COMMAND bash ${PROJECT_SOURCE_DIR}/playback/test/cli_test.sh $<TARGET_FILE:coni> $<TARGET_FILE:playback_onboard_log>)
 add_test(NAME playback_browser
-         COMMAND bash ${PROJECT_SOURCE_DIR}/playback/test/browser_test.sh $<TARGET_FILE:coni> ${CMAKE_BINARY_DIR}/playback-test)
+         COMMAND bash ${PROJECT_SOURCE_DIR}/playback/test/browser_test.sh $<TARGET_FILE:coni> ${CMAKE_BINARY_DIR}/playback-test
+                 $<TARGET_FILE:playback_onboard_log>)
 set_tests_properties(playback_browser PROPERTIES ENVIRONMENT "CONI_NODE=${CONI_NODE}" TIMEOUT 300)
 
 # The MAVLink codec against an independent implementation, node-mavlink (its npm pins in

@@ -109,25 +109,43 @@ TEST(PlaybackLog, ReadsEveryColumnBackBitForBit) {
   EXPECT_THROW(log.column("no_such_column"), std::out_of_range);
 }
 
+// A real flight's log (the writer's onboard kind, no truth group) is read as it is: every
+// other column, bit for bit, and marked as without truth.
+TEST(PlaybackLog, ReadsARealFlightsLogWithoutTruth) {
+  const playback::FlightLog log =
+      playback::parseFlightLog(sim::formatFlightLog(flight(), kRun, sim::FlightLogContent::kOnboard), "real.csv");
+  EXPECT_FALSE(log.has_truth);
+  EXPECT_EQ(log.columns, sim::flightLogColumns(sim::FlightLogContent::kOnboard));
+  ASSERT_EQ(log.rows(), flight().size());
+  for (std::size_t i = 0; i < log.rows(); ++i) {
+    EXPECT_EQ(log.column("rel_est_px")[i], flight()[i].estimate.p_N_m.x());
+    EXPECT_EQ(log.column("e")[i], flight()[i].error_m);
+  }
+  EXPECT_THROW(log.column("rel_true_px"), std::out_of_range);
+  EXPECT_TRUE(playback::parseFlightLog(logText(), "sim.csv").has_truth);
+}
+
 TEST(PlaybackLog, EachFaultIsOneErrorNamingFileLineAndColumn) {
   const std::string text = logText();  // line 1 format, 2 run, 3 columns, 4.. rows
-  // A missing column: e_x0, from the column row and every row.
-  std::string missing;
-  for (std::size_t start = 0; start < text.size();) {
-    const std::size_t end = text.find('\n', start);
-    std::string row = text.substr(start, end - start);
-    if (row[0] != '#') {
-      row = replaceField(row, columnIndex("e_x0"), "\x01");
-      row.erase(row.find(",\x01"), 2);
+  // A missing column, from the column row and every row.
+  const auto without = [&](const std::string& column) {
+    std::string out;
+    for (std::size_t start = 0; start < text.size();) {
+      const std::size_t end = text.find('\n', start);
+      std::string row = text.substr(start, end - start);
+      if (row[0] != '#') {
+        row = replaceField(row, columnIndex(column), "\x01");
+        row.erase(row.find(",\x01"), 2);
+      }
+      out += row + "\n";
+      start = end + 1;
     }
-    missing += row + "\n";
-    start = end + 1;
-  }
-  EXPECT_EQ(errorOf(missing), "flight.csv:3: column 'e_x0' is missing");
-  // A real flight's log (no truth group): the page draws the truth, so it refuses it for now.
-  EXPECT_EQ(errorOf(sim::formatFlightLog(flight(), kRun, sim::FlightLogContent::kOnboard)),
-            "flight.csv: no truth columns (a real flight's log): the playback page draws the simulator's truth (target_w_*, "
-            "quad_w_*, rel_true_*) and cannot show a real flight yet");
+    return out;
+  };
+  EXPECT_EQ(errorOf(without("e_x0")), "flight.csv:3: column 'e_x0' is missing");
+  // A part of the truth group is refused (the whole group or none: a real flight's log).
+  EXPECT_EQ(errorOf(without("quad_w_px")),
+            "flight.csv:3: column 'quad_w_px' is missing: a log has the truth group (target_w_px ... wind_w_vz) whole or not at all");
   EXPECT_EQ(errorOf(editLine(text, 13, [](std::string r) { return replaceField(r, columnIndex("rel_true_px"), "nan"); })),
             "flight.csv:13: rel_true_px: expected a finite number, got 'nan'");
   EXPECT_EQ(errorOf(editLine(text, 9, [](std::string r) { return replaceField(r, columnIndex("e"), "1e999"); })),
@@ -241,6 +259,38 @@ TEST(PlaybackPage, EmbedsTheLogsColumnsAsFloat32AndIsDeterministic) {
   for (std::size_t i = 0; i < e_true.size(); ++i) EXPECT_EQ(e_true[i], static_cast<float>(flight()[i].true_error_m));
   EXPECT_NE(data.find(kRun), std::string::npos);  // the run line, verbatim
   EXPECT_NE(page.find("Content-Security-Policy\" content=\"default-src 'none'"), std::string::npos);  // no request
+}
+
+// A real flight's page holds the columns the log has and no truth column, says so, and has
+// no clearance (that is of the true poses).
+TEST(PlaybackPage, ARealFlightsPageHoldsNoTruth) {
+  playback::PageInputs inputs;
+  inputs.logs.push_back(playback::parseFlightLog(sim::formatFlightLog(flight(), kRun, sim::FlightLogContent::kOnboard), "real.csv"));
+  const std::string data = dataOf(playback::renderPage(inputs));
+  EXPECT_EQ(jsonObjectError(data), "");
+  EXPECT_NE(data.find("\"truth\":false"), std::string::npos);
+  EXPECT_NE(data.find("\"rel_est_qw\":\""), std::string::npos);
+  EXPECT_NE(data.find("\"meas_px\":\""), std::string::npos);
+  for (const char* truth : {"\"rel_true_px\"", "\"target_w_px\"", "\"quad_w_px\"", "\"e_true\""})
+    EXPECT_EQ(data.find(truth), std::string::npos) << truth;
+  EXPECT_NE(data.find("\"clearance\":null"), std::string::npos);
+}
+
+// The run line's absolute paths are named by their file names, and a file given to the page
+// (--ref, --scene) as it was given; nothing else in the run line changes.
+TEST(PlaybackPage, NamesFilesAsGivenNotByTheRunLinesAbsolutePaths) {
+  const std::string run = R"({"inputs":{"scheme":"fixed-plan","reference":"/home/someone/work/fig.csv","scene":"/srv/x/r\"ings.yaml",)"
+                          R"("profile":"paper","note":"a \"quoted\" /path"},"steps":30})";
+  playback::PageInputs inputs;
+  inputs.logs.push_back(playback::parseFlightLog(sim::formatFlightLog(flight(), run), "logs/flight.csv"));
+  std::string data = dataOf(playback::renderPage(inputs));
+  EXPECT_NE(data.find(R"("run":{"inputs":{"scheme":"fixed-plan","reference":"fig.csv","scene":"r\"ings.yaml","profile":"paper",)"
+                      R"("note":"a \"quoted\" /path"},"steps":30})"), std::string::npos) << data.substr(0, 400);
+  EXPECT_EQ(data.find("/home/someone"), std::string::npos);
+  EXPECT_NE(data.find(R"("source":"logs/flight.csv")"), std::string::npos);  // the log as given
+  inputs.reference_path = "refs/fig.csv";
+  data = dataOf(playback::renderPage(inputs));
+  EXPECT_NE(data.find(R"("reference":"refs/fig.csv","scene":"r\"ings.yaml")"), std::string::npos);
 }
 
 TEST(PlaybackPage, ComparesFlightsOfOneReferenceAndRefusesAnother) {

@@ -6,6 +6,8 @@
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
+#include "coni/common/json.hpp"
+
 // The only translation unit that includes nlohmann-json (it is slow to compile): every reader
 // here handles its SAX events through one virtual interface, so that the parser is compiled
 // once, and calls the JSON parser that json::sax_parse calls, which would also compile the
@@ -190,6 +192,72 @@ class Flattener final : public Reader {
   std::vector<JsonLeaf> leaves_;
 };
 
+// Each string value's key and its token's place in the text, for editJsonStrings.
+class StringEditor final : public Reader {
+ public:
+  using Edit = std::function<std::optional<std::string>(const std::string&, const std::string&)>;
+  StringEditor(std::string_view text, const Edit& edit) : Reader(text), edit_(edit) {}
+  std::string run() {
+    if (!parse()) throw std::runtime_error("JSON: " + error());
+    return out_ + std::string(text_.substr(copied_));
+  }
+
+  bool null() override { return next(), true; }
+  bool boolean(bool) override { return next(), true; }
+  bool number_integer(number_integer_t) override { return next(), true; }
+  bool number_unsigned(number_unsigned_t) override { return next(), true; }
+  bool number_float(number_float_t, const string_t&) override { return next(), true; }
+  bool string(string_t& value) override {
+    const std::string key = next();
+    std::optional<std::string> replacement = edit_(key, value);
+    if (!replacement) return true;
+    // The token ends where the lexer stopped; it opens at the first quote before its closing
+    // one that no odd run of backslashes escapes (a quote inside a string is always escaped).
+    const std::size_t end = read();
+    std::size_t start = end - 1;
+    while (start > 0) {
+      --start;
+      if (text_[start] != '"') continue;
+      std::size_t slashes = 0;
+      while (start > slashes && text_[start - 1 - slashes] == '\\') ++slashes;
+      if (slashes % 2 == 0) break;
+    }
+    out_ += std::string(text_.substr(copied_, start - copied_)) + jsonQuote(*replacement);
+    copied_ = end;
+    return true;
+  }
+  bool key(string_t& name) override {
+    member_ = std::move(name);
+    return true;
+  }
+  bool start_object(std::size_t) override { return open(false); }
+  bool start_array(std::size_t) override { return open(true); }
+  bool end_object() override { return open_.pop_back(), true; }
+  bool end_array() override { return open_.pop_back(), true; }
+
+ private:
+  struct Open {
+    std::string key;
+    bool array = false;
+    std::size_t items = 0;
+  };
+  std::string next() {
+    if (open_.empty()) return {};
+    Open& in = open_.back();
+    if (in.array) return in.key + "[" + std::to_string(in.items++) + "]";
+    return in.key.empty() ? member_ : in.key + "." + member_;
+  }
+  bool open(bool array) {
+    open_.push_back({next(), array, 0});
+    return true;
+  }
+
+  const Edit& edit_;
+  std::vector<Open> open_;
+  std::string member_, out_;
+  std::size_t copied_ = 0;
+};
+
 // The top-level object's first member named `wanted`, as a slice of the text.
 class Member final : public Reader {
  public:
@@ -242,5 +310,10 @@ std::string jsonObjectError(std::string_view text) {
 std::vector<JsonLeaf> flattenJson(std::string_view json, char separator) { return Flattener(json, separator).run(); }
 
 std::string jsonMember(std::string_view json, std::string_view key) { return Member(json, key).run(); }
+
+std::string editJsonStrings(std::string_view json,
+                            const std::function<std::optional<std::string>(const std::string& key, const std::string& value)>& edit) {
+  return StringEditor(json, edit).run();
+}
 
 }  // namespace coni

@@ -23,14 +23,15 @@ namespace {
 static_assert(kMaxLogRows == sim::kMaxFlightLogRows, "the page draws any log coni writes");
 
 // The page draws every column of this version, each value finite (sim::FlightLogReader); the
-// run line is shown, so it must be one JSON object. It draws the bodies from the simulator's
-// truth, so a real flight's log (no truth group) is refused for now.
+// run line is shown, so it must be one JSON object. A real flight's log (no truth group) is
+// read too: the page then draws what the onboard computer knew.
 FlightLog parseFlightLog(InputLines& in, const std::string& source) {
   sim::FlightLogRules rules{true, {}, false, false};
-  rules.truth_needed_for = "the playback page draws the simulator's truth (target_w_*, quad_w_*, rel_true_*) and cannot show a real flight yet";
+  rules.truth_required = false;
   sim::FlightLogReader reader(in, source, rules);
   FlightLog log;
   log.source = source;
+  log.has_truth = reader.hasTruth();
   if (reader.runLine() > 0) {
     const std::string error = jsonObjectError(reader.runJson());
     if (!error.empty())

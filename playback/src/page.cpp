@@ -9,6 +9,7 @@
 #include "coni/common/error.hpp"
 #include "coni/common/files.hpp"
 #include "coni/common/json.hpp"
+#include "coni/common/json_read.hpp"
 #include "coni/common/text.hpp"
 #include "coni/geometry/clearance.hpp"
 #include "coni/mpc/controller.hpp"
@@ -18,13 +19,15 @@ namespace coni::playback {
 namespace {
 
 // The columns the page draws; time in double precision (it keys the timeline), the rest as
-// Float32, which holds positions to a few micrometres over kilometres.
+// Float32, which holds positions to a few micrometres over kilometres. A real flight's log
+// has no truth group: its truth columns are left out, and the page draws what it has.
 constexpr const char* kTimeColumn = "t";
 constexpr const char* kPageColumns[] = {
     "target_w_px", "target_w_py", "target_w_pz", "target_w_qw", "target_w_qx", "target_w_qy", "target_w_qz",
     "quad_w_px", "quad_w_py", "quad_w_pz", "quad_w_qw", "quad_w_qx", "quad_w_qy", "quad_w_qz",
     "rel_true_px", "rel_true_py", "rel_true_pz", "rel_true_qw", "rel_true_qx", "rel_true_qy", "rel_true_qz",
-    "rel_est_px", "rel_est_py", "rel_est_pz", "ref_px", "ref_py", "ref_pz",
+    "rel_est_px", "rel_est_py", "rel_est_pz", "rel_est_qw", "rel_est_qx", "rel_est_qy", "rel_est_qz",
+    "meas_px", "meas_py", "meas_pz", "ref_px", "ref_py", "ref_pz",
     "cmd_thrust_mps2", "cmd_wx", "cmd_wy", "cmd_wz",
     "solver_status", "solver_fallback", "solver_time_us", "sqp_iterations", "qp_iterations", "solver_gap",
     "e", "e_true", "input_time_us", "step_time_us"};
@@ -160,16 +163,36 @@ std::string clearanceJson(const geometry::Scene& scene, const FlightLog& log) {
   return out + "}";
 }
 
-std::string logJson(const FlightLog& log, const std::optional<geometry::Scene>& scene) {
+// The run line as the page shows it: a file the user named on this command line (--ref,
+// --scene) under the name given there; any other absolute path (the run line records the
+// paths its flight was given, perhaps by a script on another machine) by its file name, so
+// that a page names no folder of the machine that made it unless the user typed it.
+std::string shareableRun(const std::string& run_json, const PageInputs& inputs) {
+  return editJsonStrings(run_json, [&](const std::string& key, const std::string& value) -> std::optional<std::string> {
+    if (key == "inputs.reference" && !inputs.reference_path.empty()) return inputs.reference_path;
+    if (key == "inputs.scene" && !inputs.scene_path.empty()) return inputs.scene_path;
+    if (!value.empty() && value[0] == '/') return fileName(value);
+    return std::nullopt;
+  });
+}
+
+bool hasColumn(const FlightLog& log, const char* name) {
+  return std::find(log.columns.begin(), log.columns.end(), name) != log.columns.end();
+}
+
+std::string logJson(const FlightLog& log, const PageInputs& inputs) {
   std::string out = "{\"name\":" + jsonQuote(fileName(log.source)) + ",\"source\":" + jsonQuote(log.source) +
-                    ",\"rows\":" + std::to_string(log.rows()) + ",\"run\":" + (log.run_json.empty() ? "null" : log.run_json) +
+                    ",\"rows\":" + std::to_string(log.rows()) + ",\"truth\":" + (log.has_truth ? "true" : "false") +
+                    ",\"run\":" + (log.run_json.empty() ? "null" : shareableRun(log.run_json, inputs)) +
                     ",\"f64\":{\"t\":\"" + float64Base64(log.column(kTimeColumn)) + "\"},\"f32\":{";
   bool first = true;
   for (const char* name : kPageColumns) {
+    if (!hasColumn(log, name)) continue;  // a truth column of a real flight's log
     out += std::string(first ? "" : ",") + "\"" + name + "\":\"" + float32Base64(log.column(name)) + "\"";
     first = false;
   }
-  out += "},\"clearance\":" + (scene ? clearanceJson(*scene, log) : std::string("null"));
+  // The clearance is of the true poses (as coni check's): a real flight has none to show.
+  out += "},\"clearance\":" + (inputs.scene && log.has_truth ? clearanceJson(*inputs.scene, log) : std::string("null"));
   return out + "}";
 }
 
@@ -233,7 +256,7 @@ std::string renderPage(const PageInputs& inputs) {
                      ",\"reference\":" + (inputs.reference ? referenceJson(*inputs.reference) : std::string("null")) + ",\"logs\":[";
   for (std::size_t k = 0; k < inputs.logs.size(); ++k) {
     if (k) data += ",";
-    data += logJson(inputs.logs[k], inputs.scene);
+    data += logJson(inputs.logs[k], inputs);
   }
   data += "]}";
 

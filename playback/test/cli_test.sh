@@ -1,9 +1,13 @@
 #!/usr/bin/env bash
-# coni playback as a user meets it: a page from a real flight, the same bytes twice and from
-# fly --playback; bad input (a missing column, a NaN, time that does not increase) is exit 2
+# coni playback as a user meets it: a page from a simulated flight, the same bytes twice and
+# from fly --playback; a page that names its files as the user gave them (no folder of the
+# machine); a real flight's log (no truth group, written by ONBOARD_LOG with the library's
+# writer) drawn; bad input (a missing column, a NaN, time that does not increase) is exit 2
 # with one line naming the file, the line and the column, and writes no page.
+#   cli_test.sh CONI ONBOARD_LOG
 set -u
 coni=$1
+onboard_log=$2
 source=$(cd "$(dirname "$0")/../.." && pwd)
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
@@ -24,6 +28,39 @@ cmp -s "$work/a.html" "$work/b.html" && echo "ok: the same log gives the same by
 cmp -s "$work/a.html" "$work/fly.html" && echo "ok: fly --playback writes the page coni playback makes of its log" || fail "fly --playback differs from coni playback"
 grep -q "Content-Security-Policy" "$work/a.html" && echo "ok: the page forbids every request" || fail "no CSP"
 page "$work/flight.csv" --json -o "$work/c.html" && grep -q '"rows":' "$work/out" && echo "ok: --json" || fail "--json: $(cat "$work/out")"
+
+# A page fit to share: made with relative paths, it names the files as given and holds no
+# absolute path of this machine (neither the working directory nor the repository).
+mkdir -p "$work/share/logs" "$work/share/scenes"
+cp "$source/trajectories/rings.yaml" "$work/share/scenes/rings.yaml"
+cp "$work/figure8.csv" "$work/share/figure8.csv"
+(cd "$work/share" && "$coni" fly --ref figure8.csv --scene scenes/rings.yaml --motion s-curve --duration 1 -o logs/rel.csv >/dev/null
+ "$coni" playback logs/rel.csv --ref figure8.csv --scene scenes/rings.yaml -o rel.html >/dev/null
+ "$coni" playback ../flight.csv --ref ../figure8.csv -o abs.html >/dev/null) || fail "the pages of relative paths: exit $?"
+for name in '"source":"logs/rel.csv"' '"reference":"figure8.csv"' '"scene":"scenes/rings.yaml"'; do
+  grep -qF "$name" "$work/share/rel.html" && echo "ok: the page names $name as given" || fail "the page does not name $name"
+done
+for page in rel abs; do
+  if grep -qF -e "$work" -e "$source" "$work/share/$page.html"; then fail "$page.html holds an absolute path: $(grep -oF -e "$work" -e "$source" "$work/share/$page.html" | head -1)"
+  else echo "ok: $page.html holds neither the working directory nor the repository's path"; fi
+done
+# The log flown with absolute paths: the page shows the --ref given here, the scene it was not
+# given by its file name.
+grep -qF '"reference":"../figure8.csv"' "$work/share/abs.html" && grep -qF '"scene":"rings.yaml"' "$work/share/abs.html" \
+  && echo "ok: a run line's absolute paths shown as given (--ref) or by their file name" || fail "abs.html names its files otherwise"
+
+# A real flight's log: the landing written without the truth group; drawn, deterministic.
+"$coni" author "$source/trajectories/landing.yaml" -o "$work/landing.csv" >/dev/null
+"$onboard_log" "$work/landing.csv" "$work/real.csv" || fail "playback_onboard_log: exit $?"
+if grep -q rel_true_px "$work/real.csv"; then fail "the real flight's log has truth columns"; fi
+page "$work/real.csv" -o "$work/real.html" && page "$work/real.csv" -o "$work/real2.html" || fail "playback of a real flight: exit $? ($(cat "$work/err"))"
+cmp -s "$work/real.html" "$work/real2.html" && grep -qF '"truth":false' "$work/real.html" && ! grep -qF '"rel_true_px"' "$work/real.html" \
+  && echo "ok: a real flight's page: drawn, without truth, the same bytes twice" || fail "a real flight's page"
+page "$work/real.csv" --scene "$source/trajectories/rings.yaml" -o "$work/real3.html" && grep -qF '"clearance":null' "$work/real3.html" \
+  && echo "ok: a real flight with a scene: the scene drawn, no clearance (that is of the true poses)" || fail "a real flight with a scene: $(cat "$work/err")"
+"$coni" check "$work/real.csv" --scene "$source/trajectories/rings.yaml" >"$work/out" 2>"$work/err"
+[ $? = 2 ] && [ "$(wc -l <"$work/err")" = 1 ] && grep -q "no truth columns (a real flight's log): the clearance check needs" "$work/err" \
+  && echo "ok: coni check --scene still refuses it: $(cat "$work/err")" || fail "coni check of a real flight: $(cat "$work/err")"
 
 # expect_error WHAT PATTERN ARGS...: exit 2, one line on stderr matching PATTERN, no page.
 expect_error() {

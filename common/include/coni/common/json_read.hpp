@@ -1,6 +1,8 @@
 #pragma once
 // Reading JSON back (RFC 8259, parsed by nlohmann-json): the check of a flight log's run line,
 // the leaves of a results file's spec and of the metrics, one member of an object.
+#include <functional>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -28,5 +30,11 @@ std::vector<JsonLeaf> flattenJson(std::string_view json, char separator = '_');
 // The text of the top-level member `key` of the JSON object `json` exactly as written (an
 // object, array, string with its quotes, number or literal); empty when absent or malformed.
 std::string jsonMember(std::string_view json, std::string_view key);
+
+// `json` with each string value for which `edit(key, value)` returns a text replaced by that
+// text, JSON-quoted; key as flattenJson's with '.' ("inputs.reference", "list[2]"), value
+// unescaped. Everything else stays byte for byte. Throws std::runtime_error for malformed JSON.
+std::string editJsonStrings(std::string_view json,
+                            const std::function<std::optional<std::string>(const std::string& key, const std::string& value)>& edit);
 
 }  // namespace coni

@@ -1,6 +1,7 @@
 #pragma once
 // A flight log (docs/flight-log.md) read whole and strictly, for the playback page: every
-// column the simulator writes must be there, once, and every value finite; time increases.
+// column the writer writes for the log's kind (a simulated flight's, or a real one's without
+// the truth group) must be there, once, and every value finite; time increases.
 #include <cstddef>
 #include <string>
 #include <string_view>
@@ -11,6 +12,7 @@ namespace coni::playback {
 struct FlightLog {
   std::string source;                       // the path (or name) it was read from
   std::string run_json;                     // the '# run:' line's object, checked JSON; empty when absent
+  bool has_truth = true;                    // false: a real flight's log, without the truth group
   std::vector<std::string> columns;         // in file order
   std::vector<std::vector<double>> values;  // values[column][row]; solver_status as its mpc::SolveStatus code
   std::size_t rows() const { return values.empty() ? 0 : values[0].size(); }
@@ -21,8 +23,8 @@ struct FlightLog {
 // Budgets: a log longer than an hour at 100 Hz would make a page of hundreds of MB.
 inline constexpr std::size_t kMaxLogRows = 360000;
 
-// Throws InputError "path:line: column: what" for the first fault: no format line, no truth
-// group (a real flight's log: "path: no truth columns ..."), a missing, repeated or unknown column, a row of the wrong width, a value that is not a finite number,
+// Throws InputError "path:line: column: what" for the first fault: no format line, a part of
+// the truth group, a missing, repeated or unknown column, a row of the wrong width, a value that is not a finite number,
 // an unknown solver status, a quaternion off unit norm, time that does not increase, a file cut
 // off mid-row, more than kMaxLogRows rows, or a '# run:' line that is not one JSON object.
 FlightLog readFlightLog(const std::string& path);

@@ -1,10 +1,12 @@
 #!/usr/bin/env bash
 # The playback page in a real browser (Debian's Chromium via playwright-core, opened from
 # file://): see browser.mjs. Artifacts (the pages, the screenshots) stay in OUT_DIR.
-#   browser_test.sh CONI OUT_DIR
+# view.mjs checks what the 3D view shows (both bodies in view, more than the grid drawn).
+#   browser_test.sh CONI OUT_DIR ONBOARD_LOG
 set -euo pipefail
 coni=$1
 out=$2
+onboard_log=$3
 source=$(cd "$(dirname "$0")/../.." && pwd)
 rm -rf "$out"
 mkdir -p "$out"
@@ -25,5 +27,18 @@ printf '%s\n' 'name: pad' 'rings:' '  - {name: side, centre_N_m: [0.0, 2.0, 1.0]
   '  - {name: pad, centre_N_m: [0.0, 0.0, 0.005], size_m: [0.5, 0.5, 0.01], landing_target: true}' >"$work/pad.yaml"
 "$coni" fly --ref "$work/landing.csv" --motion circle --v 1 --omega 0.31 --scene "$work/pad.yaml" --playback "$work/landing-pad.html" >/dev/null
 "$coni" check "$work/flight.csv" --scene "$source/trajectories/rings.yaml" --json >"$work/check.json" || true
+status=0  # both browser tests run, whichever fails
 "${CONI_NODE:-node}" "$source/playback/test/browser.mjs" "$out" "$work/flight.html" "$work/flight.csv" \
-  "$source/trajectories/rings.yaml" "$work/compare.html" "$work/check.json" "$work/landing.html" "$work/landing-pad.html"
+  "$source/trajectories/rings.yaml" "$work/compare.html" "$work/check.json" "$work/landing.html" "$work/landing-pad.html" || status=1
+# What the view shows: a 24 s figure-8 over a vehicle circling at v 1 m/s, omega 0.31 rad/s
+# (it turns 7.4 rad: every heading), the whole landing (as scripts/demo flies it) and a real
+# flight's log (the landing written without the truth group by the library's writer).
+"$coni" fly --ref "$work/figure8.csv" --motion circle --v 1 --omega 0.31 --duration 24 -o "$work/long.csv" \
+  --playback "$work/long.html" >/dev/null
+"$coni" fly --ref "$work/landing.csv" --motion circle --v 1 --omega 0.31 -o "$work/landing-full.csv" \
+  --playback "$work/landing-full.html" >/dev/null
+"$onboard_log" "$work/landing.csv" "$work/real.csv"
+"$coni" playback "$work/real.csv" -o "$work/real.html" >/dev/null
+"${CONI_NODE:-node}" "$source/playback/test/view.mjs" "$out" "$work/long.html" "$work/long.csv" \
+  "$work/landing-full.html" "$work/landing-full.csv" "$work/real.html" "$work/real.csv" || status=1
+exit $status

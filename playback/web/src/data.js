@@ -46,7 +46,9 @@ export function loadData(json) {
     const c = {};
     for (const [name, text] of Object.entries(raw.f32)) c[name] = decodeFloat32(text);
     const t = decodeFloat64(raw.f64.t);
-    const log = { ...raw, index: k, colour: kLogColours[k % kLogColours.length], t, c };
+    // A real flight's log has no truth group: its columns are absent from `c`, not zero, and
+    // whatever draws one asks whether it is there.
+    const log = { ...raw, truth: raw.truth !== false, index: k, colour: kLogColours[k % kLogColours.length], t, c };
     delete log.f32;
     delete log.f64;
     if (raw.clearance && raw.clearance.ring_clearance_m) log.ringClearance = decodeFloat32(raw.clearance.ring_clearance_m);
@@ -87,7 +89,8 @@ export function interleave(log, prefix) {
   return out;
 }
 
-// The estimate in W: the target's world pose applied to the estimated relative position.
+// The estimate in W: the target's world pose applied to the estimated relative position (a
+// log with truth only: a real flight's has no world pose of the target).
 export function estimateInWorld(log) {
   const c = log.c;
   const out = new Float32Array(3 * log.rows);

@@ -49,8 +49,9 @@ function main() {
   const follow = el('select', { id: 'follow', title: 'follow camera' });
   for (const [value, text] of [['vehicle', 'follow the vehicle'], ['quadrotor', 'follow the quadrotor'], ['off', 'camera fixed']])
     follow.appendChild(el('option', { value }, text));
-  const reset = el('button', { id: 'reset-camera', title: 'frame the scene again' }, 'reset view');
-  bar.append(play, speed, scrubBox, clock, viewN, viewW, follow, reset);
+  const reset = el('button', { id: 'reset-camera', title: 'frame the vehicle and the quadrotor again' }, 'reset view');
+  const marker = el('button', { id: 'marker', class: 'toggle active', title: 'a ring of constant size on screen around each quadrotor (its body is drawn to scale)' }, 'marker');
+  bar.append(play, speed, scrubBox, clock, viewN, viewW, follow, reset, marker);
   document.body.append(header, mainArea, bar);
   buildHeader(header, data);
 
@@ -76,6 +77,13 @@ function main() {
   } else {
     viewBox.appendChild(el('p', { class: 'no-webgl' }, 'This browser has no WebGL 2: the 3D view is off; the timeline and the plots work.'));
   }
+  // A real flight's log has no world truth: frame W cannot be drawn, and says so.
+  const worldAvailable = logs.every((log) => log.truth);
+  const kNoWorld = 'no world truth in this log: frame W needs the simulator\u2019s target_w_* and quad_w_*; the quadrotor is drawn at its estimate';
+  if (!worldAvailable) {
+    viewW.disabled = true;
+    viewW.title = kNoWorld;
+  }
 
   const state = { time: start, playing: false, speed: 1, view: 'N', indices: logs.map(() => 0) };
   const plots = new Plots(plotsBox, data, (time) => seek(time, true));
@@ -89,9 +97,10 @@ function main() {
       const swatch = el('span', { class: 'swatch' });
       swatch.style.background = log.colour;
       const status = data.status_names[c.solver_status[i]] || '?';
+      const eTrue = c.e_true ? `, e_true ${c.e_true[i].toFixed(3)} m` : '';
       const ended = state.time > log.t[log.rows - 1] + 1e-9 ? ` (ended at ${log.t[log.rows - 1].toFixed(2)} s)` : '';
       line.append(swatch, document.createTextNode(
-        `${logs.length > 1 ? log.name + ': ' : ''}e ${c.e[i].toFixed(3)} m, e_true ${c.e_true[i].toFixed(3)} m, ` +
+        `${logs.length > 1 ? log.name + ': ' : ''}e ${c.e[i].toFixed(3)} m${eTrue}, ` +
         `T ${c.cmd_thrust_mps2[i].toFixed(2)} m/s\u00b2, ${status} (sqp ${c.sqp_iterations[i]}, qp ${c.qp_iterations[i]}), ` +
         `${c.solver_time_us[i].toFixed(0)} \u00b5s${ended}`));
       if (c.solver_fallback[i] > 0) line.appendChild(el('b', { class: 'fallback' }, ' fallback'));
@@ -157,10 +166,12 @@ function main() {
   }
 
   function setView(view) {
+    if (view === 'W' && !worldAvailable) return;
     state.view = view;
     viewN.classList.toggle('active', view === 'N');
     viewW.classList.toggle('active', view === 'W');
-    viewLabel.textContent = view === 'N' ? 'frame N: the vehicle stands still, as the controller sees it'
+    viewLabel.textContent = view === 'N' ? 'frame N: the vehicle stands still, as the controller sees it' +
+      (worldAvailable ? '' : ' \u00b7 ' + kNoWorld)
       : 'frame W: the world; the vehicle drives, the quadrotor follows';
     if (view3d) view3d.setView(view);
     apply();
@@ -182,12 +193,12 @@ function main() {
     follow.blur();
   });
   reset.addEventListener('click', () => {
-    if (view3d) {
-      const view = state.view;
-      view3d.setView('N');
-      view3d.fitCamera();
-      view3d.setView(view);
-    }
+    if (view3d) view3d.resetCamera();
+  });
+  marker.addEventListener('click', () => {
+    marker.classList.toggle('active');
+    if (view3d) view3d.setMarkers(marker.classList.contains('active'));
+    marker.blur();
   });
   document.addEventListener('keydown', (event) => {
     if (event.target instanceof HTMLSelectElement) return;
@@ -225,6 +236,16 @@ function main() {
     pathPoints: (k = 0) => view3d && Object.fromEntries(Object.entries(view3d.tracks[k].lines[state.view]).map(([n, l]) => [n, l.geometry.drawRange.count])),
     plots: () => plots.info(),
     framesRendered: () => (view3d ? view3d.frames : 0),
+    worldAvailable,
+    markers: () => !!view3d && view3d.markers,
+    // Where the page's camera shows the vehicle (N's origin) and each quadrotor, in normalised
+    // device coordinates: in the view when x, y and z are within [-1, 1].
+    projected: () => view3d && {
+      vehicle: view3d.project(view3d.poseOf(view3d.frameN).position),
+      quadrotors: view3d.tracks.map((track) => view3d.project(view3d.poseOf(track.quad).position)),
+    },
+    project: (position) => view3d && view3d.project(position),  // a point of the current view's frame
+    readPixels: () => view3d && view3d.readPixels(),
   };
   performance.mark('coni:ready');
   // The first frame on screen after the page's code ran: from then on it answers input.

@@ -28,7 +28,7 @@ function seriesSpecs(spec, logs) {
   const many = logs.length > 1;
   const out = [];
   for (const log of logs)
-    for (const s of spec.series(log)) out.push({ ...s, log, label: many ? `${s.label} · ${log.name}` : s.label });
+    for (const s of spec.series(log)) if (s.values) out.push({ ...s, log, label: many ? `${s.label} · ${log.name}` : s.label });  // a column the log lacks (truth): no series
   return out;
 }
 

@@ -1,6 +1,9 @@
 // The 3D view (three.js): everything fixed to the target in one group that is the identity in
 // frame N and the target's world pose in frame W; each log's quadrotor (its body box with four
-// rotor discs) at its true pose, its flown path, its estimate and a fading trail.
+// rotor discs) at its true pose, its flown path, its estimate and a fading trail, and a ring of
+// constant screen size around it, so that a 20 cm body in a scene of metres is found at once.
+// A real flight's log has no truth: its quadrotor is drawn at the estimate (the state the
+// controller ran on) in frame N, and frame W, the world, is not there to show.
 import * as THREE from 'three';
 import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
 import { estimateInWorld, interleave } from './data.js';
@@ -10,6 +13,9 @@ THREE.Object3D.DEFAULT_UP.set(0, 0, 1);  // W and N have z up
 const kTrailSeconds = 2.0;
 const kTrailOpacities = [0.12, 0.3, 0.55, 0.9];
 const kTrailPieces = kTrailOpacities.length;
+const kMarkerRadii_px = [13, 16];
+// From behind the vehicle's left, above: the side a landing comes from in the shipped specs.
+const kDefaultDirection_N = [-0.9, -1.6, 1.05];
 
 // A WebGL 2 canvas for the view, and whether it draws in software (SwiftShader, llvmpipe: a
 // headless browser, a machine without a GPU). In software the probe's own context (no
@@ -83,6 +89,22 @@ function quaternionOfRotationVector(r) {
   return q;
 }
 
+// Two concentric circles of unit and 1.23 radius in the xy plane: scaled and turned to the
+// camera each frame, a ring of constant screen size. Lines, so no program of its own.
+function makeMarker(colour) {
+  const points = [];
+  for (const r of kMarkerRadii_px.map((p) => p / kMarkerRadii_px[0]))
+    for (let k = 0; k < 48; ++k) {
+      const a0 = (2 * Math.PI * k) / 48, a1 = (2 * Math.PI * (k + 1)) / 48;
+      points.push(r * Math.cos(a0), r * Math.sin(a0), 0, r * Math.cos(a1), r * Math.sin(a1), 0);
+    }
+  const marker = segments(points, colour);
+  marker.material.depthTest = false;  // seen through what stands in front: it says where the body is
+  marker.renderOrder = 2;
+  marker.frustumCulled = false;
+  return marker;
+}
+
 function boxColour(name) {
   if (/pad/i.test(name)) return 0x2f9e8f;
   if (/post/i.test(name)) return 0x8a9099;
@@ -124,7 +146,10 @@ export class View3D {
     this.logs = data.logs;
     this.view = 'N';
     this.follow = 'vehicle';
+    this.markers = true;
     this.indices = this.logs.map(() => 0);
+    // Frame W needs the world truth of every log (the vehicle drawn is the first's).
+    this.worldAvailable = this.logs.every((log) => log.truth);
     this.renderer = support.context ? new THREE.WebGLRenderer({ canvas: support.canvas, context: support.context })
       : new THREE.WebGLRenderer({ antialias: true });
     this.renderer.setPixelRatio(Math.min(window.devicePixelRatio || 1, 2));
@@ -149,10 +174,11 @@ export class View3D {
     this.camera = new THREE.PerspectiveCamera(45, Math.max(w, 1) / Math.max(h, 1), 0.01, 5000);
     this.controls = new OrbitControls(this.camera, this.renderer.domElement);
     this.controls.addEventListener('change', () => this.requestRender());
-    this.fitCamera();
+    this.controls.addEventListener('start', () => { this.framed = false; });  // the user moves the camera: keep it
     this.focus = new THREE.Vector3();
-    new ResizeObserver(() => this.resize()).observe(container);
     this.update(this.indices);  // the poses, paths and trails of the first row
+    this.resetCamera();  // the whole flight in view
+    new ResizeObserver(() => this.resize()).observe(container);
     this.resize();  // sizes the canvas and draws the first frame now
     // Hand the first frame to the GPU now: a software renderer compiles the programs and draws
     // while the page builds its plots, instead of when the page is first composited.
@@ -214,12 +240,13 @@ export class View3D {
       const quad = makeQuadrotor(this.data.body_size_m, colour);
       quad.name = 'quadrotor ' + log.index;
       this.scene.add(quad);
-      const paths = {
+      // Without truth: the estimate as the path, the measurements (fainter) beside it.
+      const paths = log.truth ? {
         N: { flown: interleave(log, 'rel_true_p'), estimate: interleave(log, 'rel_est_p') },
         W: { flown: interleave(log, 'quad_w_p'), estimate: estimateInWorld(log) },
-      };
+      } : { N: { flown: interleave(log, 'rel_est_p'), estimate: interleave(log, 'meas_p') } };
       const lines = {};
-      for (const view of ['N', 'W']) {
+      for (const view of Object.keys(paths)) {
         const flown = line(paths[view].flown, colour, { opacity: 0.9 });
         flown.renderOrder = 1;  // over the noisier estimate
         const estimate = line(paths[view].estimate, colour, { opacity: 0.18 });
@@ -236,7 +263,12 @@ export class View3D {
         this.scene.add(piece);
         return piece;
       });
-      return { log, quad, paths, lines, trail, pieceLength };
+      const marker = makeMarker(colour);
+      marker.name = `marker ${log.index}`;
+      this.scene.add(marker);
+      // The pose drawn in N: the truth, or the estimate of a real flight.
+      const pose = log.truth ? 'rel_true_' : 'rel_est_';
+      return { log, quad, paths, lines, trail, pieceLength, marker, pose };
     });
   }
 
@@ -245,6 +277,8 @@ export class View3D {
     n.position.z = this.groundN;
     this.gridN = n;
     // W: a grid under the vehicle's whole drive.
+    this.scene.add(n);
+    if (!this.worldAvailable) return;
     let min = [Infinity, Infinity, Infinity], max = [-Infinity, -Infinity, -Infinity];
     for (const log of this.logs)
       for (let i = 0; i < log.rows; ++i)
@@ -257,18 +291,76 @@ export class View3D {
     const w = grid(span, Math.min(200, span * 2), 0xd0d6dd);
     w.position.set((min[0] + max[0]) / 2, (min[1] + max[1]) / 2, min[2] + this.groundN);
     this.gridW = w;
-    this.scene.add(n, w);
+    this.scene.add(w);
   }
 
-  fitCamera() {
-    const box = new THREE.Box3().setFromObject(this.frameN);
-    for (const track of this.tracks) box.expandByObject(track.lines.N.flown);
-    const sphere = box.getBoundingSphere(new THREE.Sphere());
-    const direction = new THREE.Vector3(-0.9, -1.6, 1.05).normalize();
-    const distance = (sphere.radius / Math.sin((this.camera.fov * Math.PI) / 360)) * 0.8;
-    this.camera.position.copy(sphere.center).addScaledVector(direction, distance);
+  // What everything fixed to N spans in N: the scene (or the stand-in), the reference and every
+  // flight's whole path. Computed once: the content is rigid in N.
+  contentN() {
+    if (this.content) return this.content;
+    const box = new THREE.Box3();
+    const point = new THREE.Vector3();
+    const frame = this.frameN;
+    const saved = [frame.position.clone(), frame.quaternion.clone()];
+    frame.position.set(0, 0, 0);
+    frame.quaternion.identity();
+    frame.updateMatrixWorld(true);
+    box.setFromObject(frame);
+    frame.position.copy(saved[0]);
+    frame.quaternion.copy(saved[1]);
+    frame.updateMatrixWorld(true);
+    let reach = 0;  // the farthest point from N's origin
+    for (const track of this.tracks) {
+      const p = track.paths.N.flown;
+      for (let i = 0; i < p.length; i += 3) {
+        point.set(p[i], p[i + 1], p[i + 2]);
+        box.expandByPoint(point);
+        reach = Math.max(reach, point.length());
+      }
+    }
+    for (const corner of [box.min, box.max].flatMap((a) => [box.min, box.max].flatMap((b) => [box.min, box.max].map((c) => [a.x, b.y, c.z]))))
+      reach = Math.max(reach, Math.hypot(...corner));
+    this.content = { box, sphere: box.getBoundingSphere(new THREE.Sphere()), reach };
+    return this.content;
+  }
+
+  // The sphere that holds the vehicle and every quadrotor at any time, in the view's frame:
+  // in N the content's; in W, where the vehicle turns under a camera that only moves with it,
+  // the ball around the focus (the vehicle, or the quadrotor followed) that holds the content
+  // in every heading.
+  framingSphere() {
+    const content = this.contentN();
+    if (this.view === 'N' && this.follow !== 'quadrotor') return content.sphere.clone();
+    return new THREE.Sphere(this.focusPoint(), Math.max(content.reach, 0.5));
+  }
+
+  // The camera on the framing sphere from `direction` (from the centre towards the camera), at
+  // the distance where the sphere fits both the height and the width of the view.
+  frame(direction) {
+    const sphere = this.framingSphere();
+    const halfV = (this.camera.fov * Math.PI) / 360;
+    const halfH = Math.atan(Math.tan(halfV) * this.camera.aspect);
+    const distance = (1.05 * sphere.radius) / Math.sin(Math.min(halfV, halfH));
+    this.camera.up.set(0, 0, 1);
+    this.camera.position.copy(sphere.center).addScaledVector(direction.clone().normalize(), distance);
     this.controls.target.copy(sphere.center);
     this.controls.update();
+    this.focus.copy(this.focusPoint());
+    this.framed = true;
+    this.requestRender();
+  }
+
+  // The direction the camera looks from now, from its target.
+  direction() {
+    const d = this.camera.position.clone().sub(this.controls.target);
+    return d.lengthSq() > 0 ? d.normalize() : new THREE.Vector3(...kDefaultDirection_N).normalize();
+  }
+
+  // The default direction, fixed to the vehicle (in W turned with it to the current heading).
+  resetCamera() {
+    const direction = new THREE.Vector3(...kDefaultDirection_N).normalize();
+    if (this.view === 'W') direction.applyQuaternion(this.frameN.quaternion);
+    this.frame(direction);
   }
 
   // The transform of N's content in the current view: identity in N, the target's pose in W.
@@ -282,26 +374,31 @@ export class View3D {
     return m;
   }
 
+  // Switches the frame and frames the vehicle and the quadrotors again, seen from the side
+  // they were seen from (the direction turned with the change of frame). Refused (false) for
+  // W when a log has no world truth.
   setView(view) {
-    if (view === this.view) return;
-    // Keep the picture: move the camera with the change of frame.
-    const change = this.frameTransform(view).multiply(this.frameTransform(this.view).invert());
-    this.camera.position.applyMatrix4(change);
-    this.controls.target.applyMatrix4(change);
-    this.camera.up.set(0, 0, 1);
+    if (view === 'W' && !this.worldAvailable) return false;
+    if (view === this.view) return true;
+    const turn = new THREE.Quaternion();
+    new THREE.Matrix4().extractRotation(this.frameTransform(view).multiply(this.frameTransform(this.view).invert())).decompose(
+      new THREE.Vector3(), turn, new THREE.Vector3());
+    const direction = this.direction().applyQuaternion(turn);
     this.view = view;
     this.update(this.indices, true);
+    this.frame(direction);
+    return true;
   }
 
+  // A follow mode frames its focus with what it follows; "camera fixed" leaves the camera.
   setFollow(mode) {
     this.follow = mode;
-    const focus = this.focusPoint();
-    if (mode === 'quadrotor') {
-      this.camera.position.add(focus.clone().sub(this.controls.target));
-      this.controls.target.copy(focus);
-    }
-    this.focus.copy(focus);
-    this.controls.update();
+    if (mode === 'off') this.focus.copy(this.focusPoint());
+    else this.frame(this.direction());
+  }
+
+  setMarkers(on) {
+    this.markers = on;
     this.requestRender();
   }
 
@@ -318,13 +415,14 @@ export class View3D {
     for (const track of this.tracks) {
       const c = track.log.c, i = indices[track.log.index];
       if (view === 'N') {
-        track.quad.position.set(c.rel_true_px[i], c.rel_true_py[i], c.rel_true_pz[i]);
-        track.quad.quaternion.set(c.rel_true_qx[i], c.rel_true_qy[i], c.rel_true_qz[i], c.rel_true_qw[i]);
+        const p = track.pose;
+        track.quad.position.set(c[p + 'px'][i], c[p + 'py'][i], c[p + 'pz'][i]);
+        track.quad.quaternion.set(c[p + 'qx'][i], c[p + 'qy'][i], c[p + 'qz'][i], c[p + 'qw'][i]);
       } else {
         track.quad.position.set(c.quad_w_px[i], c.quad_w_py[i], c.quad_w_pz[i]);
         track.quad.quaternion.set(c.quad_w_qx[i], c.quad_w_qy[i], c.quad_w_qz[i], c.quad_w_qw[i]);
       }
-      for (const v of ['N', 'W']) {
+      for (const v of Object.keys(track.lines)) {
         track.lines[v].flown.visible = track.lines[v].estimate.visible = v === view;
         track.lines[v].flown.geometry.setDrawRange(0, i + 1);
         track.lines[v].estimate.geometry.setDrawRange(0, i + 1);
@@ -347,7 +445,7 @@ export class View3D {
     const frame = this.frameTransform(view);
     frame.decompose(this.frameN.position, this.frameN.quaternion, this.frameN.scale);
     this.gridN.visible = view === 'N';
-    this.gridW.visible = view === 'W';
+    if (this.gridW) this.gridW.visible = view === 'W';
     // Follow: move the camera with its focus (the vehicle, or the first log's quadrotor).
     const focus = this.focusPoint();
     if (this.follow !== 'off' && !viewChanged) {
@@ -370,6 +468,7 @@ export class View3D {
     this.renderer.domElement.style.height = '100%';
     this.camera.aspect = w / h;
     this.camera.updateProjectionMatrix();
+    if (this.framed) this.frame(this.direction());  // the framing fits the new shape, until the user moves the camera
     this.render();
   }
 
@@ -386,8 +485,42 @@ export class View3D {
       cancelAnimationFrame(this.pending);
       this.pending = 0;
     }
+    this.placeMarkers();
     this.renderer.render(this.scene, this.camera);
     this.frames = (this.frames || 0) + 1;
+  }
+
+  // Each marker on its quadrotor, facing the camera, its radius kMarkerRadii_px[0] on screen.
+  placeMarkers() {
+    const height = this.height || this.container.clientHeight || 1;
+    const perPixel = (2 * Math.tan((this.camera.fov * Math.PI) / 360)) / height;  // at unit distance
+    for (const track of this.tracks) {
+      track.marker.visible = this.markers;
+      if (!this.markers) continue;
+      track.marker.position.copy(track.quad.position);
+      track.marker.quaternion.copy(this.camera.quaternion);
+      const distance = track.quad.position.distanceTo(this.camera.position);
+      track.marker.scale.setScalar(Math.max(distance, 1e-6) * perPixel * kMarkerRadii_px[0]);
+    }
+  }
+
+  // For the tests: a point of the current view's frame in normalised device coordinates
+  // (inside the view when x and y are in [-1, 1] and z in [-1, 1]).
+  project(position) {
+    this.camera.updateMatrixWorld();
+    const p = new THREE.Vector3(...position).project(this.camera);
+    return [p.x, p.y, p.z];
+  }
+
+  // For the tests: the frame as drawn, read back right after drawing it (the drawing buffer
+  // is not kept after the page is composited), bottom row first, RGBA.
+  readPixels() {
+    this.render();
+    const gl = this.renderer.getContext();
+    const width = gl.drawingBufferWidth, height = gl.drawingBufferHeight;
+    const pixels = new Uint8Array(width * height * 4);
+    gl.readPixels(0, 0, width, height, gl.RGBA, gl.UNSIGNED_BYTE, pixels);
+    return { width, height, pixels };
   }
 
   // For the tests and the header: what is drawn, read back from the scene graph.

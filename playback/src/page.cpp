@@ -26,11 +26,12 @@ constexpr const char* kPageColumns[] = {
     "target_w_px", "target_w_py", "target_w_pz", "target_w_qw", "target_w_qx", "target_w_qy", "target_w_qz",
     "quad_w_px", "quad_w_py", "quad_w_pz", "quad_w_qw", "quad_w_qx", "quad_w_qy", "quad_w_qz",
     "rel_true_px", "rel_true_py", "rel_true_pz", "rel_true_qw", "rel_true_qx", "rel_true_qy", "rel_true_qz",
-    "rel_est_px", "rel_est_py", "rel_est_pz", "rel_est_qw", "rel_est_qx", "rel_est_qy", "rel_est_qz",
-    "meas_px", "meas_py", "meas_pz", "ref_px", "ref_py", "ref_pz",
+    "rel_est_px", "rel_est_py", "rel_est_pz", "ref_px", "ref_py", "ref_pz",
     "cmd_thrust_mps2", "cmd_wx", "cmd_wy", "cmd_wz",
     "solver_status", "solver_fallback", "solver_time_us", "sqp_iterations", "qp_iterations", "solver_gap",
     "e", "e_true", "input_time_us", "step_time_us"};
+// A real flight's quadrotor is drawn at its estimate, with the measurements beside it.
+constexpr const char* kRealFlightColumns[] = {"rel_est_qw", "rel_est_qx", "rel_est_qy", "rel_est_qz", "meas_px", "meas_py", "meas_pz"};
 constexpr double kSameReferenceTolerance_m = 1e-6;
 
 std::string base64(const unsigned char* data, std::size_t size) {
@@ -186,11 +187,14 @@ std::string logJson(const FlightLog& log, const PageInputs& inputs) {
                     ",\"run\":" + (log.run_json.empty() ? "null" : shareableRun(log.run_json, inputs)) +
                     ",\"f64\":{\"t\":\"" + float64Base64(log.column(kTimeColumn)) + "\"},\"f32\":{";
   bool first = true;
-  for (const char* name : kPageColumns) {
-    if (!hasColumn(log, name)) continue;  // a truth column of a real flight's log
+  const auto add = [&](const char* name) {
     out += std::string(first ? "" : ",") + "\"" + name + "\":\"" + float32Base64(log.column(name)) + "\"";
     first = false;
-  }
+  };
+  for (const char* name : kPageColumns)
+    if (hasColumn(log, name)) add(name);  // absent: a truth column of a real flight's log
+  if (!log.has_truth)
+    for (const char* name : kRealFlightColumns) add(name);
   // The clearance is of the true poses (as coni check's): a real flight has none to show.
   out += "},\"clearance\":" + (inputs.scene && log.has_truth ? clearanceJson(*inputs.scene, log) : std::string("null"));
   return out + "}";

@@ -241,9 +241,10 @@ expect 2 "check a flight log without a scene" -- check "$work/rings-flight.csv"
 sed '7s/,-\{0,1\}[0-9.e-]*,/,nan,/' "$work/rings-flight.csv" >"$work/nan-flight.csv"
 expect 2 "a NaN in a flight log" -- check "$work/nan-flight.csv" --scene "$specs/rings.yaml"
 # A real flight's log: the ring flight's without the truth group (what the writer's onboard
-# log is: RoundTrip.AFlightLogWithoutTruthReadsBackWithoutIt). The clearance check, the
-# playback page and the drag fit need the truth: each refuses it in one line naming the file
-# and what it needs. A log with part of the group is refused naming its first missing column.
+# log is: RoundTrip.AFlightLogWithoutTruthReadsBackWithoutIt). The clearance check and the
+# drag fit need the truth: each refuses it in one line naming the file and what it needs; the
+# playback page draws what the log has (docs/playback.md#real-flights). A log with part of
+# the group is refused naming its first missing column.
 /usr/bin/python3 - "$work/rings-flight.csv" "$work/real-flight.csv" "$work/part-truth.csv" <<'PY'
 import sys
 def truth(name):
@@ -266,10 +267,9 @@ PY
 expect 2 "check a real flight's log (no truth) against the rings" -- check "$work/real-flight.csv" --scene "$specs/rings.yaml"
 grep -qxF "coni check: $work/real-flight.csv: no truth columns (a real flight's log): the clearance check needs the true relative poses rel_true_p*, rel_true_q*" "$work/err" ||
   { echo "FAIL: the clearance check of a real flight's log: $(cat "$work/err")"; failures=$((failures + 1)); }
-expect 2 "playback of a real flight's log (no truth)" -- playback "$work/real-flight.csv" -o "$work/real-flight.html"
-grep -qF "$work/real-flight.csv: no truth columns (a real flight's log): the playback page draws the simulator's truth" "$work/err" ||
-  { echo "FAIL: playback of a real flight's log: $(cat "$work/err")"; failures=$((failures + 1)); }
-[ -e "$work/real-flight.html" ] && { echo "FAIL: a refused playback wrote its page"; failures=$((failures + 1)); }
+expect 0 "playback of a real flight's log (no truth)" -- playback "$work/real-flight.csv" --scene "$specs/rings.yaml" -o "$work/real-flight.html"
+grep -qF '"truth":false' "$work/real-flight.html" ||
+  { echo "FAIL: playback of a real flight's log: no page of a log without truth"; failures=$((failures + 1)); }
 expect 2 "check a log with part of the truth group" -- check "$work/part-truth.csv" --scene "$specs/rings.yaml"
 grep -qF "part-truth.csv:3: column 'wind_w_vx' is missing: a log has the truth group" "$work/err" ||
   { echo "FAIL: a part of the truth group: $(cat "$work/err")"; failures=$((failures + 1)); }

@@ -39,6 +39,7 @@ status=0  # both browser tests run, whichever fails
   --playback "$work/landing-full.html" >/dev/null
 "$onboard_log" "$work/landing.csv" "$work/real.csv"
 "$coni" playback "$work/real.csv" -o "$work/real.html" >/dev/null
+"$coni" playback "$work/landing-full.csv" "$work/real.csv" -o "$work/mixed.html" >/dev/null
 "${CONI_NODE:-node}" "$source/playback/test/view.mjs" "$out" "$work/long.html" "$work/long.csv" \
-  "$work/landing-full.html" "$work/landing-full.csv" "$work/real.html" "$work/real.csv" || status=1
+  "$work/landing-full.html" "$work/landing-full.csv" "$work/real.html" "$work/real.csv" "$work/mixed.html" || status=1
 exit $status

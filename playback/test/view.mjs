@@ -1,9 +1,10 @@
 // Browser test of what the playback page's 3D view shows, in Debian's Chromium driven by
 // playwright-core:
-//   node view.mjs OUT_DIR LONG.html LONG.csv LANDING.html LANDING.csv REAL.html REAL.csv
+//   node view.mjs OUT_DIR LONG.html LONG.csv LANDING.html LANDING.csv REAL.html REAL.csv MIXED.html
 // LONG is a flight long enough for the vehicle to turn a full circle (the views at 0, 4, 10,
 // 20 s and the end); LANDING the shipped landing (its start framed at load); REAL a real
-// flight's log, without the truth group. Each log is read here, independently of the page.
+// flight's log, without the truth group; MIXED compares LANDING with REAL. Each log is read
+// here, independently of the page.
 // What the camera shows is checked through the page's own camera (window.coniPlayback.projected:
 // the vehicle's and each quadrotor's position in normalised device coordinates) and the drawn
 // frame's pixels (readPixels, read right after drawing): both bodies inside the viewport, and
@@ -13,7 +14,7 @@ import { readFileSync, mkdirSync } from 'node:fs';
 import { resolve } from 'node:path';
 import { pathToFileURL } from 'node:url';
 
-const [outDir, longPath, longLog, landingPath, landingLog, realPath, realLog] = process.argv.slice(2);
+const [outDir, longPath, longLog, landingPath, landingLog, realPath, realLog, mixedPath] = process.argv.slice(2);
 mkdirSync(outDir, { recursive: true });
 let failures = 0;
 function check(condition, what) {
@@ -196,6 +197,19 @@ try {
     await page.screenshot({ path: `${outDir}/view-real.png` });
     check(errors.length === 0, `real flight: no console error${errors.length ? ': ' + errors.join(' | ') : ''}`);
     check(requests.length === 0, `real flight: no request${requests.length ? ': ' + requests.join(' ') : ''}`);
+  }
+
+  // A simulated and a real flight of one reference compared: frame W refused, naming the log
+  // without truth; both quadrotors drawn and in view.
+  {
+    const { page, errors } = await open(context, mixedPath);
+    check(!(await page.evaluate(() => window.coniPlayback.worldAvailable)) && await page.isDisabled('#view-W'),
+      'compare with a real flight: frame W is disabled');
+    const label = await page.textContent('.view-label');
+    check(/no world truth in real\.csv/.test(label), `compare with a real flight: the note names the log without truth: '${label}'`);
+    await page.evaluate(() => window.coniPlayback.seek(3));
+    await shows(page, 'compare with a real flight at t = 3 s');
+    check(errors.length === 0, `compare with a real flight: no console error${errors.length ? ': ' + errors.join(' | ') : ''}`);
   }
 } finally {
   await browser.close();

@@ -79,7 +79,9 @@ function main() {
   }
   // A real flight's log has no world truth: frame W cannot be drawn, and says so.
   const worldAvailable = logs.every((log) => log.truth);
-  const kNoWorld = 'no world truth in this log: frame W needs the simulator\u2019s target_w_* and quad_w_*; the quadrotor is drawn at its estimate';
+  const truthless = logs.filter((log) => !log.truth).map((log) => log.name);
+  const kNoWorld = `no world truth in ${logs.length > 1 ? truthless.join(', ') : 'this log'}: frame W needs the simulator\u2019s ` +
+    `target_w_* and quad_w_*; the quadrotor is drawn at its estimate`;
   if (!worldAvailable) {
     viewW.disabled = true;
     viewW.title = kNoWorld;

@@ -106,6 +106,11 @@ try {
     await shows(page, 'landing at load');
     check(await page.evaluate(() => window.coniPlayback.markers()), 'the quadrotor marker is on by default');
     await page.locator('#view3d').screenshot({ path: `${outDir}/view-landing-load.png` });
+    // As the users met it: seek to 4 s, frame W.
+    await page.evaluate(() => window.coniPlayback.seek(4));
+    await page.click('#view-W');
+    await shows(page, 'landing at 4 s, switched to frame W');
+    await page.locator('#view3d').screenshot({ path: `${outDir}/view-landing-4s-W.png` });
     check(errors.length === 0, `landing: no console error${errors.length ? ': ' + errors.join(' | ') : ''}`);
   }
 

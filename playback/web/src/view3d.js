@@ -14,7 +14,7 @@ const kTrailSeconds = 2.0;
 const kTrailOpacities = [0.12, 0.3, 0.55, 0.9];
 const kTrailPieces = kTrailOpacities.length;
 const kMarkerRadii_px = [13, 16];
-// From behind the vehicle's left, above: the side a landing comes from in the shipped specs.
+// From behind the vehicle and to its right (y is left), above: a landing comes from behind.
 const kDefaultDirection_N = [-0.9, -1.6, 1.05];
 
 // A WebGL 2 canvas for the view, and whether it draws in software (SwiftShader, llvmpipe: a

@@ -1,5 +1,6 @@
 // Browser test of the playback page, in Debian's Chromium driven by playwright-core:
 //   node browser.mjs OUT_DIR FLIGHT.html FLIGHT.csv SCENE.yaml COMPARE.html CHECK.json LANDING.html LANDING-PAD.html FAULT.html FAULT.csv
+//     REAL.html REAL.csv
 // FLIGHT.csv is the flight the page was made from, read here independently of the generator;
 // CHECK.json is `coni check FLIGHT.csv --scene SCENE.yaml --json` (its ring passes).
 // Asserts: no console error, no request, every scene object at its pose, the quadrotor at the
@@ -8,7 +9,7 @@
 // a screenshot that is not blank (saved in OUT_DIR); a landing without a scene; a landing on
 // a scene's pad (LANDING-PAD.html) whose touchdown is not marked as a failure. The plots
 // (their own block at the end): axis labels, zoom, the chooser, fault shading (FAULT.html of
-// FAULT.csv, a flight with faults), labels that never overlap, compare's colours and dashes,
+// FAULT.csv, a flight with faults), a real flight's (REAL.html of REAL.csv, no truth group), labels that never overlap, compare's colours and dashes,
 // the differing inputs in view at 1280x800.
 import { chromium } from 'playwright-core';
 import { readFileSync, writeFileSync, mkdirSync } from 'node:fs';
@@ -16,7 +17,7 @@ import { resolve } from 'node:path';
 import { pathToFileURL } from 'node:url';
 import { inflateSync } from 'node:zlib';
 
-const [outDir, pagePath, logPath, scenePath, comparePath, checkPath, landingPath, landingPadPath, faultPagePath, faultLogPath] = process.argv.slice(2);
+const [outDir, pagePath, logPath, scenePath, comparePath, checkPath, landingPath, landingPadPath, faultPagePath, faultLogPath, realPagePath, realLogPath] = process.argv.slice(2);
 mkdirSync(outDir, { recursive: true });
 let failures = 0;
 function check(condition, what) {
@@ -443,6 +444,27 @@ try {
     check(px && px.series.map((q) => q.label).join() === 'true,estimate,reference' && px.faults.length === 0,
       `without meas_px: the px plot draws ${px && px.series.map((q) => q.label).join(', ')}; without faults, no fault window`);
     check(pageErrors.length === 0, `without those columns: no console error${pageErrors.length ? ': ' + pageErrors.join(' | ') : ''}`);
+    await p.close();
+  }
+
+  // A real flight's log: no plot of the truth is offered; every plot offered, all chosen,
+  // draws one point per row of what the log has, without a console error.
+  {
+    const { p, pageErrors, info } = await openPage(realPagePath);
+    const realRows = readLog(realLogPath);
+    const offered = (await p.evaluate(() => window.coniPlayback.offeredPlots())).map((o) => o.id);
+    check(!['wind', 'contact', 'rates-actual', 'clearance'].some((id) => offered.includes(id)) && offered.includes('error') && offered.includes('px'),
+      `real flight: the chooser offers ${offered.join(', ')}`);
+    await p.click('.chooser summary');
+    for (const input of await p.locator('.chooser input').all()) await input.check();
+    const all = await info();
+    check(all.length === offered.length && all.every((q) => q.series.filter((s) => !s.marker).every((s) => s.points === realRows.length)) &&
+      all.every((q) => q.faults.length === 0), `real flight: all ${all.length} plots drawn, one point per row of the ${realRows.length}, no fault window`);
+    const labels = (id) => all.find((q) => q.id === id).series.map((s) => s.label).join();
+    check(labels('error') === 'e' && labels('px') === 'estimate,measured,reference' && labels('thrust') === 'T cmd',
+      `real flight: no truth series (error: ${labels('error')}; px: ${labels('px')}; thrust: ${labels('thrust')})`);
+    await checkLabels(p, 'real flight');
+    check(pageErrors.length === 0, `real flight: no console error, no request${pageErrors.length ? ': ' + pageErrors.join(' | ') : ''}`);
     await p.close();
   }
 

@@ -14,6 +14,9 @@ work=$out
 . "$source/playback/test/flight.sh"
 fly -o "$work/flight.csv" --playback "$work/flight.html" || true
 fly -o "$work/flight-seed2.csv" --seed 2 || true
+# Two faults (an estimate dropout, IMU outliers): the plots shade their windows.
+fly -o "$work/fault.csv" --playback "$work/fault.html" --set faults.estimate_dropout.start_s=2 --set faults.estimate_dropout.duration_s=0.6 \
+  --set faults.imu_outlier.start_s=4 --set faults.imu_outlier.duration_s=0.3 || true
 "$coni" playback "$work/flight.csv" "$work/flight-seed2.csv" --ref "$work/figure8.csv" \
   --scene "$source/trajectories/rings.yaml" -o "$work/compare.html" >/dev/null
 # A landing without a scene: the stand-in vehicle, the height plot with the touchdown.
@@ -27,9 +30,13 @@ printf '%s\n' 'name: pad' 'rings:' '  - {name: side, centre_N_m: [0.0, 2.0, 1.0]
   '  - {name: pad, centre_N_m: [0.0, 0.0, 0.005], size_m: [0.5, 0.5, 0.01], landing_target: true}' >"$work/pad.yaml"
 "$coni" fly --ref "$work/landing.csv" --motion circle --v 1 --omega 0.31 --scene "$work/pad.yaml" --playback "$work/landing-pad.html" >/dev/null
 "$coni" check "$work/flight.csv" --scene "$source/trajectories/rings.yaml" --json >"$work/check.json" || true
+# A real flight's log (no truth group) for the plots: what they offer without the truth.
+"$onboard_log" "$work/landing.csv" "$work/real-plots.csv"
+"$coni" playback "$work/real-plots.csv" -o "$work/real-plots.html" >/dev/null
 status=0  # both browser tests run, whichever fails
 "${CONI_NODE:-node}" "$source/playback/test/browser.mjs" "$out" "$work/flight.html" "$work/flight.csv" \
-  "$source/trajectories/rings.yaml" "$work/compare.html" "$work/check.json" "$work/landing.html" "$work/landing-pad.html" || status=1
+  "$source/trajectories/rings.yaml" "$work/compare.html" "$work/check.json" "$work/landing.html" "$work/landing-pad.html" \
+  "$work/fault.html" "$work/fault.csv" "$work/real-plots.html" "$work/real-plots.csv" || status=1
 # What the view shows: a 24 s figure-8 over a vehicle circling at v 1 m/s, omega 0.31 rad/s
 # (it turns 7.4 rad: every heading), the whole landing (as scripts/demo flies it) and a real
 # flight's log (the landing written without the truth group by the library's writer).

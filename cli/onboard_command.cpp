@@ -113,9 +113,14 @@ std::string resultJson(const Inputs& inputs, const runtime::RuntimeSetup& setup,
   JsonWriter json;
   json.beginObject();
   writeInputs(json, inputs, setup);
-  json.value("outcome", r.phase == runtime::Phase::kDone ? "completed" : "aborted");
+  // outcome and touchdown in coni fly's shape and names (sim/src/run_report.cpp), so that one
+  // reader serves simulated and real flights; the fields only one of them has are its own.
+  const bool completed = r.phase == runtime::Phase::kDone;
+  json.beginObject("outcome").value("status", completed ? "completed" : "aborted").value("succeeded", completed);
+  json.value("time_s", r.duration_s);
   if (r.reason == runtime::AbortReason::kNone) json.null("abort_reason");
   else json.value("abort_reason", runtime::abortReasonName(r.reason));
+  json.endObject();
   json.value("exit_code", r.exit_code);
   json.value("duration_s", r.duration_s);
   json.beginArray("transitions");
@@ -136,13 +141,19 @@ std::string resultJson(const Inputs& inputs, const runtime::RuntimeSetup& setup,
   json.endArray();
   if (r.tracking_start_s < 0.0) json.null("tracking_start_s");
   else json.value("tracking_start_s", r.tracking_start_s);
-  json.beginObject("touchdown");
-  json.value("happened", r.touchdown.happened);
-  if (r.touchdown.happened) {
-    json.value("t_s", r.touchdown.t_s).value("height_m", r.touchdown.height_m).value("horizontal_m", r.touchdown.horizontal_m);
-    json.value("speed_mps", r.touchdown.speed_mps).value("on_pad", r.touchdown.on_pad);
+  if (inputs.reference_lands || r.touchdown.reached) {
+    json.beginObject("touchdown").value("reached", r.touchdown.reached);
+    if (r.touchdown.reached) {
+      json.value("on_pad", r.touchdown.on_pad).value("time_s", r.touchdown.t_s);
+      json.value("position_error_m", r.touchdown.horizontal_m).value("relative_speed_mps", r.touchdown.speed_mps);
+      json.value("height_m", r.touchdown.height_m);
+    } else {
+      json.null("on_pad").null("time_s").null("position_error_m").null("relative_speed_mps").null("height_m");
+    }
+    json.endObject();
+  } else {
+    json.null("touchdown");  // a flight that does not land
   }
-  json.endObject();
   // Frames by message and sender system.
   json.beginObject("frames");
   for (std::size_t m = 0; m < runtime::kMessageKinds; ++m) {

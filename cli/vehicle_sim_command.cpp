@@ -183,12 +183,15 @@ void writeReport(JsonWriter& json, const vehicle_sim::VehicleSimulation& s, cons
   json.value("steps", static_cast<std::int64_t>(s.trueErrorSteps())).value("over_s", s.options().flight_duration_s).endObject();
   const vehicle_sim::TouchdownReport& td = s.touchdown();
   if (td.reached) {
+    // Named as coni fly's touchdown where the meaning is the same (reached, on_pad,
+    // position_error_m, relative_speed_mps); its times are on this process's clocks.
     json.beginObject("touchdown")
+        .value("reached", true)
         .value("t_s", td.t_s)
         .value("t_monotonic_s", t0 + td.t_s)
         .value("track_t_s", td.track_t_s)
         .value("position_error_m", td.position_error_m)
-        .value("speed_mps", td.speed_mps)
+        .value("relative_speed_mps", td.speed_mps)
         .value("on_pad", td.on_pad)
         .value("soft", td.soft)
         .endObject();

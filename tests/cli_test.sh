@@ -331,7 +331,7 @@ expect 2 "onboard: a runtime key out of range" -- onboard --point -1,0,1 --link 
 expect 2 "onboard: a simulator key" -- onboard --point -1,0,1 --link udpin://127.0.0.1:0 --set motion.speed_mps=1
 expect 1 "onboard: no inputs within the timeout aborts" -- onboard --point -1,0,1 --link udpin://127.0.0.1:0 --json \
   --set runtime.mission.wait_inputs_timeout_s=0.3 --set runtime.mission.abort_linger_s=0.1 --set runtime.realtime=false
-grep -qF '"outcome":"aborted","abort_reason":"no-inputs","exit_code":1' "$work/out" || { echo "FAIL: $(head -c 300 "$work/out")"; failures=$((failures + 1)); }
+grep -qE '"outcome":\{"status":"aborted","succeeded":false,"time_s":[0-9.e+-]+,"abort_reason":"no-inputs"\},"exit_code":1' "$work/out" || { echo "FAIL: $(head -c 300 "$work/out")"; failures=$((failures + 1)); }
 grep -qF '"realtime":{"scheduling":false,"scheduling_note":"not tried (realtime: false)"' "$work/out" || { echo "FAIL: $(tail -c 300 "$work/out")"; failures=$((failures + 1)); }
 # coni vehicle-sim: bad input is one line and exit 2; a short run reports what it saw.
 expect 2 "vehicle-sim: no link" -- vehicle-sim --duration 0.1

@@ -126,7 +126,7 @@ def text_arrival(sim, prefix):
 
 def case_hold():
     code, ob, sim = run_pair("hold", MOTION + ["--start", "-1,0,2", "--point", "-1,0,2"], ["--point", "-1,0,2", "--arm", "--duration", "20"])
-    check("hold", "coni onboard completed (exit 0)", code == 0 and ob and ob["outcome"] == "completed", f"exit {code}")
+    check("hold", "coni onboard completed (exit 0)", code == 0 and ob and ob["outcome"]["status"] == "completed", f"exit {code}")
     if not (ob and sim):
         return
     reference = fly(["--point", "-1,0,2", "--duration", "20"])
@@ -150,7 +150,7 @@ def case_landing():
     reference = os.path.join(work, "landing.csv")
     subprocess.run([coni, "author", os.path.join(source, "trajectories", "landing.yaml"), "-o", reference], check=True, capture_output=True)
     code, ob, sim = run_pair("landing", MOTION + ["--start", "-4,0,2", "--ref", reference], ["--ref", reference, "--arm"])
-    check("landing", "coni onboard completed (exit 0)", code == 0 and ob and ob["outcome"] == "completed", f"exit {code}")
+    check("landing", "coni onboard completed (exit 0)", code == 0 and ob and ob["outcome"]["status"] == "completed", f"exit {code}")
     if not (ob and sim) or sim["touchdown"] is None:
         check("landing", "touched down", False)
         return
@@ -164,8 +164,8 @@ def case_landing():
           f"{td['track_t_s']:.3f} s against {flown['time_s']:.3f} s")
     # Speed and place: coni fly's touchdown varies by about 0.03 m/s and 1 cm over seeds; the
     # descent's speed at the deck is the reference's (about 0.1 m/s).
-    check("landing", "touchdown speed close to coni fly's", abs(td["speed_mps"] - flown["relative_speed_mps"]) <= 0.1,
-          f"{td['speed_mps']:.3f} m/s against {flown['relative_speed_mps']:.3f} m/s")
+    check("landing", "touchdown speed close to coni fly's", abs(td["relative_speed_mps"] - flown["relative_speed_mps"]) <= 0.1,
+          f"{td['relative_speed_mps']:.3f} m/s against {flown['relative_speed_mps']:.3f} m/s")
     check("landing", "touchdown place close to coni fly's", abs(td["position_error_m"] - flown["position_error_m"]) <= 0.05,
           f"{td['position_error_m']:.3f} m against {flown['position_error_m']:.3f} m")
     check("landing", "disarmed after the land detector agreed", ob["commands_sent"] >= 3 and not sim["final"]["armed"])
@@ -190,8 +190,8 @@ def case_stale(kind):
                                    "imu": ("--stop-target-imu-at", "stale-target-imu", 0.1)}[kind]
     case = f"stale-{kind}"
     code, ob, sim = run_pair(case, MOTION + ["--start", "-1,0,2", option, "8"], ["--point", "-1,0,2", "--arm", "--duration", "20"])
-    check(case, f"coni onboard aborted with {reason} (exit 1)", code == 1 and ob and ob["abort_reason"] == reason,
-          f"exit {code}, {ob and ob['abort_reason']}")
+    check(case, f"coni onboard aborted with {reason} (exit 1)", code == 1 and ob and ob["outcome"]["abort_reason"] == reason,
+          f"exit {code}, {ob and ob['outcome']['abort_reason']}")
     if not (ob and sim):
         return
     stopped = sim["clock"]["start_monotonic_s"] + 8.0
@@ -214,7 +214,7 @@ def case_hostile():
                   "--inject", "stale-stamp:50", "--inject", "flood:2000"]
     code, ob, sim = run_pair("hostile", MOTION + ["--start", "-1,0,2", "--point", "-1,0,2"] + injections,
                              ["--point", "-1,0,2", "--arm", "--duration", "8"])
-    check("hostile", "coni onboard completed (exit 0)", code == 0 and ob and ob["outcome"] == "completed", f"exit {code}")
+    check("hostile", "coni onboard completed (exit 0)", code == 0 and ob and ob["outcome"]["status"] == "completed", f"exit {code}")
     if not (ob and sim):
         return
     parser = ob["links"][0]["parser"]
@@ -233,7 +233,7 @@ def case_hostile():
 
 def case_no_arm():
     code, ob, sim = run_pair("no-arm", MOTION + ["--start", "-1,0,2", "--pilot-offboard-at", "4"], ["--point", "-1,0,2", "--duration", "5"])
-    check("no-arm", "coni onboard completed with the pilot engaging (exit 0)", code == 0 and ob and ob["outcome"] == "completed", f"exit {code}")
+    check("no-arm", "coni onboard completed with the pilot engaging (exit 0)", code == 0 and ob and ob["outcome"]["status"] == "completed", f"exit {code}")
     if not (ob and sim):
         return
     check("no-arm", "no COMMAND_LONG reached the autopilot", sim["commands"] == [] and ob["commands_sent"] == 0,
@@ -278,7 +278,7 @@ def case_serial():
         for master, slave, _ in ends:
             os.close(master)
             os.close(slave)
-    check("serial", "coni onboard completed over the serial link (exit 0)", code == 0 and ob and ob["outcome"] == "completed", f"exit {code}")
+    check("serial", "coni onboard completed over the serial link (exit 0)", code == 0 and ob and ob["outcome"]["status"] == "completed", f"exit {code}")
     if ob and sim:
         check("serial", "tracked (e_true within 0.05 m)", sim["e_true"]["mean_m"] is not None and sim["e_true"]["mean_m"] < 0.05,
               f"{sim['e_true']['mean_m']}")

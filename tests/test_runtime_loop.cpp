@@ -107,7 +107,7 @@ TEST(RuntimeLoop, AWholeMissionWithArmOverLoopbackUdp) {
   EXPECT_TRUE(r.timesync_converged);
   EXPECT_NEAR(r.relative_offset_s, -1.75e9, 0.01);  // UNIX-time stamps: the offset is -UNIX time at our origin plus the latency
   EXPECT_GT(fake.timesync_answers, 5);
-  EXPECT_TRUE(r.touchdown.happened);
+  EXPECT_TRUE(r.touchdown.reached);
   EXPECT_TRUE(r.touchdown.on_pad);
   EXPECT_GT(r.tracking_steps, 80u);  // 1 s of tracking at 100 Hz
   EXPECT_LT(r.mean_error_m, 0.01);   // the fake holds the point exactly

@@ -152,7 +152,7 @@ TEST(Mission, WithArmItSwitchesArmsTracksLandsAndDisarmsCheckingEachAck) {
   const MissionActions last = h.tick();
   EXPECT_TRUE(last.finished);
   EXPECT_EQ(last.exit_code, 0);
-  EXPECT_TRUE(h.mission.touchdown().happened);
+  EXPECT_TRUE(h.mission.touchdown().reached);
   EXPECT_TRUE(h.mission.touchdown().on_pad);
 }
 

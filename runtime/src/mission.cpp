@@ -108,7 +108,7 @@ bool Mission::checkTouchdown(const MissionInputs& in) {
   const double height = in.p_N_m.z();
   const double speed = in.v_N_mps.norm();
   if (!(height <= config_.mission.touchdown_height_m && speed <= setup_.touchdown_max_speed_mps)) return false;
-  touchdown_.happened = true;
+  touchdown_.reached = true;
   touchdown_.t_s = in.now_s;
   touchdown_.height_m = height;
   touchdown_.horizontal_m = in.p_N_m.head<2>().norm();

@@ -381,7 +381,7 @@ RuntimeResult runOnboard(const RuntimeSetup& setup, const std::atomic<int>& stop
     result.transitions.push_back(transition);
   }
   result.touchdown = mission.touchdown();
-  if (result.touchdown.happened) result.touchdown.t_s -= t0;
+  if (result.touchdown.reached) result.touchdown.t_s -= t0;
   if (mission.trackingStart_s()) result.tracking_start_s = *mission.trackingStart_s() - t0;
   result.counts = inputs.counts();
   for (std::size_t i = 0; i < endpoint.linkCount(); ++i)

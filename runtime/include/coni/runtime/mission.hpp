@@ -87,7 +87,7 @@ struct Transition {
 };
 
 struct Touchdown {
-  bool happened = false;
+  bool reached = false;
   double t_s = 0.0, height_m = 0.0, horizontal_m = 0.0, speed_mps = 0.0;
   bool on_pad = false;
 };

@@ -10,11 +10,13 @@
 
 #include "coni/common/error.hpp"
 #include "coni/common/json.hpp"
+#include "coni/common/text.hpp"
 #include "coni/mpc/reference_window.hpp"
 #include "coni/onboard/onboard_config.hpp"
 #include "coni/sim/run_report.hpp"
 #include "coni/study/paper_table.hpp"
 #include "coni/study/report.hpp"
+#include "coni/study/report_layout.hpp"
 #include "coni/study/sweep.hpp"
 
 namespace coni::study {
@@ -400,7 +402,7 @@ TEST(Report, WritesTheHtmlWithEveryCellAndTheSummary) {
   const std::string html = readAll(dir.file("report/index.html"));
   // Six panels (two example values for each fixed parameter), each of 2 x 2 cells.
   std::size_t cells = 0;
-  for (std::size_t at = html.find("class=\"cell\""); at != std::string::npos; at = html.find("class=\"cell\"", at + 1)) ++cells;
+  for (std::size_t at = html.find("<rect class=\"cell"); at != std::string::npos; at = html.find("<rect class=\"cell", at + 1)) ++cells;
   EXPECT_EQ(cells, 6u * 4u);
   EXPECT_NE(html.find("#dddddd"), std::string::npos);  // the cell not run
   EXPECT_NE(html.find("coni fly --point {point_x_m},{point_y_m},{point_z_m}"), std::string::npos);
@@ -416,6 +418,173 @@ TEST(Report, WritesTheHtmlWithEveryCellAndTheSummary) {
   writeReport(report);
   EXPECT_EQ(readAll(dir.file("report/small-heatmaps.png")), png);
   EXPECT_EQ(readAll(dir.file("report/small-heatmaps.svg")), svg);
+}
+
+// The paper's fixed-point grid has e from 0.041 to 0.074 m: on a scale from the data those are
+// its two ends, where the fixed 0 to 0.30 m scale put both in its darkest quarter.
+TEST(ReportLayout, TheColourScaleSpansTheSucceededCellsAndMarksTheFailureLevelOnlyWhenNear) {
+  const ColourScale point = colourScaleFor({0.041, 0.055, std::nan(""), 0.074}, 0.30);
+  EXPECT_TRUE(point.from_data);
+  EXPECT_DOUBLE_EQ(point.min_m, 0.041);
+  EXPECT_DOUBLE_EQ(point.max_m, 0.074);
+  EXPECT_FALSE(point.threshold_marked);  // 0.30 is far beyond 0.074: extending would squash the data
+  EXPECT_EQ(viridisHex(scaleFraction(point, 0.041)), "#440154");
+  EXPECT_EQ(viridisHex(scaleFraction(point, 0.074)), "#fde725");
+  EXPECT_NEAR(scaleFraction(point, 0.0575), 0.5, 1e-12);
+  // Just beyond (0.30 is within a quarter of the span 0.21 above 0.25): the scale runs up to it.
+  const ColourScale near = colourScaleFor({0.04, 0.25}, 0.30);
+  EXPECT_TRUE(near.threshold_marked);
+  EXPECT_DOUBLE_EQ(near.max_m, 0.30);
+  EXPECT_DOUBLE_EQ(near.min_m, 0.04);
+  // Further (0.30 > 0.20 + 0.25 * 0.16): not on the scale.
+  EXPECT_FALSE(colourScaleFor({0.04, 0.20}, 0.30).threshold_marked);
+  // No cell succeeded: 0 to the failure level.
+  const ColourScale none = colourScaleFor({std::nan("")}, 0.30);
+  EXPECT_FALSE(none.from_data);
+  EXPECT_DOUBLE_EQ(none.min_m, 0.0);
+  EXPECT_DOUBLE_EQ(none.max_m, 0.30);
+  // A single value gets a range of 1 mm around it, so that it still has colours; a range of
+  // 0.2 mm is the data's own (the structure the scale is there to show).
+  const ColourScale flat = colourScaleFor({0.05, 0.05}, 0.30);
+  EXPECT_NEAR(flat.min_m, 0.0495, 1e-12);
+  EXPECT_NEAR(flat.max_m, 0.0505, 1e-12);
+  EXPECT_DOUBLE_EQ(colourScaleFor({0.0451, 0.0453}, 0.30).max_m, 0.0453);
+}
+
+std::vector<double> steps(double from, double step, int n) {
+  std::vector<double> out;
+  for (int i = 0; i < n; ++i) out.push_back(from + step * i);
+  return out;
+}
+
+TEST(ReportLayout, ThePapersGridGetsThePapersSixPanelsAndLetters) {
+  const std::array<std::vector<double>, 3> axes = {steps(0.0, 0.1, 21), steps(0.0, 0.1, 21), steps(0.01, 0.1, 21)};
+  const std::vector<PanelPlan> plans = planPanels(axes, paperExampleValues("fixed-point"));
+  ASSERT_EQ(plans.size(), 6u);
+  // (a-b) r-v at omega 0.31, 0.71; (c-d) omega-r at v 0.3, 0.7; (e-f) omega-v at r 0.3, 0.7.
+  const int expected[6][4] = {{0, 1, 2, 3}, {0, 1, 2, 7}, {2, 0, 1, 3}, {2, 0, 1, 7}, {2, 1, 0, 3}, {2, 1, 0, 7}};
+  for (int k = 0; k < 6; ++k) {
+    EXPECT_EQ(plans[k].letter, "abcdef"[k]);
+    EXPECT_EQ(plans[k].x_axis, expected[k][0]) << k;
+    EXPECT_EQ(plans[k].y_axis, expected[k][1]) << k;
+    EXPECT_EQ(plans[k].fixed_axis, expected[k][2]) << k;
+    EXPECT_EQ(plans[k].fixed_index, expected[k][3]) << k;
+    EXPECT_EQ(plans[k].note, "") << k;
+  }
+  EXPECT_EQ(planPanels({steps(3.0, 0.1, 21), axes[1], axes[2]}, paperExampleValues("fixed-plan"))[4].fixed_index, 3);  // r 3.3
+}
+
+TEST(ReportLayout, OffGridValuesTakeDistinctGridValuesAndAMissingPanelKeepsItsLetter) {
+  // The custom grid of the report: v 0.5 and 1.0, where 0.3 and 0.7 both used to snap to 0.5.
+  const std::array<std::vector<double>, 3> custom = {{{0.3, 0.5, 1.0}, {0.5, 1.0}, {0.11, 0.31, 0.71, 1.21}}};
+  const std::vector<PanelPlan> plans = planPanels(custom, paperExampleValues("fixed-point"));
+  ASSERT_EQ(plans.size(), 6u);
+  EXPECT_EQ(plans[2].fixed_index, 0);  // v 0.3 -> 0.5
+  EXPECT_EQ(plans[3].fixed_index, 1);  // v 0.7 -> 1.0, not 0.5 again
+  EXPECT_NE(plans[2].note.find("not on this grid"), std::string::npos) << plans[2].note;
+  EXPECT_EQ(plans[5].fixed_index, 1);  // r 0.7 -> 0.5, the nearest (0.3 is r 0.3's own)
+  // A value on the grid keeps its place, whatever comes first: v 0.7 is on {0.7, 1.0}.
+  const std::vector<PanelPlan> exact = planPanels({custom[0], {0.7, 1.0}, custom[2]}, paperExampleValues("fixed-point"));
+  EXPECT_EQ(exact[3].fixed_index, 0);
+  EXPECT_EQ(exact[3].note, "");
+  EXPECT_EQ(exact[2].fixed_index, 1);
+  // One omega: (b) is left out, with its letter and a note; the letters after it do not shift.
+  const std::vector<PanelPlan> one = planPanels({custom[0], custom[1], {0.31}}, paperExampleValues("fixed-point"));
+  ASSERT_EQ(one.size(), 6u);
+  EXPECT_EQ(one[0].fixed_index, 0);
+  EXPECT_EQ(one[1].letter, 'b');
+  EXPECT_EQ(one[1].fixed_index, -1);
+  EXPECT_NE(one[1].note.find("left out: omega_radps has 1 value on this grid, shown in (a)"), std::string::npos) << one[1].note;
+  EXPECT_EQ(one[2].letter, 'c');
+  EXPECT_EQ(one[5].letter, 'f');
+}
+
+TEST(ReportLayout, TickLabelsAreThinnedSoThatNeighboursNeverOverlap) {
+  std::vector<std::string> labels;
+  for (const double x : steps(0.01, 0.1, 21)) labels.push_back(formatFixed(x, 2));
+  const double cell = 320.0 / 21, char_px = 7.0, gap = 6.0;
+  const std::vector<int> ticks = tickIndices(labels, cell, char_px, gap);
+  ASSERT_GE(ticks.size(), 2u);
+  EXPECT_EQ(ticks.front(), 0);
+  for (std::size_t i = 1; i < ticks.size(); ++i) {
+    // Centres apart by at least the widest label (4 characters) and the gap.
+    const double apart = (ticks[i] - ticks[i - 1]) * cell;
+    EXPECT_GE(apart, 4 * char_px + gap) << i;
+  }
+  EXPECT_EQ(ticks.size(), 7u);  // every third of 21: as many as fit, not fewer
+  EXPECT_EQ(tickIndices({"0.11", "0.31", "0.71", "1.21"}, 80.0, char_px, gap).size(), 4u);  // room for all
+}
+
+TEST(ReportLayout, TheScattersPanelBShowsIsoErrorLevelsNeverACopyOfPanelA) {
+  // The fixed point: the paper's 0.10 and 0.01 m lie outside the data, so three levels spread
+  // inside it, each a band a quarter of their spacing wide.
+  const ScatterPlan point = scatterPlanFor({0.040, 0.052, 0.080}, paperScatterLevels("fixed-point"));
+  ASSERT_EQ(point.levels_m.size(), 3u);
+  EXPECT_NEAR(point.levels_m[0], 0.070, 1e-12);
+  EXPECT_NEAR(point.levels_m[1], 0.060, 1e-12);
+  EXPECT_NEAR(point.levels_m[2], 0.050, 1e-12);
+  EXPECT_NEAR(point.band_m, 0.0025, 1e-12);
+  EXPECT_NE(point.note.find("not all inside"), std::string::npos) << point.note;
+  // The landing's 0.25 and 0.20 m lie inside its data: the paper's levels, no note.
+  const ScatterPlan plan = scatterPlanFor({0.042, 0.12, 0.29}, paperScatterLevels("fixed-plan"));
+  EXPECT_EQ(plan.levels_m, (std::vector<double>{0.25, 0.20}));
+  EXPECT_NEAR(plan.band_m, 0.0125, 1e-12);
+  EXPECT_EQ(plan.note, "");
+  // No run succeeded: no levels, the panel is left out with its note.
+  const ScatterPlan none = scatterPlanFor({}, paperScatterLevels("fixed-point"));
+  EXPECT_TRUE(none.levels_m.empty());
+  EXPECT_FALSE(none.note.empty());
+}
+
+std::size_t count(const std::string& text, const std::string& what) {
+  std::size_t n = 0;
+  for (std::size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
+  return n;
+}
+
+// The small custom grid of the users' report, with a failure level inside its data.
+TEST(Report, ACustomGridGetsSixLetteredPanelsItsValuesItsOwnScaleAndReplaysWithPlayback) {
+  TempDir dir;
+  const std::string spec = dir.file("custom.yaml");
+  writeAll(spec,
+           "name: custom\nscheme: fixed-point\nr_m: {values: [0.3, 0.5, 1.0]}\nv_mps: {values: [0.5, 1.0]}\n"
+           "omega_radps: {values: [0.11, 0.31, 0.71, 1.21]}\nduration_s: 0.5\n");
+  SweepOptions options;
+  options.results_path = dir.file("custom.csv");
+  runSweep(SweepPlan(loadSweepSpec(spec, {})), options);
+  // The failure level between the cells' smallest and largest e, so that some cells fail.
+  const ResultsFile results = readResults(options.results_path);
+  std::vector<double> e;
+  for (const ResultRow& row : results.rows) e.push_back(std::stod(row.fields[results.column("mean_error_m")]));
+  std::sort(e.begin(), e.end());
+  ASSERT_LT(e.front(), e.back());
+  const double threshold = e[e.size() / 2];
+  const std::size_t failing = static_cast<std::size_t>(std::count_if(e.begin(), e.end(), [&](double x) { return x > threshold; }));
+  ASSERT_GT(failing, 0u);
+  writeAll(spec, readAll(spec) + "fail_above_m: " + formatNumber(threshold) + "\n");
+  TempDir dir2;
+  SweepOptions again = options;
+  again.results_path = dir2.file("custom.csv");
+  runSweep(SweepPlan(loadSweepSpec(spec, {})), again);
+
+  ReportOptions report;
+  report.results = {again.results_path};
+  report.out_dir = dir2.file("report");
+  writeReport(report);
+  const std::string html = readAll(dir2.file("report/index.html"));
+  for (const char* caption : {"(a) r_m", "(b) r_m", "(c) omega_radps &ndash; r_m at v_mps = 0.5", "(d) omega_radps &ndash; r_m at v_mps = 1 ",
+                              "(e) omega_radps", "(f) omega_radps"})
+    EXPECT_EQ(count(html, std::string("<figcaption>") + caption), 1u) << caption;
+  // Every cell of every panel: (a-b) 3 x 2, (c-d) 4 x 3, (e-f) 4 x 2 = 52, each with its value printed.
+  EXPECT_EQ(count(html, "<rect class=\"cell"), 52u);
+  EXPECT_EQ(count(html, "<text class=\"value\""), 52u);
+  // Failed cells: dark red and crossed, off the scale, which spans the cells that succeeded.
+  EXPECT_GT(count(html, "class=\"cell failed\""), 0u);
+  EXPECT_EQ(count(html, "class=\"cell failed\""), count(html, "class=\"failed-mark\""));
+  EXPECT_NE(html.find("to " + formatFixed(threshold, 4) + " m, with the failure level"), std::string::npos);
+  EXPECT_NE(html.find("The colours span the cells that succeeded, " + formatFixed(e.front(), 4)), std::string::npos);
+  EXPECT_NE(html.find("fill=\"#440154\""), std::string::npos);  // the best cell: the scale's dark end
+  EXPECT_NE(html.find(" --playback " + dir2.file("report/custom-run{run}.html")), std::string::npos);
 }
 
 }  // namespace

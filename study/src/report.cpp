@@ -18,6 +18,7 @@
 #include "coni/common/files.hpp"
 #include "coni/common/json_read.hpp"
 #include "coni/common/text.hpp"
+#include "coni/study/report_layout.hpp"
 #include "coni/study/results.hpp"
 #include "report_web.hpp"  // generated from study/web/ by CMake
 
@@ -112,65 +113,32 @@ Table loadTable(const std::string& path) {
   return t;
 }
 
-int nearestIndex(const std::vector<double>& values, double x) {
-  int best = 0;
-  for (int i = 1; i < static_cast<int>(values.size()); ++i)
-    if (std::abs(values[i] - x) < std::abs(values[best] - x)) best = i;
-  return best;
+// The heatmap's plot area in the page, in CSS pixels: wide enough for 21 cells of tick
+// labels every other or third value (the paper's grids), and the same for every grid.
+constexpr int kPlotWidthPx = 320, kPlotHeightPx = 240;
+constexpr int kLeftPx = 64, kTopPx = 8, kBottomPx = 44, kRightPx = 12;
+// Tick labels are 11 px sans-serif: a digit or point is at most 7 px wide there, a line 13 px.
+constexpr double kTickCharPx = 7.0, kTickLinePx = 13.0, kTickGapPx = 6.0;
+
+std::string attr(double x) { return formatFixed(x, 2); }
+
+// The text of a cell's value: e to the millimetre's tenth when small, else to the millimetre.
+std::string cellValueText(double e) {
+  if (!std::isfinite(e)) return "n/a";
+  if (std::abs(e) >= 100.0) return ">100";
+  return formatFixed(e, std::abs(e) < 0.1 ? 4 : 3);
 }
 
-// The two example values of each fixed parameter, as grid indices.
-std::array<std::vector<int>, 3> exampleIndices(const Table& t, const std::map<std::string, std::vector<double>>& at) {
-  std::array<std::vector<int>, 3> out;
-  for (int a = 0; a < 3; ++a) {
-    std::vector<double> wanted;
-    if (const auto it = at.find(kAxisKey[a]); it != at.end()) wanted = it->second;
-    else if (a == 0) wanted = t.scheme == "fixed-plan" ? std::vector<double>{3.3, 3.7} : std::vector<double>{0.3, 0.7};
-    else if (a == 1) wanted = {0.3, 0.7};
-    else wanted = {0.31, 0.71};
-    for (const double x : wanted) {
-      const int i = nearestIndex(t.axis[a], x);
-      if (std::find(out[a].begin(), out[a].end(), i) == out[a].end()) out[a].push_back(i);
-    }
-  }
-  return out;
-}
-
-// Viridis over [0, threshold]; dark red above (the paper's failures); grey: not run.
-std::string colour(double e, double threshold, bool present, bool failed) {
-  if (!present) return "#dddddd";
-  if (failed) return "#8b0000";
-  static const int stops[9][3] = {{68, 1, 84},    {71, 45, 123},  {59, 82, 139},  {44, 114, 142}, {33, 145, 140},
-                                  {40, 174, 128}, {94, 201, 98},  {173, 220, 48}, {253, 231, 37}};
-  const double x = std::clamp(e / threshold, 0.0, 1.0) * 8.0;
-  const int i = std::min(7, static_cast<int>(x));
-  const double f = x - i;
-  char out[8];
-  std::snprintf(out, sizeof out, "#%02x%02x%02x", static_cast<int>(std::lround(stops[i][0] + f * (stops[i + 1][0] - stops[i][0]))),
-                static_cast<int>(std::lround(stops[i][1] + f * (stops[i + 1][1] - stops[i][1]))),
-                static_cast<int>(std::lround(stops[i][2] + f * (stops[i + 1][2] - stops[i][2]))));
-  return out;
-}
-
-struct Panel {
-  int x_axis, y_axis, fixed_axis, fixed_index;
-};
-
-std::vector<Panel> panels(const std::array<std::vector<int>, 3>& examples) {
-  // The paper's order: (a-b) r-v at two omegas, (c-d) omega-r at two v, (e-f) omega-v at two r.
-  std::vector<Panel> out;
-  for (const int i : examples[2]) out.push_back({0, 1, 2, i});
-  for (const int i : examples[1]) out.push_back({2, 0, 1, i});
-  for (const int i : examples[0]) out.push_back({2, 1, 0, i});
-  return out;
-}
-
-std::string panelSvg(const Table& t, const Panel& p, int table_index, std::set<const ResultRow*>& shown) {
+std::string panelSvg(const Table& t, const PanelPlan& p, const ColourScale& scale, int table_index,
+                     std::set<const ResultRow*>& shown) {
   const int nx = static_cast<int>(t.axis[p.x_axis].size()), ny = static_cast<int>(t.axis[p.y_axis].size());
-  const int cell = std::max(6, std::min(18, 380 / std::max(nx, ny))), left = 48, top = 8, bottom = 40;
-  const int width = left + nx * cell + 8, height = top + ny * cell + bottom;
+  const double cw = static_cast<double>(kPlotWidthPx) / nx, ch = static_cast<double>(kPlotHeightPx) / ny;
+  const int width = kLeftPx + kPlotWidthPx + kRightPx, height = kTopPx + kPlotHeightPx + kBottomPx;
+  const bool values = nx <= kValuesUpToCells && ny <= kValuesUpToCells;
   std::ostringstream svg;
-  svg << "<svg width=\"" << width << "\" height=\"" << height << "\">";
+  svg << "<svg class=\"heatmap\" width=\"" << width << "\" height=\"" << height << "\" viewBox=\"0 0 " << width << " "
+      << height << "\">";
+  std::ostringstream marks;  // drawn over the cells, never catching their clicks
   for (int ix = 0; ix < nx; ++ix)
     for (int iy = 0; iy < ny; ++iy) {
       std::array<int, 3> c{};
@@ -184,24 +152,99 @@ std::string panelSvg(const Table& t, const Panel& p, int table_index, std::set<c
           runs += std::to_string(row->run);
           shown.insert(row);
         }
-      svg << "<rect class=\"cell\" x=\"" << left + ix * cell << "\" y=\"" << top + (ny - 1 - iy) * cell << "\" width=\"" << cell
-          << "\" height=\"" << cell << "\" fill=\"" << colour(e, t.threshold, present, failed) << "\" data-table=\""
-          << table_index << "\" data-runs=\"" << runs << "\"><title>" << kAxisKey[p.x_axis] << " "
+      const double fraction = scaleFraction(scale, e);
+      const std::string fill = !present ? kNotRunColour : failed ? kFailedColour : viridisHex(fraction);
+      const double x0 = kLeftPx + ix * cw, y0 = kTopPx + (ny - 1 - iy) * ch;
+      svg << "<rect class=\"cell" << (failed ? " failed" : "") << (present ? "" : " not-run") << "\" x=\"" << attr(x0)
+          << "\" y=\"" << attr(y0) << "\" width=\"" << attr(cw) << "\" height=\"" << attr(ch) << "\" fill=\"" << fill
+          << "\" data-table=\"" << table_index << "\" data-runs=\"" << runs << "\"><title>" << kAxisKey[p.x_axis] << " "
           << t.axis_text[p.x_axis][ix] << ", " << kAxisKey[p.y_axis] << " " << t.axis_text[p.y_axis][iy] << ": e "
-          << (present ? fixedOrNa(e, 3) + " m" : std::string("not run")) << "</title></rect>";
+          << (present ? fixedOrNa(e, 4) + " m" + (failed ? " (failed)" : "") : std::string("not run")) << "</title></rect>";
+      if (failed)  // a cross as well as the colour: a failure reads without telling colours apart
+        marks << "<path class=\"failed-mark\" d=\"M" << attr(x0 + 0.2 * cw) << " " << attr(y0 + 0.2 * ch) << "L"
+              << attr(x0 + 0.8 * cw) << " " << attr(y0 + 0.8 * ch) << "M" << attr(x0 + 0.8 * cw) << " " << attr(y0 + 0.2 * ch)
+              << "L" << attr(x0 + 0.2 * cw) << " " << attr(y0 + 0.8 * ch) << "\"/>";
+      if (values && present)
+        marks << "<text class=\"value\" x=\"" << attr(x0 + cw / 2) << "\" y=\"" << attr(y0 + ch / 2 + 4)
+              << "\" text-anchor=\"middle\" fill=\"" << (failed || lightTextOn(fraction) ? "#ffffff" : "#000000") << "\">"
+              << cellValueText(e) << "</text>";
     }
-  const int step_x = std::max(1, nx / 5), step_y = std::max(1, ny / 5);
-  for (int ix = 0; ix < nx; ix += step_x)
-    svg << "<text x=\"" << left + ix * cell + cell / 2 << "\" y=\"" << top + ny * cell + 14
-        << "\" font-size=\"10\" text-anchor=\"middle\">" << t.axis_text[p.x_axis][ix] << "</text>";
-  for (int iy = 0; iy < ny; iy += step_y)
-    svg << "<text x=\"" << left - 4 << "\" y=\"" << top + (ny - 1 - iy) * cell + cell / 2 + 4
-        << "\" font-size=\"10\" text-anchor=\"end\">" << t.axis_text[p.y_axis][iy] << "</text>";
-  svg << "<text x=\"" << left + nx * cell / 2 << "\" y=\"" << height - 6 << "\" font-size=\"11\" text-anchor=\"middle\">"
-      << kAxisLabel[p.x_axis] << "</text>";
-  svg << "<text x=\"12\" y=\"" << top + ny * cell / 2 << "\" font-size=\"11\" text-anchor=\"middle\" transform=\"rotate(-90 12 "
-      << top + ny * cell / 2 << ")\">" << kAxisLabel[p.y_axis] << "</text></svg>";
+  svg << marks.str();
+  for (const int ix : tickIndices(t.axis_text[p.x_axis], cw, kTickCharPx, kTickGapPx))
+    svg << "<text class=\"tick x\" x=\"" << attr(kLeftPx + (ix + 0.5) * cw) << "\" y=\"" << kTopPx + kPlotHeightPx + 14
+        << "\" text-anchor=\"middle\">" << t.axis_text[p.x_axis][static_cast<std::size_t>(ix)] << "</text>";
+  for (const int iy : tickIndices(std::vector<std::string>(static_cast<std::size_t>(ny), "x"), ch, kTickLinePx, 0.0))
+    svg << "<text class=\"tick y\" x=\"" << kLeftPx - 4 << "\" y=\"" << attr(kTopPx + (ny - 1 - iy + 0.5) * ch + 4)
+        << "\" text-anchor=\"end\">" << t.axis_text[p.y_axis][static_cast<std::size_t>(iy)] << "</text>";
+  svg << "<text class=\"axis-label\" x=\"" << kLeftPx + kPlotWidthPx / 2 << "\" y=\"" << height - 8
+      << "\" text-anchor=\"middle\">" << kAxisLabel[p.x_axis] << "</text>";
+  const int mid_y = kTopPx + kPlotHeightPx / 2;
+  svg << "<text class=\"axis-label\" x=\"14\" y=\"" << mid_y << "\" text-anchor=\"middle\" transform=\"rotate(-90 14 " << mid_y
+      << ")\">" << kAxisLabel[p.y_axis] << "</text></svg>";
   return svg.str();
+}
+
+// The scale under a sweep's panels: the data's range, the failure level when it is on it.
+std::string scaleSvg(const ColourScale& scale) {
+  const int left = 30, top = 20, bar_w = kPlotWidthPx, bar_h = 14, width = left + bar_w + 190, height = 50;
+  const int digits = scale.max_m - scale.min_m < 0.02 ? 4 : 3;
+  std::ostringstream svg;
+  svg << "<svg class=\"scale\" width=\"" << width << "\" height=\"" << height << "\">";
+  constexpr int kSteps = 64;
+  for (int i = 0; i < kSteps; ++i)
+    svg << "<rect x=\"" << attr(left + bar_w * i / static_cast<double>(kSteps)) << "\" y=\"" << top << "\" width=\""
+        << attr(bar_w / static_cast<double>(kSteps) + 0.5) << "\" height=\"" << bar_h << "\" fill=\""
+        << viridisHex((i + 0.5) / kSteps) << "\"/>";
+  for (const double f : {0.0, 0.5, 1.0})
+    svg << "<text class=\"scale-tick\" x=\"" << attr(left + bar_w * f) << "\" y=\"" << top + bar_h + 13
+        << "\" text-anchor=\"middle\">" << formatFixed(scale.min_m + f * (scale.max_m - scale.min_m), digits) << "</text>";
+  if (scale.threshold_marked) {
+    const double x = left + bar_w * scaleFraction(scale, scale.threshold_m);
+    svg << "<line class=\"threshold\" x1=\"" << attr(x) << "\" x2=\"" << attr(x) << "\" y1=\"" << top - 4 << "\" y2=\""
+        << top + bar_h + 2 << "\" stroke=\"#000\" stroke-width=\"2\"/><text class=\"threshold-label\" x=\"" << attr(x)
+        << "\" y=\"" << top - 6 << "\" text-anchor=\"end\">failure level " << formatNumber(scale.threshold_m)
+        << " m</text>";
+  }
+  const int key_x = left + bar_w + 16;
+  svg << "<rect x=\"" << key_x << "\" y=\"" << top << "\" width=\"14\" height=\"" << bar_h << "\" fill=\"" << kFailedColour
+      << "\"/><text x=\"" << key_x + 18 << "\" y=\"" << top + 11 << "\">failed</text><rect x=\"" << key_x + 62 << "\" y=\""
+      << top << "\" width=\"14\" height=\"" << bar_h << "\" fill=\"" << kNotRunColour << "\"/><text x=\"" << key_x + 80
+      << "\" y=\"" << top + 11 << "\">not run</text>";
+  svg << "<text x=\"" << left << "\" y=\"" << top - 6 << "\">mean error e [m]</text></svg>";
+  return svg.str();
+}
+
+std::string scaleNote(const ColourScale& scale) {
+  if (!scale.from_data) return "No cell succeeded: the scale runs from 0 to the failure level.";
+  std::string note = "The colours span the cells that succeeded, " + formatFixed(scale.min_m, 4) + " to " +
+                     formatFixed(scale.max_m, 4) + " m";
+  if (scale.threshold_marked) return note + ", with the failure level " + formatNumber(scale.threshold_m) + " m marked.";
+  return note + "; the failure level " + formatNumber(scale.threshold_m) + " m lies beyond it, off the scale.";
+}
+
+// What the figure script draws, as one JSON object: the same panels, letters and scale as the page.
+std::string layoutJson(const Table& t, const std::vector<PanelPlan>& plans, const ColourScale& scale, const ScatterPlan& scatter) {
+  JsonWriter json;
+  json.beginObject().beginObject("scale").value("min_m", scale.min_m).value("max_m", scale.max_m);
+  json.value("threshold_m", scale.threshold_m).value("threshold_marked", scale.threshold_marked).endObject();
+  json.beginArray("panels");
+  for (const PanelPlan& p : plans) {
+    json.beginObject().value("letter", std::string(1, p.letter)).value("x", kAxisKey[p.x_axis]).value("y", kAxisKey[p.y_axis]);
+    json.value("fixed", kAxisKey[p.fixed_axis]);
+    if (p.fixed_index >= 0) json.value("value", std::string_view(t.axis_text[p.fixed_axis][static_cast<std::size_t>(p.fixed_index)]));
+    else json.null("value");
+    json.value("note", std::string_view(p.note)).endObject();
+  }
+  json.endArray().beginObject("scatter").beginArray("levels_m");
+  for (const double x : scatter.levels_m) json.value("", x);
+  json.endArray().value("band_m", scatter.band_m).value("note", std::string_view(scatter.note)).endObject();
+  json.value("values_up_to_cells", kValuesUpToCells).beginObject("axes");
+  for (int a = 0; a < 3; ++a) {
+    json.beginArray(kAxisKey[a]);
+    for (const std::string& text : t.axis_text[a]) json.value("", std::string_view(text));
+    json.endArray();
+  }
+  return json.endObject().endObject().text();
 }
 
 std::string jsString(const std::string& text) { return jsonQuote(text); }
@@ -264,20 +307,9 @@ void summarise(const Table& t, SchemeSummary& s) {
   s.v_increasing_fraction = steps > 0 ? static_cast<double>(grew) / static_cast<double>(steps) : kNaN;
 }
 
-void runFigureScript(const ReportOptions& options, const Table& t, const std::array<std::vector<int>, 3>& examples,
-                     const std::string& prefix) {
+void runFigureScript(const ReportOptions& options, const Table& t, const std::string& layout, const std::string& prefix) {
   std::vector<std::string> args = {options.python, options.figure_script, "--results", t.file.path, "--out", options.out_dir,
-                                   "--prefix", prefix, "--threshold", formatNumber(t.threshold)};
-  const char* flags[3] = {"--at-r", "--at-v", "--at-omega"};
-  for (int a = 0; a < 3; ++a) {
-    std::string list;
-    for (const int i : examples[a]) {
-      if (!list.empty()) list += ',';
-      list += t.axis_text[a][static_cast<std::size_t>(i)];
-    }
-    args.push_back(flags[a]);
-    args.push_back(list);
-  }
+                                   "--prefix", prefix, "--threshold", formatNumber(t.threshold), "--layout", layout};
   std::vector<char*> argv;
   for (std::string& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
@@ -337,7 +369,19 @@ std::vector<SchemeSummary> writeReport(const ReportOptions& options) {
     const Table& t = tables[ti];
     SchemeSummary s;
     summarise(t, s);
-    const auto examples = exampleIndices(t, options.at);
+    // The scale, the panels and the scatter's levels, one decision for the page and the figures.
+    std::vector<double> ok_errors;
+    for (const auto& [c, rows] : t.cells) {
+      bool present = false, failed = false;
+      const double e = t.cellError(c, &present, &failed);
+      if (present && !failed) ok_errors.push_back(e);
+    }
+    const ColourScale scale = colourScaleFor(ok_errors, t.threshold);
+    std::array<std::vector<double>, 3> wanted = paperExampleValues(t.scheme);
+    for (int a = 0; a < 3; ++a)
+      if (const auto it = options.at.find(kAxisKey[a]); it != options.at.end()) wanted[static_cast<std::size_t>(a)] = it->second;
+    const std::vector<PanelPlan> plans = planPanels({t.axis[0], t.axis[1], t.axis[2]}, wanted);
+    const ScatterPlan scatter = scatterPlanFor(ok_errors, paperScatterLevels(t.scheme));
     const std::string dir = options.out_dir;
     auto out_path = [&](const std::string& file) { return (std::filesystem::path(dir) / file).string(); };
     // The configs of the replay commands: JSON is YAML, and --sim-config reads it.
@@ -347,7 +391,7 @@ std::vector<SchemeSummary> writeReport(const ReportOptions& options) {
     s.files_written.push_back(sim_yaml);
     s.files_written.push_back(ctrl_yaml);
     if (!options.figure_script.empty()) {
-      runFigureScript(options, t, examples, t.prefix);
+      runFigureScript(options, t, layoutJson(t, plans, scale, scatter), t.prefix);
       for (const char* kind : {"-heatmaps.png", "-heatmaps.svg", "-scatter.png", "-scatter.svg"})
         s.files_written.push_back(out_path(t.prefix + kind));
     }
@@ -362,14 +406,20 @@ std::vector<SchemeSummary> writeReport(const ReportOptions& options) {
     body << "<section><h2>" << escapeHtml(t.name) << " (" << escapeHtml(t.scheme) << ")</h2>\n<p>" << s.runs << " of "
          << s.grid_runs << " runs in " << escapeHtml(t.file.path) << "; profile " << escapeHtml(t.profile) << ", motion "
          << escapeHtml(t.motion) << "; success (mean error e &le; " << fixedOrNa(t.threshold, 2) << " m): "
-         << fixedOrNa(100.0 * success, 1) << " %. Dark red: failed; grey: not run. Click a cell for its runs.</p>\n<div class=\"panels\">";
+         << fixedOrNa(100.0 * success, 1) << " %. " << scaleNote(scale)
+         << " Failed cells are dark red with a cross; grey: not run. Click a cell for its runs.</p>\n"
+         << scaleSvg(scale) << "\n<div class=\"panels\">";
     std::set<const ResultRow*> shown;
-    const char letters[] = "abcdefghijkl";
-    int k = 0;
-    for (const Panel& p : panels(examples)) {
-      body << "<figure>" << panelSvg(t, p, static_cast<int>(ti), shown) << "<figcaption>(" << letters[k++ % 12] << ") "
-           << kAxisKey[p.x_axis] << " &ndash; " << kAxisKey[p.y_axis] << " at " << kAxisKey[p.fixed_axis] << " = "
-           << t.axis_text[p.fixed_axis][p.fixed_index] << "</figcaption></figure>";
+    for (const PanelPlan& p : plans) {
+      const std::string what = std::string(kAxisKey[p.x_axis]) + " &ndash; " + kAxisKey[p.y_axis] + " at " + kAxisKey[p.fixed_axis];
+      if (p.fixed_index < 0) {
+        body << "<figure class=\"omitted\"><div class=\"omitted-box\">(" << p.letter << ") left out</div><figcaption>("
+             << p.letter << ") " << what << ": " << escapeHtml(p.note) << "</figcaption></figure>";
+        continue;
+      }
+      body << "<figure>" << panelSvg(t, p, scale, static_cast<int>(ti), shown) << "<figcaption>(" << p.letter << ") " << what
+           << " = " << t.axis_text[p.fixed_axis][static_cast<std::size_t>(p.fixed_index)]
+           << (p.note.empty() ? "" : " (" + escapeHtml(p.note) + ")") << "</figcaption></figure>";
     }
     body << "</div>\n<table class=\"summary\"><tr><th>omega [rad/s]</th><th>runs</th><th>failed</th><th>success</th></tr>";
     for (const auto& po : s.per_omega)
@@ -388,8 +438,10 @@ std::vector<SchemeSummary> writeReport(const ReportOptions& options) {
       data << "]";
       first = false;
     }
+    // Each run's replay writes its playback page beside the report.
     const std::string common = " --profile " + t.profile + " --motion " + t.motion + " --v {v_mps} --omega {omega_radps} --seed {seed} --duration {duration_s}"
-                               " --sim-config " + sim_yaml + " --controller-config " + ctrl_yaml;
+                               " --sim-config " + sim_yaml + " --controller-config " + ctrl_yaml +
+                               " --playback " + out_path(t.prefix + "-run{run}.html");
     std::string replay;
     if (t.scheme == "fixed-point") {
       replay = "coni fly --point {point_x_m},{point_y_m},{point_z_m}" + common;
@@ -408,12 +460,8 @@ std::vector<SchemeSummary> writeReport(const ReportOptions& options) {
   std::ostringstream html;
   html << "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>coni sweep report</title><style>\n"
        << kWebReportCss << "</style></head><body>\n"
-          "<h1>coni sweep report</h1>\n<p class=\"legend\">Mean tracking error e (the paper's e-bar): ";
-  for (int i = 0; i <= 4; ++i)
-    html << "<span style=\"background:" << colour(0.075 * i, 0.30, true, false) << "\"></span> " << fixedOrNa(0.075 * i, 3)
-         << (i == 4 ? "" : " ");
-  html << " m (relative to each sweep's threshold), <span style=\"background:#8b0000\"></span> failed, "
-          "<span style=\"background:#dddddd\"></span> not run.</p>\n"
+          "<h1>coni sweep report</h1>\n<p>The mean tracking error e (the paper's e-bar) of each cell, its seeds' mean, on each "
+          "sweep's own colour scale.</p>\n"
        << body.str() << "<div id=\"detail\">Click a cell to see its runs and the command that replays each.</div>\n"
        // The page's script reads the sweeps' runs from SWEEPS, written here before it.
        << "<script>\nconst SWEEPS=[" << data.str() << "];\n"

@@ -70,9 +70,13 @@ add_test(NAME sweep_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sweep_test.sh $
 add_test(NAME slurm_sweep COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm_test.sh $<TARGET_FILE:coni> ${PROJECT_SOURCE_DIR})
 set_tests_properties(slurm_sweep PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
 # The sweep report's page script (study/web/report.js) on a report coni writes, in Node with a
-# stand-in for the DOM calls it makes: the clicked cell's runs and replay commands.
-add_test(NAME sweep_report_page COMMAND bash ${PROJECT_SOURCE_DIR}/study/test/report_page_test.sh $<TARGET_FILE:coni>)
-set_tests_properties(sweep_report_page PROPERTIES ENVIRONMENT "CONI_NODE=${CONI_NODE}")
+# stand-in for the DOM calls it makes: the clicked cell's runs and replay commands; then the
+# pages in a real browser (Debian's Chromium driven by playwright-core): panels and letters,
+# sizes and tick labels, the printed values and the scale, a replay flown again. Screenshots
+# stay in build/sweep-report-test/.
+add_test(NAME sweep_report_page
+         COMMAND bash ${PROJECT_SOURCE_DIR}/study/test/report_page_test.sh $<TARGET_FILE:coni> ${CMAKE_BINARY_DIR}/sweep-report-test)
+set_tests_properties(sweep_report_page PROPERTIES ENVIRONMENT "CONI_NODE=${CONI_NODE}" TIMEOUT 300)
 
 # Counts every allocation in its process, so it is a program of its own.
 add_executable(coni_allocation_tests test_no_allocation.cpp support/counting_new.cpp)

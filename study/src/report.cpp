@@ -184,10 +184,17 @@ std::string panelSvg(const Table& t, const PanelPlan& p, const ColourScale& scal
   return svg.str();
 }
 
+// Digits after the point that tell the scale's ends apart: ten steps of the last digit at least.
+int scaleDigits(const ColourScale& scale) {
+  const double span = scale.max_m - scale.min_m;
+  if (!(span > 0.0)) return 4;
+  return std::clamp(static_cast<int>(std::ceil(std::log10(10.0 / span) - 1e-9)), 3, 7);
+}
+
 // The scale under a sweep's panels: the data's range, the failure level when it is on it.
 std::string scaleSvg(const ColourScale& scale) {
   const int left = 30, top = 20, bar_w = kPlotWidthPx, bar_h = 14, width = left + bar_w + 190, height = 50;
-  const int digits = scale.max_m - scale.min_m < 0.02 ? 4 : 3;
+  const int digits = scaleDigits(scale);
   std::ostringstream svg;
   svg << "<svg class=\"scale\" width=\"" << width << "\" height=\"" << height << "\">";
   constexpr int kSteps = 64;
@@ -216,8 +223,8 @@ std::string scaleSvg(const ColourScale& scale) {
 
 std::string scaleNote(const ColourScale& scale) {
   if (!scale.from_data) return "No cell succeeded: the scale runs from 0 to the failure level.";
-  std::string note = "The colours span the cells that succeeded, " + formatFixed(scale.min_m, 4) + " to " +
-                     formatFixed(scale.max_m, 4) + " m";
+  std::string note = "The colours span the cells that succeeded, " + formatFixed(scale.min_m, scaleDigits(scale)) + " to " +
+                     formatFixed(scale.max_m, scaleDigits(scale)) + " m";
   if (scale.threshold_marked) return note + ", with the failure level " + formatNumber(scale.threshold_m) + " m marked.";
   return note + "; the failure level " + formatNumber(scale.threshold_m) + " m lies beyond it, off the scale.";
 }

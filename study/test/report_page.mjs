@@ -33,8 +33,8 @@ const columns = lines[0].split(',');
 const rows = new Map(lines.slice(1).map((l) => l.split(',')).map((f) => [f[0], f]));
 check(rows.size > 0 && [...rows.values()].every((f) => f.length === columns.length), `the results: ${rows.size} rows of ${columns.length} fields`);
 
-// The cells as written: <rect class="cell" ... data-table="T" data-runs="R R">.
-const cells = [...page.matchAll(/<rect class="cell"[^>]* data-table="(\d+)" data-runs="([^"]*)"/g)].map((m) => {
+// The cells as written: <rect class="cell[ failed][ not-run]" ... data-table="T" data-runs="R R">.
+const cells = [...page.matchAll(/<rect class="cell[^"]*"[^>]* data-table="(\d+)" data-runs="([^"]*)"/g)].map((m) => {
   const listeners = {};
   return { dataset: { table: m[1], runs: m[2] }, listeners, addEventListener: (type, f) => { listeners[type] = f; } };
 });

@@ -580,7 +580,7 @@ TEST(Report, ACustomGridGetsSixLetteredPanelsItsValuesItsOwnScaleAndReplaysWithP
   EXPECT_EQ(count(html, "<text class=\"value\""), 52u);
   // Failed cells: dark red and crossed, off the scale, which spans the cells that succeeded.
   EXPECT_GT(count(html, "class=\"cell failed\""), 0u);
-  EXPECT_EQ(count(html, "class=\"cell failed\""), count(html, "class=\"failed-mark\""));
+  EXPECT_EQ(count(html, "class=\"cell failed\"") + 1, count(html, "class=\"failed-mark\""));  // and the key's
   EXPECT_NE(html.find("to " + formatFixed(threshold, 4) + " m, with the failure level"), std::string::npos);
   EXPECT_NE(html.find("The colours span the cells that succeeded, " + formatFixed(e.front(), 4)), std::string::npos);
   EXPECT_NE(html.find("fill=\"#440154\""), std::string::npos);  // the best cell: the scale's dark end

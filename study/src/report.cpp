@@ -214,7 +214,9 @@ std::string scaleSvg(const ColourScale& scale) {
   }
   const int key_x = left + bar_w + 16;
   svg << "<rect x=\"" << key_x << "\" y=\"" << top << "\" width=\"14\" height=\"" << bar_h << "\" fill=\"" << kFailedColour
-      << "\"/><text x=\"" << key_x + 18 << "\" y=\"" << top + 11 << "\">failed</text><rect x=\"" << key_x + 62 << "\" y=\""
+      << "\"/><path class=\"failed-mark\" d=\"M" << key_x + 3 << " " << top + 3 << "L" << key_x + 11 << " " << top + 11 << "M"
+      << key_x + 11 << " " << top + 3 << "L" << key_x + 3 << " " << top + 11 << "\"/><text x=\"" << key_x + 18 << "\" y=\"" << top + 11
+      << "\">failed</text><rect x=\"" << key_x + 62 << "\" y=\""
       << top << "\" width=\"14\" height=\"" << bar_h << "\" fill=\"" << kNotRunColour << "\"/><text x=\"" << key_x + 80
       << "\" y=\"" << top + 11 << "\">not run</text>";
   svg << "<text x=\"" << left << "\" y=\"" << top - 6 << "\">mean error e [m]</text></svg>";
@@ -412,7 +414,7 @@ std::vector<SchemeSummary> writeReport(const ReportOptions& options) {
 
     body << "<section><h2>" << escapeHtml(t.name) << " (" << escapeHtml(t.scheme) << ")</h2>\n<p>" << s.runs << " of "
          << s.grid_runs << " runs in " << escapeHtml(t.file.path) << "; profile " << escapeHtml(t.profile) << ", motion "
-         << escapeHtml(t.motion) << "; success (mean error e &le; " << fixedOrNa(t.threshold, 2) << " m): "
+         << escapeHtml(t.motion) << "; success (mean error e &le; " << formatNumber(t.threshold) << " m): "
          << fixedOrNa(100.0 * success, 1) << " %. " << scaleNote(scale)
          << " Failed cells are dark red with a cross; grey: not run. Click a cell for its runs.</p>\n"
          << scaleSvg(scale) << "\n<div class=\"panels\">";

@@ -202,9 +202,10 @@ std::string figureScript() {
 int reportCommand(const std::vector<std::string>& argv, std::ostream& out) {
   CommandLine command("coni sweep report RESULTS.csv [MORE.csv ...] -o DIR [--at KEY=A,B] [--json]",
                       "The paper's figures from results files: heatmaps of the mean error over two parameters with\n"
-                      "the third at two example values, the 3D scatter of all runs (PNG and SVG, by matplotlib),\n"
-                      "one self-contained HTML page (click a cell: its runs' metrics and replay commands), and\n"
-                      "the success fraction per scheme and per omega (summary.csv).");
+                      "the third at two example values (panels a-f, on a colour scale from the data), the 3D scatter\n"
+                      "of the successful runs and of iso-error levels (PNG and SVG, by matplotlib), one self-contained\n"
+                      "HTML page (click a cell: its runs' metrics and replay commands, which write playback pages),\n"
+                      "and the success fraction per scheme and per omega (summary.csv).");
   study::ReportOptions options;
   std::optional<std::string> out_dir;
   std::vector<std::string> at;

@@ -317,8 +317,12 @@ void summarise(const Table& t, SchemeSummary& s) {
 }
 
 void runFigureScript(const ReportOptions& options, const Table& t, const std::string& layout, const std::string& prefix) {
+  // The plan goes in a file, not an argument: 10000 values an axis would pass the kernel's
+  // 128 kB limit on one argument.
+  const std::string layout_path = (std::filesystem::path(options.out_dir) / ("." + prefix + "-layout.json")).string();
+  writeFileAtomically(layout_path, layout + "\n");
   std::vector<std::string> args = {options.python, options.figure_script, "--results", t.file.path, "--out", options.out_dir,
-                                   "--prefix", prefix, "--threshold", formatNumber(t.threshold), "--layout", layout};
+                                   "--prefix", prefix, "--threshold", formatNumber(t.threshold), "--layout", layout_path};
   std::vector<char*> argv;
   for (std::string& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
@@ -330,7 +334,10 @@ void runFigureScript(const ReportOptions& options, const Table& t, const std::st
   pid_t pid = 0;
   const int spawned = posix_spawn(&pid, options.python.c_str(), &actions, nullptr, argv.data(), environ);
   posix_spawn_file_actions_destroy(&actions);
-  if (spawned != 0) throw InputError("figures: cannot run " + options.python + " (install python3-matplotlib: scripts/setup)");
+  if (spawned != 0) {
+    std::filesystem::remove(layout_path);
+    throw InputError("figures: cannot run " + options.python + " (install python3-matplotlib: scripts/setup)");
+  }
   int status = 0;
   while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
   }
@@ -340,6 +347,7 @@ void runFigureScript(const ReportOptions& options, const Table& t, const std::st
     if (!line.empty()) last = line;
   in.close();
   std::filesystem::remove(log);
+  std::filesystem::remove(layout_path);
   if (!WIFEXITED(status) || WEXITSTATUS(status) != 0)
     throw InputError("figures: " + options.figure_script + " failed" + (last.empty() ? "" : ": " + last));
 }

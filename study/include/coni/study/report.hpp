@@ -1,9 +1,11 @@
 #pragma once
 // The paper's figures and tables from results files: for each file (one scheme), heatmaps of
 // the mean error over two parameters with the third at two example values (the paper's
-// fixed-point and fixed-plan figures), the 3D scatter of all runs (PNG and SVG through the
-// matplotlib script), one self-contained HTML page where a click on a cell shows its runs'
-// metrics and the command that replays them, and the success fractions per scheme and omega.
+// fixed-point and fixed-plan figures, panels a to f), the 3D scatter of the successful runs
+// and of the runs near iso-error levels (PNG and SVG through the matplotlib script), one
+// self-contained HTML page where a click on a cell shows its runs' metrics and the command that
+// replays them (writing each run's playback page), and the success fractions per scheme and
+// omega. What is drawn (panels, letters, colour scale, levels) is decided in report_layout.hpp.
 #include <cstdint>
 #include <map>
 #include <string>
@@ -16,9 +18,9 @@ namespace coni::study {
 struct ReportOptions {
   std::vector<std::string> results;       // one results file per scheme (or several sweeps)
   std::string out_dir;
-  // The example values of the fixed parameter ("r_m", "v_mps", "omega_radps"), snapped to
-  // the grid; empty: the paper's (r 0.3, 0.7 for a point, 3.3, 3.7 for a plan; v 0.3, 0.7;
-  // omega 0.31, 0.71).
+  // The example values of the fixed parameter ("r_m", "v_mps", "omega_radps"); one off the
+  // grid takes the nearest grid value no other panel shows (planPanels). Empty: the paper's
+  // (r 0.3, 0.7 for a point, 3.3, 3.7 for a plan; v 0.3, 0.7; omega 0.31, 0.71).
   std::map<std::string, std::vector<double>> at;
   std::string figure_script;               // empty: no PNG/SVG
   std::string python = "/usr/bin/python3";
@@ -44,7 +46,7 @@ struct SchemeSummary {
 };
 
 // Writes DIR/index.html, DIR/summary.csv, DIR/<name>-simulator.yaml and -controller.yaml (for
-// the replay commands) and, with a figure script, DIR/<name>-heatmaps.{png,svg} and
+// the replay commands, which write DIR/<name>-run<RUN>.html) and, with a figure script, DIR/<name>-heatmaps.{png,svg} and
 // DIR/<name>-scatter.{png,svg}. Throws InputError for unreadable results or a failed script.
 std::vector<SchemeSummary> writeReport(const ReportOptions& options);
 

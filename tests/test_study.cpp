@@ -587,5 +587,38 @@ TEST(Report, ACustomGridGetsSixLetteredPanelsItsValuesItsOwnScaleAndReplaysWithP
   EXPECT_NE(html.find(" --playback " + dir2.file("report/custom-run{run}.html")), std::string::npos);
 }
 
+// The figures follow the same plan as the page: on a grid with one omega, panel (b) is left
+// out with its note, the letters after it stay, each cell prints its e, the colour bar says
+// where the failure level is, and scatter (b) shows iso-error levels.
+TEST(Report, TheFiguresKeepThePapersLettersLeaveOutWhatTheGridCannotShowAndPrintTheValues) {
+  if (std::system("/usr/bin/python3 -c 'import matplotlib' 2>/dev/null") != 0) GTEST_SKIP() << "no python3-matplotlib";
+  TempDir dir;
+  const std::string spec = dir.file("one.yaml");
+  writeAll(spec,
+           "name: one\nscheme: fixed-point\nr_m: {values: [0.5, 1.0]}\nv_mps: {values: [0.5, 1.0]}\n"
+           "omega_radps: {values: [0.31]}\nduration_s: 0.5\n");
+  SweepOptions options;
+  options.results_path = dir.file("one.csv");
+  runSweep(SweepPlan(loadSweepSpec(spec, {})), options);
+  ReportOptions report;
+  report.results = {options.results_path};
+  report.out_dir = dir.file("report");
+  report.figure_script = std::string(CONI_SOURCE_DIR) + "/scripts/sweep-figures";
+  writeReport(report);
+  const std::string heatmaps = readAll(dir.file("report/one-heatmaps.svg"));
+  for (const char* title : {"(a) omega = 0.31", "(b) r-v at omega: left out", "left out: omega_radps has 1 value on this grid, shown in (a)",
+                            "(c) v = 0.5", "(d) v = 1", "(e) r = 0.5", "(f) r = 1", "failure level 0.3 m off the scale"})
+    EXPECT_NE(heatmaps.find(title), std::string::npos) << title;
+  const ResultsFile results = readResults(options.results_path);
+  for (const ResultRow& row : results.rows) {
+    const std::string value = formatFixed(std::stod(row.fields[results.column("mean_error_m")]), 4);
+    EXPECT_NE(heatmaps.find(">" + value + "<"), std::string::npos) << "run " << row.run << ": " << value;
+  }
+  const std::string scatter = readAll(dir.file("report/one-scatter.svg"));
+  EXPECT_NE(scatter.find("(a) runs with e &lt;= 0.3 m"), std::string::npos);
+  EXPECT_NE(scatter.find("(b) runs with e within"), std::string::npos);
+  EXPECT_FALSE(fs::exists(dir.file("report/.one-layout.json")));  // the plan handed over is cleaned up
+}
+
 }  // namespace
 }  // namespace coni::study

@@ -570,7 +570,11 @@ TEST(Report, ACustomGridGetsSixLetteredPanelsItsValuesItsOwnScaleAndReplaysWithP
   ReportOptions report;
   report.results = {again.results_path};
   report.out_dir = dir2.file("report");
-  writeReport(report);
+  const std::vector<SchemeSummary> summaries = writeReport(report);
+  ASSERT_EQ(summaries.size(), 1u);
+  EXPECT_DOUBLE_EQ(summaries[0].scale_min_m, e.front());  // the best cell's e, as read from the results
+  EXPECT_DOUBLE_EQ(summaries[0].scale_max_m, threshold);  // the worst that succeeded sits at the failure level
+  EXPECT_TRUE(summaries[0].failure_level_on_scale);
   const std::string html = readAll(dir2.file("report/index.html"));
   for (const char* caption : {"(a) r_m", "(b) r_m", "(c) omega_radps &ndash; r_m at v_mps = 0.5", "(d) omega_radps &ndash; r_m at v_mps = 1 ",
                               "(e) omega_radps", "(f) omega_radps"})

@@ -394,6 +394,7 @@ std::vector<SchemeSummary> writeReport(const ReportOptions& options) {
       if (present && !failed) ok_errors.push_back(e);
     }
     const ColourScale scale = colourScaleFor(ok_errors, t.threshold);
+    s.scale_min_m = scale.min_m, s.scale_max_m = scale.max_m, s.failure_level_on_scale = scale.threshold_marked;
     std::array<std::vector<double>, 3> wanted = paperExampleValues(t.scheme);
     for (int a = 0; a < 3; ++a)
       if (const auto it = options.at.find(kAxisKey[a]); it != options.at.end()) wanted[static_cast<std::size_t>(a)] = it->second;
@@ -522,7 +523,8 @@ void writeSummaryJson(JsonWriter& json, const std::vector<SchemeSummary>& summar
     json.endObject().value("v_increasing_fraction", s.v_increasing_fraction);
     json.beginArray("failure_onset_v_mps");
     for (const auto& [omega, v] : s.failure_onset_v) json.beginObject().value("omega_radps", omega).value("v_mps", v).endObject();
-    json.endArray().beginArray("files");
+    json.endArray().beginObject("colour_scale").value("min_m", s.scale_min_m).value("max_m", s.scale_max_m);
+    json.value("failure_level_on_scale", s.failure_level_on_scale).endObject().beginArray("files");
     for (const std::string& f : s.files_written) json.value("", std::string_view(f));
     json.endArray().endObject();
   }

@@ -42,6 +42,10 @@ struct SchemeSummary {
   double v_increasing_fraction = 0.0;
   // Per omega: the smallest v with a failing run (any r), or NaN when none fails.
   std::vector<std::pair<double, double>> failure_onset_v;
+  // The heatmaps' colour scale (report_layout.hpp): the succeeded cells' e range, and whether
+  // the failure level is drawn on it.
+  double scale_min_m = 0.0, scale_max_m = 0.0;
+  bool failure_level_on_scale = false;
   std::vector<std::string> files_written;
 };
 

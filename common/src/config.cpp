@@ -6,6 +6,7 @@
 #include <map>
 #include <set>
 #include <sstream>
+#include <stdexcept>
 
 #include <yaml-cpp/depthguard.h>
 #include <yaml-cpp/eventhandler.h>
@@ -549,6 +550,7 @@ std::string rangeText(const Range& range, bool each_axis, bool each_item) {
 }  // namespace
 
 bool Range::contains(double value) const {
+  if (!std::isfinite(value)) return false;  // an open bound is a finite one
   if (zero_too && value == 0.0) return true;
   const bool above = low_open ? value > low : value >= low;
   const bool below = high_open ? value < high : value <= high;
@@ -570,7 +572,8 @@ static std::string boundText(double value) {
 std::string Range::text() const {
   if (symmetric) return "within +-" + boundText(high);
   std::string text;
-  if (std::isinf(high) && !std::isinf(low)) text = low_open ? "> " + boundText(low) : "at least " + boundText(low);
+  if (std::isinf(high) && std::isinf(low)) text = "finite";
+  else if (std::isinf(high) && !std::isinf(low)) text = low_open ? "> " + boundText(low) : "at least " + boundText(low);
   else if (std::isinf(low) && !std::isinf(high)) text = high_open ? "< " + boundText(high) : "at most " + boundText(high);
   else
     text = std::string("in ") + (low_open ? "(" : "[") + boundText(low) + ", " + boundText(high) + (high_open ? ")" : "]");
@@ -581,8 +584,11 @@ void ConfigChecker::declareRange(std::string_view name, const double* values, st
                                  const Range& range) {
   for (std::size_t i = 0; i < count; ++i) {
     if (range.contains(values[i])) continue;
-    const std::string field = of == RangeOf::kEachItem ? path(name) + "[" + std::to_string(i) + "]" : path(name);
-    throw InputError(field + ": must be " + rangeText(range, of == RangeOf::kEachAxis, false) + ", got " +
+    const std::string field = of == RangeOf::kEachItem        ? path(name) + "[" + std::to_string(i) + "]"
+                              : of == RangeOf::kEachPointAxis ? path(name) + "[" + std::to_string(i / 3) + "]"
+                                                              : path(name);
+    throw InputError(field + ": must be " +
+                     rangeText(range, of == RangeOf::kEachAxis || of == RangeOf::kEachPointAxis, false) + ", got " +
                      formatNumber(values[i]));
   }
 }
@@ -608,7 +614,8 @@ int ConfigChecker::enterList(std::string_view name, std::string_view, int curren
 void ConfigChecker::enterItem(int index) { paths_.push_back(paths_.back() + "[" + std::to_string(index) + "]"); }
 
 void YamlConfigWriter::declareRange(std::string_view, const double*, std::size_t, RangeOf of, const Range& range) {
-  range_ = rangeText(range, of == RangeOf::kEachAxis, of == RangeOf::kEachItem);
+  range_ = of == RangeOf::kEachPointAxis ? range.text() + " on each axis of each point"
+                                         : rangeText(range, of == RangeOf::kEachAxis, of == RangeOf::kEachItem);
 }
 
 void YamlConfigWriter::line(std::string_view name, const std::string& value, std::string_view doc) {
@@ -673,6 +680,88 @@ void YamlConfigWriter::enterItem(int) {
 }
 void YamlConfigWriter::leaveItem() { --depth_; }
 void YamlConfigWriter::leaveList() { --depth_; }
+
+void ConfigSchema::add(std::string_view name, const void* address, const std::type_info& type, std::string value,
+                       std::string_view doc) {
+  ConfigEntry entry;
+  entry.path = path(name);
+  entry.value = std::move(value);
+  entry.doc = std::string(doc);
+  entry.has_range = pending_range_;
+  entry.range = range_;
+  entry.address = address;
+  entry.type = &type;
+  pending_range_ = false;
+  entries_.push_back(std::move(entry));
+}
+
+std::string ConfigSchema::path(std::string_view name) const {
+  return paths_.empty() ? std::string(name) : joinPath(paths_.back(), name);
+}
+
+void ConfigSchema::declareRange(std::string_view, const double*, std::size_t, RangeOf, const Range& range) {
+  pending_range_ = true;
+  range_ = range;
+}
+
+// Each value as the YAML writer writes it: one writer, so that the two cannot differ.
+template <class T>
+static std::string asYaml(std::string_view name, T& value) {
+  YamlConfigWriter writer;
+  writer.field(name, value, "");
+  const std::string text = writer.text();  // "name: value\n"
+  return text.substr(name.size() + 2, text.size() - name.size() - 3);
+}
+
+void ConfigSchema::field(std::string_view name, double& value, std::string_view doc) {
+  add(name, &value, typeid(value), asYaml(name, value), doc);
+}
+void ConfigSchema::field(std::string_view name, int& value, std::string_view doc) {
+  add(name, &value, typeid(value), asYaml(name, value), doc);
+}
+void ConfigSchema::field(std::string_view name, std::uint64_t& value, std::string_view doc) {
+  add(name, &value, typeid(value), asYaml(name, value), doc);
+}
+void ConfigSchema::field(std::string_view name, bool& value, std::string_view doc) {
+  add(name, &value, typeid(value), asYaml(name, value), doc);
+}
+void ConfigSchema::field(std::string_view name, std::string& value, std::string_view doc) {
+  add(name, &value, typeid(value), asYaml(name, value), doc);
+}
+void ConfigSchema::field(std::string_view name, Eigen::Vector3d& value, std::string_view doc) {
+  add(name, &value, typeid(value), asYaml(name, value), doc);
+}
+void ConfigSchema::field(std::string_view name, std::vector<double>& value, std::string_view doc) {
+  add(name, &value, typeid(value), asYaml(name, value), doc);
+}
+void ConfigSchema::field(std::string_view name, std::vector<Eigen::Vector3d>& value, std::string_view doc) {
+  add(name, &value, typeid(value), asYaml(name, value), doc);
+}
+
+bool ConfigSchema::enterSection(std::string_view name, std::string_view doc) {
+  add(name, container_, *container_type_, "", doc);
+  entries_.back().container = true;
+  paths_.push_back(path(name));
+  return true;
+}
+
+int ConfigSchema::enterList(std::string_view name, std::string_view doc, int current_size) {
+  add(name, container_, *container_type_, "", doc);
+  entries_.back().container = true;
+  paths_.push_back(path(name));
+  return current_size;
+}
+
+void ConfigSchema::enterItem(int index) { paths_.push_back(paths_.back() + "[" + std::to_string(index) + "]"); }
+
+std::string fieldPathAt(const std::vector<ConfigEntry>& schema, const void* config_begin, const void* member,
+                        const std::type_info& type) {
+  for (const ConfigEntry& entry : schema)
+    if (entry.address == member && *entry.type == type) return entry.path;
+  throw std::logic_error("fieldPath: the member at offset " +
+                         std::to_string(static_cast<const char*>(member) - static_cast<const char*>(config_begin)) +
+                         " is not a visited field");
+}
 
 void requireField(bool condition, std::string_view field, std::string_view requirement, double value) {
   if (!condition)

@@ -22,6 +22,7 @@
 #include <memory>
 #include <string>
 #include <string_view>
+#include <typeinfo>
 #include <utility>
 #include <vector>
 
@@ -33,7 +34,8 @@ namespace coni {
 
 // The values a field allows, declared with it in visit(): the YAML writer prints it after the
 // doc, validateConfig() refuses a value outside it ("motion.speed_mps: must be in [0, 30], got
-// 31"); every component of a vector or list must lie in it. NaN lies in none.
+// 31"); every component of a vector or list must lie in it. NaN and the infinities lie in none,
+// so that a bound left open ("> 0") still means a finite value.
 struct Range {
   double low = -std::numeric_limits<double>::infinity();
   double high = std::numeric_limits<double>::infinity();
@@ -47,13 +49,18 @@ struct Range {
   static constexpr Range openHigh(double low, double high) { return {low, high, false, true}; }      // [low, high)
   static constexpr Range open(double low, double high) { return {low, high, true, true}; }           // (low, high)
   static constexpr Range within(double bound) { return {-bound, bound, false, false, false, true}; }  // [-bound, bound]
+  static constexpr Range atLeast(double low) { return {low, std::numeric_limits<double>::infinity(), false, false}; }  // [low, inf)
+  static constexpr Range above(double low) { return {low, std::numeric_limits<double>::infinity(), true, false}; }     // (low, inf)
+  static constexpr Range atMost(double high) { return {-std::numeric_limits<double>::infinity(), high, false, false}; }  // (-inf, high]
+  static constexpr Range below(double high) { return {-std::numeric_limits<double>::infinity(), high, false, true}; }    // (-inf, high)
+  static constexpr Range finite() { return {}; }  // any finite value
   constexpr Range orZero() const {  // "0 or in [low, high]"
     Range range = *this;
     range.zero_too = true;
     return range;
   }
   bool contains(double value) const;
-  std::string text() const;  // "in [0, 30]", "in (0, 1]", "within +-10", "0 or in [1, 1000]"
+  std::string text() const;  // "in [0, 30]", "in (0, 1]", "within +-10", "0 or in [1, 1000]", "> 0", "finite"
 };
 
 class ConfigVisitor {
@@ -91,6 +98,12 @@ class ConfigVisitor {
     declareRange(name, value.data(), value.size(), RangeOf::kEachItem, range);
     field(name, value, doc);
   }
+  static_assert(sizeof(Eigen::Vector3d) == 3 * sizeof(double), "a list of points is its coordinates in a row");
+  // Every axis of every point in the range ("waypoints[2]: must be within +-1000 on each axis").
+  void field(std::string_view name, std::vector<Eigen::Vector3d>& value, std::string_view doc, const Range& range) {
+    declareRange(name, value.empty() ? nullptr : value.front().data(), 3 * value.size(), RangeOf::kEachPointAxis, range);
+    field(name, value, doc);
+  }
 
   // A key this config no longer has, renamed: a reader refuses it with one line naming the new
   // key ("file:3: estimate: renamed to localisation"); other visitors ignore it.
@@ -100,6 +113,7 @@ class ConfigVisitor {
   // runs its validate() there too, naming its fields under the section's path.
   template <class Config>
   void section(std::string_view name, Config& config, std::string_view doc) {
+    containerAt(&config, typeid(Config));
     if (enterSection(name, doc)) {
       config.visit(*this);
       checkRules(config);
@@ -110,6 +124,7 @@ class ConfigVisitor {
   // A list of config structs: a YAML sequence of maps under `name`.
   template <class Item>
   void list(std::string_view name, std::vector<Item>& items, std::string_view doc) {
+    containerAt(&items, typeid(items));
     const int count = enterList(name, doc, static_cast<int>(items.size()));
     if (count < 0) return;  // absent: the default stays
     items.resize(static_cast<std::size_t>(count));
@@ -123,7 +138,7 @@ class ConfigVisitor {
   }
 
  protected:
-  enum class RangeOf { kValue, kEachAxis, kEachItem };
+  enum class RangeOf { kValue, kEachAxis, kEachItem, kEachPointAxis };  // the last: 3 values a point, points in a row
   // A ranged field's values, before the field itself is visited: the writer prints the range,
   // the checker checks the values; the others need not look.
   virtual void declareRange(std::string_view /*name*/, const double* /*values*/, std::size_t /*count*/, RangeOf /*of*/,
@@ -131,6 +146,8 @@ class ConfigVisitor {
   // Whether section() and list() run validate(), and the message of a rule that failed there
   // with the section's path in front ("motion.ramp_s: ...").
   virtual bool checksRules() const { return false; }
+  // The member of the section or list about to be entered (ConfigSchema records it).
+  virtual void containerAt(const void* /*member*/, const std::type_info& /*type*/) {}
   virtual std::string inSection(std::string_view message) const { return std::string(message); }
 
   // Returns false when the section is absent and need not be visited.
@@ -186,6 +203,89 @@ class ConfigChecker final : public ConfigVisitor {
   std::string path(std::string_view name) const;
   std::vector<std::string> paths_;  // the open sections' and items' full paths
 };
+
+// What a config declares, field by field, as the YAML writer and the checker read it: the
+// full path ("limits.max_speed_mps", a list item's "rings[0].name"), the value as YAML, the doc
+// and the declared range. Sections and lists are entries too (value empty), before their fields.
+struct ConfigEntry {
+  std::string path;
+  std::string value;  // as YamlConfigWriter writes it ("0.1", "[0, 0, 2]", "false")
+  std::string doc;
+  bool has_range = false;
+  Range range;        // when has_range; its text as the writer prints it: range.text()
+  bool container = false;  // a section or a list
+  const void* address = nullptr;  // the member visited: a field's, a section's or a list's
+  const std::type_info* type = nullptr;  // its type: a section and its first field share an address
+};
+
+class ConfigSchema final : public ConfigVisitor {
+ public:
+  using ConfigVisitor::field;
+  const std::vector<ConfigEntry>& entries() const { return entries_; }
+  void field(std::string_view name, double& value, std::string_view doc) override;
+  void field(std::string_view name, int& value, std::string_view doc) override;
+  void field(std::string_view name, std::uint64_t& value, std::string_view doc) override;
+  void field(std::string_view name, bool& value, std::string_view doc) override;
+  void field(std::string_view name, std::string& value, std::string_view doc) override;
+  void field(std::string_view name, Eigen::Vector3d& value, std::string_view doc) override;
+  void field(std::string_view name, std::vector<double>& value, std::string_view doc) override;
+  void field(std::string_view name, std::vector<Eigen::Vector3d>& value, std::string_view doc) override;
+
+ protected:
+  void declareRange(std::string_view name, const double* values, std::size_t count, RangeOf of, const Range& range) override;
+  void containerAt(const void* member, const std::type_info& type) override {
+    container_ = member;
+    container_type_ = &type;
+  }
+  bool enterSection(std::string_view name, std::string_view doc) override;
+  void leaveSection() override { paths_.pop_back(); }
+  int enterList(std::string_view name, std::string_view doc, int current_size) override;
+  void enterItem(int index) override;
+  void leaveItem() override { paths_.pop_back(); }
+  void leaveList() override { paths_.pop_back(); }
+
+ private:
+  const void* container_ = nullptr;
+  const std::type_info* container_type_ = nullptr;
+  void add(std::string_view name, const void* address, const std::type_info& type, std::string value, std::string_view doc);
+  std::string path(std::string_view name) const;
+  std::vector<std::string> paths_;
+  std::vector<ConfigEntry> entries_;
+  bool pending_range_ = false;
+  Range range_;
+};
+
+// The entries of a config (a copy is visited: visit() is not const).
+template <class Config>
+std::vector<ConfigEntry> configSchema(Config config) {
+  ConfigSchema schema;
+  config.visit(schema);
+  return schema.entries();
+}
+
+// The names a config reads at its top level (fields, sections, lists), in visit order.
+template <class Config>
+std::vector<std::string> configTopLevelKeys(const Config& config) {
+  std::vector<std::string> keys;
+  for (const ConfigEntry& entry : configSchema(config))
+    if (entry.path.find_first_of(".[") == std::string::npos) keys.push_back(entry.path);
+  return keys;
+}
+
+// The declared key of a member of `config` ("motion.speed_mps" for config.motion.speed_mps, a
+// section's or list's too), so that a message or a routing rule names a field as its
+// declaration does. The member must be one that config.visit() visits, stored in config itself
+// (not behind a pointer or in a list): anything else is a programmer's error (std::logic_error).
+std::string fieldPathAt(const std::vector<ConfigEntry>& schema, const void* config_begin, const void* member,
+                        const std::type_info& type);
+template <class Config, class Member>
+std::string fieldPath(const Config& config, const Member& member) {
+  Config copy = config;  // visited at the copy's addresses: the member's offset names it
+  const auto offset = reinterpret_cast<const char*>(&member) - reinterpret_cast<const char*>(&config);
+  ConfigSchema schema;
+  copy.visit(schema);
+  return fieldPathAt(schema.entries(), &copy, reinterpret_cast<const char*>(&copy) + offset, typeid(Member));
+}
 
 // A config checked: its declared ranges, each section's validate() and its own (a copy is
 // visited: visit() is not const). Throws InputError naming the field by its full path.

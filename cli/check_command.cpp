@@ -1,5 +1,6 @@
 #include <cmath>
 #include <cstdio>
+#include <stdexcept>
 
 #include "coni/common/files.hpp"
 #include "coni/common/json.hpp"
@@ -16,6 +17,19 @@ namespace {
 void limitValue(JsonWriter& json, const char* key, double value) {
   if (value > 0.0) json.value(key, value);
   else json.null(key);
+}
+
+// An option that sets a CheckLimits field checks the range that field declares, so that the
+// two cannot differ ("must be 0 or in (0, 1000] m/s, got -1").
+CLI::Validator declaredRange(double trajectories::CheckLimits::*member, const std::string& unit) {
+  static const trajectories::CheckLimits shape;
+  const std::string key = fieldPath(shape, shape.*member);
+  for (const ConfigEntry& entry : configSchema(shape))
+    if (entry.path == key && entry.has_range) {
+      const Range range = entry.range;
+      return mustBe(range.text() + " " + unit, [range](double x) { return range.contains(x); });
+    }
+  throw std::logic_error("check: CheckLimits." + key + " declares no range");
 }
 
 }  // namespace
@@ -39,18 +53,18 @@ int checkCommand(const std::vector<std::string>& argv, std::ostream& out) {
   command.option("--scene", scene_path, "SCENE.yaml", "check clearance against a scene (docs/scene.md)");
   command.option("--margin", margin, "M", "clearance margin in [0, 1] m (default: the scene's, 0.05 m)")->check(inRange(0.0, 1.0, "m"));
   command.option("--max-speed", max_speed, "MPS", "speed limit, 0 (none) or up to 1000 (default: the reference's own, else none)")
-      ->check(mustBe("0 (none) or in (0, 1000] m/s", [](double x) { return x >= 0.0 && x <= 1000.0; }));
+      ->check(declaredRange(&trajectories::CheckLimits::max_speed_mps, "m/s"));
   command.option("--max-accel", max_accel, "MPS2", "acceleration limit, 0 (none) or up to 1000 (default: the reference's own)")
-      ->check(mustBe("0 (none) or in (0, 1000] m/s^2", [](double x) { return x >= 0.0 && x <= 1000.0; }));
+      ->check(declaredRange(&trajectories::CheckLimits::max_accel_mps2, "m/s^2"));
   command.option("--vehicle", vehicle_name, "V.yaml", "the vehicle whose limits apply: paper (the default), realistic or a vehicle YAML");
   command.option("--thrust-min", thrust_min, "MPS2", "lowest thrust, in [0, 1000) (default: the vehicle's, 2 for paper)")
-      ->check(mustBe("in [0, 1000) m/s^2", [](double x) { return x >= 0.0 && x <= 1000.0; }));
+      ->check(declaredRange(&trajectories::CheckLimits::thrust_min_mps2, "m/s^2"));
   command.option("--thrust-max", thrust_max, "MPS2", "highest thrust, in (0, 1000], above --thrust-min (default: the vehicle's, 19.9 for paper)")
-      ->check(inRange(0.0, 1000.0, "m/s^2", Interval::kOpenLow));
+      ->check(declaredRange(&trajectories::CheckLimits::thrust_max_mps2, "m/s^2"));
   command.option("--max-rate-xy", rate_xy, "RADPS", "roll and pitch rate limit per axis, in (0, 1000] (default: the vehicle's, 3.14)")
-      ->check(inRange(0.0, 1000.0, "rad/s", Interval::kOpenLow));
+      ->check(declaredRange(&trajectories::CheckLimits::max_rate_xy_radps, "rad/s"));
   command.option("--max-rate-z", rate_z, "RADPS", "yaw rate limit, in (0, 1000] (default: the vehicle's, 3.14)")
-      ->check(inRange(0.0, 1000.0, "rad/s", Interval::kOpenLow));
+      ->check(declaredRange(&trajectories::CheckLimits::max_rate_z_radps, "rad/s"));
   command.flag("--json", json_output, "print one JSON object");
   if (!command.parse(argv, out)) return 0;
   if (vehicle_name && vehicle_name->empty()) throw InputError("--vehicle: empty value");
@@ -98,7 +112,7 @@ int checkCommand(const std::vector<std::string>& argv, std::ostream& out) {
   limits.max_speed_mps = max_speed.value_or(reference.max_speed_mps);
   limits.max_accel_mps2 = max_accel.value_or(reference.max_accel_mps2);
   try {
-    limits.validate();
+    validateConfig(limits);
   } catch (const InputError& error) {  // a header's limit out of range
     throw InputError(path + ": " + error.what());
   }

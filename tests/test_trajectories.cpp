@@ -276,12 +276,12 @@ TEST(Spec, OverridesReplaceFieldsAndUnknownKeysAreErrors) {
 TEST(Spec, MalformedSpecsNameTheFieldAndValue) {
   auto load = [](const std::vector<ConfigOverride>& overrides) { return errorOf([&] { author(loadSpec(kSpecs + "landing.yaml", overrides), "t"); }); };
   EXPECT_NE(load({{"time.mode", "fixed"}, {"time.durations_s", "[3.0]"}}).find("time.durations_s: 1 durations for 1 waypoints: expected 2"), std::string::npos);
-  EXPECT_NE(load({{"time.mode", "fixed"}, {"time.durations_s", "[3.0, -1]"}}).find("time.durations_s[1]: must be > 0, got -1"), std::string::npos);
+  EXPECT_NE(load({{"time.mode", "fixed"}, {"time.durations_s", "[3.0, -1]"}}).find("time.durations_s[1]: must be in [0.02, 3600], got -1"), std::string::npos);
   EXPECT_NE(load({{"waypoints", "[]"}, {"goal.position", "[-4, 0, 2]"}}).find("goal.position: equals start.position"), std::string::npos);
   EXPECT_NE(load({{"start.velocity", "[2, 0, 0]"}}).find("limits.max_speed_mps: 1.2 is below the start's 2"), std::string::npos);
   EXPECT_NE(load({{"time.mode", "fixed"}, {"time.durations_s", "[1, 1]"}}).find("with the fixed durations"), std::string::npos);
   EXPECT_NE(load({{"yaw.mode", "spin"}}).find("yaw.mode: unknown mode 'spin'"), std::string::npos);
-  EXPECT_NE(load({{"limits.max_accel_mps2", "-1"}}).find("limits.max_accel_mps2: must be 0 (none) or in [0.01, 100]"), std::string::npos);
+  EXPECT_NE(load({{"limits.max_accel_mps2", "-1"}}).find("limits.max_accel_mps2: must be 0 or in [0.01, 100], got -1"), std::string::npos);
   EXPECT_NE(load({{"name", "\"a\\nb\""}}).find("name: contains a control character"), std::string::npos);
   EXPECT_NE(load({{"time.mode", "total"}, {"time.total_s", "1"}}).find("the shortest feasible total time is about"), std::string::npos);
 }
@@ -293,10 +293,10 @@ TEST(Spec, WorkOverABudgetOrOutOfRangeIsRefusedWithTheFieldNamed) {
   many += "]";
   EXPECT_NE(load({{"waypoints", many}}).find("waypoints: 1000 waypoints exceed the budget of 500"), std::string::npos);
   EXPECT_NE(load({{"sample_step_s", "1e-12"}}).find("sample_step_s: must be in [0.001, 1]"), std::string::npos);
-  EXPECT_NE(load({{"start.position", "[1e150, 0, 2]"}}).find("start.position: 1e+150 is outside the range [-1000, 1000] m"),
+  EXPECT_NE(load({{"start.position", "[1e150, 0, 2]"}}).find("start.position: must be within +-1000 on each axis, got 1e+150"),
             std::string::npos);
-  EXPECT_NE(load({{"goal.position", "[1e6, 0, 0]"}}).find("goal.position: 1e+06 is outside the range"), std::string::npos);
-  EXPECT_NE(load({{"limits.max_speed_mps", "1e-6"}}).find("limits.max_speed_mps: must be 0 (none) or in [0.01, 100]"), std::string::npos);
+  EXPECT_NE(load({{"goal.position", "[1e6, 0, 0]"}}).find("goal.position: must be within +-1000 on each axis, got 1e+06"), std::string::npos);
+  EXPECT_NE(load({{"limits.max_speed_mps", "1e-6"}}).find("limits.max_speed_mps: must be 0 or in [0.01, 100]"), std::string::npos);
   EXPECT_NE(load({{"time.mode", "fixed"}, {"time.durations_s", "[1e6, 1e6]"}}).find("time.durations_s[0]: must be in [0.02, 3600]"),
             std::string::npos);
   EXPECT_NE(load({{"goal.position", "[900, 0, 0]"}, {"limits.max_speed_mps", "0.2"}}).find("needs more than the budget of 3600 s"),

@@ -8,28 +8,25 @@
 #include "coni/common/rotation.hpp"
 
 namespace coni::trajectories {
-namespace {
-
-void requireRange(bool ok, const char* field, const char* range, double value) {
-  if (!ok) throw InputError(std::string(field) + ": must be " + range + ", got " + formatNumber(value));
+void CheckLimits::visit(ConfigVisitor& v) {
+  const Range rate = Range::openLow(0.0, 1000.0);
+  v.field("max_speed_mps", max_speed_mps, "norm of the velocity in N (0: none)", rate.orZero());
+  v.field("max_accel_mps2", max_accel_mps2, "norm of the acceleration in N (0: none)", rate.orZero());
+  v.field("thrust_min_mps2", thrust_min_mps2, "lowest mass-normalised thrust", Range::openHigh(0.0, 1000.0));
+  v.field("thrust_max_mps2", thrust_max_mps2, "highest mass-normalised thrust", Range::openLow(0.0, 1000.0));
+  v.field("max_rate_xy_radps", max_rate_xy_radps, "|wx|, |wy|", rate);
+  v.field("max_rate_z_radps", max_rate_z_radps, "|wz|", rate);
 }
 
-}  // namespace
-
+// The rule between the thrust bounds; each field's range is declared in visit().
 void CheckLimits::validate() const {
-  requireRange(max_speed_mps >= 0.0 && max_speed_mps <= 1000.0, "max_speed_mps", "0 (none) or in (0, 1000]", max_speed_mps);
-  requireRange(max_accel_mps2 >= 0.0 && max_accel_mps2 <= 1000.0, "max_accel_mps2", "0 (none) or in (0, 1000]", max_accel_mps2);
-  requireRange(thrust_min_mps2 >= 0.0 && thrust_min_mps2 < 1000.0, "thrust_min_mps2", "in [0, 1000)", thrust_min_mps2);
-  requireRange(thrust_max_mps2 > 0.0 && thrust_max_mps2 <= 1000.0, "thrust_max_mps2", "in (0, 1000]", thrust_max_mps2);
   if (!(thrust_min_mps2 < thrust_max_mps2))
     throw InputError("thrust_min_mps2: " + formatNumber(thrust_min_mps2) + " is not below thrust_max_mps2 " +
                      formatNumber(thrust_max_mps2));
-  requireRange(max_rate_xy_radps > 0.0 && max_rate_xy_radps <= 1000.0, "max_rate_xy_radps", "in (0, 1000]", max_rate_xy_radps);
-  requireRange(max_rate_z_radps > 0.0 && max_rate_z_radps <= 1000.0, "max_rate_z_radps", "in (0, 1000]", max_rate_z_radps);
 }
 
 CheckReport checkReference(const Reference& reference, const CheckLimits& limits) {
-  limits.validate();
+  validateConfig(limits);
   CheckReport report;
   report.thrust_min_mps2.value = INFINITY;
   auto raise = [](ValueAt& worst, double value, double t) {

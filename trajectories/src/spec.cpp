@@ -10,47 +10,38 @@
 #include "coni/trajectories/yaw_profile.hpp"
 
 namespace coni::trajectories {
-namespace {
-
-void requireVector(const Eigen::Vector3d& v, const std::string& field, double bound, const char* unit) {
-  for (int k = 0; k < 3; ++k)
-    if (!(std::abs(v(k)) <= bound))
-      throw InputError(field + ": " + formatNumber(v(k)) + " is outside the range [-" + formatNumber(bound) + ", " +
-                       formatNumber(bound) + "] " + unit);
-}
-
-void requireLimit(double value, const char* field, double low, double high) {
-  if (!(value == 0.0 || (value >= low && value <= high)))
-    throw InputError(std::string(field) + ": must be 0 (none) or in [" + formatNumber(low) + ", " + formatNumber(high) +
-                     "], got " + formatNumber(value));
-}
-
-}  // namespace
 
 void StateSpec::visit(ConfigVisitor& v) {
-  v.field("position", position, "m, in N");
-  v.field("velocity", velocity, "m/s, in N");
-  v.field("acceleration", acceleration, "m/s^2, in N");
+  v.field("position", position, "m, in N", Range::within(kMaxCoordinate_m));
+  v.field("velocity", velocity, "m/s, in N", Range::within(kMaxBoundarySpeed_mps));
+  v.field("acceleration", acceleration, "m/s^2, in N", Range::within(kMaxBoundaryAccel_mps2));
 }
 
 void TimeSpec::visit(ConfigVisitor& v) {
   v.field("mode", mode, "optimise (rho trades time for smoothness), fixed (durations_s) or total (total_s)");
-  v.field("durations_s", durations_s, "fixed: one duration per piece (waypoints + 1)");
+  v.field("durations_s", durations_s, "fixed: one duration per piece (waypoints + 1)",
+          Range::closed(0.02, minco::kMaxDuration_s));
   v.field("total_s", total_s, "total: the sum of the durations");
   v.field("rho", rho, "optimise: weight of the total time against the jerk energy", Range::openLow(0.0, 1e6));
 }
 
 void LimitSpec::visit(ConfigVisitor& v) {
-  v.field("max_speed_mps", max_speed_mps, "norm of the velocity in N (0: none)");
-  v.field("max_accel_mps2", max_accel_mps2, "norm of the acceleration in N (0: none)");
-  v.field("max_horizontal_speed_mps", max_horizontal_speed_mps, "(0: none)");
-  v.field("max_vertical_speed_mps", max_vertical_speed_mps, "(0: none)");
-  v.field("max_horizontal_accel_mps2", max_horizontal_accel_mps2, "(0: none)");
-  v.field("max_vertical_accel_mps2", max_vertical_accel_mps2, "(0: none)");
-  v.field("thrust_min_mps2", thrust_min_mps2, "lowest mass-normalised thrust |a - g| (the controller's: 2)");
-  v.field("thrust_max_mps2", thrust_max_mps2, "highest thrust (the paper vehicle's: 19.9)");
-  v.field("max_rate_xy_radps", max_rate_xy_radps, "roll and pitch rate, kept as sqrt(wx^2 + wy^2) (the controller's: 3.14)");
-  v.field("max_rate_z_radps", max_rate_z_radps, "yaw rate |wz| (the controller's: 3.14)");
+  // A kinematic or rate limit is off at 0; the thrust range must let the vehicle hover.
+  const Range limit = Range::closed(0.01, 100.0).orZero();
+  v.field("max_speed_mps", max_speed_mps, "norm of the velocity in N (0: none)", limit);
+  v.field("max_accel_mps2", max_accel_mps2, "norm of the acceleration in N (0: none)", limit);
+  v.field("max_horizontal_speed_mps", max_horizontal_speed_mps, "(0: none)", limit);
+  v.field("max_vertical_speed_mps", max_vertical_speed_mps, "(0: none)", limit);
+  v.field("max_horizontal_accel_mps2", max_horizontal_accel_mps2, "(0: none)", limit);
+  v.field("max_vertical_accel_mps2", max_vertical_accel_mps2, "(0: none)", limit);
+  v.field("thrust_min_mps2", thrust_min_mps2,
+          "lowest mass-normalised thrust |a - g| (the controller's: 2; 0: none; at or above gravity it cannot hover)",
+          Range::openHigh(0.0, kGravity_mps2));
+  v.field("thrust_max_mps2", thrust_max_mps2, "highest thrust (the paper vehicle's: 19.9; 0: none)",
+          Range::openLow(kGravity_mps2, 100.0).orZero());
+  v.field("max_rate_xy_radps", max_rate_xy_radps, "roll and pitch rate, kept as sqrt(wx^2 + wy^2) (the controller's: 3.14)",
+          limit);
+  v.field("max_rate_z_radps", max_rate_z_radps, "yaw rate |wz| (the controller's: 3.14)", limit);
 }
 
 minco::Limits LimitSpec::toLimits() const {
@@ -80,15 +71,17 @@ CheckLimits LimitSpec::toCheckLimits() const {
 
 void YawConfig::visit(ConfigVisitor& v) {
   v.field("mode", mode, "constant, velocity (along the horizontal velocity) or face-point");
-  v.field("value_rad", value_rad, "constant: the yaw; other modes: the yaw where no heading is ever defined");
-  v.field("point_N_m", point_N_m, "face-point: the point x_B turns to (the target's origin by default)");
+  v.field("value_rad", value_rad, "constant: the yaw; other modes: the yaw where no heading is ever defined",
+          Range::within(100.0));
+  v.field("point_N_m", point_N_m, "face-point: the point x_B turns to (the target's origin by default)",
+          Range::within(kMaxCoordinate_m));
 }
 
 void TrajectorySpec::visit(ConfigVisitor& v) {
   v.field("name", name, "recorded in the reference file (one line, at most 100 characters)");
   v.section("start", start, "state at t = 0");
   v.section("goal", goal, "state at the end (ignored when periodic)");
-  v.field("waypoints", waypoints, "intermediate positions [[x, y, z], ...], in N");
+  v.field("waypoints", waypoints, "intermediate positions [[x, y, z], ...], in N", Range::within(kMaxCoordinate_m));
   v.field("free_waypoints", free_waypoints, "let the optimiser move the waypoints");
   v.field("free_waypoints_radius_m", free_waypoints_radius_m, "free_waypoints: how far each may move from where it is given",
           Range::openLow(0.0, 100.0));
@@ -102,6 +95,7 @@ void TrajectorySpec::visit(ConfigVisitor& v) {
           Range::closed(1, 100000));
 }
 
+// The rules between fields; each field's own range is declared in visit() and checked first.
 void TrajectorySpec::validate() const {
   if (name.empty()) throw InputError("name: must be given");
   if (name.size() > 100) throw InputError("name: " + std::to_string(name.size()) + " characters, at most 100");
@@ -114,47 +108,21 @@ void TrajectorySpec::validate() const {
   if (static_cast<long>(waypoints.size()) > kMaxWaypoints)
     throw InputError("waypoints: " + std::to_string(waypoints.size()) + " waypoints exceed the budget of " +
                      std::to_string(kMaxWaypoints));
-  requireVector(start.position, "start.position", kMaxCoordinate_m, "m");
-  requireVector(start.velocity, "start.velocity", kMaxBoundarySpeed_mps, "m/s");
-  requireVector(start.acceleration, "start.acceleration", kMaxBoundaryAccel_mps2, "m/s^2");
-  requireVector(goal.position, "goal.position", kMaxCoordinate_m, "m");
-  requireVector(goal.velocity, "goal.velocity", kMaxBoundarySpeed_mps, "m/s");
-  requireVector(goal.acceleration, "goal.acceleration", kMaxBoundaryAccel_mps2, "m/s^2");
-  for (std::size_t i = 0; i < waypoints.size(); ++i)
-    requireVector(waypoints[i], "waypoints[" + std::to_string(i) + "]", kMaxCoordinate_m, "m");
-  requireVector(yaw.point_N_m, "yaw.point_N_m", kMaxCoordinate_m, "m");
   const std::size_t pieces = waypoints.size() + 1;
   if (time.mode == "fixed") {
     if (time.durations_s.size() != pieces)
       throw InputError("time.durations_s: " + std::to_string(time.durations_s.size()) + " durations for " +
                        std::to_string(waypoints.size()) + " waypoints: expected " + std::to_string(pieces) + " (waypoints + 1)");
-    double sum = 0.0;
-    for (std::size_t i = 0; i < pieces; ++i) {
-      const double d = time.durations_s[i];
-      if (!(d > 0.0)) requireField(false, "time.durations_s[" + std::to_string(i) + "]", "> 0", d);
-      requireField(d >= 0.02 && d <= minco::kMaxDuration_s, "time.durations_s[" + std::to_string(i) + "]", "in [0.02, 3600]", d);
-      sum += d;
-    }
+    double sum = 0.0;  // each duration's range is declared with the field
+    for (const double d : time.durations_s) sum += d;
     requireField(sum <= minco::kMaxDuration_s, "time.durations_s", "of a sum within the budget of 3600 s", sum);
   } else if (!time.durations_s.empty()) {
     throw InputError("time.durations_s: given, but time.mode is '" + time.mode + "' (durations_s needs mode fixed)");
   }
+  // total_s is read only in mode total, so its range is a rule with the mode, not the field's.
   if (time.mode == "total") requireField(time.total_s > 0.0 && time.total_s <= minco::kMaxDuration_s, "time.total_s", "in (0, 3600]", time.total_s);
-  requireLimit(limits.max_speed_mps, "limits.max_speed_mps", 0.01, 100.0);
-  requireLimit(limits.max_accel_mps2, "limits.max_accel_mps2", 0.01, 100.0);
-  requireLimit(limits.max_horizontal_speed_mps, "limits.max_horizontal_speed_mps", 0.01, 100.0);
-  requireLimit(limits.max_vertical_speed_mps, "limits.max_vertical_speed_mps", 0.01, 100.0);
-  requireLimit(limits.max_horizontal_accel_mps2, "limits.max_horizontal_accel_mps2", 0.01, 100.0);
-  requireLimit(limits.max_vertical_accel_mps2, "limits.max_vertical_accel_mps2", 0.01, 100.0);
-  requireField(limits.thrust_min_mps2 >= 0.0 && limits.thrust_min_mps2 < kGravity_mps2, "limits.thrust_min_mps2",
-               "in [0, 9.81) (0: none; at or above gravity it cannot hover)", limits.thrust_min_mps2);
-  requireField(limits.thrust_max_mps2 == 0.0 || (limits.thrust_max_mps2 > kGravity_mps2 && limits.thrust_max_mps2 <= 100.0),
-               "limits.thrust_max_mps2", "0 (none) or in (9.81, 100]", limits.thrust_max_mps2);
-  requireLimit(limits.max_rate_xy_radps, "limits.max_rate_xy_radps", 0.01, 100.0);
-  requireLimit(limits.max_rate_z_radps, "limits.max_rate_z_radps", 0.01, 100.0);
   if (yaw.mode != "constant" && yaw.mode != "velocity" && yaw.mode != "face-point")
     throw InputError("yaw.mode: unknown mode '" + yaw.mode + "' (known: constant, velocity, face-point)");
-  requireField(std::abs(yaw.value_rad) <= 100.0, "yaw.value_rad", "in [-100, 100]", yaw.value_rad);
   if (periodic && waypoints.empty()) throw InputError("waypoints: a periodic trajectory needs at least one waypoint");
   const bool at_rest = start.velocity.isZero() && start.acceleration.isZero() && goal.velocity.isZero() &&
                        goal.acceleration.isZero();

@@ -24,9 +24,8 @@ struct CheckLimits {
   double thrust_max_mps2 = vehicles::VehicleLimits{}.thrust_max_mps2;
   double max_rate_xy_radps = vehicles::VehicleLimits{}.rate_max_xy_radps;
   double max_rate_z_radps = vehicles::VehicleLimits{}.rate_max_z_radps;
-  // Ranges (InputError naming the field): speed and acceleration 0 (none) or (0, 1000];
-  // thrust_min in [0, 1000), thrust_max in (0, 1000] and above thrust_min; rates in (0, 1000].
-  void validate() const;
+  void visit(ConfigVisitor& v);  // each field's range (validateConfig checks them)
+  void validate() const;         // thrust_min below thrust_max
 };
 
 // The tolerances of the consistency tests, per pair of consecutive samples (step h):

@@ -4,24 +4,45 @@
 
 namespace coni::geometry {
 
+namespace {
+
+// Physical ranges (docs/scene.md): a scene is a vehicle's surroundings, not the planet.
+constexpr double kMaxCoordinate_m = 1e4;  // |centre_N_m| per axis
+constexpr double kMaxSize_m = 1e3;        // box edges
+constexpr double kMaxRotation_rad = 1e3;  // |rotation_N_rad|: more is no physical rotation vector
+
+}  // namespace
+
 void RingConfig::visit(ConfigVisitor& v) {
   v.field("name", name, "");
-  v.field("centre_N_m", centre_N_m, "centre of the opening, in N");
-  v.field("normal_N", normal_N, "axis through the opening, in N");
-  v.field("inner_diameter_m", inner_diameter_m, "diameter of the opening");
-  v.field("tube_thickness_m", tube_thickness_m, "diameter of the rim's tube");
+  v.field("centre_N_m", centre_N_m, "centre of the opening, in N", Range::within(kMaxCoordinate_m));
+  v.field("normal_N", normal_N, "axis through the opening, in N", Range::within(kMaxCoordinate_m));
+  v.field("inner_diameter_m", inner_diameter_m, "diameter of the opening", Range::openLow(0.0, 100.0));
+  v.field("tube_thickness_m", tube_thickness_m, "diameter of the rim's tube", Range::closed(0.0, 10.0));
   v.field("required", required, "a path that does not pass through it fails the check");
+}
+
+// Each ring's and box's rules; their ranges are declared with the fields.
+void RingConfig::validate() const {
+  if (name.empty()) throw InputError("name: must be given");
+  requireField(normal_N.norm() > 1e-9, "normal_N", "a non-zero vector", normal_N.norm());
 }
 
 void BoxConfig::visit(ConfigVisitor& v) {
   v.field("name", name, "");
-  v.field("centre_N_m", centre_N_m, "in N");
-  v.field("size_m", size_m, "full edge lengths along the box's own axes");
-  v.field("rotation_N_rad", rotation_N_rad, "rotation vector from N's axes to the box's");
+  v.field("centre_N_m", centre_N_m, "in N", Range::within(kMaxCoordinate_m));
+  v.field("size_m", size_m, "full edge lengths along the box's own axes", Range::openLow(0.0, kMaxSize_m));
+  v.field("rotation_N_rad", rotation_N_rad, "rotation vector from N's axes to the box's", Range::within(kMaxRotation_rad));
   v.field("landing_target", landing_target, "the pad: contact allowed, a touchdown must be on it (at most one box)");
 }
 
-void BodyConfig::visit(ConfigVisitor& v) { v.field("size_m", size_m, "the quadrotor as a box in B: x, y, z edge lengths"); }
+void BoxConfig::validate() const {
+  if (name.empty()) throw InputError("name: must be given");
+}
+
+void BodyConfig::visit(ConfigVisitor& v) {
+  v.field("size_m", size_m, "the quadrotor as a box in B: x, y, z edge lengths", Range::openLow(0.0, 10.0));
+}
 
 void Scene::visit(ConfigVisitor& v) {
   v.field("name", name, "");
@@ -31,47 +52,11 @@ void Scene::visit(ConfigVisitor& v) {
   v.field("margin_m", margin_m, "a clearance below this fails the check", Range::closed(0.0, 100.0));
 }
 
-namespace {
-
-// Physical ranges (docs/scene.md): a scene is a vehicle's surroundings, not the planet.
-constexpr double kMaxCoordinate_m = 1e4;  // |centre_N_m| per axis
-constexpr double kMaxSize_m = 1e3;        // box edges
-constexpr double kMaxRotation_rad = 1e3;  // |rotation_N_rad|: more is no physical rotation vector
-
-void requireCoordinates(const Eigen::Vector3d& v, const std::string& field) {
-  for (int k = 0; k < 3; ++k)
-    requireField(std::abs(v(k)) <= kMaxCoordinate_m, field, "within 1e4 m on each axis", v(k));
-}
-
-}  // namespace
-
+// A rule across the boxes; the rest is declared with the fields or in the items' validate().
 void Scene::validate() const {
-  for (std::size_t i = 0; i < rings.size(); ++i) {
-    const RingConfig& r = rings[i];
-    const std::string at = "rings[" + std::to_string(i) + "]";
-    if (r.name.empty()) throw InputError(at + ".name: must be given");
-    requireCoordinates(r.centre_N_m, at + ".centre_N_m");
-    for (int k = 0; k < 3; ++k)
-      requireField(std::abs(r.normal_N(k)) <= kMaxCoordinate_m, at + ".normal_N", "components within 1e4", r.normal_N(k));
-    requireField(r.normal_N.norm() > 1e-9, at + ".normal_N", "a non-zero vector", r.normal_N.norm());
-    requireField(r.inner_diameter_m > 0.0 && r.inner_diameter_m <= 100.0, at + ".inner_diameter_m", "in (0, 100] m", r.inner_diameter_m);
-    requireField(r.tube_thickness_m >= 0.0 && r.tube_thickness_m <= 10.0, at + ".tube_thickness_m", "in [0, 10] m", r.tube_thickness_m);
-  }
-  for (std::size_t i = 0; i < boxes.size(); ++i) {
-    const BoxConfig& b = boxes[i];
-    const std::string at = "boxes[" + std::to_string(i) + "]";
-    if (b.name.empty()) throw InputError(at + ".name: must be given");
-    requireCoordinates(b.centre_N_m, at + ".centre_N_m");
-    for (int k = 0; k < 3; ++k)
-      requireField(b.size_m(k) > 0.0 && b.size_m(k) <= kMaxSize_m, at + ".size_m", "in (0, 1e3] m on each axis", b.size_m(k));
-    for (int k = 0; k < 3; ++k)
-      requireField(std::abs(b.rotation_N_rad(k)) <= kMaxRotation_rad, at + ".rotation_N_rad", "within 1e3 rad on each axis",
-                   b.rotation_N_rad(k));
-  }
   int landing_targets = 0;
   for (const BoxConfig& b : boxes) landing_targets += b.landing_target;
   requireField(landing_targets <= 1, "boxes[].landing_target", "true on at most one box", landing_targets);
-  for (int k = 0; k < 3; ++k) requireField(body.size_m(k) > 0.0 && body.size_m(k) <= 10.0, "body.size_m", "in (0, 10] m on each axis", body.size_m(k));
 }
 
 Scene loadScene(const std::string& path, const std::vector<ConfigOverride>& overrides) {

@@ -18,6 +18,7 @@ struct RingConfig {
   double tube_thickness_m = 0.02;                       // the rim's tube diameter
   bool required = true;                                 // a path that misses it fails the check
   void visit(ConfigVisitor& v);
+  void validate() const;  // named, a non-zero normal
 };
 
 struct BoxConfig {
@@ -27,6 +28,7 @@ struct BoxConfig {
   Eigen::Vector3d rotation_N_rad = Eigen::Vector3d::Zero();    // rotation vector of the box axes in N
   bool landing_target = false;  // the pad: contact allowed, and a flight's touchdown must be on it (at most one)
   void visit(ConfigVisitor& v);
+  void validate() const;  // named
 };
 
 struct BodyConfig {

@@ -53,7 +53,8 @@ TEST(Vehicle, ThePaperVehicleIsTheBuiltInDefault) {
 TEST(Vehicle, AThrustBoundTheRotorsCannotGiveIsRefused) {
   vehicles::VehicleDescription vehicle;
   vehicle.limits.thrust_max_mps2 = 20.0;  // 2.03 g is 19.91
-  EXPECT_NE(errorOf([&] { validateConfig(vehicle); }).find("limits.thrust_max_mps2: must be in (g, thrust_to_weight g = 19.9143]"),
+  EXPECT_NE(errorOf([&] { validateConfig(vehicle); })
+                .find("limits.thrust_max_mps2: must be at most thrust_to_weight g = 19.9143 (what the rotors give), got 20"),
             std::string::npos);
   vehicle.limits.thrust_max_mps2 = 19.9;
   vehicle.hover_throttle = 1.2;

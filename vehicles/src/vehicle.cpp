@@ -22,9 +22,11 @@ void VehicleDrag::visit(ConfigVisitor& v) {
 }
 
 void VehicleLimits::visit(ConfigVisitor& v) {
-  v.field("thrust_min_mps2", thrust_min_mps2, "the least mass-normalised thrust the controller commands (m/s^2), in [0, g)");
+  v.field("thrust_min_mps2", thrust_min_mps2, "the least mass-normalised thrust the controller commands (m/s^2), below hover",
+          Range::openHigh(0.0, kGravity_mps2));
+  // Its upper bound is the rotors' (thrust_to_weight g): a rule with another field, in validate().
   v.field("thrust_max_mps2", thrust_max_mps2,
-          "the most mass-normalised thrust the controller commands (m/s^2), in (g, thrust_to_weight g]");
+          "the most mass-normalised thrust the controller commands (m/s^2), at most thrust_to_weight g", Range::above(kGravity_mps2));
   v.field("rate_max_xy_radps", rate_max_xy_radps, "|wx|, |wy| the controller commands (rad/s)", Range::openLow(0.0, 50.0));
   v.field("rate_max_z_radps", rate_max_z_radps, "|wz| the controller commands (rad/s)", Range::openLow(0.0, 50.0));
 }
@@ -89,12 +91,10 @@ void VehicleDescription::visit(ConfigVisitor& v) {
 
 void VehicleDescription::validate() const {
   requireField(!name.empty() && name.find_first_of("\n\r\t") == std::string::npos, "name", "a non-empty one-line name", 0.0);
-  requireField(limits.thrust_min_mps2 >= 0.0 && limits.thrust_min_mps2 < kGravity_mps2, "limits.thrust_min_mps2",
-               "in [0, g) (below hover)", limits.thrust_min_mps2);
-  // A bound the rotors cannot give would be flown as if it could: refused.
-  requireField(limits.thrust_max_mps2 > kGravity_mps2 && limits.thrust_max_mps2 <= maxThrust_mps2() + 1e-12,
-               "limits.thrust_max_mps2",
-               "in (g, thrust_to_weight g = " + formatNumber(maxThrust_mps2()) + "] (what the rotors give)", limits.thrust_max_mps2);
+  // A bound the rotors cannot give would be flown as if it could: refused (its own range, above
+  // g, is declared with the field).
+  requireField(limits.thrust_max_mps2 <= maxThrust_mps2() + 1e-12, "limits.thrust_max_mps2",
+               "at most thrust_to_weight g = " + formatNumber(maxThrust_mps2()) + " (what the rotors give)", limits.thrust_max_mps2);
 }
 
 double VehicleDescription::maxThrust_mps2() const { return thrust_to_weight * kGravity_mps2; }

@@ -96,9 +96,12 @@ int paperTableCommand(const std::vector<std::string>& argv, std::ostream& out) {
   loadSimulatorConfig(simulator, simulator_set, profiles.front(), &sim_config);  // its errors before the controller's
   common.controller = loadControllerConfig(controller, controller_set);
   requireMotionOptionsRead(simulator, simulator_set, "circle");  // every row flies a circle
+  const sim::SimulatorConfig shape;  // the keys each row sets, as the simulator declares them
+  const std::string row_keys[] = {fieldPath(shape, shape.motion), fieldPath(shape, shape.motion.type),
+                                  fieldPath(shape, shape.motion.speed_mps), fieldPath(shape, shape.motion.yaw_rate_radps)};
   for (const std::string& text : simulator.set) {
     const ConfigOverride o = parseConfigOverride(text);
-    if (o.path == "motion" || o.path == "motion.type" || o.path == "motion.speed_mps" || o.path == "motion.yaw_rate_radps")
+    if (std::find(std::begin(row_keys), std::end(row_keys), o.path) != std::end(row_keys))
       throw InputError("--set " + o.path + ": each row sets the target's motion, speed and yaw rate: not a key of paper-table");
   }
   common.baseline = onboard::controllerPreset("baseline");
@@ -123,7 +126,7 @@ int paperTableCommand(const std::vector<std::string>& argv, std::ostream& out) {
     t.options.profile = profile;
     t.options.simulator = loadSimulatorConfig(simulator, simulator_set, profile, &sim_config);
     if (!point_z) t.options.point_z_m = study::paperTablePointZ(profile);
-    t.options.validate();
+    validateConfig(t.options);
     tables.push_back(std::move(t));
   }
   bool any_real_world = false, all_below = true, all_halved = true, any_failed = false;

@@ -40,9 +40,12 @@ namespace {
 // The simulator's keys of --set, then the shorthands.
 std::vector<ConfigOverride> simulatorOverrides(const SimulatorOptions& options, std::vector<ConfigOverride> overrides) {
   // Their range errors name the option ("--v: motion.speed_mps: must be in [0, 30]").
-  if (options.seed) overrides.push_back({"seed", std::to_string(*options.seed), "--seed"});
-  if (options.v_mps) overrides.push_back({"motion.speed_mps", formatNumber(*options.v_mps), "--v"});
-  if (options.omega_radps) overrides.push_back({"motion.yaw_rate_radps", formatNumber(*options.omega_radps), "--omega"});
+  // The keys as the simulator declares them (vehicle is read through a local, so it is named here).
+  const sim::SimulatorConfig shape;
+  if (options.seed) overrides.push_back({fieldPath(shape, shape.seed), std::to_string(*options.seed), "--seed"});
+  if (options.v_mps) overrides.push_back({fieldPath(shape, shape.motion.speed_mps), formatNumber(*options.v_mps), "--v"});
+  if (options.omega_radps)
+    overrides.push_back({fieldPath(shape, shape.motion.yaw_rate_radps), formatNumber(*options.omega_radps), "--omega"});
   if (options.vehicle && !options.vehicle->empty()) overrides.push_back({"vehicle", yamlQuoted(*options.vehicle), "--vehicle"});
   return overrides;
 }

@@ -139,9 +139,9 @@ TEST(SweepGrid, AControllerAskingMoreThrustThanTheVehicleGivesIsRefused) {
   table.simulator = loadSweepSpec(path, {{"vehicle", weak}}).simulator;
   table.controller = onboard::controllerPreset("default");
   table.baseline = onboard::controllerPreset("baseline");
-  EXPECT_NO_THROW(table.validate());
+  EXPECT_NO_THROW(validateConfig(table));
   table.controller.model.vehicle = "paper";
-  EXPECT_THROW(table.validate(), InputError);
+  EXPECT_THROW(validateConfig(table), InputError);
 }
 
 // A sweep flies circles or decks over (v, omega): another motion is refused, and so is a
@@ -190,7 +190,7 @@ TEST(SweepGrid, AnEmptyListAListBesideARangeAndSeedsThatWrapAreRefused) {
   EXPECT_NE(errorOf({{"v_mps", "{values: []}"}}).find("v_mps.values: empty: give at least one value, got []"), std::string::npos);
   EXPECT_NE(errorOf({{"r_m.values", "[1]"}}).find("r_m: values and from/to/step given together"), std::string::npos);
   EXPECT_NE(errorOf({{"v_mps.step", "0.5"}}).find("v_mps: values and from/to/step given together"), std::string::npos);
-  EXPECT_EQ(loadSweepSpec(path, {{"v_mps", "{values: [2]}"}}).v_mps.expand("v_mps", 0.0, 10.0), std::vector<double>{2.0});
+  EXPECT_EQ(loadSweepSpec(path, {{"v_mps", "{values: [2]}"}}).v_mps.expand("v_mps"), std::vector<double>{2.0});
   // Seeds first_seed .. first_seed + seeds - 1 must fit in 64 bits.
   EXPECT_NE(errorOf({{"first_seed", "18446744073709551615"}, {"seeds", "2"}})
                 .find("first_seed: with seeds 2 the last seed first_seed + 1 is beyond 2^64 - 1, got 18446744073709551615"),

@@ -26,20 +26,34 @@ const char* flightOutcomeName(FlightOutcome outcome) {
   return "unknown";
 }
 
+void FlightOptions::visit(ConfigVisitor& v) {
+  v.field("duration_s", duration_s, "simulated time (s), at least one control period", Range::openLow(0.0, 3600.0));
+  v.field("control_period_s", control_period_s, "the controller's period (s), a whole number of simulation steps",
+          Range::openLow(0.0, 0.1));
+  v.field("stop_at_touchdown", stop_at_touchdown, "the flight ends at its touchdown (a reference that ends on the pad)");
+  v.field("keep_log", keep_log, "keep every step's log row");
+  v.field("pad_radius_m", pad_radius_m, "a touchdown within this of N's origin is on the pad (without a landing target)",
+          Range::openLow(0.0, 10.0));
+  v.field("touchdown_max_speed_mps", touchdown_max_speed_mps, "a touchdown faster than this is a hard landing",
+          Range::openLow(0.0, 10.0));
+  v.field("divergence_error_m", divergence_error_m, "diverged: e_true beyond the start's error plus this",
+          Range::openLow(0.0, 100.0));
+  v.field("fallback_failure_fraction", fallback_failure_fraction, "diverged: more than this fraction of the steps fell back",
+          Range::openLow(0.0, 1.0));
+  v.field("recovery_band_m", recovery_band_m, "recovered: e_true back within this of its mean before the first fault");
+  v.field("recovery_hold_s", recovery_hold_s, "recovered: ... and staying there this long");
+}
+
 void FlightOptions::validate(double step_s) const {
-  requireField(control_period_s >= step_s && control_period_s <= 0.1, "control_period_s", "in [step_s, 0.1]", control_period_s);
+  validateConfig(*this);  // the declared ranges; below, the rules with the simulation step
+  requireField(control_period_s >= step_s, "control_period_s", "at least the simulation step step_s = " + formatNumber(step_s),
+               control_period_s);
   const double period_steps = control_period_s / step_s;
   requireField(std::abs(period_steps - std::round(period_steps)) < 1e-9, "control_period_s", "a whole number of simulation steps",
                control_period_s);
-  requireField(duration_s >= control_period_s && duration_s <= 3600.0, "duration_s", "in [one control period, 3600]", duration_s);
+  requireField(duration_s >= control_period_s, "duration_s", "at least one control period", duration_s);
   requireField(duration_s / step_s <= kMaxWorldSteps, "duration_s",
                "at most " + formatNumber(kMaxWorldSteps) + " simulation steps (duration / step_s)", duration_s / step_s);
-  requireField(pad_radius_m > 0.0 && pad_radius_m <= 10.0, "pad_radius_m", "in (0, 10]", pad_radius_m);
-  requireField(touchdown_max_speed_mps > 0.0 && touchdown_max_speed_mps <= 10.0, "touchdown_max_speed_mps", "in (0, 10]",
-               touchdown_max_speed_mps);
-  requireField(divergence_error_m > 0.0 && divergence_error_m <= 100.0, "divergence_error_m", "in (0, 100]", divergence_error_m);
-  requireField(fallback_failure_fraction > 0.0 && fallback_failure_fraction <= 1.0, "fallback_failure_fraction", "in (0, 1]",
-               fallback_failure_fraction);
 }
 
 double meanCommandDelay_s(const DelayConfig& delay) {

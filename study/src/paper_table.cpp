@@ -48,12 +48,20 @@ const std::vector<PaperTableRowSpec>& paperTableRows() {
 
 double paperTablePointZ(const std::string& profile) { return profile == "realistic" ? 1.0 : 2.0; }
 
+void PaperTableOptions::visit(ConfigVisitor& v) {
+  v.field("profile", profile, "the simulator profile `simulator` was loaded from: decides z and the paper's column");
+  v.field("seeds", seeds, "flights per row and controller, seeds simulator.seed, +1, ...", Range::closed(1, kMaxPaperTableSeeds));
+  v.field("point_z_m", point_z_m, "the fixed point's height: (-r, 0, z) (m)", Range::closed(0.2, 100.0));
+  v.field("plan_start_z_m", plan_start_z_m, "the fixed plan's landing started at (-r, 0, this) (m)", Range::closed(0.2, 100.0));
+  v.field("point_duration_s", point_duration_s, "a fixed-point flight's simulated time (s)", Range::closed(1.0, 3600.0));
+  v.field("landing_spec", landing_spec, "the fixed plan's trajectory spec");
+  v.field("jobs", jobs, "threads; 0: every CPU", Range::closed(0, 1024));
+}
+
+// The rules beyond the declared ranges: the rows (indices, not a visited field), the seeds
+// against the simulator's, and the configs, each checked whole so that its messages name its
+// own keys.
 void PaperTableOptions::validate() const {
-  requireField(seeds >= 1 && seeds <= kMaxPaperTableSeeds, "seeds", "in [1, " + std::to_string(kMaxPaperTableSeeds) + "]", seeds);
-  requireField(point_z_m >= 0.2 && point_z_m <= 100.0, "point_z_m", "in [0.2, 100] m", point_z_m);
-  requireField(plan_start_z_m >= 0.2 && plan_start_z_m <= 100.0, "plan_start_z_m", "in [0.2, 100] m", plan_start_z_m);
-  requireField(point_duration_s >= 1.0 && point_duration_s <= 3600.0, "point_duration_s", "in [1, 3600] s", point_duration_s);
-  requireField(jobs >= 0 && jobs <= 1024, "jobs", "in [0, 1024]", jobs);
   for (std::size_t i = 0; i < rows.size(); ++i) {
     requireField(rows[i] < paperTableRows().size(), "rows", "indices in [0, 11]", static_cast<double>(rows[i]));
     requireField(std::find(rows.begin(), rows.begin() + static_cast<long>(i), rows[i]) == rows.begin() + static_cast<long>(i),
@@ -77,7 +85,7 @@ void PaperTableOptions::validate() const {
 
 PaperTable runPaperTable(const PaperTableOptions& options) {
   const auto started = std::chrono::steady_clock::now();
-  options.validate();
+  validateConfig(options);
   std::vector<std::size_t> row_indices = options.rows;
   if (row_indices.empty())
     for (std::size_t i = 0; i < paperTableRows().size(); ++i) row_indices.push_back(i);

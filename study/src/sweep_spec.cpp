@@ -17,19 +17,34 @@ namespace {
 
 double round9(double x) { return std::round(x * 1e9) / 1e9; }
 
+// A default spec, whose declaration names the keys and holds the defaults.
+const SweepSpec& sweepShape() {
+  static const SweepSpec shape;
+  return shape;
+}
+
+// The sweep's own top-level keys, as SweepSpec::visit declares them.
 const std::set<std::string>& sweepKeys() {
-  static const std::set<std::string> keys = {"name",   "scheme", "point_N_m",  "reference_spec", "reference_file",
-                                             "r_m",    "v_mps",  "omega_radps", "seeds",          "first_seed",
-                                             "duration_s", "profile", "motion_type", "fail_above_m",   "simulator",
-                                             "controller"};
+  static const std::set<std::string> keys = [] {
+    const std::vector<std::string> top = configTopLevelKeys(sweepShape());
+    return std::set<std::string>(top.begin(), top.end());
+  }();
   return keys;
 }
 
 std::string firstKey(const std::string& path) { return path.substr(0, path.find_first_of(".[")); }
 
+// A sweep key as SweepSpec::visit declares it.
+template <class Member>
+std::string sweepKey(Member SweepSpec::*member) {
+  return fieldPath(sweepShape(), sweepShape().*member);
+}
+
+// The profile alone, read first: it decides what the simulator keys lie over. Only this key:
+// the rest (a vehicle file among it) is read once, by the spec's own reading.
 struct ProfileOnly {
-  std::string profile = "paper";
-  void visit(ConfigVisitor& v) { v.field("profile", profile, "simulator profile"); }
+  std::string profile = sweepShape().profile;
+  void visit(ConfigVisitor& v) { v.field(sweepKey(&SweepSpec::profile), profile, "simulator profile"); }
 };
 
 }  // namespace
@@ -49,10 +64,10 @@ void GridAxis::visit(ConfigVisitor& v) {
   const GridAxis before = *this;
   const double unset = std::numeric_limits<double>::quiet_NaN();
   if (reading) from = to = step = unset, values = {unset};
-  v.field("from", from, "first value");
-  v.field("to", to, "last value (inclusive)");
+  v.field("from", from, "first value", bounds);
+  v.field("to", to, "last value (inclusive)", bounds);
   v.field("step", step, "spacing; must divide to - from");
-  v.field("values", values, "an explicit increasing list instead of from/to/step");
+  v.field("values", values, "an explicit increasing list instead of from/to/step", bounds);
   if (!reading) return;
   auto given = [](double& x, double fallback) {
     if (!std::isnan(x)) return true;
@@ -66,8 +81,10 @@ void GridAxis::visit(ConfigVisitor& v) {
   values_given = before.values_given || list_given;
 }
 
-std::vector<double> GridAxis::expand(const std::string& field, double low, double high) const {
-  const std::string range = "in [" + formatNumber(low) + ", " + formatNumber(high) + "]";
+std::vector<double> GridAxis::expand(const std::string& field) const {
+  // Each value's range (bounds) is checked here too, not only by validateConfig: the grid's
+  // values come from this one function.
+  const std::string range = bounds.text();
   std::vector<double> out;
   if (values_given && range_given)
     throw InputError(field + ": values and from/to/step given together: give one of them");
@@ -78,14 +95,14 @@ std::vector<double> GridAxis::expand(const std::string& field, double low, doubl
                        std::to_string(kMaxAxisValues));
     for (std::size_t i = 0; i < values.size(); ++i) {
       const std::string name = field + ".values[" + std::to_string(i) + "]";
-      requireField(std::isfinite(values[i]) && values[i] >= low && values[i] <= high, name, range, values[i]);
+      requireField(bounds.contains(values[i]), name, range, values[i]);
       if (i > 0) requireField(values[i] > values[i - 1], name, "greater than the value before it", values[i]);
       out.push_back(round9(values[i]));
     }
     return out;
   }
-  requireField(std::isfinite(from) && from >= low && from <= high, field + ".from", range, from);
-  requireField(std::isfinite(to) && to >= from && to <= high, field + ".to", ">= from and " + range, to);
+  requireField(bounds.contains(from), field + ".from", range, from);
+  requireField(bounds.contains(to) && to >= from, field + ".to", ">= from and " + range, to);
   if (to == from) return {round9(from)};
   requireField(std::isfinite(step) && step > 0.0, field + ".step", "> 0", step);
   const double intervals = (to - from) / step;
@@ -107,21 +124,24 @@ void SweepSpec::visit(ConfigVisitor& v) {
           "fixed plan: a trajectory spec (relative to this file), re-authored for each r with start.position x = -r");
   v.field("reference_file", reference_file,
           "fixed plan, instead: a reference file (relative to this file), translated along x to start at x = -r");
-  v.section("r_m", r_m, "range r: the point (or the reference's start) at x = -r in N, m, in [0, 100]");
-  v.section("v_mps", v_mps, "the target's speed on its circle, m/s, in [0, 10]");
-  v.section("omega_radps", omega_radps, "the target's yaw rate (circle radius v / omega), rad/s, in [-10, 10]");
+  v.section("r_m", r_m, "range r: the point (or the reference's start) at x = -r in N, m");
+  v.section("v_mps", v_mps, "the target's speed on its circle, m/s");
+  v.section("omega_radps", omega_radps, "the target's yaw rate (circle radius v / omega), rad/s");
   v.field("seeds", seeds, "runs per (r, v, omega) cell, with seeds first_seed, first_seed + 1, ... (1 to 1000)",
           Range::closed(1, kMaxSeedsPerCell));
   v.field("first_seed", first_seed, "the first cell seed (the simulator seed of the run)");
-  v.field("duration_s", duration_s, "simulated time; 0: 20 s for a point, the reference + 5 s (3 laps if periodic)");
+  v.field("duration_s", duration_s, "simulated time; 0: the scheme's default, 20 s for a point, the reference + 5 s (3 laps if periodic)",
+          Range::closed(0.0, 3600.0));
   v.field("profile", profile, "simulator profile, applied before the simulator keys");
   v.field("motion_type", motion_type, "target motion: circle (the paper's) or deck (the circle rolling and heaving)");
-  v.field("fail_above_m", fail_above_m, "a run fails when its mean error e is above this (the paper: 0.30 m)");
+  v.field("fail_above_m", fail_above_m, "a run fails when its mean error e is above this (the paper: 0.30 m)",
+          Range::openLow(0.0, 100.0));
   v.section("simulator", simulator, "simulator keys over the profile (coni sim-config); the grid sets seed, motion.type, "
                                     "motion.speed_mps and motion.yaw_rate_radps");
   v.section("controller", controller, "controller keys (coni controller-config)");
 }
 
+// The rules between fields; each field's own range (the axes' too) is declared in visit().
 void SweepSpec::validate() const {
   if (name.empty() || name.find_first_of("\n\r") != std::string::npos) throw InputError("name: must be one non-empty line");
   if (scheme != "fixed-point" && scheme != "fixed-plan")
@@ -129,6 +149,7 @@ void SweepSpec::validate() const {
   if (scheme == "fixed-point") {
     if (!reference_spec.empty() || !reference_file.empty())
       throw InputError("reference_spec, reference_file: given, but the scheme is fixed-point (use fixed-plan)");
+    // Read only by this scheme, so its range is a rule with the scheme, not the field's.
     for (int i = 0; i < 3; ++i)
       requireField(std::isfinite(point_N_m(i)) && std::abs(point_N_m(i)) <= 100.0, "point_N_m", "within 100 m", point_N_m(i));
   } else if (reference_spec.empty() == reference_file.empty()) {
@@ -138,14 +159,9 @@ void SweepSpec::validate() const {
   if (first_seed > std::numeric_limits<std::uint64_t>::max() - static_cast<std::uint64_t>(seeds - 1))
     throw InputError("first_seed: with seeds " + std::to_string(seeds) + " the last seed first_seed + " +
                      std::to_string(seeds - 1) + " is beyond 2^64 - 1, got " + std::to_string(first_seed));
-  requireField(std::isfinite(duration_s) && duration_s >= 0.0 && duration_s <= 3600.0, "duration_s",
-               "in [0, 3600] (0: the scheme's default)", duration_s);
   if (motion_type != "circle" && motion_type != "deck")
     throw InputError("motion_type: '" + motion_type + "' is not swept by v and omega (known: circle, deck)");
-  requireField(std::isfinite(fail_above_m) && fail_above_m > 0.0 && fail_above_m <= 100.0, "fail_above_m", "in (0, 100]",
-               fail_above_m);
-  const auto nr = r_m.expand("r_m", 0.0, 100.0).size(), nv = v_mps.expand("v_mps", 0.0, 10.0).size(),
-             nw = omega_radps.expand("omega_radps", -10.0, 10.0).size();
+  const auto nr = r_m.expand("r_m").size(), nv = v_mps.expand("v_mps").size(), nw = omega_radps.expand("omega_radps").size();
   const double runs = static_cast<double>(nr) * static_cast<double>(nv) * static_cast<double>(nw) * seeds;
   if (runs > static_cast<double>(kMaxRuns))
     throw InputError("r_m, v_mps, omega_radps, seeds: " + formatNumber(runs) + " runs, more than the limit " +
@@ -165,7 +181,7 @@ sim::SimulatorConfig simulatorProfile(const std::string& name) {
 SweepSpec loadSweepSpec(const std::string& path, const std::vector<ConfigOverride>& overrides) {
   std::vector<ConfigOverride> routed = overrides;
   for (ConfigOverride& o : routed)
-    if (!sweepKeys().count(firstKey(o.path))) o.path = "simulator." + o.path;
+    if (!sweepKeys().count(firstKey(o.path))) o.path = sweepKey(&SweepSpec::simulator) + "." + o.path;
 
   const std::string text = readInputFile(path, kMaxYamlBytes);  // read once: a pipe gives its bytes once
   YamlConfigReader first = YamlConfigReader::fromString(text, path);
@@ -184,17 +200,19 @@ SweepSpec loadSweepSpec(const std::string& path, const std::vector<ConfigOverrid
   reader.applyOverrides(routed);
   spec.visit(reader);
   reader.finish();
-  // The grid owns these: a value here would be silently replaced, so it is refused.
+  // The grid owns these: a value here would be silently replaced, so it is refused. Keys are
+  // named as their declarations name them.
   const sim::SimulatorConfig& s = spec.simulator;
-  auto owned = [&](bool changed, const std::string& key, const std::string& by) {
-    if (changed) throw InputError(path + ": simulator." + key + ": set for each run by " + by + ", not here");
+  auto owned = [&](const auto& value, const auto& profile_value, const std::string& by) {
+    if (value != profile_value)
+      throw InputError(path + ": " + sweepKey(&SweepSpec::simulator) + "." + fieldPath(s, value) + ": set for each run by " + by +
+                       ", not here");
   };
-  owned(s.seed != from_profile.seed, "seed", "first_seed and seeds");
-  owned(s.motion.type != from_profile.motion.type, "motion.type", "the sweep key 'motion_type'");
-  owned(s.motion.speed_mps != from_profile.motion.speed_mps, "motion.speed_mps", "v_mps");
-  owned(s.motion.yaw_rate_radps != from_profile.motion.yaw_rate_radps, "motion.yaw_rate_radps", "omega_radps");
-  owned(s.initial_position_N_m != from_profile.initial_position_N_m, "initial_position_N_m",
-        "the scheme (a run starts on its reference's first state)");
+  owned(s.seed, from_profile.seed, sweepKey(&SweepSpec::first_seed) + " and " + sweepKey(&SweepSpec::seeds));
+  owned(s.motion.type, from_profile.motion.type, "the sweep key '" + sweepKey(&SweepSpec::motion_type) + "'");
+  owned(s.motion.speed_mps, from_profile.motion.speed_mps, sweepKey(&SweepSpec::v_mps));
+  owned(s.motion.yaw_rate_radps, from_profile.motion.yaw_rate_radps, sweepKey(&SweepSpec::omega_radps));
+  owned(s.initial_position_N_m, from_profile.initial_position_N_m, "the scheme (a run starts on its reference's first state)");
   const std::filesystem::path folder = std::filesystem::path(path).parent_path();
   for (std::string* file : {&spec.reference_spec, &spec.reference_file})
     if (!file->empty() && std::filesystem::path(*file).is_relative()) *file = (folder / *file).lexically_normal().string();
@@ -205,7 +223,7 @@ SweepSpec loadSweepSpec(const std::string& path, const std::vector<ConfigOverrid
   }
   // A motion key the swept motion does not read would change no run (a deck's roll under a
   // circle): refused, as on the command line (sim::requireMotionReads).
-  const std::string unread = sim::motionKeyNotRead(spec.motion_type, reader.keysRead(), "simulator.");
+  const std::string unread = sim::motionKeyNotRead(spec.motion_type, reader.keysRead(), sweepKey(&SweepSpec::simulator) + ".");
   if (!unread.empty())
     throw InputError(reader.placeMessage(unread + ": not used by motion_type '" + spec.motion_type + "' (it reads " +
                                          sim::motionKeysRead(spec.motion_type) + ")"));
@@ -214,9 +232,9 @@ SweepSpec loadSweepSpec(const std::string& path, const std::vector<ConfigOverrid
 
 SweepPlan::SweepPlan(SweepSpec spec, std::string sweep_file) : spec_(std::move(spec)), sweep_file_(std::move(sweep_file)) {
   validateConfig(spec_);
-  r_ = spec_.r_m.expand("r_m", 0.0, 100.0);
-  v_ = spec_.v_mps.expand("v_mps", 0.0, 10.0);
-  omega_ = spec_.omega_radps.expand("omega_radps", -10.0, 10.0);
+  r_ = spec_.r_m.expand("r_m");
+  v_ = spec_.v_mps.expand("v_mps");
+  omega_ = spec_.omega_radps.expand("omega_radps");
   run_count_ = static_cast<std::int64_t>(r_.size() * v_.size() * omega_.size()) * spec_.seeds;
 
   JsonWriter json;

@@ -18,8 +18,8 @@
 namespace coni::sim {
 
 struct FlightOptions {
-  double duration_s = 20.0;          // in (one control period, 3600]
-  double control_period_s = 0.01;    // 100 Hz, as in the paper; in [step_s, 0.1]
+  double duration_s = 20.0;
+  double control_period_s = 0.01;    // 100 Hz, as in the paper
   bool stop_at_touchdown = false;    // for a reference that ends on the pad
   bool keep_log = true;
   // Collision with the scene's objects ends the flight (null: no scene). A box marked
@@ -37,8 +37,10 @@ struct FlightOptions {
   // before the first fault, and staying there for recovery_hold_s.
   double recovery_band_m = 0.05;
   double recovery_hold_s = 1.0;
-  // Throws InputError naming the first field out of its range (control_period_s a whole
-  // number of simulation steps of step_s; at most kMaxWorldSteps of them in duration_s).
+  void visit(ConfigVisitor& v);  // the fields with their ranges (the scene is not a field)
+  // Throws InputError naming the first field out of its declared range, or against the
+  // simulation step: control_period_s a whole number of steps of step_s, duration_s at least
+  // one control period and at most kMaxWorldSteps steps.
   void validate(double step_s) const;
 };
 

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "coni/common/config.hpp"
 #include "coni/onboard/onboard_config.hpp"
 #include "coni/sim/flight_rules.hpp"
 #include "coni/sim/simulator.hpp"
@@ -40,7 +41,9 @@ struct PaperTableOptions {
   std::vector<std::size_t> rows;           // indices into paperTableRows(); empty: all twelve
   // Called after each flight from a worker thread, one call at a time: (done, total).
   std::function<void(int, int)> progress;
-  void validate() const;                   // throws InputError naming the field
+  void visit(ConfigVisitor& v);            // the scalar options with their ranges (validateConfig checks them)
+  void validate() const;                   // the rows, the seeds' span and the three configs
+
 };
 
 // Mean and sample standard deviation over the seeds (sd NaN for a single seed).

@@ -26,11 +26,17 @@ struct GridAxis {
   // What a reader found given (not visited): `values: []`, or values beside from/to/step,
   // are refused, not read as the default r = 0 or as values alone.
   bool values_given = false, range_given = false;
+  Range bounds;  // the axis's values (not visited): declared with from, to and values
+  static GridAxis over(const Range& bounds) {
+    GridAxis axis;
+    axis.bounds = bounds;
+    return axis;
+  }
   void visit(ConfigVisitor& v);
   // The values, rounded to 1e-9 so that 0.1 * 3 reads 0.3. Throws InputError naming `field`
-  // for a value outside [low, high], a step that does not divide the span, too many values,
-  // an empty list, or a list given together with from/to/step.
-  std::vector<double> expand(const std::string& field, double low, double high) const;
+  // for a value outside `bounds`, a step that does not divide the span, too many values, an
+  // empty list, or a list given together with from/to/step.
+  std::vector<double> expand(const std::string& field) const;
 };
 
 struct SweepSpec {
@@ -39,7 +45,9 @@ struct SweepSpec {
   Eigen::Vector3d point_N_m{0.0, 0.0, 2.0};       // fixed point: flown at (x - r, y, z)
   std::string reference_spec;                     // fixed plan: a trajectory spec, re-authored per r with start x = -r
   std::string reference_file;                     // or a reference file, translated along x so that it starts at x = -r
-  GridAxis r_m, v_mps, omega_radps;
+  GridAxis r_m = GridAxis::over(Range::closed(0.0, 100.0));          // m
+  GridAxis v_mps = GridAxis::over(Range::closed(0.0, 10.0));          // m/s
+  GridAxis omega_radps = GridAxis::over(Range::closed(-10.0, 10.0));  // rad/s
   int seeds = 1;                                  // runs per cell, seeds first_seed, first_seed + 1, ...
   std::uint64_t first_seed = 1;
   double duration_s = 0.0;                        // 0: 20 s for a point; the reference + 5 s (3 laps when periodic)

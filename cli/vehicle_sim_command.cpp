@@ -290,7 +290,7 @@ int vehicleSimCommand(const std::vector<std::string>& argv, std::ostream& out) {
   const auto setAutopilot = [&](const char* option, const std::optional<double>& given, double& field) {
     field = given.value_or(field);
     try {
-      autopilot.validate();
+      validateConfig(autopilot);
     } catch (const InputError& error) {
       throw InputError(std::string("option '--") + option + "': " + error.what());
     }

@@ -125,12 +125,14 @@ TEST(LinkClock, ArrivalClockIgnoresALateArrival) {
   EXPECT_LE(clock.offset_s() - stream.offset_s, Stream::kMinLatency_s + 0.0005);
 }
 
+// Alone, a clock names the field of its own config; under the runtime config (a section),
+// the checker puts the section's path in front once (test_runtime: arrival_clock.window_s).
 TEST(LinkClock, ConfigsRefuseBadValuesNamingFieldAndValue) {
   try {
     ArrivalClock clock({.window_s = -1.0});
     FAIL();
   } catch (const InputError& e) {
-    EXPECT_EQ(std::string(e.what()), "arrival_clock.window_s = -1: must be positive");
+    EXPECT_EQ(std::string(e.what()), "window_s: must be > 0, got -1");
   }
   EXPECT_THROW(TimesyncClock({.min_samples = 65}), InputError);
   EXPECT_THROW(TimesyncClock({.max_rtt_s = 0.0}), InputError);

@@ -12,10 +12,6 @@
 namespace coni::link {
 namespace {
 
-void require(bool ok, const char* field, double value, const char* what) {
-  if (!ok) throw InputError(std::string(field) + " = " + formatNumber(value) + ": " + what);
-}
-
 std::int64_t nanosecondsOf(double seconds) { return std::llround(seconds * 1e9); }
 
 }  // namespace
@@ -27,23 +23,16 @@ double monotonicNow_s() {
 }
 
 void TimesyncConfig::visit(ConfigVisitor& v) {
-  v.field("request_period_s", request_period_s, "time between our TIMESYNC requests (s)");
-  v.field("max_rtt_s", max_rtt_s, "replies with a longer round trip are not used (s)");
-  v.field("window_s", window_s, "the estimate is the smallest-RTT sample of this last stretch (s)");
-  v.field("min_samples", min_samples, "samples in the window before the clock counts as converged");
-  v.field("reset_offset_s", reset_offset_s, "a sample this far (plus half its RTT) from the estimate resets it (s)");
+  v.field("request_period_s", request_period_s, "time between our TIMESYNC requests (s)", Range::above(0.0));
+  v.field("max_rtt_s", max_rtt_s, "replies with a longer round trip are not used (s)", Range::above(0.0));
+  v.field("window_s", window_s, "the estimate is the smallest-RTT sample of this last stretch (s)", Range::above(0.0));
+  v.field("min_samples", min_samples, "samples in the window before the clock counts as converged (at most the samples it holds)",
+          Range::closed(1, TimesyncClock::kMaxSamples));
+  v.field("reset_offset_s", reset_offset_s, "a sample this far (plus half its RTT) from the estimate resets it (s)",
+          Range::above(0.0));
 }
 
-void TimesyncConfig::validate() const {
-  require(request_period_s > 0.0 && std::isfinite(request_period_s), "timesync.request_period_s", request_period_s, "must be positive");
-  require(max_rtt_s > 0.0 && std::isfinite(max_rtt_s), "timesync.max_rtt_s", max_rtt_s, "must be positive");
-  require(window_s > 0.0 && std::isfinite(window_s), "timesync.window_s", window_s, "must be positive");
-  require(min_samples >= 1 && min_samples <= TimesyncClock::kMaxSamples, "timesync.min_samples", min_samples,
-          "must be 1 to 64 (the samples the window holds)");
-  require(reset_offset_s > 0.0 && std::isfinite(reset_offset_s), "timesync.reset_offset_s", reset_offset_s, "must be positive");
-}
-
-TimesyncClock::TimesyncClock(const TimesyncConfig& config) : config_(config) { config_.validate(); }
+TimesyncClock::TimesyncClock(const TimesyncConfig& config) : config_(config) { validateConfig(config_); }
 
 void TimesyncClock::prune(double now_s) {
   while (count_ > 0 && samples_[first_].at_s < now_s - config_.window_s) {
@@ -120,19 +109,14 @@ std::optional<mavlink::Timesync> TimesyncClock::receive(const mavlink::Timesync&
 }
 
 void ArrivalClockConfig::visit(ConfigVisitor& v) {
-  v.field("window_s", window_s, "the offset is the smallest (arrival - stamp) of this last stretch of arrivals (s)");
-  v.field("jump_s", jump_s, "a stamp this far ahead of the estimate, or back of the last stamp, resets it (s)");
-  v.field("min_samples", min_samples, "samples since the last reset before the estimate counts as valid");
-}
-
-void ArrivalClockConfig::validate() const {
-  require(window_s > 0.0 && std::isfinite(window_s), "arrival_clock.window_s", window_s, "must be positive");
-  require(jump_s > 0.0 && std::isfinite(jump_s), "arrival_clock.jump_s", jump_s, "must be positive");
-  require(min_samples >= 1, "arrival_clock.min_samples", min_samples, "must be at least 1");
+  v.field("window_s", window_s, "the offset is the smallest (arrival - stamp) of this last stretch of arrivals (s)",
+          Range::above(0.0));
+  v.field("jump_s", jump_s, "a stamp this far ahead of the estimate, or back of the last stamp, resets it (s)", Range::above(0.0));
+  v.field("min_samples", min_samples, "samples since the last reset before the estimate counts as valid", Range::atLeast(1));
 }
 
 ArrivalClock::ArrivalClock(const ArrivalClockConfig& config) : config_(config) {
-  config_.validate();
+  validateConfig(config_);
   bucket_s_ = config_.window_s / kBuckets;
   reset();
 }

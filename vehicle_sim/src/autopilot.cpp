@@ -19,33 +19,27 @@ bool isForce(float param) { return param == px4::kForceMagic; }
 }  // namespace
 
 void AutopilotConfig::visit(ConfigVisitor& v) {
-  v.field("offboard_loss_timeout_s", offboard_loss_timeout_s, "COM_OF_LOSS_T: no setpoint this long leaves OFFBOARD into the failsafe");
+  v.field("offboard_loss_timeout_s", offboard_loss_timeout_s, "COM_OF_LOSS_T: no setpoint this long leaves OFFBOARD into the failsafe",
+          Range::closed(0.1, 60.0));
   v.field("arming_refused_after_boot_s", arming_refused_after_boot_s,
-          "arming refused (Preflight Fail: heading estimate not stable) until this boot time");
+          "arming refused (Preflight Fail: heading estimate not stable) until this boot time",
+          Range::closed(0.0, 600.0));
   v.field("offboard_stream_before_arming_s", offboard_stream_before_arming_s,
-          "setpoints must have streamed this long before arming in OFFBOARD");
-  v.field("land_detect_s", land_detect_s, "on the deck at low thrust this long: landed, disarming allowed");
-  v.field("land_thrust_fraction", land_thrust_fraction, "low thrust for the land detector, as a fraction of hover thrust");
-  v.field("obc_loss_timeout_s", obc_loss_timeout_s, "COM_OBC_LOSS_T: the mission computer reported lost without its HEARTBEAT");
-  v.field("heartbeat_period_s", heartbeat_period_s, "the autopilot's HEARTBEAT period");
+          "setpoints must have streamed this long before arming in OFFBOARD",
+          Range::closed(0.0, 60.0));
+  v.field("land_detect_s", land_detect_s, "on the deck at low thrust this long: landed, disarming allowed",
+          Range::closed(0.0, 60.0));
+  v.field("land_thrust_fraction", land_thrust_fraction, "low thrust for the land detector, as a fraction of hover thrust",
+          Range::closed(0.0, 1.0));
+  v.field("obc_loss_timeout_s", obc_loss_timeout_s, "COM_OBC_LOSS_T: the mission computer reported lost without its HEARTBEAT",
+          Range::closed(0.5, 600.0));
+  v.field("heartbeat_period_s", heartbeat_period_s, "the autopilot's HEARTBEAT period",
+          Range::closed(0.05, 10.0));
   v.field("ack_mode_change_twice", ack_mode_change_twice, "ACK each accepted DO_SET_MODE twice, as PX4 sometimes does");
-  v.field("pilot_offboard_at_s", pilot_offboard_at_s, "a pilot switches to OFFBOARD and arms at this boot time (< 0: never)");
+  v.field("pilot_offboard_at_s", pilot_offboard_at_s, "a pilot switches to OFFBOARD and arms at this boot time (< 0: never)",
+          Range::atMost(3600.0));
 }
 
-void AutopilotConfig::validate() const {
-  requireField(offboard_loss_timeout_s >= 0.1 && offboard_loss_timeout_s <= 60.0, "offboard_loss_timeout_s", "in [0.1, 60]",
-               offboard_loss_timeout_s);
-  requireField(arming_refused_after_boot_s >= 0.0 && arming_refused_after_boot_s <= 600.0, "arming_refused_after_boot_s",
-               "in [0, 600]", arming_refused_after_boot_s);
-  requireField(offboard_stream_before_arming_s >= 0.0 && offboard_stream_before_arming_s <= 60.0,
-               "offboard_stream_before_arming_s", "in [0, 60]", offboard_stream_before_arming_s);
-  requireField(land_detect_s >= 0.0 && land_detect_s <= 60.0, "land_detect_s", "in [0, 60]", land_detect_s);
-  requireField(land_thrust_fraction >= 0.0 && land_thrust_fraction <= 1.0, "land_thrust_fraction", "in [0, 1]", land_thrust_fraction);
-  requireField(obc_loss_timeout_s >= 0.5 && obc_loss_timeout_s <= 600.0, "obc_loss_timeout_s", "in [0.5, 600]", obc_loss_timeout_s);
-  requireField(heartbeat_period_s >= 0.05 && heartbeat_period_s <= 10.0, "heartbeat_period_s", "in [0.05, 10]", heartbeat_period_s);
-  requireField(std::isfinite(pilot_offboard_at_s) && pilot_offboard_at_s <= 3600.0, "pilot_offboard_at_s", "finite, at most 3600",
-               pilot_offboard_at_s);
-}
 
 mavlink::Statustext statustext(std::uint8_t severity, const std::string& text) {
   mavlink::Statustext message;
@@ -60,7 +54,7 @@ std::string statustextText(const mavlink::Statustext& message) {
 }
 
 Autopilot::Autopilot(const AutopilotConfig& config) : config_(config), custom_mode_(kPositionMode) {
-  config_.validate();
+  validateConfig(config_);
   mode_history_.push_back({0.0, custom_mode_, false, "boot"});
 }
 

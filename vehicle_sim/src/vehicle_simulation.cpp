@@ -49,38 +49,45 @@ sim::SimulatorConfig heldAtStart(sim::SimulatorConfig config, const Eigen::Vecto
 
 }  // namespace
 
-void StreamRates::validate() const {
-  requireField(autopilot_imu_hz >= 1.0 && autopilot_imu_hz <= 1000.0, "rates.autopilot_imu_hz", "in [1, 1000]", autopilot_imu_hz);
-  requireField(attitude_hz >= 1.0 && attitude_hz <= 1000.0, "rates.attitude_hz", "in [1, 1000]", attitude_hz);
-  requireField(local_odometry_hz >= 0.0 && local_odometry_hz <= 1000.0, "rates.local_odometry_hz", "in [0, 1000]", local_odometry_hz);
-  requireField(timesync_hz >= 0.0 && timesync_hz <= 100.0, "rates.timesync_hz", "in [0, 100]", timesync_hz);
+void StreamRates::visit(ConfigVisitor& v) {
+  v.field("autopilot_imu_hz", autopilot_imu_hz, "HIGHRES_IMU of the quadrotor (Hz)", Range::closed(1.0, 1000.0));
+  v.field("attitude_hz", attitude_hz, "ATTITUDE_QUATERNION (Hz)", Range::closed(1.0, 1000.0));
+  v.field("local_odometry_hz", local_odometry_hz, "the autopilot's ODOMETRY in local NED (Hz; 0: off)", Range::closed(0.0, 1000.0));
+  v.field("timesync_hz", timesync_hz, "the autopilot's own TIMESYNC requests (Hz; 0: off)", Range::closed(0.0, 100.0));
 }
 
+void VehicleSimOptions::visit(ConfigVisitor& v) {
+  v.field("start_N_m", start_N_m, "held here (relative to the target) until setpoints are obeyed (m)", Range::within(100.0));
+  v.section("rates", rates, "the autopilot's streams");
+  v.field("stop_odometry_at_s", stop_odometry_at_s, "test hook: the localisation's stream stops at this time (s; NaN: never)");
+  v.field("stop_target_imu_at_s", stop_target_imu_at_s, "test hook: the target IMU's stream stops at this time (s; NaN: never)");
+  v.field("target_boot_age_s", target_boot_age_s, "the target's time since boot at simulation time 0 (s)", Range::closed(0.0, 1e7));
+  v.field("unix_at_start_s", unix_at_start_s, "the UNIX time at simulation time 0 (s)", Range::closed(0.0, 1e10));
+  v.field("measurement_period_s", measurement_period_s, "the paper's estimate (localisation.rate_hz 0) drawn at this period (s)",
+          Range::closed(1e-3, 1.0));
+  v.field("flight_duration_s", flight_duration_s, "e_true measured over this from \"coni: tracking\" (s)", Range::openLow(0.0, 3600.0));
+  v.field("landing", landing, "the flight ends at touchdown");
+  v.field("pad_radius_m", pad_radius_m, "a touchdown within this of N's origin is on the pad (m)", Range::openLow(0.0, 10.0));
+  v.field("touchdown_max_speed_mps", touchdown_max_speed_mps, "a touchdown faster than this is hard (m/s)",
+          Range::openLow(0.0, 10.0));
+  v.field("forward_heartbeats", forward_heartbeats, "forward other components' HEARTBEATs, as PX4 does");
+  v.field("truth_period_s", truth_period_s, "a truth-log row this often (s)", Range::closed(1e-3, 1.0));
+  v.field("keep_truth", keep_truth, "keep the truth log");
+}
+
+// The test hooks' stop times: NaN (never) or at least 0, which no declared range says.
 void VehicleSimOptions::validate() const {
-  for (int i = 0; i < 3; ++i)
-    requireField(std::isfinite(start_N_m(i)) && std::abs(start_N_m(i)) <= 100.0, "start_N_m", "within +-100 m on each axis",
-                 start_N_m(i));
-  rates.validate();
   requireField(std::isnan(stop_odometry_at_s) || stop_odometry_at_s >= 0.0, "stop_odometry_at_s", "at least 0 (NaN: never)",
                stop_odometry_at_s);
   requireField(std::isnan(stop_target_imu_at_s) || stop_target_imu_at_s >= 0.0, "stop_target_imu_at_s", "at least 0 (NaN: never)",
                stop_target_imu_at_s);
-  requireField(target_boot_age_s >= 0.0 && target_boot_age_s <= 1e7, "target_boot_age_s", "in [0, 1e7]", target_boot_age_s);
-  requireField(unix_at_start_s >= 0.0 && unix_at_start_s <= 1e10, "unix_at_start_s", "in [0, 1e10]", unix_at_start_s);
-  requireField(measurement_period_s >= 1e-3 && measurement_period_s <= 1.0, "measurement_period_s", "in [0.001, 1]",
-               measurement_period_s);
-  requireField(flight_duration_s > 0.0 && flight_duration_s <= 3600.0, "flight_duration_s", "in (0, 3600]", flight_duration_s);
-  requireField(pad_radius_m > 0.0 && pad_radius_m <= 10.0, "pad_radius_m", "in (0, 10]", pad_radius_m);
-  requireField(touchdown_max_speed_mps > 0.0 && touchdown_max_speed_mps <= 10.0, "touchdown_max_speed_mps", "in (0, 10]",
-               touchdown_max_speed_mps);
-  requireField(truth_period_s >= 1e-3 && truth_period_s <= 1.0, "truth_period_s", "in [0.001, 1]", truth_period_s);
 }
 
 VehicleSimulation::VehicleSimulation(const sim::SimulatorConfig& simulator, const AutopilotConfig& autopilot,
                                      const VehicleSimOptions& options)
     : config_(heldAtStart(simulator, options.start_N_m)),
       options_(options),
-      simulator_((options.validate(), config_)),
+      simulator_((validateConfig(options), config_)),
       autopilot_(autopilot),
       imu_period_steps_(periodSteps(options.rates.autopilot_imu_hz, config_.step_s)),
       attitude_period_steps_(periodSteps(options.rates.attitude_hz, config_.step_s)),

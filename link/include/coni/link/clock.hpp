@@ -1,7 +1,8 @@
 #pragma once
 // Time (docs/link.md): the local monotonic clock, and two estimators that map a remote stamp
 // onto it, local = remote + offset. Both are plain and deterministic: every time is passed in
-// (so tests inject it), nothing allocates after construction, nothing throws but validate().
+// (so tests inject it), nothing allocates after construction, nothing throws but the constructors' check of
+// their config (validateConfig: InputError naming the field and value).
 #include <cstdint>
 #include <optional>
 
@@ -19,8 +20,7 @@ struct TimesyncConfig {
   double window_s = 2.0;
   int min_samples = 5;
   double reset_offset_s = 0.05;
-  void visit(ConfigVisitor& v);
-  void validate() const;  // InputError naming the field and value
+  void visit(ConfigVisitor& v);  // the fields with their ranges (validateConfig checks them)
 };
 
 struct TimesyncStats {
@@ -86,8 +86,7 @@ struct ArrivalClockConfig {
   double window_s = 2.0;
   double jump_s = 0.5;
   int min_samples = 10;
-  void visit(ConfigVisitor& v);
-  void validate() const;
+  void visit(ConfigVisitor& v);  // the fields with their ranges (validateConfig checks them)
 };
 
 // For a source that does not answer TIMESYNC (the target's IMU, the localisation system): the

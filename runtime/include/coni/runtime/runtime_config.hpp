@@ -2,7 +2,7 @@
 // What `coni onboard` is told beyond the controller (docs/onboard-runtime.md): who is who on
 // the link, the control period, when an input is stale, the geofence, the mission's timings and
 // the rule that says the estimator diverged. Drake style: defaults in class, visit() names every
-// field, validate() throws InputError naming the field and value.
+// field with its range (validateConfig checks them); a validate() holds the rules between fields.
 #include "coni/common/config.hpp"
 #include "coni/link/clock.hpp"
 
@@ -13,7 +13,7 @@ struct SystemIds {
   int target = 2;        // the target vehicle: its HIGHRES_IMU
   int localisation = 3;  // the relative localisation: its body-FRD ODOMETRY
   void visit(ConfigVisitor& v);
-  void validate() const;
+  void validate() const;  // the three ids differ
 };
 
 // Inputs older than these (on the monotonic clock, from the stamp the input describes) abort.
@@ -25,7 +25,6 @@ struct StaleLimits {
   double target_imu_s = 0.1;
   double autopilot_heartbeat_s = 3.0;  // PX4 sends 1 Hz: three missed
   void visit(ConfigVisitor& v);
-  void validate() const;
 };
 
 // On the newest relative position (N): a cylinder about the pad's vertical axis.
@@ -34,7 +33,6 @@ struct Geofence {
   double max_height_m = 4.0;   // above the pad
   double min_height_m = -0.5;  // the floor: below the deck (the pad is 0)
   void visit(ConfigVisitor& v);
-  void validate() const;
 };
 
 struct MissionTimings {
@@ -56,7 +54,6 @@ struct MissionTimings {
   double disarm_timeout_s = 10.0;         // --arm: disarming retried within this
   double abort_linger_s = 2.0;            // after an abort: heartbeat and logging go on this long, then exit 1
   void visit(ConfigVisitor& v);
-  void validate() const;
 };
 
 // The estimator diverged (abort) when any holds.
@@ -65,7 +62,6 @@ struct DivergenceRule {
   int max_fallback_steps = 25;          // consecutive steps whose solve fell back (0.25 s at 100 Hz)
   double max_x0_from_measurement_m = 1.0;  // |x0 - newest measurement| in position (x0 is predicted ahead by the delay)
   void visit(ConfigVisitor& v);
-  void validate() const;
 };
 
 struct RuntimeConfig {
@@ -83,7 +79,6 @@ struct RuntimeConfig {
   bool realtime = true;  // try SCHED_FIFO and mlockall (reported, never fatal)
   int realtime_priority = 50;
   void visit(ConfigVisitor& v);
-  void validate() const;
 };
 
 }  // namespace coni::runtime

@@ -25,17 +25,16 @@
 namespace coni::vehicle_sim {
 
 struct AutopilotConfig {
-  double offboard_loss_timeout_s = 1.0;   // COM_OF_LOSS_T: no setpoint this long leaves OFFBOARD, in [0.1, 60]
-  double arming_refused_after_boot_s = 2.0;  // "Preflight Fail" until then, in [0, 600]
-  double offboard_stream_before_arming_s = 1.0;  // setpoints streaming this long before arming in OFFBOARD, in [0, 60]
-  double land_detect_s = 3.0;             // on the deck at low thrust this long: landed (disarm allowed), in [0, 60]
-  double land_thrust_fraction = 0.3;      // low thrust: the setpoint's thrust at most this fraction of hover, in [0, 1]
-  double obc_loss_timeout_s = 5.0;        // COM_OBC_LOSS_T: the mission computer lost, in [0.5, 600]
-  double heartbeat_period_s = 1.0;        // HEARTBEAT's period, in [0.05, 10]
+  double offboard_loss_timeout_s = 1.0;   // COM_OF_LOSS_T: no setpoint this long leaves OFFBOARD
+  double arming_refused_after_boot_s = 2.0;  // "Preflight Fail" until then
+  double offboard_stream_before_arming_s = 1.0;  // setpoints streaming this long before arming in OFFBOARD
+  double land_detect_s = 3.0;             // on the deck at low thrust this long: landed (disarm allowed)
+  double land_thrust_fraction = 0.3;      // low thrust: the setpoint's thrust at most this fraction of hover
+  double obc_loss_timeout_s = 5.0;        // COM_OBC_LOSS_T: the mission computer lost
+  double heartbeat_period_s = 1.0;        // HEARTBEAT's period
   bool ack_mode_change_twice = true;      // each accepted DO_SET_MODE ACKed twice, as PX4 sometimes does
-  double pilot_offboard_at_s = -1.0;      // a pilot switches to OFFBOARD and arms at this boot time (< 0: never), <= 3600
-  void visit(ConfigVisitor& v);
-  void validate() const;
+  double pilot_offboard_at_s = -1.0;      // a pilot switches to OFFBOARD and arms at this boot time (< 0: never)
+  void visit(ConfigVisitor& v);  // the fields with their ranges (validateConfig checks them)
 };
 
 // A message the autopilot sends (system 1, component 1).

@@ -31,11 +31,11 @@ inline constexpr std::uint8_t kLocalisationSystem = 3;
 
 
 struct StreamRates {
-  double autopilot_imu_hz = 50.0;       // HIGHRES_IMU of the quadrotor, in [1, 1000]
-  double attitude_hz = 50.0;            // ATTITUDE_QUATERNION, in [1, 1000]
-  double local_odometry_hz = 30.0;      // the autopilot's ODOMETRY in local NED, in [0, 1000] (0: off)
-  double timesync_hz = 10.0;            // the autopilot's own TIMESYNC requests, in [0, 100] (0: off)
-  void validate() const;
+  double autopilot_imu_hz = 50.0;       // HIGHRES_IMU of the quadrotor
+  double attitude_hz = 50.0;            // ATTITUDE_QUATERNION
+  double local_odometry_hz = 30.0;      // the autopilot's ODOMETRY in local NED (0: off)
+  double timesync_hz = 10.0;            // the autopilot's own TIMESYNC requests (0: off)
+  void visit(ConfigVisitor& v);  // the fields with their ranges
 };
 
 struct VehicleSimOptions {
@@ -61,6 +61,9 @@ struct VehicleSimOptions {
   bool forward_heartbeats = true;
   double truth_period_s = 0.01;           // a truth-log row this often
   bool keep_truth = true;
+  // The fields with their ranges (the reference is not a field); validateConfig checks them
+  // and validate() the test hooks, whose NaN (never) no range holds.
+  void visit(ConfigVisitor& v);
   void validate() const;
 };
 

@@ -35,10 +35,23 @@ struct LocalisationModel {
   bool has_velocity = true;
 };
 
+// The estimator as docs/estimator.md measured it: on an exact rate loop in still air, so with
+// the process noise of such a flight (white rate 0.03, bias walk 0.05, the bias started at 0.3
+// m/s^2) and no W-fixed bias, where the defaults are tuned for the realistic flight's (the
+// estimator's header). A test that wants another sets it.
+inline EstimatorConfig measuredEstimator() {
+  EstimatorConfig config;
+  config.rate_noise_radps_rthz = 0.03;
+  config.bias_walk_mps3_rthz = 0.05;
+  config.initial_bias_sigma_mps2 = 0.3;
+  config.estimate_world_bias = false;
+  return config;
+}
+
 struct FlightSetup {
   sim::SimulatorConfig simulator;
   LocalisationModel localisation;
-  EstimatorConfig estimator;
+  EstimatorConfig estimator = measuredEstimator();
   double forward_delay_s = 0.0;  // the estimator's inputs beside its config
   Eigen::Vector3d rotor_drag_B_per_s = Eigen::Vector3d::Zero();
   double duration_s = 4.0;

@@ -595,7 +595,7 @@ TEST(Estimator, WorldBiasStateTakesUpTheDragOfAWindConstantInW) {
   setup.simulator.vehicle.drag.body_drag_per_m = 0.0;
   setup.simulator.wind.mean_W_mps = wind_W;
   setup.duration_s = 12.0;
-  setup.estimator.initial_bias_sigma_mps2 = 1.0;  // the library's walk in N (0.05): the turning part must go to b_W
+  setup.estimator.initial_bias_sigma_mps2 = 1.0;  // the measured walk in N (0.05): the turning part must go to b_W
   FlightSetup without = setup;
   setup.estimator.estimate_world_bias = true;
   const std::vector<FlightSample> with_state = fly(setup), no_state = fly(without);

@@ -83,6 +83,17 @@ const char* resetReasonName(ResetReason reason) {
   return "unknown";
 }
 
+// Why the defaults are what they are, measured in flight (docs/onboard.md). The bias starts
+// wide: it holds the thrust-scale error too (8 % of hover, 0.8 m/s^2, in the realistic
+// profile), which 0.3 m/s^2 would take seconds to reach. It walks fast: drag in a wind
+// constant in W turns in N at the target's yaw rate (0.9 m/s^2 turning at 0.71 rad/s), which
+// 0.05 m/s^3/sqrt(Hz) follows late (e_true 0.14 against 0.034 m with 1.0, drag and wind alone).
+// Faster is not better: behind 0.3 s of estimate latency the bias is barely observable, and
+// e_true grows from 0.054 m with 1 to 0.117 with 1.5 and 0.49 with 3. The rate noise is wide:
+// the rate loop does not follow w exactly (its gyro bias, a centre-of-gravity torque), and at
+// 0.03 the gate rejects good measurements and the filter resets. The W-fixed bias follows
+// drag in a steady wind where the walk in N cannot (the realistic Table I's rows 9-12: e_true
+// 7 to 9 % lower with it and the controller's turn_world_bias).
 void EstimatorConfig::visit(ConfigVisitor& v) {
   v.field("measurement_latency_s", measurement_latency_s, "addMeasurementReceived: a measurement describes this long before it arrives",
           Range::closed(0.0, 1.0));

@@ -7,29 +7,6 @@
 
 namespace coni::onboard {
 
-estimation::EstimatorConfig EstimatorSection::defaultFilter() {
-  estimation::EstimatorConfig filter;
-  // The estimator library's defaults, but tuned for flight (docs/controller.md has the
-  // measurements). The bias starts wide: in flight it holds the thrust-scale error too (8 %
-  // of hover, 0.8 m/s^2, in the realistic profile), which the library's 0.3 m/s^2 would take
-  // seconds to reach. It walks fast: drag in a wind constant in W turns in N at the target's
-  // yaw rate (0.9 m/s^2 turning at 0.71 rad/s), which 0.05 m/s^3/sqrt(Hz) follows late
-  // (e_true 0.14 against 0.034 m with 1.0, drag and wind alone). Faster is not better: gusts
-  // would want 3 (the realistic Table I's row 9: e_true 0.116 m with 1, 0.108 with 3), but
-  // behind 0.3 s of estimate latency the bias is barely observable and the flight's e_true
-  // grows from 0.054 m with 1 to 0.117 with 1.5 and 0.49 with 3. The rate noise is wide: the
-  // rate loop does not follow w exactly (its gyro bias, a centre-of-gravity torque it winds
-  // up against), and at 0.03 the gate rejects good measurements and the filter resets.
-  filter.initial_bias_sigma_mps2 = 1.0;
-  filter.bias_walk_mps3_rthz = 1.0;
-  filter.rate_noise_radps_rthz = 0.3;
-  // Drag in a steady wind is fixed in W: a second bias turning in N follows it where the walk
-  // in N cannot (the realistic Table I's rows 9-12: e_true 7 to 9 % lower with it and
-  // turn_world_bias; docs/onboard.md).
-  filter.estimate_world_bias = true;
-  return filter;
-}
-
 void EstimatorSection::visit(ConfigVisitor& v) {
   v.field("enabled", enabled,
           "the MPC runs on the relative-state estimator's output, predicted to when the command applies (false: on the "

@@ -13,6 +13,11 @@
 
 namespace coni::estimation {
 
+// The defaults are the ones the controller flies (docs/estimator.md, docs/onboard.md give the
+// measurements): they are tuned for flight, where the bias also holds the thrust-scale error
+// (initial_bias_sigma_mps2), drag in a steady wind turns in N at the target's yaw rate
+// (bias_walk_mps3_rthz, estimate_world_bias) and the rate loop does not follow w exactly
+// (rate_noise_radps_rthz).
 struct EstimatorConfig {
   double measurement_latency_s = 0.0;      // addMeasurementReceived(): the measurement describes this long before arrival
   double imu_latency_s = 0.0;              // addImuReceived(): the sample describes this long before arrival
@@ -22,14 +27,14 @@ struct EstimatorConfig {
   double gate_probability = 0.9995;        // chi-square gate: share of consistent measurements accepted; 1: no gate
   int reset_after_rejections = 15;         // this many rejections in a row re-anchor the filter at the last one
   double accel_noise_mps2_rthz = 0.1;      // process noise: white acceleration on v
-  double rate_noise_radps_rthz = 0.03;     // process noise: white body rate on the attitude (rate-loop error)
+  double rate_noise_radps_rthz = 0.3;      // process noise: white body rate on the attitude (rate-loop error)
   bool estimate_bias = true;               // the specific-force bias state (absorbs IMU bias, thrust scale, drag)
-  double bias_walk_mps3_rthz = 0.05;       // white noise driving d(bias)/dt
-  bool estimate_world_bias = false;        // a second bias, constant in W (drag in a steady wind): turns in N as -Omega x b_W
+  double bias_walk_mps3_rthz = 1.0;        // white noise driving d(bias)/dt
+  bool estimate_world_bias = true;         // a second bias, constant in W (drag in a steady wind): turns in N as -Omega x b_W
   double world_bias_walk_mps3_rthz = 0.15;  // white noise driving its rate in W (gusts)
   double initial_world_bias_sigma_mps2 = 1.0;  // its sigma at a (re)start
   double initial_velocity_sigma_mps = 2.0; // at a (re)start from a measurement without velocity
-  double initial_bias_sigma_mps2 = 0.3;    // at a (re)start
+  double initial_bias_sigma_mps2 = 1.0;    // at a (re)start
   std::string frame_source = "filtered";   // Omega for prediction and output: filtered (frame filter) or raw (samples)
   double max_step_s = 0.005;               // longest RK4 step of the prediction
   double measurement_timeout_s = 0.2;      // status predicting when the newest fused measurement is older

@@ -24,13 +24,12 @@ struct EstimatorSection {
   bool known_delays = true;  // the closed loop: inputs fused at their stamps, forward_delay_s = the mean command delay
   bool turn_world_bias = true;  // the MPC turns the estimator's W-fixed bias with W over its horizon (false: f held, as in the paper)
   double forward_delay_s = 0.0;  // with known_delays false: how far past the time asked the output is predicted
-  estimation::EstimatorConfig filter = defaultFilter();  // its keys sit beside the ones above
+  estimation::EstimatorConfig filter;  // its keys sit beside the ones above; its defaults are the estimator's own
   void visit(ConfigVisitor& v);
   void validate() const;
   // How far the estimator predicts: with known_delays the mean command delay the vehicle knows,
   // else forward_delay_s.
   double forwardDelay_s(double command_delay_s) const;
-  static estimation::EstimatorConfig defaultFilter();
 };
 
 struct BetaSection {

@@ -3,6 +3,7 @@ include(GoogleTest)
 add_executable(coni_tests
   test_rotation.cpp
   test_config.cpp
+  test_config_docs.cpp
   test_files.cpp
   test_round_trip.cpp
   test_jet.cpp

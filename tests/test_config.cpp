@@ -1,10 +1,14 @@
 #include <cmath>
+#include <limits>
+#include <stdexcept>
 
 #include <gtest/gtest.h>
 
 #include "coni/common/config.hpp"
+#include "coni/runtime/runtime_config.hpp"
 #include "coni/sim/flight_rules.hpp"
 #include "coni/sim/simulator.hpp"
+#include "coni/study/sweep_spec.hpp"
 
 namespace coni {
 namespace {
@@ -299,6 +303,76 @@ TEST(FlightRules, APlanFliesThreeLapsOrFiveSecondsMoreAndLandsWithin5cm) {
   EXPECT_EQ(rules.duration_s, 24.0);
   EXPECT_FALSE(rules.stop_at_touchdown);
   EXPECT_EQ(rules.lap_period_s, 8.0);
+}
+
+// The schema is what the writer prints and the checker checks: each field's path from the
+// sections, its value as YAML and its declared range.
+TEST(ConfigSchema, NamesEveryFieldByItsPathWithItsValueAndRange) {
+  const SimulatorConfig defaults;  // named: GCC 12 warns falsely (-Wmaybe-uninitialized) on a temporary here
+  const std::vector<ConfigEntry> schema = configSchema(defaults);
+  const auto find = [&](const std::string& path) {
+    for (const ConfigEntry& entry : schema)
+      if (entry.path == path) return entry;
+    ADD_FAILURE() << path << " not in the schema";
+    return ConfigEntry{};
+  };
+  const ConfigEntry speed = find("motion.speed_mps");
+  EXPECT_EQ(speed.value, formatNumber(defaults.motion.speed_mps));
+  ASSERT_TRUE(speed.has_range);
+  EXPECT_EQ(speed.range.text(), "in [0, 30]");
+  EXPECT_TRUE(find("motion").container);
+  EXPECT_FALSE(find("motion.type").has_range);
+  // The writer's comment carries the same range text.
+  EXPECT_NE(defaultsAsYaml<SimulatorConfig>().find("  speed_mps: " + speed.value + "  # " + speed.doc + "; " + speed.range.text() + "\n"),
+            std::string::npos);
+}
+
+// A key named in code comes from its declaration: the path of a member, a section's too.
+TEST(ConfigSchema, FieldPathNamesAMemberAsItsDeclarationDoes) {
+  const SimulatorConfig config;
+  EXPECT_EQ(fieldPath(config, config.motion.speed_mps), "motion.speed_mps");
+  EXPECT_EQ(fieldPath(config, config.motion), "motion");  // not its first field, at the same address
+  EXPECT_EQ(fieldPath(config, config.seed), "seed");
+  const study::SweepSpec spec;
+  EXPECT_EQ(fieldPath(spec, spec.v_mps), "v_mps");
+  EXPECT_EQ(configTopLevelKeys(spec).front(), "name");
+  EXPECT_THROW(fieldPath(spec, spec.r_m.bounds), std::logic_error);  // not a visited field
+}
+
+// An open bound is still a finite one: infinity is outside every declared range.
+TEST(ConfigSchema, RangesRefuseNonFiniteValues) {
+  EXPECT_TRUE(Range::above(0.0).contains(1e300));
+  EXPECT_FALSE(Range::above(0.0).contains(std::numeric_limits<double>::infinity()));
+  EXPECT_FALSE(Range::finite().contains(std::nan("")));
+  EXPECT_EQ(Range::above(0.0).text(), "> 0");
+  EXPECT_EQ(Range::below(0.0).text(), "< 0");
+  EXPECT_EQ(Range::atLeast(1).text(), "at least 1");
+}
+
+// A section's field is named once by its path from the sections, its range declared with
+// it: the runtime's clocks and ids (their own configs, checked as sections).
+TEST(ConfigSchema, TheRuntimesSectionsNameTheirFieldsOnce) {
+  const auto errorOf = [](const runtime::RuntimeConfig& config) {
+    try {
+      validateConfig(config);
+    } catch (const InputError& error) {
+      return std::string(error.what());
+    }
+    return std::string("accepted");
+  };
+  runtime::RuntimeConfig config;
+  EXPECT_EQ(errorOf(config), "accepted");
+  config.arrival_clock.window_s = -1.0;
+  EXPECT_EQ(errorOf(config), "arrival_clock.window_s: must be > 0, got -1");
+  config = {};
+  config.timesync.min_samples = 65;
+  EXPECT_EQ(errorOf(config), "timesync.min_samples: must be in [1, 64], got 65");
+  config = {};
+  config.geofence.min_height_m = 0.0;
+  EXPECT_EQ(errorOf(config), "geofence.min_height_m: must be < 0, got 0");
+  config = {};
+  config.systems.target = 1;
+  EXPECT_EQ(errorOf(config), "systems.target: must differ from autopilot (1), got 1");
 }
 
 }  // namespace

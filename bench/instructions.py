@@ -111,6 +111,23 @@ def check(result, ceilings_path, partial):
     return 1 if failures else 0
 
 
+def update(result, ceilings_path):
+    """Writes the measured counts into the ceilings file (one line a workload), the rest kept."""
+    with open(ceilings_path) as f:
+        ceilings = json.load(f)
+    ceilings["build"] = result["build"]
+    for name, got in result["workloads"].items():
+        entry = ceilings["workloads"].setdefault(name, {})
+        entry["instructions_per_call"], entry["calls"] = got["instructions_per_call"], got["calls"]
+    lines = ['  "%s": %s' % (name, json.dumps(entry)) for name, entry in ceilings["workloads"].items()]
+    text = '{\n  "about": %s,\n  "build": %s,\n  "workloads": {\n  %s\n  }\n}\n' % (
+        json.dumps(ceilings["about"]), json.dumps(ceilings["build"]), ",\n  ".join(lines))
+    with open(ceilings_path + ".tmp", "w") as f:
+        f.write(text)
+    os.replace(ceilings_path + ".tmp", ceilings_path)
+    log("instructions.py: wrote the measured counts into " + ceilings_path)
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--program", required=True, help="build/bench/coni_instructions")
@@ -119,6 +136,7 @@ def main():
     parser.add_argument("--only", default=None, help="one workload")
     parser.add_argument("--all", action="store_true", help="the gate's workloads and the 20 s flight (half a minute more)")
     parser.add_argument("--check", metavar="CEILINGS", help="hold the counts to this ceilings file")
+    parser.add_argument("--update", action="store_true", help="with --check: write the counts into it instead (a deliberate change)")
     args = parser.parse_args()
     isa = args.isa
     if isa is None:
@@ -129,7 +147,9 @@ def main():
     result, seconds = measure(args.program, args.valgrind, isa, args.only, args.all)
     result["valgrind_seconds"] = round(seconds, 2)
     print(json.dumps(result, indent=2))
-    if args.check:
+    if args.check and args.update:
+        update(result, args.check)
+    elif args.check:
         sys.exit(check(result, args.check, args.only is not None))
 
 

@@ -25,6 +25,8 @@ add_executable(coni_tests
   test_contact.cpp
   test_ring_crossing.cpp
   test_estimation.cpp
+  test_estimation_fast.cpp
+  reference/plain_estimator.cpp
   test_estimation_frame.cpp
   test_realism.cpp
   test_faults.cpp

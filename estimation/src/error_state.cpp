@@ -4,6 +4,7 @@
 #include <numbers>
 
 #include "coni/common/rotation.hpp"
+#include "coni/mpc/kernel_isa.hpp"
 
 namespace coni::estimation {
 
@@ -23,14 +24,19 @@ FilterState predictStep(const FilterState& state, const mpc::InputVector& u, con
   next.world_bias_N_mps2 = turn * state.world_bias_N_mps2;
   if (Phi) {
     // e -> x: q = q_hat (x) (1, dtheta / 2); x' -> e': dtheta' = 2 vec(q_hat'^* (x) q' / |q'|).
-    Eigen::Matrix<double, mpc::kStateSize, 9> in = Eigen::Matrix<double, mpc::kStateSize, 9>::Zero();
-    in.topLeftCorner<6, 6>().setIdentity();
-    in.block<4, 3>(6, 6) = 0.5 * quaternionLeftMatrix(state.x.segment<4>(6)).rightCols<3>();
-    Eigen::Matrix<double, 9, mpc::kStateSize> out = Eigen::Matrix<double, 9, mpc::kStateSize>::Zero();
-    out.topLeftCorner<6, 6>().setIdentity();
+    // Both maps are the identity on p and v, so M = out A in is formed from A's blocks: the
+    // q rows through out's 3 x 4 block, the q columns through in's 4 x 3 block
+    // (tests/reference/plain_estimator.cpp has the dense product it replaces).
+    const Eigen::Matrix<double, 4, 3> in_q = 0.5 * quaternionLeftMatrix(state.x.segment<4>(6)).rightCols<3>();
     const Eigen::Vector4d q = next.x.segment<4>(6);
-    out.block<3, 4>(6, 6) = (2.0 / q_norm) * quaternionLeftMatrix(Eigen::Vector4d(q(0), -q(1), -q(2), -q(3))).bottomRows<3>();
-    const Eigen::Matrix<double, 9, 9> M = out * A * in;
+    const Eigen::Matrix<double, 3, 4> out_q =
+        (2.0 / q_norm) * quaternionLeftMatrix(Eigen::Vector4d(q(0), -q(1), -q(2), -q(3))).bottomRows<3>();
+    Eigen::Matrix<double, 9, mpc::kStateSize> outA;
+    outA.topRows<6>() = A.topRows<6>();
+    outA.bottomRows<3>().noalias() = out_q.lazyProduct(A.bottomRows<4>());
+    Eigen::Matrix<double, 9, 9> M;
+    M.leftCols<6>() = outA.leftCols<6>();
+    M.rightCols<3>().noalias() = outA.rightCols<4>().lazyProduct(in_q);
     Phi->setZero();
     Phi->topLeftCorner<9, 9>() = M;
     // The bias acts as a constant acceleration: int_0^h Phi(h, s) E_v ds by the trapezoid rule.
@@ -43,6 +49,71 @@ FilterState predictStep(const FilterState& state, const mpc::InputVector& u, con
     Phi->block<3, 3>(12, 12) = turn;
   }
   return next;
+}
+
+namespace {
+
+// Built twice, as mpc's hot kernels are (coni/mpc/kernel_isa.hpp): for AVX2 and FMA and for
+// the baseline x86-64, the variant mpc::kernelIsa() names taken at each call.
+__attribute__((always_inline)) inline void propagateCovarianceBody(const ErrorMatrix& Phi, ErrorMatrix& P) {
+  // Phi = [M C; 0 D], D = diag(I, turn): only its first nine rows and the turn block of its
+  // last three are not the identity. Written on the column-major arrays: at 15 x 15 Eigen's
+  // general product spends more on packing than on the arithmetic, and its coefficient-based
+  // one does not vectorise over blocks nine rows tall.
+  constexpr int n = kErrorSize;
+  const double* phi = Phi.data();
+  double* p = P.data();
+  double Y[n * n];  // Phi P, by columns
+  for (int j = 0; j < n; ++j) {
+    double y[9] = {};
+    for (int k = 0; k < n; ++k) {
+      const double a = p[k + n * j];
+#pragma GCC unroll 9
+      for (int r = 0; r < 9; ++r) y[r] += phi[r + n * k] * a;
+    }
+    for (int r = 0; r < 9; ++r) Y[r + n * j] = y[r];
+    for (int r = 9; r < 12; ++r) Y[r + n * j] = p[r + n * j];
+    for (int r = 12; r < n; ++r)
+      Y[r + n * j] = phi[r + n * 12] * p[12 + n * j] + phi[r + n * 13] * p[13 + n * j] + phi[r + n * 14] * p[14 + n * j];
+  }
+  // P = Y Phi', symmetric: column j from row j down, mirrored into row j.
+  for (int j = 0; j < n; ++j) {
+    double column[n] = {};
+    if (j < 9) {
+      for (int k = 0; k < n; ++k) {
+        const double a = phi[j + n * k];
+        for (int i = j; i < n; ++i) column[i] += Y[i + n * k] * a;
+      }
+    } else if (j < 12) {
+      for (int i = j; i < n; ++i) column[i] = Y[i + n * j];
+    } else {
+      for (int i = j; i < n; ++i)
+        column[i] = Y[i + n * 12] * phi[j + n * 12] + Y[i + n * 13] * phi[j + n * 13] + Y[i + n * 14] * phi[j + n * 14];
+    }
+    for (int i = j; i < n; ++i) {
+      p[i + n * j] = column[i];
+      p[j + n * i] = column[i];
+    }
+  }
+}
+
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(__AVX2__)
+__attribute__((target("avx2,fma"), noinline)) void propagateCovarianceAvx2Fma(const ErrorMatrix& Phi, ErrorMatrix& P) {
+  propagateCovarianceBody(Phi, P);
+}
+__attribute__((noinline)) void propagateCovarianceBaseline(const ErrorMatrix& Phi, ErrorMatrix& P) {
+  propagateCovarianceBody(Phi, P);
+}
+#else
+void propagateCovarianceAvx2Fma(const ErrorMatrix& Phi, ErrorMatrix& P) { propagateCovarianceBody(Phi, P); }
+void propagateCovarianceBaseline(const ErrorMatrix& Phi, ErrorMatrix& P) { propagateCovarianceBody(Phi, P); }
+#endif
+
+}  // namespace
+
+void propagateCovariance(const ErrorMatrix& Phi, ErrorMatrix& P) {
+  if (mpc::kernelIsa() == mpc::KernelIsa::kAvx2Fma) propagateCovarianceAvx2Fma(Phi, P);
+  else propagateCovarianceBaseline(Phi, P);
 }
 
 FilterState inject(const FilterState& state, const ErrorVector& e) {

@@ -1,6 +1,7 @@
 #include "coni/estimation/relative_state_estimator.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 
@@ -29,13 +30,18 @@ double gateThreshold(int dof, double probability) {
   return probability >= 1.0 ? std::numeric_limits<double>::infinity() : chiSquareQuantile(dof, probability);
 }
 
-// One Kalman update of the error state with M measured components (H selects them).
+// One Kalman update of the error state with M measured components: H selects the error's
+// components `sel` (H = rows sel of the identity), which the products below use instead of
+// forming H (tests/reference/plain_estimator.cpp has the dense form they replace).
 template <int M>
-bool kalmanUpdate(FilterState& s, ErrorMatrix& P, const Eigen::Matrix<double, M, kErrorSize>& H,
-                  const Eigen::Matrix<double, M, 1>& y, const Eigen::Matrix<double, M, 1>& r2, double gate) {
+bool kalmanUpdate(FilterState& s, ErrorMatrix& P, const std::array<int, M>& sel, const Eigen::Matrix<double, M, 1>& y,
+                  const Eigen::Matrix<double, M, 1>& r2, double gate) {
   using Square = Eigen::Matrix<double, M, M>;
-  const Eigen::Matrix<double, kErrorSize, M> PHt = P * H.transpose();
-  Square S = H * PHt;
+  Eigen::Matrix<double, kErrorSize, M> PHt;  // P H'
+  for (int m = 0; m < M; ++m) PHt.col(m) = P.col(sel[m]);
+  Square S;  // H P H' + R
+  for (int a = 0; a < M; ++a)
+    for (int b = 0; b < M; ++b) S(a, b) = PHt(sel[a], b);
   S.diagonal() += r2;
   const Eigen::LLT<Square> llt(S);
   if (llt.info() != Eigen::Success) return false;
@@ -43,13 +49,25 @@ bool kalmanUpdate(FilterState& s, ErrorMatrix& P, const Eigen::Matrix<double, M,
   if (!(d2 <= gate)) return false;
   const Eigen::Matrix<double, kErrorSize, M> K = llt.solve(PHt.transpose()).transpose();
   const ErrorVector e = K * y;
-  // Joseph form: stays symmetric positive semi-definite under round-off.
-  const ErrorMatrix IKH = ErrorMatrix::Identity() - K * H;
-  P = IKH * P * IKH.transpose() + K * r2.asDiagonal() * K.transpose();
-  // The error is now about the corrected attitude: e' = G e, G = I - [dtheta / 2]x on its block.
-  ErrorMatrix G = ErrorMatrix::Identity();
-  G.block<3, 3>(6, 6) -= 0.5 * skew(e.segment<3>(6));
-  P = G * P * G.transpose();
+  // Joseph form, (I - K H) P (I - K H)' + K R K': stays symmetric positive semi-definite
+  // under round-off. (I - K H) X = X - K (rows sel of X); X (I - K H)' = X - (columns sel of X) K'.
+  Eigen::Matrix<double, M, kErrorSize> HP;
+  for (int m = 0; m < M; ++m) HP.row(m) = P.row(sel[m]);
+  ErrorMatrix X = P;
+  X.noalias() -= K.lazyProduct(HP);
+  Eigen::Matrix<double, kErrorSize, M> Xs;
+  for (int m = 0; m < M; ++m) Xs.col(m) = X.col(sel[m]);
+  const Eigen::Matrix<double, kErrorSize, M> KR = K * r2.asDiagonal();
+  P = X;
+  P.noalias() -= Xs.lazyProduct(K.transpose());
+  P.noalias() += KR.lazyProduct(K.transpose());
+  // The error is now about the corrected attitude: e' = G e, G = I - [dtheta / 2]x on its
+  // block: G P changes rows 6-8 only, (G P) G' columns 6-8 only.
+  const Eigen::Matrix3d E = -0.5 * skew(e.segment<3>(6));
+  const Eigen::Matrix<double, 3, kErrorSize> rows = E.lazyProduct(P.middleRows<3>(6));
+  P.middleRows<3>(6) += rows;
+  const Eigen::Matrix<double, kErrorSize, 3> cols = P.middleCols<3>(6).lazyProduct(E.transpose());
+  P.middleCols<3>(6) += cols;
   P = 0.5 * (P + P.transpose()).eval();
   s = inject(s, e);
   return true;
@@ -348,7 +366,7 @@ void RelativeStateEstimator::predict(FilterState& s, ErrorMatrix& P, double t_fr
       if (drag_) frame.drag_N_per_s = mpc::rotorDragInN(fromWxyz(s.x.segment<4>(6)), rotor_drag_B_per_s_);
       ErrorMatrix Phi;
       s = predictStep(s, u, frame, h, &Phi);
-      P = Phi * P * Phi.transpose();
+      propagateCovariance(Phi, P);
       // White acceleration integrated exactly into p and v; white rate into dtheta; the bias walk.
       P.block<3, 3>(0, 0).diagonal().array() += qa2 * h * h * h / 3.0;
       P.block<3, 3>(0, 3).diagonal().array() += qa2 * h * h / 2.0;
@@ -367,9 +385,13 @@ void RelativeStateEstimator::followRateJump(FilterState& s, ErrorMatrix& P, cons
   // v = R_NW (tdot_B - tdot_N) - Omega x p: a step in Omega is a step -jump x p in v.
   const Eigen::Vector3d p = s.x.segment<3>(0);
   s.x.segment<3>(3) -= jump.cross(p);
-  ErrorMatrix J = ErrorMatrix::Identity();
-  J.block<3, 3>(3, 0) = -skew(jump);
-  P = J * P * J.transpose();
+  // P = J P J' with J = I + E, E = -[jump]x in the (v, p) block: J P changes rows 3-5 only
+  // (by E times rows 0-2, which it leaves), then (J P) J' columns 3-5 only (by its columns 0-2).
+  const Eigen::Matrix3d E = -skew(jump);
+  const Eigen::Matrix<double, 3, kErrorSize> rows = E.lazyProduct(P.topRows<3>());
+  P.middleRows<3>(3) += rows;
+  const Eigen::Matrix<double, kErrorSize, 3> cols = P.leftCols<3>().lazyProduct(E.transpose());
+  P.middleCols<3>(3) += cols;
 }
 
 void RelativeStateEstimator::anchor(const Measurement& m, FilterState& s, ErrorMatrix& P) const {
@@ -393,21 +415,17 @@ bool RelativeStateEstimator::update(const Measurement& m, FilterState& s, ErrorM
   const double p2 = config_.position_sigma_m * config_.position_sigma_m;
   const double a2 = config_.attitude_sigma_rad * config_.attitude_sigma_rad;
   if (m.has_velocity) {
-    Eigen::Matrix<double, 9, kErrorSize> H = Eigen::Matrix<double, 9, kErrorSize>::Zero();
-    H.leftCols<9>().setIdentity();
     Eigen::Matrix<double, 9, 1> y, r2;
     y << m.z.p_N_m - estimate.p_N_m, m.z.v_N_mps - estimate.v_N_mps, attitude;
     const double v2 = config_.velocity_sigma_mps * config_.velocity_sigma_mps;
     r2 << p2, p2, p2, v2, v2, v2, a2, a2, a2;
-    return kalmanUpdate<9>(s, P, H, y, r2, gate ? gate_with_velocity_ : std::numeric_limits<double>::infinity());
+    return kalmanUpdate<9>(s, P, {0, 1, 2, 3, 4, 5, 6, 7, 8}, y, r2,
+                           gate ? gate_with_velocity_ : std::numeric_limits<double>::infinity());
   }
-  Eigen::Matrix<double, 6, kErrorSize> H = Eigen::Matrix<double, 6, kErrorSize>::Zero();
-  H.block<3, 3>(0, 0).setIdentity();
-  H.block<3, 3>(3, 6).setIdentity();
   Eigen::Matrix<double, 6, 1> y, r2;
   y << m.z.p_N_m - estimate.p_N_m, attitude;
   r2 << p2, p2, p2, a2, a2, a2;
-  return kalmanUpdate<6>(s, P, H, y, r2, gate ? gate_without_velocity_ : std::numeric_limits<double>::infinity());
+  return kalmanUpdate<6>(s, P, {0, 1, 2, 6, 7, 8}, y, r2, gate ? gate_without_velocity_ : std::numeric_limits<double>::infinity());
 }
 
 void RelativeStateEstimator::fuse(Measurement& m, FilterState& s, ErrorMatrix& P, bool& valid) {

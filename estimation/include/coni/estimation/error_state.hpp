@@ -30,6 +30,10 @@ struct FilterState {
 FilterState predictStep(const FilterState& state, const mpc::InputVector& u, const mpc::FrameMotion& frame, double h_s,
                         ErrorMatrix* Phi = nullptr);
 
+// P = Phi P Phi' for a Phi as predictStep makes it (the bias rows the identity and the
+// turn of b_W), by its blocks: the same to round-off as the dense product.
+void propagateCovariance(const ErrorMatrix& Phi, ErrorMatrix& P);
+
 // state (+) e: p, v, b, b_W added, q_hat (x) exp(dtheta), renormalised.
 FilterState inject(const FilterState& state, const ErrorVector& e);
 // The e with inject(from, e) == to (dtheta the shortest rotation).

@@ -1,0 +1,181 @@
+// The estimator's structured covariance products against the dense ones they replaced
+// (tests/reference/plain_estimator.cpp): the same inputs, the same estimates to round-off.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+#include <string>
+
+#include "coni/common/rotation.hpp"
+#include "coni/estimation/error_state.hpp"
+#include "coni/estimation/relative_state_estimator.hpp"
+#include "coni/mpc/kernel_isa.hpp"
+#include "coni/onboard/onboard_config.hpp"
+#include "reference/plain_estimator.hpp"
+
+namespace coni::estimation {
+namespace {
+
+// Relative to the value's scale (at least 1): the products sum in another order, so each
+// entry may differ by a few units in the last place, amplified by the filter's recursion over
+// a few hundred steps; 1e-12 leaves three orders of magnitude above what was seen.
+constexpr double kTolerance = 1e-12;
+
+double scaledDifference(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
+  return ((a - b).array().abs() / a.array().abs().max(1.0)).maxCoeff();
+}
+
+FilterState someState(std::mt19937& random) {
+  std::normal_distribution<double> normal;
+  FilterState s;
+  for (int i = 0; i < 6; ++i) s.x(i) = normal(random);
+  const Eigen::Quaterniond q(Eigen::AngleAxisd(0.7, Eigen::Vector3d(normal(random), normal(random), 1.0).normalized()));
+  s.x.segment<4>(6) = toWxyz(q);
+  s.bias_N_mps2 = 0.3 * Eigen::Vector3d(normal(random), normal(random), normal(random));
+  s.world_bias_N_mps2 = 0.5 * Eigen::Vector3d(normal(random), normal(random), normal(random));
+  return s;
+}
+
+TEST(EstimatorFast, PredictStepEqualsTheDenseTransition) {
+  // The transition Phi formed from A's blocks is the dense out * A * in to round-off, and the
+  // state is the same computation.
+  std::mt19937 random(7);
+  for (int trial = 0; trial < 20; ++trial) {
+    const FilterState s = someState(random);
+    mpc::FrameMotion frame;
+    frame.specific_force_N_mps2 = {0.3, -0.2, 9.9};
+    frame.rate_N_radps = {0.05 * trial, -0.1, 0.7};
+    frame.angular_accel_N_radps2 = {0.0, 0.2, -0.1};
+    const mpc::InputVector u(9.5 + 0.1 * trial, 0.3, -0.2, 0.1);
+    ErrorMatrix fast, plain;
+    const FilterState a = predictStep(s, u, frame, 0.005, &fast);
+    const FilterState b = plain::predictStep(s, u, frame, 0.005, &plain);
+    EXPECT_EQ(a.x, b.x);
+    EXPECT_LE(scaledDifference(fast, plain), 1e-14) << trial;
+  }
+}
+
+TEST(EstimatorFast, PropagateCovarianceEqualsTheDenseProduct) {
+  // P = Phi P Phi' by blocks against the dense triple product, on a random covariance, in
+  // both kernel variants; the result exactly symmetric.
+  const mpc::KernelIsa chosen = mpc::kernelIsa();
+  for (const mpc::KernelIsa isa : {mpc::KernelIsa::kBaseline, mpc::KernelIsa::kAvx2Fma}) {
+  if (!mpc::setKernelIsa(isa)) continue;
+  std::mt19937 random(11);
+  std::normal_distribution<double> normal;
+  for (int trial = 0; trial < 20; ++trial) {
+    const FilterState s = someState(random);
+    mpc::FrameMotion frame;
+    frame.rate_N_radps = {0.1, 0.2, 0.7};
+    ErrorMatrix Phi;
+    predictStep(s, mpc::InputVector(9.81, 0.1, 0.2, 0.3), frame, 0.005, &Phi);
+    ErrorMatrix L;
+    for (int i = 0; i < kErrorSize * kErrorSize; ++i) L(i) = normal(random);
+    ErrorMatrix P = L * L.transpose();
+    const ErrorMatrix dense = Phi * P * Phi.transpose();
+    propagateCovariance(Phi, P);
+    EXPECT_LE(scaledDifference(P, dense), 1e-14) << mpc::kernelIsaName(isa) << " " << trial;
+    EXPECT_EQ(P, P.transpose());
+  }
+  }
+  mpc::setKernelIsa(chosen);
+}
+
+// A flight's inputs, made up and seeded: IMU at 200 Hz with a turning, accelerating frame,
+// measurements at 100 Hz `latency_s` late with noise, some outliers (the gate's rejections),
+// a rejection streak (a re-anchor), an IMU gap (a reset), commands at 100 Hz.
+struct Scenario {
+  EstimatorConfig config;
+  double forward_delay_s = 0.02;
+  Eigen::Vector3d drag_B_per_s = Eigen::Vector3d::Zero();
+  double latency_s = 0.02;
+  bool has_velocity = true;
+};
+
+template <class Estimator>
+std::vector<EstimatorOutput> fly(const Scenario& scenario) {
+  Estimator estimator(scenario.config, scenario.forward_delay_s, scenario.drag_B_per_s);
+  std::mt19937 random(3);
+  std::normal_distribution<double> normal;
+  std::vector<EstimatorOutput> outputs;
+  for (int k = 0; k < 400; ++k) {  // 4 s of 10 ms periods
+    const double t = 0.01 * k;
+    for (int i = 1; i >= 0; --i) {
+      const double ts = t - 0.005 * i;
+      if (ts > 2.0 && ts < 2.15) continue;  // an IMU gap longer than max_imu_gap_s: a reset
+      mpc::FrameMotion imu;
+      imu.specific_force_N_mps2 = {0.4 * std::sin(ts), 0.7 * std::cos(0.7 * ts), 9.81 + 0.2 * std::sin(3 * ts)};
+      imu.rate_N_radps = {0.05 * std::sin(2 * ts), 0.03, 0.71 + 0.2 * std::sin(ts)};
+      estimator.addImu(ts, imu);
+    }
+    const double stamp = t - scenario.latency_s;
+    mpc::RelativeState measured;
+    measured.p_N_m = Eigen::Vector3d(-1.0 + 0.3 * std::sin(stamp), 0.2 * std::cos(stamp), 2.0) +
+                     0.02 * Eigen::Vector3d(normal(random), normal(random), normal(random));
+    measured.v_N_mps = Eigen::Vector3d(0.3 * std::cos(stamp), -0.2 * std::sin(stamp), 0.0) +
+                       0.02 * Eigen::Vector3d(normal(random), normal(random), normal(random));
+    measured.q_NB = Eigen::Quaterniond(Eigen::AngleAxisd(0.1 * std::sin(stamp), Eigen::Vector3d::UnitX()));
+    if (k % 37 == 0) measured.p_N_m.x() += 3.0;              // an outlier
+    if (k >= 300 && k < 320) measured.p_N_m.y() += 4.0;      // a streak: rejected until re-anchored
+    estimator.addMeasurement(stamp, measured, scenario.has_velocity);
+    mpc::Command command;
+    command.thrust_mps2 = 9.81 + 0.5 * std::sin(t);
+    command.rate_B_radps = {0.1 * std::sin(2 * t), -0.1 * std::cos(t), 0.4};
+    outputs.push_back(estimator.estimate(t));
+    estimator.addCommand(t + scenario.forward_delay_s, command);
+  }
+  return outputs;
+}
+
+void expectSameFlight(const Scenario& scenario, const std::string& name) {
+  const std::vector<EstimatorOutput> fast = fly<RelativeStateEstimator>(scenario);
+  const std::vector<EstimatorOutput> plain = fly<plain::RelativeStateEstimator>(scenario);
+  ASSERT_EQ(fast.size(), plain.size());
+  double worst = 0.0;
+  for (std::size_t k = 0; k < fast.size(); ++k) {
+    const EstimatorOutput& a = fast[k];
+    const EstimatorOutput& b = plain[k];
+    ASSERT_EQ(a.status, b.status) << name << " period " << k;
+    ASSERT_EQ(a.counts.measurements_accepted, b.counts.measurements_accepted) << name << " period " << k;
+    ASSERT_EQ(a.counts.measurements_rejected, b.counts.measurements_rejected) << name << " period " << k;
+    ASSERT_EQ(a.counts.resets, b.counts.resets) << name << " period " << k;
+    ASSERT_EQ(a.t_s, b.t_s);
+    worst = std::max(worst, scaledDifference(a.state.toVector(), b.state.toVector()));
+    worst = std::max(worst, scaledDifference(a.specific_force_bias_N_mps2, b.specific_force_bias_N_mps2));
+    worst = std::max(worst, scaledDifference(a.world_bias_N_mps2, b.world_bias_N_mps2));
+    worst = std::max(worst, scaledDifference(a.covariance_diagonal, b.covariance_diagonal));
+    worst = std::max(worst, scaledDifference(a.frame.specific_force_N_mps2, b.frame.specific_force_N_mps2));
+  }
+  EXPECT_LE(worst, kTolerance) << name;
+  ::testing::Test::RecordProperty("worst_" + std::to_string(static_cast<int>(mpc::kernelIsa())), std::to_string(worst));
+  // The scenario reaches every path it is meant to: accepted, rejected, re-anchored, reset.
+  EXPECT_GT(fast.back().counts.measurements_rejected, 10) << name;
+  EXPECT_GE(fast.back().counts.resets, 2) << name;
+}
+
+TEST(EstimatorFast, EstimatesEqualThePlainEstimatorsOverAFlight) {
+  // The default preset's filter (filtered frame, the W-fixed bias, rotor drag), and the
+  // library's variants: raw frame, no biases, measurements without velocity, 50 ms late; on
+  // each kernel variant this CPU has (the covariance propagation is built for both).
+  const mpc::KernelIsa chosen = mpc::kernelIsa();
+  for (const mpc::KernelIsa isa : {mpc::KernelIsa::kBaseline, mpc::KernelIsa::kAvx2Fma}) {
+    if (!mpc::setKernelIsa(isa)) continue;
+    SCOPED_TRACE(mpc::kernelIsaName(isa));
+  Scenario preset;
+  preset.config = onboard::EstimatorSection::defaultFilter();
+  preset.drag_B_per_s = {0.3, 0.3, 0.1};
+  expectSameFlight(preset, "default preset");
+  Scenario raw = preset;
+  raw.config.frame_source = "raw";
+  raw.latency_s = 0.05;
+  expectSameFlight(raw, "raw frame, 50 ms late");
+  Scenario plain_filter;
+  plain_filter.config.estimate_bias = false;
+  plain_filter.has_velocity = false;
+  expectSameFlight(plain_filter, "no bias, no velocity");
+  }
+  mpc::setKernelIsa(chosen);
+}
+
+}  // namespace
+}  // namespace coni::estimation

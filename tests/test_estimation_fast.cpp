@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <random>
 #include <string>
 
@@ -147,7 +148,9 @@ void expectSameFlight(const Scenario& scenario, const std::string& name) {
     worst = std::max(worst, scaledDifference(a.frame.specific_force_N_mps2, b.frame.specific_force_N_mps2));
   }
   EXPECT_LE(worst, kTolerance) << name;
-  ::testing::Test::RecordProperty("worst_" + std::to_string(static_cast<int>(mpc::kernelIsa())), std::to_string(worst));
+  char worst_text[32];
+  std::snprintf(worst_text, sizeof worst_text, "%.3g", worst);
+  ::testing::Test::RecordProperty(name + " " + mpc::kernelIsaName(mpc::kernelIsa()), worst_text);
   // The scenario reaches every path it is meant to: accepted, rejected, re-anchored, reset.
   EXPECT_GT(fast.back().counts.measurements_rejected, 10) << name;
   EXPECT_GE(fast.back().counts.resets, 2) << name;

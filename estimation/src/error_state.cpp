@@ -60,35 +60,43 @@ __attribute__((always_inline)) inline void propagateCovarianceBody(const ErrorMa
   // last three are not the identity. Written on the column-major arrays: at 15 x 15 Eigen's
   // general product spends more on packing than on the arithmetic, and its coefficient-based
   // one does not vectorise over blocks nine rows tall.
-  constexpr int n = kErrorSize;
+  // Columns are padded to 16 rows (four AVX2 vectors) so that the loops run whole vectors.
+  constexpr int n = kErrorSize, ld = 16;
   const double* phi = Phi.data();
   double* p = P.data();
-  double Y[n * n];  // Phi P, by columns
+  alignas(32) double Y[n * ld];  // Phi P, by columns
   for (int j = 0; j < n; ++j) {
-    double y[9] = {};
+    // Rows 0-11 of Phi P in one pass over Phi's columns (rows 9-11 of Phi are [0 I 0]: they
+    // reproduce P's rows exactly, and are taken from P below all the same).
+    double y[12] = {};
     for (int k = 0; k < n; ++k) {
       const double a = p[k + n * j];
-#pragma GCC unroll 9
-      for (int r = 0; r < 9; ++r) y[r] += phi[r + n * k] * a;
+#pragma GCC unroll 12
+      for (int r = 0; r < 12; ++r) y[r] += phi[r + n * k] * a;
     }
-    for (int r = 0; r < 9; ++r) Y[r + n * j] = y[r];
-    for (int r = 9; r < 12; ++r) Y[r + n * j] = p[r + n * j];
+    for (int r = 0; r < 9; ++r) Y[r + ld * j] = y[r];
+    for (int r = 9; r < 12; ++r) Y[r + ld * j] = p[r + n * j];
     for (int r = 12; r < n; ++r)
-      Y[r + n * j] = phi[r + n * 12] * p[12 + n * j] + phi[r + n * 13] * p[13 + n * j] + phi[r + n * 14] * p[14 + n * j];
+      Y[r + ld * j] = phi[r + n * 12] * p[12 + n * j] + phi[r + n * 13] * p[13 + n * j] + phi[r + n * 14] * p[14 + n * j];
+    Y[15 + ld * j] = 0.0;
   }
-  // P = Y Phi', symmetric: column j from row j down, mirrored into row j.
+  // P = Y Phi', symmetric: whole columns, of which the lower triangle is kept and mirrored.
   for (int j = 0; j < n; ++j) {
-    double column[n] = {};
+    alignas(32) double column[ld] = {};
     if (j < 9) {
       for (int k = 0; k < n; ++k) {
         const double a = phi[j + n * k];
-        for (int i = j; i < n; ++i) column[i] += Y[i + n * k] * a;
+#pragma GCC unroll 16
+        for (int i = 0; i < ld; ++i) column[i] += Y[i + ld * k] * a;
       }
     } else if (j < 12) {
-      for (int i = j; i < n; ++i) column[i] = Y[i + n * j];
+      for (int i = 0; i < ld; ++i) column[i] = Y[i + ld * j];
     } else {
-      for (int i = j; i < n; ++i)
-        column[i] = Y[i + n * 12] * phi[j + n * 12] + Y[i + n * 13] * phi[j + n * 13] + Y[i + n * 14] * phi[j + n * 14];
+      for (int k = 12; k < n; ++k) {
+        const double a = phi[j + n * k];
+#pragma GCC unroll 16
+        for (int i = 0; i < ld; ++i) column[i] += Y[i + ld * k] * a;
+      }
     }
     for (int i = j; i < n; ++i) {
       p[i + n * j] = column[i];

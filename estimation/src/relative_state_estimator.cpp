@@ -8,6 +8,7 @@
 #include <Eigen/Cholesky>
 
 #include "coni/common/rotation.hpp"
+#include "coni/mpc/kernel_isa.hpp"
 
 namespace coni::estimation {
 namespace {
@@ -30,6 +31,51 @@ double gateThreshold(int dof, double probability) {
   return probability >= 1.0 ? std::numeric_limits<double>::infinity() : chiSquareQuantile(dof, probability);
 }
 
+// C -= A B for A 15 x M (column-major) and B given by its entries b(m, j) = B[m * sm + j * sj]:
+// the Kalman update's two products, on the arrays (Eigen's coefficient-based product of
+// these shapes does not vectorise), built for AVX2+FMA and the baseline as
+// propagateCovariance is (mpc::kernelIsa() chooses).
+template <int M>
+__attribute__((always_inline)) inline void subtractProductBody(const double* A, const double* B, int sm, int sj, double* C) {
+  constexpr int n = kErrorSize;
+  for (int j = 0; j < n; ++j) {
+    double column[n];
+    for (int i = 0; i < n; ++i) column[i] = C[i + n * j];
+    for (int m = 0; m < M; ++m) {
+      const double b = B[m * sm + j * sj];
+#pragma GCC unroll 15
+      for (int i = 0; i < n; ++i) column[i] -= A[i + n * m] * b;
+    }
+    for (int i = 0; i < n; ++i) C[i + n * j] = column[i];
+  }
+}
+
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(__AVX2__)
+template <int M>
+__attribute__((target("avx2,fma"), noinline)) void subtractProductAvx2Fma(const double* A, const double* B, int sm, int sj, double* C) {
+  subtractProductBody<M>(A, B, sm, sj, C);
+}
+template <int M>
+__attribute__((noinline)) void subtractProductBaseline(const double* A, const double* B, int sm, int sj, double* C) {
+  subtractProductBody<M>(A, B, sm, sj, C);
+}
+#else
+template <int M>
+void subtractProductAvx2Fma(const double* A, const double* B, int sm, int sj, double* C) {
+  subtractProductBody<M>(A, B, sm, sj, C);
+}
+template <int M>
+void subtractProductBaseline(const double* A, const double* B, int sm, int sj, double* C) {
+  subtractProductBody<M>(A, B, sm, sj, C);
+}
+#endif
+
+template <int M>
+void subtractProduct(const double* A, const double* B, int sm, int sj, double* C) {
+  if (mpc::kernelIsa() == mpc::KernelIsa::kAvx2Fma) subtractProductAvx2Fma<M>(A, B, sm, sj, C);
+  else subtractProductBaseline<M>(A, B, sm, sj, C);
+}
+
 // One Kalman update of the error state with M measured components: H selects the error's
 // components `sel` (H = rows sel of the identity), which the products below use instead of
 // forming H (tests/reference/plain_estimator.cpp has the dense form they replace).
@@ -50,17 +96,16 @@ bool kalmanUpdate(FilterState& s, ErrorMatrix& P, const std::array<int, M>& sel,
   const Eigen::Matrix<double, kErrorSize, M> K = llt.solve(PHt.transpose()).transpose();
   const ErrorVector e = K * y;
   // Joseph form, (I - K H) P (I - K H)' + K R K': stays symmetric positive semi-definite
-  // under round-off. (I - K H) X = X - K (rows sel of X); X (I - K H)' = X - (columns sel of X) K'.
+  // under round-off. X = (I - K H) P = P - K (rows sel of P); then
+  // P = X (I - K H)' + K R K' = X - (Xs - K R) K', Xs the columns sel of X.
   Eigen::Matrix<double, M, kErrorSize> HP;
   for (int m = 0; m < M; ++m) HP.row(m) = P.row(sel[m]);
   ErrorMatrix X = P;
-  X.noalias() -= K.lazyProduct(HP);
-  Eigen::Matrix<double, kErrorSize, M> Xs;
-  for (int m = 0; m < M; ++m) Xs.col(m) = X.col(sel[m]);
-  const Eigen::Matrix<double, kErrorSize, M> KR = K * r2.asDiagonal();
+  subtractProduct<M>(K.data(), HP.data(), 1, M, X.data());
+  Eigen::Matrix<double, kErrorSize, M> Z;
+  for (int m = 0; m < M; ++m) Z.col(m) = X.col(sel[m]) - K.col(m) * r2(m);
   P = X;
-  P.noalias() -= Xs.lazyProduct(K.transpose());
-  P.noalias() += KR.lazyProduct(K.transpose());
+  subtractProduct<M>(Z.data(), K.data(), kErrorSize, 1, P.data());
   // The error is now about the corrected attitude: e' = G e, G = I - [dtheta / 2]x on its
   // block: G P changes rows 6-8 only, (G P) G' columns 6-8 only.
   const Eigen::Matrix3d E = -0.5 * skew(e.segment<3>(6));

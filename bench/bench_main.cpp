@@ -64,6 +64,11 @@ class TableReporter : public benchmark::ConsoleReporter {
       return std::string(text);
     };
     std::printf("\nconi benchmarks (CPU time; kernels: %s)\n", coni::mpc::kernelIsaName(coni::mpc::kernelIsa()));
+    // The p99 is the host's more than the code's (docs/performance.md, "The p99"): each row's
+    // p99 is also stated against the machine's own fixed-work row of the same run.
+    double machine_p99_us = -1.0;
+    for (const Row& row : rows_)
+      if (row.name.rfind("Machine/fixed_work_16us", 0) == 0) machine_p99_us = row.p99_us;
     std::printf("%-46s %12s %12s  %-26s %s\n", "name", "median", "p99", "goal", "met");
     int met = 0, missed = 0;
     for (const Row& row : rows_) {
@@ -84,6 +89,13 @@ class TableReporter : public benchmark::ConsoleReporter {
       }
       std::printf("%-46s %12s %12s  %-26s %s\n", row.name.c_str(), time(row.median_us).c_str(), time(row.p99_us).c_str(),
                   goal.c_str(), verdict.c_str());
+    }
+    if (machine_p99_us > 0.0) {
+      std::printf("\np99 against the machine's fixed work (Machine/fixed_work_16us, p99 %s, this run)\n",
+                  time(machine_p99_us).c_str());
+      for (const Row& row : rows_)
+        if (row.p99_us > 0.0 && row.median_us < 1e3)  // the per-step rows (a flight's p99 is not comparable)
+          std::printf("%-46s %11.2fx\n", row.name.c_str(), row.p99_us / machine_p99_us);
     }
     std::printf("goals met: %d of %d\n", met, met + missed);
     std::fflush(stdout);

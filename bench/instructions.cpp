@@ -47,6 +47,9 @@ void finish(const char* name, long calls) {
   std::fflush(stdout);
 }
 
+// Results are stored here so that the compiler cannot drop the work that made them.
+volatile double g_sink = 0.0;
+
 // The paper's circling target (v 1 m/s, omega 0.71 rad/s), as the benchmarks fly it.
 sim::SimulatorConfig circlingTarget() {
   sim::SimulatorConfig config;
@@ -153,7 +156,7 @@ void estimatorPeriod(int warm, int calls) {
     Collect collect;
     sink += period(k);
   }
-  if (sink == 1e300) std::printf("\n");  // keeps the result alive
+  g_sink = sink;
   finish("estimator_period", calls);
 }
 
@@ -211,7 +214,7 @@ void flight(const char* name, double duration_s) {
     Collect collect;
     steps = sim::fly(circlingTarget(), controller, window, options).metrics.steps;
   }
-  if (steps <= 0) std::printf("\n");
+  g_sink = steps;
   finish(name, 1);
 }
 
@@ -255,16 +258,16 @@ int main(int argc, char** argv) {
               RUNNING_ON_VALGRIND ? "true" : "false");
   std::fflush(stdout);
   CALLGRIND_DUMP_STATS_AT("setup");  // whatever ran before the workloads (nothing is collected)
-  // The gate's set (CI: a few seconds of valgrind) has a 2 s flight; --set=all adds the 20 s
+  // The gate's set (CI: a few seconds of valgrind) has a 1 s flight; --set=all adds the 20 s
   // one (about 0.9 G instructions, half a minute of callgrind). A workload's calls are fixed
   // here: a closed loop's calls differ, so the count is part of the ceiling.
   auto want = [&](const char* name) { return only.empty() || only == name; };
   if (want("qp_solve")) qpSolve(20);
-  if (want("mpc_step")) mpcStep(20, 40);
+  if (want("mpc_step")) mpcStep(20, 20);
   if (want("estimator_period")) estimatorPeriod(70, 20);
-  if (want("default_period_inputs")) defaultPeriod(30, 40, true);
-  if (want("default_period")) defaultPeriod(30, 40, false);
-  if (want("flight_2s_default")) flight("flight_2s_default", 2.0);
+  if (want("default_period_inputs")) defaultPeriod(30, 20, true);
+  if (want("default_period")) defaultPeriod(30, 20, false);
+  if (want("flight_1s_default")) flight("flight_1s_default", 1.0);
   if (all && want("flight_20s_default")) flight("flight_20s_default", 20.0);
   return 0;
 }

@@ -127,12 +127,14 @@ void qpSolve(int calls) {
   finish("qp_solve", calls);
 }
 
-// BM_EstimatorControlPeriod/2: one 10 ms period of the estimator as the default controller
-// configures it (raw frame, the W-fixed bias): two IMU samples, every other period a
+// BM_EstimatorControlPeriod/2: one 10 ms period of the estimator on the default preset's
+// filter with the raw frame: two IMU samples, every other period a
 // measurement 50 ms late (a roll-back over 10 samples), the command, the output. The first
 // `warm` periods fill its history.
 void estimatorPeriod(int warm, int calls) {
-  estimation::EstimatorConfig config;
+  // The default preset's filter, whatever the library's own defaults: the count is the
+  // default controller's.
+  estimation::EstimatorConfig config = onboard::controllerPreset("default").estimator.filter;
   config.frame_source = "raw";
   config.estimate_world_bias = true;
   estimation::RelativeStateEstimator estimator(config, 0.02);

@@ -165,14 +165,16 @@ TEST(EstimatorFast, EstimatesEqualThePlainEstimatorsOverAFlight) {
     if (!mpc::setKernelIsa(isa)) continue;
     SCOPED_TRACE(mpc::kernelIsaName(isa));
   Scenario preset;
-  preset.config = onboard::EstimatorSection::defaultFilter();
+  preset.config = onboard::controllerPreset("default").estimator.filter;
   preset.drag_B_per_s = {0.3, 0.3, 0.1};
   expectSameFlight(preset, "default preset");
   Scenario raw = preset;
   raw.config.frame_source = "raw";
   raw.latency_s = 0.05;
   expectSameFlight(raw, "raw frame, 50 ms late");
-  Scenario plain_filter;
+  Scenario plain_filter;  // the library's first tuning, written out: narrow rate noise, no W-fixed bias
+  plain_filter.config.rate_noise_radps_rthz = 0.03;
+  plain_filter.config.estimate_world_bias = false;
   plain_filter.config.estimate_bias = false;
   plain_filter.has_velocity = false;
   expectSameFlight(plain_filter, "no bias, no velocity");

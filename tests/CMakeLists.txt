@@ -29,6 +29,7 @@ add_executable(coni_tests
   test_realism.cpp
   test_faults.cpp
   test_onboard.cpp
+  test_flight_log_bias.cpp
   test_px4.cpp
   test_study.cpp
   test_playback.cpp

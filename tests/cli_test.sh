@@ -139,7 +139,7 @@ done
 [ "$(wc -l <"$work/flight.csv")" = 303 ] || { echo "FAIL: the flight log has $(wc -l <"$work/flight.csv") lines, expected 303"; failures=$((failures + 1)); }
 [ "$(head -1 "$work/flight.csv")" = "# format: coni-flight-log 2" ] || { echo "FAIL: flight log format line: $(head -1 "$work/flight.csv")"; failures=$((failures + 1)); }
 sed -n 2p "$work/flight.csv" | grep -q '^# run: {"inputs":{"scheme":"fixed-point".*"mean_error_m"' || { echo "FAIL: flight log run line"; failures=$((failures + 1)); }
-sed -n 3p "$work/flight.csv" | grep -q "quad_w_px.*rel_est_px.*ref_px.*cmd_thrust_mps2.*solver_status.*,e,e_true,est_stamp,faults,contact_force_n,wind_w_vx,wind_w_vy,wind_w_vz,cmd_delay_s,meas_px,meas_py,meas_pz,e_x0,input_time_us,step_time_us$" || { echo "FAIL: flight log columns"; failures=$((failures + 1)); }
+sed -n 3p "$work/flight.csv" | grep -q "quad_w_px.*rel_est_px.*ref_px.*cmd_thrust_mps2.*solver_status.*,e,e_true,est_stamp,faults,contact_force_n,wind_w_vx,wind_w_vy,wind_w_vz,cmd_delay_s,meas_px,meas_py,meas_pz,e_x0,input_time_us,step_time_us,est_n_bias_x_mps2,est_n_bias_y_mps2,est_n_bias_z_mps2,est_n_world_bias_x_mps2,est_n_world_bias_y_mps2,est_n_world_bias_z_mps2$" || { echo "FAIL: flight log columns"; failures=$((failures + 1)); }
 expect 0 "fly the landing" -- fly --ref "$work/landing.csv" --motion still --json
 grep -q '"touchdown":{"reached":true,"on_pad":true' "$work/out" || { echo "FAIL: no touchdown: $(cat "$work/out")"; failures=$((failures + 1)); }
 grep -q '"outcome":{"status":"landed"' "$work/out" || { echo "FAIL: the landing's outcome: $(cat "$work/out")"; failures=$((failures + 1)); }

@@ -416,6 +416,7 @@ std::vector<sim::FlightLogRow> randomLog() {
     r.input_time_us = 50.0 + u(engine), r.step_time_us = 70.0 + u(engine), r.estimate_stamp_s = r.t_s - 0.005;
     r.faults = static_cast<unsigned>(k % 4), r.contact_force_N = std::abs(u(engine)), r.wind_W_mps = vec();
     r.command_delay_s = 0.002 + 0.001 * u(engine);
+    r.bias_N_mps2 = vec(), r.world_bias_N_mps2 = vec();
   }
   return log;
 }
@@ -454,10 +455,11 @@ TEST(RoundTrip, AFlightLogWithoutTruthReadsBackWithoutIt) {
     const double expected[] = {r.t_s, r.estimate.p_N_m.x(), r.estimate.v_N_mps.z(), r.estimate.q_NB.w(), r.measured_p_N_m.y(),
                                r.imu.angular_accel_N_radps2.z(), r.reference.q_NB.x(), r.command.thrust_mps2,
                                static_cast<double>(r.info.status), r.info.fallback ? 1.0 : 0.0, r.info.gap_norm, r.error_m,
-                               r.x0_error_m, r.estimate_stamp_s, r.command_delay_s, r.input_time_us, r.step_time_us};
+                               r.x0_error_m, r.estimate_stamp_s, r.command_delay_s, r.input_time_us, r.step_time_us,
+                               r.bias_N_mps2.x(), r.world_bias_N_mps2.z()};
     const char* names[] = {"t", "rel_est_px", "rel_est_vz", "rel_est_qw", "meas_py", "imu_n_betaz", "ref_qx", "cmd_thrust_mps2",
                            "solver_status", "solver_fallback", "solver_gap", "e", "e_x0", "est_stamp", "cmd_delay_s",
-                           "input_time_us", "step_time_us"};
+                           "input_time_us", "step_time_us", "est_n_bias_x_mps2", "est_n_world_bias_z_mps2"};
     for (std::size_t i = 0; i < std::size(names); ++i) EXPECT_EQ(at(v, names[i]), expected[i]) << names[i] << " row " << k;
   }
   EXPECT_EQ(k, log.size());

@@ -129,6 +129,9 @@ TEST(RuntimeLoop, AWholeMissionWithArmOverLoopbackUdp) {
   std::size_t rows = 0;
   while (reader.next(values)) ++rows;
   EXPECT_EQ(rows, r.log.size());
+  // The baseline preset has no estimator: every bias column NaN.
+  for (const sim::FlightLogRow& row : r.log)
+    EXPECT_TRUE(row.bias_N_mps2.array().isNaN().all() && row.world_bias_N_mps2.array().isNaN().all()) << "t " << row.t_s;
 }
 
 TEST(RuntimeLoop, AStaleRelativeStateAbortsStopsTheStreamAndSendsNoCommandWithoutArm) {
@@ -155,6 +158,14 @@ TEST(RuntimeLoop, AStaleRelativeStateAbortsStopsTheStreamAndSendsNoCommandWithou
   EXPECT_LT(fake.setpoint_times_s.back(), fake.abort_s + 0.002);
   // The heartbeat went on through the linger.
   EXPECT_GE(r.heartbeats_sent, 5u);
+  // The default preset's estimator: its biases logged on the steps it gave x0 (the rows while
+  // measurements came), both parts finite together (the world state is on).
+  std::size_t with_bias = 0;
+  for (const sim::FlightLogRow& row : r.log) {
+    EXPECT_EQ(row.bias_N_mps2.allFinite(), row.world_bias_N_mps2.allFinite()) << "t " << row.t_s;
+    with_bias += row.bias_N_mps2.allFinite();
+  }
+  EXPECT_GT(with_bias, 20u);  // tracking ran 0.3 s on measurements before they stopped
 }
 
 }  // namespace

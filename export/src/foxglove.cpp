@@ -133,9 +133,11 @@ struct SeriesChannel {
   std::vector<Field> fields;
 };
 
-std::vector<Field> vec3(const std::string& group, const std::string& prefix, FieldKind kind = FieldKind::kNumber) {
+// The columns prefix + axis + suffix (a unit after the axis: est_n_bias_x_mps2).
+std::vector<Field> vec3(const std::string& group, const std::string& prefix, FieldKind kind = FieldKind::kNumber,
+                        const std::string& suffix = "") {
   std::vector<Field> out;
-  for (const char axis : {'x', 'y', 'z'}) out.push_back({group + "." + axis, prefix + axis, kind});
+  for (const char axis : {'x', 'y', 'z'}) out.push_back({group + "." + axis, prefix + axis + suffix, kind});
   return out;
 }
 
@@ -172,6 +174,9 @@ const std::vector<SeriesChannel>& seriesChannels() {
        join({vec3("p_N_m", "rel_est_p", K::kMaybeNull), vec3("v_N_mps", "rel_est_v", K::kMaybeNull),
              quat("q_NB", "rel_est_q", K::kMaybeNull), {{"stamp_s", "est_stamp", K::kNumber}},
              vec3("meas_p_N_m", "meas_p", K::kMaybeNull)})},
+      {"/estimator_bias", "coni.EstimatorBias",
+       "The estimator's specific-force bias removed from f (b + b_W) and its part fixed in W (b_W), in N; null where the MPC flew without the estimator or without the world-bias state",
+       join({vec3("bias_N_mps2", "est_n_bias_", K::kMaybeNull, "_mps2"), vec3("world_bias_N_mps2", "est_n_world_bias_", K::kMaybeNull, "_mps2")})},
       {"/reference", "coni.Reference", "The reference window's first point, in N",
        join({vec3("p_N_m", "ref_p"), vec3("v_N_mps", "ref_v"), quat("q_NB", "ref_q")})},
       {"/timing", "coni.Timing", "The onboard cost of each period (CPU wall time)",

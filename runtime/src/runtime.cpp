@@ -346,6 +346,7 @@ RuntimeResult runOnboard(const RuntimeSetup& setup, const std::atomic<int>& stop
           row.step_time_us = step_us;
           row.estimate_stamp_s = (stepped && info.from_estimator ? info.state_time_s : relative ? relative->stamp_s : now) - t0;
           row.command_delay_s = config.command_delay_s;
+          if (stepped) sim::logEstimatorBias(info, controller.config(), row);  // else NaN: no step, no estimate used
           result.log.push_back(row);
         } else {
           ++result.records_dropped;

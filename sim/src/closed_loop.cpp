@@ -141,6 +141,7 @@ FlightResult fly(SimulatorConfig simulator_config, const onboard::OnboardConfig&
                             reference_now, command, step.solve, figures.error_m, figures.true_error_m, figures.x0_error_m,
                             input_time_us, step_time_us, step.from_estimator ? step.state_time_s : measurement.stamp_s, active,
                             simulator.quadrotor().contact_force_N, simulator.wind_W_mps(), simulator.lastCommandDelay_s()});
+    if (options.keep_log) logEstimatorBias(step, controller.config(), result.log.back());
     // The flight's end, judged on the truth at this step (the step is counted and logged).
     if (!judge.keepFlying(t, truth, figures.true_error_m)) break;
     simulator.advance(options.control_period_s);

@@ -30,7 +30,8 @@ constexpr const char* kColumnRow =
     "cmd_thrust_mps2,cmd_wx,cmd_wy,cmd_wz,solver_status,solver_fallback,solver_time_us,sqp_iterations,"
     "qp_iterations,solver_gap,e,e_true,"
     "est_stamp,faults,contact_force_n,wind_w_vx,wind_w_vy,wind_w_vz,cmd_delay_s,"
-    "meas_px,meas_py,meas_pz,e_x0,input_time_us,step_time_us";
+    "meas_px,meas_py,meas_pz,e_x0,input_time_us,step_time_us,"
+    "est_n_bias_x_mps2,est_n_bias_y_mps2,est_n_bias_z_mps2,est_n_world_bias_x_mps2,est_n_world_bias_y_mps2,est_n_world_bias_z_mps2";
 
 std::vector<std::string> splitColumnRow(std::string_view row) {
   std::vector<std::string_view> fields;
@@ -47,6 +48,18 @@ bool isFlightLogTruthColumn(std::string_view name) {
   for (const std::string_view prefix : {"target_w_", "quad_w_", "quad_b_", "rel_true_", "wind_w_"})
     if (name.substr(0, prefix.size()) == prefix) return true;
   return name == "quad_thrust_mps2" || name == "e_true" || name == "faults" || name == "contact_force_n";
+}
+
+bool isFlightLogBiasColumn(std::string_view name) { return name.substr(0, 6) == "est_n_"; }
+
+const std::vector<std::string>& flightLogBiasColumns() {
+  static const std::vector<std::string> bias = [] {
+    std::vector<std::string> out;
+    for (const std::string& name : flightLogColumns())
+      if (isFlightLogBiasColumn(name)) out.push_back(name);
+    return out;
+  }();
+  return bias;
 }
 
 const std::vector<std::string>& flightLogTruthColumns() {
@@ -68,6 +81,15 @@ const std::vector<std::string>& flightLogColumns(FlightLogContent content) {
     return out;
   }();
   return content == FlightLogContent::kWithTruth ? with_truth : onboard;
+}
+
+void logEstimatorBias(const onboard::OnboardStepInfo& step, const onboard::OnboardConfig& config, FlightLogRow& row) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  row.bias_N_mps2.setConstant(nan);
+  row.world_bias_N_mps2.setConstant(nan);
+  if (!step.from_estimator) return;
+  row.bias_N_mps2 = step.specific_force_bias_N_mps2;
+  if (config.estimator.filter.estimate_world_bias) row.world_bias_N_mps2 = step.world_bias_N_mps2;
 }
 
 std::string formatFlightLog(const std::vector<FlightLogRow>& log, const std::string& run_json, FlightLogContent content) {
@@ -112,8 +134,9 @@ std::string formatFlightLog(const std::vector<FlightLogRow>& log, const std::str
     put(r.estimate_stamp_s);
     if (truth) put(static_cast<double>(r.faults)), put(r.contact_force_N), put3(r.wind_W_mps);
     put(r.command_delay_s);
-    put3(r.measured_p_N_m), put(r.x0_error_m), put(r.input_time_us);
-    out += formatNumber(r.step_time_us);
+    put3(r.measured_p_N_m), put(r.x0_error_m), put(r.input_time_us), put(r.step_time_us);
+    put3(r.bias_N_mps2), put(r.world_bias_N_mps2.x()), put(r.world_bias_N_mps2.y());
+    out += formatNumber(r.world_bias_N_mps2.z());
     out += '\n';
   }
   return out;
@@ -200,13 +223,21 @@ FlightLogReader::FlightLogReader(InputLines& in, std::string source, const Fligh
   } else if (rules_.truth_required) {
     throw InputError(source_ + ": no truth columns (a real flight's log): " + rules_.truth_needed_for);
   }
+  // The bias columns came within version 2: a log from before them has none, and is read.
+  const std::vector<std::string>& bias = flightLogBiasColumns();
+  if (!std::all_of(bias.begin(), bias.end(), absent))
+    if (const auto missing = std::find_if(bias.begin(), bias.end(), absent); missing != bias.end())
+      throw InputError(where() + "column '" + *missing + "' is missing: a log has the estimator's bias columns (" + bias.front() +
+                       " ... " + bias.back() + ") all or none");
   const std::vector<std::string>& written = flightLogColumns(has_truth_ ? FlightLogContent::kWithTruth : FlightLogContent::kOnboard);
   for (const std::string& name : rules_.every_column ? written : rules_.required)
-    if (absent(name) && (has_truth_ || !isFlightLogTruthColumn(name)))
+    if (absent(name) && (has_truth_ || !isFlightLogTruthColumn(name)) && !isFlightLogBiasColumn(name))
       throw InputError(where() + "column '" + name + "' is missing");
   t_column_ = column("t");
   status_column_ = column("solver_status");
-  for (const std::string& name : columns_) may_be_nan_.push_back(rules_.estimates_may_be_nan && anEstimate(name));
+  // The bias is NaN wherever the MPC flew without the estimator, whatever the rules.
+  for (const std::string& name : columns_)
+    may_be_nan_.push_back((rules_.estimates_may_be_nan && anEstimate(name)) || isFlightLogBiasColumn(name));
   for (const char* prefix : kQuaternions) {
     std::array<std::size_t, 4> q{};
     for (int k = 0; k < 4; ++k) q[k] = column(std::string(prefix) + "wxyz"[k]);

@@ -43,18 +43,22 @@ void writeRunInputsJson(JsonWriter& json, const RunInputs& in) {
   writeConfigJson(json, "controller", in.controller);
   // The vehicle flown and the one the controller models, in full: a model error is named.
   writeConfigJson(json, "vehicle", in.simulator.vehicle);
-  const vehicles::VehicleDescription modelled = onboard::modelledVehicle(in.controller, in.simulator.vehicle);
-  const Eigen::Vector3d drag = onboard::modelledRotorDrag_B_per_s(in.controller, modelled);
+  writeControllerModelJson(json, in.controller, in.simulator.vehicle);
+  json.endObject();
+}
+
+void writeControllerModelJson(JsonWriter& json, const onboard::OnboardConfig& controller, const vehicles::VehicleDescription& flown) {
+  const vehicles::VehicleDescription modelled = onboard::modelledVehicle(controller, flown);
+  const Eigen::Vector3d drag = onboard::modelledRotorDrag_B_per_s(controller, modelled);
   json.beginObject("controller_model")
       .value("vehicle", std::string_view(modelled.name))
-      .value("is_flown_vehicle", in.controller.model.modelsFlownVehicle());
+      .value("is_flown_vehicle", controller.model.modelsFlownVehicle());
   json.beginArray("rotor_drag_B_per_s").value("", drag.x()).value("", drag.y()).value("", drag.z()).endArray();
   json.value("thrust_min_mps2", modelled.limits.thrust_min_mps2)
       .value("thrust_max_mps2", modelled.limits.thrust_max_mps2)
       .value("rate_max_xy_radps", modelled.limits.rate_max_xy_radps)
       .value("rate_max_z_radps", modelled.limits.rate_max_z_radps)
       .endObject();
-  json.endObject();
 }
 
 namespace {

@@ -2,12 +2,14 @@
 // The flight log (docs/flight-log.md): its rows, the one writer and the one reader of its CSV.
 #include <array>
 #include <cstddef>
+#include <limits>
 #include <string>
 #include <string_view>
 #include <vector>
 
 #include "coni/common/files.hpp"
 #include "coni/mpc/controller.hpp"
+#include "coni/onboard/onboard_controller.hpp"
 #include "coni/sim/simulator.hpp"
 
 namespace coni::sim {
@@ -31,7 +33,17 @@ struct FlightLogRow {
   double contact_force_N = 0.0;
   Eigen::Vector3d wind_W_mps = Eigen::Vector3d::Zero();
   double command_delay_s = 0.0;
+  // The estimator's specific-force bias removed from f (b + b_W) and its part fixed in W (b_W),
+  // both in N: NaN on a step the MPC did not run on the estimator (the baseline preset, before
+  // its first measurement), the world part NaN too without its state (estimate_world_bias off).
+  Eigen::Vector3d bias_N_mps2 = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  Eigen::Vector3d world_bias_N_mps2 = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
 };
+
+// The estimator's biases of one controller step into `row`: the MPC's on the estimator, else
+// NaN; the world part NaN too when `config` has no world-bias state. The simulator's loop and
+// the onboard runtime log them alike.
+void logEstimatorBias(const onboard::OnboardStepInfo& step, const onboard::OnboardConfig& config, FlightLogRow& row);
 
 // The log as CSV (docs/flight-log.md): '# format: ' kFlightLogFormat, then, when given, the
 // line '# run: RUN_JSON' (sim/run_report.hpp), then the column row and one row per step.
@@ -77,6 +89,11 @@ const std::vector<std::string>& flightLogColumns(FlightLogContent content = Flig
 // The truth group, in the writer's order: the columns a real flight's log leaves out.
 const std::vector<std::string>& flightLogTruthColumns();
 bool isFlightLogTruthColumn(std::string_view name);
+// The estimator's bias columns (est_n_bias_*, est_n_world_bias_*), the last of the row: NaN where
+// the MPC flew without the estimator. Appended within version 2, so a reader finds them by name
+// and takes a log without them (an older coni's) as it is; a part of them is refused.
+const std::vector<std::string>& flightLogBiasColumns();
+bool isFlightLogBiasColumn(std::string_view name);
 
 // Throws InputError unless the file given as `option` (`path`, its bytes' FNV-1a 64 `digest`)
 // is the `what` ("reference" or "scene") that the log read from `log_source` flew, by its run

@@ -32,6 +32,10 @@ struct RunInputs {
 // controller_preset, scene, duration_s, simulator: {...}, controller: {...}}; null where a
 // value does not apply.
 void writeRunInputsJson(JsonWriter& json, const RunInputs& inputs);
+// `"controller_model": {...}`: the vehicle the controller models of the `flown` one, its rotor
+// drag as the model carries it and its limits (the MPC's input bounds). coni fly's inputs and
+// coni onboard's both hold it, so that one reader takes the bounds from either.
+void writeControllerModelJson(JsonWriter& json, const onboard::OnboardConfig& controller, const vehicles::VehicleDescription& flown);
 // The metric keys of a flight (steps, errors, solver times, status counts, touchdown, faults
 // and estimator, each null where it does not apply).
 void writeFlightMetricsJson(JsonWriter& json, const FlightMetrics& metrics);

@@ -193,7 +193,7 @@ check(summary.rows === rows && summary.truth === true, `export --json: rows ${su
 const mcap = await readMcap(out);
 check(mcap.reader.header.library === 'coni export', `header library ${mcap.reader.header.library}`);
 checkFoxgloveSchemas(mcap.reader);
-const series = ['/errors', '/command', '/frame_motion', '/solver', '/estimate', '/reference', '/timing'];
+const series = ['/errors', '/command', '/frame_motion', '/solver', '/estimate', '/estimator_bias', '/reference', '/timing'];
 const truthSeries = ['/truth/relative', '/truth/target', '/truth/quadrotor', '/truth/world'];
 const expected = {
   '/tf/W_N': rows, '/tf/N_B': rows, '/tf/N_B_est': rows,
@@ -221,6 +221,24 @@ for (const row of sample) {
   check(at('/estimate').q_NB.w === csv.num('rel_est_qw')[row], `/estimate.q_NB.w at ${row}`);
   check(at('/timing').step_time_us === csv.num('step_time_us')[row], `/timing.step_time_us at ${row}`);
   check(at('/truth/world').contact_force_N === csv.num('contact_force_n')[row], `/truth/world.contact_force_N at ${row}`);
+}
+// The estimator's biases, every row: the log's values, null where it has NaN (no estimate yet).
+{
+  const messages = mcap.byTopic.get('/estimator_bias');
+  let finite = 0, wrong = 0;
+  for (const [group, prefix] of [['bias_N_mps2', 'est_n_bias_'], ['world_bias_N_mps2', 'est_n_world_bias_']])
+    for (const a of ['x', 'y', 'z']) {
+      const values = csv.num(prefix + a + '_mps2');
+      for (let row = 0; row < rows; ++row) {
+        const want = values[row], got = messages[row].json[group][a];
+        if (Number.isNaN(want) ? got !== null : got !== want) {
+          if (!wrong++) fail(`/estimator_bias.${group}.${a} at ${row}: ${got}, the log ${want}`);
+        }
+        finite += Number.isFinite(want);
+      }
+    }
+  // The default preset runs the estimator with its world-bias state: most rows have both.
+  check(finite > 6 * rows / 2, `/estimator_bias: ${finite} finite values of ${6 * rows}`);
 }
 
 // The scene, the quadrotor and the paths, once at the first row.

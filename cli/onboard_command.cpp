@@ -17,6 +17,7 @@
 #include "coni/runtime/runtime.hpp"
 #include "coni/sim/closed_loop.hpp"
 #include "coni/sim/flight_rules.hpp"
+#include "coni/sim/run_report.hpp"
 #include "commands.hpp"
 #include "flight_inputs.hpp"
 
@@ -106,6 +107,7 @@ void writeInputs(JsonWriter& json, const Inputs& inputs, const runtime::RuntimeS
   json.value("reference_lands", inputs.reference_lands);
   writeConfigJson(json, "runtime", setup.config);
   writeConfigJson(json, "controller", setup.controller);
+  sim::writeControllerModelJson(json, setup.controller, setup.vehicle);  // the MPC's bounds, as coni fly names them
   json.endObject();
 }
 

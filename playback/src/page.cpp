@@ -40,7 +40,9 @@ constexpr const char* kPlotColumns[] = {
     "rel_est_qw", "rel_est_qx", "rel_est_qy", "rel_est_qz", "ref_qw", "ref_qx", "ref_qy", "ref_qz",
     "meas_px", "meas_py", "meas_pz", "quad_b_wx", "quad_b_wy", "quad_b_wz", "quad_thrust_mps2",
     "imu_n_fx", "imu_n_fy", "imu_n_fz", "imu_n_wx", "imu_n_wy", "imu_n_wz",
-    "faults", "contact_force_n", "wind_w_vx", "wind_w_vy", "wind_w_vz", "cmd_delay_s", "e_x0"};
+    "faults", "contact_force_n", "wind_w_vx", "wind_w_vy", "wind_w_vz", "cmd_delay_s", "e_x0",
+    "est_n_bias_x_mps2", "est_n_bias_y_mps2", "est_n_bias_z_mps2",  // absent from a log before them
+    "est_n_world_bias_x_mps2", "est_n_world_bias_y_mps2", "est_n_world_bias_z_mps2"};
 constexpr double kSameReferenceTolerance_m = 1e-6;
 
 std::string base64(const unsigned char* data, std::size_t size) {

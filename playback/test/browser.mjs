@@ -38,6 +38,44 @@ function readLog(path) {
   });
 }
 const rows = readLog(logPath);
+
+// A drawn series against a log column: one value per row, null exactly where the column is NaN
+// (a gap), else the column rounded to Float32 (the page stores it so) to 1e-9. Returns a
+// message naming the first disagreement, or '' when they agree.
+function sameAsColumn(values, logRows, name) {
+  if (values.length !== logRows.length) return `${values.length} values for ${logRows.length} rows`;
+  for (let i = 0; i < logRows.length; ++i) {
+    const want = logRows[i][name], got = values[i];
+    if (Number.isNaN(want) ? got !== null : !(got !== null && Math.abs(got - Math.fround(want)) <= 1e-9))
+      return `row ${i}: ${got}, the log's ${name} ${want}`;
+  }
+  return '';
+}
+const kBiasColumns = ['x', 'y', 'z'].map((a) => `est_n_bias_${a}_mps2`).concat(['x', 'y', 'z'].map((a) => `est_n_world_bias_${a}_mps2`));
+
+// The estimator-bias plot of a page (chosen in its chooser first): six series, b + b_W and
+// b_W per axis, each the log's column; `what` names the page.
+async function checkBiasPlot(p, info, logRows, what) {
+  const offered = await p.evaluate(() => window.coniPlayback.offeredPlots());
+  const entry = offered.find((o) => o.id === 'estimator-bias');
+  check(entry && entry.name === 'estimator bias' && !entry.byDefault, `${what}: the chooser offers the estimator bias`);
+  if (!entry) return;
+  if (!entry.shown) await p.check('.chooser input[data-choose="estimator-bias"]');
+  const plot = (await info()).find((q) => q.id === 'estimator-bias');
+  const labels = ['b+b_W x', 'b+b_W y', 'b+b_W z', 'b_W x', 'b_W y', 'b_W z'];
+  check(plot && plot.series.map((q) => q.label).join() === labels.join(), `${what}: the bias plot draws ${plot && plot.series.map((q) => q.label).join(', ')}`);
+  if (!plot) return;
+  let finite = 0;
+  for (let k = 0; k < kBiasColumns.length; ++k) {
+    const values = await p.evaluate(([k]) => window.coniPlayback.plotValues('estimator-bias', k), [k]);
+    const wrong = sameAsColumn(values, logRows, kBiasColumns[k]);
+    const count = logRows.filter((r) => Number.isFinite(r[kBiasColumns[k]])).length;
+    finite += count;
+    check(!wrong && plot.series[k].points === count, `${what}: bias series ${labels[k]} is the log's ${kBiasColumns[k]} (${plot.series[k].points} points${wrong ? '; ' + wrong : ''})`);
+  }
+  // The default preset flew on its estimator nearly throughout: the plot is not empty.
+  check(finite > 6 * logRows.length * 0.9, `${what}: ${finite} finite bias values of ${6 * logRows.length}`);
+}
 // The scene's objects from the shipped flow-style YAML: {name: ..., centre_N_m: [x, y, z], ...}.
 const sceneObjects = [...readFileSync(scenePath, 'utf8').matchAll(/\{name: ([^,]+), centre_N_m: \[([^\]]+)\]/g)]
   .map((m) => ({ name: m[1].trim(), centre: m[2].split(',').map(Number) }));
@@ -405,6 +443,7 @@ try {
       check(values.length === rows.length && series.points === rows.length && worstF32 <= 1e-9 && worstRelative <= 2 ** -24,
         `chooser: vx ${series.label}: ${series.points} points, the log's ${name} (Float32 of it to ${worstF32.toExponential(1)}, ${worstRelative.toExponential(1)} relative)`);
     }
+    await checkBiasPlot(p, info, rows, 'chooser');
     // A double-click: every plot and the timeline back to the whole flight; the choice stays.
     const overNow = await p.locator('[data-plot="error"] .u-over').boundingBox();  // the open chooser moved it
     await p.mouse.dblclick(Math.round(overNow.x + overNow.width / 2), Math.round(overNow.y + overNow.height / 2));
@@ -458,11 +497,38 @@ try {
     await p.click('.chooser summary');
     for (const input of await p.locator('.chooser input').all()) await input.check();
     const all = await info();
-    check(all.length === offered.length && all.every((q) => q.series.filter((s) => !s.marker).every((s) => s.points === realRows.length)) &&
+    // One point per row, but the estimator's bias: a gap before its first measurement (checked below).
+    check(all.length === offered.length && all.every((q) => q.id === 'estimator-bias' || q.series.filter((s) => !s.marker).every((s) => s.points === realRows.length)) &&
       all.every((q) => q.faults.length === 0), `real flight: all ${all.length} plots drawn, one point per row of the ${realRows.length}, no fault window`);
     const labels = (id) => all.find((q) => q.id === id).series.map((s) => s.label).join();
     check(labels('error') === 'e' && labels('px') === 'estimate,measured,reference' && labels('thrust') === 'T cmd',
       `real flight: no truth series (error: ${labels('error')}; px: ${labels('px')}; thrust: ${labels('thrust')})`);
+    await checkBiasPlot(p, info, realRows, 'real flight');
+    // The landing's height from the estimate, labelled so, equal to rel_est_pz, the touchdown marked.
+    const height = all.find((q) => q.id === 'landing');
+    const heightValues = height ? await p.evaluate(() => window.coniPlayback.plotValues('landing', 0)) : [];
+    const heightWrong = height ? sameAsColumn(heightValues, realRows, 'rel_est_pz') : 'no plot';
+    check(height && labels('landing') === 'height (estimate)' && !heightWrong && height.vlines.length === 1 && /^touchdown \d/.test(height.vlines[0].label),
+      `real flight: the height plot is the estimate's (${height && labels('landing')}; ${heightWrong || 'rel_est_pz'}; ${height && height.vlines.map((v) => v.label).join()})`);
+    // The bounds from coni onboard's run line (inputs.controller_model): drawn, no note.
+    const run = JSON.parse(readFileSync(realLogPath, 'utf8').split('\n').find((l) => l.startsWith('# run: ')).slice(7));
+    const model = run.inputs.controller_model;
+    const thrustPlot = all.find((q) => q.id === 'thrust'), ratePlot = all.find((q) => q.id === 'rates');
+    check(thrustPlot.note === '' && thrustPlot.hlines.join() === [model.thrust_min_mps2, model.thrust_max_mps2].join() &&
+      ratePlot.note === '' && ratePlot.hlines.length === (model.rate_max_xy_radps === model.rate_max_z_radps ? 2 : 4) &&
+      ratePlot.hlines.includes(model.rate_max_xy_radps) && ratePlot.hlines.includes(-model.rate_max_z_radps),
+      `real flight: thrust bounds ${thrustPlot.hlines.join(', ')} (${thrustPlot.note || 'no note'}), rate bounds ${ratePlot.hlines.join(', ')} (${ratePlot.note || 'no note'})`);
+    // The header: what coni onboard's run line says, nothing it does not describe as 'none'.
+    const facts = await p.evaluate(() => [...document.querySelectorAll('.log-card .fact')].map((f) => f.textContent));
+    const fact = (name) => facts.find((f) => f.startsWith(name + ' ')) || '';
+    const td = run.touchdown;
+    check(/^outcome completed at \d/.test(fact('outcome')) && fact('controller') === 'controller default' &&
+      fact('links') === 'links ' + run.inputs.links.join(', ') && fact('steps') === `steps ${realRows.length}` &&
+      fact('overruns') === `overruns ${run.overruns}` && fact('latency').startsWith(`latency median ${+run.latency_us.median.toPrecision(4)} \u00b5s`) &&
+      fact('touchdown') === `touchdown at ${td.time_s.toFixed(2)} s, ${td.position_error_m.toFixed(4)} m off centre, ${td.relative_speed_mps.toFixed(3)} m/s` &&
+      fact('controller models').startsWith('controller models the flown vehicle') && fact('abort reason') === '',
+      `real flight: the header says ${facts.join(' | ')}`);
+    check(!facts.some((f) => /\bnone\b|\bnull\b|undefined|NaN/.test(f)), `real flight: no fact is none, null or undefined (${facts.filter((f) => /\bnone\b|\bnull\b|undefined|NaN/.test(f)).join(' | ')})`);
     await checkLabels(p, 'real flight');
     check(pageErrors.length === 0, `real flight: no console error, no request${pageErrors.length ? ': ' + pageErrors.join(' | ') : ''}`);
     await p.close();
@@ -491,7 +557,9 @@ try {
     const quiet = faultRows[Math.floor(faultRows.length / 6)].t;  // 1 s: before any fault
     check(expected.every((e) => quiet + 0.2 < e.from || quiet - 0.2 > e.to), `faults: ${quiet - 0.2} to ${quiet + 0.2} s is outside every window`);
     for (const plot of all) {
-      check(plot.series.filter((q) => !q.marker).every((q) => q.points === faultRows.length), `faults page: plot ${plot.id}: one point per row in each of its ${plot.series.length} series`);
+      // The estimator's bias has a gap before its first measurement: a point per finite value.
+      const pointsOf = (q, k) => (plot.id === 'estimator-bias' ? faultRows.filter((r) => Number.isFinite(r[kBiasColumns[k]])).length : faultRows.length);
+      check(plot.series.filter((q) => !q.marker).every((q, k) => q.points === pointsOf(q, k)), `faults page: plot ${plot.id}: one point per row (per finite value) in each of its ${plot.series.length} series`);
       const inside = [];
       for (const e of expected) inside.push(await shadeOver(p, plot.id, e.from, e.to));
       const outside = await shadeOver(p, plot.id, quiet - 0.2, quiet + 0.2);

@@ -32,9 +32,26 @@ function flatten(object, prefix, out) {
   return out;
 }
 
+// A key's value shown (by `format`), or undefined when the object has no such key: a fact the
+// log does not describe (coni onboard's run line has no motion, coni fly's no links) is left
+// out, never shown as 'none'; 'none' is a JSON null, a value that does not apply.
+function given(object, key, format = show) {
+  return object && key in object ? format(object[key]) : undefined;
+}
+
+// A distribution {count, median, p99, max} in microseconds.
+function distribution(d) {
+  return d && typeof d === 'object' ? `median ${show(d.median)} \u00b5s, p99 ${show(d.p99)} \u00b5s, max ${show(d.max)} \u00b5s` : show(d);
+}
+
 const kKnownMetrics = new Set(['inputs', 'outcome', 'steps', 'mean_error_m', 'max_error_m', 'mean_true_error_m', 'max_true_error_m',
   'mean_x0_error_m', 'max_x0_error_m', 'solver_time_us', 'onboard_time_us', 'status_counts', 'fallbacks', 'touchdown', 'estimator',
-  'faults']);
+  'faults',
+  // coni onboard's report (docs/onboard-runtime.md): shown below, or in the details only (the
+  // frames, refusals and clocks of each link and sender).
+  'exit_code', 'duration_s', 'transitions', 'statustexts', 'tracking_start_s', 'frames', 'refused', 'accepted', 'links', 'clocks',
+  'overruns', 'setpoints_sent', 'heartbeats_sent', 'commands_sent', 'statustexts_sent', 'send_failures', 'latency_us',
+  'cpu_per_period_us', 'step_time_us', 'records_dropped', 'tracking_steps', 'realtime']);
 
 // What the controller modelled of the vehicle, and whether it is the one flown.
 function modelSummary(inputs) {
@@ -113,41 +130,62 @@ export function buildHeader(header, data) {
       const i = run.inputs || {};
       const c = i.controller || {};
       facts(inputs, [
-        ['scheme', show(i.scheme)],
-        [i.scheme === 'fixed-point' ? 'point' : 'reference', i.scheme === 'fixed-point' ? show(i.point_N_m) : show(i.reference)],
-        ['motion', show(i.motion)], ['v', withUnit(i.v_mps, 'm/s')], ['\u03c9', withUnit(i.omega_radps, 'rad/s')],
-        ['seed', show(i.seed)], ['profile', show(i.profile)], ['scene', show(i.scene)], ['duration', show(i.duration_s) + ' s'],
-        ['solver', show(c.solver)], ['horizon', show(c.horizon_s) + ' s / ' + show(c.step_s) + ' s'],
-        ['controller', show(i.controller_preset)],
+        ['scheme', given(i, 'scheme')],
+        ...(i.scheme === 'fixed-point' ? [['point', given(i, 'point_N_m')]] : [['reference', given(i, 'reference')]]),
+        ['motion', given(i, 'motion')], ['v', given(i, 'v_mps', (v) => withUnit(v, 'm/s'))],
+        ['\u03c9', given(i, 'omega_radps', (v) => withUnit(v, 'rad/s'))],
+        ['seed', given(i, 'seed')], ['profile', given(i, 'profile')], ['scene', given(i, 'scene')],
+        ['duration', given(i, 'duration_s', (v) => withUnit(v, 's'))],
+        ['links', given(i, 'links', (v) => (Array.isArray(v) ? v.join(', ') : show(v)))],
+        ['arm', given(i, 'arm', (v) => (v ? 'by coni' : 'by a pilot'))],
+        ['solver', given(c, 'solver')], ['horizon', 'horizon_s' in c ? show(c.horizon_s) + ' s / ' + show(c.step_s) + ' s' : undefined],
+        ['controller', given(i, 'controller_preset')],
         ['estimator', c.estimator ? (c.estimator.enabled ? 'on' : 'off') : undefined],
         ['beta', c.beta ? show(c.beta.source) : undefined],
-        ['feed-forward', show(c.feedforward)],
+        ['feed-forward', given(c, 'feedforward')],
         ['|v_z| bound', c.vz_bound ? (c.vz_bound.enabled ? `${show(c.vz_bound.max_mps)} m/s` : 'off') : undefined],
-        ['vehicle', i.vehicle ? show(i.vehicle.name) : undefined],
+        // coni fly's vehicle is the description in full, coni onboard's its name or file.
+        ['vehicle', i.vehicle && typeof i.vehicle === 'object' ? show(i.vehicle.name) : given(i, 'vehicle')],
+        ['hover throttle', given(i, 'hover_throttle')],
         ['controller models', modelSummary(i), i.controller_model && !i.controller_model.is_flown_vehicle ? 'warn' : ''],
       ]);
       const failed = run.mean_error_m > 0.30;
-      const st = run.solver_time_us || {};
       const counts = Object.entries(run.status_counts || {}).filter(([, n]) => n > 0).map(([s, n]) => `${s} ${n}`).join(', ');
       const outcome = run.outcome;
+      // coni fly's outcome says its reason (and the object hit), coni onboard's its abort reason.
+      const abort = outcome && outcome.abort_reason;
       facts(metrics, [
-        ['outcome', outcome ? `${show(outcome.status)}${outcome.succeeded ? '' : ' (failed)'}: ${show(outcome.reason)}` +
+        ['outcome', outcome ? `${show(outcome.status)}${outcome.succeeded ? '' : ' (failed)'}` +
+          ('reason' in outcome ? `: ${show(outcome.reason)}` : abort ? `: ${abort}` : '') +
           (outcome.object ? ` (${show(outcome.object)})` : '') + ` at ${show(outcome.time_s)} s` : undefined,
         outcome && !outcome.succeeded ? 'bad' : ''],
-        ['steps', show(run.steps)],
-        ['mean e', m(run.mean_error_m) + (failed ? ' (failed: above 0.30 m)' : ''), failed ? 'bad' : ''],
-        ['max e', m(run.max_error_m)], ['mean e_true', m(run.mean_true_error_m)], ['max e_true', m(run.max_true_error_m)],
-        ["controller's x0 error", 'mean_x0_error_m' in run ? m(run.mean_x0_error_m) : undefined],
+        ['abort reason', abort ? show(abort) : undefined, 'bad'],
+        ['phases', Array.isArray(run.transitions) && run.transitions.length
+          ? run.transitions.map((t) => `${t.to} at ${show(t.t_s)} s`).join(', ') : undefined],
+        ['steps', given(run, 'steps')],
+        ['overruns', given(run, 'overruns'), run.overruns > 0 ? 'warn' : ''],
+        ['mean e', given(run, 'mean_error_m', (v) => m(v) + (failed ? ' (failed: above 0.30 m)' : '')), failed ? 'bad' : ''],
+        ['max e', given(run, 'max_error_m', m)], ['mean e_true', given(run, 'mean_true_error_m', m)],
+        ['max e_true', given(run, 'max_true_error_m', m)],
+        ["controller's x0 error", given(run, 'mean_x0_error_m', m)],
         ['onboard time', run.onboard_time_us ? `period median ${show(run.onboard_time_us.period.median)} \u00b5s (inputs ` +
           `${show(run.onboard_time_us.input.median)}, step ${show(run.onboard_time_us.step.median)}), p99 ` +
           `${show(run.onboard_time_us.period.p99)} \u00b5s` : undefined],
-        ["solver", `median ${show(st.median)} \u00b5s, p99 ${show(st.p99)} \u00b5s, max ${show(st.max)} \u00b5s`],
-        ['status', counts], ['fallbacks', show(run.fallbacks), run.fallbacks > 0 ? 'warn' : ''],
+        ['latency', given(run, 'latency_us', distribution)],
+        ['controller step', given(run, 'step_time_us', distribution)],
+        ['CPU per period', given(run, 'cpu_per_period_us', distribution)],
+        ['solver', given(run, 'solver_time_us', distribution)],
+        ['status', 'status_counts' in run ? counts : undefined], ['fallbacks', given(run, 'fallbacks'), run.fallbacks > 0 ? 'warn' : ''],
         ['touchdown', run.touchdown ? (run.touchdown.reached
-          ? `at ${run.touchdown.time_s.toFixed(2)} s, ${m(run.touchdown.position_error_m)} off centre, ${run.touchdown.relative_speed_mps.toFixed(3)} m/s`
-          : 'NOT reached') : undefined, run.touchdown && !run.touchdown.reached ? 'bad' : ''],
+          ? `at ${run.touchdown.time_s.toFixed(2)} s, ${m(run.touchdown.position_error_m)} off centre, ${run.touchdown.relative_speed_mps.toFixed(3)} m/s` +
+            (run.touchdown.on_pad === false ? ', off the pad' : '')
+          : 'NOT reached') : undefined, run.touchdown && !(run.touchdown.reached && run.touchdown.on_pad !== false) ? 'bad' : ''],
         ['estimator', 'estimator' in run ? estimatorSummary(run.estimator) : undefined],
         ['faults', 'faults' in run ? show(run.faults) : undefined, run.faults ? 'warn' : ''],
+        ['link traffic', Array.isArray(run.links) && run.links.length
+          ? run.links.map((l) => `${l.url}: ${show(l.bytes_in)} B in, ${show(l.bytes_out)} B out`).join('; ') : undefined],
+        ['setpoints sent', given(run, 'setpoints_sent')],
+        ['records dropped', given(run, 'records_dropped'), run.records_dropped > 0 ? 'warn' : ''],
       ]);
       // Keys this page does not know yet (a newer simulator's) are shown as they are.
       facts(metrics, Object.entries(run).filter(([k]) => !kKnownMetrics.has(k)).map(([k, v]) => [k, show(v)]));

@@ -36,7 +36,8 @@ function scaled(values, factor) {
   return out;
 }
 
-// What the controller modelled: the vehicle's limits are its input bounds (null: no # run: line).
+// What the controller modelled: the vehicle's limits are its input bounds; coni fly's and coni
+// onboard's run lines both hold it in inputs.controller_model (null: no run line, or an older one).
 function controllerOf(log) {
   return (log.run && log.run.inputs && log.run.inputs.controller_model) || null;
 }
@@ -104,7 +105,10 @@ function catalogue(data) {
     thrustBounds.push(c.thrust_min_mps2, c.thrust_max_mps2);
     rateBounds.push(c.rate_max_xy_radps, c.rate_max_z_radps);
   }
-  const boundsNote = (list) => (list.length ? '' : 'bounds unknown: the log has no # run: line');
+  // Said as it is: no run line at all, or one (an older coni's) without the controller's model.
+  const boundsNote = (list) => (list.length ? '' : logs.some((log) => log.run)
+    ? 'bounds unknown: the # run: line gives no controller_model (the controller\u2019s limits)'
+    : 'bounds unknown: the log has no # run: line');
   defs.push({
     id: 'error', group: 'tracking', name: 'e, e_true', title: 'tracking error e (the newest measurement) and e_true (truth)',
     y: 'e (m)', digits: 3, unit: 'm', byDefault: true, floor: 0,
@@ -192,11 +196,22 @@ function catalogue(data) {
     signals: [{ key: 'est_latency_s', label: 'estimate age', cols: ['est_latency_s'], values: (log) => scaled(log.c.est_latency_s, 1e3) },
       { key: 'cmd_delay_s', label: 'command delay', cols: ['cmd_delay_s'], values: (log) => scaled(log.c.cmd_delay_s, 1e3) }],
   });
-  const biases = logs.map((log) => log.run && log.run.estimator && log.run.estimator.specific_force_bias_N_mps2).filter(Array.isArray);
   defs.push({
     id: 'imu-f', group: 'target IMU', name: 'specific force f', title: 'the target\u2019s specific force f in N as the controller held it (filtered, the estimator\u2019s bias removed)',
     y: 'f (m/s\u00b2)', digits: 3, unit: 'm/s\u00b2', signals: axes.map((a) => column('imu_n_f' + a, 'f' + a)),
-    note: biases.length ? `the estimator\u2019s bias at the end (b + b_W; the log has no per-step bias): ${biases.map((b) => '[' + b.map((v) => v.toFixed(3)).join(', ') + ']').join(', ')} m/s\u00b2` : '',
+  });
+  // The estimator's biases per step (NaN, a gap, where the MPC flew without it; a log of the
+  // baseline, all NaN, is not offered the plot). Whole bias solid, its W-fixed part dashed.
+  const estimated = (name) => (log) => finiteCount(log.c[name]) > 0;
+  defs.push({
+    id: 'estimator-bias', group: 'estimator', name: 'estimator bias',
+    title: 'the estimator\u2019s specific-force bias in N: b + b_W, what it removes from f (solid), and b_W, its part fixed in W (dashed)',
+    y: 'bias (m/s\u00b2)', digits: 3, unit: 'm/s\u00b2',
+    signals: [
+      ...axes.map((a, k) => column(`est_n_bias_${a}_mps2`, `b+b_W ${a}`, { colour: kSignalColours[k], when: estimated(`est_n_bias_${a}_mps2`) })),
+      ...axes.map((a, k) => column(`est_n_world_bias_${a}_mps2`, `b_W ${a}`,
+        { colour: kSignalColours[k + 3], dash: [5, 3], when: estimated(`est_n_world_bias_${a}_mps2`) })),
+    ],
   });
   defs.push({
     id: 'imu-omega', group: 'target IMU', name: 'body rate \u03a9', title: 'the target\u2019s body rate \u03a9 in N as the controller held it',
@@ -273,7 +288,7 @@ function seriesOf(def, logs) {
         label: many && !signal.shared ? `${signal.label} \u00b7 ${log.name}` : signal.label,
         values: signal.values ? signal.values(log) : log.c[signal.cols[0]],
         stroke: signal.colour || kSignalColours[k % kSignalColours.length],
-        dash: many && !signal.shared ? kFlightDashes[log.index % kFlightDashes.length] : null,
+        dash: many && !signal.shared ? kFlightDashes[log.index % kFlightDashes.length] : signal.dash || null,
         width: signal.shared ? 1 : 1.5,
       });
       if (signal.shared) break;
@@ -777,6 +792,7 @@ export class Plots {
       xRange: [plot.u.scales.x.min, plot.u.scales.x.max],
       yRange: [plot.u.scales.y.min, plot.u.scales.y.max],
       axisLabels: plot.u.axes.map((a) => a.label),
+      note: plot.def.note || '',
       hlines: (plot.def.hlines || []).map((g) => g.value),
       vlines: (plot.def.vlines || []).map((g) => ({ time: g.time, label: g.label || g.passLabel })),
       passes: (plot.def.passes || []).map((p) => ({ time: p.time, value: p.value, label: p.label })),

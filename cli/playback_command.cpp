@@ -9,13 +9,17 @@ namespace coni::cli {
 int playbackCommand(const std::vector<std::string>& argv, std::ostream& out) {
   CommandLine command("coni playback LOG.csv [LOG2.csv ...] [--ref REF.csv] [--scene SCENE.yaml] -o FLIGHT.html",
                       "Writes one self-contained HTML page (it opens from disk, needs no network) that plays the\n"
-                      "flight back: 3D view in frame N or W, a timeline, and plots of the tracking error, the\n"
-                      "commands against their bounds, the solver, ring clearance and touchdown. Several logs of\n"
-                      "the same reference are overlaid for comparison (docs/playback.md).");
+                      "flight back: 3D view in frame N or W, a timeline, and plots on one zoomable time axis,\n"
+                      "chosen from what the log holds: the tracking errors, position, velocity and attitude in N\n"
+                      "(truth, estimate, measurement, reference), the commands and actual rates against their\n"
+                      "bounds, onboard time and solver iterations, latency, the target IMU, the estimator's bias,\n"
+                      "wind and contact, ring clearance, the height at touchdown; fault windows shaded. A real\n"
+                      "flight's log (coni onboard -o, no truth) is drawn from its estimate. Several logs of the\n"
+                      "same reference are overlaid for comparison (docs/playback.md).");
   std::vector<std::string> logs;
   std::optional<std::string> ref_path, scene_path, page_path;
   bool json_output = false;
-  command.positionals("LOG.csv", logs, "flight logs (coni fly -o), overlaid", "one or more flight logs LOG.csv");
+  command.positionals("LOG.csv", logs, "flight logs (coni fly -o, coni onboard -o), overlaid", "one or more flight logs LOG.csv");
   command.option("--ref", ref_path, "REF.csv", "draw this reference file's path (default: the logs' reference points)");
   command.option("--scene", scene_path, "SCENE.yaml", "draw the scene and mark each ring pass with its clearance");
   command.option("-o", page_path, "FLIGHT.html", "the page to write");

@@ -56,6 +56,12 @@ if grep -q rel_true_px "$work/real.csv"; then fail "the real flight's log has tr
 page "$work/real.csv" -o "$work/real.html" && page "$work/real.csv" -o "$work/real2.html" || fail "playback of a real flight: exit $? ($(cat "$work/err"))"
 cmp -s "$work/real.html" "$work/real2.html" && grep -qF '"truth":false' "$work/real.html" && ! grep -qF '"rel_true_px"' "$work/real.html" \
   && echo "ok: a real flight's page: drawn, without truth, the same bytes twice" || fail "a real flight's page"
+# coni onboard's rows without a step (minimum thrust after touchdown) have no e, e_x0 or bias:
+# NaN, drawn as gaps; e_true stays refused as NaN (checked below with the truth).
+awk -F, -v OFS=, 'NR == 3 {for (i = 1; i <= NF; ++i) if ($i == "e" || $i == "e_x0" || $i ~ /^est_n_/) nan[i] = 1}
+  NR > 3 && /^[0-9]/ && ++row > 600 {for (i in nan) $i = "nan"} {print}' "$work/real.csv" >"$work/real-rest.csv"
+grep -q ',nan,' "$work/real-rest.csv" && page "$work/real-rest.csv" -o "$work/real-rest.html" \
+  && echo "ok: a real flight whose last rows have no step (e, e_x0 and the bias NaN): drawn" || fail "a real flight with NaN e: $(cat "$work/err")"
 page "$work/real.csv" --scene "$source/trajectories/rings.yaml" -o "$work/real3.html" && grep -qF '"clearance":null' "$work/real3.html" \
   && echo "ok: a real flight with a scene: the scene drawn, no clearance (that is of the true poses)" || fail "a real flight with a scene: $(cat "$work/err")"
 "$coni" check "$work/real.csv" --scene "$source/trajectories/rings.yaml" >"$work/out" 2>"$work/err"

@@ -237,7 +237,8 @@ FlightLogReader::FlightLogReader(InputLines& in, std::string source, const Fligh
   status_column_ = column("solver_status");
   // The bias is NaN wherever the MPC flew without the estimator, whatever the rules.
   for (const std::string& name : columns_)
-    may_be_nan_.push_back((rules_.estimates_may_be_nan && anEstimate(name)) || isFlightLogBiasColumn(name));
+    may_be_nan_.push_back((rules_.estimates_may_be_nan && anEstimate(name)) || isFlightLogBiasColumn(name) ||
+                          (rules_.errors_may_be_nan && (name == "e" || name == "e_x0")));
   for (const char* prefix : kQuaternions) {
     std::array<std::size_t, 4> q{};
     for (int k = 0; k < 4; ++k) q[k] = column(std::string(prefix) + "wxyz"[k]);

@@ -102,7 +102,7 @@ function main() {
       const eTrue = c.e_true ? `, e_true ${c.e_true[i].toFixed(3)} m` : '';
       const ended = state.time > log.t[log.rows - 1] + 1e-9 ? ` (ended at ${log.t[log.rows - 1].toFixed(2)} s)` : '';
       line.append(swatch, document.createTextNode(
-        `${logs.length > 1 ? log.name + ': ' : ''}e ${c.e[i].toFixed(3)} m${eTrue}, ` +
+        `${logs.length > 1 ? log.name + ': ' : ''}e ${Number.isFinite(c.e[i]) ? c.e[i].toFixed(3) + ' m' : '- (no step)'}${eTrue}, ` +
         `T ${c.cmd_thrust_mps2[i].toFixed(2)} m/s\u00b2, ${status} (sqp ${c.sqp_iterations[i]}, qp ${c.qp_iterations[i]}), ` +
         `${c.solver_time_us[i].toFixed(0)} \u00b5s${ended}`));
       if (c.solver_fallback[i] > 0) line.appendChild(el('b', { class: 'fallback' }, ' fallback'));

@@ -112,6 +112,7 @@ struct FlightLogRules {
   std::vector<std::string> required;    // a truth column here is required only of a log with truth
   bool version_1 = true;                // kFlightLogFormatV1 is read too
   bool estimates_may_be_nan = true;     // rel_est_*, meas_*, e and e_x0 may be NaN
+  bool errors_may_be_nan = false;       // e and e_x0 may be NaN (coni onboard's rows without a step: the minimum thrust after touchdown)
   bool truth_required = true;           // a log without the truth group (a real flight's) is refused
   std::string truth_needed_for = "this reader needs the simulator's truth";  // the refusal's reason
 };

@@ -15,8 +15,9 @@ option(CONI_NATIVE "tune the build for this machine's CPU (-march=native -mno-av
 if(CONI_NATIVE)
   add_compile_options(-march=native -mno-avx512f)
 endif()
-# The sanitizer stage of scripts/test (build-asan): every report is fatal. The fuzz build
-# (fuzz/, clang only, scripts/fuzz) also instruments for libFuzzer's coverage.
+# Sanitizers: every report is fatal. scripts/sanitizer-build makes the tree that scripts/test's
+# sanitizer stage and scripts/fuzz share (build-asan: clang, CONI_FUZZ, which also instruments
+# for libFuzzer's coverage and adds the fuzz/ targets); CONI_SANITIZE alone works with gcc too.
 option(CONI_SANITIZE "build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(CONI_FUZZ "build the libFuzzer targets of fuzz/ (clang; implies CONI_SANITIZE)" OFF)
 if(CONI_SANITIZE OR CONI_FUZZ)
@@ -26,7 +27,7 @@ if(CONI_SANITIZE OR CONI_FUZZ)
 endif()
 if(CONI_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
-    message(FATAL_ERROR "coni: CONI_FUZZ needs clang (libFuzzer): configure with -DCMAKE_CXX_COMPILER=clang++ (scripts/fuzz does)")
+    message(FATAL_ERROR "coni: CONI_FUZZ needs clang (libFuzzer): configure with -DCMAKE_CXX_COMPILER=clang++ (scripts/sanitizer-build does)")
   endif()
   add_compile_options(-fsanitize=fuzzer-no-link)
 endif()

@@ -45,6 +45,13 @@ add_executable(coni_tests
   test_export.cpp)
 target_link_libraries(coni_tests PRIVATE coni_runtime coni_vehicle_sim coni_px4 coni_mavlink coni_link coni_study coni_sim coni_estimation coni_minco coni_flatness coni_trajectories coni_geometry coni_playback coni_command_line coni_export GTest::gtest_main)
 target_compile_definitions(coni_tests PRIVATE CONI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# The headers nearly every test file includes, parsed once for all of them: without this,
+# parsing them is about a third of a test file's compile time (measured: 1.5 to 4.5 s of CPU
+# of 8 to 11 s per file at -O3), in the release tree and again in the sanitizer tree.
+target_precompile_headers(coni_tests PRIVATE
+  <gtest/gtest.h> <Eigen/Dense>
+  <algorithm> <cmath> <cstdio> <cstring> <filesystem> <fstream> <functional> <limits> <map>
+  <numbers> <random> <sstream> <string> <vector>)
 gtest_discover_tests(coni_tests DISCOVERY_TIMEOUT 60)
 
 # The command line as a user meets it: exit codes, one-line errors, --json.

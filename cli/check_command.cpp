@@ -13,23 +13,12 @@
 namespace coni::cli {
 namespace {
 
+const trajectories::CheckLimits kLimitsShape;  // names the limits' fields for their declared ranges
+
 // A limit of 0 means none: null in the JSON.
 void limitValue(JsonWriter& json, const char* key, double value) {
   if (value > 0.0) json.value(key, value);
   else json.null(key);
-}
-
-// An option that sets a CheckLimits field checks the range that field declares, so that the
-// two cannot differ ("must be 0 or in (0, 1000] m/s, got -1").
-CLI::Validator declaredRange(double trajectories::CheckLimits::*member, const std::string& unit) {
-  static const trajectories::CheckLimits shape;
-  const std::string key = fieldPath(shape, shape.*member);
-  for (const ConfigEntry& entry : configSchema(shape))
-    if (entry.path == key && entry.has_range) {
-      const Range range = entry.range;
-      return mustBe(range.text() + " " + unit, [range](double x) { return range.contains(x); });
-    }
-  throw std::logic_error("check: CheckLimits." + key + " declares no range");
 }
 
 }  // namespace
@@ -51,20 +40,20 @@ int checkCommand(const std::vector<std::string>& argv, std::ostream& out) {
   bool json_output = false;
   command.positional("REF.csv", path, "a reference file, or a flight log (checked against --scene)", "one REF.csv or LOG.csv");
   command.option("--scene", scene_path, "SCENE.yaml", "check clearance against a scene (docs/scene.md)");
-  command.option("--margin", margin, "M", "clearance margin in [0, 1] m (default: the scene's, 0.05 m)")->check(inRange(0.0, 1.0, "m"));
-  command.option("--max-speed", max_speed, "MPS", "speed limit, 0 (none) or up to 1000 (default: the reference's own, else none)")
-      ->check(declaredRange(&trajectories::CheckLimits::max_speed_mps, "m/s"));
-  command.option("--max-accel", max_accel, "MPS2", "acceleration limit, 0 (none) or up to 1000 (default: the reference's own)")
-      ->check(declaredRange(&trajectories::CheckLimits::max_accel_mps2, "m/s^2"));
+  command.option("--margin", margin, "M", "clearance margin (default: the scene's, 0.05 m)")->check(inRange(0.0, 1.0, "m"));
+  command.option("--max-speed", max_speed, "MPS", "speed limit, 0 for none (default: the reference's own, else none)")
+      ->check(declaredRange(kLimitsShape, kLimitsShape.max_speed_mps, "m/s"));
+  command.option("--max-accel", max_accel, "MPS2", "acceleration limit, 0 for none (default: the reference's own)")
+      ->check(declaredRange(kLimitsShape, kLimitsShape.max_accel_mps2, "m/s^2"));
   command.option("--vehicle", vehicle_name, "V.yaml", "the vehicle whose limits apply: paper (the default), realistic or a vehicle YAML");
-  command.option("--thrust-min", thrust_min, "MPS2", "lowest thrust, in [0, 1000) (default: the vehicle's, 2 for paper)")
-      ->check(declaredRange(&trajectories::CheckLimits::thrust_min_mps2, "m/s^2"));
-  command.option("--thrust-max", thrust_max, "MPS2", "highest thrust, in (0, 1000], above --thrust-min (default: the vehicle's, 19.9 for paper)")
-      ->check(declaredRange(&trajectories::CheckLimits::thrust_max_mps2, "m/s^2"));
-  command.option("--max-rate-xy", rate_xy, "RADPS", "roll and pitch rate limit per axis, in (0, 1000] (default: the vehicle's, 3.14)")
-      ->check(declaredRange(&trajectories::CheckLimits::max_rate_xy_radps, "rad/s"));
-  command.option("--max-rate-z", rate_z, "RADPS", "yaw rate limit, in (0, 1000] (default: the vehicle's, 3.14)")
-      ->check(declaredRange(&trajectories::CheckLimits::max_rate_z_radps, "rad/s"));
+  command.option("--thrust-min", thrust_min, "MPS2", "lowest thrust (default: the vehicle's, 2 for paper)")
+      ->check(declaredRange(kLimitsShape, kLimitsShape.thrust_min_mps2, "m/s^2"));
+  command.option("--thrust-max", thrust_max, "MPS2", "highest thrust, above --thrust-min (default: the vehicle's, 19.9 for paper)")
+      ->check(declaredRange(kLimitsShape, kLimitsShape.thrust_max_mps2, "m/s^2"));
+  command.option("--max-rate-xy", rate_xy, "RADPS", "roll and pitch rate limit per axis (default: the vehicle's, 3.14)")
+      ->check(declaredRange(kLimitsShape, kLimitsShape.max_rate_xy_radps, "rad/s"));
+  command.option("--max-rate-z", rate_z, "RADPS", "yaw rate limit (default: the vehicle's, 3.14)")
+      ->check(declaredRange(kLimitsShape, kLimitsShape.max_rate_z_radps, "rad/s"));
   command.flag("--json", json_output, "print one JSON object");
   if (!command.parse(argv, out)) return 0;
   if (vehicle_name && vehicle_name->empty()) throw InputError("--vehicle: empty value");

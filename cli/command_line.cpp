@@ -12,6 +12,27 @@
 namespace coni::cli {
 namespace {
 
+// A check's words, as its CLI11 description: CLI11 appends ":" and each description to the
+// value name in get_type_name(); the mark tells them from a ':' of the value name (KIND:RATE).
+constexpr std::string_view kWordsMark = "\x1f";
+std::string checkWords(const std::string& words) { return std::string(kWordsMark) + words; }
+
+// An option's value name, and its checks' words, from CLI11's type name.
+std::string valueName(const CLI::Option* o) {
+  const std::string type = o->get_type_name();
+  return type.substr(0, type.find(":" + std::string(kWordsMark)));
+}
+std::string checkWordsOf(const CLI::Option* o) {
+  const std::string type = o->get_type_name(), separator = ":" + std::string(kWordsMark);
+  std::string words;
+  for (std::size_t at = type.find(separator); at != std::string::npos;) {
+    const std::size_t next = type.find(separator, at + separator.size());
+    words += (words.empty() ? "" : ", ") + type.substr(at + separator.size(), next == std::string::npos ? next : next - at - separator.size());
+    at = next;
+  }
+  return words;
+}
+
 // The help in coni's layout: usage, summary, the positionals, then every option with its
 // value name and help (--help last), from the declarations.
 class HelpFormatter : public CLI::FormatterBase {
@@ -22,22 +43,26 @@ class HelpFormatter : public CLI::FormatterBase {
     const std::vector<const CLI::Option*> positionals = app->get_options([](const CLI::Option* o) { return o->get_positional(); });
     if (!positionals.empty()) {
       text += "arguments:\n";
-      for (const CLI::Option* o : positionals) text += line(o->get_type_name(), o->get_description());
+      for (const CLI::Option* o : positionals) text += line(valueName(o), o->get_description());
       text += "\n";
     }
     text += "options:\n";
     const CLI::Option* help = app->get_help_ptr();
     for (const CLI::Option* o : app->get_options([](const CLI::Option* o) { return !o->get_positional(); }))
-      if (o != help) text += line(displayName(o) + (o->get_type_name().empty() ? "" : " " + o->get_type_name()), o->get_description());
+      if (o != help) {
+        const std::string value_name = valueName(o), ranges = checkWordsOf(o);
+        text += line(displayName(o) + (value_name.empty() ? "" : " " + value_name),
+                     o->get_description() + (ranges.empty() ? "" : "; " + ranges));
+      }
     if (help) text += line(displayName(help), help->get_description());
     return text;
   }
 
-  // "-o" for a one-letter option (it is --o too), else "--name".
+  // "-o, --o" for a one-letter option (both are read; usages and docs write either), else "--name".
   static std::string displayName(const CLI::Option* o) {
     const std::vector<std::string>& longs = o->get_lnames();
     if (!longs.empty() && (longs.front().size() > 1 || o->get_snames().empty())) return "--" + longs.front();
-    return "-" + o->get_snames().front();
+    return "-" + o->get_snames().front() + ", --" + o->get_snames().front();
   }
 
  private:
@@ -100,7 +125,7 @@ CLI::Validator mustBe(const std::string& words, std::function<bool(double)> acce
         const double value = checkedNumber(text);
         return accepts(value) ? "" : "must be " + words + ", got " + formatNumber(value);
       },
-      "");
+      checkWords(words));  // the help's words
 }
 
 CLI::Validator inRange(double low, double high, const std::string& unit, Interval interval) {
@@ -110,6 +135,10 @@ CLI::Validator inRange(double low, double high, const std::string& unit, Interva
   return mustBe(words, [low, high, open_low](double x) { return (open_low ? x > low : x >= low) && x <= high; });
 }
 
+CLI::Validator rangeCheck(const Range& range, const std::string& unit) {
+  return mustBe(range.text() + (unit.empty() ? "" : " " + unit), [range](double x) { return range.contains(x); });
+}
+
 CLI::Validator wholeInRange(std::uint64_t low, std::uint64_t high, const std::string& unit) {
   return CLI::Validator(
       [low, high, unit](std::string& text) -> std::string {
@@ -117,7 +146,7 @@ CLI::Validator wholeInRange(std::uint64_t low, std::uint64_t high, const std::st
         if (value >= low && value <= high) return "";
         return "must be in [" + std::to_string(low) + ", " + std::to_string(high) + "]" + unit + ", got " + std::to_string(value);
       },
-      "");
+      checkWords("in [" + std::to_string(low) + ", " + std::to_string(high) + "]" + unit));
 }
 
 CommandLine::CommandLine(std::string usage, std::string summary) : app_(std::move(summary)) {
@@ -204,7 +233,7 @@ bool CommandLine::parse(const std::vector<std::string>& arguments, std::ostream&
     } else {
       const std::string name = "option '" + o->get_name() + "'";
       if (given != std::string::npos) word_error.emplace(name + " takes no value");
-      else if (text.find(" missing", colon) != std::string::npos) word_error.emplace(name + " needs a value " + o->get_type_name());
+      else if (text.find(" missing", colon) != std::string::npos) word_error.emplace(name + " needs a value " + valueName(o));
       else if (text.find("At Most", colon) != std::string::npos) word_error.emplace(name + " given twice");
       else word_error.emplace(text);
     }

@@ -25,7 +25,10 @@
 // each optionally in std::optional, and std::vector<std::string>. A number is read as coni
 // always read it (std::from_chars: no leading '+', no spaces, no hex), whatever CLI11 would
 // accept. A range is a check: inRange() or mustBe() (or any CLI11 Validator, or a check that
-// throws InputError naming the option). Several positionals fill in the order declared;
+// throws InputError naming the option); its words are the help's, after a "; " ("threads
+// (default: every CPU); in [1, 1024] threads"), so that a help text never repeats a range in
+// prose. An option that sets a config's field checks the range the field declares:
+// declaredRange(shape, shape.member, unit). Several positionals fill in the order declared;
 // positionals() takes a list. One option that several commands share belongs to one function
 // (SimulatorOptions::declare in commands.hpp).
 //
@@ -43,9 +46,12 @@
 // positional argument that starts with '-' (-name.csv) follows "--", as CLI11 reads it.
 #include <CLI/CLI.hpp>
 
+#include "coni/common/config.hpp"
+
 #include <cstdint>
 #include <functional>
 #include <optional>
+#include <stdexcept>
 #include <ostream>
 #include <string>
 #include <type_traits>
@@ -65,6 +71,17 @@ CLI::Validator inRange(double low, double high, const std::string& unit = "", In
 CLI::Validator mustBe(const std::string& words, std::function<bool(double)> accepts);
 // A whole number in [low, high], else "must be in [low, high]UNIT, got N" (UNIT with its space).
 CLI::Validator wholeInRange(std::uint64_t low, std::uint64_t high, const std::string& unit = "");
+
+// The range a config declares for one of its fields (`member` of `shape`), as a check: the
+// option and the key it sets cannot differ. A field that declares none is a bug (logic_error).
+CLI::Validator rangeCheck(const Range& range, const std::string& unit);
+template <class Config, class Member>
+CLI::Validator declaredRange(const Config& shape, const Member& member, const std::string& unit) {
+  const std::string key = fieldPath(shape, member);
+  for (const ConfigEntry& entry : configSchema(shape))
+    if (entry.path == key && entry.has_range) return rangeCheck(entry.range, unit);
+  throw std::logic_error("declaredRange: " + key + " declares no range");
+}
 
 // A thread count `--jobs N`, N in [1, kMaxJobs]; 0 (not given) is every CPU.
 inline constexpr int kMaxJobs = 1024;

@@ -65,14 +65,14 @@ int paperTableCommand(const std::vector<std::string>& argv, std::ostream& out) {
   int jobs = 0;
   bool json_output = false;
   command.option("--seeds", seeds, "N", "flights per row and controller, seeds --seed, +1, ... (default 10): mean and sd over them")
-      ->check(wholeInRange(1, study::kMaxPaperTableSeeds));
+      ->check(declaredRange(common, common.seeds, ""));
   command.option("--rows", rows, "LIST", "Table I's rows to fly, numbered 1 to 12 (1-6 fixed point, 7-12 fixed plan), e.g. 1,7 (default all)")
       ->check(CLI::Validator([](std::string& text) { return parseRows(text), std::string(); }, ""));
   command.option("--landing", landing, "SPEC.yaml", "the fixed-plan spec, started at (-r, 0, 2) (default: the shipped trajectories/landing.yaml)");
   command.option("--point-z", point_z, "M", "height of the fixed point (-r, 0, z) (default 1 m in the realistic profile, the paper's real flights; else 2 m)")
-      ->check(inRange(0.2, 100.0, "m"));
+      ->check(declaredRange(common, common.point_z_m, "m"));
   command.option("--point-duration", common.point_duration_s, "S", "simulated time of a fixed-point row (default 20)")
-      ->check(inRange(1.0, 3600.0, "s"));
+      ->check(declaredRange(common, common.point_duration_s, "s"));
   command.option("--jobs", jobs, "N", "threads (default: every CPU)")->check(wholeInRange(1, kMaxJobs, " threads"));
   command.flag("--json", json_output, "print one JSON object");
   ControllerOptions controller;

@@ -114,8 +114,9 @@ TEST(CommandLine, HelpIsPrintedBesideABadValueButNotBesideABadWord) {
   Example e;
   EXPECT_FALSE(e.parse({"--duration", "S", "--help"}));  // a placeholder value and no SPEC: the help
   EXPECT_EQ(e.out.str().rfind("usage: coni example SPEC.yaml [options]\n", 0), 0u);
-  EXPECT_NE(e.out.str().find("  --duration S              simulated time\n"), std::string::npos);
-  EXPECT_NE(e.out.str().find("  -o OUT.csv                the file to write\n"), std::string::npos);
+  // The range comes from the check, after the help's words; a one-letter option shows both spellings.
+  EXPECT_NE(e.out.str().find("  --duration S              simulated time; in (0, 3600] s\n"), std::string::npos) << e.out.str();
+  EXPECT_NE(e.out.str().find("  -o, --o OUT.csv           the file to write\n"), std::string::npos) << e.out.str();
   EXPECT_EQ(errorOf({"--bogus", "--help"}), "unknown option '--bogus' (see --help)");
   EXPECT_EQ(errorOf({"--help", "--duration"}), "option '--duration' needs a value S");
 }

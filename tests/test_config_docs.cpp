@@ -4,6 +4,7 @@
 // value is the declared value's text, and any other number is drift.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <fstream>
 #include <map>
@@ -13,7 +14,9 @@
 #include <vector>
 
 #include "coni/common/config.hpp"
+#include "coni/geometry/scene.hpp"
 #include "coni/onboard/onboard_config.hpp"
+#include "coni/study/sweep_spec.hpp"
 #include "coni/trajectories/spec.hpp"
 #include "coni/vehicles/vehicle.hpp"
 
@@ -112,6 +115,19 @@ std::map<std::string, ConfigEntry> byPath(const std::vector<ConfigEntry>& schema
   return entries;
 }
 
+// The ranges a key declares: its own, or for a section without one (a sweep axis: from, to,
+// values) those of the fields directly in it, which a doc gives as one range.
+std::vector<Range> declaredRanges(const std::map<std::string, ConfigEntry>& declared, const std::string& key) {
+  const ConfigEntry& entry = declared.at(key);
+  if (entry.has_range) return {entry.range};
+  std::vector<Range> ranges;
+  if (!entry.container) return ranges;
+  for (const auto& [path, child] : declared)
+    if (path.rfind(key + ".", 0) == 0 && path.find('.', key.size() + 1) == std::string::npos && child.has_range)
+      ranges.push_back(child.range);
+  return ranges;
+}
+
 // "(a, b), c" -> {"(a, b)", "c"}: split at the commas outside brackets.
 std::vector<std::string> topLevelParts(const std::string& text) {
   std::vector<std::string> parts;
@@ -179,11 +195,13 @@ struct DocRange {
 
 // The first interval a cell writes ("[0.01, 100]", "(0, 1e6]", "0 (none) or (9.81, 100]",
 // "at least 0"), as a Range to compare with the declared one.
-DocRange rangeOf(const std::string& cell) {
+const std::regex& intervalPattern() {
   static const std::regex interval(R"((0(?: \(none\))? or )?([\[(])\s*(-?[0-9.]+(?:e[-+]?[0-9]+)?)\s*,\s*(-?[0-9.]+(?:e[-+]?[0-9]+)?)\s*([\])]))");
-  std::smatch match;
+  return interval;
+}
+
+DocRange rangeFrom(const std::smatch& match) {
   DocRange doc;
-  if (!std::regex_search(cell, match, interval)) return doc;
   doc.found = true;
   doc.range.zero_too = match[1].matched;
   doc.range.low_open = match[2] == "(";
@@ -191,6 +209,20 @@ DocRange rangeOf(const std::string& cell) {
   doc.range.high = std::strtod(match[4].str().c_str(), nullptr);
   doc.range.high_open = match[5] == ")";
   return doc;
+}
+
+DocRange rangeOf(const std::string& cell) {
+  std::smatch match;
+  if (!std::regex_search(cell, match, intervalPattern())) return {};
+  return rangeFrom(match);
+}
+
+// Every interval a cell writes, in order: a row of several keys may give one for each.
+std::vector<DocRange> rangesOf(const std::string& cell) {
+  std::vector<DocRange> ranges;
+  for (auto it = std::sregex_iterator(cell.begin(), cell.end(), intervalPattern()); it != std::sregex_iterator(); ++it)
+    ranges.push_back(rangeFrom(*it));
+  return ranges;
 }
 
 bool sameRange(const Range& doc, const Range& declared) {
@@ -234,14 +266,18 @@ int checkTables(const TableCheck& check) {
         if (!declared.count(key)) continue;
         ++compared;
         if (range_column >= 0 && static_cast<std::size_t>(range_column) < row.cells.size()) {
-          const ConfigEntry& entry = declared.at(key);
-          const DocRange doc = rangeOf(row.cells[static_cast<std::size_t>(range_column)]);
-          if (entry.has_range && (doc.found || check.every_range)) {
-            EXPECT_TRUE(doc.found) << where << ": " << key << ": declared " << entry.range.text() << ", the docs give none";
-            if (doc.found) {
-              EXPECT_TRUE(sameRange(doc.range, entry.range))
-                  << where << ": " << key << ": the docs say " << doc.range.text() << ", the declaration " << entry.range.text();
-            }
+          const std::vector<Range> ranges = declaredRanges(declared, key);
+          // One range for the row, or one for each of its keys, in order.
+          const std::vector<DocRange> docs = rangesOf(row.cells[static_cast<std::size_t>(range_column)]);
+          const std::size_t k = static_cast<std::size_t>(&key - keys.data());
+          const DocRange doc = docs.size() == keys.size() && keys.size() > 1 ? docs[k] : docs.empty() ? DocRange{} : docs.front();
+          if (!ranges.empty() && (doc.found || check.every_range)) {
+            EXPECT_TRUE(doc.found) << where << ": " << key << ": declared " << ranges.front().text() << ", the docs give none";
+            for (const Range& range : ranges)
+              if (doc.found) {
+                EXPECT_TRUE(sameRange(doc.range, range))
+                    << where << ": " << key << ": the docs say " << doc.range.text() << ", the declaration " << range.text();
+              }
           } else if (doc.found) {
             EXPECT_TRUE(check.rules.count(key))
                 << where << ": " << key << ": the docs give " << doc.range.text() << ", the declaration no range";
@@ -299,6 +335,75 @@ TEST(ConfigDocs, TheVehicleTableSaysEachShippedVehiclesValues) {
                    false,
                    {}};
   EXPECT_GE(checkTables(check), 15);
+}
+
+// Ranges in a doc's prose: "`key` in [a, b]", "`key` values in (a, b]", "every `key` coordinate
+// within X": each must be what `key` declares. A key names the schema's fields whose path ends
+// with it (list items' indices dropped: `inner_diameter_m` is rings[].inner_diameter_m); a
+// key that names none is an error. Returns how many it compared.
+int checkProseRanges(const std::string& doc, const std::vector<ConfigEntry>& schema) {
+  std::ifstream in(std::string(CONI_SOURCE_DIR) + "/docs/" + doc);
+  EXPECT_TRUE(in.good()) << doc;
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  std::string text = buffer.str();
+  // By path without list indices; a key given bare names a list item's field (`size_m`:
+  // boxes[].size_m), not a section's (body.size_m is written whole).
+  std::map<std::string, ConfigEntry> declared;
+  for (const ConfigEntry& entry : schema) declared[std::regex_replace(entry.path, std::regex(R"(\[[0-9]*\])"), "")] = entry;
+  static const std::regex prose(
+      R"(`([A-Za-z_][A-Za-z0-9_.]*)`(?: [a-z]+){0,2} (?:(0 or )?in ([\[(])\s*(-?[0-9.]+(?:e[-+]?[0-9]+)?)\s*,\s*(-?[0-9.]+(?:e[-+]?[0-9]+)?)\s*([\])])|within (?:\+-)?([0-9.]+(?:e[-+]?[0-9]+)?)))");
+  std::string flat = text;
+  std::replace(flat.begin(), flat.end(), '\n', ' ');  // a range may run over a line break
+  int compared = 0;
+  for (auto it = std::sregex_iterator(flat.begin(), flat.end(), prose); it != std::sregex_iterator(); ++it) {
+    const std::smatch& match = *it;
+    const std::string where = "docs/" + doc + ":" + std::to_string(1 + std::count(text.begin(), text.begin() + match.position(0), '\n'));
+    const std::string key = match[1];
+    DocRange written;
+    written.found = true;
+    if (match[7].matched) {
+      written.range = Range::within(std::strtod(match[7].str().c_str(), nullptr));
+    } else {
+      written.range.zero_too = match[2].matched;
+      written.range.low_open = match[3] == "(";
+      written.range.low = std::strtod(match[4].str().c_str(), nullptr);
+      written.range.high = std::strtod(match[5].str().c_str(), nullptr);
+      written.range.high_open = match[6] == ")";
+    }
+    int named = 0;
+    for (const auto& [path, entry] : declared) {
+      const std::string item_end = "]." + key;  // the key is a list item's own field
+      const bool item_field = entry.path.size() > item_end.size() &&
+                              entry.path.compare(entry.path.size() - item_end.size(), std::string::npos, item_end) == 0;
+      if (path != key && !item_field) continue;
+      ++named;
+      for (const Range& range : declaredRanges(declared, path)) {
+        ++compared;
+        EXPECT_TRUE(sameRange(written.range, range))
+            << where << ": " << path << ": the docs say " << written.range.text() << ", the declaration " << range.text();
+      }
+    }
+    EXPECT_GT(named, 0) << where << ": `" << key << "` is no declared key";
+  }
+  return compared;
+}
+
+TEST(ConfigDocs, TheSceneRangesInProseAreTheDeclaredOnes) {
+  geometry::Scene scene;  // one ring and one box, so that their fields are in the schema
+  scene.rings.emplace_back();
+  scene.boxes.emplace_back();
+  // inner_diameter_m, tube_thickness_m, size_m (boxes and body), rotation_N_rad, margin_m,
+  // centre_N_m (rings and boxes), normal_N.
+  EXPECT_GE(checkProseRanges("scene.md", configSchema(scene)), 9);
+}
+
+TEST(ConfigDocs, TheSweepSpecTableSaysTheDeclaredRanges) {
+  const study::SweepSpec defaults;
+  TableCheck check{"sweeps.md", configSchema(defaults), {}, "meaning", false, {}};
+  // Every key of the table (16), the grid axes' three ranges, seeds, duration_s and
+  // fail_above_m compared with their declarations.
+  EXPECT_GE(checkTables(check), 16);
 }
 
 // The parsing the checks above rest on: a drifted value or range is seen.

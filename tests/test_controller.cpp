@@ -60,8 +60,9 @@ TEST(Horizon, BetaHoldBoundsTheFrameRateAndTheWorldBiasTurnsByItsIntegral) {
     for (int k = 0; k <= ocp.horizon(); ++k) {
       const double t = k * h;
       EXPECT_LT((ocp.frame(k).rate_N_radps - rate_at(t)).norm(), 1e-15) << hold_s << " " << k;
-      if (k < ocp.horizon())
+      if (k < ocp.horizon()) {
         EXPECT_LT((frameAfter(ocp.frame(k), h).rate_N_radps - rate_at(t + h)).norm(), 1e-14) << hold_s << " " << k;
+      }
       if (std::isinf(hold_s)) {
         EXPECT_EQ(ocp.frame(k).rate_N_radps, frameAfter(imu, t).rate_N_radps) << k;
         EXPECT_EQ(ocp.frame(k).angular_accel_N_radps2, imu.angular_accel_N_radps2) << k;

@@ -257,7 +257,8 @@ TEST(Faults, AWindowFromTheFlightsEndOnIsRefusedAndOneRunningPastItIsClipped) {
     const FaultSchedule schedule(faults, 2.0, 1);
     ADD_FAILURE() << "a window opening at the flight's end was accepted";
   } catch (const InputError& error) {
-    EXPECT_EQ(std::string(error.what()), "faults.estimate_nan.start_s: must be before the flight's end at 2 s (a window from there "
+    // Named within the faults' section; the simulator adds where that section was given (faults.).
+    EXPECT_EQ(std::string(error.what()), "estimate_nan.start_s: must be before the flight's end at 2 s (a window from there "
                                          "on never acts), got 2");
   }
   faults.estimate_nan.start_s = 0.5;

@@ -6,12 +6,17 @@
 
 #include <cmath>
 #include <string>
+#include <functional>
 #include <random>
+#include <set>
+#include <sstream>
+#include <vector>
 
 #include "coni/common/error.hpp"
 #include "coni/common/physics.hpp"
 #include "coni/flatness/flatness.hpp"
 #include "coni/minco/planner.hpp"
+#include "coni/trajectories/spec.hpp"
 
 namespace coni::minco {
 namespace {
@@ -253,6 +258,49 @@ TEST(Planner, WorkOverABudgetIsRefusedUpFrontWithTheLimitNamed) {
   problem.tail.position = {3000.0, 0.0, 0.0};
   problem.limits.max_speed_mps = 0.5;  // 3 km at 0.5 m/s: over an hour
   EXPECT_NE(errorOf(problem).find("budget of 3600 s"), std::string::npos) << errorOf(problem);
+}
+
+// The planner's errors name the problem's fields by the trajectory spec's keys (planner.hpp):
+// every key an error of the planner names must be one the spec declares, so that a renamed
+// spec key cannot leave the planner's messages pointing at nothing.
+TEST(Planner, EveryKeyItsErrorsNameIsATrajectorySpecKey) {
+  std::set<std::string> keys;
+  for (const ConfigEntry& entry : configSchema(trajectories::TrajectorySpec{})) keys.insert(entry.path);
+  std::vector<PlanProblem> problems;
+  const auto add = [&](const std::function<void(PlanProblem&)>& change) {
+    PlanProblem problem = restToRest({0.0, 0.0, 0.0}, {4.0, 0.0, 0.0});
+    change(problem);
+    problems.push_back(problem);
+  };
+  add([](PlanProblem& p) { p.waypoints = Eigen::Matrix3Xd::Random(3, 1000); });
+  add([](PlanProblem& p) { p.periodic = true; });
+  add([](PlanProblem& p) { p.free_waypoints = true, p.free_radius_m = 1000.0; });
+  add([](PlanProblem& p) { p.free_waypoints = true, p.free_radius_m = 4.5; });  // the 4 m piece's ends could meet
+  add([](PlanProblem& p) { p.samples_per_piece = 1; });
+  add([](PlanProblem& p) { p.time_mode = TimeMode::kFixed, p.durations = Eigen::VectorXd::Constant(2, 1.0); });
+  add([](PlanProblem& p) { p.time_mode = TimeMode::kFixed, p.durations = Eigen::VectorXd::Constant(1, -1.0); });
+  add([](PlanProblem& p) { p.time_mode = TimeMode::kTotal, p.total_duration_s = -1.0; });
+  add([](PlanProblem& p) { p.rho = -1.0; });
+  add([](PlanProblem& p) { p.limits.max_accel_mps2 = -1.0; });
+  add([](PlanProblem& p) { p.limits.thrust_max_mps2 = 5.0; });
+  add([](PlanProblem& p) { p.limits.thrust_min_mps2 = 12.0; });
+  add([](PlanProblem& p) { p.head.velocity = {2.0, 0.0, 0.0}, p.limits.max_speed_mps = 1.0; });
+  add([](PlanProblem& p) { p.tail.position = {3000.0, 0.0, 0.0}, p.limits.max_speed_mps = 0.5; });
+  int named = 0;
+  for (const PlanProblem& problem : problems) {
+    const std::string message = errorOf(problem);
+    ASSERT_NE(message, "no error") << "problem " << &problem - problems.data();
+    // "KEY: ..." or "KEY[i]: ...", or "A, B, C: ..." for several keys at once.
+    std::string head = message.substr(0, message.find(": "));
+    std::stringstream list(head);
+    for (std::string key; std::getline(list, key, ',');) {
+      key.erase(0, key.find_first_not_of(' '));
+      if (const std::size_t bracket = key.find('['); bracket != std::string::npos) key.erase(bracket);
+      EXPECT_TRUE(keys.count(key)) << "'" << key << "' is not a trajectory-spec key, in: " << message;
+      ++named;
+    }
+  }
+  EXPECT_GE(named, static_cast<int>(problems.size()));
 }
 
 TEST(Planner, AnOptimiserStoppedEarlyIsReportedAsNotConvergedAndStillFeasible) {

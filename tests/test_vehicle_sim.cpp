@@ -536,7 +536,9 @@ ThroughTheVehicleSim flyThroughTheVehicleSim(const sim::SimulatorConfig& config,
     }
   }
   EXPECT_TRUE(simulation.autopilot().obeysSetpoints());
-  if (!landing) EXPECT_NEAR(simulation.trueErrorSteps(), std::lround(track_s / 0.01), 1);
+  if (!landing) {
+    EXPECT_NEAR(simulation.trueErrorSteps(), std::lround(track_s / 0.01), 1);
+  }
   return {simulation.meanTrueError_m(), simulation.touchdown()};
 }
 

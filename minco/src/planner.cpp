@@ -67,10 +67,6 @@ constexpr double kDefaultCruise_mps = 1.0;
 constexpr double kDefaultAccel_mps2 = 2.0;
 constexpr double kShortestInitialPiece_s = 0.5;
 
-// The ranges of the problem's own settings (docs/trajectory-spec.md).
-constexpr double kMaxFreeRadius_m = 100.0;
-constexpr int kMinSamplesPerPiece = 2, kMaxSamplesPerPiece = 64;
-
 void requireBoundaryWithinLimits(const BoundaryState& state, const char* which, const Limits& limits) {
   for (int kind = 0; kind <= kVerticalAccel; ++kind) {
     const double limit = limitOf(limits, kind);

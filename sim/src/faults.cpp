@@ -53,13 +53,11 @@ void FaultsConfig::visit(ConfigVisitor& v) {
 }
 
 void FaultsConfig::validateWithin(double duration_s) const {
-  const std::pair<const char*, const FaultWindow*> faults[] = {
-      {"estimate_dropout", &estimate_dropout}, {"estimate_nan", &estimate_nan}, {"estimate_outlier", &estimate_outlier},
-      {"imu_dropout", &imu_dropout},           {"imu_outlier", &imu_outlier},   {"latency_step", &latency_step},
-      {"rotor_loss", &rotor_loss}};
-  for (const auto& [name, window] : faults)
-    if (window->enabled())
-      requireField(window->start_s < duration_s, std::string("faults.") + name + ".start_s",
+  const std::initializer_list<const FaultWindow*> windows = {&estimate_dropout, &estimate_nan, &estimate_outlier, &imu_dropout,
+                                                             &imu_outlier,      &latency_step, &rotor_loss};
+  for (const FaultWindow* window : windows)
+    if (window->enabled() && !(window->start_s < duration_s))
+      requireField(false, fieldPath(*this, window->start_s),  // relative to faults: the caller says where they were given
                    "before the flight's end at " + formatNumber(duration_s) + " s (a window from there on never acts)",
                    window->start_s);
 }

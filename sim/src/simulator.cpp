@@ -20,6 +20,15 @@ const SimulatorConfig& validated(const SimulatorConfig& config) {
   return config;
 }
 
+// The faults' schedule; a fault's error names its key as given (faults.estimate_nan.start_s).
+FaultSchedule faultSchedule(const SimulatorConfig& config, double horizon_s) {
+  try {
+    return FaultSchedule(config.faults, horizon_s, deriveSeed(config.seed, seed_streams::kFaults));
+  } catch (const InputError& error) {
+    throw InputError(fieldPath(config, config.faults) + "." + error.what());
+  }
+}
+
 }  // namespace
 
 void SimulatorConfig::visit(ConfigVisitor& v) {
@@ -55,8 +64,8 @@ void SimulatorConfig::visit(ConfigVisitor& v) {
 }
 
 void SimulatorConfig::validate() const {
-  requireField(initial_rotation_N_rad.norm() <= kMaxInitialRotation_rad, "initial_rotation_N_rad", "of norm <= pi",
-               initial_rotation_N_rad.norm());
+  if (!(initial_rotation_N_rad.norm() <= kMaxInitialRotation_rad))
+    requireField(false, fieldPath(*this, initial_rotation_N_rad), "of norm <= pi", initial_rotation_N_rad.norm());
   try {
     validateConfig(vehicle);  // loaded, not visited: checked on its own
   } catch (const InputError& error) {
@@ -65,32 +74,34 @@ void SimulatorConfig::validate() const {
   if (quadrotor.mode != "rate-loop") {
     // What acts only through the rate loop's rotors and gyro would have no effect, yet be
     // counted (300 fault steps of a rotor loss that changes nothing): refused.
-    const auto rateLoopOnly = [&](bool on, const std::string& field, const std::string& value) {
+    // Named by the declarations (fieldPath), not typed here: a renamed key cannot go stale.
+    const auto rateLoopOnly = [&](bool on, const auto& member, const std::string& value) {
       if (on)
-        throw InputError(field + ": acts only in quadrotor.mode rate-loop (the mode is '" + quadrotor.mode +
-                         "'): set quadrotor.mode=rate-loop or switch it off, got " + value);
+        throw InputError(fieldPath(*this, member) + ": acts only in " + fieldPath(*this, quadrotor.mode) + " rate-loop (the mode is '" +
+                         quadrotor.mode + "'): set " + fieldPath(*this, quadrotor.mode) + "=rate-loop or switch it off, got " + value);
     };
-    rateLoopOnly(faults.rotor_loss.enabled() && faults.rotor_loss.fraction > 0.0, "faults.rotor_loss",
+    rateLoopOnly(faults.rotor_loss.enabled() && faults.rotor_loss.fraction > 0.0, faults.rotor_loss,
                  "fraction " + formatNumber(faults.rotor_loss.fraction) + " for " + formatNumber(faults.rotor_loss.duration_s) + " s");
-    rateLoopOnly(mismatch.thrust_curve_nonlinearity != 0.0, "mismatch.thrust_curve_nonlinearity",
+    rateLoopOnly(mismatch.thrust_curve_nonlinearity != 0.0, mismatch.thrust_curve_nonlinearity,
                  formatNumber(mismatch.thrust_curve_nonlinearity));
-    rateLoopOnly(!mismatch.cog_offset_B_m.isZero(), "mismatch.cog_offset_B_m", "a non-zero offset");
-    rateLoopOnly(rate_gyro.noise_radps != 0.0, "rate_gyro.noise_radps", formatNumber(rate_gyro.noise_radps));
-    rateLoopOnly(!rate_gyro.bias_B_radps.isZero(), "rate_gyro.bias_B_radps", "a non-zero bias");
+    rateLoopOnly(!mismatch.cog_offset_B_m.isZero(), mismatch.cog_offset_B_m, "a non-zero offset");
+    rateLoopOnly(rate_gyro.noise_radps != 0.0, rate_gyro.noise_radps, formatNumber(rate_gyro.noise_radps));
+    rateLoopOnly(!rate_gyro.bias_B_radps.isZero(), rate_gyro.bias_B_radps, "a non-zero bias");
   }
-  auto wholeSteps = [&](double rate_hz, const char* field) {
+  auto wholeSteps = [&](double rate_hz, const double& member) {
     const double steps = 1.0 / (rate_hz * step_s);
     if (std::abs(steps - std::round(steps)) > 1e-9 || std::round(steps) < 1.0)
-      throw InputError(std::string(field) + ": the period must be a whole number of steps of " + formatNumber(step_s) + " s, got " +
+      throw InputError(fieldPath(*this, member) + ": the period must be a whole number of steps of " + formatNumber(step_s) + " s, got " +
                        formatNumber(rate_hz) + " Hz");
   };
-  wholeSteps(imu.rate_hz, "imu.rate_hz");
-  if (localisation.rate_hz > 0.0) wholeSteps(localisation.rate_hz, "localisation.rate_hz");
+  wholeSteps(imu.rate_hz, imu.rate_hz);
+  if (localisation.rate_hz > 0.0) wholeSteps(localisation.rate_hz, localisation.rate_hz);
   if (contact.enabled) {
     // RK4 on the skid spring is stable and accurate while omega h stays well below its limit.
     const double omega = std::sqrt(4.0 * contact.stiffness_N_per_m / (vehicle.mass_kg * (1.0 + mismatch.mass_error)));
-    requireField(omega * step_s <= 1.0, "contact.stiffness_N_per_m", "low enough that sqrt(4 k / m) step_s <= 1",
-                 contact.stiffness_N_per_m);
+    if (!(omega * step_s <= 1.0))
+      requireField(false, fieldPath(*this, contact.stiffness_N_per_m), "low enough that sqrt(4 k / m) step_s <= 1",
+                   contact.stiffness_N_per_m);
   }
 }
 
@@ -104,7 +115,7 @@ Simulator::Simulator(const SimulatorConfig& config, double horizon_s)
                  config.effects(), deriveSeed(config.seed, seed_streams::kQuadrotor)),
       imu_(config.imu, deriveSeed(config.seed, seed_streams::kTargetImu)),
       localisation_(config.localisation, deriveSeed(config.seed, seed_streams::kRelativeEstimate)),
-      faults_(config.faults, horizon_s, deriveSeed(config.seed, seed_streams::kFaults)),
+      faults_(faultSchedule(config, horizon_s)),
       imu_period_steps_(std::lround(1.0 / (config.imu.rate_hz * config.step_s))),
       gusts_(config.wind.gust_sigma_W_mps, config.wind.gust_time_constant_s, config.step_s, deriveSeed(config.seed, seed_streams::kWindGusts)),
       delay_draws_(deriveSeed(config.seed, seed_streams::kComputationDelay)) {

@@ -307,7 +307,8 @@ SweepPlan::SweepPlan(SweepSpec spec, std::string sweep_file) : spec_(std::move(s
     try {
       spec_.simulator.faults.validateWithin(flightDuration(static_cast<int>(i)));
     } catch (const InputError& error) {
-      throw InputError("r_m " + formatNumber(r_[i]) + ": " + error.what());
+      throw InputError("r_m " + formatNumber(r_[i]) + ": " + sweepKey(&SweepSpec::simulator) + "." +
+                       fieldPath(spec_.simulator, spec_.simulator.faults) + "." + error.what());
     }
   }
   // Every run's simulator config, checked before the first flight (the seed changes nothing here).

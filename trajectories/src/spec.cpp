@@ -84,13 +84,13 @@ void TrajectorySpec::visit(ConfigVisitor& v) {
   v.field("waypoints", waypoints, "intermediate positions [[x, y, z], ...], in N", Range::within(kMaxCoordinate_m));
   v.field("free_waypoints", free_waypoints, "let the optimiser move the waypoints");
   v.field("free_waypoints_radius_m", free_waypoints_radius_m, "free_waypoints: how far each may move from where it is given",
-          Range::openLow(0.0, 100.0));
+          Range::openLow(0.0, minco::kMaxFreeRadius_m));
   v.field("periodic", periodic, "a lap that closes on itself, continuous through snap at its seam");
   v.section("time", time, "time allocation");
   v.section("limits", limits, "the authored trajectory never breaks them");
   v.section("yaw", yaw, "yaw of the quadrotor along the trajectory");
   v.field("sample_step_s", sample_step_s, "step of the reference file", Range::closed(0.001, 1.0));
-  v.field("samples_per_piece", samples_per_piece, "limit samples per piece in the optimiser", Range::closed(2, 64));
+  v.field("samples_per_piece", samples_per_piece, "limit samples per piece in the optimiser", Range::closed(minco::kMinSamplesPerPiece, minco::kMaxSamplesPerPiece));
   v.field("max_iterations", max_iterations, "the optimiser's iteration budget; beyond it authoring fails as unconverged",
           Range::closed(1, 100000));
 }

@@ -49,6 +49,13 @@ struct PlanProgress {
 // Work the planner refuses up front (InputError naming the limit).
 inline constexpr int kMaxPieces = 501;
 inline constexpr double kMaxDuration_s = 3600.0;
+// The ranges of the problem's own settings, which the trajectory spec declares (one owner):
+// free_radius_m in (0, kMaxFreeRadius_m], samples_per_piece in [kMinSamplesPerPiece, kMaxSamplesPerPiece].
+inline constexpr double kMaxFreeRadius_m = 100.0;
+inline constexpr int kMinSamplesPerPiece = 2, kMaxSamplesPerPiece = 64;
+// The planner's errors name the problem's fields by the trajectory spec's keys (limits.max_speed_mps,
+// time.durations_s, ...; docs/trajectory-spec.md): the spec is its one source, and
+// tests/test_planner.cpp checks that each key named exists in the spec's declarations.
 
 struct PlanProblem {
   BoundaryState head, tail;

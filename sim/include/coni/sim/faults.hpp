@@ -60,8 +60,9 @@ struct FaultsConfig {
   LatencyStepFault latency_step;
   RotorLossFault rotor_loss;
   void visit(ConfigVisitor& v);  // every window's range: validateConfig() checks them
-  // Throws InputError naming the fault's start_s when a fault on opens at or after a flight
-  // of `duration_s` ends: it would never act, yet be counted (docs/simulator.md).
+  // Throws InputError naming the fault's start_s (relative to this section: "estimate_nan.start_s")
+  // when a fault on opens at or after a flight of `duration_s` ends: it would never act, yet be
+  // counted (docs/simulator.md).
   void validateWithin(double duration_s) const;
 };
 

@@ -151,14 +151,17 @@ TEST(PlaybackLog, EachFaultIsOneErrorNamingFileLineAndColumn) {
   EXPECT_EQ(errorOf(editLine(text, 9, [](std::string r) { return replaceField(r, columnIndex("e"), "1e999"); })),
             "flight.csv:9: e: expected a finite number, got '1e999'");
   // NaN is a gap only where coni writes one: e, e_x0 (coni onboard's rows without a step) and the
-  // estimator's bias; an estimate, which the 3D view draws, must be a number.
+  // estimator's bias; an estimate, which the 3D view draws, only under the estimate_nan fault the
+  // log records (this flight's has none: RoundTrip.ANanEstimateIsReadOnlyUnderTheFaultItsLogRecords).
   const auto nanIn = [&](const char* column) {
     return errorOf(editLine(text, 9, [&](std::string r) { return replaceField(r, columnIndex(column), "nan"); }));
   };
   EXPECT_EQ(nanIn("e"), "(no error)");
   EXPECT_EQ(nanIn("e_x0"), "(no error)");
   EXPECT_EQ(nanIn("est_n_world_bias_z_mps2"), "(no error)");
-  EXPECT_EQ(nanIn("rel_est_px"), "flight.csv:9: rel_est_px: expected a finite number, got 'nan'");
+  EXPECT_EQ(nanIn("rel_est_px"),
+            "flight.csv:9: rel_est_px: expected a finite number, got 'nan' (no estimate_nan fault in the log's run line explains a NaN "
+            "estimate)");
   EXPECT_EQ(errorOf(editLine(text, 8, [](std::string r) { return replaceField(r, 0, "0.03"); })),
             "flight.csv:8: t: 0.03 does not increase (the row before: 0.03)");
   EXPECT_EQ(errorOf(editLine(text, 5, [](std::string r) { return replaceField(r, columnIndex("solver_status"), "fine"); })),

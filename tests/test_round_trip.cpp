@@ -390,6 +390,59 @@ std::string readError(const std::string& bytes, const sim::FlightLogRules& rules
   return "no error";
 }
 
+// The page's and the export's rule for a NaN estimate: taken only from a simulated flight
+// whose run line turns the estimate_nan fault on, on rows at or after its start_s; the same
+// NaN without that record, before the start, or in a real flight's log is refused, naming the
+// line, the column and why. e and e_x0 under errors_may_be_nan stay NaN anywhere (coni
+// onboard's rows without a step), and the bias columns whatever the rules.
+TEST(RoundTrip, ANanEstimateIsReadOnlyUnderTheFaultItsLogRecords) {
+  std::vector<sim::FlightLogRow> log(6);
+  for (int k = 0; k < 6; ++k) log[k].t_s = 0.5 * k;  // 0, 0.5, ..., 2.5 s
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  for (int k = 4; k < 6; ++k) {  // 2 and 2.5 s: inside a window from 2 s
+    log[k].estimate.p_N_m.setConstant(nan);
+    log[k].estimate.q_NB.coeffs().setConstant(nan);
+    log[k].measured_p_N_m.setConstant(nan);
+    log[k].error_m = log[k].x0_error_m = nan;
+  }
+  const auto runWith = [](const std::string& nan_fault) {
+    return R"({"inputs":{"simulator":{"faults":{"estimate_dropout":{"start_s":0,"duration_s":0},"estimate_nan":)" + nan_fault +
+           R"(}}},"steps":6})";
+  };
+  const std::string on = runWith(R"({"start_s":2,"duration_s":0.5,"rate_per_s":0})");
+  const std::string late = runWith(R"({"start_s":2.25,"duration_s":0.5,"rate_per_s":0})");
+  const std::string off = runWith(R"({"start_s":2,"duration_s":0,"rate_per_s":0})");
+  sim::FlightLogRules rules{true, {}, false, true};  // the page's (playback/src/flight_log.cpp)
+  rules.estimates_nan_need_fault = true;
+  rules.truth_required = false;
+  rules.errors_may_be_nan = true;
+  // Line 1 the format, 2 the run line, 3 the column row: the row at 2 s is line 8.
+  EXPECT_EQ(readError(sim::formatFlightLog(log, on), rules), "no error");
+  EXPECT_EQ(readError(sim::formatFlightLog(log, late), rules),
+            "log.csv:8: rel_est_px: expected a finite number, got 'nan' before the estimate_nan fault's start at 2.25 s (the run "
+            "line's inputs.simulator.faults.estimate_nan.start_s)");
+  const std::string unexplained = "log.csv:8: rel_est_px: expected a finite number, got 'nan' (no estimate_nan fault in the log's run line explains a NaN estimate)";
+  EXPECT_EQ(readError(sim::formatFlightLog(log, off), rules), unexplained);
+  EXPECT_EQ(readError(sim::formatFlightLog(log, "{\"steps\":6}"), rules), unexplained);  // an older run line: no config
+  // Without a run line the rows start a line earlier.
+  EXPECT_EQ(readError(sim::formatFlightLog(log), rules),
+            "log.csv:7: rel_est_px: expected a finite number, got 'nan' (no estimate_nan fault in the log's run line explains a NaN estimate)");
+  // A real flight's log has no simulator and no fault, whatever its run line says.
+  EXPECT_EQ(readError(sim::formatFlightLog(log, on, sim::FlightLogContent::kOnboard), rules),
+            "log.csv:8: rel_est_px: expected a finite number, got 'nan' (a real flight's log: no simulated fault explains a NaN estimate)");
+  // Only e and e_x0 NaN: taken under errors_may_be_nan (coni onboard's rows without a step), not without it.
+  std::vector<sim::FlightLogRow> no_step(log.begin(), log.begin() + 4);
+  no_step[3].error_m = no_step[3].x0_error_m = nan;
+  EXPECT_EQ(readError(sim::formatFlightLog(no_step, off, sim::FlightLogContent::kOnboard), rules), "no error");
+  sim::FlightLogRules strict_errors = rules;
+  strict_errors.errors_may_be_nan = false;
+  EXPECT_EQ(readError(sim::formatFlightLog(no_step, off), strict_errors),
+            "log.csv:7: e: expected a finite number, got 'nan' (no estimate_nan fault in the log's run line explains a NaN estimate)");
+  // The clearance check's rules (the default) read the truth of any of them.
+  const sim::FlightLogRules check_rules{false, {"t", "rel_true_px"}, true, true};
+  EXPECT_EQ(readError(sim::formatFlightLog(log, off), check_rules), "no error");
+}
+
 // Forty rows, every field of each a different value (truth and estimate alike).
 std::vector<sim::FlightLogRow> randomLog() {
   std::mt19937_64 engine(5);

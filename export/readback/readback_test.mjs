@@ -304,26 +304,26 @@ check(realAbout.get('truth').startsWith('no') && realAbout.get('frame_W').starts
 const standIn = Object.fromEntries(realMcap.byTopic.get('/scene')[0].json.entities.map((e) => [e.id, e]));
 check(standIn.vehicle && standIn.pad && standIn.pad.metadata[0].key === 'stand-in', 'no --scene: the stand-in vehicle and pad');
 
-// --- An estimate under a NaN fault (two rows): no B_est transform there, null in the series.
+// --- A flight under an estimate_nan fault (the baseline preset flies on the measurement, so
+// its x0 is NaN in the window too): no B_est transform on those rows, null in the series.
 const nanLog = path.join(work, 'nan.csv');
-{
-  const lines = fs.readFileSync(log, 'utf8').split('\n');
-  const header = lines.findIndex((l) => l && !l.startsWith('#'));
-  const columns = lines[header].split(',');
-  const estimates = columns.map((c, i) => (/^(rel_est_|meas_)/.test(c) || c === 'e' || c === 'e_x0' ? i : -1)).filter((i) => i >= 0);
-  for (const r of [header + 11, header + 12]) {
-    const fields = lines[r].split(',');
-    for (const i of estimates) fields[i] = 'nan';
-    lines[r] = fields.join(',');
-  }
-  fs.writeFileSync(nanLog, lines.join('\n'));
-}
+run(['fly', '--point', '-1,0,1.5', '--motion', 'circle', '--v', '0.5', '--omega', '0.2', '--controller', 'baseline', '--duration', '3',
+  '--set', 'faults.estimate_nan.start_s=1', '--set', 'faults.estimate_nan.duration_s=0.3', '-o', nanLog]);
+const nanCsv = readCsv(nanLog);
+const nanRows = nanCsv.col('rel_est_px').map((v, i) => (v === 'nan' ? i : -1)).filter((i) => i >= 0);
+check(nanRows.length === 30 && nanCsv.num('t')[nanRows[0]] === 1, `the fault's NaN estimates: ${nanRows.length} rows from ${nanCsv.num('t')[nanRows[0]]} s, expected 30 from 1 s`);
 const nanOut = path.join(work, 'nan.mcap');
 exportJson([nanLog, '-o', nanOut]);
 const nanMcap = await readMcap(nanOut);
-check(nanMcap.byTopic.get('/tf/N_B_est').length === rows - 2, `NaN estimates: ${nanMcap.byTopic.get('/tf/N_B_est').length} B_est transforms, expected ${rows - 2}`);
-check(nanMcap.byTopic.get('/estimate').length === rows && nanMcap.byTopic.get('/estimate')[10].json.p_N_m.x === null, 'NaN estimates: null in /estimate');
-check(nanMcap.byTopic.get('/errors')[11].json.e_m === null && nanMcap.byTopic.get('/errors')[11].json.e_true_m === csv.num('e_true')[11], 'NaN estimates: e null, e_true kept');
+const nanTotal = nanCsv.rows.length, at = nanRows[5];
+check(nanMcap.byTopic.get('/tf/N_B_est').length === nanTotal - nanRows.length, `NaN estimates: ${nanMcap.byTopic.get('/tf/N_B_est').length} B_est transforms, expected ${nanTotal - nanRows.length}`);
+check(nanMcap.byTopic.get('/estimate').length === nanTotal && nanMcap.byTopic.get('/estimate')[at].json.p_N_m.x === null &&
+  nanMcap.byTopic.get('/estimate')[at].json.meas_p_N_m.x === null && nanMcap.byTopic.get('/estimate')[at - 6].json.p_N_m.x === nanCsv.num('rel_est_px')[at - 6],
+  'NaN estimates: null in /estimate on the fault\'s rows, the value before them');
+check(nanMcap.byTopic.get('/errors')[at].json.e_m === null && nanMcap.byTopic.get('/errors')[at].json.e_true_m === nanCsv.num('e_true')[at], 'NaN estimates: e null, e_true kept');
+// The same NaN without the fault that explains it: refused (below), naming the row and why.
+const unexplained = path.join(work, 'unexplained.csv');
+fs.writeFileSync(unexplained, fs.readFileSync(nanLog, 'utf8').replace('"estimate_nan":{"start_s":1,"duration_s":0.3', '"estimate_nan":{"start_s":1,"duration_s":0'));
 
 // --- Refusals: one line, exit 2, nothing written.
 const refused = path.join(work, 'refused.mcap');
@@ -338,6 +338,8 @@ check(refuse([reference], 'a reference as the log').includes(reference), 'a refe
 const other = path.join(work, 'other.csv');
 run(['author', path.join(specs, 'landing.yaml'), '--set', 'start.position=[-2,0,1.5]', '-o', other]);
 check(refuse([log, '--ref', other], 'another reference').includes('not the reference'), 'a reference not flown: not refused as such');
+check(refuse([unexplained], 'a NaN estimate no fault explains').includes("rel_est_px: expected a finite number, got 'nan' (no estimate_nan fault in the log's run line explains"),
+  'a NaN estimate no fault explains: not refused as such');
 run(['export', log], 2);
 
 if (!failures) fs.rmSync(work, { recursive: true, force: true });

@@ -42,6 +42,10 @@ FlightTable readFlightTable(InputLines& in, const std::string& source) {
   rules.required = sim::flightLogColumns(sim::FlightLogContent::kWithTruth);
   rules.version_1 = false;
   rules.truth_required = false;
+  // NaN estimates only under the estimate_nan fault the log records (sim::FlightLogRules): no
+  // B_est transform there, null in the series. e and e_x0 also on coni onboard's rows without a step.
+  rules.estimates_nan_need_fault = true;
+  rules.errors_may_be_nan = true;
   sim::FlightLogReader reader(in, source, rules);
   FlightTable table;
   table.source = source;

@@ -23,11 +23,13 @@ namespace {
 static_assert(kMaxLogRows == sim::kMaxFlightLogRows, "the page draws any log coni writes");
 
 // The page draws every column of this version, each value finite but e and e_x0, NaN in coni
-// onboard's rows without a step (sim::FlightLogReader), and the bias columns; the
-// run line is shown, so it must be one JSON object. A real flight's log (no truth group) is
-// read too: the page then draws what the onboard computer knew.
+// onboard's rows without a step (sim::FlightLogReader), the bias columns, and the estimates
+// under the estimate_nan fault the log records (sim::FlightLogRules); the run line is shown,
+// so it must be one JSON object. A real flight's log (no truth group) is read too: the page
+// then draws what the onboard computer knew.
 FlightLog parseFlightLog(InputLines& in, const std::string& source) {
-  sim::FlightLogRules rules{true, {}, false, false};
+  sim::FlightLogRules rules{true, {}, false, true};
+  rules.estimates_nan_need_fault = true;  // drawn as gaps, the estimate hidden, the readout saying so
   rules.truth_required = false;
   rules.errors_may_be_nan = true;  // a real landing's rows at minimum thrust have no step, so no e: gaps
   sim::FlightLogReader reader(in, source, rules);

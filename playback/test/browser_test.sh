@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The playback page in a real browser (Debian's Chromium via playwright-core, opened from
 # file://): see browser.mjs. Artifacts (the pages, the screenshots) stay in OUT_DIR.
-# view.mjs checks what the 3D view shows (both bodies in view, more than the grid drawn).
+# view.mjs checks what the 3D view shows (both bodies in view, more than the grid drawn; the
+# estimate hidden where an estimate_nan fault made it NaN).
 #   browser_test.sh CONI OUT_DIR ONBOARD_LOG
 set -euo pipefail
 coni=$1
@@ -47,6 +48,11 @@ status=0  # both browser tests run, whichever fails
 "$onboard_log" "$work/landing.csv" "$work/real.csv"
 "$coni" playback "$work/real.csv" -o "$work/real.html" >/dev/null
 "$coni" playback "$work/landing-full.csv" "$work/real.csv" -o "$work/mixed.html" >/dev/null
+# An estimate_nan fault from 2 to 2.5 s on the baseline preset (it flies on the measurement):
+# the estimate is NaN in the window, the estimate's cross hidden there.
+fly -o "$work/nan.csv" --playback "$work/nan.html" --controller baseline --set faults.estimate_nan.start_s=2 \
+  --set faults.estimate_nan.duration_s=0.5 || true
 "${CONI_NODE:-node}" "$source/playback/test/view.mjs" "$out" "$work/long.html" "$work/long.csv" \
-  "$work/landing-full.html" "$work/landing-full.csv" "$work/real.html" "$work/real.csv" "$work/mixed.html" || status=1
+  "$work/landing-full.html" "$work/landing-full.csv" "$work/real.html" "$work/real.csv" "$work/mixed.html" \
+  "$work/nan.html" "$work/nan.csv" || status=1
 exit $status

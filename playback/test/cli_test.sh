@@ -2,8 +2,10 @@
 # coni playback as a user meets it: a page from a simulated flight, the same bytes twice and
 # from fly --playback; a page that names its files as the user gave them (no folder of the
 # machine); a real flight's log (no truth group, written by ONBOARD_LOG with the library's
-# writer) drawn; bad input (a missing column, a NaN, time that does not increase) is exit 2
-# with one line naming the file, the line and the column, and writes no page.
+# writer) drawn; a flight with an estimate_nan fault drawn, its NaN estimates explained by the
+# fault its log records; bad input (a missing column, a NaN, a NaN estimate no fault explains,
+# time that does not increase) is exit 2 with one line naming the file, the line and the
+# column, and writes no page.
 #   cli_test.sh CONI ONBOARD_LOG
 set -u
 coni=$1
@@ -68,6 +70,39 @@ page "$work/real.csv" --scene "$source/trajectories/rings.yaml" -o "$work/real3.
 [ $? = 2 ] && [ "$(wc -l <"$work/err")" = 1 ] && grep -q "no truth columns (a real flight's log): the clearance check needs" "$work/err" \
   && echo "ok: coni check --scene still refuses it: $(cat "$work/err")" || fail "coni check of a real flight: $(cat "$work/err")"
 
+# An estimate_nan fault: the flight's estimates are NaN from its window on (docs/flight-log.md),
+# and the log says why (its run line turns the fault on, its faults column marks the window).
+# The baseline preset flies on the measurement, so its x0 (rel_est_*) is NaN too; the default
+# preset on the realistic profile keeps its estimator's prediction, and its NaN measurements
+# arrive a latency after the window ends. Both logs make a page.
+nan_fault=(--set faults.estimate_nan.start_s=2 --set faults.estimate_nan.duration_s=0.5 --duration 4)
+"$coni" fly --point -1,0,2 --controller baseline "${nan_fault[@]}" -o "$work/nan-fault.csv" --playback "$work/nan-fault-fly.html" >/dev/null \
+  || fail "fly with an estimate_nan fault: exit $?"
+"$coni" fly --point -1,0,2 --profile realistic "${nan_fault[@]}" -o "$work/nan-late.csv" >/dev/null || fail "fly realistic with an estimate_nan fault: exit $?"
+# column NAME LOG: the column's number in LOG's column row.
+column_of() { grep -v '^#' "$2" | head -n 1 | tr ',' '\n' | grep -nx "$1" | cut -d: -f1; }
+# NaN rows of rel_est_px and meas_px, each as "first last count", and the faults bit 2 rows.
+nan_rows() {
+  awk -F, -v est="$(column_of rel_est_px "$1")" -v meas="$(column_of meas_px "$1")" -v f="$(column_of faults "$1")" \
+    '/^[0-9]/ {if ($est == "nan") {e++; if (!e0) e0 = $1; e1 = $1} if ($meas == "nan") {m++; if (!m0) m0 = $1; m1 = $1}
+     if (int($f / 2) % 2) {w++; if (!w0) w0 = $1; w1 = $1}}
+     END {printf "est %s %s %d; meas %s %s %d; fault %s %s %d\n", e0 ? e0 : "-", e1 ? e1 : "-", e, m0 ? m0 : "-", m1 ? m1 : "-", m,
+       w0 ? w0 : "-", w1 ? w1 : "-", w}' "$1"
+}
+echo "estimate_nan, baseline: $(nan_rows "$work/nan-fault.csv"); realistic, default: $(nan_rows "$work/nan-late.csv")"
+read -r e0 e1 en m0 m1 mn w0 w1 wn <<<"$(nan_rows "$work/nan-fault.csv" | tr -d ';a-z')"
+[ "$en" = 50 ] && [ "$mn" = 50 ] && [ "$wn" = 50 ] && [ "$e0" = 2 ] && [ "$w0" = 2 ] \
+  && echo "ok: the baseline's x0 and measurement are NaN on the fault's 50 rows from 2 s" || fail "the baseline's NaN rows: $(nan_rows "$work/nan-fault.csv")"
+read -r e0 e1 en m0 m1 mn w0 w1 wn <<<"$(nan_rows "$work/nan-late.csv" | tr -d ';a-z')"
+[ "$en" = 0 ] && [ "$mn" -gt 0 ] && awk -v a="$m1" -v b="$w1" 'BEGIN {exit !(a > b)}' \
+  && echo "ok: the realistic default's measurement is NaN past the window's last row ($m1 s > $w1 s), its x0 never" \
+  || fail "the realistic default's NaN rows: $(nan_rows "$work/nan-late.csv")"
+page "$work/nan-fault.csv" -o "$work/nan-fault.html" && cmp -s "$work/nan-fault.html" "$work/nan-fault-fly.html" \
+  && echo "ok: a flight with NaN estimates under its fault makes a page (the same from fly --playback)" \
+  || fail "a page of NaN estimates under their fault: $(cat "$work/err")"
+page "$work/nan-late.csv" -o "$work/nan-late.html" && echo "ok: NaN measurements arriving after the window: a page" \
+  || fail "a page of late NaN measurements: $(cat "$work/err")"
+
 # expect_error WHAT PATTERN ARGS...: exit 2, one line on stderr matching PATTERN, no page.
 expect_error() {
   local what=$1 pattern=$2
@@ -91,6 +126,19 @@ expect_error "a missing column" "missing.csv:3: column 'e_true' is missing" "$wo
 column=$(head -n 3 "$log" | tail -n 1 | tr ',' '\n' | grep -nx rel_true_py | cut -d: -f1)
 awk -F, -v OFS=, -v c="$column" 'NR == 40 {$c = "nan"} {print}' "$log" >"$work/nan.csv"
 expect_error "a NaN" "nan.csv:40: rel_true_py: expected a finite number, got 'nan'" "$work/nan.csv"
+# A NaN estimate that no fault explains is refused: the fault's log with its run line's fault
+# turned off, a NaN estimate before the fault's start, a real flight's log with one.
+sed 's/"estimate_nan":{"start_s":2,"duration_s":0.5/"estimate_nan":{"start_s":2,"duration_s":0/' "$work/nan-fault.csv" >"$work/nan-unexplained.csv"
+first=$(awk -F, -v c="$(column_of rel_est_px "$work/nan-fault.csv")" '$c == "nan" {print NR; exit}' "$work/nan-unexplained.csv")
+expect_error "a NaN estimate whose fault the run line does not turn on" \
+  "nan-unexplained.csv:$first: rel_est_px: expected a finite number, got 'nan' \(no estimate_nan fault in the log's run line explains a NaN estimate\)" \
+  "$work/nan-unexplained.csv"
+awk -F, -v OFS=, -v c="$(column_of meas_py "$work/nan-fault.csv")" 'NR == 30 {$c = "nan"} {print}' "$work/nan-fault.csv" >"$work/nan-early.csv"
+expect_error "a NaN estimate before its fault" \
+  "nan-early.csv:30: meas_py: expected a finite number, got 'nan' before the estimate_nan fault's start at 2 s" "$work/nan-early.csv"
+awk -F, -v OFS=, -v c="$(column_of rel_est_pz "$work/real.csv")" 'NR == 40 {$c = "nan"} {print}' "$work/real.csv" >"$work/real-nan.csv"
+expect_error "a real flight's NaN estimate" \
+  "real-nan.csv:40: rel_est_pz: expected a finite number, got 'nan' \(a real flight's log: no simulated fault explains a NaN estimate\)" "$work/real-nan.csv"
 awk -F, -v OFS=, 'NR == 50 {$1 = prev} /^[0-9]/ {prev = $1} {print}' "$log" >"$work/time.csv"
 expect_error "time that does not increase" "time.csv:50: t: [0-9.]+ does not increase" "$work/time.csv"
 head -c -7 "$log" >"$work/cut.csv"

@@ -1,10 +1,11 @@
 // Browser test of what the playback page's 3D view shows, in Debian's Chromium driven by
 // playwright-core:
-//   node view.mjs OUT_DIR LONG.html LONG.csv LANDING.html LANDING.csv REAL.html REAL.csv MIXED.html
+//   node view.mjs OUT_DIR LONG.html LONG.csv LANDING.html LANDING.csv REAL.html REAL.csv MIXED.html NAN.html NAN.csv
 // LONG is a flight long enough for the vehicle to turn a full circle (the views at 0, 4, 10,
 // 20 s and the end); LANDING the shipped landing (its start framed at load); REAL a real
-// flight's log, without the truth group; MIXED compares LANDING with REAL. Each log is read
-// here, independently of the page.
+// flight's log, without the truth group; MIXED compares LANDING with REAL; NAN a flight whose
+// estimate an estimate_nan fault made NaN for a window (sought into it and out of it). Each
+// log is read here, independently of the page.
 // What the camera shows is checked through the page's own camera (window.coniPlayback.projected:
 // the vehicle's and each quadrotor's position in normalised device coordinates) and the drawn
 // frame's pixels (readPixels, read right after drawing): both bodies inside the viewport, and
@@ -14,7 +15,7 @@ import { readFileSync, mkdirSync } from 'node:fs';
 import { resolve } from 'node:path';
 import { pathToFileURL } from 'node:url';
 
-const [outDir, longPath, longLog, landingPath, landingLog, realPath, realLog, mixedPath] = process.argv.slice(2);
+const [outDir, longPath, longLog, landingPath, landingLog, realPath, realLog, mixedPath, nanPath, nanLog] = process.argv.slice(2);
 mkdirSync(outDir, { recursive: true });
 let failures = 0;
 function check(condition, what) {
@@ -37,6 +38,7 @@ function readLog(path) {
 // Inside the viewport: x and y in [-1, 1] (the edge exactly is still drawn), in front of the
 // camera and before its far plane (z in [-1, 1]).
 const inside = (p) => p && Math.abs(p[0]) <= 1 && Math.abs(p[1]) <= 1 && p[2] > -1 && p[2] < 1;
+const distance = (a, b) => Math.hypot(a[0] - b[0], a[1] - b[1], a[2] - b[2]);
 const fmt = (p) => `(${p.map((v) => v.toFixed(2)).join(', ')})`;
 
 // The drawn frame, measured in the page: the share of pixels off the line from the background
@@ -215,6 +217,52 @@ try {
     await page.evaluate(() => window.coniPlayback.seek(3));
     await shows(page, 'compare with a real flight at t = 3 s');
     check(errors.length === 0, `compare with a real flight: no console error${errors.length ? ': ' + errors.join(' | ') : ''}`);
+  }
+  // An estimate_nan fault: where the log's estimate is NaN the estimate's cross is hidden (in
+  // frame N and in W), the e plot has a gap and the readout says there is no estimate; before
+  // and after the window the cross stands at the log's estimate again (1 mm). The quadrotor
+  // stays at its true pose throughout: the truth is never NaN.
+  {
+    const { page, errors, requests } = await open(context, nanPath);
+    const rows = readLog(nanLog);
+    const nanRows = rows.map((r, i) => (Number.isNaN(r.rel_est_px) ? i : -1)).filter((i) => i >= 0);
+    check(nanRows.length > 0 && nanRows.every((i) => rows[i].faults & 2), `the fault's log: ${nanRows.length} rows of NaN estimates ` +
+      `(${rows[nanRows[0]]?.t} to ${rows[nanRows[nanRows.length - 1]]?.t} s), each under the estimate_nan bit`);
+    const state = async (i) => {
+      await page.evaluate((t) => window.coniPlayback.seek(t), rows[i].t);
+      return page.evaluate(() => ({ index: window.coniPlayback.indices()[0], marker: window.coniPlayback.estimateMarker(0),
+        quad: window.coniPlayback.quadrotorPose(0), readout: document.getElementById('readout').textContent }));
+    };
+    const errorValues = await page.evaluate(() => window.coniPlayback.plotValues('error', 0));
+    const before = nanRows[0] - 20, inside = nanRows[Math.floor(nanRows.length / 2)], after = nanRows[nanRows.length - 1] + 20;
+    for (const [what, i] of [['before the window', before], ['inside the window', inside], ['after the window', after]]) {
+      const s = await state(i), r = rows[i];
+      const nan = Number.isNaN(r.rel_est_px);
+      check(s.index === i && nan === (what === 'inside the window'), `${what}: row ${i} at t = ${r.t} s, its estimate ${nan ? 'NaN' : 'finite'}`);
+      const dq = distance(s.quad.position, [r.rel_true_px, r.rel_true_py, r.rel_true_pz]);
+      check(dq < 1e-3, `${what}: the quadrotor at its true pose (${(dq * 1e3).toFixed(4)} mm)`);
+      if (nan) {
+        check(!s.marker.visible, `${what}: the estimate's cross is hidden`);
+        check(/no estimate/.test(s.readout) && /e - \(no measurement/.test(s.readout), `${what}: the readout says so: '${s.readout.trim()}'`);
+        check(errorValues[i] === null, `${what}: the e plot has a gap (${errorValues[i]})`);
+      } else {
+        const de = distance(s.marker.position, [r.rel_est_px, r.rel_est_py, r.rel_est_pz]);
+        check(s.marker.visible && de < 1e-3, `${what}: the estimate's cross shown at the log's estimate (${(de * 1e3).toFixed(4)} mm)`);
+        check(!/no estimate/.test(s.readout) && /^e \d/.test(s.readout.trim()), `${what}: the readout has e: '${s.readout.trim()}'`);
+        check(errorValues[i] !== null && Math.abs(errorValues[i] - Math.fround(r.e)) < 1e-9, `${what}: the e plot has the log's e`);
+      }
+    }
+    await state(inside);
+    await page.click('#view-W');
+    const w = await page.evaluate(() => window.coniPlayback.estimateMarker(0));
+    check(!w.visible, 'inside the window, frame W: the estimate\u2019s cross is hidden');
+    await shows(page, 'inside the window, frame W');
+    await state(after);
+    check((await page.evaluate(() => window.coniPlayback.estimateMarker(0))).visible, 'after the window, frame W: the cross is shown again');
+    await page.click('#view-N');
+    await page.locator('#view3d').screenshot({ path: `${outDir}/view-nan.png` });
+    check(errors.length === 0, `estimate_nan fault: no console error${errors.length ? ': ' + errors.join(' | ') : ''}`);
+    check(requests.length === 0, `estimate_nan fault: no request${requests.length ? ': ' + requests.join(' ') : ''}`);
   }
 } finally {
   await browser.close();

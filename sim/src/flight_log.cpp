@@ -167,6 +167,25 @@ bool anEstimate(const std::string& name) {
   return name.rfind("rel_est_", 0) == 0 || name.rfind("meas_", 0) == 0 || name == "e" || name == "e_x0";
 }
 
+// The start of the estimate_nan fault a simulated flight's run line turns on (its config in
+// inputs.simulator), +inf when the line records none: no line, not one JSON object (its reader
+// refuses that itself), an older coni's without the config, or the fault off.
+double estimateNanStart(const std::string& run_json) {
+  const double none = std::numeric_limits<double>::infinity();
+  if (run_json.empty() || !jsonObjectError(run_json).empty()) return none;
+  const std::string prefix = "inputs.simulator.faults.estimate_nan.";
+  std::optional<double> start, duration;
+  for (const JsonLeaf& leaf : flattenJson(run_json, '.')) {
+    if (leaf.key.rfind(prefix, 0) != 0 || leaf.is_null) continue;
+    double value = 0.0;
+    const auto result = std::from_chars(leaf.text.data(), leaf.text.data() + leaf.text.size(), value);
+    if (result.ec != std::errc() || result.ptr != leaf.text.data() + leaf.text.size()) continue;
+    if (leaf.key == prefix + "start_s") start = value;
+    if (leaf.key == prefix + "duration_s") duration = value;
+  }
+  return start && duration && *duration > 0.0 && std::isfinite(*start) ? *start : none;
+}
+
 }  // namespace
 
 bool FlightLogReader::nextLine() {
@@ -236,9 +255,15 @@ FlightLogReader::FlightLogReader(InputLines& in, std::string source, const Fligh
   t_column_ = column("t");
   status_column_ = column("solver_status");
   // The bias is NaN wherever the MPC flew without the estimator, whatever the rules.
-  for (const std::string& name : columns_)
+  const bool need_fault = rules_.estimates_may_be_nan && rules_.estimates_nan_need_fault;
+  estimate_nan_from_s_ = need_fault && has_truth_ ? estimateNanStart(run_json_) : -std::numeric_limits<double>::infinity();
+  if (need_fault && !has_truth_) estimate_nan_from_s_ = std::numeric_limits<double>::infinity();  // a real flight has no fault
+  for (const std::string& name : columns_) {
+    const bool error = name == "e" || name == "e_x0";
     may_be_nan_.push_back((rules_.estimates_may_be_nan && anEstimate(name)) || isFlightLogBiasColumn(name) ||
-                          (rules_.errors_may_be_nan && (name == "e" || name == "e_x0")));
+                          (rules_.errors_may_be_nan && error));
+    nan_needs_fault_.push_back(need_fault && anEstimate(name) && !(rules_.errors_may_be_nan && error));
+  }
   for (const char* prefix : kQuaternions) {
     std::array<std::size_t, 4> q{};
     for (int k = 0; k < 4; ++k) q[k] = column(std::string(prefix) + "wxyz"[k]);
@@ -281,6 +306,15 @@ bool FlightLogReader::next(std::vector<double>& row) {
   if (rows_ > 0 && !(row[t_column_] > last_t_s_))
     throw InputError(where() + "t: " + formatNumber(row[t_column_]) + " does not increase (the row before: " +
                      formatNumber(last_t_s_) + ")");
+  if (!(row[t_column_] >= estimate_nan_from_s_))
+    for (std::size_t i = 0; i < width; ++i)
+      if (nan_needs_fault_[i] && std::isnan(row[i]))
+        throw InputError(where() + columns_[i] + ": expected a finite number, got 'nan' " +
+                         (std::isfinite(estimate_nan_from_s_)
+                              ? "before the estimate_nan fault's start at " + formatNumber(estimate_nan_from_s_) +
+                                    " s (the run line's inputs.simulator.faults.estimate_nan.start_s)"
+                              : has_truth_ ? std::string("(no estimate_nan fault in the log's run line explains a NaN estimate)")
+                                           : std::string("(a real flight's log: no simulated fault explains a NaN estimate)")));
   for (std::size_t k = 0; k < quaternions_.size(); ++k) {
     const auto& q = quaternions_[k];
     const double norm = std::sqrt(row[q[0]] * row[q[0]] + row[q[1]] * row[q[1]] + row[q[2]] * row[q[2]] + row[q[3]] * row[q[3]]);

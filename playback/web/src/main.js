@@ -101,8 +101,14 @@ function main() {
       const status = data.status_names[c.solver_status[i]] || '?';
       const eTrue = c.e_true ? `, e_true ${c.e_true[i].toFixed(3)} m` : '';
       const ended = state.time > log.t[log.rows - 1] + 1e-9 ? ` (ended at ${log.t[log.rows - 1].toFixed(2)} s)` : '';
+      // A NaN estimate or measurement is one the reader took only under the estimate_nan fault
+      // the log records; a NaN e with both finite is coni onboard's row without a step.
+      const noEstimate = !Number.isFinite(c.rel_est_px[i]);
+      const noMeasurement = !!c.meas_px && !Number.isFinite(c.meas_px[i]);
+      const e = Number.isFinite(c.e[i]) ? c.e[i].toFixed(3) + ' m'
+        : noEstimate || noMeasurement ? '- (no measurement: the estimate_nan fault)' : '- (no step)';
       line.append(swatch, document.createTextNode(
-        `${logs.length > 1 ? log.name + ': ' : ''}e ${Number.isFinite(c.e[i]) ? c.e[i].toFixed(3) + ' m' : '- (no step)'}${eTrue}, ` +
+        `${logs.length > 1 ? log.name + ': ' : ''}${noEstimate ? 'no estimate (x0 NaN under the estimate_nan fault), ' : ''}e ${e}${eTrue}, ` +
         `T ${c.cmd_thrust_mps2[i].toFixed(2)} m/s\u00b2, ${status} (sqp ${c.sqp_iterations[i]}, qp ${c.qp_iterations[i]}), ` +
         `${c.solver_time_us[i].toFixed(0)} \u00b5s${ended}`));
       if (c.solver_fallback[i] > 0) line.appendChild(el('b', { class: 'fallback' }, ' fallback'));
@@ -233,6 +239,8 @@ function main() {
     seek: (time) => seek(time, true),
     quadrotorPose: (k = 0) => view3d && view3d.poseOf(view3d.tracks[k].quad),
     quadrotorParts: (k = 0) => view3d && view3d.tracks[k].quad.children.map((c) => c.name || c.type),
+    // The estimate's cross in the view: hidden (visible false) on a row whose estimate is NaN.
+    estimateMarker: (k = 0) => view3d && { visible: view3d.tracks[k].estimateMarker.visible, ...view3d.poseOf(view3d.tracks[k].estimateMarker) },
     framePose: () => view3d && view3d.poseOf(view3d.frameN),
     sceneObjects: () => view3d ? view3d.sceneObjects.map((o) => ({ name: o.name, kind: o.userData.kind, ...view3d.poseOf(o) })) : [],
     pathPoints: (k = 0) => view3d && Object.fromEntries(Object.entries(view3d.tracks[k].lines[state.view]).map(([n, l]) => [n, l.geometry.drawRange.count])),

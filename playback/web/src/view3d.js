@@ -2,6 +2,7 @@
 // frame N and the target's world pose in frame W; each log's quadrotor (its body box with four
 // rotor discs) at its true pose, its flown path, its estimate and a fading trail, and a ring of
 // constant screen size around it, so that a 20 cm body in a scene of metres is found at once.
+// A NaN estimate (an estimate_nan fault) is a gap in the estimate's path and no estimate cross.
 // A real flight's log has no truth: its quadrotor is drawn at the estimate (the state the
 // controller ran on) in frame N, and frame W, the world, is not there to show.
 import * as THREE from 'three';
@@ -37,9 +38,26 @@ export function webglSupport() {
   }
 }
 
+// The sphere round a line's finite points. A NaN point (an estimate under an estimate_nan
+// fault) is a gap in the line, but three.js's own sphere (it orders the blended objects by it)
+// would come out NaN, and say so on the console.
+function finiteBoundingSphere(positions) {
+  const box = new THREE.Box3(), point = new THREE.Vector3();
+  for (let i = 0; i < positions.length; i += 3)
+    if (Number.isFinite(positions[i]) && Number.isFinite(positions[i + 1]) && Number.isFinite(positions[i + 2]))
+      box.expandByPoint(point.set(positions[i], positions[i + 1], positions[i + 2]));
+  if (box.isEmpty()) return new THREE.Sphere(new THREE.Vector3(), 0);
+  const sphere = new THREE.Sphere(box.getCenter(new THREE.Vector3()), 0);
+  for (let i = 0; i < positions.length; i += 3)
+    if (Number.isFinite(positions[i]) && Number.isFinite(positions[i + 1]) && Number.isFinite(positions[i + 2]))
+      sphere.radius = Math.max(sphere.radius, sphere.center.distanceTo(point.set(positions[i], positions[i + 1], positions[i + 2])));
+  return sphere;
+}
+
 function line(positions, colour, options = {}) {
   const geometry = new THREE.BufferGeometry();
   geometry.setAttribute('position', new THREE.BufferAttribute(positions, 3));
+  if (positions.some((v) => Number.isNaN(v))) geometry.boundingSphere = finiteBoundingSphere(positions);
   const material = lineMaterial(colour, options.opacity ?? 1);
   const object = options.loop ? new THREE.LineLoop(geometry, material) : new THREE.Line(geometry, material);
   object.frustumCulled = false;
@@ -103,6 +121,14 @@ function makeMarker(colour) {
   marker.renderOrder = 2;
   marker.frustumCulled = false;
   return marker;
+}
+
+// A cross of three 8 cm bars: where the estimate is now (the head of its faint path).
+function makeCross(colour) {
+  const h = 0.04;
+  const cross = segments([-h, 0, 0, h, 0, 0, 0, -h, 0, 0, h, 0, 0, 0, -h, 0, 0, h], colour);
+  cross.frustumCulled = false;
+  return cross;
 }
 
 function boxColour(name) {
@@ -266,9 +292,14 @@ export class View3D {
       const marker = makeMarker(colour);
       marker.name = `marker ${log.index}`;
       this.scene.add(marker);
+      // The estimate now, at its path's head; hidden on a row where it is NaN (an estimate_nan
+      // fault: the controller had none), never drawn at a stale or made-up point.
+      const estimateMarker = makeCross(colour);
+      estimateMarker.name = `estimate marker ${log.index}`;
+      this.scene.add(estimateMarker);
       // The pose drawn in N: the truth, or the estimate of a real flight.
       const pose = log.truth ? 'rel_true_' : 'rel_est_';
-      return { log, quad, paths, lines, trail, pieceLength, marker, pose };
+      return { log, quad, paths, lines, trail, pieceLength, marker, estimateMarker, pose };
     });
   }
 
@@ -427,6 +458,9 @@ export class View3D {
         track.lines[v].flown.geometry.setDrawRange(0, i + 1);
         track.lines[v].estimate.geometry.setDrawRange(0, i + 1);
       }
+      const e = track.paths[view].estimate, ex = e[3 * i], ey = e[3 * i + 1], ez = e[3 * i + 2];
+      track.estimateMarker.visible = Number.isFinite(ex) && Number.isFinite(ey) && Number.isFinite(ez);
+      if (track.estimateMarker.visible) track.estimateMarker.position.set(ex, ey, ez);
       // The trail: the last two seconds; before the start it waits at the first point.
       const source = track.paths[view].flown;
       const n = track.pieceLength;

@@ -31,7 +31,9 @@ struct FlightTable {
 
 // Throws InputError "source:line: what" for a log that is not one (sim::FlightLogReader's
 // faults), one of version 1, without rows, with a run line that is not one JSON object, or with a
-// time before 0 (MCAP's timestamps are unsigned).
+// time before 0 (MCAP's timestamps are unsigned). A NaN estimate is read only under the
+// estimate_nan fault the log records (sim::FlightLogRules::estimates_nan_need_fault); e and
+// e_x0 may be NaN too on coni onboard's rows without a step.
 FlightTable readFlightTable(InputLines& in, const std::string& source);
 
 struct FlightExportInputs {

@@ -1,7 +1,15 @@
 #pragma once
 // A flight log (docs/flight-log.md) read whole and strictly, for the playback page: every
 // column the writer writes for the log's kind (a simulated flight's, or a real one's without
-// the truth group) must be there, once, and every value finite; time increases.
+// the truth group) must be there, once, and every value finite; time increases. Three kinds
+// of NaN are read, each for its reason:
+// - the estimator's bias columns, where the MPC flew without the estimator;
+// - e and e_x0, on coni onboard's rows without a control step (after touchdown);
+// - the estimates (rel_est_*, meas_*, e, e_x0) of a simulated flight under the estimate_nan
+//   fault it records: only in a log with the truth group whose run line turns that fault on,
+//   and only from the fault's start_s on (its NaN measurements arrive until a latency after
+//   the window). A NaN estimate in a real flight's log, in one without a run line or before
+//   the fault is refused: no fault explains it (sim::FlightLogRules).
 #include <cstddef>
 #include <string>
 #include <string_view>
@@ -24,7 +32,7 @@ struct FlightLog {
 inline constexpr std::size_t kMaxLogRows = 360000;
 
 // Throws InputError "path:line: column: what" for the first fault: no format line, a part of
-// the truth group, a missing, repeated or unknown column, a row of the wrong width, a value that is not a finite number,
+// the truth group, a missing, repeated or unknown column, a row of the wrong width, a value that is not a finite number (but the NaNs above),
 // an unknown solver status, a quaternion off unit norm, time that does not increase, a file cut
 // off mid-row, more than kMaxLogRows rows, or a '# run:' line that is not one JSON object.
 FlightLog readFlightLog(const std::string& path);

@@ -104,9 +104,20 @@ void requireFlownFile(const std::string& run_json, const std::string& log_source
                       const std::string& option, const std::string& path, const std::string& digest);
 
 // What a reader asks of a log. The clearance check reads the truth poses of either version
-// (and of a log whose estimate went NaN under a fault); the playback page every column of
-// this version, each value finite. Both need the truth. A log has the truth group whole or
-// not at all: a part of it is refused whatever the rules, naming the first column missing.
+// (and of a log whose estimate went NaN under a fault, whatever its estimates); the playback
+// page and the export every column of this version, an estimate NaN only where its fault
+// explains it (below). A log has the truth group whole or not at all: a part of it is refused
+// whatever the rules, naming the first column missing.
+//
+// A NaN estimate explained by its fault: the simulator's estimate_nan fault makes the
+// measurements that arrive NaN, so the rel_est_*, meas_*, e and e_x0 of a simulated flight
+// are NaN from the fault's window on, for as long as NaN measurements arrive (a latency after
+// the window ends). With `estimates_nan_need_fault` such a NaN is taken only from a log that
+// records that fault: one with the truth group whose run line turns it on
+// (`inputs.simulator.faults.estimate_nan.duration_s` > 0), and only on rows at or after its
+// `start_s` (no window opens before it). Anything else -- a real flight's log (no simulator, no
+// fault), a simulated one without its run line, a NaN before the fault -- is refused, naming
+// the row and the column and saying so.
 struct FlightLogRules {
   bool every_column = false;            // the writer's columns (of the log's kind), each once, nothing else; else `required` among others
   std::vector<std::string> required;    // a truth column here is required only of a log with truth
@@ -115,6 +126,7 @@ struct FlightLogRules {
   bool errors_may_be_nan = false;       // e and e_x0 may be NaN (coni onboard's rows without a step: the minimum thrust after touchdown)
   bool truth_required = true;           // a log without the truth group (a real flight's) is refused
   std::string truth_needed_for = "this reader needs the simulator's truth";  // the refusal's reason
+  bool estimates_nan_need_fault = false;  // with estimates_may_be_nan: only under the estimate_nan fault the log records (above)
 };
 
 // The one flight-log reader: it streams the lines once (a pipe works) and refuses as it goes,
@@ -151,6 +163,8 @@ class FlightLogReader {
   bool has_truth_ = true;
   std::size_t rows_ = 0, t_column_ = 0, status_column_ = 0;
   std::vector<bool> may_be_nan_;
+  std::vector<bool> nan_needs_fault_;  // NaN only from estimate_nan_from_s_ on
+  double estimate_nan_from_s_ = 0.0;   // the estimate_nan fault's start_s; +inf when the log records none
   std::vector<std::array<std::size_t, 4>> quaternions_;  // the w, x, y, z columns present
   std::vector<std::string> quaternion_names_;
   std::vector<std::string_view> fields_;

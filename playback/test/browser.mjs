@@ -38,6 +38,16 @@ function readLog(path) {
   });
 }
 const rows = readLog(logPath);
+const runOf = (path) => JSON.parse(readFileSync(path, 'utf8').split('\n').find((l) => l.startsWith('# run: ')).slice(7));
+
+// The header's facts: each a label and its value; a run-line key the page does not know is
+// shown raw, marked unknown. Every key of coni fly's and coni onboard's run lines has its label.
+const headerFacts = (p) => p.evaluate(() => [...document.querySelectorAll('.log-card .fact')].map((f) => ({
+  label: f.querySelector('b') ? f.querySelector('b').textContent.trim() : '', text: f.textContent, unknown: f.classList.contains('unknown') })));
+async function checkNoRawKeys(p, what) {
+  const raw = (await headerFacts(p)).filter((f) => f.unknown);
+  check(raw.length === 0, `${what}: the header shows no run-line key raw${raw.length ? ' (' + raw.map((f) => f.text).join(' | ') + ')' : ''}`);
+}
 
 // A drawn series against a log column: one value per row, null exactly where the column is NaN
 // (a gap), else the column rounded to Float32 (the page stores it so) to 1e-9. Returns a
@@ -247,6 +257,19 @@ try {
   check(/drag model/.test(header), 'the header names the controller\u2019s drag model');
   check(/controller models/.test(header) && /vehicle/.test(header), 'the header names the vehicle and what the controller models');
   check(/onboard time/.test(header), 'the header gives the whole onboard time of a period');
+  await checkNoRawKeys(page, 'a simulated flight');
+  {
+    const run = runOf(logPath);
+    const facts = await headerFacts(page);
+    const fact = (label) => (facts.find((f) => f.label === label) || { text: '' }).text;
+    const start = `start [${run.start_N_m.map((v) => +v.toPrecision(4)).join(', ')}] m in N`;
+    const delay = `mean command delay ${+(run.mean_command_delay_s * 1e3).toPrecision(4)} ms`;
+    check(fact('start') === start && fact('steps with e') === `steps with e ${run.estimate_steps}` && fact('mean command delay') === delay,
+      `the header labels start_N_m, estimate_steps, mean_command_delay_s: '${fact('start')}', '${fact('steps with e')}', '${fact('mean command delay')}'`);
+    const labels = new Set(facts.map((f) => f.label));
+    const rawKeys = Object.keys(run).filter((k) => labels.has(k) && !['outcome', 'steps', 'fallbacks', 'touchdown', 'estimator', 'faults'].includes(k));
+    check(rawKeys.length === 0, `no run-line key is a fact's label but those the header names so (${rawKeys.join(', ') || 'none'})`);
+  }
 
   await page.click('#view-W');
   await scrubTo(rows[picks[1]].t);
@@ -279,6 +302,7 @@ try {
   check(distance(quads[0].position, row3(rows[picks[1]], 'rel_true_p')) < 1e-3 && distance(quads[1].position, row3(seed2, 'rel_true_p')) < 1e-3 &&
     distance(quads[0].position, quads[1].position) > 1e-4, 'compare: both quadrotors drawn, each at its log\u2019s pose, on one timeline');
   await compare.screenshot({ path: `${outDir}/compare.png` });
+  await checkNoRawKeys(compare, 'compare');
   check(compareErrors.length === 0, `compare: no console error${compareErrors.length ? ': ' + compareErrors.join(' | ') : ''}`);
 
   // A landing without a scene: no scene objects, a stand-in vehicle, the touchdown marked.
@@ -294,6 +318,7 @@ try {
   check(!landingPlots.some((p) => p.id === 'clearance') && (await landing.evaluate(() => window.coniPlayback.sceneObjects())).length === 0, 'landing: no scene, no clearance plot');
   await landing.click('#view-W');
   await landing.screenshot({ path: `${outDir}/landing.png` });
+  await checkNoRawKeys(landing, 'a landing');
   check(landingErrors.length === 0, `landing: no console error${landingErrors.length ? ': ' + landingErrors.join(' | ') : ''}`);
 
   // A landing on the scene's pad (its landing target): the touchdown is shown, and neither
@@ -312,6 +337,7 @@ try {
   const clearancePlot = (await onPad.evaluate(() => window.coniPlayback.plots())).find((p) => p.id === 'clearance');
   check(clearancePlot && clearancePlot.vlines.some((v) => /^touchdown: pad$/.test(v.label)) &&
     !clearancePlot.vlines.some((v) => /contact/.test(v.label)), `landing on the pad: the clearance plot marks the touchdown, no contact (${clearancePlot && clearancePlot.vlines.map((v) => v.label).join(', ')})`);
+  await checkNoRawKeys(onPad, 'a landing on the pad');
   check(onPadErrors.length === 0, `landing on the pad: no console error${onPadErrors.length ? ': ' + onPadErrors.join(' | ') : ''}`);
 
   // ---- The plots ----
@@ -530,6 +556,7 @@ try {
       `real flight: the header says ${facts.join(' | ')}`);
     check(!facts.some((f) => /\bnone\b|\bnull\b|undefined|NaN/.test(f)), `real flight: no fact is none, null or undefined (${facts.filter((f) => /\bnone\b|\bnull\b|undefined|NaN/.test(f)).join(' | ')})`);
     await checkLabels(p, 'real flight');
+    await checkNoRawKeys(p, 'a real flight (coni onboard\u2019s run line)');
     check(pageErrors.length === 0, `real flight: no console error, no request${pageErrors.length ? ': ' + pageErrors.join(' | ') : ''}`);
     await p.close();
   }
@@ -591,6 +618,7 @@ try {
       }
     }
     await checkLabels(p, 'faults page, every plot');
+    await checkNoRawKeys(p, 'faults page');
     await p.screenshot({ path: `${outDir}/faults.png`, fullPage: true });
     check(pageErrors.length === 0, `faults page: no console error, no request${pageErrors.length ? ': ' + pageErrors.join(' | ') : ''}`);
   }

@@ -44,9 +44,12 @@ function distribution(d) {
   return d && typeof d === 'object' ? `median ${show(d.median)} \u00b5s, p99 ${show(d.p99)} \u00b5s, max ${show(d.max)} \u00b5s` : show(d);
 }
 
-const kKnownMetrics = new Set(['inputs', 'outcome', 'steps', 'mean_error_m', 'max_error_m', 'mean_true_error_m', 'max_true_error_m',
-  'mean_x0_error_m', 'max_x0_error_m', 'solver_time_us', 'onboard_time_us', 'status_counts', 'fallbacks', 'touchdown', 'estimator',
-  'faults',
+// Every top-level key of coni fly's run line (sim/src/run_report.cpp) and of coni onboard's
+// (cli/onboard_command.cpp) that the header labels (or leaves to the details); any other is a
+// newer coni's, shown raw and marked so.
+const kKnownMetrics = new Set(['inputs', 'outcome', 'start_N_m', 'steps', 'estimate_steps', 'mean_error_m', 'max_error_m',
+  'mean_true_error_m', 'max_true_error_m', 'mean_x0_error_m', 'max_x0_error_m', 'solver_time_us', 'onboard_time_us',
+  'status_counts', 'fallbacks', 'mean_command_delay_s', 'touchdown', 'estimator', 'faults',
   // coni onboard's report (docs/onboard-runtime.md): shown below, or in the details only (the
   // frames, refusals and clocks of each link and sender).
   'exit_code', 'duration_s', 'transitions', 'statustexts', 'tracking_start_s', 'frames', 'refused', 'accepted', 'links', 'clocks',
@@ -162,7 +165,10 @@ export function buildHeader(header, data) {
         ['abort reason', abort ? show(abort) : undefined, 'bad'],
         ['phases', Array.isArray(run.transitions) && run.transitions.length
           ? run.transitions.map((t) => `${t.to} at ${show(t.t_s)} s`).join(', ') : undefined],
+        ['start', given(run, 'start_N_m', (v) => withUnit(v, 'm in N'))],
         ['steps', given(run, 'steps')],
+        // The steps e is averaged over: from the first measurement that arrived (null: none did).
+        ['steps with e', given(run, 'estimate_steps', (v) => (v === null ? 'none: no measurement arrived' : show(v)))],
         ['overruns', given(run, 'overruns'), run.overruns > 0 ? 'warn' : ''],
         ['mean e', given(run, 'mean_error_m', (v) => m(v) + (failed ? ' (failed: above 0.30 m)' : '')), failed ? 'bad' : ''],
         ['max e', given(run, 'max_error_m', m)], ['mean e_true', given(run, 'mean_true_error_m', m)],
@@ -176,6 +182,7 @@ export function buildHeader(header, data) {
         ['CPU per period', given(run, 'cpu_per_period_us', distribution)],
         ['solver', given(run, 'solver_time_us', distribution)],
         ['status', 'status_counts' in run ? counts : undefined], ['fallbacks', given(run, 'fallbacks'), run.fallbacks > 0 ? 'warn' : ''],
+        ['mean command delay', given(run, 'mean_command_delay_s', (v) => (typeof v === 'number' ? `${show(v * 1e3)} ms` : show(v)))],
         ['touchdown', run.touchdown ? (run.touchdown.reached
           ? `at ${run.touchdown.time_s.toFixed(2)} s, ${m(run.touchdown.position_error_m)} off centre, ${run.touchdown.relative_speed_mps.toFixed(3)} m/s` +
             (run.touchdown.on_pad === false ? ', off the pad' : '')
@@ -187,8 +194,8 @@ export function buildHeader(header, data) {
         ['setpoints sent', given(run, 'setpoints_sent')],
         ['records dropped', given(run, 'records_dropped'), run.records_dropped > 0 ? 'warn' : ''],
       ]);
-      // Keys this page does not know yet (a newer simulator's) are shown as they are.
-      facts(metrics, Object.entries(run).filter(([k]) => !kKnownMetrics.has(k)).map(([k, v]) => [k, show(v)]));
+      // Keys this page does not know yet (a newer coni's) are shown as they are, marked unknown.
+      facts(metrics, Object.entries(run).filter(([k]) => !kKnownMetrics.has(k)).map(([k, v]) => [k, show(v), 'unknown']));
     }
     if (log.clearance) {
       const cl = log.clearance;

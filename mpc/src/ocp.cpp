@@ -5,6 +5,7 @@
 #include <string>
 
 #include "coni/common/rotation.hpp"
+#include "small_kernels.hpp"
 
 namespace coni::mpc {
 void Plan::resize(int horizon) {
@@ -14,9 +15,11 @@ void Plan::resize(int horizon) {
 
 namespace {
 
+using namespace kernels;
+
 // r(x) and the attitude rows' Jacobian d(r_6..8)/dq (the rest of J is constant: identity on
 // p and v). q_ref^-1 (x) q is written out: left(q_ref^-1) q without the 4 x 4 matrix.
-void residualAndAttitudeJacobian(const StateVector& x, const StageReference& reference, ResidualVector& r,
+CONI_INLINE void residualAndAttitudeJacobian(const StateVector& x, const StageReference& reference, ResidualVector& r,
                                  Eigen::Matrix<double, 3, 4>* Jq) {
   const Eigen::Quaterniond& ref = reference.q_NB;
   const double c0 = ref.w(), c1 = -ref.x(), c2 = -ref.y(), c3 = -ref.z();  // q_ref^-1, w x y z
@@ -38,6 +41,39 @@ void residualAndAttitudeJacobian(const StateVector& x, const StageReference& ref
            scale * c3, -scale * c2, scale * c1, scale * c0;
   }
 }
+
+// One node's state cost in the QP: Gauss-Newton's Hessian 2 J'WJ and gradient 2 J'W r, from
+// J's structure (identity on p and v, Jq on q): Q is block diagonal, its q block J_q' W_q J_q
+// formed as one triangle and mirrored (exactly symmetric).
+CONI_INLINE void stateCostBody(const StateVector& x, const StageReference& reference, const ResidualVector& weights,
+                               StateMatrix& Q, StateVector& q) {
+  ResidualVector r;
+  Eigen::Matrix<double, 3, 4> Jq;
+  residualAndAttitudeJacobian(x, reference, r, &Jq);
+  double w[9];
+  for (int i = 0; i < 9; ++i) w[i] = 2.0 * weights(i);
+  // Formed in registers, then stored once: nothing read back through Q or q.
+  double block[4][4], gradient[kStateSize];
+  for (int i = 0; i < 6; ++i) gradient[i] = w[i] * r(i);
+  for (int j = 0; j < 4; ++j) {
+    for (int i = j; i < 4; ++i)
+      block[i][j] = block[j][i] = Jq(0, i) * (w[6] * Jq(0, j)) + Jq(1, i) * (w[7] * Jq(1, j)) + Jq(2, i) * (w[8] * Jq(2, j));
+    gradient[6 + j] = Jq(0, j) * (w[6] * r(6)) + Jq(1, j) * (w[7] * r(7)) + Jq(2, j) * (w[8] * r(8));
+  }
+  double* out = Q.data();
+  const v4 zero4 = broadcast(0.0);
+#pragma GCC unroll 25
+  for (int i = 0; i < kStateSize * kStateSize; i += 4) store(out + i, zero4);  // vector stores, not a memset loop
+  for (int i = 0; i < 6; ++i) out[i * (kStateSize + 1)] = w[i];
+  for (int j = 0; j < 4; ++j)
+    for (int i = 0; i < 4; ++i) out[(6 + j) * kStateSize + 6 + i] = block[i][j];
+  std::memcpy(q.data(), gradient, sizeof gradient);
+}
+
+CONI_KERNEL_VARIANTS(stateCost,
+                     (const StateVector& x, const StageReference& reference, const ResidualVector& weights, StateMatrix& Q,
+                      StateVector& q),
+                     (x, reference, weights, Q, q))
 
 }  // namespace
 
@@ -117,20 +153,9 @@ void OptimalControlProblem::linearise(const Plan& t, const std::vector<StageRefe
   const ResidualVector W = stateWeights(config_.weights, 1.0), W_N = stateWeights(config_.weights, config_.weights.terminal_scale);
   const InputVector R = inputWeights(config_.weights);
   const InputVector lower = config_.lowerBound(), upper = config_.upperBound();
-  ResidualVector r;
-  Eigen::Matrix<double, 3, 4> Jq;
   for (int k = 0; k <= N_; ++k) {
     QpStage& s = qp.stages[k];
-    residualAndAttitudeJacobian(t.x[k], references[k], r, &Jq);
-    const ResidualVector& weights = k < N_ ? W : W_N;
-    // Gauss-Newton: the cost's Hessian 2 J'WJ and gradient 2 J'W r, from J's structure
-    // (identity on p and v, Jq on q): Q is block diagonal.
-    const Eigen::Vector3d wq = 2.0 * weights.tail<3>();
-    s.Q.setZero();
-    for (int i = 0; i < 6; ++i) s.Q(i, i) = 2.0 * weights(i);
-    s.Q.block<4, 4>(6, 6) = Jq.transpose().lazyProduct(wq.asDiagonal() * Jq);
-    s.q.head<6>() = 2.0 * weights.head<6>().cwiseProduct(r.head<6>());
-    s.q.tail<4>() = Jq.transpose().lazyProduct(wq.cwiseProduct(r.tail<3>()));
+    stateCost(t.x[k], references[k], k < N_ ? W : W_N, s.Q, s.q);
     double sign;
     if (const double excess = verticalSpeedExcess(config_.vz_bound, t.x[k], sign); excess > 0.0) {
       // The bound's residual has the Jacobian sign(v_z) on v_z: 2 w on Q's diagonal, 2 w excess sign on q.

@@ -39,11 +39,13 @@ struct FrameJacobian {
 };
 
 // The state-dependent blocks of the continuous Jacobian at one RK4 stage.
-struct StageJacobian {
+// The input columns are kept as the 4-wide vectors the sensitivities add (lane 0 the column
+// of T, lanes 1-3 those of w).
+struct alignas(32) StageJacobian {
   double v_q[3][4];  // T d(R e3)/dq
-  double v_T[3];     // R(q) e3
+  double v_T[3][4];  // R(q) e3, in lane 0
   double q_q[4][4];  // 1/2 (right(0, w) - left(0, Omega)); its diagonal is zero
-  double q_w[4][3];  // 1/2 left(q), its last three columns
+  double q_w[4][4];  // 1/2 left(q), its last three columns, in lanes 1-3
 };
 
 // Whether the frame carries a drag model. The later frames of a step carry the first's
@@ -84,9 +86,10 @@ CONI_INLINE void stageJacobian(const StateVector& x, const InputVector& u, const
                            {2.0 * w, -2.0 * qx, -2.0 * qy, 2.0 * qz}};
   for (int r = 0; r < 3; ++r)
     for (int c = 0; c < 4; ++c) J.v_q[r][c] = T * dq[r][c];
-  J.v_T[0] = 2.0 * (w * qy + qx * qz);
-  J.v_T[1] = 2.0 * (qy * qz - w * qx);
-  J.v_T[2] = w * w - qx * qx - qy * qy + qz * qz;
+  J.v_T[0][0] = 2.0 * (w * qy + qx * qz);
+  J.v_T[1][0] = 2.0 * (qy * qz - w * qx);
+  J.v_T[2][0] = w * w - qx * qx - qy * qy + qz * qz;
+  for (int r = 0; r < 3; ++r) J.v_T[r][1] = J.v_T[r][2] = J.v_T[r][3] = 0.0;
   const double a = u(1), b = u(2), c = u(3);
   const double q_q[4][4] = {{0.0, -a + ox, -b + oy, -c + oz},
                             {a - ox, 0.0, c + oz, -b - oy},
@@ -95,19 +98,19 @@ CONI_INLINE void stageJacobian(const StateVector& x, const InputVector& u, const
   for (int r = 0; r < 4; ++r)
     for (int k = 0; k < 4; ++k) J.q_q[r][k] = 0.5 * q_q[r][k];
   const double q_w[4][3] = {{-qx, -qy, -qz}, {w, -qz, qy}, {qz, w, -qx}, {-qy, qx, w}};
-  for (int r = 0; r < 4; ++r)
-    for (int k = 0; k < 3; ++k) J.q_w[r][k] = 0.5 * q_w[r][k];
+  for (int r = 0; r < 4; ++r) {
+    J.q_w[r][0] = 0.0;
+    for (int k = 0; k < 3; ++k) J.q_w[r][k + 1] = 0.5 * q_w[r][k];
+  }
 }
 
-// One part (kFrame: vectors 0-1 of rows 0-5; else vectors 2-3 of rows 0-9) of
-// K = df/dx Y + [0 | df/du], row by row; at the first stage Y = [I 0]. Each row of K goes
-// straight into the weighted sum of the stages and into the next stage point
-// Y_next = [I 0] + c K. Rows are kept as `Stride`-wide arrays starting at the part's column.
-template <bool kFrame, bool kFirst, bool kNext, int Stride>
-CONI_INLINE void stageRows(const FrameJacobian& F, const StageJacobian& J, const double (*Y)[Stride], double weight, double c,
-                           double (*sum)[Stride], double (*Y_next)[Stride]) {
-  constexpr int v0 = kFrame ? 0 : 2;  // the part's first vector, in the full row
-  auto identity = [](int r, int v) { return stateColumn(r) / 4 == v0 + v; };
+// The frame part of K = df/dx Y, row by row (vectors 0-1 of rows 0-5; the q rows of Y are
+// zero there); at the first stage Y = [I 0]. Each row of K goes straight into the weighted
+// sum of the stages and into the next stage point Y_next = [I 0] + c K.
+template <bool kFirst, bool kNext>
+CONI_INLINE void frameStageRows(const FrameJacobian& F, const double (*Y)[8], double weight, double c, double (*sum)[8],
+                                double (*Y_next)[8]) {
+  auto identity = [](int r, int v) { return stateColumn(r) / 4 == v; };
   // Rows stay in registers until stored: no narrow store is read back wide (a stall).
   auto finish = [&](int r, const v4* row) {
     for (int v = 0; v < 2; ++v) {
@@ -122,6 +125,7 @@ CONI_INLINE void stageRows(const FrameJacobian& F, const StageJacobian& J, const
       }
     }
   };
+#pragma GCC unroll 3
   for (int r = 0; r < 3; ++r) {  // p_dot = v
     v4 row[2];
     for (int v = 0; v < 2; ++v) {
@@ -130,31 +134,93 @@ CONI_INLINE void stageRows(const FrameJacobian& F, const StageJacobian& J, const
     }
     finish(r, row);
   }
-  for (int r = 0; r < 3; ++r) {  // v_dot; the q rows of Y are zero in the frame part
+#pragma GCC unroll 3
+  for (int r = 0; r < 3; ++r) {  // v_dot
     v4 row[2] = {};
     if (kFirst) {
-      if (kFrame) {
-        row[0] = v4{F.v_p[r][0], F.v_p[r][1], F.v_p[r][2], F.v_v[r][0]};
-        row[1] = v4{F.v_v[r][1], F.v_v[r][2], 0.0, 0.0};
-      } else {
-        row[0] = v4{J.v_q[r][0], J.v_q[r][1], J.v_q[r][2], J.v_q[r][3]};
-      }
+      row[0] = v4{F.v_p[r][0], F.v_p[r][1], F.v_p[r][2], F.v_v[r][0]};
+      row[1] = v4{F.v_v[r][1], F.v_v[r][2], 0.0, 0.0};
     } else {
       const double coefficients[6] = {F.v_p[r][0], F.v_p[r][1], F.v_p[r][2], F.v_v[r][0], F.v_v[r][1], F.v_v[r][2]};
-      accumulate<2, 6>(row, coefficients, 1, Y[0], Stride);
-      if (!kFrame) accumulate<2, 4>(row, J.v_q[r], 1, Y[6], Stride);
+      accumulate<2, 6>(row, coefficients, 1, Y[0], 8);
     }
-    if (!kFrame) row[1] += broadcast(J.v_T[r]) * unit(0);  // column 12: dT
     finish(3 + r, row);
   }
-  if (kFrame) return;
-  for (int r = 0; r < 4; ++r) {  // q_dot
-    v4 row[2] = {};
-    if (kFirst) row[0] = v4{J.q_q[r][0], J.q_q[r][1], J.q_q[r][2], J.q_q[r][3]};
-    else accumulate<2, 4>(row, J.q_q[r], 1, Y[6], Stride);
-    row[1] += v4{0.0, J.q_w[r][0], J.q_w[r][1], J.q_w[r][2]};  // columns 13-15: dw
-    finish(6 + r, row);
+}
+
+// One stage of the state part of K = df/dx Y + [0 | df/du] and of the RK4 sums, for one of
+// its two vectors (kV 0: the columns of q0, kV 1: those of T and w; each evolves on its
+// own): S (+)= weight K, Y = [I 0] + c K. The structure the model gives is skipped, never
+// multiplied: at stage 1, Y = [I 0] (K is df/du and the q columns of df/dx); at stage 2,
+// Y's p rows are zero (p_dot = v, and Y_1's v rows are zero in these columns); df/dq of
+// q_dot has a zero diagonal, and so has d(v_dot)/dv without drag. Each entry's operations
+// are those of the plain sums in their order, less the terms that are exactly zero, so the
+// results are those of the full products bit for bit. The coefficients are read where they
+// are used (opaque: see small_kernels.hpp), each one broadcast from memory.
+template <int kStage, bool kDrag>
+CONI_INLINE void stateStage(const FrameJacobian* F, const StageJacobian* J, double c, v4 (*Y)[2], v4 (*S)[2]) {
+  v4 K[kStateSize][2];
+#pragma GCC unroll 3
+  for (int r = 0; r < 3; ++r)  // p_dot = v
+    for (int v = 0; v < 2; ++v) K[r][v] = kStage == 1 ? broadcast(0.0) : Y[3 + r][v];
+#pragma GCC unroll 3
+  for (int r = 0; r < 3; ++r) {  // v_dot
+    v4* row = K[3 + r];
+    if (kStage == 1) {
+      row[0] = load(J->v_q[r]);
+      row[1] = load(J->v_T[r]);
+      continue;
+    }
+    row[0] = row[1] = broadcast(0.0);
+    auto term = [&](double coefficient, const v4* y) {
+      const v4 a = broadcast(coefficient);
+      row[0] += a * y[0];
+      row[1] += a * y[1];
+    };
+    if (kStage > 2)
+#pragma GCC unroll 3
+      for (int i = 0; i < 3; ++i) term(F->v_p[r][i], Y[i]);
+#pragma GCC unroll 3
+    for (int i = 0; i < 3; ++i)
+      if (kDrag || i != r) term(F->v_v[r][i], Y[3 + i]);
+#pragma GCC unroll 4
+    for (int i = 0; i < 4; ++i) term(J->v_q[r][i], Y[6 + i]);
+    row[1] += load(J->v_T[r]);  // column 12: dT
   }
+#pragma GCC unroll 4
+  for (int r = 0; r < 4; ++r) {  // q_dot
+    v4* row = K[6 + r];
+    if (kStage == 1) {
+      row[0] = load(J->q_q[r]);
+      row[1] = load(J->q_w[r]);
+      continue;
+    }
+    row[0] = row[1] = broadcast(0.0);
+#pragma GCC unroll 4
+    for (int i = 0; i < 4; ++i) {
+      if (i == r) continue;
+      const v4 a = broadcast(J->q_q[r][i]);
+      row[0] += a * Y[6 + i][0];
+      row[1] += a * Y[6 + i][1];
+    }
+    row[1] += load(J->q_w[r]);  // columns 13-15: dw
+  }
+  constexpr double weight = kStage == 2 || kStage == 3 ? 2.0 : 1.0;
+#pragma GCC unroll 10
+  for (int r = 0; r < kStateSize; ++r)
+    for (int v = 0; v < 2; ++v) {
+      if (kStage == 1) S[r][v] = K[r][v];
+      else if (kStage == 2 && r < 3) S[r][v] = broadcast(weight) * K[r][v];  // S_1's p rows are zero
+      else S[r][v] = S[r][v] + broadcast(weight) * K[r][v];
+    }
+  if (kStage == 4) return;
+#pragma GCC unroll 10
+  for (int r = kStage == 1 ? 3 : 0; r < kStateSize; ++r)  // Y_2's p rows stay zero (unread)
+    for (int v = 0; v < 2; ++v) {
+      v4 next = broadcast(c) * K[r][v];
+      if (v == 0 && r >= 6) next += unit(r - 6);
+      Y[r][v] = next;
+    }
 }
 
 // x_dot = f(x, u; frame) on plain arrays, the arithmetic of relativeDynamics (which calls it)
@@ -214,23 +280,16 @@ CONI_KERNEL_VARIANTS(rk4Points,
                       const FrameMotion& middle, const FrameMotion& end, bool drag, StateVector* points, StateVector& next),
                      (x, u, h, start, middle, end, drag, points, next))
 
-// [A B] = [I 0] + h/6 sum, one part, into rows `out_stride` apart (straight into the step's
-// rows: no copy through a buffer).
-template <bool kFrame, int Stride, int OutStride>
-CONI_INLINE void finishStep(const double (*sum)[Stride], double h, double* out) {
-  constexpr int v0 = kFrame ? 0 : 2;
-  for (int r = 0; r < (kFrame ? kFrameRows : kStateSize); ++r) {
-    for (int v = 0; v < 2; ++v) {
-      v4 a = broadcast(h / 6.0) * load(sum[r] + 4 * v);
-      if (stateColumn(r) / 4 == v0 + v) a += unit(stateColumn(r) % 4);
-      store(out + r * OutStride + 4 * v, a);
-    }
-  }
-}
+// The frame part of one RK4 step's sensitivities, with what the state part takes from it.
+struct FramePart {
+  FrameJacobian F[3];          // at the step's start, middle and end
+  alignas(32) FrameRows rows;  // vectors 0-1 of the p and v rows of [A B]
+  double columns[kFrameRows * kStateSize];  // A's first six columns as Eigen stores them (q rows zero)
+};
 
 // One RK4 step's sensitivities: K_i = F_i ([I 0] + c_i h K_{i-1}) + [0 G_i], and
 // [A B] = [I 0] + h/6 (K_1 + 2 K_2 + 2 K_3 + K_4). The frame part (frameSensitivities) and
-// the state part (stateSensitivities, into vectors 2-3 of `step`) separately.
+// the state part (stateSensitivities) separately.
 CONI_INLINE void frameSensitivitiesBody(double h, const FrameMotion& start, const FrameMotion& middle, const FrameMotion& end,
                                         bool drag, FrameRows& step) {
   alignas(32) FrameRows Y[2], sum;
@@ -238,12 +297,17 @@ CONI_INLINE void frameSensitivitiesBody(double h, const FrameMotion& start, cons
   frameJacobian(start, F[0], drag);
   frameJacobian(middle, F[1], drag);
   frameJacobian(end, F[2], drag);
-  const StageJacobian unused{};
-  stageRows<true, true, true, 8>(F[0], unused, nullptr, 1.0, 0.5 * h, sum, Y[0]);
-  stageRows<true, false, true, 8>(F[1], unused, Y[0], 2.0, 0.5 * h, sum, Y[1]);
-  stageRows<true, false, true, 8>(F[1], unused, Y[1], 2.0, h, sum, Y[0]);
-  stageRows<true, false, false, 8>(F[2], unused, Y[0], 1.0, 0.0, sum, Y[1]);
-  finishStep<true, 8, 8>(sum, h, step[0]);
+  frameStageRows<true, true>(F[0], nullptr, 1.0, 0.5 * h, sum, Y[0]);
+  frameStageRows<false, true>(F[1], Y[0], 2.0, 0.5 * h, sum, Y[1]);
+  frameStageRows<false, true>(F[1], Y[1], 2.0, h, sum, Y[0]);
+  frameStageRows<false, false>(F[2], Y[0], 1.0, 0.0, sum, Y[1]);
+  for (int r = 0; r < kFrameRows; ++r) {
+    for (int v = 0; v < 2; ++v) {
+      v4 a = broadcast(h / 6.0) * load(sum[r] + 4 * v);
+      if (stateColumn(r) / 4 == v) a += unit(stateColumn(r) % 4);
+      store(step[r] + 4 * v, a);
+    }
+  }
 }
 
 CONI_KERNEL_VARIANTS(frameSensitivities,
@@ -251,30 +315,83 @@ CONI_KERNEL_VARIANTS(frameSensitivities,
                       FrameRows& step),
                      (h, start, middle, end, drag, step))
 
-CONI_INLINE void stateSensitivitiesBody(const StateVector* points, const InputVector& u, double h, const FrameMotion& start,
-                                        const FrameMotion& middle, const FrameMotion& end, bool drag, Rows& step) {
-  using Part = double[kStateSize][8];  // vectors 2 and 3 of every row
-  alignas(32) Part Y[2], sum;
-  FrameJacobian F[3];
+// The frame Jacobians at the step's start, middle and end, as each variant rounds them.
+CONI_INLINE void frameJacobiansBody(const FrameMotion& start, const FrameMotion& middle, const FrameMotion& end, bool drag,
+                                    FrameJacobian* F) {
   frameJacobian(start, F[0], drag);
   frameJacobian(middle, F[1], drag);
   frameJacobian(end, F[2], drag);
-  StageJacobian J;
-  stageJacobian(points[0], u, start, J);
-  stageRows<false, true, true, 8>(F[0], J, nullptr, 1.0, 0.5 * h, sum, Y[0]);
-  stageJacobian(points[1], u, middle, J);
-  stageRows<false, false, true, 8>(F[1], J, Y[0], 2.0, 0.5 * h, sum, Y[1]);
-  stageJacobian(points[2], u, middle, J);
-  stageRows<false, false, true, 8>(F[1], J, Y[1], 2.0, h, sum, Y[0]);
-  stageJacobian(points[3], u, end, J);
-  stageRows<false, false, false, 8>(F[2], J, Y[0], 1.0, 0.0, sum, Y[1]);
-  finishStep<false, 8, kWidth>(sum, h, step[0] + 8);
 }
 
-CONI_KERNEL_VARIANTS(stateSensitivities,
-                     (const StateVector* points, const InputVector& u, double h, const FrameMotion& start,
-                      const FrameMotion& middle, const FrameMotion& end, bool drag, Rows& step),
-                     (points, u, h, start, middle, end, drag, step))
+CONI_KERNEL_VARIANTS(frameJacobians,
+                     (const FrameMotion& start, const FrameMotion& middle, const FrameMotion& end, bool drag, FrameJacobian* F),
+                     (start, middle, end, drag, F))
+
+template <bool kDrag>
+CONI_INLINE void stateStages(const StateVector* points, const InputVector& u, double h, const FrameMotion& start,
+                             const FrameMotion& middle, const FrameMotion& end, const FramePart& part, v4 (*S)[2]) {
+  StageJacobian stage[4];
+  stageJacobian(points[0], u, start, stage[0]);
+  stageJacobian(points[1], u, middle, stage[1]);
+  stageJacobian(points[2], u, middle, stage[2]);
+  stageJacobian(points[3], u, end, stage[3]);
+  const StageJacobian* J = opaque(&stage[0]);
+  const FrameJacobian* F = opaque(&part.F[0]);
+  v4 Y[kStateSize][2];
+  stateStage<1, kDrag>(F, J, 0.5 * h, Y, S);
+  stateStage<2, kDrag>(F + 1, J + 1, 0.5 * h, Y, S);
+  stateStage<3, kDrag>(F + 1, J + 2, h, Y, S);
+  stateStage<4, kDrag>(F + 2, J + 3, 0.0, Y, S);
+#pragma GCC unroll 10
+  for (int r = 0; r < kStateSize; ++r)
+    for (int v = 0; v < 2; ++v) {
+      v4 a = broadcast(h / 6.0) * S[r][v];
+      if (v == 0 && r >= 6) a += unit(r - 6);
+      S[r][v] = a;
+    }
+}
+
+// The state part of [A B]: into vectors 2-3 of `rows` when given, else straight into Eigen's
+// column-major A (from its column 6, `a_q`) and B: in AVX2 by 4 x 4 transposes in registers.
+template <bool kAvx>
+CONI_INLINE void stateSensitivitiesBody(const StateVector* points, const InputVector& u, double h, const FrameMotion& start,
+                                        const FrameMotion& middle, const FrameMotion& end, const FramePart& part, bool drag,
+                                        double (*rows)[kWidth], double* a_q, double* b) {
+  v4 S[kStateSize][2];
+  if (drag) stateStages<true>(points, u, h, start, middle, end, part, S);
+  else stateStages<false>(points, u, h, start, middle, end, part, S);
+  if (rows) {
+    for (int r = 0; r < kStateSize; ++r)
+      for (int v = 0; v < 2; ++v) store(rows[r] + 8 + 4 * v, S[r][v]);
+    return;
+  }
+  for (int v = 0; v < 2; ++v) {
+    double* column = v == 0 ? a_q : b;  // vector 2: the columns of q0; vector 3: those of u
+    if constexpr (kAvx) {
+      for (int r0 = 0; r0 < 8; r0 += 4) {
+        v4 t[4] = {S[r0][v], S[r0 + 1][v], S[r0 + 2][v], S[r0 + 3][v]};
+        transpose4<kAvx>(t[0], t[1], t[2], t[3]);
+        for (int j = 0; j < 4; ++j) store(column + j * kStateSize + r0, t[j]);
+      }
+      const v4 even = CONI_SHUFFLE(S[8][v], S[9][v], 0, 4, 2, 6), odd = CONI_SHUFFLE(S[8][v], S[9][v], 1, 5, 3, 7);
+      const double* e = reinterpret_cast<const double*>(&even);
+      const double* o = reinterpret_cast<const double*>(&odd);
+      std::memcpy(column + 8, e, 2 * sizeof(double));
+      std::memcpy(column + kStateSize + 8, o, 2 * sizeof(double));
+      std::memcpy(column + 2 * kStateSize + 8, e + 2, 2 * sizeof(double));
+      std::memcpy(column + 3 * kStateSize + 8, o + 2, 2 * sizeof(double));
+    } else {
+      for (int r = 0; r < kStateSize; ++r)
+        for (int j = 0; j < 4; ++j) column[j * kStateSize + r] = S[r][v][j];
+    }
+  }
+}
+
+CONI_KERNEL_VARIANTS_ISA(stateSensitivities,
+                         (const StateVector* points, const InputVector& u, double h, const FrameMotion& start,
+                          const FrameMotion& middle, const FrameMotion& end, const FramePart& part, bool drag,
+                          double (*rows)[kWidth], double* a_q, double* b),
+                         (points, u, h, start, middle, end, part, drag, rows, a_q, b))
 
 // [A B] of several substeps: total = step total + [0 B_step] (the zero columns 6-7 stay zero).
 CONI_INLINE void chainSensitivitiesBody(const Rows& step, Rows& total) {
@@ -297,10 +414,10 @@ struct FramePartCache {
   bool valid = false;
   bool avx2_fma = false;
   double key[16] = {};
-  alignas(32) FrameRows rows;
+  FramePart part;
 };
 
-const FrameRows& framePart(double h, const FrameMotion& start, const FrameMotion& middle, const FrameMotion& end, bool drag) {
+const FramePart& framePart(double h, const FrameMotion& start, const FrameMotion& middle, const FrameMotion& end, bool drag) {
   thread_local FramePartCache cache;
   double key[16] = {h,
                     start.rate_N_radps.x(),
@@ -312,12 +429,17 @@ const FrameRows& framePart(double h, const FrameMotion& start, const FrameMotion
   std::memcpy(key + 7, start.drag_N_per_s.data(), 9 * sizeof(double));
   // middle and end follow from start and h (frameAfter), so start and h are the whole key.
   if (!cache.valid || cache.avx2_fma != avx2Fma() || std::memcmp(key, cache.key, sizeof key) != 0) {
-    frameSensitivities(h, start, middle, end, drag, cache.rows);
+    FramePart& part = cache.part;
+    frameSensitivities(h, start, middle, end, drag, part.rows);
+    frameJacobians(start, middle, end, drag, part.F);
+    zero<kFrameRows * kStateSize>(part.columns);
+    for (int c = 0; c < kFrameRows; ++c)
+      for (int r = 0; r < kFrameRows; ++r) part.columns[c * kStateSize + r] = part.rows[r][c];
     std::memcpy(cache.key, key, sizeof key);
     cache.avx2_fma = avx2Fma();
     cache.valid = true;
   }
-  return cache.rows;
+  return cache.part;
 }
 
 }  // namespace
@@ -395,29 +517,37 @@ StateVector discreteStep(const StateVector& x, const InputVector& u, const Frame
     return state;
   }
   // Exact sensitivities through the RK4 stages (plain form: tests/reference/plain_mpc.cpp).
-  // One substep (the default) needs no full rows: its d/d(p0, v0) columns are the frame part
-  // itself, zero in the q rows; chaining substeps needs them in the rows.
-  alignas(32) Rows step, total;
-  const FrameRows* frame_rows = nullptr;
-  for (int s = 0; s < substeps; ++s) {
+  if (substeps == 1) {
+    // One step (the default): the frame part's columns as cached, the state part's straight
+    // into A and B, with no rows in between.
     const FrameMotion middle = frameAfter(start, 0.5 * h), end = frameAfter(start, h);
     rk4Points(state, u, h, start, middle, end, drag, points, state);  // the points keep what the part below needs
+    const FramePart& part = framePart(h, start, middle, end, drag);
+    StateJacobian A_unused;
+    InputJacobian B_unused;
+    StateJacobian& a = A ? *A : A_unused;
+    std::memcpy(a.data(), part.columns, sizeof part.columns);
+    stateSensitivities(points, u, h, start, middle, end, part, drag, nullptr, a.data() + kFrameRows * kStateSize,
+                       B ? B->data() : B_unused.data());
+    return state;
+  }
+  // Chaining substeps needs full rows: their d/d(p0, v0) columns are the frame part, zero in
+  // the q rows.
+  alignas(32) Rows step, total;
+  for (int s = 0; s < substeps; ++s) {
+    const FrameMotion middle = frameAfter(start, 0.5 * h), end = frameAfter(start, h);
+    rk4Points(state, u, h, start, middle, end, drag, points, state);
     Rows& out = s == 0 ? total : step;
-    frame_rows = &framePart(h, start, middle, end, drag);
-    if (substeps > 1) {
-      for (int r = 0; r < kFrameRows; ++r) copy<8>(out[r], (*frame_rows)[r]);
-      for (int r = kFrameRows; r < kStateSize; ++r) zero<8>(out[r]);
-    }
-    stateSensitivities(points, u, h, start, middle, end, drag, out);
+    const FramePart& part = framePart(h, start, middle, end, drag);
+    for (int r = 0; r < kFrameRows; ++r) copy<8>(out[r], part.rows[r]);
+    for (int r = kFrameRows; r < kStateSize; ++r) zero<8>(out[r]);
+    stateSensitivities(points, u, h, start, middle, end, part, drag, out, nullptr, nullptr);
     if (s > 0) chainSensitivities(step, total);
     start = end;
   }
   for (int r = 0; r < kStateSize; ++r) {
-    if (A) {
-      for (int c = 0; c < kFrameRows; ++c)
-        (*A)(r, c) = substeps > 1 ? total[r][c] : (r < kFrameRows ? (*frame_rows)[r][c] : 0.0);
-      for (int c = kFrameRows; c < kStateSize; ++c) (*A)(r, c) = total[r][stateColumn(c)];
-    }
+    if (A)
+      for (int c = 0; c < kStateSize; ++c) (*A)(r, c) = total[r][stateColumn(c)];
     if (B)
       for (int c = 0; c < kInputSize; ++c) (*B)(r, c) = total[r][kInputColumn + c];
   }

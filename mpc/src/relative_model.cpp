@@ -79,29 +79,37 @@ CONI_INLINE void frameJacobian(const FrameMotion& frame, FrameJacobian& J, bool 
 }
 
 CONI_INLINE void stageJacobian(const StateVector& x, const InputVector& u, const FrameMotion& frame, StageJacobian& J) {
-  const double w = x(6), qx = x(7), qy = x(8), qz = x(9), T = u(0);
-  const double ox = frame.rate_N_radps.x(), oy = frame.rate_N_radps.y(), oz = frame.rate_N_radps.z();
-  const double dq[3][4] = {{2.0 * qy, 2.0 * qz, 2.0 * w, 2.0 * qx},
-                           {-2.0 * qx, -2.0 * w, 2.0 * qz, 2.0 * qy},
-                           {2.0 * w, -2.0 * qx, -2.0 * qy, 2.0 * qz}};
-  for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 4; ++c) J.v_q[r][c] = T * dq[r][c];
-  J.v_T[0][0] = 2.0 * (w * qy + qx * qz);
-  J.v_T[1][0] = 2.0 * (qy * qz - w * qx);
-  J.v_T[2][0] = w * w - qx * qx - qy * qy + qz * qz;
-  for (int r = 0; r < 3; ++r) J.v_T[r][1] = J.v_T[r][2] = J.v_T[r][3] = 0.0;
-  const double a = u(1), b = u(2), c = u(3);
-  const double q_q[4][4] = {{0.0, -a + ox, -b + oy, -c + oz},
-                            {a - ox, 0.0, c + oz, -b - oy},
-                            {b - oy, -c - oz, 0.0, a + ox},
-                            {c - oz, b + oy, -a - ox, 0.0}};
-  for (int r = 0; r < 4; ++r)
-    for (int k = 0; k < 4; ++k) J.q_q[r][k] = 0.5 * q_q[r][k];
-  const double q_w[4][3] = {{-qx, -qy, -qz}, {w, -qz, qy}, {qz, w, -qx}, {-qy, qx, w}};
-  for (int r = 0; r < 4; ++r) {
-    J.q_w[r][0] = 0.0;
-    for (int k = 0; k < 3; ++k) J.q_w[r][k + 1] = 0.5 * q_w[r][k];
-  }
+  // Whole rows at a time: each entry is a permuted, sign-flipped product or sum of the same
+  // operands as in relativeDynamicsJacobians, so it rounds as that scalar form does.
+  const double w = x(6), qx = x(7), qy = x(8), qz = x(9);
+  const v4 q = load(x.data() + 6), zero4 = broadcast(0.0);
+  // Sign patterns (exact).
+  const v4 kSign0 = v4{-1.0, -1.0, 1.0, 1.0};
+  const v4 kSign1 = v4{1.0, -1.0, -1.0, 1.0};
+  const v4 kSign2 = v4{1.0, 1.0, 1.0, -1.0};
+  const v4 kSign3 = v4{1.0, 1.0, -1.0, 1.0};
+  const v4 kSign4 = v4{1.0, -1.0, 1.0, 1.0};
+  const v4 two_T = broadcast(2.0 * u(0));  // T (2 q_i) = (2 T) q_i exactly
+  store(J.v_q[0], CONI_SHUFFLE(q, q, 2, 3, 0, 1) * two_T);
+  store(J.v_q[1], CONI_SHUFFLE(q, q, 1, 0, 3, 2) * kSign0 * two_T);
+  store(J.v_q[2], q * kSign1 * two_T);
+  store(J.v_T[0], v4{2.0 * (w * qy + qx * qz), 0.0, 0.0, 0.0});
+  store(J.v_T[1], v4{2.0 * (qy * qz - w * qx), 0.0, 0.0, 0.0});
+  store(J.v_T[2], v4{w * w - qx * qx - qy * qy + qz * qz, 0.0, 0.0, 0.0});
+  // 1/2 (right(0, w) - left(0, Omega)): row r from U = (0, w_B) and O = (0, Omega).
+  const v4 U = v4{0.0, u(1), u(2), u(3)};
+  const v4 O = v4{0.0, frame.rate_N_radps.x(), frame.rate_N_radps.y(), frame.rate_N_radps.z()};
+  const v4 half = broadcast(0.5);
+  store(J.q_q[0], half * (O - U));
+  store(J.q_q[1], half * (CONI_SHUFFLE(U, U, 1, 0, 3, 2) * kSign2 - CONI_SHUFFLE(O, O, 1, 0, 3, 2) * kSign3));
+  store(J.q_q[2], half * (CONI_SHUFFLE(U, U, 2, 3, 0, 1) * kSign4 - CONI_SHUFFLE(O, O, 2, 3, 0, 1) * kSign2));
+  store(J.q_q[3], half * (CONI_SHUFFLE(U, U, 3, 2, 1, 0) * kSign3 - CONI_SHUFFLE(O, O, 3, 2, 1, 0) * kSign4));
+  // 1/2 left(q)'s last three columns, in lanes 1-3 (lane 0 exactly +0: the column of T).
+  const v4 hq = half * q;  // 1/2 q_i exactly
+  store(J.q_w[0], CONI_SHUFFLE(zero4, -hq, 0, 5, 6, 7));
+  store(J.q_w[1], CONI_SHUFFLE(zero4, hq * kSign2, 0, 4, 7, 6));
+  store(J.q_w[2], CONI_SHUFFLE(zero4, hq * kSign4, 0, 7, 4, 5));
+  store(J.q_w[3], CONI_SHUFFLE(zero4, hq * kSign3, 0, 6, 5, 4));
 }
 
 // The frame part of K = df/dx Y, row by row (vectors 0-1 of rows 0-5; the q rows of Y are

@@ -271,7 +271,8 @@ TEST(FastKernels, TheRiccatiActiveSetSolverEqualsThePlainOne) {
       QpSolution a, b;
       a.resize(qp.horizon());
       b.resize(qp.horizon());
-      const QpInfo info = fast.solve(qp, a, QpSettings{.max_iterations = 500});
+      // The plain solver is the primal method: the same iterations, one for one.
+      const QpInfo info = fast.solve(qp, a, QpSettings{.method = QpMethod::kPrimalActiveSet, .max_iterations = 500});
       int dense_iterations = 0;
       ASSERT_EQ(info.status, QpStatus::kSolved);
       ASSERT_EQ(dense.solve(qp, b, 500, dense_iterations), QpStatus::kSolved);
@@ -313,8 +314,9 @@ void compareInClosedLoop(const ReferenceWindow& window, const char* solver, int 
     SolveInfo a, b;
     const Command command = fast.step(t, estimate, simulator.imu().filtered(), references, a);
     const Command plain_command = dense.step(t, estimate, simulator.imu().filtered(), references, b);
+    // The QP's solution is unique; its iterations are not (the controller's primal-dual
+    // method against the plain primal one), so only the outcomes are compared.
     ASSERT_EQ(a.status, b.status) << i;
-    ASSERT_EQ(a.qp_iterations, b.qp_iterations) << i;
     qp_iterations += a.qp_iterations;
     worst_command = std::max(worst_command, relativeDifference(command.toVector(), plain_command.toVector()));
     worst_plan = std::max({worst_plan, horizonDifference(fast.plan().x, dense.plan().x), horizonDifference(fast.plan().u, dense.plan().u)});
@@ -357,7 +359,7 @@ TEST(FastKernels, TheRiccatiSolverWithoutTheModelsStructureEqualsThePlainOne) {
       a.resize(qp.horizon());
       b.resize(qp.horizon());
       int dense_iterations = 0;
-      ASSERT_EQ(fast.solve(qp, a, QpSettings{.max_iterations = 500}).status, QpStatus::kSolved);
+      ASSERT_EQ(fast.solve(qp, a, QpSettings{.method = QpMethod::kPrimalActiveSet, .max_iterations = 500}).status, QpStatus::kSolved);
       ASSERT_EQ(dense.solve(qp, b, 500, dense_iterations), QpStatus::kSolved);
       EXPECT_EQ(a.active, b.active);
       EXPECT_LT(horizonDifference(a.dx, b.dx), kRelative) << trial;

@@ -360,6 +360,10 @@ struct RiccatiQpSolver::Workspace {
   std::vector<Stage> stages;                     // N + 1
   std::vector<StateVector> eqp_dx, eqp_costate;  // the EQP's solution, N + 1
   std::vector<InputVector> eqp_du;               // N
+  // The primal-dual method's next working set, and its best iterate (fewest KKT
+  // violations), where the primal method takes over after a stall.
+  std::vector<BoundSet> next_active, best_active;  // N
+  std::vector<InputVector> best_du;                // N
 
   // The equality-constrained QP with the working set's inputs fixed at their bounds; the
   // recursion of stages above `first_stale` is kept from the last call (their working set
@@ -382,6 +386,18 @@ struct RiccatiQpSolver::Workspace {
     }
     forwardPass(problem, stages.data(), eqp_dx.data(), eqp_du.data(), eqp_costate.data());
   }
+
+  // The primal active-set method from a feasible point: solution.du with its dx if
+  // `have_point`, else du = 0 (its dx formed only if needed), and a working set that holds
+  // there. Returns whether it ended at an EQP optimum (its multipliers known).
+  bool primalActiveSet(const QpProblem& problem, QpSolution& solution, const QpSettings& settings, QpInfo& info,
+                       bool have_point, int first_stale);
+  enum class PrimalDualEnd { kOptimum, kStalled, kNoOptimum };
+  // The primal-dual active-set method from the working set in solution.active. kOptimum:
+  // the solution is the last EQP's (kSolved, or kMaxIterations at the cap).
+  PrimalDualEnd primalDual(const QpProblem& problem, QpSolution& solution, const QpSettings& settings, QpInfo& info);
+  // After a stall: the primal method's feasible start from the best iterate.
+  void projectBest(const QpProblem& problem, QpSolution& solution) const;
 };
 
 RiccatiQpSolver::RiccatiQpSolver() : workspace_(std::make_unique<Workspace>()) {}
@@ -402,6 +418,9 @@ void RiccatiQpSolver::resize(int horizon) {
   workspace_->eqp_dx.resize(horizon + 1);
   workspace_->eqp_costate.resize(horizon + 1);
   workspace_->eqp_du.resize(horizon);
+  workspace_->next_active.resize(horizon);
+  workspace_->best_active.resize(horizon);
+  workspace_->best_du.resize(horizon);
 }
 
 namespace {
@@ -435,37 +454,29 @@ double stationarityResidual(const QpProblem& problem, const QpSolution& solution
 
 }  // namespace
 
-QpInfo RiccatiQpSolver::solve(const QpProblem& problem, QpSolution& solution, const QpSettings& settings) {
+namespace {
+
+// The cost's gradient in du_k at an EQP's solution, R du + r + B'lambda_{k+1}: -y where the
+// input is fixed (QpSolution's L), 0 where it is free.
+InputVector inputGradient(const QpStage& s, const InputVector& du, const StateVector& next_costate) {
+  return s.R.lazyProduct(du) + s.r + s.B.transpose().lazyProduct(next_costate);
+}
+
+}  // namespace
+
+bool RiccatiQpSolver::Workspace::primalActiveSet(const QpProblem& problem, QpSolution& solution, const QpSettings& settings,
+                                                 QpInfo& info, bool have_point, int first_stale) {
   const int N = problem.horizon();
-  if (!workspace_ || static_cast<int>(workspace_->stages.size()) != N + 1) resize(N);
-  if (static_cast<int>(solution.du.size()) != N) solution.resize(N);
-  Workspace& w = *workspace_;
-  constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-  QpInfo info;
-  info.stationarity_residual = info.wrong_sign_multiplier = kNaN;  // until an EQP optimum is reached
-  // The start du = 0; keep only working-set entries whose bound is active there.
-  const double tight = settings.warm_start_bound_tolerance;
-  for (int k = 0; k < N; ++k) {
-    solution.du[k].setZero();
-    if (!anyActive(solution.active[k])) continue;
-    for (int j = 0; j < kInputSize; ++j) {
-      const std::int8_t a = solution.active[k][j];
-      if ((a < 0 && std::abs(problem.stages[k].lower(j)) > tight) || (a > 0 && std::abs(problem.stages[k].upper(j)) > tight))
-        solution.active[k][j] = 0;
-    }
-  }
-  bool have_point = false;  // the current point's dx are known only after the first EQP
   bool at_optimum = false;  // the point is the last EQP's solution, its multipliers known
-  int first_stale = N;      // a new problem: every stage, and the terminal cost
   info.status = QpStatus::kMaxIterations;
-  for (int iteration = 1; iteration <= settings.max_iterations; ++iteration) {
-    info.iterations = iteration;
-    w.solveWithWorkingSet(problem, solution.active, first_stale);
+  while (info.iterations < settings.max_iterations) {
+    ++info.iterations;
+    ++info.primal_iterations;
+    solveWithWorkingSet(problem, solution.active, first_stale);
     first_stale = -1;
-    if (!w.eqp_dx[N].allFinite()) {
+    if (!eqp_dx[N].allFinite()) {
       info.status = QpStatus::kNonFinite;
-      at_optimum = false;
-      break;
+      return false;
     }
     // Step from the current point towards the EQP solution, as far as the bounds allow.
     double step = 1.0;
@@ -475,7 +486,7 @@ QpInfo RiccatiQpSolver::solve(const QpProblem& problem, QpSolution& solution, co
       const QpStage& s = problem.stages[k];
       for (int j = 0; j < kInputSize; ++j) {
         if (solution.active[k][j] != 0) continue;
-        const double from = solution.du[k](j), to = w.eqp_du[k](j), delta = to - from;
+        const double from = solution.du[k](j), to = eqp_du[k](j), delta = to - from;
         if (to < s.lower(j) && delta < 0.0) {
           const double limit = (s.lower(j) - from) / delta;
           if (limit < step) step = limit, block_stage = k, block_input = j, block_side = -1;
@@ -489,16 +500,16 @@ QpInfo RiccatiQpSolver::solve(const QpProblem& problem, QpSolution& solution, co
     if (!have_point && block_stage < 0) {
       // The first EQP's solution is feasible: the point moves all the way, to it (the
       // start's dx are not needed).
-      for (int k = 0; k < N; ++k) solution.du[k] = w.eqp_du[k];
-      for (int k = 0; k <= N; ++k) solution.dx[k] = w.eqp_dx[k];
+      for (int k = 0; k < N; ++k) solution.du[k] = eqp_du[k];
+      for (int k = 0; k <= N; ++k) solution.dx[k] = eqp_dx[k];
     } else {
       if (!have_point) {
         // dx at du = 0 follows from the dynamics alone.
         solution.dx[0] = problem.dx0;
         for (int k = 0; k < N; ++k) solution.dx[k + 1] = problem.stages[k].A.lazyProduct(solution.dx[k]) + problem.stages[k].d;
       }
-      for (int k = 0; k < N; ++k) solution.du[k] += step * (w.eqp_du[k] - solution.du[k]);
-      for (int k = 0; k <= N; ++k) solution.dx[k] += step * (w.eqp_dx[k] - solution.dx[k]);
+      for (int k = 0; k < N; ++k) solution.du[k] += step * (eqp_du[k] - solution.du[k]);
+      for (int k = 0; k <= N; ++k) solution.dx[k] += step * (eqp_dx[k] - solution.dx[k]);
     }
     have_point = true;
     if (block_stage >= 0) {
@@ -510,7 +521,7 @@ QpInfo RiccatiQpSolver::solve(const QpProblem& problem, QpSolution& solution, co
       continue;
     }
     // At the EQP optimum: every working-set multiplier must have the right sign.
-    for (int k = 0; k <= N; ++k) solution.costate[k] = w.eqp_costate[k];
+    for (int k = 0; k <= N; ++k) solution.costate[k] = eqp_costate[k];
     at_optimum = true;
     double worst = -settings.multiplier_tolerance, wrong_sign = 0.0;
     int worst_stage = -1, worst_input = -1;
@@ -521,8 +532,7 @@ QpInfo RiccatiQpSolver::solve(const QpProblem& problem, QpSolution& solution, co
         y.setZero();
         continue;
       }
-      const QpStage& s = problem.stages[k];
-      const InputVector gradient = s.R.lazyProduct(solution.du[k]) + s.r + s.B.transpose().lazyProduct(w.eqp_costate[k + 1]);
+      const InputVector gradient = inputGradient(problem.stages[k], solution.du[k], eqp_costate[k + 1]);
       for (int j = 0; j < kInputSize; ++j) {
         if (set[j] == 0) {
           y(j) = 0.0;
@@ -542,6 +552,136 @@ QpInfo RiccatiQpSolver::solve(const QpProblem& problem, QpSolution& solution, co
     }
     solution.active[worst_stage][worst_input] = 0;
     first_stale = worst_stage;
+  }
+  return at_optimum;
+}
+
+RiccatiQpSolver::Workspace::PrimalDualEnd RiccatiQpSolver::Workspace::primalDual(const QpProblem& problem, QpSolution& solution,
+                                                                                const QpSettings& settings, QpInfo& info) {
+  const int N = problem.horizon();
+  std::vector<BoundSet>& active = solution.active;
+  // The warm start is only a guess, so any entry will do, except one that would fix an input
+  // at a bound that is no bound (kQpInfinity): the EQP's numbers would be of its size.
+  for (int k = 0; k < N; ++k) {
+    if (!anyActive(active[k])) continue;
+    const QpStage& s = problem.stages[k];
+    for (int j = 0; j < kInputSize; ++j)
+      if ((active[k][j] < 0 && s.lower(j) <= -kQpInfinity) || (active[k][j] > 0 && s.upper(j) >= kQpInfinity)) active[k][j] = 0;
+  }
+  int first_stale = N;  // a new problem: every stage, and the terminal cost
+  int fewest = std::numeric_limits<int>::max(), since_fewest = 0;
+  info.status = QpStatus::kMaxIterations;
+  while (info.iterations < settings.max_iterations) {
+    ++info.iterations;
+    solveWithWorkingSet(problem, active, first_stale);
+    if (!eqp_dx[N].allFinite()) {
+      info.status = QpStatus::kNonFinite;
+      return PrimalDualEnd::kNoOptimum;
+    }
+    // The new working set from this EQP's solution: a free input beyond a bound is fixed at
+    // it, a fixed one whose multiplier has the wrong sign is freed. The multipliers of the
+    // set as it was are kept for the solution.
+    int violations = 0, last_changed = -1;
+    double wrong_sign = 0.0;
+    for (int k = 0; k < N; ++k) {
+      const QpStage& s = problem.stages[k];
+      const BoundSet& set = active[k];
+      BoundSet& next = next_active[k];
+      next = set;
+      InputVector& y = solution.bound_multiplier[k];
+      y.setZero();
+      if (anyActive(set)) {
+        const InputVector gradient = inputGradient(s, eqp_du[k], eqp_costate[k + 1]);
+        for (int j = 0; j < kInputSize; ++j) {
+          if (set[j] == 0) continue;
+          y(j) = -gradient(j);
+          // At a lower bound the cost must rise with du_j (gradient >= 0); at an upper, fall.
+          const double multiplier = set[j] < 0 ? gradient(j) : -gradient(j);
+          wrong_sign = std::max(wrong_sign, -multiplier);
+          if (multiplier < -settings.multiplier_tolerance) next[j] = 0;
+        }
+      }
+      for (int j = 0; j < kInputSize; ++j) {
+        if (set[j] != 0) continue;
+        if (eqp_du[k](j) < s.lower(j)) next[j] = -1;
+        else if (eqp_du[k](j) > s.upper(j)) next[j] = +1;
+      }
+      for (int j = 0; j < kInputSize; ++j)
+        if (next[j] != set[j]) ++violations, last_changed = k;
+    }
+    info.wrong_sign_multiplier = wrong_sign;
+    if (violations == 0 || info.iterations == settings.max_iterations) {
+      // Optimal (the EQP's solution is feasible and every multiplier has its sign), or out
+      // of iterations: the solution is this EQP's.
+      for (int k = 0; k < N; ++k) solution.du[k] = eqp_du[k];
+      for (int k = 0; k <= N; ++k) solution.dx[k] = eqp_dx[k], solution.costate[k] = eqp_costate[k];
+      if (violations == 0) info.status = QpStatus::kSolved;
+      return PrimalDualEnd::kOptimum;
+    }
+    if (violations < fewest) {
+      fewest = violations;
+      since_fewest = 0;
+      for (int k = 0; k < N; ++k) best_active[k] = active[k], best_du[k] = eqp_du[k];
+    } else {
+      ++since_fewest;
+    }
+    if (since_fewest >= settings.stall_iterations) return PrimalDualEnd::kStalled;
+    active.swap(next_active);  // both N long: no allocation
+    first_stale = last_changed;
+  }
+  return PrimalDualEnd::kNoOptimum;  // max_iterations of 0
+}
+
+void RiccatiQpSolver::Workspace::projectBest(const QpProblem& problem, QpSolution& solution) const {
+  // The best iterate's inputs clipped to the bounds (a feasible point whatever the QP), its
+  // working set and the bounds the clipping reached (they hold there), its dx by the dynamics.
+  const int N = problem.horizon();
+  solution.dx[0] = problem.dx0;
+  for (int k = 0; k < N; ++k) {
+    const QpStage& s = problem.stages[k];
+    InputVector& du = solution.du[k];
+    BoundSet& set = solution.active[k];
+    set = best_active[k];
+    du = best_du[k];
+    for (int j = 0; j < kInputSize; ++j) {
+      if (set[j] != 0) du(j) = set[j] < 0 ? s.lower(j) : s.upper(j);
+      else if (du(j) <= s.lower(j)) du(j) = s.lower(j), set[j] = -1;
+      else if (du(j) >= s.upper(j)) du(j) = s.upper(j), set[j] = +1;
+    }
+    solution.dx[k + 1] = s.A.lazyProduct(solution.dx[k]) + s.B.lazyProduct(du) + s.d;
+  }
+}
+
+QpInfo RiccatiQpSolver::solve(const QpProblem& problem, QpSolution& solution, const QpSettings& settings) {
+  const int N = problem.horizon();
+  if (!workspace_ || static_cast<int>(workspace_->stages.size()) != N + 1) resize(N);
+  if (static_cast<int>(solution.du.size()) != N) solution.resize(N);
+  Workspace& w = *workspace_;
+  constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  QpInfo info;
+  info.stationarity_residual = info.wrong_sign_multiplier = kNaN;  // until an EQP optimum is reached
+  bool at_optimum = false;
+  if (settings.method == QpMethod::kPrimalActiveSet) {
+    // The start du = 0; keep only working-set entries whose bound is active there.
+    const double tight = settings.warm_start_bound_tolerance;
+    for (int k = 0; k < N; ++k) {
+      solution.du[k].setZero();
+      if (!anyActive(solution.active[k])) continue;
+      for (int j = 0; j < kInputSize; ++j) {
+        const std::int8_t a = solution.active[k][j];
+        if ((a < 0 && std::abs(problem.stages[k].lower(j)) > tight) || (a > 0 && std::abs(problem.stages[k].upper(j)) > tight))
+          solution.active[k][j] = 0;
+      }
+    }
+    at_optimum = w.primalActiveSet(problem, solution, settings, info, false, N);
+  } else {
+    const Workspace::PrimalDualEnd end = w.primalDual(problem, solution, settings, info);
+    at_optimum = end == Workspace::PrimalDualEnd::kOptimum;
+    if (end == Workspace::PrimalDualEnd::kStalled) {
+      w.projectBest(problem, solution);
+      info.wrong_sign_multiplier = kNaN;  // the primal method's own, once it reaches an EQP optimum
+      at_optimum = w.primalActiveSet(problem, solution, settings, info, true, N);
+    }
   }
   if (!at_optimum) info.wrong_sign_multiplier = kNaN;
   else if (settings.compute_residual_on_exit) info.stationarity_residual = stationarityResidual(problem, solution);

@@ -1,10 +1,18 @@
 #pragma once
 // The structured QP of one Gauss-Newton SQP iteration of the optimal control problem, in
-// deviations (dx, du) from the linearisation point, and its solver: a primal active-set
-// method on the input bounds whose every iteration is one Riccati recursion, O(N).
+// deviations (dx, du) from the linearisation point, and its solver: an active-set method on
+// the input bounds whose every iteration is one Riccati recursion, O(N).
 //
 //   min  sum_k 1/2 dx'Q dx + q'dx + 1/2 du'R du + r'du  +  1/2 dx_N'Q_N dx_N + q_N'dx_N
 //   s.t. dx_0 = given,  dx_{k+1} = A_k dx_k + B_k du_k + d_k,  lower_k <= du_k <= upper_k
+//
+// The default method is a primal-dual active set (Hintermueller, Ito and Kunisch; block
+// principal pivoting for box constraints): the equality-constrained QP (EQP) of the working
+// set, then the whole set updated at once from the primal violations of the free inputs and
+// the multipliers' signs of the fixed ones; from a warm start a handful of iterations. It
+// is safeguarded: when the count of violations stops falling, the primal active-set method
+// (one bound in or out an iteration, finite) takes over from the best iterate projected onto
+// the bounds. The primal method alone is kept as QpMethod::kPrimalActiveSet.
 //
 // The interface is hpipm's and OSQP's: settings with named defaults, an info struct, an
 // opaque workspace. Everything is sized once: a solve allocates nothing.
@@ -44,18 +52,30 @@ struct QpProblem {
   int horizon() const { return static_cast<int>(stages.size()) - 1; }
 };
 
+enum class QpMethod {
+  kPrimalDualActiveSet,  // the whole working set updated each iteration, safeguarded (above)
+  kPrimalActiveSet,      // one bound in or out each iteration, from du = 0 (which must be feasible)
+};
+
 struct QpSettings {
-  // Active-set iterations (one Riccati recursion each) before kMaxIterations. Each adds or
-  // drops one bound; warm-started from the last step's working set, the controller's QPs
-  // take one to a few, and 100 leaves room for a cold start with many bounds active.
+  QpMethod method = QpMethod::kPrimalDualActiveSet;
+  // Iterations (one Riccati recursion each) before kMaxIterations, both methods together.
+  // Warm-started from the last step's working set, the controller's QPs take one to a few;
+  // 100 leaves room for the primal fallback from a poor start.
   int max_iterations = 100;
-  // A warm-start working-set entry is kept only if its bound is this close to du = 0, where
-  // the method starts (it must hold there); the shifted plan's inputs sit on their bounds
-  // to round-off.
+  // kPrimalDualActiveSet: iterations in a row without a new least count of KKT violations
+  // (free inputs beyond a bound, fixed ones with a wrong-signed multiplier) before the
+  // primal method takes over (0: at once, from the first EQP's projection). The primal-dual
+  // update can cycle on a general QP; a count that falls every few iterations cannot.
+  int stall_iterations = 6;
+  // kPrimalActiveSet: a warm-start working-set entry is kept only if its bound is this close
+  // to du = 0, where the method starts (it must hold there); the shifted plan's inputs sit
+  // on their bounds to round-off.
   double warm_start_bound_tolerance = 1e-12;
   // A working-set multiplier counts as wrong-signed, and its bound leaves the set, only
   // beyond this: round-off in a multiplier of an active bound must not make the method
-  // cycle between two working sets.
+  // cycle between two working sets. (A free input enters the set at any violation, so that
+  // the solution is feasible exactly.)
   double multiplier_tolerance = 1e-10;
   // hpipm's comp_res_exit: QpInfo::stationarity_residual computed on exit (N small
   // products). A check of the solve; the controller's step leaves it off.
@@ -68,7 +88,8 @@ enum class QpStatus { kSolved, kMaxIterations, kNonFinite };
 // reached (with kSolved, the returned solution); NaN when it reached none.
 struct QpInfo {
   QpStatus status = QpStatus::kSolved;
-  int iterations = 0;                    // active-set iterations
+  int iterations = 0;          // Riccati recursions (EQP solves), both methods together
+  int primal_iterations = 0;   // of them, the primal active-set method's (kPrimalDualActiveSet: after a stall)
   // max |grad L| over dx and du at the solution, costates and bound multipliers (L below):
   // round-off at an optimum. NaN when not computed (QpSettings::compute_residual_on_exit).
   double stationarity_residual = 0.0;
@@ -106,8 +127,11 @@ class RiccatiQpSolver {
   ~RiccatiQpSolver();
 
   void resize(int horizon);
-  // Starts from du = 0 (which must be feasible) and the working set in `solution.active`
-  // (entries whose bound is not active at du = 0 are dropped).
+  // Starts from the working set in `solution.active`. kPrimalDualActiveSet takes it as the
+  // first guess (entries on a bound of kQpInfinity are dropped) and needs no feasible
+  // point; kPrimalActiveSet starts from du = 0, which must be feasible, and drops the
+  // entries whose bound is not active there. With kMaxIterations in the primal-dual phase
+  // the solution is the last EQP's (its working set in `active`), which may leave a bound.
   QpInfo solve(const QpProblem& problem, QpSolution& solution, const QpSettings& settings = {});
 
  private:

@@ -28,6 +28,7 @@
 #include "coni/onboard/onboard_controller.hpp"
 #include "coni/sim/closed_loop.hpp"
 #include "coni/sim/simulator.hpp"
+#include "saturated_qps.hpp"
 
 namespace {
 
@@ -125,6 +126,29 @@ void qpSolve(int calls) {
     solver.solve(qp, solution, settings);
   }
   finish("qp_solve", calls);
+}
+
+// QP/saturated (bench/bench_qp_saturated.cpp): the first second of the large-step flight's
+// QPs (100, the most saturated part), each solved once as the controller solved it (warm:
+// from its working set) or from no working set (cold). The flight that forms them is not
+// counted.
+void qpSaturated(bool warm) {
+  static const bench::SaturatedSet set = bench::largeStepSet(100);  // one flight for both workloads
+  const int N = set.qps.front().qp.horizon();
+  mpc::RiccatiQpSolver solver(N);
+  mpc::QpSolution solution;
+  solution.resize(N);
+  mpc::QpSettings settings;
+  settings.compute_residual_on_exit = false;  // as the controller solves it
+  const std::vector<mpc::BoundSet> cold(N, mpc::BoundSet{0, 0, 0, 0});
+  double sink = 0.0;
+  for (const bench::CapturedQp& captured : set.qps) {
+    solution.active = warm ? captured.warm_start : cold;
+    Collect collect;
+    sink += solver.solve(captured.qp, solution, settings).iterations;
+  }
+  g_sink = sink;
+  finish(warm ? "qp_saturated_warm" : "qp_saturated_cold", static_cast<long>(set.qps.size()));
 }
 
 // BM_EstimatorControlPeriod/2: one 10 ms period of the estimator on the default preset's
@@ -265,6 +289,8 @@ int main(int argc, char** argv) {
   // here: a closed loop's calls differ, so the count is part of the ceiling.
   auto want = [&](const char* name) { return only.empty() || only == name; };
   if (want("qp_solve")) qpSolve(20);
+  if (want("qp_saturated_warm")) qpSaturated(true);
+  if (want("qp_saturated_cold")) qpSaturated(false);
   if (want("mpc_step")) mpcStep(20, 20);
   if (want("estimator_period")) estimatorPeriod(70, 20);
   if (want("default_period_inputs")) defaultPeriod(30, 20, true);

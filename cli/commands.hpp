@@ -9,6 +9,7 @@
 
 #include "command_line.hpp"
 #include "coni/onboard/onboard_config.hpp"
+#include "coni/sim/profiles.hpp"
 #include "coni/sim/simulator.hpp"
 
 namespace coni::cli {
@@ -28,11 +29,9 @@ int onboardCommand(const std::vector<std::string>& arguments, std::ostream& out)
 int vehicleSimCommand(const std::vector<std::string>& arguments, std::ostream& out);
 
 // The options of every subcommand that runs the simulator, declared once here.
-struct SimulatorOptions {
-  std::optional<std::string> profile, vehicle, sim_config;
+// The choice's fields (profile, vehicle, sim_config, seed, v_mps, omega_radps) are the options'.
+struct SimulatorOptions : sim::SimulatorChoice {
   std::vector<std::string> set;  // every --set KEY=VALUE, in order
-  std::optional<std::uint64_t> seed;
-  std::optional<double> v_mps, omega_radps;
   // Declares --profile, --vehicle, --sim-config, --set, --seed, and --v and --omega unless
   // `motion_shorthands` is false; `profile_help` replaces --profile's help.
   void declare(CommandLine& command, bool motion_shorthands = true, const std::string& profile_help = "");
@@ -47,9 +46,6 @@ std::vector<ConfigOverride> setOverrides(const std::vector<std::string>& set);
 // `sim_config_text` (a pipe gives them once).
 sim::SimulatorConfig loadSimulatorConfig(const SimulatorOptions& options, const std::vector<ConfigOverride>& simulator_set,
                                          const std::string& default_profile = "", const std::string* sim_config_text = nullptr);
-// A YAML double-quoted scalar, for an override's value: a path stays one string whatever it
-// holds (': ', '#', quotes).
-std::string yamlQuoted(const std::string& text);
 // Refuses a motion key given on the command line (--v, --omega, --set motion.* among
 // `simulator_set`) that a motion of `motion_type` does not read (sim::requireMotionReads),
 // naming the option and the motion.
@@ -60,9 +56,7 @@ struct ControllerOptions {
   std::optional<std::string> preset, config_file;
   void declare(CommandLine& command);
 };
-// Moves the keys under "controller." out of `overrides` and returns them, the prefix removed: the
-// caller that flies both configs decides which --set key is whose.
-std::vector<ConfigOverride> takeControllerOverrides(std::vector<ConfigOverride>& overrides);
+using sim::takeControllerOverrides;  // the "controller." keys of --set
 // The controller config from --controller (the preset), then --controller-config, then the given overrides.
 onboard::OnboardConfig loadControllerConfig(const ControllerOptions& options, const std::vector<ConfigOverride>& overrides);
 

@@ -8,14 +8,14 @@
 
 #include "coni/common/reference.hpp"
 #include "coni/mpc/controller_config.hpp"
+#include "coni/study/single_flight.hpp"
 
 namespace coni::cli {
 
 // "X,Y,Z" in metres in N, each within +-100 m, given by option --OPTION; throws InputError naming it otherwise.
 Eigen::Vector3d parsePointOption(const std::string& option, const std::string& text);
 
-// Throws InputError ("PATH: fails coni check ...; --force flies it anyway") when the reference
-// breaks the controller's thrust, rate, speed or acceleration limits or its columns disagree.
-void requireReferenceWithinLimits(const Reference& reference, const std::string& path, const mpc::ControllerConfig& controller);
+// "PATH: fails coni check ...; --force flies it anyway": coni fly's check, in study/.
+using study::requireReferenceWithinLimits;
 
 }  // namespace coni::cli

@@ -11,6 +11,7 @@
 #include "coni/sim/run_report.hpp"
 #include "coni/trajectories/check.hpp"
 #include "coni/sim/profiles.hpp"
+#include "coni/study/single_flight.hpp"
 #include "commands.hpp"
 #include "flight_inputs.hpp"
 #include "playback_page.hpp"
@@ -60,64 +61,27 @@ int flyCommand(const std::vector<std::string>& argv, std::ostream& out) {
     if (*path) requireOutputPath(**path);
   requireDistinctOutputs({{"-o", log_path.value_or("")}, {"--playback", page_path.value_or("")}});
 
-  std::vector<ConfigOverride> simulator_set = setOverrides(simulator.set);
-  const std::vector<ConfigOverride> controller_overrides = takeControllerOverrides(simulator_set);
-  sim::SimulatorConfig simulator_config = loadSimulatorConfig(simulator, simulator_set);
-  if (motion) {
-    simulator_config.motion.type = *motion;
-    validateConfig(simulator_config);
-  }
-  requireMotionOptionsRead(simulator, simulator_set, simulator_config.motion.type);
-  const onboard::OnboardConfig onboard_config = loadControllerConfig(controller, controller_overrides);
-  const vehicles::VehicleDescription modelled = onboard::modelledVehicle(onboard_config, simulator_config.vehicle);
-  const mpc::ControllerConfig controller_config = onboard::mpcOnVehicle(onboard_config, modelled);
-  if (!force) {
-    try {
-      sim::requireThrustTheVehicleGives(simulator_config, onboard_config);
-    } catch (const InputError& error) {
-      throw InputError(std::string(error.what()) + "; --force flies it anyway");
-    }
-  }
-
-  std::unique_ptr<mpc::ReferenceWindow> window;
-  sim::FlightRules rules;
-  sim::RunInputs inputs;
-  Reference flown_reference;
-  if (point) {
-    inputs.scheme = "fixed-point";
-    inputs.point_N_m = parsePointOption("point", *point);
-    window = std::make_unique<mpc::FixedPointWindow>(inputs.point_N_m);
-    rules = sim::fixedPointRules();
-  } else {
-    inputs.scheme = "fixed-plan";
-    inputs.reference_path = *ref;
-    const std::string text = readInputFile(inputs.reference_path, kMaxCsvBytes);  // once: a pipe works
-    inputs.reference_fnv1a64 = fnv1a64Hex(text);
-    Reference reference = parseReference(text, inputs.reference_path);
-    inputs.reference_name = reference.name;
-    if (!force) requireReferenceWithinLimits(reference, inputs.reference_path, controller_config);
-    rules = sim::fixedPlanRules(reference);
-    flown_reference = reference;  // for the page
-    window = std::make_unique<mpc::FixedPlanWindow>(std::move(reference));
-  }
-  flight.stop_at_touchdown = rules.stop_at_touchdown;
-  const double lap_period_s = rules.lap_period_s;
-  flight.duration_s = duration_s.value_or(rules.duration_s);
-  geometry::Scene scene;
-  if (scene_path) {
-    const std::string text = readInputFile(*scene_path, kMaxYamlBytes);
-    inputs.scene_fnv1a64 = fnv1a64Hex(text);
-    scene = geometry::parseScene(text, *scene_path);
-    flight.scene = &scene;
-  }
-  flight.keep_log = log_path || scene_path || page_path;  // the scene check reads the true poses
-  inputs.scene_path = scene_path.value_or("");
-  inputs.duration_s = flight.duration_s;
-  inputs.profile = simulator.profile.value_or(sim::kDefaultSimulatorProfile);
-  inputs.simulator = simulator_config;
-  inputs.controller_preset = controller.preset.value_or(onboard::kDefaultControllerPreset);
-  inputs.controller = onboard_config;
-  const sim::FlightResult result = sim::fly(simulator_config, onboard_config, *window, flight);
+  study::FlightRequest request;
+  request.reference_path = ref;
+  if (point) request.point_N_m = parsePointOption("point", *point);
+  request.motion = motion;
+  request.duration_s = duration_s;
+  request.scene_path = scene_path;
+  request.force = force;
+  request.keep_log = log_path || scene_path || page_path;  // the scene check reads the true poses
+  request.simulator = simulator;
+  request.set = setOverrides(simulator.set);
+  request.controller_preset = controller.preset;
+  request.controller_config = controller.config_file;
+  const study::PlannedFlight plan = study::planFlight(request);
+  const sim::RunInputs& inputs = plan.inputs;
+  flight = plan.options;
+  const double lap_period_s = plan.lap_period_s;
+  const geometry::Scene scene = plan.scene ? *plan.scene : geometry::Scene{};
+  const Reference& flown_reference = plan.reference;
+  const sim::SimulatorConfig& simulator_config = plan.simulator;
+  const onboard::OnboardConfig& onboard_config = plan.controller;
+  const sim::FlightResult result = study::flyPlanned(plan);
   if (log_path) sim::writeFlightLog(*log_path, result.log, sim::runJson(inputs, result.metrics));
   if (page_path) writeFlightPage(*page_path, log_path.value_or("coni fly"), result, inputs, flown_reference, scene);
   std::vector<geometry::Pose> poses;

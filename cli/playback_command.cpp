@@ -62,15 +62,4 @@ int playbackCommand(const std::vector<std::string>& argv, std::ostream& out) {
   return 0;
 }
 
-void writeFlightPage(const std::string& page_path, const std::string& log_name, const sim::FlightResult& result,
-                     const sim::RunInputs& inputs, const Reference& reference, const geometry::Scene& scene) {
-  playback::PageInputs page;
-  page.logs.push_back(playback::parseFlightLog(sim::formatFlightLog(result.log, sim::runJson(inputs, result.metrics)), log_name));
-  if (!inputs.reference_path.empty()) page.reference = reference;  // as flown, not read again (a pipe gives it once)
-  if (!inputs.scene_path.empty()) page.scene = scene;
-  page.reference_path = inputs.reference_path;  // as the user typed them
-  page.scene_path = inputs.scene_path;
-  playback::writePage(page_path, page);
-}
-
 }  // namespace coni::cli

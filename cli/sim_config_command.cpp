@@ -6,15 +6,6 @@
 
 namespace coni::cli {
 
-std::string yamlQuoted(const std::string& text) {
-  std::string quoted = "\"";
-  for (const char c : text) {
-    if (c == '"' || c == '\\') quoted += '\\';
-    quoted += c;
-  }
-  return quoted + "\"";
-}
-
 void SimulatorOptions::declare(CommandLine& command, bool motion_shorthands, const std::string& profile_help) {
   command.option("--profile", profile, "NAME",
               profile_help.empty() ? "simulator profile: ideal, paper (the default) or realistic (coni sim-config --profile NAME prints it)"
@@ -35,44 +26,14 @@ std::vector<ConfigOverride> setOverrides(const std::vector<std::string>& set) {
   return overrides;
 }
 
-namespace {
-
-// The simulator's keys of --set, then the shorthands.
-std::vector<ConfigOverride> simulatorOverrides(const SimulatorOptions& options, std::vector<ConfigOverride> overrides) {
-  // Their range errors name the option ("--v: motion.speed_mps: must be in [0, 30]").
-  // The keys as the simulator declares them (vehicle is read through a local, so it is named here).
-  const sim::SimulatorConfig shape;
-  if (options.seed) overrides.push_back({fieldPath(shape, shape.seed), std::to_string(*options.seed), "--seed"});
-  if (options.v_mps) overrides.push_back({fieldPath(shape, shape.motion.speed_mps), formatNumber(*options.v_mps), "--v"});
-  if (options.omega_radps)
-    overrides.push_back({fieldPath(shape, shape.motion.yaw_rate_radps), formatNumber(*options.omega_radps), "--omega"});
-  if (options.vehicle && !options.vehicle->empty()) overrides.push_back({"vehicle", yamlQuoted(*options.vehicle), "--vehicle"});
-  return overrides;
-}
-
-}  // namespace
-
 sim::SimulatorConfig loadSimulatorConfig(const SimulatorOptions& options, const std::vector<ConfigOverride>& simulator_set,
                                          const std::string& default_profile, const std::string* sim_config_text) {
-  const std::vector<ConfigOverride> overrides = simulatorOverrides(options, simulator_set);
-  // An empty name would silently mean the default profile, or no file.
-  const std::pair<const char*, const std::optional<std::string>*> named[] = {
-      {"profile", &options.profile}, {"sim-config", &options.sim_config}, {"vehicle", &options.vehicle}};
-  for (const auto& [option, value] : named)
-    if (*value && (*value)->empty()) {
-      std::string message = "--";
-      message += option;
-      message += ": empty value";
-      throw InputError(message);
-    }
-  const std::string profile = options.profile.value_or(default_profile), file = options.sim_config.value_or("");
-  if (sim_config_text && options.sim_config) return sim::loadSimulatorConfigText(profile, *sim_config_text, file, overrides);
-  return sim::loadSimulatorConfig(profile, file, overrides);
+  return sim::loadSimulatorChoice(options, simulator_set, default_profile, sim_config_text);
 }
 
 void requireMotionOptionsRead(const SimulatorOptions& options, const std::vector<ConfigOverride>& simulator_set,
                               const std::string& motion_type) {
-  sim::requireMotionReads(motion_type, simulatorOverrides(options, simulator_set));
+  sim::requireMotionReads(motion_type, sim::simulatorChoiceOverrides(options, simulator_set));
 }
 
 int simConfigCommand(const std::vector<std::string>& argv, std::ostream& out) {
@@ -112,20 +73,6 @@ void ControllerOptions::declare(CommandLine& command) {
   command.option("--controller", preset, "NAME",
               "controller preset: default (the features of docs/controller.md on) or baseline (the paper's formulation)");
   command.option("--controller-config", config_file, "CONTROLLER.yaml", "controller YAML over the preset (coni controller-config prints every key)");
-}
-
-std::vector<ConfigOverride> takeControllerOverrides(std::vector<ConfigOverride>& overrides) {
-  std::vector<ConfigOverride> controller, rest;
-  for (ConfigOverride& o : overrides) {
-    if (o.path.rfind("controller.", 0) == 0) {
-      o.path.erase(0, std::string("controller.").size());
-      controller.push_back(std::move(o));
-    } else {
-      rest.push_back(std::move(o));
-    }
-  }
-  overrides = std::move(rest);
-  return controller;
 }
 
 onboard::OnboardConfig loadControllerConfig(const ControllerOptions& options, const std::vector<ConfigOverride>& overrides) {

@@ -19,7 +19,7 @@ add_custom_command(
   VERBATIM)
 
 coni_add_library(playback
-  SOURCES src/flight_log.cpp src/page.cpp ${assets}
-  PUBLIC_DEPS coni_common coni_geometry
-  PRIVATE_DEPS coni_sim coni_mpc)
+  SOURCES src/flight_log.cpp src/page.cpp src/flight_page.cpp ${assets}
+  PUBLIC_DEPS coni_common coni_geometry coni_sim  # sim: flight_page.hpp takes a flight
+  PRIVATE_DEPS coni_mpc)
 target_include_directories(coni_playback PRIVATE src)

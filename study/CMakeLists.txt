@@ -6,7 +6,7 @@ coni_embed_texts(HEADER "${CMAKE_CURRENT_BINARY_DIR}/generated/report_web.hpp" P
                  DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}/web" FILES report.css report.js)
 
 coni_add_library(study
-  SOURCES src/sweep_spec.cpp src/results.cpp src/sweep.cpp src/report.cpp src/report_layout.cpp src/paper_table.cpp
+  SOURCES src/sweep_spec.cpp src/results.cpp src/sweep.cpp src/report.cpp src/report_layout.cpp src/paper_table.cpp src/single_flight.cpp
   PUBLIC_DEPS coni_sim coni_common
   PRIVATE_DEPS coni_trajectories)
 target_include_directories(coni_study PRIVATE "$<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>")

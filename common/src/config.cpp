@@ -772,4 +772,13 @@ void requireEach(const Eigen::Vector3d& value, double low, double high, std::str
   for (int i = 0; i < 3; ++i) requireField(value(i) >= low && value(i) <= high, field, range, value(i));
 }
 
+std::string yamlQuoted(const std::string& text) {
+  std::string quoted = "\"";
+  for (const char c : text) {
+    if (c == '"' || c == '\\') quoted += '\\';
+    quoted += c;
+  }
+  return quoted + "\"";
+}
+
 }  // namespace coni

@@ -308,6 +308,9 @@ struct ConfigOverride {
   std::string origin;
 };
 ConfigOverride parseConfigOverride(std::string_view text);  // throws InputError
+// A YAML double-quoted scalar, for an override's value: a path stays one string whatever it
+// holds (': ', '#', quotes).
+std::string yamlQuoted(const std::string& text);
 
 // Reads a YAML document into config structs. Fields absent from the document keep their
 // defaults; a key that no field visits is an error naming it, with the keys known there.

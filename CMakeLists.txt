@@ -35,6 +35,9 @@ endif()
 # libraries (or a project that adds this one) needs neither. scripts/build turns both on.
 option(CONI_BUILD_TESTS "build the test suite (needs GoogleTest)" OFF)
 option(CONI_BUILD_BENCHMARKS "build the benchmarks (needs Google Benchmark)" OFF)
+# The Python module (python/, pybind11) links the libraries into a shared object, so they are
+# then compiled position-independent; scripts/build turns it on.
+option(CONI_BUILD_PYTHON "build the Python module coni (needs pybind11 and python3-dev)" OFF)
 
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
@@ -95,6 +98,13 @@ function(coni_add_library name)
   add_library(coni_${name} ${arg_SOURCES})
   add_library(coni::${name} ALIAS coni_${name})
   set_target_properties(coni_${name} PROPERTIES EXPORT_NAME ${name})
+  if(CONI_BUILD_PYTHON)
+    # Linked into the module's shared object. -fno-semantic-interposition keeps the code as a
+    # static link compiles it (calls within the library inlined as without -fPIC), so that the
+    # instruction-count gate measures the same code either way.
+    set_target_properties(coni_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+    target_compile_options(coni_${name} PRIVATE -fno-semantic-interposition)
+  endif()
   target_include_directories(coni_${name} PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
                                                  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
   target_link_libraries(coni_${name} PUBLIC ${arg_PUBLIC_DEPS} PRIVATE ${arg_PRIVATE_DEPS})
@@ -173,6 +183,9 @@ add_subdirectory(playback)
 add_subdirectory(runtime)
 add_subdirectory(export)
 add_subdirectory(cli)
+if(CONI_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
 
 install(EXPORT coniTargets NAMESPACE coni:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/coni)
 configure_package_config_file(cmake/coniConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/coniConfig.cmake

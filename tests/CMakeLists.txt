@@ -128,6 +128,13 @@ gtest_discover_tests(coni_link_allocation_tests DISCOVERY_TIMEOUT 60)
 # coni as a library: install into a temporary prefix and build a consumer with find_package(coni).
 add_test(NAME install_and_consume COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 
+# The Python module (python/tests, pytest) from the build tree, against the coni built beside it.
+if(TARGET coni_python)
+  add_test(NAME python COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${PROJECT_SOURCE_DIR}/python/tests)
+  set_tests_properties(python PROPERTIES LABELS python TIMEOUT 300 ENVIRONMENT
+    "PYTHONPATH=${PROJECT_BINARY_DIR}/python;CONI_BIN=$<TARGET_FILE:coni>;CONI_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+endif()
+
 # Every coni command shown in README.md and docs/ parses as the program's --help says.
 add_test(NAME docs_commands COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/docs_commands_test.py $<TARGET_FILE:coni> ${PROJECT_SOURCE_DIR})
 

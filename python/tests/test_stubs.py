@@ -32,22 +32,22 @@ def test_stub_names_are_the_module_names():
 
 
 def test_stub_classes_have_the_members():
+    """Each class's methods and attributes in the stubs are the class's (an attribute set in
+    __init__ is found in its source: it exists only on instances)."""
     for node in stub_tree().body:
         if not isinstance(node, ast.ClassDef):
             continue
-        members = {item.name for item in node.body if isinstance(item, ast.FunctionDef) and not item.name.startswith("__")}
-        members |= {item.target.id for item in node.body if isinstance(item, ast.AnnAssign)}
         cls = getattr(coni, node.name)
-        for member in members:
-            assert hasattr(cls, member) or member in inspect.signature(cls.__init__).parameters or member in getattr(
-                cls, "__annotations__", {}) or _set_in_init(cls, member), f"{node.name}.{member}"
-
-
-def _set_in_init(cls, member) -> bool:
-    try:
-        return f"self.{member}" in inspect.getsource(cls.__init__)
-    except (OSError, TypeError):
-        return False
+        source = inspect.getsource(cls)
+        for item in node.body:
+            if isinstance(item, ast.FunctionDef):
+                assert hasattr(cls, item.name), f"{node.name}.{item.name}"
+            elif isinstance(item, ast.AnnAssign):
+                name = item.target.id
+                assert hasattr(cls, name) or f"self.{name}" in source, f"{node.name}.{name}"
+        public = {name for name in vars(cls) if not name.startswith("_")}
+        stubbed = {item.name for item in node.body if isinstance(item, ast.FunctionDef)}
+        assert public <= stubbed, f"{node.name}: not in the stubs: {public - stubbed}"
 
 
 def test_the_c_stubs_match_the_extension():
@@ -56,3 +56,10 @@ def test_the_c_stubs_match_the_extension():
     names |= {node.target.id for node in tree.body if isinstance(node, ast.AnnAssign)}
     extension = {name for name in dir(coni._coni) if not name.startswith("__")}
     assert names == extension
+    for node in tree.body:  # the extension's classes: their methods
+        if isinstance(node, ast.ClassDef):
+            cls = getattr(coni._coni, node.name)
+            members = {item.name for item in node.body if isinstance(item, ast.FunctionDef) and not item.name.startswith("__")}
+            members |= {item.target.id for item in node.body if isinstance(item, ast.AnnAssign)}
+            public = {name for name in vars(cls) if not name.startswith("_")}  # its own, not inherited
+            assert members == public, node.name

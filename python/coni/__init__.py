@@ -381,14 +381,20 @@ def read_sweep(path) -> SweepResults:
     return SweepResults(columns, rows, header)
 
 
-def sweep(spec, results, *, jobs: int = 0, overrides=None, vehicle=None, shard=None, max_runs=None) -> SweepResults:
+def sweep(spec, results=None, *, jobs: int = 0, overrides=None, vehicle=None, shard=None, max_runs=None) -> SweepResults:
     """Runs a sweep as ``coni sweep SWEEP.yaml -o RESULTS.csv`` does, and reads its results.
 
     ``spec`` is the sweep spec's path, ``results`` the results file: the runs it already holds
-    are skipped (run it again to resume). ``jobs`` threads (0: every CPU), ``overrides``
-    ({key: value}, --set), ``vehicle``, ``shard`` ("K/N") and ``max_runs`` are coni sweep's
-    options. The GIL is released while it flies.
+    are skipped (run it again to resume); None keeps them in a temporary file, removed after
+    reading. ``jobs`` threads (0: every CPU), ``overrides`` ({key: value}, --set),
+    ``vehicle``, ``shard`` ("K/N") and ``max_runs`` are coni sweep's options. The GIL is
+    released while it flies.
     """
+    if results is None:
+        import tempfile
+        with tempfile.TemporaryDirectory(prefix="coni-sweep-") as folder:
+            return sweep(spec, _os.path.join(folder, "results.csv"), jobs=jobs, overrides=overrides, vehicle=vehicle,
+                         shard=shard, max_runs=max_runs)
     summary = _coni._sweep(_os.fspath(spec), _os.fspath(results), int(jobs), _override_texts(overrides),
                            _path(vehicle), shard, None if max_runs is None else int(max_runs))
     columns, rows, header = _coni._read_sweep(_os.fspath(results))

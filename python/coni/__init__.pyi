@@ -129,7 +129,7 @@ class SweepResults:
 def read_sweep(path: _Path) -> SweepResults: ...
 def sweep(
     spec: _Path,
-    results: _Path,
+    results: _Path | None = ...,
     *,
     jobs: int = ...,
     overrides: _Overrides = ...,

@@ -56,6 +56,12 @@ def test_sweep_resumes(tmp_path, sweep_file):
     assert coni.sweep(sweep_file, path).summary["flown"] == 0
 
 
+def test_sweep_without_a_results_file(sweep_file):
+    """Without a results file the rows come back all the same (from a temporary one)."""
+    results = coni.sweep(sweep_file, max_runs=1)
+    assert len(results) == 1 and results.summary["flown"] == 1 and results["failed"].tolist() == [0]
+
+
 def test_sweep_errors(tmp_path, sweep_file):
     with pytest.raises(coni.InputError, match="shard"):
         coni.sweep(sweep_file, tmp_path / "r.csv", shard="3/2")

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <iterator>
+#include <optional>
 #include <string>
 
 #include "coni/mpc/solver_kind.hpp"
@@ -63,7 +64,10 @@ void ControllerConfig::validate() const {
   // with a tolerance of 1e-300) and every value physical; NaN fails every comparison. The
   // input bounds and the beta hold are no keys: whoever sets them (onboard::mpcOnVehicle) is
   // checked here.
-  if (!parseSolverKind(solver)) throw InputError("solver: unknown solver '" + solver + "' (known: " + solverKindList(false) + ")");
+  const std::optional<SolverKind> kind = parseSolverKind(solver);
+  if (!kind) throw InputError("solver: unknown solver '" + solver + "' (known: " + solverKindList(false) + ")");
+  if (*kind == SolverKind::kIpopt && !CONI_WITH_IPOPT)
+    throw InputError("solver: 'ipopt' is not in this build (configured without Ipopt: CONI_CONTROLLER_ONLY); use rti or sqp");
   requireField(horizon_s >= step_s && horizon_s <= 200.0 * step_s, "horizon_s", "between 1 and 200 steps of step_s", horizon_s);
   requireField(std::abs(horizon_s / step_s - std::round(horizon_s / step_s)) < 1e-9, "horizon_s",
                "a whole number of step_s", horizon_s);

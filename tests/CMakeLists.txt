@@ -1,5 +1,40 @@
 include(GoogleTest)
 
+# The controller's kernels on fixed seeded inputs, written exactly, and the comparison of two
+# such files (scripts/cross-test: x86-64's baseline variant against an aarch64 build).
+add_executable(coni_kernel_results kernel_results.cpp)
+target_link_libraries(coni_kernel_results PRIVATE coni_onboard)
+
+# A controller-only build (CONI_CONTROLLER_ONLY, the cross builds) has the unit tests of its
+# rooms that need nothing else: no simulator, no trajectories, no files of the source tree
+# (they run where the tree may not be), and no Ipopt. scripts/cross-test runs them under qemu.
+if(CONI_CONTROLLER_ONLY)
+  add_executable(coni_controller_tests
+    test_rotation.cpp
+    test_files.cpp
+    test_relative_model.cpp
+    test_riccati_qp.cpp
+    test_estimation_fast.cpp
+    reference/plain_estimator.cpp
+    test_onboard_config.cpp
+    test_mavlink.cpp
+    test_px4.cpp)
+  target_include_directories(coni_controller_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(coni_controller_tests PRIVATE coni_onboard coni_px4 coni_mavlink GTest::gtest_main)
+  gtest_discover_tests(coni_controller_tests DISCOVERY_TIMEOUT 120)
+  foreach(room mpc estimation mavlink)
+    set(file test_${room}_allocation.cpp)
+    if(room STREQUAL mpc)
+      set(file test_no_allocation.cpp)
+    endif()
+    add_executable(coni_${room}_allocation_tests ${file} support/counting_new.cpp)
+    target_include_directories(coni_${room}_allocation_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+    target_link_libraries(coni_${room}_allocation_tests PRIVATE coni_${room} GTest::gtest_main)
+    gtest_discover_tests(coni_${room}_allocation_tests DISCOVERY_TIMEOUT 120)
+  endforeach()
+  return()
+endif()
+
 add_executable(coni_tests
   test_rotation.cpp
   test_config.cpp
@@ -32,6 +67,7 @@ add_executable(coni_tests
   test_realism.cpp
   test_faults.cpp
   test_onboard.cpp
+  test_onboard_config.cpp
   test_flight_log_bias.cpp
   test_px4.cpp
   test_study.cpp

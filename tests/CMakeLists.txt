@@ -8,10 +8,12 @@ target_link_libraries(coni_kernel_results PRIVATE coni_onboard)
 # A controller-only build (CONI_CONTROLLER_ONLY, the cross builds) has the unit tests of its
 # rooms that need nothing else: no simulator, no trajectories, no files of the source tree
 # (they run where the tree may not be), and no Ipopt. scripts/cross-test runs them under qemu.
+# Not test_files.cpp: two of its tests (a writer forked and killed mid-write, a pipe reopened
+# through /proc/self/fd) hung under qemu-user here; they test POSIX file handling, not the
+# controller's arithmetic, and run natively in the release suite. A hang fails by its timeout.
 if(CONI_CONTROLLER_ONLY)
   add_executable(coni_controller_tests
     test_rotation.cpp
-    test_files.cpp
     test_relative_model.cpp
     test_riccati_qp.cpp
     test_estimation_fast.cpp
@@ -21,7 +23,7 @@ if(CONI_CONTROLLER_ONLY)
     test_px4.cpp)
   target_include_directories(coni_controller_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(coni_controller_tests PRIVATE coni_onboard coni_px4 coni_mavlink GTest::gtest_main)
-  gtest_discover_tests(coni_controller_tests DISCOVERY_TIMEOUT 120)
+  gtest_discover_tests(coni_controller_tests DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 300)
   foreach(room mpc estimation mavlink)
     set(file test_${room}_allocation.cpp)
     if(room STREQUAL mpc)
@@ -30,7 +32,7 @@ if(CONI_CONTROLLER_ONLY)
     add_executable(coni_${room}_allocation_tests ${file} support/counting_new.cpp)
     target_include_directories(coni_${room}_allocation_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
     target_link_libraries(coni_${room}_allocation_tests PRIVATE coni_${room} GTest::gtest_main)
-    gtest_discover_tests(coni_${room}_allocation_tests DISCOVERY_TIMEOUT 120)
+    gtest_discover_tests(coni_${room}_allocation_tests DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 300)
   endforeach()
   return()
 endif()

@@ -92,9 +92,11 @@ void rk4Steps(Results& out) {
     frame.specific_force_N_mps2 = Eigen::Vector3d(0, 0, 9.81) + uniform3(engine, 2.0);
     frame.rate_N_radps = uniform3(engine, 1.5);
     frame.angular_accel_N_radps2 = uniform3(engine, 1.0);
-    if (trial % 2 == 1)  // half with the rotor drag the onboard controller adds
-      frame.drag_N_per_s = mpc::rotorDragInN(quaternionFromRotationVector(uniform3(engine, 1.0)),
-                                             uniform3(engine, 0.5) + Eigen::Vector3d::Constant(0.5));
+    if (trial % 2 == 1) {  // half with the rotor drag the onboard controller adds
+      const Eigen::Quaterniond drag_attitude = quaternionFromRotationVector(uniform3(engine, 1.0));
+      const Eigen::Vector3d k_B = uniform3(engine, 0.5) + Eigen::Vector3d::Constant(0.5);
+      frame.drag_N_per_s = mpc::rotorDragInN(drag_attitude, k_B);
+    }
     for (int substeps : {1, 3}) {
       mpc::StateJacobian A;
       mpc::InputJacobian B;

@@ -84,5 +84,21 @@ TEST(OnboardConfig, BadKeysAndValuesAreRefusedNamingThem) {
   EXPECT_THROW(controllerPreset("heroic"), InputError);
 }
 
+// A controller-only build (CONI_CONTROLLER_ONLY: the cross builds) has no Ipopt backend: asking
+// for it is the user's error, refused by name when the config is loaded, never a step's failure.
+TEST(OnboardConfig, TheIpoptSolverIsRefusedByNameExactlyWhereItIsNotBuilt) {
+  std::string outcome = "accepted";
+  try {
+    loadOnboardConfig("", "", {{"solver", "ipopt"}});
+  } catch (const InputError& error) {
+    outcome = error.what();
+  }
+  if (CONI_WITH_IPOPT) {
+    EXPECT_EQ(outcome, "accepted");
+  } else {
+    EXPECT_NE(outcome.find("solver: 'ipopt' is not in this build"), std::string::npos) << outcome;
+  }
+}
+
 }  // namespace
 }  // namespace coni::onboard

@@ -38,6 +38,20 @@ option(CONI_BUILD_BENCHMARKS "build the benchmarks (needs Google Benchmark)" OFF
 # The Python module (python/, pybind11) links the libraries into a shared object, so they are
 # then compiled position-independent; scripts/build turns it on.
 option(CONI_BUILD_PYTHON "build the Python module coni (needs pybind11 and python3-dev)" OFF)
+# The controller as a vehicle's computer runs it, and nothing else: the rooms common, vehicles,
+# mavlink, mpc (without its Ipopt reference solver), estimation, onboard and px4, and with
+# CONI_BUILD_TESTS their unit tests (coni_controller_tests) and the kernels' results program.
+# For cross builds (scripts/cross-test): no CGAL, Ipopt, CLI11, simulator, sweeps, playback,
+# command line, benchmarks or fuzzing, so none of their libraries is needed for the target.
+option(CONI_CONTROLLER_ONLY "build only the controller's rooms and their unit tests (cross builds)" OFF)
+if(CONI_CONTROLLER_ONLY AND (CONI_BUILD_BENCHMARKS OR CONI_FUZZ OR CONI_BUILD_PYTHON))
+  message(FATAL_ERROR "coni: CONI_CONTROLLER_ONLY builds no benchmarks, fuzz targets or Python module: configure without CONI_BUILD_BENCHMARKS, CONI_FUZZ and CONI_BUILD_PYTHON")
+endif()
+# The mpc room's Ipopt backend (solver: ipopt), the reference optimum of the tests and studies.
+set(CONI_WITH_IPOPT ON)
+if(CONI_CONTROLLER_ONLY)
+  set(CONI_WITH_IPOPT OFF)
+endif()
 
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
@@ -55,14 +69,16 @@ find_package(yaml-cpp CONFIG QUIET)
 coni_require(yaml-cpp_FOUND "yaml-cpp" libyaml-cpp-dev)
 find_package(nlohmann_json 3.11 CONFIG QUIET)
 coni_require(nlohmann_json_FOUND "nlohmann-json 3.11" nlohmann-json3-dev)
-find_package(CLI11 2.1 CONFIG QUIET)
-coni_require(CLI11_FOUND "CLI11 2.1" libcli11-dev)
-find_package(PkgConfig QUIET)
-coni_require(PKG_CONFIG_FOUND "pkg-config" pkg-config)
-pkg_check_modules(IPOPT QUIET IMPORTED_TARGET ipopt)
-coni_require(IPOPT_FOUND "Ipopt (pkg-config ipopt)" coinor-libipopt-dev)
-find_package(CGAL CONFIG QUIET)
-coni_require(CGAL_FOUND "CGAL" libcgal-dev)
+if(NOT CONI_CONTROLLER_ONLY)
+  find_package(CLI11 2.1 CONFIG QUIET)
+  coni_require(CLI11_FOUND "CLI11 2.1" libcli11-dev)
+  find_package(PkgConfig QUIET)
+  coni_require(PKG_CONFIG_FOUND "pkg-config" pkg-config)
+  pkg_check_modules(IPOPT QUIET IMPORTED_TARGET ipopt)
+  coni_require(IPOPT_FOUND "Ipopt (pkg-config ipopt)" coinor-libipopt-dev)
+  find_package(CGAL CONFIG QUIET)
+  coni_require(CGAL_FOUND "CGAL" libcgal-dev)
+endif()
 if(CONI_BUILD_TESTS)
   find_package(GTest CONFIG QUIET)
   coni_require(GTest_FOUND "GoogleTest" libgtest-dev)
@@ -164,35 +180,40 @@ endfunction()
 # Where an installed coni finds its shipped specs and scenes, relative to the executable.
 set(CONI_INSTALL_DATADIR ${CMAKE_INSTALL_DATADIR}/coni)
 
+# The controller's rooms, in the order their dependencies need (CONI_CONTROLLER_ONLY stops there).
 add_subdirectory(common)
-add_subdirectory(minco)
-add_subdirectory(flatness)
-add_subdirectory(geometry)
 add_subdirectory(vehicles)
 add_subdirectory(mavlink)
-add_subdirectory(link)
 add_subdirectory(mpc)
 add_subdirectory(estimation)
 add_subdirectory(onboard)
 add_subdirectory(px4)
-add_subdirectory(sim)
-add_subdirectory(vehicle_sim)
-add_subdirectory(trajectories)
-add_subdirectory(study)
-add_subdirectory(playback)
-add_subdirectory(runtime)
-add_subdirectory(export)
-add_subdirectory(cli)
-if(CONI_BUILD_PYTHON)
-  add_subdirectory(python)
-endif()
+if(NOT CONI_CONTROLLER_ONLY)
+  add_subdirectory(minco)
+  add_subdirectory(flatness)
+  add_subdirectory(geometry)
+  add_subdirectory(link)
+  add_subdirectory(sim)
+  add_subdirectory(vehicle_sim)
+  add_subdirectory(trajectories)
+  add_subdirectory(study)
+  add_subdirectory(playback)
+  add_subdirectory(runtime)
+  add_subdirectory(export)
+  add_subdirectory(cli)
+  if(CONI_BUILD_PYTHON)
+    add_subdirectory(python)
+  endif()
 
-install(EXPORT coniTargets NAMESPACE coni:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/coni)
-configure_package_config_file(cmake/coniConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/coniConfig.cmake
-                              INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/coni PATH_VARS CONI_INSTALL_DATADIR)
-write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/coniConfigVersion.cmake COMPATIBILITY SameMinorVersion)
-install(FILES ${CMAKE_CURRENT_BINARY_DIR}/coniConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/coniConfigVersion.cmake
-        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/coni)
+  # The package (find_package(coni)) is the whole toolkit's: its config needs CGAL, Ipopt and
+  # the shipped specs, which a controller-only build leaves out.
+  install(EXPORT coniTargets NAMESPACE coni:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/coni)
+  configure_package_config_file(cmake/coniConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/coniConfig.cmake
+                                INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/coni PATH_VARS CONI_INSTALL_DATADIR)
+  write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/coniConfigVersion.cmake COMPATIBILITY SameMinorVersion)
+  install(FILES ${CMAKE_CURRENT_BINARY_DIR}/coniConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/coniConfigVersion.cmake
+          DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/coni)
+endif()
 
 if(CONI_BUILD_TESTS)
   enable_testing()

@@ -23,7 +23,9 @@ if(CONI_CONTROLLER_ONLY)
     test_px4.cpp)
   target_include_directories(coni_controller_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(coni_controller_tests PRIVATE coni_onboard coni_px4 coni_mavlink GTest::gtest_main)
-  target_compile_definitions(coni_controller_tests PRIVATE CONI_WITH_IPOPT=$<BOOL:${CONI_WITH_IPOPT}>)
+  # CONI_TESTS_WITH_SIMULATOR 0: a test file shared with coni_tests leaves out its cases that fly
+  # the simulator (test_riccati_qp.cpp's QPs captured from the benchmark's flights).
+  target_compile_definitions(coni_controller_tests PRIVATE CONI_WITH_IPOPT=$<BOOL:${CONI_WITH_IPOPT}> CONI_TESTS_WITH_SIMULATOR=0)
   gtest_discover_tests(coni_controller_tests DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 300)
   foreach(room mpc estimation mavlink)
     set(file test_${room}_allocation.cpp)
@@ -87,7 +89,8 @@ add_executable(coni_tests
   test_vehicle_sim_link.cpp
   test_export.cpp)
 target_link_libraries(coni_tests PRIVATE coni_runtime coni_vehicle_sim coni_px4 coni_mavlink coni_link coni_study coni_sim coni_estimation coni_minco coni_flatness coni_trajectories coni_geometry coni_playback coni_command_line coni_export GTest::gtest_main)
-target_compile_definitions(coni_tests PRIVATE CONI_SOURCE_DIR="${PROJECT_SOURCE_DIR}" CONI_WITH_IPOPT=$<BOOL:${CONI_WITH_IPOPT}>)
+target_compile_definitions(coni_tests PRIVATE CONI_SOURCE_DIR="${PROJECT_SOURCE_DIR}" CONI_WITH_IPOPT=$<BOOL:${CONI_WITH_IPOPT}>
+                                             CONI_TESTS_WITH_SIMULATOR=1)
 # The headers nearly every test file includes, parsed once for all of them: without this,
 # parsing them is about a third of a test file's compile time (measured: 1.5 to 4.5 s of CPU
 # of 8 to 11 s per file at -O3), in the release tree and again in the sanitizer tree.

@@ -2,6 +2,7 @@
 // matrices built independently, the thrust normalisation, the setpoint's fields, and the checks
 // that refuse what the runtime must not fly on.
 #include <cmath>
+#include <initializer_list>
 #include <limits>
 #include <random>
 
@@ -178,7 +179,8 @@ TEST(Px4Frames, AWorldVectorInLocalNedIsNorthEastDownAndAgreesWithTheAttitudeCon
   // A body's FRD axes rotated into NED by the attitude conversion are its FLU axes in W, mapped.
   const Eigen::Quaterniond q_WB = Eigen::Quaterniond(Eigen::AngleAxisd(0.7, Eigen::Vector3d(0.2, -0.5, 0.8).normalized()));
   const Eigen::Quaterniond q_ned_frd = nedFrdFromWorldFlu(q_WB);
-  for (const Eigen::Vector3d& axis : {Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitY(), Eigen::Vector3d::UnitZ()})
+  const std::initializer_list<Eigen::Vector3d> axes = {Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitY(), Eigen::Vector3d::UnitZ()};
+  for (const Eigen::Vector3d& axis : axes)
     EXPECT_LT((q_ned_frd * flipFluFrd(axis) - nedFromWorld(q_WB * axis)).norm(), 1e-12);
 }
 

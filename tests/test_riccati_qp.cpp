@@ -14,7 +14,9 @@
 #include "coni/common/rotation.hpp"
 #include "coni/mpc/ocp.hpp"
 #include "coni/mpc/riccati_qp.hpp"
+#if CONI_TESTS_WITH_SIMULATOR  // the benchmark's QPs come from simulated flights: not in a controller-only build
 #include "../bench/saturated_qps.hpp"
+#endif
 
 namespace coni::mpc {
 namespace {
@@ -325,6 +327,7 @@ int activeCount(const std::vector<BoundSet>& active) {
   return count;
 }
 
+#if CONI_TESTS_WITH_SIMULATOR
 // The benchmark's QPs (bench/saturated_qps.hpp): two flights of the controller at the thrust
 // and rate bounds. Every QP of both, warm-started as the controller solved it and from a cold
 // start: the primal-dual method solves each, to the primal method's solution (the same EQP,
@@ -378,6 +381,7 @@ TEST(RiccatiQp, SolvesTheSaturatedFlightsQpsAsTheDenseKkt) {
                 worst_methods);
   }
 }
+#endif
 
 // Random QPs (the realistic linearisations, tight bounds), each from a cold start and from a
 // random working set that has little to do with the solution (an infeasible-looking warm

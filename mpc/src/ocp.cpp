@@ -45,6 +45,7 @@ CONI_INLINE void residualAndAttitudeJacobian(const StateVector& x, const StageRe
 // One node's state cost in the QP: Gauss-Newton's Hessian 2 J'WJ and gradient 2 J'W r, from
 // J's structure (identity on p and v, Jq on q): Q is block diagonal, its q block J_q' W_q J_q
 // formed as one triangle and mirrored (exactly symmetric).
+template <bool kAvx>
 CONI_INLINE void stateCostBody(const StateVector& x, const StageReference& reference, const ResidualVector& weights,
                                StateMatrix& Q, StateVector& q) {
   ResidualVector r;
@@ -52,28 +53,51 @@ CONI_INLINE void stateCostBody(const StateVector& x, const StageReference& refer
   residualAndAttitudeJacobian(x, reference, r, &Jq);
   double w[9];
   for (int i = 0; i < 9; ++i) w[i] = 2.0 * weights(i);
-  // Formed in registers, then stored once: nothing read back through Q or q.
-  double block[4][4], gradient[kStateSize];
-  for (int i = 0; i < 6; ++i) gradient[i] = w[i] * r(i);
-  for (int j = 0; j < 4; ++j) {
-    for (int i = j; i < 4; ++i)
-      block[i][j] = block[j][i] = Jq(0, i) * (w[6] * Jq(0, j)) + Jq(1, i) * (w[7] * Jq(1, j)) + Jq(2, i) * (w[8] * Jq(2, j));
-    gradient[6 + j] = Jq(0, j) * (w[6] * r(6)) + Jq(1, j) * (w[7] * r(7)) + Jq(2, j) * (w[8] * r(8));
-  }
   double* out = Q.data();
   const v4 zero4 = broadcast(0.0);
 #pragma GCC unroll 25
   for (int i = 0; i < kStateSize * kStateSize; i += 4) store(out + i, zero4);  // vector stores, not a memset loop
   for (int i = 0; i < 6; ++i) out[i * (kStateSize + 1)] = w[i];
-  for (int j = 0; j < 4; ++j)
-    for (int i = 0; i < 4; ++i) out[(6 + j) * kStateSize + 6 + i] = block[i][j];
-  std::memcpy(q.data(), gradient, sizeof gradient);
+  if constexpr (kAvx) {
+    // Column j of the block four-wide: lanes i >= j are the triangle's entries (each lane's
+    // operations those of the scalar form below, in its order), lanes i < j are taken from
+    // the transpose, so the block is the same mirrored triangle. The overlapping stores of
+    // the columns follow the zeros.
+    const v4 J0 = {Jq(0, 0), Jq(0, 1), Jq(0, 2), Jq(0, 3)};
+    const v4 J1 = {Jq(1, 0), Jq(1, 1), Jq(1, 2), Jq(1, 3)};
+    const v4 J2 = {Jq(2, 0), Jq(2, 1), Jq(2, 2), Jq(2, 3)};
+    v4 C[4];
+#pragma GCC unroll 4
+    for (int j = 0; j < 4; ++j)
+      C[j] = J0 * broadcast(w[6] * Jq(0, j)) + J1 * broadcast(w[7] * Jq(1, j)) + J2 * broadcast(w[8] * Jq(2, j));
+    v4 T[4] = {C[0], C[1], C[2], C[3]};
+    transpose4<kAvx>(T[0], T[1], T[2], T[3]);
+    store(out + 6 * kStateSize + 6, C[0]);
+    store(out + 7 * kStateSize + 6, CONI_SHUFFLE(C[1], T[1], 4, 1, 2, 3));
+    store(out + 8 * kStateSize + 6, CONI_SHUFFLE(C[2], T[2], 4, 5, 2, 3));
+    store(out + 9 * kStateSize + 6, T[3]);
+    double* g = q.data();
+    for (int i = 0; i < 6; ++i) g[i] = w[i] * r(i);
+    store(g + 6, J0 * broadcast(w[6] * r(6)) + J1 * broadcast(w[7] * r(7)) + J2 * broadcast(w[8] * r(8)));
+  } else {
+    // Formed in registers, then stored once: nothing read back through Q or q.
+    double block[4][4], gradient[kStateSize];
+    for (int i = 0; i < 6; ++i) gradient[i] = w[i] * r(i);
+    for (int j = 0; j < 4; ++j) {
+      for (int i = j; i < 4; ++i)
+        block[i][j] = block[j][i] = Jq(0, i) * (w[6] * Jq(0, j)) + Jq(1, i) * (w[7] * Jq(1, j)) + Jq(2, i) * (w[8] * Jq(2, j));
+      gradient[6 + j] = Jq(0, j) * (w[6] * r(6)) + Jq(1, j) * (w[7] * r(7)) + Jq(2, j) * (w[8] * r(8));
+    }
+    for (int j = 0; j < 4; ++j)
+      for (int i = 0; i < 4; ++i) out[(6 + j) * kStateSize + 6 + i] = block[i][j];
+    std::memcpy(q.data(), gradient, sizeof gradient);
+  }
 }
 
-CONI_KERNEL_VARIANTS(stateCost,
-                     (const StateVector& x, const StageReference& reference, const ResidualVector& weights, StateMatrix& Q,
-                      StateVector& q),
-                     (x, reference, weights, Q, q))
+CONI_KERNEL_VARIANTS_ISA(stateCost,
+                         (const StateVector& x, const StageReference& reference, const ResidualVector& weights,
+                          StateMatrix& Q, StateVector& q),
+                         (x, reference, weights, Q, q))
 
 }  // namespace
 

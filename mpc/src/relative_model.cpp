@@ -1,5 +1,7 @@
 #include "coni/mpc/relative_model.hpp"
 
+#include <cstdint>
+
 #include "coni/common/rotation.hpp"
 #include "small_kernels.hpp"
 
@@ -51,10 +53,16 @@ struct alignas(32) StageJacobian {
 // Whether the frame carries a drag model. The later frames of a step carry the first's
 // (frameAfter copies it), so discreteStep asks once and tells the kernels.
 CONI_INLINE bool carriesDrag(const FrameMotion& frame) {
+  // An entry other than +0 or -0 (a NaN too, as != 0.0 says): its bits without the sign bit
+  // are nonzero. One OR of the words instead of nine compares.
   const double* D = frame.drag_N_per_s.data();
-  bool any = false;
-  for (int i = 0; i < 9; ++i) any |= D[i] != 0.0;
-  return any;
+  std::uint64_t bits = 0;
+  for (int i = 0; i < 9; ++i) {
+    std::uint64_t word;
+    std::memcpy(&word, D + i, sizeof word);
+    bits |= word << 1;
+  }
+  return bits != 0;
 }
 
 CONI_INLINE void frameJacobian(const FrameMotion& frame, FrameJacobian& J, bool drag) {
@@ -360,11 +368,12 @@ CONI_INLINE void stateStages(const StateVector* points, const InputVector& u, do
 }
 
 // The state part of [A B]: into vectors 2-3 of `rows` when given, else straight into Eigen's
-// column-major A (from its column 6, `a_q`) and B: in AVX2 by 4 x 4 transposes in registers.
+// column-major A and B (in AVX2 by 4 x 4 transposes in registers), A's first six columns
+// copied from the frame part (four-wide: a memcpy of this size is a `rep movs`).
 template <bool kAvx>
 CONI_INLINE void stateSensitivitiesBody(const StateVector* points, const InputVector& u, double h, const FrameMotion& start,
                                         const FrameMotion& middle, const FrameMotion& end, const FramePart& part, bool drag,
-                                        double (*rows)[kWidth], double* a_q, double* b) {
+                                        double (*rows)[kWidth], double* a, double* b) {
   v4 S[kStateSize][2];
   if (drag) stateStages<true>(points, u, h, start, middle, end, part, S);
   else stateStages<false>(points, u, h, start, middle, end, part, S);
@@ -373,6 +382,9 @@ CONI_INLINE void stateSensitivitiesBody(const StateVector* points, const InputVe
       for (int v = 0; v < 2; ++v) store(rows[r] + 8 + 4 * v, S[r][v]);
     return;
   }
+#pragma GCC unroll 15
+  for (int i = 0; i < kFrameRows * kStateSize; i += 4) store(a + i, load(part.columns + i));
+  double* const a_q = a + kFrameRows * kStateSize;
   for (int v = 0; v < 2; ++v) {
     double* column = v == 0 ? a_q : b;  // vector 2: the columns of q0; vector 3: those of u
     if constexpr (kAvx) {
@@ -398,8 +410,8 @@ CONI_INLINE void stateSensitivitiesBody(const StateVector* points, const InputVe
 CONI_KERNEL_VARIANTS_ISA(stateSensitivities,
                          (const StateVector* points, const InputVector& u, double h, const FrameMotion& start,
                           const FrameMotion& middle, const FrameMotion& end, const FramePart& part, bool drag,
-                          double (*rows)[kWidth], double* a_q, double* b),
-                         (points, u, h, start, middle, end, part, drag, rows, a_q, b))
+                          double (*rows)[kWidth], double* a, double* b),
+                         (points, u, h, start, middle, end, part, drag, rows, a, b))
 
 // [A B] of several substeps: total = step total + [0 B_step] (the zero columns 6-7 stay zero).
 CONI_INLINE void chainSensitivitiesBody(const Rows& step, Rows& total) {
@@ -534,9 +546,7 @@ StateVector discreteStep(const StateVector& x, const InputVector& u, const Frame
     StateJacobian A_unused;
     InputJacobian B_unused;
     StateJacobian& a = A ? *A : A_unused;
-    std::memcpy(a.data(), part.columns, sizeof part.columns);
-    stateSensitivities(points, u, h, start, middle, end, part, drag, nullptr, a.data() + kFrameRows * kStateSize,
-                       B ? B->data() : B_unused.data());
+    stateSensitivities(points, u, h, start, middle, end, part, drag, nullptr, a.data(), B ? B->data() : B_unused.data());
     return state;
   }
   // Chaining substeps needs full rows: their d/d(p0, v0) columns are the frame part, zero in

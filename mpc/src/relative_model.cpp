@@ -271,12 +271,98 @@ CONI_INLINE void dynamicsBody(const double* x, const double* u, const FrameMotio
   x_dot[9] = 0.5 * ((wc - oz) * w + (wb + oy) * qx - (wa + ox) * qy);
 }
 
+// Lanes (y, z, x) and (z, x, y) of a vector's first three: a x b = yzx(a) zxy(b) - zxy(a) yzx(b).
+CONI_INLINE v4 yzx(v4 a) { return CONI_SHUFFLE(a, a, 1, 2, 0, 3); }
+CONI_INLINE v4 zxy(v4 a) { return CONI_SHUFFLE(a, a, 2, 0, 1, 3); }
+
+// What dynamicsVector takes from one frame and the inputs: Omega and its permutations, beta,
+// f, and the coefficients of q_dot's three terms (they depend on w and Omega alone).
+struct FrameVectors {
+  v4 o_yzx, o_zxy, b, f, a1, a2, a3;
+};
+
+CONI_INLINE v4 load3(const double* p) { return v4{p[0], p[1], p[2], 0.0}; }
+
+CONI_INLINE FrameVectors frameVectors(const FrameMotion& frame, const double* u) {
+  FrameVectors V;
+  const v4 o = load3(frame.rate_N_radps.data());
+  V.o_yzx = yzx(o), V.o_zxy = zxy(o);
+  V.b = load3(frame.angular_accel_N_radps2.data());
+  V.f = load3(frame.specific_force_N_mps2.data());
+  // dynamicsBody's q_dot, lane r the row 6 + r: 1/2 (a1 b1 + a2 b2 + a3 b3), b_i lanes of q,
+  // a_i from (w - Omega) or (w + Omega) with the row's signs (negations are exact, and t - x y
+  // is t + (-x) y exactly, fused or not).
+  const v4 w = load(u);  // (T, wa, wb, wc)
+  const v4 minus_first = v4{-1.0, 1.0, 1.0, 1.0};
+  V.a1 = (CONI_SHUFFLE(w, w, 1, 1, 2, 3) - CONI_SHUFFLE(o, o, 0, 0, 1, 2)) * minus_first;
+  V.a2 = (CONI_SHUFFLE(w, w, 2, 3, 3, 2) + CONI_SHUFFLE(o, o, 1, 2, 2, 1) * minus_first) * v4{-1.0, 1.0, -1.0, 1.0};
+  V.a3 = (CONI_SHUFFLE(w, w, 3, 2, 1, 1) + CONI_SHUFFLE(o, o, 2, 1, 0, 0) * minus_first) * v4{-1.0, -1.0, 1.0, -1.0};
+  return V;
+}
+
+// dynamicsBody four-wide, for the AVX2 variant: p, v and q as vectors (x_dot's p part is v),
+// each lane's operations those of the scalar form in its order. Lane 3 of p, v and of the
+// returned v_dot is not used.
+CONI_INLINE void dynamicsVector(v4 P, v4 V, v4 Q, const FrameVectors& F, double T, const FrameMotion& frame, bool drag,
+                                v4& v_dot, v4& q_dot) {
+  const v4 C = F.o_yzx * zxy(P) - F.o_zxy * yzx(P);  // Omega x p
+  const double w = Q[0], qx = Q[1], qy = Q[2], qz = Q[3];
+  const v4 direction = v4{2.0 * (w * qy + qx * qz), 2.0 * (qy * qz - w * qx), w * w - qx * qx - qy * qy + qz * qz, 0.0};
+  v_dot = -(yzx(F.b) * zxy(P) - zxy(F.b) * yzx(P)) - 2.0 * (F.o_yzx * zxy(V) - F.o_zxy * yzx(V)) -
+          (F.o_yzx * zxy(C) - F.o_zxy * yzx(C)) + broadcast(T) * direction - F.f;
+  if (drag) {
+    const double* D = frame.drag_N_per_s.data();  // column-major
+    const v4 A = V + C;
+    v_dot = v_dot - (load3(D) * broadcast(A[0]) + load3(D + 3) * broadcast(A[1]) + load3(D + 6) * broadcast(A[2]));
+  }
+  q_dot = 0.5 * (F.a1 * CONI_SHUFFLE(Q, Q, 1, 0, 0, 0) + F.a2 * CONI_SHUFFLE(Q, Q, 2, 2, 1, 1) +
+                 F.a3 * CONI_SHUFFLE(Q, Q, 3, 3, 3, 2));
+}
+
+// A state's three vectors stored: p, then v over p's unused lane, then q over v's.
+CONI_INLINE void storeState(double* x, v4 P, v4 V, v4 Q) {
+  store(x, P);
+  store(x + 3, V);
+  store(x + 6, Q);
+}
+
 // The four RK4 stage points and the next state of one RK4 step (rk4Step's arithmetic). Both
 // paths of discreteStep (with and without Jacobians) take it, so their states agree bit for
-// bit in either variant.
+// bit in either variant. The AVX2 variant forms them four-wide, each lane as the scalar form.
+template <bool kAvx>
 CONI_INLINE void rk4PointsBody(const StateVector& x, const InputVector& u, double h, const FrameMotion& start,
                                const FrameMotion& middle, const FrameMotion& end, bool drag, StateVector* points,
                                StateVector& next) {
+  if constexpr (kAvx) {
+    const double* x0 = x.data();
+    const v4 P0 = load(x0), V0 = load(x0 + 3), Q0 = load(x0 + 6);
+    const v4 half = broadcast(0.5 * h), sixth = broadcast(h / 6.0), two = broadcast(2.0);
+    const double T = u(0);
+    const FrameVectors Fs = frameVectors(start, u.data()), Fm = frameVectors(middle, u.data()),
+                       Fe = frameVectors(end, u.data());
+    points[0] = x;
+    v4 Pk[4], Vk[4], Qk[4];  // the stages' slopes: p_dot = v, v_dot, q_dot
+    Pk[0] = V0;
+    dynamicsVector(P0, V0, Q0, Fs, T, start, drag, Vk[0], Qk[0]);
+    v4 P = P0 + half * Pk[0], V = V0 + half * Vk[0], Q = Q0 + half * Qk[0];
+    storeState(points[1].data(), P, V, Q);
+    Pk[1] = V;
+    dynamicsVector(P, V, Q, Fm, T, middle, drag, Vk[1], Qk[1]);
+    P = P0 + half * Pk[1], V = V0 + half * Vk[1], Q = Q0 + half * Qk[1];
+    storeState(points[2].data(), P, V, Q);
+    Pk[2] = V;
+    dynamicsVector(P, V, Q, Fm, T, middle, drag, Vk[2], Qk[2]);
+    const v4 full = broadcast(h);
+    P = P0 + full * Pk[2], V = V0 + full * Vk[2], Q = Q0 + full * Qk[2];
+    storeState(points[3].data(), P, V, Q);
+    Pk[3] = V;
+    dynamicsVector(P, V, Q, Fe, T, end, drag, Vk[3], Qk[3]);
+    P = P0 + sixth * (Pk[0] + two * Pk[1] + two * Pk[2] + Pk[3]);
+    V = V0 + sixth * (Vk[0] + two * Vk[1] + two * Vk[2] + Vk[3]);
+    Q = Q0 + sixth * (Qk[0] + two * Qk[1] + two * Qk[2] + Qk[3]);
+    storeState(next.data(), P, V, Q);  // x0 is read only above: next may be x
+    return;
+  }
   double k[4][kStateSize];
   const double* x0 = x.data();
   const double half = 0.5 * h, sixth = h / 6.0;
@@ -291,10 +377,11 @@ CONI_INLINE void rk4PointsBody(const StateVector& x, const InputVector& u, doubl
   for (int i = 0; i < kStateSize; ++i) next(i) = x0[i] + sixth * (k[0][i] + 2.0 * k[1][i] + 2.0 * k[2][i] + k[3][i]);
 }
 
-CONI_KERNEL_VARIANTS(rk4Points,
-                     (const StateVector& x, const InputVector& u, double h, const FrameMotion& start,
-                      const FrameMotion& middle, const FrameMotion& end, bool drag, StateVector* points, StateVector& next),
-                     (x, u, h, start, middle, end, drag, points, next))
+CONI_KERNEL_VARIANTS_ISA(rk4Points,
+                         (const StateVector& x, const InputVector& u, double h, const FrameMotion& start,
+                          const FrameMotion& middle, const FrameMotion& end, bool drag, StateVector* points,
+                          StateVector& next),
+                         (x, u, h, start, middle, end, drag, points, next))
 
 // The frame part of one RK4 step's sensitivities, with what the state part takes from it.
 struct FramePart {

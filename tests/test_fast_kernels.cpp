@@ -6,7 +6,9 @@
 // differs (other summation orders, FMA); anything beyond 1e-12 is a real difference.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
+#include <limits>
 #include <random>
 
 #include "coni/common/rotation.hpp"
@@ -156,6 +158,53 @@ TEST(FastKernels, Rk4SensitivitiesReuseTheFramePartExactly) {
       }
     }
   });
+}
+
+// The step's check of its references (one sum of 0 x over all their values, finite only
+// when every value is) refuses what each value's allFinite() refused: a NaN or an infinity
+// of either sign in any field of any stage; and it takes what that took, a finite value
+// however large (1e308, whose sums with its neighbours would overflow).
+TEST(FastKernels, TheReferenceCheckRefusesWhatAllFiniteRefused) {
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  ControllerConfig config;
+  Controller controller(config);
+  const int N = controller.horizon();
+  const FixedPointWindow window({-1.0, 0.0, 2.0});
+  std::vector<StageReference> good(N + 1);
+  window.fill(0.0, config.step_s, false, good);
+  RelativeState estimate;
+  estimate.p_N_m = {-1.0, 0.1, 1.9};
+  const FrameMotion imu;
+  // The values of one stage's reference, in the order p, v, q (w x y z), u.
+  auto value = [](StageReference& r, int i) -> double& {
+    if (i < 3) return r.p_N_m(i);
+    if (i < 6) return r.v_N_mps(i - 3);
+    if (i < 10) return r.q_NB.coeffs()((i - 6 + 3) % 4);  // Eigen stores x y z w
+    return r.u(i - 10);
+  };
+  SolveInfo info;
+  int refused = 0;
+  for (int k : {0, 7, N}) {
+    for (int i = 0; i < 14; ++i) {
+      for (double bad : {std::nan(""), kInf, -kInf}) {
+        std::vector<StageReference> references = good;
+        value(references[k], i) = bad;
+        controller.step(0.01, estimate, imu, references, info);
+        EXPECT_EQ(info.status, SolveStatus::kInvalidInput) << k << " " << i << " " << bad;
+        refused += info.status == SolveStatus::kInvalidInput;
+      }
+      std::vector<StageReference> references = good;
+      value(references[k], i) = 1e308;
+      value(references[k], (i + 1) % 14) = 1e308;
+      controller.reset();
+      controller.step(0.01, estimate, imu, references, info);
+      EXPECT_NE(info.status, SolveStatus::kInvalidInput) << k << " " << i;
+      controller.reset();
+    }
+  }
+  EXPECT_EQ(refused, 3 * 14 * 3);
+  controller.step(0.02, estimate, imu, good, info);
+  EXPECT_EQ(info.status, SolveStatus::kSolved);
 }
 
 // A trajectory and references away from each other, the attitude turned, as in a flight.

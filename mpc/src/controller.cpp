@@ -46,6 +46,19 @@ bool finite(const FrameMotion& f) {
   return f.specific_force_N_mps2.allFinite() && f.rate_N_radps.allFinite() && f.angular_accel_N_radps2.allFinite() &&
          f.drag_N_per_s.allFinite();
 }
+// Every value of every reference finite: 0 x is 0 for a finite x and NaN for an infinity or a
+// NaN, so one sum of them all is 0 exactly when all are finite (two-wide sums, no branch a
+// value, where allFinite() tests each value on its own).
+bool finite(const std::vector<StageReference>& references) {
+  Eigen::Vector4d sum = Eigen::Vector4d::Zero();
+  for (const StageReference& r : references) {
+    sum.head<3>() += 0.0 * r.p_N_m;
+    sum.tail<3>() += 0.0 * r.v_N_mps;
+    sum += 0.0 * r.q_NB.coeffs();
+    sum += 0.0 * r.u;
+  }
+  return (sum.array() == 0.0).all();
+}
 void normaliseAttitude(StateVector& x) {
   const double norm = x.segment<4>(6).norm();
   if (norm > 0.0) x.segment<4>(6) /= norm;
@@ -192,10 +205,8 @@ Command Controller::step(double t_s, const RelativeState& estimate, const FrameM
   info = SolveInfo{};
   Command command;
   try {
-    bool valid = finite(estimate) && finite(imu) && std::isfinite(t_s) && world_fixed_N_mps2.allFinite() &&
-                 static_cast<int>(references.size()) == ocp_.horizon() + 1;
-    for (const StageReference& r : references)
-      valid = valid && r.p_N_m.allFinite() && r.v_N_mps.allFinite() && r.q_NB.coeffs().allFinite() && r.u.allFinite();
+    const bool valid = finite(estimate) && finite(imu) && std::isfinite(t_s) && world_fixed_N_mps2.allFinite() &&
+                       static_cast<int>(references.size()) == ocp_.horizon() + 1 && finite(references);
     if (!valid) {
       command = fallback(t_s, info, SolveStatus::kInvalidInput);
     } else {

@@ -611,29 +611,31 @@ void relativeDynamicsJacobians(const StateVector& x, const InputVector& u, const
 StateVector discreteStep(const StateVector& x, const InputVector& u, const FrameMotion& frame, double step_s,
                          int substeps, StateJacobian* A, InputJacobian* B) {
   const double h = step_s / substeps;
-  StateVector state = x;
-  FrameMotion start = frame;
+  StateVector state = x;  // the one result object of every path (returned in place)
   StateVector points[4];
   const bool drag = carriesDrag(frame);  // frameAfter carries it to every later frame
+  if (substeps == 1) {
+    // One step (the default), from x and the frame as given: no copies of them.
+    const FrameMotion middle = frameAfter(frame, 0.5 * h), end = frameAfter(frame, h);
+    rk4Points(x, u, h, frame, middle, end, drag, points, state);  // the points keep what the part below needs
+    if (A == nullptr && B == nullptr) return state;
+    // Exact sensitivities through the RK4 stages (plain form: tests/reference/plain_mpc.cpp):
+    // the frame part's columns as cached, the state part's straight into A and B, with no
+    // rows in between.
+    const FramePart& part = framePart(h, frame, middle, end, drag);
+    StateJacobian A_unused;
+    InputJacobian B_unused;
+    StateJacobian& a = A ? *A : A_unused;
+    stateSensitivities(points, u, h, frame, middle, end, part, drag, nullptr, a.data(), B ? B->data() : B_unused.data());
+    return state;
+  }
+  FrameMotion start = frame;
   if (A == nullptr && B == nullptr) {
     for (int s = 0; s < substeps; ++s) {
       const FrameMotion middle = frameAfter(start, 0.5 * h), end = frameAfter(start, h);
       rk4Points(state, u, h, start, middle, end, drag, points, state);  // reads state only before writing it
       start = end;
     }
-    return state;
-  }
-  // Exact sensitivities through the RK4 stages (plain form: tests/reference/plain_mpc.cpp).
-  if (substeps == 1) {
-    // One step (the default): the frame part's columns as cached, the state part's straight
-    // into A and B, with no rows in between.
-    const FrameMotion middle = frameAfter(start, 0.5 * h), end = frameAfter(start, h);
-    rk4Points(state, u, h, start, middle, end, drag, points, state);  // the points keep what the part below needs
-    const FramePart& part = framePart(h, start, middle, end, drag);
-    StateJacobian A_unused;
-    InputJacobian B_unused;
-    StateJacobian& a = A ? *A : A_unused;
-    stateSensitivities(points, u, h, start, middle, end, part, drag, nullptr, a.data(), B ? B->data() : B_unused.data());
     return state;
   }
   // Chaining substeps needs full rows: their d/d(p0, v0) columns are the frame part, zero in

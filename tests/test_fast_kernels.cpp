@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <limits>
 #include <random>
+#include <string>
 
 #include "coni/common/rotation.hpp"
 #include "coni/mpc/controller.hpp"
@@ -354,7 +355,7 @@ void compareInClosedLoop(const ReferenceWindow& window, const char* solver, int 
   Controller fast(config);
   plain::Controller dense(config);
   std::vector<StageReference> references(fast.horizon() + 1);
-  double worst_command = 0.0, worst_plan = 0.0, worst_cost = 0.0;
+  double worst_command = 0.0, worst_plan = 0.0, worst_cost = 0.0, worst_step = 0.0;
   int qp_iterations = 0, bound_bites = 0;
   for (int i = 0; i < steps; ++i) {
     const double t = simulator.time_s();
@@ -370,6 +371,9 @@ void compareInClosedLoop(const ReferenceWindow& window, const char* solver, int 
     worst_command = std::max(worst_command, relativeDifference(command.toVector(), plain_command.toVector()));
     worst_plan = std::max({worst_plan, horizonDifference(fast.plan().x, dense.plan().x), horizonDifference(fast.plan().u, dense.plan().u)});
     worst_cost = std::max(worst_cost, std::abs(a.cost - b.cost) / b.cost);
+    // The step's size (the plan's update four-wide against Eigen's max |dx|, |du|), where it
+    // is the whole QP step's (an iterated SQP's last steps are round-off of the plan).
+    if (std::string(solver) == "rti") worst_step = std::max(worst_step, std::abs(a.step_norm - b.step_norm) / b.step_norm);
     for (const StateVector& x : fast.plan().x) bound_bites += vz_bound && std::abs(x(5)) > config.vz_bound.max_mps;
     simulator.advance(command, 0.01);
   }
@@ -379,9 +383,10 @@ void compareInClosedLoop(const ReferenceWindow& window, const char* solver, int 
   EXPECT_LT(worst_command, kRelative);
   EXPECT_LT(worst_plan, kRelative);
   EXPECT_LT(worst_cost, kRelative);
+  EXPECT_LT(worst_step, kRelative);
   EXPECT_GT(qp_iterations, steps);  // some steps changed the working set
-  std::printf("%s: worst relative differences: command %.2g, plan %.2g, cost %.2g; %d QP iterations in %d steps\n",
-              kernelIsaName(kernelIsa()), worst_command, worst_plan, worst_cost, qp_iterations, steps);
+  std::printf("%s: worst relative differences: command %.2g, plan %.2g, cost %.2g, step %.2g; %d QP iterations in %d steps\n",
+              kernelIsaName(kernelIsa()), worst_command, worst_plan, worst_cost, worst_step, qp_iterations, steps);
 }
 
 // The recursion skips the rows 6-9 of the p, v and T columns of [A B] only when they are

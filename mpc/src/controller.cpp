@@ -3,7 +3,10 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <iterator>
+
+#include "small_kernels.hpp"
 
 namespace coni::mpc {
 
@@ -59,6 +62,68 @@ bool finite(const std::vector<StageReference>& references) {
   }
   return (sum.array() == 0.0).all();
 }
+using namespace kernels;
+typedef double v2 __attribute__((vector_size(16)));
+typedef std::int64_t i4 __attribute__((vector_size(32)));
+typedef std::int64_t i2 __attribute__((vector_size(16)));
+
+// |a| lane by lane: the sign bit cleared (exact).
+CONI_INLINE v4 magnitude(v4 a) { return (v4)((i4)a & (i4){INT64_MAX, INT64_MAX, INT64_MAX, INT64_MAX}); }
+CONI_INLINE v2 magnitude(v2 a) { return (v2)((i2)a & (i2){INT64_MAX, INT64_MAX}); }
+
+// The QP's step added to the plan (x_k += dx_k, u_k += du_k: the same sums, four-wide) and
+// the largest |dx|, |du| in `step`: NaN if any of them is not finite (the sum of their 0 x),
+// which the max alone could drop. No rounding but the sums, so both variants give the same.
+CONI_INLINE void applyStepBody(StateVector* x, InputVector* u, const StateVector* dx, const InputVector* du, int N,
+                               double& step) {
+  v4 largest = broadcast(0.0), nonfinite = broadcast(0.0);
+  v2 largest2 = {0.0, 0.0}, nonfinite2 = {0.0, 0.0};
+  auto add4 = [&](double* y, const double* d) {
+    const v4 a = load(d);
+    store(y, load(y) + a);
+    const v4 m = magnitude(a);
+    largest = largest > m ? largest : m;
+    nonfinite += 0.0 * a;
+  };
+  for (int k = 0; k <= N; ++k) {
+    double* y = x[k].data();
+    const double* d = dx[k].data();
+    add4(y, d);
+    add4(y + 4, d + 4);
+    v2 a, b;  // the last two
+    std::memcpy(&a, d + 8, sizeof a);
+    std::memcpy(&b, y + 8, sizeof b);
+    b += a;
+    std::memcpy(y + 8, &b, sizeof b);
+    const v2 m = magnitude(a);
+    largest2 = largest2 > m ? largest2 : m;
+    nonfinite2 += 0.0 * a;
+    if (k < N) add4(u[k].data(), du[k].data());
+  }
+  double result = std::max(largest2[0], largest2[1]) + (nonfinite2[0] + nonfinite2[1]);
+  for (int i = 0; i < 4; ++i) result = std::max(result, largest[i]) + nonfinite[i];
+  step = result;
+}
+
+CONI_KERNEL_VARIANTS(applyStep,
+                     (StateVector* x, InputVector* u, const StateVector* dx, const InputVector* du, int N, double& step),
+                     (x, u, dx, du, N, step))
+
+// Each u_k clipped to [lower, upper] as cwiseMax().cwiseMin() does it, std::max then
+// std::min lane by lane (no rounding; a NaN stays NaN, for the checks after).
+CONI_INLINE void clipInputsBody(InputVector* u, int N, const InputVector& lower, const InputVector& upper) {
+  const v4 lo = load(lower.data()), hi = load(upper.data());
+  for (int k = 0; k < N; ++k) {
+    v4 a = load(u[k].data());
+    a = a < lo ? lo : a;
+    a = hi < a ? hi : a;
+    store(u[k].data(), a);
+  }
+}
+
+CONI_KERNEL_VARIANTS(clipInputs, (InputVector* u, int N, const InputVector& lower, const InputVector& upper),
+                     (u, N, lower, upper))
+
 void normaliseAttitude(StateVector& x) {
   const double norm = x.segment<4>(6).norm();
   if (norm > 0.0) x.segment<4>(6) /= norm;
@@ -172,23 +237,15 @@ Command Controller::feedback(const RelativeState& estimate, SolveInfo& info) {
       info.sqp_iterations = iteration + 1;
       if (qp_info.status == QpStatus::kNonFinite) return fallback(step_time_s_, info, SolveStatus::kNonFinite);
       if (qp_info.status != QpStatus::kSolved) return fallback(step_time_s_, info, SolveStatus::kQpFailed);
-      double step = 0.0;
-      for (int k = 0; k <= N; ++k) {
-        plan_.x[k] += qp_solution_.dx[k];
-        step = std::max(step, qp_solution_.dx[k].cwiseAbs().maxCoeff());
-        if (k < N) {
-          plan_.u[k] += qp_solution_.du[k];
-          step = std::max(step, qp_solution_.du[k].cwiseAbs().maxCoeff());
-        }
-      }
+      double step;
+      applyStep(plan_.x.data(), plan_.u.data(), qp_solution_.dx.data(), qp_solution_.du.data(), N, step);
       info.step_norm = step;
       if (!std::isfinite(step)) return fallback(step_time_s_, info, SolveStatus::kNonFinite);
       converged = step < c.sqp_tolerance;
     }
     if (solver_ == SolverKind::kSqp && !converged) info.status = SolveStatus::kMaxIterations;
   }
-  for (int k = 0; k < N; ++k)  // the QP keeps inputs within bounds; clip its round-off
-    plan_.u[k] = plan_.u[k].cwiseMax(c.lowerBound()).cwiseMin(c.upperBound());
+  clipInputs(plan_.u.data(), N, c.lowerBound(), c.upperBound());  // the QP keeps inputs within bounds; clip its round-off
   info.cost = ocp_.cost(plan_, references);
   if (!std::isfinite(info.cost) || !plan_.u[0].allFinite()) return fallback(step_time_s_, info, SolveStatus::kNonFinite);
   good_plan_ = plan_;

@@ -68,8 +68,14 @@ typedef std::int64_t i4 __attribute__((vector_size(32)));
 typedef std::int64_t i2 __attribute__((vector_size(16)));
 
 // |a| lane by lane: the sign bit cleared (exact).
-CONI_INLINE v4 magnitude(v4 a) { return (v4)((i4)a & (i4){INT64_MAX, INT64_MAX, INT64_MAX, INT64_MAX}); }
-CONI_INLINE v2 magnitude(v2 a) { return (v2)((i2)a & (i2){INT64_MAX, INT64_MAX}); }
+CONI_INLINE v4 magnitude(v4 a) {
+  const i4 no_sign = {INT64_MAX, INT64_MAX, INT64_MAX, INT64_MAX};
+  return (v4)((i4)a & no_sign);
+}
+CONI_INLINE v2 magnitude(v2 a) {
+  const i2 no_sign = {INT64_MAX, INT64_MAX};
+  return (v2)((i2)a & no_sign);
+}
 
 // The QP's step added to the plan (x_k += dx_k, u_k += du_k: the same sums, four-wide) and
 // the largest |dx|, |du| in `step`: NaN if any of them is not finite (the sum of their 0 x),

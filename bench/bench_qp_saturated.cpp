@@ -2,9 +2,11 @@
 // closed-loop flights at the thrust and rate bounds (bench/saturated_qps.hpp), solved as the
 // controller solves it (warm: from the working set the controller had) and from a cold start
 // (no bound in the set), by each method. Per set: the iterations' median, p99 and maximum;
-// the solve's median and p99 (each QP's least CPU time over repeated solves, so that the
-// machine's interruptions stay out); and the p99 over the QPs of the solve's time divided by
-// the unconstrained solve of the same QP (its bounds removed: one Riccati recursion).
+// the Riccati stage steps over the horizon (`passes`: the solve's work in full recursions,
+// deterministic); the solve's median and p99 (each QP's least CPU time over repeated solves,
+// so that the machine's interruptions stay out); and the p99 over the QPs of the solve's time
+// divided by the unconstrained solve of the same QP (its bounds removed: one Riccati
+// recursion).
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -63,10 +65,10 @@ void BM_SaturatedQps(benchmark::State& state) {
   mpc::QpSolution solution;
   solution.resize(N);
   const std::vector<mpc::BoundSet> cold(N, mpc::BoundSet{0, 0, 0, 0});
-  std::vector<double> iterations, solve_us, unconstrained_us, ratio;
+  std::vector<double> iterations, passes, solve_us, unconstrained_us, ratio;
   int unsolved = 0, fallbacks = 0;
   for (auto _ : state) {
-    iterations.clear(), solve_us.clear(), unconstrained_us.clear(), ratio.clear();
+    iterations.clear(), passes.clear(), solve_us.clear(), unconstrained_us.clear(), ratio.clear();
     unsolved = fallbacks = 0;
     for (const bench::CapturedQp& captured : set.qps) {
       const std::vector<mpc::BoundSet>& start = warm ? captured.warm_start : cold;
@@ -75,6 +77,7 @@ void BM_SaturatedQps(benchmark::State& state) {
       unsolved += info.status != mpc::QpStatus::kSolved;
       fallbacks += settings.method == mpc::QpMethod::kPrimalDualActiveSet && info.primal_iterations > 0;
       iterations.push_back(info.iterations);
+      passes.push_back(static_cast<double>(info.riccati_stages) / N);
       const mpc::QpProblem free = bench::withoutBounds(captured.qp);
       const double constrained = leastSolveUs(solver, captured.qp, start, solution, settings);
       const double unconstrained = leastSolveUs(solver, free, cold, solution, settings);
@@ -90,6 +93,8 @@ void BM_SaturatedQps(benchmark::State& state) {
   state.counters["it_median"] = quantile(iterations, 0.5);
   state.counters["it_p99"] = quantile(iterations, 0.99);
   state.counters["it_max"] = quantile(iterations, 1.0);
+  state.counters["passes_median"] = quantile(passes, 0.5);
+  state.counters["passes_p99"] = quantile(passes, 0.99);
   state.counters["median_us"] = quantile(solve_us, 0.5);  // the table's columns
   state.counters["p99_us"] = quantile(solve_us, 0.99);
   state.counters["free_median_us"] = quantile(unconstrained_us, 0.5);

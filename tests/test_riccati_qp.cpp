@@ -255,6 +255,7 @@ TEST(RiccatiQp, WithoutActiveBoundsEqualsTheUnconstrainedDenseSolve) {
   for (int k = 0; k < qp.horizon(); ++k)
     for (int j = 0; j < kInputSize; ++j) ASSERT_EQ(solution.active[k][j], 0) << k << " " << j << " " << solution.du[k].transpose();
   EXPECT_EQ(info.iterations, 1);
+  EXPECT_EQ(info.riccati_stages, qp.horizon());  // one full recursion
   const DenseResult dense = denseKkt(qp, solution.active);
   for (int k = 0; k < qp.horizon(); ++k)
     EXPECT_LT((solution.du[k] - dense.z.segment(kStateSize * (qp.horizon() + 1) + kInputSize * k, kInputSize)).norm(), 1e-8);
@@ -351,6 +352,10 @@ TEST(RiccatiQp, SolvesTheSaturatedFlightsQpsAsTheDenseKkt) {
         const QpInfo info = solver.solve(qp, pdas);
         ASSERT_EQ(info.status, QpStatus::kSolved) << set.name << " " << i << (warm ? " warm" : " cold");
         EXPECT_LE(info.wrong_sign_multiplier, QpSettings{}.multiplier_tolerance);
+        // The first iteration is a new problem (a full recursion); each later one redoes at
+        // most the whole horizon.
+        EXPECT_GE(info.riccati_stages, N);
+        EXPECT_LE(info.riccati_stages, info.iterations * N);
         fallbacks += info.primal_iterations > 0;
         ASSERT_EQ(solver.solve(qp, primal, QpSettings{.method = QpMethod::kPrimalActiveSet, .max_iterations = 1000}).status,
                   QpStatus::kSolved);

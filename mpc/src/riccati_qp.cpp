@@ -367,8 +367,8 @@ struct RiccatiQpSolver::Workspace {
 
   // The equality-constrained QP with the working set's inputs fixed at their bounds; the
   // recursion of stages above `first_stale` is kept from the last call (their working set
-  // is unchanged).
-  void solveWithWorkingSet(const QpProblem& problem, const std::vector<BoundSet>& active, int first_stale) {
+  // is unchanged). Returns the stages it recomputed.
+  int solveWithWorkingSet(const QpProblem& problem, const std::vector<BoundSet>& active, int first_stale) {
     const int N = problem.horizon();
     if (first_stale >= N) {
       Stage& last = stages[N];
@@ -385,6 +385,7 @@ struct RiccatiQpSolver::Workspace {
       riccatiStage(problem.stages[k], active[k], stages[k + 1].P, stages[k + 1].p, st.P, st.p, st.K, st.k);
     }
     forwardPass(problem, stages.data(), eqp_dx.data(), eqp_du.data(), eqp_costate.data());
+    return first_stale + 1;
   }
 
   // The primal active-set method from a feasible point: solution.du with its dx if
@@ -472,7 +473,7 @@ bool RiccatiQpSolver::Workspace::primalActiveSet(const QpProblem& problem, QpSol
   while (info.iterations < settings.max_iterations) {
     ++info.iterations;
     ++info.primal_iterations;
-    solveWithWorkingSet(problem, solution.active, first_stale);
+    info.riccati_stages += solveWithWorkingSet(problem, solution.active, first_stale);
     first_stale = -1;
     if (!eqp_dx[N].allFinite()) {
       info.status = QpStatus::kNonFinite;
@@ -573,7 +574,7 @@ RiccatiQpSolver::Workspace::PrimalDualEnd RiccatiQpSolver::Workspace::primalDual
   info.status = QpStatus::kMaxIterations;
   while (info.iterations < settings.max_iterations) {
     ++info.iterations;
-    solveWithWorkingSet(problem, active, first_stale);
+    info.riccati_stages += solveWithWorkingSet(problem, active, first_stale);
     if (!eqp_dx[N].allFinite()) {
       info.status = QpStatus::kNonFinite;
       return PrimalDualEnd::kNoOptimum;
@@ -590,16 +591,30 @@ RiccatiQpSolver::Workspace::PrimalDualEnd RiccatiQpSolver::Workspace::primalDual
       next = set;
       InputVector& y = solution.bound_multiplier[k];
       y.setZero();
-      if (anyActive(set)) {
-        const InputVector gradient = inputGradient(s, eqp_du[k], eqp_costate[k + 1]);
+      if (!anyActive(set)) {
+        // No multipliers here, and most such stages violate no bound: the four inputs' eight
+        // comparisons at once, without a branch each.
+        const double* du = eqp_du[k].data();
+        const double* lo = s.lower.data();
+        const double* up = s.upper.data();
+        const bool outside = (du[0] < lo[0]) | (du[0] > up[0]) | (du[1] < lo[1]) | (du[1] > up[1]) | (du[2] < lo[2]) |
+                             (du[2] > up[2]) | (du[3] < lo[3]) | (du[3] > up[3]);
+        if (!outside) continue;
         for (int j = 0; j < kInputSize; ++j) {
-          if (set[j] == 0) continue;
-          y(j) = -gradient(j);
-          // At a lower bound the cost must rise with du_j (gradient >= 0); at an upper, fall.
-          const double multiplier = set[j] < 0 ? gradient(j) : -gradient(j);
-          wrong_sign = std::max(wrong_sign, -multiplier);
-          if (multiplier < -settings.multiplier_tolerance) next[j] = 0;
+          if (du[j] < lo[j]) next[j] = -1, ++violations;
+          else if (du[j] > up[j]) next[j] = +1, ++violations;
         }
+        last_changed = k;
+        continue;
+      }
+      const InputVector gradient = inputGradient(s, eqp_du[k], eqp_costate[k + 1]);
+      for (int j = 0; j < kInputSize; ++j) {
+        if (set[j] == 0) continue;
+        y(j) = -gradient(j);
+        // At a lower bound the cost must rise with du_j (gradient >= 0); at an upper, fall.
+        const double multiplier = set[j] < 0 ? gradient(j) : -gradient(j);
+        wrong_sign = std::max(wrong_sign, -multiplier);
+        if (multiplier < -settings.multiplier_tolerance) next[j] = 0;
       }
       for (int j = 0; j < kInputSize; ++j) {
         if (set[j] != 0) continue;

@@ -90,6 +90,10 @@ struct QpInfo {
   QpStatus status = QpStatus::kSolved;
   int iterations = 0;          // Riccati recursions (EQP solves), both methods together
   int primal_iterations = 0;   // of them, the primal active-set method's (kPrimalDualActiveSet: after a stall)
+  // Riccati stage steps, both methods together: an iteration redoes the recursion only from
+  // the last stage whose working set changed down to stage 0, so this over the horizon is the
+  // solve's work in full recursions (an unconstrained solve: horizon, one recursion).
+  int riccati_stages = 0;
   // max |grad L| over dx and du at the solution, costates and bound multipliers (L below):
   // round-off at an optimum. NaN when not computed (QpSettings::compute_residual_on_exit).
   double stationarity_residual = 0.0;

@@ -1,10 +1,11 @@
 #include "coni/estimation/error_state.hpp"
 
+#include <array>
 #include <cmath>
 #include <numbers>
 
 #include "coni/common/rotation.hpp"
-#include "coni/mpc/kernel_isa.hpp"
+#include "kernels.hpp"
 
 namespace coni::estimation {
 
@@ -53,75 +54,306 @@ FilterState predictStep(const FilterState& state, const mpc::InputVector& u, con
 
 namespace {
 
-// Built twice, as mpc's hot kernels are (coni/mpc/kernel_isa.hpp): for AVX2 and FMA and for
-// the baseline x86-64, the variant mpc::kernelIsa() names taken at each call.
-__attribute__((always_inline)) inline void propagateCovarianceBody(const ErrorMatrix& Phi, ErrorMatrix& P) {
-  // Phi = [M C; 0 D], D = diag(I, turn): only its first nine rows and the turn block of its
-  // last three are not the identity. Written on the column-major arrays: at 15 x 15 Eigen's
-  // general product spends more on packing than on the arithmetic, and its coefficient-based
-  // one does not vectorise over blocks nine rows tall.
-  // Columns are padded to 16 rows (four AVX2 vectors) so that the loops run whole vectors.
-  constexpr int n = kErrorSize, ld = 16;
-  const double* phi = Phi.data();
-  double* p = P.data();
-  alignas(32) double Y[n * ld];  // Phi P, by columns
-  for (int j = 0; j < n; ++j) {
-    // Rows 0-11 of Phi P in one pass over Phi's columns (rows 9-11 of Phi are [0 I 0]: they
-    // reproduce P's rows exactly, and are taken from P below all the same).
-    double y[12] = {};
-    for (int k = 0; k < n; ++k) {
-      const double a = p[k + n * j];
-#pragma GCC unroll 12
-      for (int r = 0; r < 12; ++r) y[r] += phi[r + n * k] * a;
-    }
-    for (int r = 0; r < 9; ++r) Y[r + ld * j] = y[r];
-    for (int r = 9; r < 12; ++r) Y[r + ld * j] = p[r + n * j];
-    for (int r = 12; r < n; ++r)
-      Y[r + ld * j] = phi[r + n * 12] * p[12 + n * j] + phi[r + n * 13] * p[13 + n * j] + phi[r + n * 14] * p[14 + n * j];
-    Y[15 + ld * j] = 0.0;
+using kernels::broadcast;
+using kernels::load;
+using kernels::loadColumn;
+using kernels::v4;
+
+// P from the lower triangles of Q's columns (Q[j][i], i >= j), mirrored.
+CONI_EST_INLINE void mirrorLower(const double (*Q)[16], double* p) {
+#pragma GCC unroll 15
+  for (int j = 0; j < kErrorSize; ++j)
+#pragma GCC unroll 15
+    for (int i = j; i < kErrorSize; ++i) p[i + kErrorSize * j] = p[j + kErrorSize * i] = Q[j][i];
+}
+
+// Z's column i: sum over k in [K0, K1) of Phi(i, k) P(:, k).
+template <int K0, int K1>
+CONI_EST_INLINE void propagationColumn(const double* phi, const double* p, int i, double* z) {
+  v4 acc[4] = {broadcast(0.0), broadcast(0.0), broadcast(0.0), broadcast(0.0)};
+  v4 column[4];
+#pragma GCC unroll 15
+  for (int k = K0; k < K1; ++k) {
+    const v4 a = broadcast(phi[i + kErrorSize * k]);
+    loadColumn(p + kErrorSize * k, column);
+    for (int v = 0; v < 4; ++v) acc[v] += a * column[v];
   }
-  // P = Y Phi', symmetric: whole columns, of which the lower triangle is kept and mirrored.
-  for (int j = 0; j < n; ++j) {
-    alignas(32) double column[ld] = {};
-    if (j < 9) {
-      for (int k = 0; k < n; ++k) {
-        const double a = phi[j + n * k];
-#pragma GCC unroll 16
-        for (int i = 0; i < ld; ++i) column[i] += Y[i + ld * k] * a;
-      }
-    } else if (j < 12) {
-      for (int i = 0; i < ld; ++i) column[i] = Y[i + ld * j];
-    } else {
-      for (int k = 12; k < n; ++k) {
-        const double a = phi[j + n * k];
-#pragma GCC unroll 16
-        for (int i = 0; i < ld; ++i) column[i] += Y[i + ld * k] * a;
-      }
+  for (int v = 0; v < 4; ++v) kernels::store(z + 4 * v, acc[v]);
+}
+
+// (Phi Z)'s column j from vector V0 (rows 4 V0 on) down: the vectors of Phi's columns that
+// are not zero, a's rows 0-7 (rows 6, 7 zero), t's and b's rows 0-11, w's rows 0-7 and its
+// turn in rows 12-14.
+template <int V0>
+CONI_EST_INLINE void productColumn(const double* phi, const double* z, double* q) {
+  constexpr int n = kErrorSize;
+  v4 acc[4] = {broadcast(0.0), broadcast(0.0), broadcast(0.0), broadcast(0.0)};
+  if constexpr (V0 < 2) {
+#pragma GCC unroll 6
+    for (int k = 0; k < 6; ++k) {
+      const v4 a = broadcast(z[k]);
+      for (int v = V0; v < 2; ++v) acc[v] += a * load(phi + n * k + 4 * v);
     }
-    for (int i = j; i < n; ++i) {
-      p[i + n * j] = column[i];
-      p[j + n * i] = column[i];
+  }
+  if constexpr (V0 < 3) {
+#pragma GCC unroll 6
+    for (int k = 6; k < 12; ++k) {
+      const v4 a = broadcast(z[k]);
+      for (int v = V0; v < 3; ++v) acc[v] += a * load(phi + n * k + 4 * v);
     }
+  }
+#pragma GCC unroll 3
+  for (int k = 12; k < n; ++k) {
+    const v4 a = broadcast(z[k]);
+    for (int v = V0; v < 2; ++v) acc[v] += a * load(phi + n * k + 4 * v);
+    acc[3] += a * kernels::loadTail(phi + n * k + 12);
+  }
+  for (int v = V0; v < 4; ++v) kernels::store(q + 4 * v, acc[v]);
+}
+
+// P = Phi P Phi' on the column-major arrays, for Phi with predictStep's structure (its
+// groups a = [p, v], t = dtheta, b, w = b_W):
+//   Phi = [Maa Mat Ca Wa; 0 Mtt 0 0; 0 0 I 0; 0 0 0 T]
+// (dtheta does not depend on p, v or the biases: those entries are exact zeros, and the
+// products skip them). Z = P Phi' first, column i = sum_k Phi(i, k) P(:, k) over the
+// nonzeros of Phi's row i; then P = Phi Z, of which the lower triangle is formed and
+// mirrored, so that P leaves exactly symmetric. At 15 x 15 Eigen's general product spends
+// more on packing than on the arithmetic.
+CONI_EST_INLINE void propagateCovarianceArraysBody(const double* phi, double* p) {
+  constexpr int n = kErrorSize, ld = 16;
+  alignas(32) double Z[n][ld];
+  for (int i = 0; i < 6; ++i) propagationColumn<0, n>(phi, p, i, Z[i]);
+  for (int i = 6; i < 9; ++i) propagationColumn<6, 9>(phi, p, i, Z[i]);
+  for (int i = 9; i < 12; ++i) {  // the identity rows: Z's column is P's
+    v4 column[4];
+    loadColumn(p + n * i, column);
+    for (int v = 0; v < 4; ++v) kernels::store(Z[i] + 4 * v, column[v]);
+  }
+  for (int i = 12; i < n; ++i) propagationColumn<12, n>(phi, p, i, Z[i]);
+  // Z(k, j) = Z[j][k]; the lower triangle of Phi Z, mirrored into P.
+  alignas(32) double Q[n][ld];
+#pragma GCC unroll 4
+  for (int j = 0; j < 4; ++j) productColumn<0>(phi, Z[j], Q[j]);
+#pragma GCC unroll 4
+  for (int j = 4; j < 8; ++j) productColumn<1>(phi, Z[j], Q[j]);
+#pragma GCC unroll 4
+  for (int j = 8; j < 12; ++j) productColumn<2>(phi, Z[j], Q[j]);
+#pragma GCC unroll 3
+  for (int j = 12; j < n; ++j) productColumn<3>(phi, Z[j], Q[j]);
+  mirrorLower(Q, p);
+}
+
+CONI_EST_VARIANTS(void, propagateCovarianceArrays, (const double* phi, double* p), (phi, p))
+
+// Columns [J0, J1) of X - Y K' from vector J0 / 4 (row 4 (J0 / 4)) down, into Q's columns.
+template <int M, int J0, int J1>
+CONI_EST_INLINE void lowerColumns(const double (*X)[16], const double (*Y)[16], const double (*Kt)[16], double (*Q)[16]) {
+  constexpr int v0 = J0 / 4;
+#pragma GCC unroll 4
+  for (int j = J0; j < J1; ++j) {
+    v4 acc[4];
+    for (int v = v0; v < 4; ++v) acc[v] = load(X[j] + 4 * v);
+#pragma GCC unroll 9
+    for (int m = 0; m < M; ++m) {
+      const v4 a = broadcast(Kt[m][j]);
+      for (int v = v0; v < 4; ++v) acc[v] -= a * load(Y[m] + 4 * v);
+    }
+    for (int v = v0; v < 4; ++v) kernels::store(Q[j] + 4 * v, acc[v]);
   }
 }
 
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(__AVX2__)
-__attribute__((target("avx2,fma"), noinline)) void propagateCovarianceAvx2Fma(const ErrorMatrix& Phi, ErrorMatrix& P) {
-  propagateCovarianceBody(Phi, P);
+// The error's components a measurement of M = 9 (p, v, dtheta) or M = 6 (p, dtheta) values
+// sees: H is these rows of the identity.
+template <int M>
+constexpr std::array<int, M> measuredComponents() {
+  if constexpr (M == 9) return {0, 1, 2, 3, 4, 5, 6, 7, 8};
+  else return {0, 1, 2, 6, 7, 8};
 }
-__attribute__((noinline)) void propagateCovarianceBaseline(const ErrorMatrix& Phi, ErrorMatrix& P) {
-  propagateCovarianceBody(Phi, P);
+
+// The Kalman update's covariance part on the arrays, for P exactly symmetric (H P is then
+// columns sel of P): S = H P H' + R by its Cholesky factor (false when S is not positive
+// definite or the innovation's squared Mahalanobis length y' S^-1 y is above gate), the gain
+// K' = S^-1 H P by substitutions on its rows, e = K y, and the Joseph form,
+// X = (I - K H) P = P - K H P, then P = X (I - K H)' + K R K' = X - (X H' - K R) K', of which
+// the lower triangle is formed and mirrored. Eigen's LLT solves of these shapes go through
+// its general triangular solver and GEMM.
+template <int M>
+CONI_EST_INLINE bool kalmanUpdateArraysBody(double* p, const double* y, const double* r2, double gate, double* e) {
+  constexpr int n = kErrorSize, ld = 16;
+  constexpr std::array<int, M> sel = measuredComponents<M>();
+  double L[M][M], inverse[M];  // S = L L', L lower; the inverses of its diagonal
+#pragma GCC unroll 9
+  for (int a = 0; a < M; ++a)
+#pragma GCC unroll 9
+    for (int b = 0; b <= a; ++b) L[a][b] = p[sel[a] + n * sel[b]] + (a == b ? r2[a] : 0.0);
+#pragma GCC unroll 9
+  for (int j = 0; j < M; ++j) {
+    double d = L[j][j];
+#pragma GCC unroll 9
+    for (int k = 0; k < j; ++k) d -= L[j][k] * L[j][k];
+    if (!(d > 0.0)) return false;
+    d = std::sqrt(d);
+    inverse[j] = 1.0 / d;
+    L[j][j] = d;
+#pragma GCC unroll 9
+    for (int i = j + 1; i < M; ++i) {
+      double x = L[i][j];
+#pragma GCC unroll 9
+      for (int k = 0; k < j; ++k) x -= L[i][k] * L[j][k];
+      L[i][j] = x * inverse[j];
+    }
+  }
+  double w[M];  // L^-1 y: its squared length is y' S^-1 y
+  double d2 = 0.0;
+#pragma GCC unroll 9
+  for (int a = 0; a < M; ++a) {
+    double x = y[a];
+#pragma GCC unroll 9
+    for (int k = 0; k < a; ++k) x -= L[a][k] * w[k];
+    w[a] = x * inverse[a];
+    d2 += w[a] * w[a];
+  }
+  if (!(d2 <= gate)) return false;
+  // K' = L'^-1 L^-1 H P, row m of it a column of K, by substitutions on its rows.
+  alignas(32) double Kt[M][ld];
+#pragma GCC unroll 9
+  for (int m = 0; m < M; ++m) {
+    v4 row[4];
+    loadColumn(p + n * sel[m], row);
+#pragma GCC unroll 9
+    for (int k = 0; k < m; ++k) {
+      const v4 a = broadcast(L[m][k]);
+      for (int v = 0; v < 4; ++v) row[v] -= a * load(Kt[k] + 4 * v);
+    }
+    for (int v = 0; v < 4; ++v) kernels::store(Kt[m] + 4 * v, row[v] * broadcast(inverse[m]));
+  }
+  v4 correction[4] = {broadcast(0.0), broadcast(0.0), broadcast(0.0), broadcast(0.0)};
+#pragma GCC unroll 9
+  for (int m = M - 1; m >= 0; --m) {
+    v4 row[4];
+    for (int v = 0; v < 4; ++v) row[v] = load(Kt[m] + 4 * v);
+#pragma GCC unroll 9
+    for (int k = m + 1; k < M; ++k) {
+      const v4 a = broadcast(L[k][m]);
+      for (int v = 0; v < 4; ++v) row[v] -= a * load(Kt[k] + 4 * v);
+    }
+    const v4 a = broadcast(y[m]);
+    for (int v = 0; v < 4; ++v) {
+      row[v] *= broadcast(inverse[m]);
+      kernels::store(Kt[m] + 4 * v, row[v]);
+      correction[v] += a * row[v];
+    }
+  }
+  alignas(32) double e_padded[ld];
+  for (int v = 0; v < 4; ++v) kernels::store(e_padded + 4 * v, correction[v]);
+  for (int i = 0; i < n; ++i) e[i] = e_padded[i];
+  // X = P - K H P, column j = P(:, j) - sum_m K(:, m) P(sel_m, j).
+  alignas(32) double X[n][ld];
+  for (int j = 0; j < n; ++j) {
+    v4 acc[4];
+    loadColumn(p + n * j, acc);
+#pragma GCC unroll 9
+    for (int m = 0; m < M; ++m) {
+      const v4 a = broadcast(p[sel[m] + n * j]);
+      for (int v = 0; v < 4; ++v) acc[v] -= a * load(Kt[m] + 4 * v);
+    }
+    for (int v = 0; v < 4; ++v) kernels::store(X[j] + 4 * v, acc[v]);
+  }
+  // Y = X H' - K R, column m = X(:, sel_m) - K(:, m) r2_m; P = X - Y K', column j from row j.
+  alignas(32) double Y[M][ld];
+#pragma GCC unroll 9
+  for (int m = 0; m < M; ++m)
+    for (int v = 0; v < 4; ++v)
+      kernels::store(Y[m] + 4 * v, load(X[sel[m]] + 4 * v) - broadcast(r2[m]) * load(Kt[m] + 4 * v));
+  alignas(32) double Q[n][ld];
+  lowerColumns<M, 0, 4>(X, Y, Kt, Q);
+  lowerColumns<M, 4, 8>(X, Y, Kt, Q);
+  lowerColumns<M, 8, 12>(X, Y, Kt, Q);
+  lowerColumns<M, 12, 15>(X, Y, Kt, Q);
+  mirrorLower(Q, p);
+  return true;
 }
-#else
-void propagateCovarianceAvx2Fma(const ErrorMatrix& Phi, ErrorMatrix& P) { propagateCovarianceBody(Phi, P); }
-void propagateCovarianceBaseline(const ErrorMatrix& Phi, ErrorMatrix& P) { propagateCovarianceBody(Phi, P); }
-#endif
+
+CONI_EST_INLINE bool kalmanUpdate9Body(double* p, const double* y, const double* r2, double gate, double* e) {
+  return kalmanUpdateArraysBody<9>(p, y, r2, gate, e);
+}
+CONI_EST_INLINE bool kalmanUpdate6Body(double* p, const double* y, const double* r2, double gate, double* e) {
+  return kalmanUpdateArraysBody<6>(p, y, r2, gate, e);
+}
+
+CONI_EST_VARIANTS(bool, kalmanUpdate9, (double* p, const double* y, const double* r2, double gate, double* e),
+                  (p, y, r2, gate, e))
+CONI_EST_VARIANTS(bool, kalmanUpdate6, (double* p, const double* y, const double* r2, double gate, double* e),
+                  (p, y, r2, gate, e))
+
+// Every entry of a 15 x 15 array finite: x - x is 0 for a finite x and NaN for an infinite or
+// NaN one, and sums of zeros stay 0. One pass without branches, where Eigen's allFinite
+// compares each value.
+CONI_EST_INLINE bool finiteArrayBody(const double* p) {
+  v4 acc[2] = {broadcast(0.0), broadcast(0.0)};
+#pragma GCC unroll 28
+  for (int i = 0; i < 56; ++i) {
+    const v4 a = load(p + 4 * i);
+    acc[i % 2] += a - a;
+  }
+  const v4 both = acc[0] + acc[1];
+  const double last = p[kErrorSize * kErrorSize - 1];
+  return (both[0] + both[1]) + (both[2] + both[3]) + (last - last) == 0.0;
+}
+
+CONI_EST_VARIANTS(bool, finiteArray, (const double* p), (p))
+
+// P = J P J' for J = I + E on the block (rows R, columns C), R and C groups of three (the same
+// or disjoint), P exactly symmetric in and out: J P changes rows R only, by E times rows C;
+// then (J P) J' columns R only, which outside rows R are the mirror of the rows just formed.
+// The block R x R is formed as (J P)_RR + (J P)_RC E' and its lower triangle mirrored.
+template <int R, int C>
+void transformBlock(ErrorMatrix& P, const Eigen::Matrix3d& E) {
+  double rows[3][kErrorSize];  // (J P)(R, :)
+#pragma GCC unroll 15
+  for (int j = 0; j < kErrorSize; ++j)
+    for (int a = 0; a < 3; ++a) rows[a][j] = P(R + a, j) + E(a, 0) * P(C, j) + E(a, 1) * P(C + 1, j) + E(a, 2) * P(C + 2, j);
+#pragma GCC unroll 15
+  for (int j = 0; j < kErrorSize; ++j) {
+    if (j >= R && j < R + 3) continue;
+    for (int a = 0; a < 3; ++a) P(R + a, j) = P(j, R + a) = rows[a][j];
+  }
+  for (int a = 0; a < 3; ++a)
+    for (int b = 0; b <= a; ++b)
+      P(R + a, R + b) = P(R + b, R + a) =
+          rows[a][R + b] + rows[a][C] * E(b, 0) + rows[a][C + 1] * E(b, 1) + rows[a][C + 2] * E(b, 2);
+}
 
 }  // namespace
 
-void propagateCovariance(const ErrorMatrix& Phi, ErrorMatrix& P) {
-  if (mpc::kernelIsa() == mpc::KernelIsa::kAvx2Fma) propagateCovarianceAvx2Fma(Phi, P);
-  else propagateCovarianceBaseline(Phi, P);
+void propagateCovariance(const ErrorMatrix& Phi, ErrorMatrix& P) { propagateCovarianceArrays(Phi.data(), P.data()); }
+
+bool kalmanUpdate(FilterState& s, ErrorMatrix& P, bool with_velocity, const Eigen::Matrix<double, 9, 1>& y,
+                  const Eigen::Matrix<double, 9, 1>& r2, double gate) {
+  ErrorVector e;
+  const bool updated = with_velocity ? kalmanUpdate9(P.data(), y.data(), r2.data(), gate, e.data())
+                                     : kalmanUpdate6(P.data(), y.data(), r2.data(), gate, e.data());
+  if (!updated) return false;
+  // The error is now about the corrected attitude: e' = G e, G = I - [dtheta / 2]x on its block.
+  transformBlock<6, 6>(P, -0.5 * skew(e.segment<3>(6)));
+  s = inject(s, e);
+  return true;
+}
+
+void followRateJump(FilterState& s, ErrorMatrix& P, const Eigen::Vector3d& jump) {
+  // v = R_NW (tdot_B - tdot_N) - Omega x p: a step in Omega is a step -jump x p in v, and
+  // the error's too: J = I + E with E = -[jump]x in the (v, p) block.
+  const Eigen::Vector3d p = s.x.segment<3>(0);
+  s.x.segment<3>(3) -= jump.cross(p);
+  transformBlock<3, 0>(P, -skew(jump));
+}
+
+bool finiteFilter(const FilterState& s, const ErrorMatrix& P) {
+  if (!finiteArray(P.data())) return false;
+  double sum = 0.0;
+  for (int i = 0; i < mpc::kStateSize; ++i) sum += s.x(i) - s.x(i);
+  for (int i = 0; i < 3; ++i) sum += (s.bias_N_mps2(i) - s.bias_N_mps2(i)) + (s.world_bias_N_mps2(i) - s.world_bias_N_mps2(i));
+  return sum == 0.0;
 }
 
 FilterState inject(const FilterState& state, const ErrorVector& e) {

@@ -5,10 +5,7 @@
 #include <cmath>
 #include <limits>
 
-#include <Eigen/Cholesky>
-
 #include "coni/common/rotation.hpp"
-#include "coni/mpc/kernel_isa.hpp"
 
 namespace coni::estimation {
 namespace {
@@ -29,98 +26,6 @@ const EstimatorConfig& validated(const EstimatorConfig& config, double forward_d
 
 double gateThreshold(int dof, double probability) {
   return probability >= 1.0 ? std::numeric_limits<double>::infinity() : chiSquareQuantile(dof, probability);
-}
-
-// C -= A B for A 15 x M (column-major) and B given by its entries b(m, j) = B[m * sm + j * sj]:
-// the Kalman update's two products, on the arrays (Eigen's coefficient-based product of
-// these shapes does not vectorise), built for AVX2+FMA and the baseline as
-// propagateCovariance is (mpc::kernelIsa() chooses).
-template <int M>
-__attribute__((always_inline)) inline void subtractProductBody(const double* A, const double* B, int sm, int sj, double* C) {
-  constexpr int n = kErrorSize;
-  for (int j = 0; j < n; ++j) {
-    double column[n];
-    for (int i = 0; i < n; ++i) column[i] = C[i + n * j];
-    for (int m = 0; m < M; ++m) {
-      const double b = B[m * sm + j * sj];
-#pragma GCC unroll 15
-      for (int i = 0; i < n; ++i) column[i] -= A[i + n * m] * b;
-    }
-    for (int i = 0; i < n; ++i) C[i + n * j] = column[i];
-  }
-}
-
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(__AVX2__)
-template <int M>
-__attribute__((target("avx2,fma"), noinline)) void subtractProductAvx2Fma(const double* A, const double* B, int sm, int sj, double* C) {
-  subtractProductBody<M>(A, B, sm, sj, C);
-}
-template <int M>
-__attribute__((noinline)) void subtractProductBaseline(const double* A, const double* B, int sm, int sj, double* C) {
-  subtractProductBody<M>(A, B, sm, sj, C);
-}
-#else
-template <int M>
-void subtractProductAvx2Fma(const double* A, const double* B, int sm, int sj, double* C) {
-  subtractProductBody<M>(A, B, sm, sj, C);
-}
-template <int M>
-void subtractProductBaseline(const double* A, const double* B, int sm, int sj, double* C) {
-  subtractProductBody<M>(A, B, sm, sj, C);
-}
-#endif
-
-template <int M>
-void subtractProduct(const double* A, const double* B, int sm, int sj, double* C) {
-  if (mpc::kernelIsa() == mpc::KernelIsa::kAvx2Fma) subtractProductAvx2Fma<M>(A, B, sm, sj, C);
-  else subtractProductBaseline<M>(A, B, sm, sj, C);
-}
-
-// One Kalman update of the error state with M measured components: H selects the error's
-// components `sel` (H = rows sel of the identity), which the products below use instead of
-// forming H (tests/reference/plain_estimator.cpp has the dense form they replace).
-template <int M>
-bool kalmanUpdate(FilterState& s, ErrorMatrix& P, const std::array<int, M>& sel, const Eigen::Matrix<double, M, 1>& y,
-                  const Eigen::Matrix<double, M, 1>& r2, double gate) {
-  using Square = Eigen::Matrix<double, M, M>;
-  Eigen::Matrix<double, kErrorSize, M> PHt;  // P H'
-  for (int m = 0; m < M; ++m) PHt.col(m) = P.col(sel[m]);
-  Square S;  // H P H' + R
-  for (int a = 0; a < M; ++a)
-    for (int b = 0; b < M; ++b) S(a, b) = PHt(sel[a], b);
-  S.diagonal() += r2;
-  const Eigen::LLT<Square> llt(S);
-  if (llt.info() != Eigen::Success) return false;
-  const double d2 = y.dot(llt.solve(y));  // the innovation's squared Mahalanobis length
-  if (!(d2 <= gate)) return false;
-  const Eigen::Matrix<double, kErrorSize, M> K = llt.solve(PHt.transpose()).transpose();
-  const ErrorVector e = K * y;
-  // Joseph form, (I - K H) P (I - K H)' + K R K': stays symmetric positive semi-definite
-  // under round-off. X = (I - K H) P = P - K (rows sel of P); then
-  // P = X (I - K H)' + K R K' = X - (Xs - K R) K', Xs the columns sel of X.
-  Eigen::Matrix<double, M, kErrorSize> HP;
-  for (int m = 0; m < M; ++m) HP.row(m) = P.row(sel[m]);
-  ErrorMatrix X = P;
-  subtractProduct<M>(K.data(), HP.data(), 1, M, X.data());
-  Eigen::Matrix<double, kErrorSize, M> Z;
-  for (int m = 0; m < M; ++m) Z.col(m) = X.col(sel[m]) - K.col(m) * r2(m);
-  P = X;
-  subtractProduct<M>(Z.data(), K.data(), kErrorSize, 1, P.data());
-  // The error is now about the corrected attitude: e' = G e, G = I - [dtheta / 2]x on its
-  // block: G P changes rows 6-8 only, (G P) G' columns 6-8 only.
-  const Eigen::Matrix3d E = -0.5 * skew(e.segment<3>(6));
-  const Eigen::Matrix<double, 3, kErrorSize> rows = E.lazyProduct(P.middleRows<3>(6));
-  P.middleRows<3>(6) += rows;
-  const Eigen::Matrix<double, kErrorSize, 3> cols = P.middleCols<3>(6).lazyProduct(E.transpose());
-  P.middleCols<3>(6) += cols;
-  P = 0.5 * (P + P.transpose()).eval();
-  s = inject(s, e);
-  return true;
-}
-
-// Every value of the filter finite (its state, both biases, the covariance).
-bool finiteState(const FilterState& s, const ErrorMatrix& P) {
-  return s.x.allFinite() && s.bias_N_mps2.allFinite() && s.world_bias_N_mps2.allFinite() && P.allFinite();
 }
 
 }  // namespace
@@ -204,7 +109,7 @@ void EstimatorConfig::visit(ConfigVisitor& v) {
           Range::openLow(kGravity_mps2, 1e4));
   v.field("max_rate_radps", max_rate_radps, "an IMU sample's |Omega| or a command's |w| beyond is invalid",
           Range::openLow(0.0, 1e3));
-  // About 1.3 kB a state: 10000 is 13 MB.
+  // About 4 kB a state (its covariance and its prior's): 10000 is 40 MB.
   v.field("imu_history", imu_history, "IMU samples (with their states) kept for roll-back", Range::closed(4, 10000));
   v.field("measurement_history", measurement_history, "measurements kept for re-fusion after a roll-back",
           Range::closed(2, 1000));
@@ -280,6 +185,7 @@ void RelativeStateEstimator::addImu(double stamp_s, const mpc::FrameMotion& imu)
   n.omega_filtered_N_radps = filtered.rate_N_radps;
   n.beta_filtered_N_radps2 = filtered.angular_accel_N_radps2;
   n.valid = false;
+  n.prior_valid = false;
   rebuild(std::max(0, node_count_ - 2));
 }
 
@@ -297,6 +203,8 @@ void RelativeStateEstimator::addCommand(double apply_s, const mpc::Command& comm
   } else {
     if (command_count_ == static_cast<int>(commands_.size())) {  // full: the oldest goes
       if (at == 0) return;  // older than everything kept
+      // A segment that saw it would now be predicted without it: no prior stands for that.
+      for (int i = 0; i < node_count_; ++i) node(i).prior_valid = false;
       std::move(commands_.begin() + 1, commands_.begin() + command_count_, commands_.begin());
       --command_count_;
       --at;
@@ -337,6 +245,10 @@ void RelativeStateEstimator::addMeasurement(double stamp_s, const mpc::RelativeS
       ++counts_.measurements_too_old;
       return;
     }
+    // The prior of the node after it fused it when it fell inside the segment (one stamped at
+    // a node is fused after its prior).
+    const int after = lastNodeBefore(measurements_[0].t_s) + 1;
+    if (after > 0 && after < node_count_ && node(after).t_s != measurements_[0].t_s) node(after).prior_valid = false;
     std::move(measurements_.begin() + 1, measurements_.begin() + measurement_count_, measurements_.begin());
     --measurement_count_;
     --at;
@@ -347,7 +259,10 @@ void RelativeStateEstimator::addMeasurement(double stamp_s, const mpc::RelativeS
   ++measurement_count_;
   // Newer than the newest IMU sample: it waits there and is fused when the IMU passes it.
   if (node_count_ == 0 || stamp_s > node(node_count_ - 1).t_s) return;
-  rebuild(std::max(0, lastNodeBefore(stamp_s)));
+  // Stamped at a node (IMU and localisation on one clock): what came before it is unchanged,
+  // and the roll-back starts from that node's prior.
+  const int from = std::max(0, lastNodeBefore(stamp_s));
+  rebuild(from, from + 1 < node_count_ && node(from + 1).t_s == stamp_s);
 }
 
 // ---- the filter -----------------------------------------------------------------------
@@ -431,23 +346,11 @@ void RelativeStateEstimator::predict(FilterState& s, ErrorMatrix& P, double t_fr
       P.block<3, 3>(6, 6).diagonal().array() += qw2 * h;
       P.block<3, 3>(9, 9).diagonal().array() += qb2 * h;
       P.block<3, 3>(12, 12).diagonal().array() += qbw2 * h;  // a walk in W: isotropic, the same in N
-      P = 0.5 * (P + P.transpose()).eval();
+      // P stays exactly symmetric: propagateCovariance mirrors its lower triangle, and the
+      // noise adds the same to both off-diagonal blocks.
     }
     t = next;
   }
-}
-
-void RelativeStateEstimator::followRateJump(FilterState& s, ErrorMatrix& P, const Eigen::Vector3d& jump) const {
-  // v = R_NW (tdot_B - tdot_N) - Omega x p: a step in Omega is a step -jump x p in v.
-  const Eigen::Vector3d p = s.x.segment<3>(0);
-  s.x.segment<3>(3) -= jump.cross(p);
-  // P = J P J' with J = I + E, E = -[jump]x in the (v, p) block: J P changes rows 3-5 only
-  // (by E times rows 0-2, which it leaves), then (J P) J' columns 3-5 only (by its columns 0-2).
-  const Eigen::Matrix3d E = -skew(jump);
-  const Eigen::Matrix<double, 3, kErrorSize> rows = E.lazyProduct(P.topRows<3>());
-  P.middleRows<3>(3) += rows;
-  const Eigen::Matrix<double, kErrorSize, 3> cols = P.leftCols<3>().lazyProduct(E.transpose());
-  P.middleCols<3>(3) += cols;
 }
 
 void RelativeStateEstimator::anchor(const Measurement& m, FilterState& s, ErrorMatrix& P) const {
@@ -475,13 +378,12 @@ bool RelativeStateEstimator::update(const Measurement& m, FilterState& s, ErrorM
     y << m.z.p_N_m - estimate.p_N_m, m.z.v_N_mps - estimate.v_N_mps, attitude;
     const double v2 = config_.velocity_sigma_mps * config_.velocity_sigma_mps;
     r2 << p2, p2, p2, v2, v2, v2, a2, a2, a2;
-    return kalmanUpdate<9>(s, P, {0, 1, 2, 3, 4, 5, 6, 7, 8}, y, r2,
-                           gate ? gate_with_velocity_ : std::numeric_limits<double>::infinity());
+    return kalmanUpdate(s, P, true, y, r2, gate ? gate_with_velocity_ : std::numeric_limits<double>::infinity());
   }
-  Eigen::Matrix<double, 6, 1> y, r2;
-  y << m.z.p_N_m - estimate.p_N_m, attitude;
-  r2 << p2, p2, p2, a2, a2, a2;
-  return kalmanUpdate<6>(s, P, {0, 1, 2, 6, 7, 8}, y, r2, gate ? gate_without_velocity_ : std::numeric_limits<double>::infinity());
+  Eigen::Matrix<double, 9, 1> y, r2;
+  y << m.z.p_N_m - estimate.p_N_m, attitude, Eigen::Vector3d::Zero();  // the last three unused
+  r2 << p2, p2, p2, a2, a2, a2, 0.0, 0.0, 0.0;
+  return kalmanUpdate(s, P, false, y, r2, gate ? gate_without_velocity_ : std::numeric_limits<double>::infinity());
 }
 
 void RelativeStateEstimator::fuse(Measurement& m, FilterState& s, ErrorMatrix& P, bool& valid) {
@@ -530,16 +432,17 @@ void RelativeStateEstimator::fuse(Measurement& m, FilterState& s, ErrorMatrix& P
 
 bool RelativeStateEstimator::sane(const FilterState& s, const ErrorMatrix& P) const {
   const double max_variance = config_.max_position_sigma_m * config_.max_position_sigma_m;
-  return finiteState(s, P) && s.x.segment<3>(0).norm() <= config_.max_range_m &&
+  return finiteFilter(s, P) && s.x.segment<3>(0).norm() <= config_.max_range_m &&
          s.x.segment<3>(3).norm() <= config_.max_speed_mps && P.diagonal().head<3>().maxCoeff() <= max_variance &&
          P.diagonal().minCoeff() >= -1e-12;
 }
 
-void RelativeStateEstimator::rebuild(int from) {
+void RelativeStateEstimator::rebuild(int from, bool from_prior) {
   Node& start = node(from);
   FilterState s = start.state;
   ErrorMatrix P = start.P;
   bool valid = start.valid;
+  from_prior = from_prior && valid;  // a start made below changes what the prior came from
   double t = start.t_s;
   // The measurements to fuse: those stamped after the start (and at it, while not yet started).
   int mi = 0;
@@ -555,18 +458,31 @@ void RelativeStateEstimator::rebuild(int from) {
   for (int j = from; j + 1 < node_count_; ++j) {
     Node& next = node(j + 1);
     const FrameLine line = segmentFrame(j);
-    for (; mi < measurement_count_ && measurements_[mi].t_s <= next.t_s; ++mi) {
-      Measurement& m = measurements_[mi];
-      if (valid) predict(s, P, t, m.t_s, line);
-      t = m.t_s;
-      fuse(m, s, P, valid);
+    if (j == from && from_prior && next.prior_valid) {
+      s = next.prior_state;
+      P = next.prior_P;
+      valid = true;
+      while (mi < measurement_count_ && measurements_[mi].t_s < next.t_s) ++mi;  // fused into the prior
+    } else {
+      for (; mi < measurement_count_ && measurements_[mi].t_s < next.t_s; ++mi) {
+        Measurement& m = measurements_[mi];
+        if (valid) predict(s, P, t, m.t_s, line);
+        t = m.t_s;
+        fuse(m, s, P, valid);
+      }
+      if (valid) predict(s, P, t, next.t_s, line);
+      next.prior_state = s;
+      next.prior_P = P;
+      next.prior_valid = valid;
     }
+    t = next.t_s;
+    for (; mi < measurement_count_ && measurements_[mi].t_s == next.t_s; ++mi) fuse(measurements_[mi], s, P, valid);
     if (valid) {
-      predict(s, P, t, next.t_s, line);
       const double dt = next.t_s - line.t0_s;
-      if (filtered_frame_) followRateJump(s, P, next.omega_filtered_N_radps - (line.omega0 + line.beta * dt));
+      // At the node the frame filter's Omega may jump (its correction): v follows.
+      if (filtered_frame_) estimation::followRateJump(s, P, next.omega_filtered_N_radps - (line.omega0 + line.beta * dt));
       if (!sane(s, P)) {
-        const bool finite_state = finiteState(s, P);
+        const bool finite_state = finiteFilter(s, P);
         reset(finite_state ? ResetReason::kDiverged : ResetReason::kNonFinite, next.t_s);
         return;
       }
@@ -582,7 +498,7 @@ void RelativeStateEstimator::reset(ResetReason reason, double t_s) {
   ++counts_.resets;
   counts_.last_reset = reason;
   counts_.last_reset_s = t_s;
-  for (int i = 0; i < node_count_; ++i) node(i).valid = false;
+  for (int i = 0; i < node_count_; ++i) node(i).valid = node(i).prior_valid = false;
   floor_s_ = std::max(floor_s_, t_s);
   int keep = 0;
   while (keep < measurement_count_ && measurements_[keep].t_s <= t_s) ++keep;
@@ -661,7 +577,7 @@ EstimatorOutput RelativeStateEstimator::estimate(double t_s) noexcept {
     if (k + 1 < node_count_) predict(s, P, node(k).t_s, t_end, segmentFrame(k));
   }
   if (!sane(s, P)) {
-    const bool finite_state = finiteState(s, P);
+    const bool finite_state = finiteFilter(s, P);
     reset(finite_state ? ResetReason::kDiverged : ResetReason::kNonFinite, newest.t_s);
     last_output_ = uninitialisedOutput(t_out);
     return last_output_;

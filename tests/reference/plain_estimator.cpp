@@ -1,6 +1,7 @@
 // The relative-state estimator before its covariance products used the transition's
 // structure: estimation/src/relative_state_estimator.cpp and predictStep of error_state.cpp
-// as they were, verbatim (tests/reference/plain_estimator.hpp).
+// as they were, verbatim (tests/reference/plain_estimator.hpp), and the update and the rate
+// jump as free functions for the kernels' tests.
 #include "plain_estimator.hpp"
 
 #include <algorithm>
@@ -103,6 +104,27 @@ bool finiteState(const FilterState& s, const ErrorMatrix& P) {
 }
 
 }  // namespace
+
+bool kalmanUpdate(FilterState& s, ErrorMatrix& P, bool with_velocity, const Eigen::Matrix<double, 9, 1>& y,
+                  const Eigen::Matrix<double, 9, 1>& r2, double gate) {
+  if (with_velocity) {
+    Eigen::Matrix<double, 9, kErrorSize> H = Eigen::Matrix<double, 9, kErrorSize>::Zero();
+    H.leftCols<9>().setIdentity();
+    return kalmanUpdate<9>(s, P, H, y, r2, gate);
+  }
+  Eigen::Matrix<double, 6, kErrorSize> H = Eigen::Matrix<double, 6, kErrorSize>::Zero();
+  H.block<3, 3>(0, 0).setIdentity();
+  H.block<3, 3>(3, 6).setIdentity();
+  return kalmanUpdate<6>(s, P, H, y.head<6>(), r2.head<6>(), gate);
+}
+
+void followRateJump(FilterState& s, ErrorMatrix& P, const Eigen::Vector3d& jump) {
+  const Eigen::Vector3d p = s.x.segment<3>(0);
+  s.x.segment<3>(3) -= jump.cross(p);
+  ErrorMatrix J = ErrorMatrix::Identity();
+  J.block<3, 3>(3, 0) = -skew(jump);
+  P = J * P * J.transpose();
+}
 
 RelativeStateEstimator::RelativeStateEstimator(const EstimatorConfig& config, double forward_delay_s,
                                                const Eigen::Vector3d& rotor_drag_B_per_s)

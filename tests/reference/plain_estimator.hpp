@@ -11,6 +11,13 @@ namespace coni::estimation::plain {
 FilterState predictStep(const FilterState& state, const mpc::InputVector& u, const mpc::FrameMotion& frame, double h_s,
                         ErrorMatrix* Phi = nullptr);
 
+// The Kalman update as the estimator makes it (H formed, the Joseph form and the attitude's
+// re-expression as dense products), for estimation::kalmanUpdate's arguments.
+bool kalmanUpdate(FilterState& s, ErrorMatrix& P, bool with_velocity, const Eigen::Matrix<double, 9, 1>& y,
+                  const Eigen::Matrix<double, 9, 1>& r2, double gate);
+// v and P following a step of Omega, P = J P J' with J formed.
+void followRateJump(FilterState& s, ErrorMatrix& P, const Eigen::Vector3d& jump);
+
 class RelativeStateEstimator {
  public:
   // The config is the filter's tuning; the two inputs beside it come from the loop it serves:

@@ -3,7 +3,8 @@
 // state (mpc's x = [p, v, q_NB], a specific-force bias b constant in N and one b_W constant
 // in W, both expressed in N), its 15-value error state e = [dp, dv, dtheta, db, db_W] with
 // q = q_hat (x) exp(dtheta) (the attitude error in B), one
-// prediction step with its transition matrix, the error's injection, and the gate's quantile.
+// prediction step with its transition matrix and the covariance's propagation, the Kalman
+// update, the error's injection, and the gate's quantile.
 #include <Eigen/Core>
 
 #include "coni/mpc/relative_model.hpp"
@@ -30,9 +31,26 @@ struct FilterState {
 FilterState predictStep(const FilterState& state, const mpc::InputVector& u, const mpc::FrameMotion& frame, double h_s,
                         ErrorMatrix* Phi = nullptr);
 
-// P = Phi P Phi' for a Phi as predictStep makes it (the bias rows the identity and the
-// turn of b_W), by its blocks: the same to round-off as the dense product.
+// P = Phi P Phi' for a Phi as predictStep makes it (dtheta independent of p, v and the
+// biases, the bias rows the identity and the turn of b_W), by its blocks: the same to
+// round-off as the dense product, and exactly symmetric.
 void propagateCovariance(const ErrorMatrix& Phi, ErrorMatrix& P);
+
+// One Kalman update by a measurement of p, v and the attitude (with_velocity; y and r2 the
+// innovation and its variances in that order) or of p and the attitude (the first six of y
+// and r2), in the Joseph form, the error then re-expressed about the corrected attitude.
+// P exactly symmetric in and out. False, changing nothing, when H P H' + R is not positive
+// definite or the innovation's squared Mahalanobis length is above gate.
+bool kalmanUpdate(FilterState& s, ErrorMatrix& P, bool with_velocity, const Eigen::Matrix<double, 9, 1>& y,
+                  const Eigen::Matrix<double, 9, 1>& r2, double gate);
+
+// A step `jump` in the frame's Omega: v = R_NW (tdot_B - tdot_N) - Omega x p follows by
+// -jump x p, and P by J P J', J the identity with -[jump]x in its (v, p) block. P exactly
+// symmetric in and out.
+void followRateJump(FilterState& s, ErrorMatrix& P, const Eigen::Vector3d& jump);
+
+// Every value of the filter finite: its state, both biases, the covariance.
+bool finiteFilter(const FilterState& s, const ErrorMatrix& P);
 
 // state (+) e: p, v, b, b_W added, q_hat (x) exp(dtheta), renormalised.
 FilterState inject(const FilterState& state, const ErrorVector& e);

@@ -124,6 +124,12 @@ class RelativeStateEstimator {
     FilterState state;
     ErrorMatrix P;
     bool valid;
+    // The prediction to this stamp from the node before, before the measurements stamped at
+    // it are fused and the frame's jump: a late measurement stamped at this node restarts
+    // here instead of predicting the segment again (the same computation, the same result).
+    FilterState prior_state;
+    ErrorMatrix prior_P;
+    bool prior_valid;  // computed from the node before as it now is (and the filter started there)
   };
   struct Measurement {
     double t_s;
@@ -147,14 +153,14 @@ class RelativeStateEstimator {
   FrameLine segmentFrame(int j) const;        // between node j and j + 1
   FrameLine extrapolationFrame() const;       // past the newest node
   void predict(FilterState& s, ErrorMatrix& P, double t_from, double t_to, const FrameLine& frame) const;
-  // At node j + 1 the frame's Omega may jump (the frame filter's correction): v follows.
-  void followRateJump(FilterState& s, ErrorMatrix& P, const Eigen::Vector3d& jump) const;
   // Fuses (or re-fuses, by its recorded decision) a measurement into (s, P); starts an invalid filter.
   void fuse(Measurement& m, FilterState& s, ErrorMatrix& P, bool& valid);
   bool update(const Measurement& m, FilterState& s, ErrorMatrix& P, bool gate) const;
   void anchor(const Measurement& m, FilterState& s, ErrorMatrix& P) const;
   bool sane(const FilterState& s, const ErrorMatrix& P) const;
-  void rebuild(int from);                     // recompute every node after `from`
+  // Recomputes every node after `from`; with from_prior, node from + 1 from its prior (valid
+  // only when nothing stamped before it changed).
+  void rebuild(int from, bool from_prior = false);
   int lastNodeBefore(double t_s) const;       // the newest node with t < t_s, -1 when none
   void reset(ResetReason reason, double t_s);  // every node invalid; the next measurement restarts
   void dropOldestNode();

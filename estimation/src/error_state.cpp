@@ -304,25 +304,45 @@ CONI_EST_INLINE bool finiteArrayBody(const double* p) {
 CONI_EST_VARIANTS(bool, finiteArray, (const double* p), (p))
 
 // P = J P J' for J = I + E on the block (rows R, columns C), R and C groups of three (the same
-// or disjoint), P exactly symmetric in and out: J P changes rows R only, by E times rows C;
-// then (J P) J' columns R only, which outside rows R are the mirror of the rows just formed.
-// The block R x R is formed as (J P)_RR + (J P)_RC E' and its lower triangle mirrored.
+// or disjoint), P exactly symmetric in and out: J P changes rows R only, by E times rows C,
+// which are columns R and C (P symmetric): four-double vectors. (J P) J' then changes
+// columns R only, outside rows R the mirror of the rows just formed; the block R x R is
+// formed as (J P)_RR + (J P)_RC E' and its lower triangle mirrored. E column-major.
 template <int R, int C>
-void transformBlock(ErrorMatrix& P, const Eigen::Matrix3d& E) {
-  double rows[3][kErrorSize];  // (J P)(R, :)
-#pragma GCC unroll 15
-  for (int j = 0; j < kErrorSize; ++j)
-    for (int a = 0; a < 3; ++a) rows[a][j] = P(R + a, j) + E(a, 0) * P(C, j) + E(a, 1) * P(C + 1, j) + E(a, 2) * P(C + 2, j);
-#pragma GCC unroll 15
-  for (int j = 0; j < kErrorSize; ++j) {
-    if (j >= R && j < R + 3) continue;
-    for (int a = 0; a < 3; ++a) P(R + a, j) = P(j, R + a) = rows[a][j];
+CONI_EST_INLINE void transformBlockBody(double* p, const double* E) {
+  constexpr int n = kErrorSize;
+  v4 from[3][4];
+  for (int c = 0; c < 3; ++c) loadColumn(p + n * (C + c), from[c]);
+  alignas(32) double rows[3][16];  // (J P)(R + a, :)
+  for (int a = 0; a < 3; ++a) {
+    v4 acc[4];
+    loadColumn(p + n * (R + a), acc);
+    for (int c = 0; c < 3; ++c) {
+      const v4 e = broadcast(E[a + 3 * c]);
+      for (int v = 0; v < 4; ++v) acc[v] += e * from[c][v];
+    }
+    for (int v = 0; v < 4; ++v) kernels::store(rows[a] + 4 * v, acc[v]);
   }
+  double block[3][3];
   for (int a = 0; a < 3; ++a)
     for (int b = 0; b <= a; ++b)
-      P(R + a, R + b) = P(R + b, R + a) =
-          rows[a][R + b] + rows[a][C] * E(b, 0) + rows[a][C + 1] * E(b, 1) + rows[a][C + 2] * E(b, 2);
+      block[a][b] = rows[a][R + b] + rows[a][C] * E[b] + rows[a][C + 1] * E[b + 3] + rows[a][C + 2] * E[b + 6];
+  for (int a = 0; a < 3; ++a) {
+    double* column = p + n * (R + a);
+    for (int v = 0; v < 3; ++v) kernels::store(column + 4 * v, load(rows[a] + 4 * v));
+    kernels::storeTail(column + 12, load(rows[a] + 12));
+#pragma GCC unroll 15
+    for (int j = 0; j < n; ++j)
+      if (j < R || j >= R + 3) p[R + a + n * j] = rows[a][j];
+  }
+  for (int a = 0; a < 3; ++a)
+    for (int b = 0; b <= a; ++b) p[R + a + n * (R + b)] = p[R + b + n * (R + a)] = block[a][b];
 }
+
+CONI_EST_INLINE void rateJumpBlockBody(double* p, const double* E) { transformBlockBody<3, 0>(p, E); }
+CONI_EST_INLINE void attitudeBlockBody(double* p, const double* E) { transformBlockBody<6, 6>(p, E); }
+CONI_EST_VARIANTS(void, rateJumpBlock, (double* p, const double* E), (p, E))
+CONI_EST_VARIANTS(void, attitudeBlock, (double* p, const double* E), (p, E))
 
 }  // namespace
 
@@ -335,7 +355,8 @@ bool kalmanUpdate(FilterState& s, ErrorMatrix& P, bool with_velocity, const Eige
                                      : kalmanUpdate6(P.data(), y.data(), r2.data(), gate, e.data());
   if (!updated) return false;
   // The error is now about the corrected attitude: e' = G e, G = I - [dtheta / 2]x on its block.
-  transformBlock<6, 6>(P, -0.5 * skew(e.segment<3>(6)));
+  const Eigen::Matrix3d E = -0.5 * skew(e.segment<3>(6));
+  attitudeBlock(P.data(), E.data());
   s = inject(s, e);
   return true;
 }
@@ -345,7 +366,8 @@ void followRateJump(FilterState& s, ErrorMatrix& P, const Eigen::Vector3d& jump)
   // the error's too: J = I + E with E = -[jump]x in the (v, p) block.
   const Eigen::Vector3d p = s.x.segment<3>(0);
   s.x.segment<3>(3) -= jump.cross(p);
-  transformBlock<3, 0>(P, -skew(jump));
+  const Eigen::Matrix3d E = -skew(jump);
+  rateJumpBlock(P.data(), E.data());
 }
 
 bool finiteFilter(const FilterState& s, const ErrorMatrix& P) {

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstring>
 #include <limits>
 
 #include "coni/common/rotation.hpp"
@@ -23,6 +24,11 @@ const EstimatorConfig& validated(const EstimatorConfig& config, double forward_d
   requireEach(rotor_drag_B_per_s, 0.0, 2.0, "rotor drag", "in [0, 2] 1/s on each axis");
   return config;
 }
+
+// A covariance copied as bytes: the C library's copy moves whole vector registers, where
+// Eigen's assignment of a 15 x 15 (16-byte alignment in the baseline build) moves two
+// doubles an instruction.
+void copyCovariance(const ErrorMatrix& from, ErrorMatrix& to) { std::memcpy(to.data(), from.data(), sizeof(ErrorMatrix)); }
 
 double gateThreshold(int dof, double probability) {
   return probability >= 1.0 ? std::numeric_limits<double>::infinity() : chiSquareQuantile(dof, probability);
@@ -440,7 +446,8 @@ bool RelativeStateEstimator::sane(const FilterState& s, const ErrorMatrix& P) co
 void RelativeStateEstimator::rebuild(int from, bool from_prior) {
   Node& start = node(from);
   FilterState s = start.state;
-  ErrorMatrix P = start.P;
+  ErrorMatrix P;
+  copyCovariance(start.P, P);
   bool valid = start.valid;
   from_prior = from_prior && valid;  // a start made below changes what the prior came from
   double t = start.t_s;
@@ -451,7 +458,7 @@ void RelativeStateEstimator::rebuild(int from, bool from_prior) {
     for (; mi < measurement_count_ && measurements_[mi].t_s == t; ++mi) fuse(measurements_[mi], s, P, valid);
     if (valid) {
       start.state = s;
-      start.P = P;
+      copyCovariance(P, start.P);
       start.valid = true;
     }
   }
@@ -460,7 +467,7 @@ void RelativeStateEstimator::rebuild(int from, bool from_prior) {
     const FrameLine line = segmentFrame(j);
     if (j == from && from_prior && next.prior_valid) {
       s = next.prior_state;
-      P = next.prior_P;
+      copyCovariance(next.prior_P, P);
       valid = true;
       while (mi < measurement_count_ && measurements_[mi].t_s < next.t_s) ++mi;  // fused into the prior
     } else {
@@ -472,7 +479,7 @@ void RelativeStateEstimator::rebuild(int from, bool from_prior) {
       }
       if (valid) predict(s, P, t, next.t_s, line);
       next.prior_state = s;
-      next.prior_P = P;
+      copyCovariance(P, next.prior_P);
       next.prior_valid = valid;
     }
     t = next.t_s;
@@ -489,7 +496,7 @@ void RelativeStateEstimator::rebuild(int from, bool from_prior) {
     }
     t = next.t_s;
     next.state = s;
-    next.P = P;
+    copyCovariance(P, next.P);
     next.valid = valid;
   }
 }
@@ -560,7 +567,7 @@ EstimatorOutput RelativeStateEstimator::estimate(double t_s) noexcept {
     stale = t_out - newest.t_s > config_.max_extrapolation_s;
     if (stale) t_end = newest.t_s + config_.max_extrapolation_s;
     s = newest.state;
-    P = newest.P;
+    copyCovariance(newest.P, P);
     predict(s, P, newest.t_s, t_end, extrapolationFrame());
   } else {
     // Before the newest sample (an IMU stamped ahead of the clock): predicted from the node
@@ -573,7 +580,7 @@ EstimatorOutput RelativeStateEstimator::estimate(double t_s) noexcept {
       t_end = node(k).t_s;
     }
     s = node(k).state;
-    P = node(k).P;
+    copyCovariance(node(k).P, P);
     if (k + 1 < node_count_) predict(s, P, node(k).t_s, t_end, segmentFrame(k));
   }
   if (!sane(s, P)) {

@@ -664,5 +664,51 @@ TEST(Estimator, ModelledRotorDragLeavesTheBiasOnlyTheTargetsOwnMotion) {
   EXPECT_LT(rms(e_with.estimate_v), rms(e_without.estimate_v));
 }
 
+TEST(Estimator, AVelocityGivenAsTheWorldDifferenceStartsOffByOmegaCrossPAndIsRejected) {
+  // v is dp/dt in N. Given instead as R_NW (tdot_B - tdot_N) = v + Omega x p, the mistake a
+  // hand-fed default preset made (its estimate jumped by -1.4 m/s at the first fused
+  // measurement), a single measurement looks plausible: the filter starts Omega x p off,
+  // 1.42 m/s at p = (-2, 0, 2) on a target yawing at 0.71 rad/s, and then rejects what
+  // follows. Given as dp/dt, it starts on the truth and rejects nothing. The truth is the
+  // relative model itself (hover thrust over a target turning in place), measured without
+  // noise 50 ms late at 100 Hz, IMU at 200 Hz.
+  mpc::FrameMotion frame;
+  frame.specific_force_N_mps2 = {0.0, 0.0, kGravity_mps2};
+  frame.rate_N_radps = {0.0, 0.0, 0.71};
+  const mpc::Command hover;
+  for (const bool world_difference : {false, true}) {
+    RelativeStateEstimator estimator(EstimatorConfig{});
+    mpc::RelativeState start;
+    start.p_N_m = {-2.0, 0.0, 2.0};
+    std::vector<mpc::StateVector> truth{start.toVector()};
+    double first_error_mps = -1.0;
+    for (int k = 0; k <= 400; ++k) {  // 2 s of 5 ms
+      const double t = 0.005 * k;
+      estimator.addImu(t, frame);
+      estimator.addCommand(t, hover);
+      if (k % 2 == 0 && k >= 10) {
+        mpc::RelativeState measured = mpc::RelativeState::fromVector(truth[k - 10]);
+        if (world_difference) measured.v_N_mps += frame.rate_N_radps.cross(measured.p_N_m);
+        estimator.addMeasurement(0.005 * (k - 10), measured, true);
+        if (first_error_mps < 0.0)
+          first_error_mps = (estimator.estimate(t).state.v_N_mps - truth[k].segment<3>(3)).norm();
+      }
+      truth.push_back(mpc::discreteStep(truth.back(), hover.toVector(), frame, 0.005, 1));
+    }
+    const EstimatorCounts& counts = estimator.counts();
+    SCOPED_TRACE(world_difference ? "v + Omega x p" : "dp/dt");
+    std::printf("velocity as %s: first fused |v - v_true| %.3g m/s, %ld rejected, %ld resets in 2 s\n",
+                world_difference ? "v + Omega x p" : "dp/dt", first_error_mps, counts.measurements_rejected, counts.resets);
+    if (world_difference) {
+      EXPECT_NEAR(first_error_mps, 2.0 * 0.71, 0.05);  // |Omega x p|, moved little over 50 ms
+      EXPECT_GT(counts.measurements_rejected, 10);
+    } else {
+      EXPECT_LT(first_error_mps, 1e-6);  // the same model: round-off over 50 ms of prediction
+      EXPECT_EQ(counts.measurements_rejected, 0);
+      EXPECT_EQ(counts.resets, 0);
+    }
+  }
+}
+
 }  // namespace
 }  // namespace coni::estimation

@@ -106,6 +106,10 @@ class RelativeStateEstimator {
   // The command the controller sent, stamped with the time it takes effect.
   void addCommand(double apply_s, const mpc::Command& command) noexcept;
   // A relative measurement, stamped with the time it describes; its velocity ignored unless has_velocity.
+  // The velocity is dp/dt taken in N (docs/conventions.md), not R_NW (tdot_B - tdot_N): on a
+  // turning target the two differ by Omega x p (1.4 m/s at 2 m and 0.71 rad/s), which no
+  // single measurement shows; the filter then starts on the wrong velocity and the gate rejects
+  // what follows in streaks, each ending in a re-anchor.
   void addMeasurement(double stamp_s, const mpc::RelativeState& measured, bool has_velocity) noexcept;
   // The same, stamped on arrival minus the configured latency.
   void addImuReceived(double received_s, const mpc::FrameMotion& imu) noexcept;

@@ -13,8 +13,8 @@ FilterState predictStep(const FilterState& state, const mpc::InputVector& u, con
                         ErrorMatrix* Phi) {
   // b_W turns with W as seen from N: over the step, the rotation by -Omega h (Omega at mid-step).
   const Eigen::Vector3d omega_mid = frame.rate_N_radps + 0.5 * h_s * frame.angular_accel_N_radps2;
-  const Eigen::Matrix3d turn = quaternionFromRotationVector(-h_s * omega_mid).toRotationMatrix();
   const Eigen::Matrix3d half_turn = quaternionFromRotationVector(-0.5 * h_s * omega_mid).toRotationMatrix();
+  const Eigen::Matrix3d turn = half_turn * half_turn;  // the same rotation's square: one sine and cosine fewer
   mpc::FrameMotion biased = frame;
   biased.specific_force_N_mps2 -= state.bias_N_mps2 + half_turn * state.world_bias_N_mps2;  // v_dot = ... - (f_measured - b)
   mpc::StateJacobian A;
@@ -32,13 +32,18 @@ FilterState predictStep(const FilterState& state, const mpc::InputVector& u, con
     const Eigen::Vector4d q = next.x.segment<4>(6);
     const Eigen::Matrix<double, 3, 4> out_q =
         (2.0 / q_norm) * quaternionLeftMatrix(Eigen::Vector4d(q(0), -q(1), -q(2), -q(3))).bottomRows<3>();
+    // A's q rows are zero in the p and v columns (q's motion does not depend on them): so
+    // are outA's.
     Eigen::Matrix<double, 9, mpc::kStateSize> outA;
     outA.topRows<6>() = A.topRows<6>();
-    outA.bottomRows<3>().noalias() = out_q.lazyProduct(A.bottomRows<4>());
+    outA.bottomLeftCorner<3, 6>().setZero();
+    outA.bottomRightCorner<3, 4>().noalias() = out_q.lazyProduct(A.bottomRightCorner<4, 4>());
     Eigen::Matrix<double, 9, 9> M;
     M.leftCols<6>() = outA.leftCols<6>();
     M.rightCols<3>().noalias() = outA.rightCols<4>().lazyProduct(in_q);
-    Phi->setZero();
+    Phi->bottomLeftCorner<6, 9>().setZero();  // the rest is written below
+    Phi->block<3, 3>(9, 12).setZero();
+    Phi->block<3, 3>(12, 9).setZero();
     Phi->topLeftCorner<9, 9>() = M;
     // The bias acts as a constant acceleration: int_0^h Phi(h, s) E_v ds by the trapezoid rule.
     Phi->block<9, 3>(0, 9) = 0.5 * h_s * M.middleCols<3>(3);

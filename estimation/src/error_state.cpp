@@ -72,16 +72,14 @@ CONI_EST_INLINE void mirrorLower(const double (*Q)[16], double* p) {
     for (int i = j; i < kErrorSize; ++i) p[i + kErrorSize * j] = p[j + kErrorSize * i] = Q[j][i];
 }
 
-// Z's column i: sum over k in [K0, K1) of Phi(i, k) P(:, k).
+// Z's column i: sum over k in [K0, K1) of Phi(i, k) P(:, k), P's columns padded to 16 rows.
 template <int K0, int K1>
-CONI_EST_INLINE void propagationColumn(const double* phi, const double* p, int i, double* z) {
+CONI_EST_INLINE void propagationColumn(const double* phi, const double (*padded)[16], int i, double* z) {
   v4 acc[4] = {broadcast(0.0), broadcast(0.0), broadcast(0.0), broadcast(0.0)};
-  v4 column[4];
 #pragma GCC unroll 15
   for (int k = K0; k < K1; ++k) {
     const v4 a = broadcast(phi[i + kErrorSize * k]);
-    loadColumn(p + kErrorSize * k, column);
-    for (int v = 0; v < 4; ++v) acc[v] += a * column[v];
+    for (int v = 0; v < 4; ++v) acc[v] += a * load(padded[k] + 4 * v);
   }
   for (int v = 0; v < 4; ++v) kernels::store(z + 4 * v, acc[v]);
 }
@@ -90,7 +88,7 @@ CONI_EST_INLINE void propagationColumn(const double* phi, const double* p, int i
 // are not zero, a's rows 0-7 (rows 6, 7 zero), t's and b's rows 0-11, w's rows 0-7 and its
 // turn in rows 12-14.
 template <int V0>
-CONI_EST_INLINE void productColumn(const double* phi, const double* z, double* q) {
+CONI_EST_INLINE void productColumn(const double* phi, const double (*turn)[4], const double* z, double* q) {
   constexpr int n = kErrorSize;
   v4 acc[4] = {broadcast(0.0), broadcast(0.0), broadcast(0.0), broadcast(0.0)};
   if constexpr (V0 < 2) {
@@ -111,7 +109,7 @@ CONI_EST_INLINE void productColumn(const double* phi, const double* z, double* q
   for (int k = 12; k < n; ++k) {
     const v4 a = broadcast(z[k]);
     for (int v = V0; v < 2; ++v) acc[v] += a * load(phi + n * k + 4 * v);
-    acc[3] += a * kernels::loadTail(phi + n * k + 12);
+    acc[3] += a * load(turn[k - 12]);
   }
   for (int v = V0; v < 4; ++v) kernels::store(q + 4 * v, acc[v]);
 }
@@ -126,25 +124,33 @@ CONI_EST_INLINE void productColumn(const double* phi, const double* z, double* q
 // more on packing than on the arithmetic.
 CONI_EST_INLINE void propagateCovarianceArraysBody(const double* phi, double* p) {
   constexpr int n = kErrorSize, ld = 16;
-  alignas(32) double Z[n][ld];
-  for (int i = 0; i < 6; ++i) propagationColumn<0, n>(phi, p, i, Z[i]);
-  for (int i = 6; i < 9; ++i) propagationColumn<6, 9>(phi, p, i, Z[i]);
-  for (int i = 9; i < 12; ++i) {  // the identity rows: Z's column is P's
+  // P's columns padded to whole vectors once, for the twelve reads of each below.
+  alignas(32) double padded[n][ld];
+#pragma GCC unroll 15
+  for (int k = 0; k < n; ++k) {
     v4 column[4];
-    loadColumn(p + n * i, column);
-    for (int v = 0; v < 4; ++v) kernels::store(Z[i] + 4 * v, column[v]);
+    loadColumn(p + n * k, column);
+    for (int v = 0; v < 4; ++v) kernels::store(padded[k] + 4 * v, column[v]);
   }
-  for (int i = 12; i < n; ++i) propagationColumn<12, n>(phi, p, i, Z[i]);
-  // Z(k, j) = Z[j][k]; the lower triangle of Phi Z, mirrored into P.
+  alignas(32) double Z[n][ld];
+  for (int i = 0; i < 6; ++i) propagationColumn<0, n>(phi, padded, i, Z[i]);
+  for (int i = 6; i < 9; ++i) propagationColumn<6, 9>(phi, padded, i, Z[i]);
+  for (int i = 9; i < 12; ++i)  // the identity rows: Z's column is P's
+    for (int v = 0; v < 4; ++v) kernels::store(Z[i] + 4 * v, load(padded[i] + 4 * v));
+  for (int i = 12; i < n; ++i) propagationColumn<12, n>(phi, padded, i, Z[i]);
+  // Z(k, j) = Z[j][k]; the lower triangle of Phi Z, mirrored into P. The turn's columns
+  // (rows 12-14 of Phi's last three) padded once for their fifteen reads.
+  alignas(32) double turn[3][4];
+  for (int c = 0; c < 3; ++c) kernels::store(turn[c], kernels::loadTail(phi + n * (12 + c) + 12));
   alignas(32) double Q[n][ld];
 #pragma GCC unroll 4
-  for (int j = 0; j < 4; ++j) productColumn<0>(phi, Z[j], Q[j]);
+  for (int j = 0; j < 4; ++j) productColumn<0>(phi, turn, Z[j], Q[j]);
 #pragma GCC unroll 4
-  for (int j = 4; j < 8; ++j) productColumn<1>(phi, Z[j], Q[j]);
+  for (int j = 4; j < 8; ++j) productColumn<1>(phi, turn, Z[j], Q[j]);
 #pragma GCC unroll 4
-  for (int j = 8; j < 12; ++j) productColumn<2>(phi, Z[j], Q[j]);
+  for (int j = 8; j < 12; ++j) productColumn<2>(phi, turn, Z[j], Q[j]);
 #pragma GCC unroll 3
-  for (int j = 12; j < n; ++j) productColumn<3>(phi, Z[j], Q[j]);
+  for (int j = 12; j < n; ++j) productColumn<3>(phi, turn, Z[j], Q[j]);
   mirrorLower(Q, p);
 }
 

@@ -20,8 +20,12 @@ endif()
 # for libFuzzer's coverage and adds the fuzz/ targets); CONI_SANITIZE alone works with gcc too.
 option(CONI_SANITIZE "build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(CONI_FUZZ "build the libFuzzer targets of fuzz/ (clang; implies CONI_SANITIZE)" OFF)
+# UBSan's pointer-overflow check is left out: it reports pointer arithmetic that wraps the
+# address space, which ASan's check of every access covers for any pointer that is used, and
+# with ASan it cost clang 3 to 4 times the compile of the vector kernels (riccati_qp.cpp: 151 s
+# of CPU, 47 s without it, 7 s unsanitised) and 11 to 14 % elsewhere.
 if(CONI_SANITIZE OR CONI_FUZZ)
-  set(coni_sanitizers -fsanitize=address,undefined -fno-sanitize-recover=undefined)
+  set(coni_sanitizers -fsanitize=address,undefined -fno-sanitize=pointer-overflow -fno-sanitize-recover=undefined)
   add_compile_options(${coni_sanitizers} -fno-omit-frame-pointer)
   add_link_options(${coni_sanitizers})
 endif()
@@ -127,6 +131,17 @@ function(coni_add_library name)
   install(TARGETS coni_${name} EXPORT coniTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
           LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
   install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+endfunction()
+
+# coni_precompile_headers(TARGET [HEADER ...]): Eigen and the standard headers most sources
+# include, plus HEADER ..., parsed once for all of TARGET's sources instead of once a source.
+# For the targets of many sources whose compile is mostly parsing (measured at -O3: CLI11 alone
+# is 10 s of CPU a command file, Eigen and the standard library 4 to 7 s a source); with 2
+# cores in CI, every second of parsing repeated across files is half a second of the run.
+function(coni_precompile_headers target)
+  target_precompile_headers(${target} PRIVATE
+    <Eigen/Dense> <algorithm> <cmath> <cstdint> <cstdio> <filesystem> <functional> <limits> <map>
+    <memory> <optional> <set> <sstream> <string> <vector> ${ARGN})
 endfunction()
 
 # coni_embed_texts(HEADER PREFIX DIRECTORY NAMES name ... | FILES file ...): files of DIRECTORY,

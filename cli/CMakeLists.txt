@@ -21,6 +21,8 @@ add_executable(coni
   vehicle_sim_command.cpp
   export_command.cpp
   flight_inputs.cpp)
+# CLI11 is headers only: parsing it is half of a command file's compile (10 s of CPU at -O3).
+coni_precompile_headers(coni <CLI/CLI.hpp>)
 target_link_libraries(coni PRIVATE coni_command_line coni_runtime coni_vehicle_sim coni_export coni_study coni_sim coni_trajectories coni_geometry coni_playback)
 # Where the shipped specs are found: beside an installed coni (bin/../share/coni), else the source tree.
 file(RELATIVE_PATH coni_data_from_bin ${CMAKE_INSTALL_FULL_BINDIR} ${CMAKE_INSTALL_PREFIX}/${CONI_INSTALL_DATADIR})

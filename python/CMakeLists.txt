@@ -14,6 +14,8 @@ pybind11_add_module(coni_python MODULE NO_EXTRAS
   src/module.cpp src/errors.cpp src/flight.cpp src/reference.cpp src/onboard.cpp src/sweep.cpp)
 set_target_properties(coni_python PROPERTIES OUTPUT_NAME _coni LIBRARY_OUTPUT_DIRECTORY ${package_dir})
 target_include_directories(coni_python PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+# pybind11 is headers only, and templates: parsed once for the six binding files.
+coni_precompile_headers(coni_python <pybind11/pybind11.h> <pybind11/numpy.h> <pybind11/stl.h> <pybind11/eigen.h> <pybind11/stl/filesystem.h>)
 target_link_libraries(coni_python PRIVATE coni_study coni_playback coni_sim coni_trajectories coni_geometry coni_onboard coni_common)
 
 # The package's Python files beside the extension, copied when they change.

@@ -8,3 +8,4 @@ coni_add_library(sim
           src/flight_judge.cpp src/flight_metrics.cpp src/flight_rules.cpp src/run_report.cpp
   PUBLIC_DEPS coni_onboard coni_vehicles coni_mpc coni_geometry coni_common)
 target_include_directories(coni_sim PRIVATE "$<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>")
+coni_precompile_headers(coni_sim <deque>)

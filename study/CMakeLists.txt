@@ -9,4 +9,5 @@ coni_add_library(study
   SOURCES src/sweep_spec.cpp src/results.cpp src/sweep.cpp src/report.cpp src/report_layout.cpp src/paper_table.cpp src/single_flight.cpp
   PUBLIC_DEPS coni_sim coni_common
   PRIVATE_DEPS coni_trajectories)
+coni_precompile_headers(coni_study)
 target_include_directories(coni_study PRIVATE "$<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>")

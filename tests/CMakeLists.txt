@@ -94,10 +94,7 @@ target_compile_definitions(coni_tests PRIVATE CONI_SOURCE_DIR="${PROJECT_SOURCE_
 # The headers nearly every test file includes, parsed once for all of them: without this,
 # parsing them is about a third of a test file's compile time (measured: 1.5 to 4.5 s of CPU
 # of 8 to 11 s per file at -O3), in the release tree and again in the sanitizer tree.
-target_precompile_headers(coni_tests PRIVATE
-  <gtest/gtest.h> <Eigen/Dense>
-  <algorithm> <cmath> <cstdio> <cstring> <filesystem> <fstream> <functional> <limits> <map>
-  <numbers> <random> <sstream> <string> <vector>)
+coni_precompile_headers(coni_tests <gtest/gtest.h> <cstring> <fstream> <numbers> <random>)
 gtest_discover_tests(coni_tests DISCOVERY_TIMEOUT 60)
 
 # The command line as a user meets it: exit codes, one-line errors, --json.

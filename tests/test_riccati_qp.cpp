@@ -17,6 +17,7 @@
 #if CONI_TESTS_WITH_SIMULATOR  // the benchmark's QPs come from simulated flights: not in a controller-only build
 #include "../bench/saturated_qps.hpp"
 #endif
+#include "support/sanitizers.hpp"
 
 namespace coni::mpc {
 namespace {
@@ -333,15 +334,17 @@ int activeCount(const std::vector<BoundSet>& active) {
 // and rate bounds. Every QP of both, warm-started as the controller solved it and from a cold
 // start: the primal-dual method solves each, to the primal method's solution (the same EQP,
 // 1e-12 relative: both are exact, the unique optimum); a sample of them (every 40th, and the
-// one with the most bounds active) equals the dense KKT solve to 1e-9.
+// one with the most bounds active) equals the dense KKT solve to 1e-9. Under the sanitizers,
+// every fourth QP (test::caseStride).
 TEST(RiccatiQp, SolvesTheSaturatedFlightsQpsAsTheDenseKkt) {
+  const std::size_t stride = test::caseStride(4);
   for (const bench::SaturatedSet& set : {bench::largeStepSet(), bench::aggressiveCircleSet()}) {
     const int N = set.qps.front().qp.horizon();
     const std::vector<BoundSet> cold(N, BoundSet{0, 0, 0, 0});
     std::size_t most = 0;
-    int most_active = -1, fallbacks = 0;
+    int most_active = -1, fallbacks = 0, solves = 0;
     double worst_dense = 0.0, worst_methods = 0.0;
-    for (std::size_t i = 0; i < set.qps.size(); ++i) {
+    for (std::size_t i = 0; i < set.qps.size(); i += stride) {
       const QpProblem& qp = set.qps[i].qp;
       for (const bool warm : {true, false}) {
         RiccatiQpSolver solver;
@@ -350,6 +353,7 @@ TEST(RiccatiQp, SolvesTheSaturatedFlightsQpsAsTheDenseKkt) {
         primal.resize(N);
         pdas.active = primal.active = warm ? set.qps[i].warm_start : cold;
         const QpInfo info = solver.solve(qp, pdas);
+        ++solves;
         ASSERT_EQ(info.status, QpStatus::kSolved) << set.name << " " << i << (warm ? " warm" : " cold");
         EXPECT_LE(info.wrong_sign_multiplier, QpSettings{}.multiplier_tolerance);
         // The first iteration is a new problem (a full recursion); each later one redoes at
@@ -380,9 +384,9 @@ TEST(RiccatiQp, SolvesTheSaturatedFlightsQpsAsTheDenseKkt) {
     // The sets are what they are for: many QPs hold bounds, some many of them.
     EXPECT_GT(set.saturated, static_cast<int>(set.qps.size()) / 3) << set.name;
     EXPECT_GT(most_active, 20) << set.name;
-    std::printf("%s: %d of %zu QPs saturated, at most %d bounds active; %d primal fallbacks in %zu solves; worst "
+    std::printf("%s: %d of %zu QPs saturated, at most %d bounds active; %d primal fallbacks in %d solves; worst "
                 "relative difference to the dense KKT %.2g, to the primal method %.2g\n",
-                set.name.c_str(), set.saturated, set.qps.size(), most_active, fallbacks, 2 * set.qps.size(), worst_dense,
+                set.name.c_str(), set.saturated, set.qps.size(), most_active, fallbacks, solves, worst_dense,
                 worst_methods);
   }
 }

@@ -16,7 +16,16 @@ namespace {
 
 constexpr double kTwoPi = 2.0 * std::numbers::pi;
 
-Jet sinusoid(double amplitude, double angular_frequency, double phase, const Jet& t) {
+// A jet's or a plain value's parts, so that one template serves both.
+template <class Scalar> Scalar constantOf(double value);
+template <> Jet constantOf<Jet>(double value) { return Jet::constant(value); }
+template <> double constantOf<double>(double value) { return value; }
+double valueOf(const Jet& t) { return t.value(); }
+double valueOf(double t) { return t; }
+
+template <class Scalar>
+Scalar sinusoid(double amplitude, double angular_frequency, double phase, const Scalar& t) {
+  using std::sin;
   return amplitude * sin(angular_frequency * t + phase);
 }
 
@@ -165,25 +174,29 @@ TargetMotion::TargetMotion(const MotionConfig& config, std::uint64_t seed) : con
   knot_displacement_W_m_.push_back(Eigen::Vector2d::Zero());
 }
 
-Jet TargetMotion::ramp(const Jet& t) const {
-  if (config_.ramp_s <= 0.0 || t.value() >= config_.ramp_s) return Jet::constant(1.0);
-  const Jet tau = (1.0 / config_.ramp_s) * t;
-  const Jet tau3 = tau * tau * tau;
-  return tau3 * (10.0 * Jet::constant(1.0) + (-15.0) * tau + 6.0 * tau * tau);
+template <class Scalar>
+Scalar TargetMotion::ramp(const Scalar& t) const {
+  if (config_.ramp_s <= 0.0 || valueOf(t) >= config_.ramp_s) return constantOf<Scalar>(1.0);
+  const Scalar tau = (1.0 / config_.ramp_s) * t;
+  const Scalar tau3 = tau * tau * tau;
+  return tau3 * (10.0 * constantOf<Scalar>(1.0) + (-15.0) * tau + 6.0 * tau * tau);
 }
 
-Jet TargetMotion::rampIntegral(const Jet& t) const {
+template <class Scalar>
+Scalar TargetMotion::rampIntegral(const Scalar& t) const {
   const double T = config_.ramp_s;
   if (T <= 0.0) return t;
-  if (t.value() >= T) return t + (-0.5 * T);
-  const Jet tau = (1.0 / T) * t;
-  const Jet tau4 = tau * tau * tau * tau;
-  return T * (tau4 * (2.5 * Jet::constant(1.0) + (-3.0) * tau + tau * tau));
+  if (valueOf(t) >= T) return t + (-0.5 * T);
+  const Scalar tau = (1.0 / T) * t;
+  const Scalar tau4 = tau * tau * tau * tau;
+  return T * (tau4 * (2.5 * constantOf<Scalar>(1.0) + (-3.0) * tau + tau * tau));
 }
 
-Jet TargetMotion::speed(const Jet& t) const {
+template <class Scalar>
+Scalar TargetMotion::speed(const Scalar& t) const {
+  using std::cos;
   switch (type_) {
-    case Type::kStill: return Jet::constant(0.0);
+    case Type::kStill: return constantOf<Scalar>(0.0);
     case Type::kCircle:
     case Type::kDeck: return config_.speed_mps * ramp(t);
     case Type::kSCurve: {
@@ -193,16 +206,17 @@ Jet TargetMotion::speed(const Jet& t) const {
                         s.speed_second_harmonic_mps * cos(2.0 * x_rate * t) + config_.speed_mps);
     }
     case Type::kRandom: {
-      Jet sum = Jet::constant(random_mean_speed_mps_);
+      Scalar sum = constantOf<Scalar>(random_mean_speed_mps_);
       for (const auto& s : random_speed_) sum = sum + sinusoid(s.amplitude, s.angular_frequency_radps, s.phase_rad, t);
       return ramp(t) * sum;
     }
   }
-  return Jet::constant(0.0);
+  return constantOf<Scalar>(0.0);
 }
 
-Jet TargetMotion::heading(const Jet& t) const {
-  Jet relative = Jet::constant(0.0);
+template <class Scalar>
+Scalar TargetMotion::heading(const Scalar& t) const {
+  Scalar relative = constantOf<Scalar>(0.0);
   switch (type_) {
     case Type::kStill: break;
     case Type::kCircle:
@@ -235,8 +249,7 @@ Jet TargetMotion::heave(const Jet& t) const {
 }
 
 Eigen::Vector2d TargetMotion::planarVelocity(double t_s) const {
-  const Jet t = Jet::constant(t_s);
-  const double u = speed(t).value(), psi = heading(t).value();
+  const double u = speed(t_s), psi = heading(t_s);
   return {u * std::cos(psi), u * std::sin(psi)};
 }
 
@@ -262,7 +275,7 @@ Eigen::Vector2d TargetMotion::planarDisplacement(double t_s) const {
     // closed form (two trig calls instead of the quadrature's sixteen; equal to round-off).
     const double length = t_s - knot_time, half_turn = 0.5 * config_.yaw_rate_radps * length;
     const double sinc = std::abs(half_turn) < 1e-4 ? 1.0 - half_turn * half_turn / 6.0 : std::sin(half_turn) / half_turn;
-    const double psi = heading(Jet::constant(0.5 * (knot_time + t_s))).value();
+    const double psi = heading(0.5 * (knot_time + t_s));
     const double chord = config_.speed_mps * length * sinc;
     return knot_displacement_W_m_[knot] + chord * Eigen::Vector2d(std::cos(psi), std::sin(psi));
   }

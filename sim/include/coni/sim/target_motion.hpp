@@ -100,10 +100,13 @@ class TargetMotion {
   struct Sinusoid {
     double amplitude, angular_frequency_radps, phase_rad;
   };
-  Jet ramp(const Jet& t) const;          // 0 -> 1, C2
-  Jet rampIntegral(const Jet& t) const;  // integral of ramp from 0
-  Jet speed(const Jet& t) const;
-  Jet heading(const Jet& t) const;
+  // Speed and heading as jets (Jet) or as values alone (double): one expression for both,
+  // so a value is bit for bit the jet's value; the quadrature needs values only, at a
+  // fraction of the jets' cost.
+  template <class Scalar> Scalar ramp(const Scalar& t) const;          // 0 -> 1, C2
+  template <class Scalar> Scalar rampIntegral(const Scalar& t) const;  // integral of ramp from 0
+  template <class Scalar> Scalar speed(const Scalar& t) const;
+  template <class Scalar> Scalar heading(const Scalar& t) const;
   Jet roll(const Jet& t) const;
   Jet pitch(const Jet& t) const;
   Jet heave(const Jet& t) const;

@@ -42,22 +42,4 @@ Eigen::Quaterniond quaternionFromYawPitchRoll(double yaw_rad, double pitch_rad, 
          Eigen::Quaterniond(Eigen::AngleAxisd(roll_rad, Eigen::Vector3d::UnitX()));
 }
 
-Eigen::Matrix4d quaternionLeftMatrix(const Eigen::Vector4d& q) {
-  Eigen::Matrix4d m;
-  m << q(0), -q(1), -q(2), -q(3),
-       q(1),  q(0), -q(3),  q(2),
-       q(2),  q(3),  q(0), -q(1),
-       q(3), -q(2),  q(1),  q(0);
-  return m;
-}
-
-Eigen::Matrix4d quaternionRightMatrix(const Eigen::Vector4d& r) {
-  Eigen::Matrix4d m;
-  m << r(0), -r(1), -r(2), -r(3),
-       r(1),  r(0),  r(3), -r(2),
-       r(2), -r(3),  r(0),  r(1),
-       r(3),  r(2), -r(1),  r(0);
-  return m;
-}
-
 }  // namespace coni

@@ -22,18 +22,6 @@ Eigen::Vector4d producedRotorThrust_N(const Eigen::Vector4d& rotors_N, double ma
   return (max_rotor_N * (u + curve * u * (1.0 - u))).matrix().cwiseProduct(factor);
 }
 
-// coni::quaternionRightMatrix's entries, here where the compiler sees them: the rate loop's
-// RK4 builds one per stage (80 000 in a 20 s flight), and the out-of-line call with its
-// matrix in memory cost about 3 % of the simulator. The same products in the same order.
-inline Eigen::Matrix4d rightMatrix(const Eigen::Vector4d& r) {
-  Eigen::Matrix4d m;
-  m << r(0), -r(1), -r(2), -r(3),
-       r(1),  r(0),  r(3), -r(2),
-       r(2), -r(3),  r(0),  r(1),
-       r(3),  r(2), -r(1),  r(0);
-  return m;
-}
-
 }  // namespace
 
 void QuadrotorConfig::visit(ConfigVisitor& v) {
@@ -250,7 +238,7 @@ void Quadrotor::step(const mpc::Command& command, double h_s, const Environment&
     if (use_drag || near_deck) external(tau, x.segment<3>(0), x.segment<3>(3), q, w, accel, contact_torque, normal, gain);
     dx.segment<3>(0) = x.segment<3>(3);
     dx.segment<3>(3) = (gain * ground_gain * actual(0) / mass) * (q * Eigen::Vector3d::UnitZ()) + g + accel;
-    dx.segment<4>(6) = 0.5 * rightMatrix(Eigen::Vector4d(0.0, w.x(), w.y(), w.z())) * x.segment<4>(6);
+    dx.segment<4>(6) = 0.5 * quaternionRightMatrix(Eigen::Vector4d(0.0, w.x(), w.y(), w.z())) * x.segment<4>(6);
     dx.segment<3>(10) = (actual.tail<3>() + contact_torque - w.cross(J.cwiseProduct(w))).cwiseQuotient(J);
     dx.segment<4>(13) = (rotor_command - rotors) / tau_motor;
     return dx;

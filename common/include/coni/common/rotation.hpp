@@ -23,8 +23,26 @@ double rotationAngleBetween(const Eigen::Quaterniond& a, const Eigen::Quaternion
 Eigen::Quaterniond quaternionFromYawPitchRoll(double yaw_rad, double pitch_rad, double roll_rad);
 
 // Left and right Hamilton-product matrices on (w, x, y, z) vectors: q (x) r = left(q) r = right(r) q.
-Eigen::Matrix4d quaternionLeftMatrix(const Eigen::Vector4d& q_wxyz);
-Eigen::Matrix4d quaternionRightMatrix(const Eigen::Vector4d& r_wxyz);
+// Inline: the simulator's rate loop builds one per RK4 stage (80 000 in a 20 s flight), where
+// an out-of-line call with its matrix in memory cost about 3 % of the simulator.
+inline Eigen::Matrix4d quaternionLeftMatrix(const Eigen::Vector4d& q_wxyz) {
+  const Eigen::Vector4d& q = q_wxyz;
+  Eigen::Matrix4d m;
+  m << q(0), -q(1), -q(2), -q(3),
+       q(1),  q(0), -q(3),  q(2),
+       q(2),  q(3),  q(0), -q(1),
+       q(3), -q(2),  q(1),  q(0);
+  return m;
+}
+inline Eigen::Matrix4d quaternionRightMatrix(const Eigen::Vector4d& r_wxyz) {
+  const Eigen::Vector4d& r = r_wxyz;
+  Eigen::Matrix4d m;
+  m << r(0), -r(1), -r(2), -r(3),
+       r(1),  r(0),  r(3), -r(2),
+       r(2), -r(3),  r(0),  r(1),
+       r(3),  r(2), -r(1),  r(0);
+  return m;
+}
 
 inline Eigen::Vector4d toWxyz(const Eigen::Quaterniond& q) { return {q.w(), q.x(), q.y(), q.z()}; }
 inline Eigen::Quaterniond fromWxyz(const Eigen::Vector4d& q) { return {q(0), q(1), q(2), q(3)}; }

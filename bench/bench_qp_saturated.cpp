@@ -6,7 +6,8 @@
 // deterministic); the solve's median and p99 (each QP's least CPU time over repeated solves,
 // so that the machine's interruptions stay out); and the p99 over the QPs of the solve's time
 // divided by the unconstrained solve of the same QP (its bounds removed: one Riccati
-// recursion).
+// recursion). And the flight's own step-to-step changes (bench::stepChanges): its working set
+// and its rate command, to the next step and to the one after.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -99,6 +100,11 @@ void BM_SaturatedQps(benchmark::State& state) {
   state.counters["p99_us"] = quantile(solve_us, 0.99);
   state.counters["free_median_us"] = quantile(unconstrained_us, 0.5);
   state.counters["p99_over_free"] = quantile(ratio, 0.99);
+  const bench::StepChanges changes = bench::stepChanges(set);  // the flight's, the same in every row of a set
+  state.counters["set_change_next"] = changes.set_next;
+  state.counters["set_change_after"] = changes.set_after;
+  state.counters["rate_change_next_radps"] = changes.rate_next_radps;
+  state.counters["rate_change_after_radps"] = changes.rate_after_radps;
 }
 BENCHMARK(BM_SaturatedQps)
     ->Name("QP/saturated")

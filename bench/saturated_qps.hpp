@@ -29,8 +29,38 @@ struct CapturedQp {
 struct SaturatedSet {
   std::string name;
   std::vector<CapturedQp> qps;
-  int saturated = 0;  // QPs with a bound active at the solution
+  std::vector<mpc::Command> commands;  // the controller's command at each step
+  int saturated = 0;                   // QPs with a bound active at the solution
 };
+
+// How much the controller's answer changes from one control step to the next and to the one
+// after: a real-time iteration that oscillates at the bounds (a period of two steps) changes
+// more to the next step than to the one after. Means over the steps of a set.
+struct StepChanges {
+  double set_next = 0.0, set_after = 0.0;               // working-set entries that differ
+  double rate_next_radps = 0.0, rate_after_radps = 0.0;  // |the rate command's change|
+};
+
+inline StepChanges stepChanges(const SaturatedSet& set) {
+  StepChanges c;
+  // QP i's warm start is the solution's working set of step i - 1.
+  auto differ = [&](std::size_t i, std::size_t j) {
+    int d = 0;
+    for (std::size_t k = 0; k < set.qps[i].warm_start.size(); ++k)
+      for (int r = 0; r < 4; ++r) d += set.qps[i].warm_start[k][r] != set.qps[j].warm_start[k][r];
+    return static_cast<double>(d);
+  };
+  int n = 0;
+  for (std::size_t i = 1; i + 2 < set.qps.size(); ++i, ++n) {
+    c.set_next += differ(i, i + 1);
+    c.set_after += differ(i, i + 2);
+    c.rate_next_radps += (set.commands[i + 1].rate_B_radps - set.commands[i].rate_B_radps).norm();
+    c.rate_after_radps += (set.commands[i + 2].rate_B_radps - set.commands[i].rate_B_radps).norm();
+  }
+  if (n == 0) return c;
+  c.set_next /= n, c.set_after /= n, c.rate_next_radps /= n, c.rate_after_radps /= n;
+  return c;
+}
 
 // A reference beyond the vehicle: a circle in N of radius 2 m at 3 rad/s (18 m/s^2 towards
 // its centre, which with gravity needs T = 20.5 > 20 m/s^2), level, hover input.
@@ -97,8 +127,9 @@ inline SaturatedSet captureFlight(const std::string& name, const mpc::ReferenceW
   solution.resize(N);
   mpc::Plan plan;
   double plan_time_s = 0.0;
-  SaturatedSet set{name, {}, 0};
+  SaturatedSet set{name, {}, {}, 0};
   set.qps.reserve(steps);
+  set.commands.reserve(steps);
   for (int i = 0; i < steps; ++i) {
     const double t = simulator.time_s();
     const mpc::RelativeState estimate = simulator.estimatedRelativeState();
@@ -146,6 +177,7 @@ inline SaturatedSet captureFlight(const std::string& name, const mpc::ReferenceW
       for (auto side : a) any = any || side != 0;
     set.saturated += any;
     set.qps.push_back(std::move(captured));
+    set.commands.push_back(command);
     simulator.advance(command, 0.01);
   }
   return set;

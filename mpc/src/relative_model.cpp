@@ -173,25 +173,26 @@ CONI_INLINE void frameStageRows(const FrameJacobian& F, const double (*Y)[8], do
 // are those of the plain sums in their order, less the terms that are exactly zero, so the
 // results are those of the full products bit for bit. The coefficients are read where they
 // are used (opaque: see small_kernels.hpp), each one broadcast from memory.
-template <int kStage, bool kDrag>
+template <int kStage, bool kDrag, bool kInputs>
 CONI_INLINE void stateStage(const FrameJacobian* F, const StageJacobian* J, double c, v4 (*Y)[2], v4 (*S)[2]) {
+  constexpr int kVectors = kInputs ? 2 : 1;  // without the inputs' columns, vector 0 alone
   v4 K[kStateSize][2];
 #pragma GCC unroll 3
   for (int r = 0; r < 3; ++r)  // p_dot = v
-    for (int v = 0; v < 2; ++v) K[r][v] = kStage == 1 ? broadcast(0.0) : Y[3 + r][v];
+    for (int v = 0; v < kVectors; ++v) K[r][v] = kStage == 1 ? broadcast(0.0) : Y[3 + r][v];
 #pragma GCC unroll 3
   for (int r = 0; r < 3; ++r) {  // v_dot
     v4* row = K[3 + r];
     if (kStage == 1) {
       row[0] = load(J->v_q[r]);
-      row[1] = load(J->v_T[r]);
+      if (kInputs) row[1] = load(J->v_T[r]);
       continue;
     }
     row[0] = row[1] = broadcast(0.0);
     auto term = [&](double coefficient, const v4* y) {
       const v4 a = broadcast(coefficient);
       row[0] += a * y[0];
-      row[1] += a * y[1];
+      if (kInputs) row[1] += a * y[1];
     };
     if (kStage > 2)
 #pragma GCC unroll 3
@@ -201,14 +202,14 @@ CONI_INLINE void stateStage(const FrameJacobian* F, const StageJacobian* J, doub
       if (kDrag || i != r) term(F->v_v[r][i], Y[3 + i]);
 #pragma GCC unroll 4
     for (int i = 0; i < 4; ++i) term(J->v_q[r][i], Y[6 + i]);
-    row[1] += load(J->v_T[r]);  // column 12: dT
+    if (kInputs) row[1] += load(J->v_T[r]);  // column 12: dT
   }
 #pragma GCC unroll 4
   for (int r = 0; r < 4; ++r) {  // q_dot
     v4* row = K[6 + r];
     if (kStage == 1) {
       row[0] = load(J->q_q[r]);
-      row[1] = load(J->q_w[r]);
+      if (kInputs) row[1] = load(J->q_w[r]);
       continue;
     }
     row[0] = row[1] = broadcast(0.0);
@@ -217,14 +218,14 @@ CONI_INLINE void stateStage(const FrameJacobian* F, const StageJacobian* J, doub
       if (i == r) continue;
       const v4 a = broadcast(J->q_q[r][i]);
       row[0] += a * Y[6 + i][0];
-      row[1] += a * Y[6 + i][1];
+      if (kInputs) row[1] += a * Y[6 + i][1];
     }
-    row[1] += load(J->q_w[r]);  // columns 13-15: dw
+    if (kInputs) row[1] += load(J->q_w[r]);  // columns 13-15: dw
   }
   constexpr double weight = kStage == 2 || kStage == 3 ? 2.0 : 1.0;
 #pragma GCC unroll 10
   for (int r = 0; r < kStateSize; ++r)
-    for (int v = 0; v < 2; ++v) {
+    for (int v = 0; v < kVectors; ++v) {
       if (kStage == 1) S[r][v] = K[r][v];
       else if (kStage == 2 && r < 3) S[r][v] = broadcast(weight) * K[r][v];  // S_1's p rows are zero
       else S[r][v] = S[r][v] + broadcast(weight) * K[r][v];
@@ -232,7 +233,7 @@ CONI_INLINE void stateStage(const FrameJacobian* F, const StageJacobian* J, doub
   if (kStage == 4) return;
 #pragma GCC unroll 10
   for (int r = kStage == 1 ? 3 : 0; r < kStateSize; ++r)  // Y_2's p rows stay zero (unread)
-    for (int v = 0; v < 2; ++v) {
+    for (int v = 0; v < kVectors; ++v) {
       v4 next = broadcast(c) * K[r][v];
       if (v == 0 && r >= 6) next += unit(r - 6);
       Y[r][v] = next;
@@ -430,24 +431,19 @@ CONI_KERNEL_VARIANTS(frameJacobians,
                      (const FrameMotion& start, const FrameMotion& middle, const FrameMotion& end, bool drag, FrameJacobian* F),
                      (start, middle, end, drag, F))
 
-template <bool kDrag>
-CONI_INLINE void stateStages(const StateVector* points, const InputVector& u, double h, const FrameMotion& start,
-                             const FrameMotion& middle, const FrameMotion& end, const FramePart& part, v4 (*S)[2]) {
-  StageJacobian stage[4];
-  stageJacobian(points[0], u, start, stage[0]);
-  stageJacobian(points[1], u, middle, stage[1]);
-  stageJacobian(points[2], u, middle, stage[2]);
-  stageJacobian(points[3], u, end, stage[3]);
-  const StageJacobian* J = opaque(&stage[0]);
-  const FrameJacobian* F = opaque(&part.F[0]);
+// The state part's four stages from the stage Jacobians J, for vector 0 (the columns of q0)
+// and, with kInputs, vector 1 (those of T and w): each evolves on its own, so dropping vector
+// 1 leaves vector 0's arithmetic as it was.
+template <bool kDrag, bool kInputs>
+CONI_INLINE void stateStages(const StageJacobian* J, const FrameJacobian* F, double h, v4 (*S)[2]) {
   v4 Y[kStateSize][2];
-  stateStage<1, kDrag>(F, J, 0.5 * h, Y, S);
-  stateStage<2, kDrag>(F + 1, J + 1, 0.5 * h, Y, S);
-  stateStage<3, kDrag>(F + 1, J + 2, h, Y, S);
-  stateStage<4, kDrag>(F + 2, J + 3, 0.0, Y, S);
+  stateStage<1, kDrag, kInputs>(F, J, 0.5 * h, Y, S);
+  stateStage<2, kDrag, kInputs>(F + 1, J + 1, 0.5 * h, Y, S);
+  stateStage<3, kDrag, kInputs>(F + 1, J + 2, h, Y, S);
+  stateStage<4, kDrag, kInputs>(F + 2, J + 3, 0.0, Y, S);
 #pragma GCC unroll 10
   for (int r = 0; r < kStateSize; ++r)
-    for (int v = 0; v < 2; ++v) {
+    for (int v = 0; v < (kInputs ? 2 : 1); ++v) {
       v4 a = broadcast(h / 6.0) * S[r][v];
       if (v == 0 && r >= 6) a += unit(r - 6);
       S[r][v] = a;
@@ -455,16 +451,24 @@ CONI_INLINE void stateStages(const StateVector* points, const InputVector& u, do
 }
 
 // The state part of [A B]: into vectors 2-3 of `rows` when given, else straight into Eigen's
-// column-major A and B (in AVX2 by 4 x 4 transposes in registers), A's first six columns
-// copied from the frame part (four-wide: a memcpy of this size is a `rep movs`).
-template <bool kAvx>
-CONI_INLINE void stateSensitivitiesBody(const StateVector* points, const InputVector& u, double h, const FrameMotion& start,
-                                        const FrameMotion& middle, const FrameMotion& end, const FramePart& part, bool drag,
-                                        double (*rows)[kWidth], double* a, double* b) {
+// column-major A and, with kInputs, B (in AVX2 by 4 x 4 transposes in registers), A's first
+// six columns copied from the frame part (four-wide: a memcpy of this size is a `rep movs`).
+// Without kInputs, B's columns are not computed at all. Drag and kInputs are fixed per
+// kernel, not branched on inside one: there GCC built the stage Jacobians once, before the
+// branch, and copied them into each branch's array (about 110 instructions a node), or
+// hoisted the stages' loads out of the branches and spilled them.
+template <bool kAvx, bool kDrag, bool kInputs>
+CONI_INLINE void stateSensitivitiesOf(const StateVector* points, const InputVector& u, double h, const FrameMotion& start,
+                                      const FrameMotion& middle, const FrameMotion& end, const FramePart& part,
+                                      double (*rows)[kWidth], double* a, double* b) {
+  StageJacobian stage[4];
+  stageJacobian(points[0], u, start, stage[0]);
+  stageJacobian(points[1], u, middle, stage[1]);
+  stageJacobian(points[2], u, middle, stage[2]);
+  stageJacobian(points[3], u, end, stage[3]);
   v4 S[kStateSize][2];
-  if (drag) stateStages<true>(points, u, h, start, middle, end, part, S);
-  else stateStages<false>(points, u, h, start, middle, end, part, S);
-  if (rows) {
+  stateStages<kDrag, kInputs>(opaque(&stage[0]), opaque(&part.F[0]), h, S);
+  if (kInputs && rows) {
     for (int r = 0; r < kStateSize; ++r)
       for (int v = 0; v < 2; ++v) store(rows[r] + 8 + 4 * v, S[r][v]);
     return;
@@ -472,7 +476,7 @@ CONI_INLINE void stateSensitivitiesBody(const StateVector* points, const InputVe
 #pragma GCC unroll 15
   for (int i = 0; i < kFrameRows * kStateSize; i += 4) store(a + i, load(part.columns + i));
   double* const a_q = a + kFrameRows * kStateSize;
-  for (int v = 0; v < 2; ++v) {
+  for (int v = 0; v < (kInputs ? 2 : 1); ++v) {
     double* column = v == 0 ? a_q : b;  // vector 2: the columns of q0; vector 3: those of u
     if constexpr (kAvx) {
       for (int r0 = 0; r0 < 8; r0 += 4) {
@@ -494,11 +498,39 @@ CONI_INLINE void stateSensitivitiesBody(const StateVector* points, const InputVe
   }
 }
 
-CONI_KERNEL_VARIANTS_ISA(stateSensitivities,
-                         (const StateVector* points, const InputVector& u, double h, const FrameMotion& start,
-                          const FrameMotion& middle, const FrameMotion& end, const FramePart& part, bool drag,
-                          double (*rows)[kWidth], double* a, double* b),
-                         (points, u, h, start, middle, end, part, drag, rows, a, b))
+// The four kernels: with and without drag, with B (and for the rows of several substeps)
+// and with A alone.
+#define CONI_STATE_SENSITIVITIES(name, drag, inputs)                                                                   \
+  template <bool kAvx>                                                                                                 \
+  CONI_INLINE void name##Body(const StateVector* points, const InputVector& u, double h, const FrameMotion& start,     \
+                              const FrameMotion& middle, const FrameMotion& end, const FramePart& part,                \
+                              double (*rows)[kWidth], double* a, double* b) {                                          \
+    stateSensitivitiesOf<kAvx, drag, inputs>(points, u, h, start, middle, end, part, rows, a, b);                       \
+  }                                                                                                                    \
+  CONI_KERNEL_VARIANTS_ISA(name,                                                                                       \
+                           (const StateVector* points, const InputVector& u, double h, const FrameMotion& start,      \
+                            const FrameMotion& middle, const FrameMotion& end, const FramePart& part,                 \
+                            double (*rows)[kWidth], double* a, double* b),                                             \
+                           (points, u, h, start, middle, end, part, rows, a, b))
+CONI_STATE_SENSITIVITIES(stateSensitivities, false, true)
+CONI_STATE_SENSITIVITIES(stateSensitivitiesDrag, true, true)
+CONI_STATE_SENSITIVITIES(stateSensitivitiesA, false, false)
+CONI_STATE_SENSITIVITIES(stateSensitivitiesADrag, true, false)
+#undef CONI_STATE_SENSITIVITIES
+
+// The state part through the kernel for drag and for B wanted or not (rows: B wanted).
+CONI_INLINE void stateSensitivitiesFor(bool drag, const StateVector* points, const InputVector& u, double h,
+                                       const FrameMotion& start, const FrameMotion& middle, const FrameMotion& end,
+                                       const FramePart& part, double (*rows)[kWidth], double* a, double* b) {
+  const bool inputs = rows != nullptr || b != nullptr;
+  if (drag) {
+    if (inputs) stateSensitivitiesDrag(points, u, h, start, middle, end, part, rows, a, b);
+    else stateSensitivitiesADrag(points, u, h, start, middle, end, part, rows, a, b);
+  } else {
+    if (inputs) stateSensitivities(points, u, h, start, middle, end, part, rows, a, b);
+    else stateSensitivitiesA(points, u, h, start, middle, end, part, rows, a, b);
+  }
+}
 
 // [A B] of several substeps: total = step total + [0 B_step] (the zero columns 6-7 stay zero).
 CONI_INLINE void chainSensitivitiesBody(const Rows& step, Rows& total) {
@@ -624,9 +656,8 @@ StateVector discreteStep(const StateVector& x, const InputVector& u, const Frame
     // rows in between.
     const FramePart& part = framePart(h, frame, middle, end, drag);
     StateJacobian A_unused;
-    InputJacobian B_unused;
     StateJacobian& a = A ? *A : A_unused;
-    stateSensitivities(points, u, h, frame, middle, end, part, drag, nullptr, a.data(), B ? B->data() : B_unused.data());
+    stateSensitivitiesFor(drag, points, u, h, frame, middle, end, part, nullptr, a.data(), B ? B->data() : nullptr);
     return state;
   }
   FrameMotion start = frame;
@@ -648,7 +679,7 @@ StateVector discreteStep(const StateVector& x, const InputVector& u, const Frame
     const FramePart& part = framePart(h, start, middle, end, drag);
     for (int r = 0; r < kFrameRows; ++r) copy<8>(out[r], part.rows[r]);
     for (int r = kFrameRows; r < kStateSize; ++r) zero<8>(out[r]);
-    stateSensitivities(points, u, h, start, middle, end, part, drag, out, nullptr, nullptr);
+    stateSensitivitiesFor(drag, points, u, h, start, middle, end, part, out, nullptr, nullptr);
     if (s > 0) chainSensitivities(step, total);
     start = end;
   }

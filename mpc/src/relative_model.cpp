@@ -34,10 +34,13 @@ using FrameRows = double[kFrameRows][8];  // vectors 0 and 1 of the p and v rows
 constexpr int stateColumn(int r) { return r < 6 ? r : r + 2; }
 
 // The frame-only blocks of the continuous Jacobian: d(v_dot)/dp = -[beta]x - [Omega]x^2
-// - D [Omega]x, d(v_dot)/dv = -2 [Omega]x - D (D the drag held over the frame).
-struct FrameJacobian {
-  double v_p[3][3];
-  double v_v[3][3];
+// - D [Omega]x, d(v_dot)/dv = -2 [Omega]x - D (D the drag held over the frame). Row r is
+// [d(v_dot_r)/dp, d(v_dot_r)/dv, 0, 0]: the frame part's first stage row as it stands, and the
+// coefficients of the later stages' sums in their order.
+struct alignas(32) FrameJacobian {
+  double v[3][8];
+  double& vp(int r, int c) { return v[r][c]; }
+  double& vv(int r, int c) { return v[r][3 + c]; }
 };
 
 // The state-dependent blocks of the continuous Jacobian at one RK4 stage.
@@ -71,18 +74,19 @@ CONI_INLINE void frameJacobian(const FrameMotion& frame, FrameJacobian& J, bool 
   const double o[3] = {ox, oy, oz}, o2 = ox * ox + oy * oy + oz * oz;
   // [Omega]x^2 = Omega Omega' - |Omega|^2 I.
   for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 3; ++c) J.v_p[r][c] = -(o[r] * o[c] - (r == c ? o2 : 0.0));
-  J.v_p[0][1] += bz, J.v_p[0][2] -= by, J.v_p[1][0] -= bz, J.v_p[1][2] += bx, J.v_p[2][0] += by, J.v_p[2][1] -= bx;
-  J.v_v[0][0] = 0.0, J.v_v[0][1] = 2.0 * oz, J.v_v[0][2] = -2.0 * oy;
-  J.v_v[1][0] = -2.0 * oz, J.v_v[1][1] = 0.0, J.v_v[1][2] = 2.0 * ox;
-  J.v_v[2][0] = 2.0 * oy, J.v_v[2][1] = -2.0 * ox, J.v_v[2][2] = 0.0;
+    for (int c = 0; c < 3; ++c) J.vp(r, c) = -(o[r] * o[c] - (r == c ? o2 : 0.0));
+  J.vp(0, 1) += bz, J.vp(0, 2) -= by, J.vp(1, 0) -= bz, J.vp(1, 2) += bx, J.vp(2, 0) += by, J.vp(2, 1) -= bx;
+  J.vv(0, 0) = 0.0, J.vv(0, 1) = 2.0 * oz, J.vv(0, 2) = -2.0 * oy;
+  J.vv(1, 0) = -2.0 * oz, J.vv(1, 1) = 0.0, J.vv(1, 2) = 2.0 * ox;
+  J.vv(2, 0) = 2.0 * oy, J.vv(2, 1) = -2.0 * ox, J.vv(2, 2) = 0.0;
+  for (int r = 0; r < 3; ++r) J.v[r][6] = J.v[r][7] = 0.0;
   if (!drag) return;  // the paper's model: not one rounding changed
   const Eigen::Matrix3d& D = frame.drag_N_per_s;
   const double skew_o[3][3] = {{0.0, -oz, oy}, {oz, 0.0, -ox}, {-oy, ox, 0.0}};
   for (int r = 0; r < 3; ++r)
     for (int c = 0; c < 3; ++c) {
-      J.v_p[r][c] -= D(r, 0) * skew_o[0][c] + D(r, 1) * skew_o[1][c] + D(r, 2) * skew_o[2][c];
-      J.v_v[r][c] -= D(r, c);
+      J.vp(r, c) -= D(r, 0) * skew_o[0][c] + D(r, 1) * skew_o[1][c] + D(r, 2) * skew_o[2][c];
+      J.vv(r, c) -= D(r, c);
     }
 }
 
@@ -154,11 +158,10 @@ CONI_INLINE void frameStageRows(const FrameJacobian& F, const double (*Y)[8], do
   for (int r = 0; r < 3; ++r) {  // v_dot
     v4 row[2] = {};
     if (kFirst) {
-      row[0] = v4{F.v_p[r][0], F.v_p[r][1], F.v_p[r][2], F.v_v[r][0]};
-      row[1] = v4{F.v_v[r][1], F.v_v[r][2], 0.0, 0.0};
+      row[0] = load(F.v[r]);
+      row[1] = load(F.v[r] + 4);
     } else {
-      const double coefficients[6] = {F.v_p[r][0], F.v_p[r][1], F.v_p[r][2], F.v_v[r][0], F.v_v[r][1], F.v_v[r][2]};
-      accumulate<2, 6>(row, coefficients, 1, Y[0], 8);
+      accumulate<2, 6>(row, F.v[r], 1, Y[0], 8);
     }
     finish(3 + r, row);
   }
@@ -196,10 +199,10 @@ CONI_INLINE void stateStage(const FrameJacobian* F, const StageJacobian* J, doub
     };
     if (kStage > 2)
 #pragma GCC unroll 3
-      for (int i = 0; i < 3; ++i) term(F->v_p[r][i], Y[i]);
+      for (int i = 0; i < 3; ++i) term(F->v[r][i], Y[i]);
 #pragma GCC unroll 3
     for (int i = 0; i < 3; ++i)
-      if (kDrag || i != r) term(F->v_v[r][i], Y[3 + i]);
+      if (kDrag || i != r) term(F->v[r][3 + i], Y[3 + i]);
 #pragma GCC unroll 4
     for (int i = 0; i < 4; ++i) term(J->v_q[r][i], Y[6 + i]);
     if (kInputs) row[1] += load(J->v_T[r]);  // column 12: dT
@@ -393,43 +396,61 @@ struct FramePart {
 
 // One RK4 step's sensitivities: K_i = F_i ([I 0] + c_i h K_{i-1}) + [0 G_i], and
 // [A B] = [I 0] + h/6 (K_1 + 2 K_2 + 2 K_3 + K_4). The frame part (frameSensitivities) and
-// the state part (stateSensitivities) separately.
+// the state part (stateSensitivities) separately. The frame part fills the whole FramePart:
+// the frame Jacobians it is computed from (the state part's too), its rows, and A's first
+// six columns.
+template <bool kAvx>
 CONI_INLINE void frameSensitivitiesBody(double h, const FrameMotion& start, const FrameMotion& middle, const FrameMotion& end,
-                                        bool drag, FrameRows& step) {
+                                        bool drag, FramePart& part) {
   alignas(32) FrameRows Y[2], sum;
-  FrameJacobian F[3];
+  FrameJacobian* F = part.F;
   frameJacobian(start, F[0], drag);
   frameJacobian(middle, F[1], drag);
   frameJacobian(end, F[2], drag);
-  frameStageRows<true, true>(F[0], nullptr, 1.0, 0.5 * h, sum, Y[0]);
-  frameStageRows<false, true>(F[1], Y[0], 2.0, 0.5 * h, sum, Y[1]);
-  frameStageRows<false, true>(F[1], Y[1], 2.0, h, sum, Y[0]);
-  frameStageRows<false, false>(F[2], Y[0], 1.0, 0.0, sum, Y[1]);
+  // The stages read F from memory (opaque: see small_kernels.hpp), each coefficient one
+  // broadcast: GCC otherwise forwards the stored entries and broadcasts them in registers
+  // (two instructions each).
+  const FrameJacobian* G = opaque(F);
+  frameStageRows<true, true>(G[0], nullptr, 1.0, 0.5 * h, sum, Y[0]);
+  frameStageRows<false, true>(G[1], Y[0], 2.0, 0.5 * h, sum, Y[1]);
+  frameStageRows<false, true>(G[1], Y[1], 2.0, h, sum, Y[0]);
+  frameStageRows<false, false>(G[2], Y[0], 1.0, 0.0, sum, Y[1]);
+  v4 step[kFrameRows][2];
   for (int r = 0; r < kFrameRows; ++r) {
     for (int v = 0; v < 2; ++v) {
       v4 a = broadcast(h / 6.0) * load(sum[r] + 4 * v);
       if (stateColumn(r) / 4 == v) a += unit(stateColumn(r) % 4);
-      store(step[r] + 4 * v, a);
+      step[r][v] = a;
+      store(part.rows[r] + 4 * v, a);
     }
+  }
+  // A's columns 0-5: rows 0-5 of each from the rows above, rows 6-9 zero.
+  double* const columns = part.columns;
+  if constexpr (kAvx) {
+    const v4 zero4 = broadcast(0.0);
+    for (int v = 0; v < 2; ++v) {
+      v4 top[4] = {step[0][v], step[1][v], step[2][v], step[3][v]};
+      v4 bottom[4] = {step[4][v], step[5][v], zero4, zero4};
+      transpose4<kAvx>(top[0], top[1], top[2], top[3]);
+      transpose4<kAvx>(bottom[0], bottom[1], bottom[2], bottom[3]);
+      for (int j = 0; j < (v == 0 ? 4 : 2); ++j) {
+        double* column = columns + (4 * v + j) * kStateSize;
+        store(column, top[j]);
+        store(column + 4, bottom[j]);
+        std::memset(column + 8, 0, 2 * sizeof(double));
+      }
+    }
+  } else {
+    zero<kFrameRows * kStateSize>(columns);
+    for (int c = 0; c < kFrameRows; ++c)
+      for (int r = 0; r < kFrameRows; ++r) columns[c * kStateSize + r] = part.rows[r][c];
   }
 }
 
-CONI_KERNEL_VARIANTS(frameSensitivities,
-                     (double h, const FrameMotion& start, const FrameMotion& middle, const FrameMotion& end, bool drag,
-                      FrameRows& step),
-                     (h, start, middle, end, drag, step))
-
-// The frame Jacobians at the step's start, middle and end, as each variant rounds them.
-CONI_INLINE void frameJacobiansBody(const FrameMotion& start, const FrameMotion& middle, const FrameMotion& end, bool drag,
-                                    FrameJacobian* F) {
-  frameJacobian(start, F[0], drag);
-  frameJacobian(middle, F[1], drag);
-  frameJacobian(end, F[2], drag);
-}
-
-CONI_KERNEL_VARIANTS(frameJacobians,
-                     (const FrameMotion& start, const FrameMotion& middle, const FrameMotion& end, bool drag, FrameJacobian* F),
-                     (start, middle, end, drag, F))
+CONI_KERNEL_VARIANTS_ISA(frameSensitivities,
+                         (double h, const FrameMotion& start, const FrameMotion& middle, const FrameMotion& end, bool drag,
+                          FramePart& part),
+                         (h, start, middle, end, drag, part))
 
 // The state part's four stages from the stage Jacobians J, for vector 0 (the columns of q0)
 // and, with kInputs, vector 1 (those of T and w): each evolves on its own, so dropping vector
@@ -568,12 +589,7 @@ const FramePart& framePart(double h, const FrameMotion& start, const FrameMotion
   std::memcpy(key + 7, start.drag_N_per_s.data(), 9 * sizeof(double));
   // middle and end follow from start and h (frameAfter), so start and h are the whole key.
   if (!cache.valid || cache.avx2_fma != avx2Fma() || std::memcmp(key, cache.key, sizeof key) != 0) {
-    FramePart& part = cache.part;
-    frameSensitivities(h, start, middle, end, drag, part.rows);
-    frameJacobians(start, middle, end, drag, part.F);
-    zero<kFrameRows * kStateSize>(part.columns);
-    for (int c = 0; c < kFrameRows; ++c)
-      for (int r = 0; r < kFrameRows; ++r) part.columns[c * kStateSize + r] = part.rows[r][c];
+    frameSensitivities(h, start, middle, end, drag, cache.part);
     std::memcpy(cache.key, key, sizeof key);
     cache.avx2_fma = avx2Fma();
     cache.valid = true;

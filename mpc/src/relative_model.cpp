@@ -68,8 +68,8 @@ CONI_INLINE bool carriesDrag(const FrameMotion& frame) {
   return bits != 0;
 }
 
-CONI_INLINE void frameJacobian(const FrameMotion& frame, FrameJacobian& J, bool drag) {
-  const double ox = frame.rate_N_radps.x(), oy = frame.rate_N_radps.y(), oz = frame.rate_N_radps.z();
+CONI_INLINE void frameJacobian(const FrameMotion& frame, const double* rate, FrameJacobian& J, bool drag) {
+  const double ox = rate[0], oy = rate[1], oz = rate[2];
   const double bx = frame.angular_accel_N_radps2.x(), by = frame.angular_accel_N_radps2.y(), bz = frame.angular_accel_N_radps2.z();
   const double o[3] = {ox, oy, oz}, o2 = ox * ox + oy * oy + oz * oz;
   // [Omega]x^2 = Omega Omega' - |Omega|^2 I.
@@ -90,7 +90,7 @@ CONI_INLINE void frameJacobian(const FrameMotion& frame, FrameJacobian& J, bool 
     }
 }
 
-CONI_INLINE void stageJacobian(const StateVector& x, const InputVector& u, const FrameMotion& frame, StageJacobian& J) {
+CONI_INLINE void stageJacobian(const StateVector& x, const InputVector& u, const double* rate, StageJacobian& J) {
   // Whole rows at a time: each entry is a permuted, sign-flipped product or sum of the same
   // operands as in relativeDynamicsJacobians, so it rounds as that scalar form does.
   const double w = x(6), qx = x(7), qy = x(8), qz = x(9);
@@ -110,7 +110,7 @@ CONI_INLINE void stageJacobian(const StateVector& x, const InputVector& u, const
   store(J.v_T[2], v4{w * w - qx * qx - qy * qy + qz * qz, 0.0, 0.0, 0.0});
   // 1/2 (right(0, w) - left(0, Omega)): row r from U = (0, w_B) and O = (0, Omega).
   const v4 U = v4{0.0, u(1), u(2), u(3)};
-  const v4 O = v4{0.0, frame.rate_N_radps.x(), frame.rate_N_radps.y(), frame.rate_N_radps.z()};
+  const v4 O = v4{0.0, rate[0], rate[1], rate[2]};
   const v4 half = broadcast(0.5);
   store(J.q_q[0], half * (O - U));
   store(J.q_q[1], half * (CONI_SHUFFLE(U, U, 1, 0, 3, 2) * kSign2 - CONI_SHUFFLE(O, O, 1, 0, 3, 2) * kSign3));
@@ -245,10 +245,11 @@ CONI_INLINE void stateStage(const FrameJacobian* F, const StageJacobian* J, doub
 
 // x_dot = f(x, u; frame) on plain arrays, the arithmetic of relativeDynamics (which calls it)
 // term for term: no Eigen temporaries, and built into both kernel variants.
-CONI_INLINE void dynamicsBody(const double* x, const double* u, const FrameMotion& frame, double* x_dot, bool drag) {
+CONI_INLINE void dynamicsBody(const double* x, const double* u, const FrameMotion& frame, const double* rate,
+                              double* x_dot, bool drag) {
   const double px = x[0], py = x[1], pz = x[2], vx = x[3], vy = x[4], vz = x[5];
   const double w = x[6], qx = x[7], qy = x[8], qz = x[9];
-  const double* o = frame.rate_N_radps.data();
+  const double* o = rate;
   const double* b = frame.angular_accel_N_radps2.data();
   const double* f = frame.specific_force_N_mps2.data();
   const double ox = o[0], oy = o[1], oz = o[2];
@@ -279,6 +280,29 @@ CONI_INLINE void dynamicsBody(const double* x, const double* u, const FrameMotio
 CONI_INLINE v4 yzx(v4 a) { return CONI_SHUFFLE(a, a, 1, 2, 0, 3); }
 CONI_INLINE v4 zxy(v4 a) { return CONI_SHUFFLE(a, a, 2, 0, 1, 3); }
 
+// Omega at an RK4 step's start, middle and end (frameAfter's sums); f, beta and the drag are
+// the step's first frame's throughout (frameAfter copies them). The kernels take the frame
+// and these rather than three whole frames: two copies of a frame fewer a step.
+// Each is four wide, lane 3 zero: one load makes the vector (and no lane-zeroing move, which
+// valgrind 3.19 cannot decode).
+struct alignas(32) StepRates {
+  double start[4], middle[4], end[4];
+};
+
+CONI_INLINE StepRates stepRates(const FrameMotion& frame, double h) {
+  StepRates rates;
+  const double* o = frame.rate_N_radps.data();
+  const double* b = frame.angular_accel_N_radps2.data();
+  const double half = 0.5 * h;
+  for (int i = 0; i < 3; ++i) {  // frameAfter(frame, h / 2) and frameAfter(frame, h) term for term
+    rates.start[i] = o[i];
+    rates.middle[i] = o[i] + half * b[i];
+    rates.end[i] = o[i] + h * b[i];
+  }
+  rates.start[3] = rates.middle[3] = rates.end[3] = 0.0;
+  return rates;
+}
+
 // What dynamicsVector takes from one frame and the inputs: Omega and its permutations, beta,
 // f, and the coefficients of q_dot's three terms (they depend on w and Omega alone).
 struct FrameVectors {
@@ -287,9 +311,9 @@ struct FrameVectors {
 
 CONI_INLINE v4 load3(const double* p) { return v4{p[0], p[1], p[2], 0.0}; }
 
-CONI_INLINE FrameVectors frameVectors(const FrameMotion& frame, const double* u) {
+CONI_INLINE FrameVectors frameVectors(const FrameMotion& frame, const double* rate, const double* u) {
   FrameVectors V;
-  const v4 o = load3(frame.rate_N_radps.data());
+  const v4 o = load(rate);  // lane 3 zero
   V.o_yzx = yzx(o), V.o_zxy = zxy(o);
   V.b = load3(frame.angular_accel_N_radps2.data());
   V.f = load3(frame.specific_force_N_mps2.data());
@@ -334,33 +358,32 @@ CONI_INLINE void storeState(double* x, v4 P, v4 V, v4 Q) {
 // paths of discreteStep (with and without Jacobians) take it, so their states agree bit for
 // bit in either variant. The AVX2 variant forms them four-wide, each lane as the scalar form.
 template <bool kAvx>
-CONI_INLINE void rk4PointsBody(const StateVector& x, const InputVector& u, double h, const FrameMotion& start,
-                               const FrameMotion& middle, const FrameMotion& end, bool drag, StateVector* points,
-                               StateVector& next) {
+CONI_INLINE void rk4PointsBody(const StateVector& x, const InputVector& u, double h, const FrameMotion& frame,
+                               const StepRates& rates, bool drag, StateVector* points, StateVector& next) {
   if constexpr (kAvx) {
     const double* x0 = x.data();
     const v4 P0 = load(x0), V0 = load(x0 + 3), Q0 = load(x0 + 6);
     const v4 half = broadcast(0.5 * h), sixth = broadcast(h / 6.0), two = broadcast(2.0);
     const double T = u(0);
-    const FrameVectors Fs = frameVectors(start, u.data()), Fm = frameVectors(middle, u.data()),
-                       Fe = frameVectors(end, u.data());
+    const FrameVectors Fs = frameVectors(frame, rates.start, u.data()), Fm = frameVectors(frame, rates.middle, u.data()),
+                       Fe = frameVectors(frame, rates.end, u.data());
     points[0] = x;
     v4 Pk[4], Vk[4], Qk[4];  // the stages' slopes: p_dot = v, v_dot, q_dot
     Pk[0] = V0;
-    dynamicsVector(P0, V0, Q0, Fs, T, start, drag, Vk[0], Qk[0]);
+    dynamicsVector(P0, V0, Q0, Fs, T, frame, drag, Vk[0], Qk[0]);
     v4 P = P0 + half * Pk[0], V = V0 + half * Vk[0], Q = Q0 + half * Qk[0];
     storeState(points[1].data(), P, V, Q);
     Pk[1] = V;
-    dynamicsVector(P, V, Q, Fm, T, middle, drag, Vk[1], Qk[1]);
+    dynamicsVector(P, V, Q, Fm, T, frame, drag, Vk[1], Qk[1]);
     P = P0 + half * Pk[1], V = V0 + half * Vk[1], Q = Q0 + half * Qk[1];
     storeState(points[2].data(), P, V, Q);
     Pk[2] = V;
-    dynamicsVector(P, V, Q, Fm, T, middle, drag, Vk[2], Qk[2]);
+    dynamicsVector(P, V, Q, Fm, T, frame, drag, Vk[2], Qk[2]);
     const v4 full = broadcast(h);
     P = P0 + full * Pk[2], V = V0 + full * Vk[2], Q = Q0 + full * Qk[2];
     storeState(points[3].data(), P, V, Q);
     Pk[3] = V;
-    dynamicsVector(P, V, Q, Fe, T, end, drag, Vk[3], Qk[3]);
+    dynamicsVector(P, V, Q, Fe, T, frame, drag, Vk[3], Qk[3]);
     P = P0 + sixth * (Pk[0] + two * Pk[1] + two * Pk[2] + Pk[3]);
     V = V0 + sixth * (Vk[0] + two * Vk[1] + two * Vk[2] + Vk[3]);
     Q = Q0 + sixth * (Qk[0] + two * Qk[1] + two * Qk[2] + Qk[3]);
@@ -371,21 +394,20 @@ CONI_INLINE void rk4PointsBody(const StateVector& x, const InputVector& u, doubl
   const double* x0 = x.data();
   const double half = 0.5 * h, sixth = h / 6.0;
   points[0] = x;
-  dynamicsBody(x0, u.data(), start, k[0], drag);
+  dynamicsBody(x0, u.data(), frame, rates.start, k[0], drag);
   for (int i = 0; i < kStateSize; ++i) points[1](i) = x0[i] + half * k[0][i];
-  dynamicsBody(points[1].data(), u.data(), middle, k[1], drag);
+  dynamicsBody(points[1].data(), u.data(), frame, rates.middle, k[1], drag);
   for (int i = 0; i < kStateSize; ++i) points[2](i) = x0[i] + half * k[1][i];
-  dynamicsBody(points[2].data(), u.data(), middle, k[2], drag);
+  dynamicsBody(points[2].data(), u.data(), frame, rates.middle, k[2], drag);
   for (int i = 0; i < kStateSize; ++i) points[3](i) = x0[i] + h * k[2][i];
-  dynamicsBody(points[3].data(), u.data(), end, k[3], drag);
+  dynamicsBody(points[3].data(), u.data(), frame, rates.end, k[3], drag);
   for (int i = 0; i < kStateSize; ++i) next(i) = x0[i] + sixth * (k[0][i] + 2.0 * k[1][i] + 2.0 * k[2][i] + k[3][i]);
 }
 
 CONI_KERNEL_VARIANTS_ISA(rk4Points,
-                         (const StateVector& x, const InputVector& u, double h, const FrameMotion& start,
-                          const FrameMotion& middle, const FrameMotion& end, bool drag, StateVector* points,
-                          StateVector& next),
-                         (x, u, h, start, middle, end, drag, points, next))
+                         (const StateVector& x, const InputVector& u, double h, const FrameMotion& frame,
+                          const StepRates& rates, bool drag, StateVector* points, StateVector& next),
+                         (x, u, h, frame, rates, drag, points, next))
 
 // The frame part of one RK4 step's sensitivities, with what the state part takes from it.
 struct FramePart {
@@ -400,13 +422,13 @@ struct FramePart {
 // the frame Jacobians it is computed from (the state part's too), its rows, and A's first
 // six columns.
 template <bool kAvx>
-CONI_INLINE void frameSensitivitiesBody(double h, const FrameMotion& start, const FrameMotion& middle, const FrameMotion& end,
-                                        bool drag, FramePart& part) {
+CONI_INLINE void frameSensitivitiesBody(double h, const FrameMotion& frame, const StepRates& rates, bool drag,
+                                        FramePart& part) {
   alignas(32) FrameRows Y[2], sum;
   FrameJacobian* F = part.F;
-  frameJacobian(start, F[0], drag);
-  frameJacobian(middle, F[1], drag);
-  frameJacobian(end, F[2], drag);
+  frameJacobian(frame, rates.start, F[0], drag);
+  frameJacobian(frame, rates.middle, F[1], drag);
+  frameJacobian(frame, rates.end, F[2], drag);
   // The stages read F from memory (opaque: see small_kernels.hpp), each coefficient one
   // broadcast: GCC otherwise forwards the stored entries and broadcasts them in registers
   // (two instructions each).
@@ -448,9 +470,8 @@ CONI_INLINE void frameSensitivitiesBody(double h, const FrameMotion& start, cons
 }
 
 CONI_KERNEL_VARIANTS_ISA(frameSensitivities,
-                         (double h, const FrameMotion& start, const FrameMotion& middle, const FrameMotion& end, bool drag,
-                          FramePart& part),
-                         (h, start, middle, end, drag, part))
+                         (double h, const FrameMotion& frame, const StepRates& rates, bool drag, FramePart& part),
+                         (h, frame, rates, drag, part))
 
 // The state part's four stages from the stage Jacobians J, for vector 0 (the columns of q0)
 // and, with kInputs, vector 1 (those of T and w): each evolves on its own, so dropping vector
@@ -479,14 +500,13 @@ CONI_INLINE void stateStages(const StageJacobian* J, const FrameJacobian* F, dou
 // branch, and copied them into each branch's array (about 110 instructions a node), or
 // hoisted the stages' loads out of the branches and spilled them.
 template <bool kAvx, bool kDrag, bool kInputs>
-CONI_INLINE void stateSensitivitiesOf(const StateVector* points, const InputVector& u, double h, const FrameMotion& start,
-                                      const FrameMotion& middle, const FrameMotion& end, const FramePart& part,
-                                      double (*rows)[kWidth], double* a, double* b) {
+CONI_INLINE void stateSensitivitiesOf(const StateVector* points, const InputVector& u, double h, const StepRates& rates,
+                                      const FramePart& part, double (*rows)[kWidth], double* a, double* b) {
   StageJacobian stage[4];
-  stageJacobian(points[0], u, start, stage[0]);
-  stageJacobian(points[1], u, middle, stage[1]);
-  stageJacobian(points[2], u, middle, stage[2]);
-  stageJacobian(points[3], u, end, stage[3]);
+  stageJacobian(points[0], u, rates.start, stage[0]);
+  stageJacobian(points[1], u, rates.middle, stage[1]);
+  stageJacobian(points[2], u, rates.middle, stage[2]);
+  stageJacobian(points[3], u, rates.end, stage[3]);
   v4 S[kStateSize][2];
   stateStages<kDrag, kInputs>(opaque(&stage[0]), opaque(&part.F[0]), h, S);
   if (kInputs && rows) {
@@ -523,16 +543,14 @@ CONI_INLINE void stateSensitivitiesOf(const StateVector* points, const InputVect
 // and with A alone.
 #define CONI_STATE_SENSITIVITIES(name, drag, inputs)                                                                   \
   template <bool kAvx>                                                                                                 \
-  CONI_INLINE void name##Body(const StateVector* points, const InputVector& u, double h, const FrameMotion& start,     \
-                              const FrameMotion& middle, const FrameMotion& end, const FramePart& part,                \
-                              double (*rows)[kWidth], double* a, double* b) {                                          \
-    stateSensitivitiesOf<kAvx, drag, inputs>(points, u, h, start, middle, end, part, rows, a, b);                       \
+  CONI_INLINE void name##Body(const StateVector* points, const InputVector& u, double h, const StepRates& rates,      \
+                              const FramePart& part, double (*rows)[kWidth], double* a, double* b) {                   \
+    stateSensitivitiesOf<kAvx, drag, inputs>(points, u, h, rates, part, rows, a, b);                                   \
   }                                                                                                                    \
   CONI_KERNEL_VARIANTS_ISA(name,                                                                                       \
-                           (const StateVector* points, const InputVector& u, double h, const FrameMotion& start,      \
-                            const FrameMotion& middle, const FrameMotion& end, const FramePart& part,                 \
-                            double (*rows)[kWidth], double* a, double* b),                                             \
-                           (points, u, h, start, middle, end, part, rows, a, b))
+                           (const StateVector* points, const InputVector& u, double h, const StepRates& rates,        \
+                            const FramePart& part, double (*rows)[kWidth], double* a, double* b),                      \
+                           (points, u, h, rates, part, rows, a, b))
 CONI_STATE_SENSITIVITIES(stateSensitivities, false, true)
 CONI_STATE_SENSITIVITIES(stateSensitivitiesDrag, true, true)
 CONI_STATE_SENSITIVITIES(stateSensitivitiesA, false, false)
@@ -541,15 +559,15 @@ CONI_STATE_SENSITIVITIES(stateSensitivitiesADrag, true, false)
 
 // The state part through the kernel for drag and for B wanted or not (rows: B wanted).
 CONI_INLINE void stateSensitivitiesFor(bool drag, const StateVector* points, const InputVector& u, double h,
-                                       const FrameMotion& start, const FrameMotion& middle, const FrameMotion& end,
-                                       const FramePart& part, double (*rows)[kWidth], double* a, double* b) {
+                                       const StepRates& rates, const FramePart& part, double (*rows)[kWidth], double* a,
+                                       double* b) {
   const bool inputs = rows != nullptr || b != nullptr;
   if (drag) {
-    if (inputs) stateSensitivitiesDrag(points, u, h, start, middle, end, part, rows, a, b);
-    else stateSensitivitiesADrag(points, u, h, start, middle, end, part, rows, a, b);
+    if (inputs) stateSensitivitiesDrag(points, u, h, rates, part, rows, a, b);
+    else stateSensitivitiesADrag(points, u, h, rates, part, rows, a, b);
   } else {
-    if (inputs) stateSensitivities(points, u, h, start, middle, end, part, rows, a, b);
-    else stateSensitivitiesA(points, u, h, start, middle, end, part, rows, a, b);
+    if (inputs) stateSensitivities(points, u, h, rates, part, rows, a, b);
+    else stateSensitivitiesA(points, u, h, rates, part, rows, a, b);
   }
 }
 
@@ -577,7 +595,7 @@ struct FramePartCache {
   FramePart part;
 };
 
-const FramePart& framePart(double h, const FrameMotion& start, const FrameMotion& middle, const FrameMotion& end, bool drag) {
+const FramePart& framePart(double h, const FrameMotion& start, const StepRates& rates, bool drag) {
   thread_local FramePartCache cache;
   double key[16] = {h,
                     start.rate_N_radps.x(),
@@ -589,7 +607,7 @@ const FramePart& framePart(double h, const FrameMotion& start, const FrameMotion
   std::memcpy(key + 7, start.drag_N_per_s.data(), 9 * sizeof(double));
   // middle and end follow from start and h (frameAfter), so start and h are the whole key.
   if (!cache.valid || cache.avx2_fma != avx2Fma() || std::memcmp(key, cache.key, sizeof key) != 0) {
-    frameSensitivities(h, start, middle, end, drag, cache.part);
+    frameSensitivities(h, start, rates, drag, cache.part);
     std::memcpy(cache.key, key, sizeof key);
     cache.avx2_fma = avx2Fma();
     cache.valid = true;
@@ -626,7 +644,7 @@ FrameMotion frameAfter(const FrameMotion& frame, double dt_s) {
 
 StateVector relativeDynamics(const StateVector& x, const InputVector& u, const FrameMotion& frame) {
   StateVector x_dot;
-  dynamicsBody(x.data(), u.data(), frame, x_dot.data(), carriesDrag(frame));
+  dynamicsBody(x.data(), u.data(), frame, frame.rate_N_radps.data(), x_dot.data(), carriesDrag(frame));
   return x_dot;
 }
 
@@ -659,29 +677,31 @@ void relativeDynamicsJacobians(const StateVector& x, const InputVector& u, const
 StateVector discreteStep(const StateVector& x, const InputVector& u, const FrameMotion& frame, double step_s,
                          int substeps, StateJacobian* A, InputJacobian* B) {
   const double h = step_s / substeps;
-  StateVector state = x;  // the one result object of every path (returned in place)
+  StateVector state;  // the one result object of every path (returned in place)
   StateVector points[4];
   const bool drag = carriesDrag(frame);  // frameAfter carries it to every later frame
   if (substeps == 1) {
     // One step (the default), from x and the frame as given: no copies of them.
-    const FrameMotion middle = frameAfter(frame, 0.5 * h), end = frameAfter(frame, h);
-    rk4Points(x, u, h, frame, middle, end, drag, points, state);  // the points keep what the part below needs
+    const StepRates rates = stepRates(frame, h);
+    rk4Points(x, u, h, frame, rates, drag, points, state);  // the points keep what the part below needs
     if (A == nullptr && B == nullptr) return state;
     // Exact sensitivities through the RK4 stages (plain form: tests/reference/plain_mpc.cpp):
     // the frame part's columns as cached, the state part's straight into A and B, with no
     // rows in between.
-    const FramePart& part = framePart(h, frame, middle, end, drag);
+    const FramePart& part = framePart(h, frame, rates, drag);
     StateJacobian A_unused;
     StateJacobian& a = A ? *A : A_unused;
-    stateSensitivitiesFor(drag, points, u, h, frame, middle, end, part, nullptr, a.data(), B ? B->data() : nullptr);
+    stateSensitivitiesFor(drag, points, u, h, rates, part, nullptr, a.data(), B ? B->data() : nullptr);
     return state;
   }
+  state = x;
+  // The frame at each substep's start: frameAfter's Omega, the rest the first frame's.
   FrameMotion start = frame;
   if (A == nullptr && B == nullptr) {
     for (int s = 0; s < substeps; ++s) {
-      const FrameMotion middle = frameAfter(start, 0.5 * h), end = frameAfter(start, h);
-      rk4Points(state, u, h, start, middle, end, drag, points, state);  // reads state only before writing it
-      start = end;
+      const StepRates rates = stepRates(start, h);
+      rk4Points(state, u, h, start, rates, drag, points, state);  // reads state only before writing it
+      start.rate_N_radps = Eigen::Vector3d(rates.end[0], rates.end[1], rates.end[2]);
     }
     return state;
   }
@@ -689,15 +709,15 @@ StateVector discreteStep(const StateVector& x, const InputVector& u, const Frame
   // the q rows.
   alignas(32) Rows step, total;
   for (int s = 0; s < substeps; ++s) {
-    const FrameMotion middle = frameAfter(start, 0.5 * h), end = frameAfter(start, h);
-    rk4Points(state, u, h, start, middle, end, drag, points, state);
+    const StepRates rates = stepRates(start, h);
+    rk4Points(state, u, h, start, rates, drag, points, state);
     Rows& out = s == 0 ? total : step;
-    const FramePart& part = framePart(h, start, middle, end, drag);
+    const FramePart& part = framePart(h, start, rates, drag);
     for (int r = 0; r < kFrameRows; ++r) copy<8>(out[r], part.rows[r]);
     for (int r = kFrameRows; r < kStateSize; ++r) zero<8>(out[r]);
-    stateSensitivitiesFor(drag, points, u, h, start, middle, end, part, out, nullptr, nullptr);
+    stateSensitivitiesFor(drag, points, u, h, rates, part, out, nullptr, nullptr);
     if (s > 0) chainSensitivities(step, total);
-    start = end;
+    start.rate_N_radps = Eigen::Vector3d(rates.end[0], rates.end[1], rates.end[2]);
   }
   for (int r = 0; r < kStateSize; ++r) {
     if (A)

@@ -1,5 +1,6 @@
 #include "coni/mpc/relative_model.hpp"
 
+#include <cstddef>
 #include <cstdint>
 
 #include "coni/common/rotation.hpp"
@@ -587,32 +588,52 @@ CONI_KERNEL_VARIANTS(chainSensitivities, (const Rows& step, Rows& total), (step,
 
 // The frame part of the last RK4 step asked for, with what it was computed from: a horizon
 // whose Omega is held (beta = 0) asks for the same one at every node. The key is the exact
-// input, so a hit returns bit for bit what a computation would.
+// input (h, and the start's Omega, beta and drag: middle and end follow from them), so a
+// hit returns bit for bit what a computation would.
 struct FramePartCache {
   bool valid = false;
   bool avx2_fma = false;
-  double key[16] = {};
+  double h = 0.0;
+  double key[15] = {};  // Omega, beta, the drag (column-major), as FrameMotion holds them
   FramePart part;
 };
 
-const FramePart& framePart(double h, const FrameMotion& start, const StepRates& rates, bool drag) {
-  thread_local FramePartCache cache;
-  double key[16] = {h,
-                    start.rate_N_radps.x(),
-                    start.rate_N_radps.y(),
-                    start.rate_N_radps.z(),
-                    start.angular_accel_N_radps2.x(),
-                    start.angular_accel_N_radps2.y(),
-                    start.angular_accel_N_radps2.z()};
-  std::memcpy(key + 7, start.drag_N_per_s.data(), 9 * sizeof(double));
-  // middle and end follow from start and h (frameAfter), so start and h are the whole key.
-  if (!cache.valid || cache.avx2_fma != avx2Fma() || std::memcmp(key, cache.key, sizeof key) != 0) {
-    frameSensitivities(h, start, rates, drag, cache.part);
-    std::memcpy(cache.key, key, sizeof key);
-    cache.avx2_fma = avx2Fma();
-    cache.valid = true;
+thread_local FramePartCache frame_part_cache;
+
+// FrameMotion holds Omega, beta and the drag one after the other: the key is read in place.
+static_assert(offsetof(FrameMotion, angular_accel_N_radps2) == offsetof(FrameMotion, rate_N_radps) + 3 * sizeof(double));
+static_assert(offsetof(FrameMotion, drag_N_per_s) == offsetof(FrameMotion, rate_N_radps) + 6 * sizeof(double));
+
+// Whether n doubles have the same bits (memcmp's ==, without its call: one OR of the XORs).
+template <int n>
+CONI_INLINE bool sameBits(const double* a, const double* b) {
+  std::uint64_t diff = 0;
+  for (int i = 0; i < n; ++i) {
+    std::uint64_t x, y;
+    std::memcpy(&x, a + i, sizeof x);
+    std::memcpy(&y, b + i, sizeof y);
+    diff |= x ^ y;
   }
+  return diff == 0;
+}
+
+__attribute__((noinline)) const FramePart& computeFramePart(double h, const FrameMotion& start, const StepRates& rates,
+                                                            bool drag) {
+  FramePartCache& cache = frame_part_cache;
+  frameSensitivities(h, start, rates, drag, cache.part);
+  cache.h = h;
+  std::memcpy(cache.key, start.rate_N_radps.data(), sizeof cache.key);
+  cache.avx2_fma = avx2Fma();
+  cache.valid = true;
   return cache.part;
+}
+
+CONI_INLINE const FramePart& framePart(double h, const FrameMotion& start, const StepRates& rates, bool drag) {
+  const FramePartCache& cache = frame_part_cache;
+  if (cache.valid && cache.avx2_fma == avx2Fma() && sameBits<1>(&h, &cache.h) &&
+      sameBits<15>(start.rate_N_radps.data(), cache.key))
+    return cache.part;
+  return computeFramePart(h, start, rates, drag);
 }
 
 }  // namespace

@@ -91,7 +91,12 @@ CONI_INLINE void frameJacobian(const FrameMotion& frame, const double* rate, Fra
     }
 }
 
-CONI_INLINE void stageJacobian(const StateVector& x, const InputVector& u, const double* rate, StageJacobian& J) {
+// The AVX2 variant takes R(q) e3 as the RK4 points computed it at this point (`direction`:
+// the same expression in the same variant, so the same bits) instead of computing it again;
+// with kRates false, q_q is not formed (the stage shares another's: the same Omega and u).
+template <bool kAvx, bool kRates = true>
+CONI_INLINE void stageJacobian(const StateVector& x, const InputVector& u, const double* rate, const double* direction,
+                               StageJacobian& J) {
   // Whole rows at a time: each entry is a permuted, sign-flipped product or sum of the same
   // operands as in relativeDynamicsJacobians, so it rounds as that scalar form does.
   const double w = x(6), qx = x(7), qy = x(8), qz = x(9);
@@ -106,17 +111,26 @@ CONI_INLINE void stageJacobian(const StateVector& x, const InputVector& u, const
   store(J.v_q[0], CONI_SHUFFLE(q, q, 2, 3, 0, 1) * two_T);
   store(J.v_q[1], CONI_SHUFFLE(q, q, 1, 0, 3, 2) * kSign0 * two_T);
   store(J.v_q[2], q * kSign1 * two_T);
-  store(J.v_T[0], v4{2.0 * (w * qy + qx * qz), 0.0, 0.0, 0.0});
-  store(J.v_T[1], v4{2.0 * (qy * qz - w * qx), 0.0, 0.0, 0.0});
-  store(J.v_T[2], v4{w * w - qx * qx - qy * qy + qz * qz, 0.0, 0.0, 0.0});
-  // 1/2 (right(0, w) - left(0, Omega)): row r from U = (0, w_B) and O = (0, Omega).
-  const v4 U = v4{0.0, u(1), u(2), u(3)};
-  const v4 O = v4{0.0, rate[0], rate[1], rate[2]};
+  if constexpr (kAvx) {
+    const v4 d = load(direction);
+    store(J.v_T[0], CONI_SHUFFLE(d, zero4, 0, 4, 4, 4));
+    store(J.v_T[1], CONI_SHUFFLE(d, zero4, 1, 4, 4, 4));
+    store(J.v_T[2], CONI_SHUFFLE(d, zero4, 2, 4, 4, 4));
+  } else {
+    store(J.v_T[0], v4{2.0 * (w * qy + qx * qz), 0.0, 0.0, 0.0});
+    store(J.v_T[1], v4{2.0 * (qy * qz - w * qx), 0.0, 0.0, 0.0});
+    store(J.v_T[2], v4{w * w - qx * qx - qy * qy + qz * qz, 0.0, 0.0, 0.0});
+  }
   const v4 half = broadcast(0.5);
-  store(J.q_q[0], half * (O - U));
-  store(J.q_q[1], half * (CONI_SHUFFLE(U, U, 1, 0, 3, 2) * kSign2 - CONI_SHUFFLE(O, O, 1, 0, 3, 2) * kSign3));
-  store(J.q_q[2], half * (CONI_SHUFFLE(U, U, 2, 3, 0, 1) * kSign4 - CONI_SHUFFLE(O, O, 2, 3, 0, 1) * kSign2));
-  store(J.q_q[3], half * (CONI_SHUFFLE(U, U, 3, 2, 1, 0) * kSign3 - CONI_SHUFFLE(O, O, 3, 2, 1, 0) * kSign4));
+  if constexpr (kRates) {
+    // 1/2 (right(0, w) - left(0, Omega)): row r from U = (0, w_B) and O = (0, Omega).
+    const v4 U = v4{0.0, u(1), u(2), u(3)};
+    const v4 O = v4{0.0, rate[0], rate[1], rate[2]};
+    store(J.q_q[0], half * (O - U));
+    store(J.q_q[1], half * (CONI_SHUFFLE(U, U, 1, 0, 3, 2) * kSign2 - CONI_SHUFFLE(O, O, 1, 0, 3, 2) * kSign3));
+    store(J.q_q[2], half * (CONI_SHUFFLE(U, U, 2, 3, 0, 1) * kSign4 - CONI_SHUFFLE(O, O, 2, 3, 0, 1) * kSign2));
+    store(J.q_q[3], half * (CONI_SHUFFLE(U, U, 3, 2, 1, 0) * kSign3 - CONI_SHUFFLE(O, O, 3, 2, 1, 0) * kSign4));
+  }
   // 1/2 left(q)'s last three columns, in lanes 1-3 (lane 0 exactly +0: the column of T).
   const v4 hq = half * q;  // 1/2 q_i exactly
   store(J.q_w[0], CONI_SHUFFLE(zero4, -hq, 0, 5, 6, 7));
@@ -178,7 +192,8 @@ CONI_INLINE void frameStageRows(const FrameJacobian& F, const double (*Y)[8], do
 // results are those of the full products bit for bit. The coefficients are read where they
 // are used (opaque: see small_kernels.hpp), each one broadcast from memory.
 template <int kStage, bool kDrag, bool kInputs>
-CONI_INLINE void stateStage(const FrameJacobian* F, const StageJacobian* J, double c, v4 (*Y)[2], v4 (*S)[2]) {
+CONI_INLINE void stateStage(const FrameJacobian* F, const StageJacobian* J, const double (*q_q)[4], double c, v4 (*Y)[2],
+                            v4 (*S)[2]) {
   constexpr int kVectors = kInputs ? 2 : 1;  // without the inputs' columns, vector 0 alone
   v4 K[kStateSize][2];
 #pragma GCC unroll 3
@@ -212,7 +227,7 @@ CONI_INLINE void stateStage(const FrameJacobian* F, const StageJacobian* J, doub
   for (int r = 0; r < 4; ++r) {  // q_dot
     v4* row = K[6 + r];
     if (kStage == 1) {
-      row[0] = load(J->q_q[r]);
+      row[0] = load(q_q[r]);
       if (kInputs) row[1] = load(J->q_w[r]);
       continue;
     }
@@ -220,7 +235,7 @@ CONI_INLINE void stateStage(const FrameJacobian* F, const StageJacobian* J, doub
 #pragma GCC unroll 4
     for (int i = 0; i < 4; ++i) {
       if (i == r) continue;
-      const v4 a = broadcast(J->q_q[r][i]);
+      const v4 a = broadcast(q_q[r][i]);
       row[0] += a * Y[6 + i][0];
       if (kInputs) row[1] += a * Y[6 + i][1];
     }
@@ -333,10 +348,11 @@ CONI_INLINE FrameVectors frameVectors(const FrameMotion& frame, const double* ra
 // each lane's operations those of the scalar form in its order. Lane 3 of p, v and of the
 // returned v_dot is not used.
 CONI_INLINE void dynamicsVector(v4 P, v4 V, v4 Q, const FrameVectors& F, double T, const FrameMotion& frame, bool drag,
-                                v4& v_dot, v4& q_dot) {
+                                v4& v_dot, v4& q_dot, double* direction_out) {
   const v4 C = F.o_yzx * zxy(P) - F.o_zxy * yzx(P);  // Omega x p
   const double w = Q[0], qx = Q[1], qy = Q[2], qz = Q[3];
   const v4 direction = v4{2.0 * (w * qy + qx * qz), 2.0 * (qy * qz - w * qx), w * w - qx * qx - qy * qy + qz * qz, 0.0};
+  store(direction_out, direction);  // R(q) e3, for the state part's stage Jacobian
   v_dot = -(yzx(F.b) * zxy(P) - zxy(F.b) * yzx(P)) - 2.0 * (F.o_yzx * zxy(V) - F.o_zxy * yzx(V)) -
           (F.o_yzx * zxy(C) - F.o_zxy * yzx(C)) + broadcast(T) * direction - F.f;
   if (drag) {
@@ -360,7 +376,8 @@ CONI_INLINE void storeState(double* x, v4 P, v4 V, v4 Q) {
 // bit in either variant. The AVX2 variant forms them four-wide, each lane as the scalar form.
 template <bool kAvx>
 CONI_INLINE void rk4PointsBody(const StateVector& x, const InputVector& u, double h, const FrameMotion& frame,
-                               const StepRates& rates, bool drag, StateVector* points, StateVector& next) {
+                               const StepRates& rates, bool drag, StateVector* points, double (*directions)[4],
+                               StateVector& next) {
   if constexpr (kAvx) {
     const double* x0 = x.data();
     const v4 P0 = load(x0), V0 = load(x0 + 3), Q0 = load(x0 + 6);
@@ -371,20 +388,20 @@ CONI_INLINE void rk4PointsBody(const StateVector& x, const InputVector& u, doubl
     points[0] = x;
     v4 Pk[4], Vk[4], Qk[4];  // the stages' slopes: p_dot = v, v_dot, q_dot
     Pk[0] = V0;
-    dynamicsVector(P0, V0, Q0, Fs, T, frame, drag, Vk[0], Qk[0]);
+    dynamicsVector(P0, V0, Q0, Fs, T, frame, drag, Vk[0], Qk[0], directions[0]);
     v4 P = P0 + half * Pk[0], V = V0 + half * Vk[0], Q = Q0 + half * Qk[0];
     storeState(points[1].data(), P, V, Q);
     Pk[1] = V;
-    dynamicsVector(P, V, Q, Fm, T, frame, drag, Vk[1], Qk[1]);
+    dynamicsVector(P, V, Q, Fm, T, frame, drag, Vk[1], Qk[1], directions[1]);
     P = P0 + half * Pk[1], V = V0 + half * Vk[1], Q = Q0 + half * Qk[1];
     storeState(points[2].data(), P, V, Q);
     Pk[2] = V;
-    dynamicsVector(P, V, Q, Fm, T, frame, drag, Vk[2], Qk[2]);
+    dynamicsVector(P, V, Q, Fm, T, frame, drag, Vk[2], Qk[2], directions[2]);
     const v4 full = broadcast(h);
     P = P0 + full * Pk[2], V = V0 + full * Vk[2], Q = Q0 + full * Qk[2];
     storeState(points[3].data(), P, V, Q);
     Pk[3] = V;
-    dynamicsVector(P, V, Q, Fe, T, frame, drag, Vk[3], Qk[3]);
+    dynamicsVector(P, V, Q, Fe, T, frame, drag, Vk[3], Qk[3], directions[3]);
     P = P0 + sixth * (Pk[0] + two * Pk[1] + two * Pk[2] + Pk[3]);
     V = V0 + sixth * (Vk[0] + two * Vk[1] + two * Vk[2] + Vk[3]);
     Q = Q0 + sixth * (Qk[0] + two * Qk[1] + two * Qk[2] + Qk[3]);
@@ -407,8 +424,9 @@ CONI_INLINE void rk4PointsBody(const StateVector& x, const InputVector& u, doubl
 
 CONI_KERNEL_VARIANTS_ISA(rk4Points,
                          (const StateVector& x, const InputVector& u, double h, const FrameMotion& frame,
-                          const StepRates& rates, bool drag, StateVector* points, StateVector& next),
-                         (x, u, h, frame, rates, drag, points, next))
+                          const StepRates& rates, bool drag, StateVector* points, double (*directions)[4],
+                          StateVector& next),
+                         (x, u, h, frame, rates, drag, points, directions, next))
 
 // The frame part of one RK4 step's sensitivities, with what the state part takes from it.
 struct FramePart {
@@ -480,10 +498,10 @@ CONI_KERNEL_VARIANTS_ISA(frameSensitivities,
 template <bool kDrag, bool kInputs>
 CONI_INLINE void stateStages(const StageJacobian* J, const FrameJacobian* F, double h, v4 (*S)[2]) {
   v4 Y[kStateSize][2];
-  stateStage<1, kDrag, kInputs>(F, J, 0.5 * h, Y, S);
-  stateStage<2, kDrag, kInputs>(F + 1, J + 1, 0.5 * h, Y, S);
-  stateStage<3, kDrag, kInputs>(F + 1, J + 2, h, Y, S);
-  stateStage<4, kDrag, kInputs>(F + 2, J + 3, 0.0, Y, S);
+  stateStage<1, kDrag, kInputs>(F, J, J[0].q_q, 0.5 * h, Y, S);
+  stateStage<2, kDrag, kInputs>(F + 1, J + 1, J[1].q_q, 0.5 * h, Y, S);
+  stateStage<3, kDrag, kInputs>(F + 1, J + 2, J[1].q_q, h, Y, S);  // stage 2's: the same Omega (middle) and u
+  stateStage<4, kDrag, kInputs>(F + 2, J + 3, J[3].q_q, 0.0, Y, S);
 #pragma GCC unroll 10
   for (int r = 0; r < kStateSize; ++r)
     for (int v = 0; v < (kInputs ? 2 : 1); ++v) {
@@ -501,13 +519,14 @@ CONI_INLINE void stateStages(const StageJacobian* J, const FrameJacobian* F, dou
 // branch, and copied them into each branch's array (about 110 instructions a node), or
 // hoisted the stages' loads out of the branches and spilled them.
 template <bool kAvx, bool kDrag, bool kInputs>
-CONI_INLINE void stateSensitivitiesOf(const StateVector* points, const InputVector& u, double h, const StepRates& rates,
-                                      const FramePart& part, double (*rows)[kWidth], double* a, double* b) {
+CONI_INLINE void stateSensitivitiesOf(const StateVector* points, const double (*directions)[4], const InputVector& u,
+                                      double h, const StepRates& rates, const FramePart& part, double (*rows)[kWidth],
+                                      double* a, double* b) {
   StageJacobian stage[4];
-  stageJacobian(points[0], u, rates.start, stage[0]);
-  stageJacobian(points[1], u, rates.middle, stage[1]);
-  stageJacobian(points[2], u, rates.middle, stage[2]);
-  stageJacobian(points[3], u, rates.end, stage[3]);
+  stageJacobian<kAvx>(points[0], u, rates.start, directions[0], stage[0]);
+  stageJacobian<kAvx>(points[1], u, rates.middle, directions[1], stage[1]);
+  stageJacobian<kAvx, false>(points[2], u, rates.middle, directions[2], stage[2]);
+  stageJacobian<kAvx>(points[3], u, rates.end, directions[3], stage[3]);
   v4 S[kStateSize][2];
   stateStages<kDrag, kInputs>(opaque(&stage[0]), opaque(&part.F[0]), h, S);
   if (kInputs && rows) {
@@ -544,14 +563,16 @@ CONI_INLINE void stateSensitivitiesOf(const StateVector* points, const InputVect
 // and with A alone.
 #define CONI_STATE_SENSITIVITIES(name, drag, inputs)                                                                   \
   template <bool kAvx>                                                                                                 \
-  CONI_INLINE void name##Body(const StateVector* points, const InputVector& u, double h, const StepRates& rates,      \
-                              const FramePart& part, double (*rows)[kWidth], double* a, double* b) {                   \
-    stateSensitivitiesOf<kAvx, drag, inputs>(points, u, h, rates, part, rows, a, b);                                   \
+  CONI_INLINE void name##Body(const StateVector* points, const double (*directions)[4], const InputVector& u,         \
+                              double h, const StepRates& rates, const FramePart& part, double (*rows)[kWidth],         \
+                              double* a, double* b) {                                                                  \
+    stateSensitivitiesOf<kAvx, drag, inputs>(points, directions, u, h, rates, part, rows, a, b);                       \
   }                                                                                                                    \
   CONI_KERNEL_VARIANTS_ISA(name,                                                                                       \
-                           (const StateVector* points, const InputVector& u, double h, const StepRates& rates,        \
-                            const FramePart& part, double (*rows)[kWidth], double* a, double* b),                      \
-                           (points, u, h, rates, part, rows, a, b))
+                           (const StateVector* points, const double (*directions)[4], const InputVector& u, double h, \
+                            const StepRates& rates, const FramePart& part, double (*rows)[kWidth], double* a,          \
+                            double* b),                                                                                \
+                           (points, directions, u, h, rates, part, rows, a, b))
 CONI_STATE_SENSITIVITIES(stateSensitivities, false, true)
 CONI_STATE_SENSITIVITIES(stateSensitivitiesDrag, true, true)
 CONI_STATE_SENSITIVITIES(stateSensitivitiesA, false, false)
@@ -559,16 +580,17 @@ CONI_STATE_SENSITIVITIES(stateSensitivitiesADrag, true, false)
 #undef CONI_STATE_SENSITIVITIES
 
 // The state part through the kernel for drag and for B wanted or not (rows: B wanted).
-CONI_INLINE void stateSensitivitiesFor(bool drag, const StateVector* points, const InputVector& u, double h,
+CONI_INLINE void stateSensitivitiesFor(bool drag, const StateVector* points, const double (*directions)[4],
+                                       const InputVector& u, double h,
                                        const StepRates& rates, const FramePart& part, double (*rows)[kWidth], double* a,
                                        double* b) {
   const bool inputs = rows != nullptr || b != nullptr;
   if (drag) {
-    if (inputs) stateSensitivitiesDrag(points, u, h, rates, part, rows, a, b);
-    else stateSensitivitiesADrag(points, u, h, rates, part, rows, a, b);
+    if (inputs) stateSensitivitiesDrag(points, directions, u, h, rates, part, rows, a, b);
+    else stateSensitivitiesADrag(points, directions, u, h, rates, part, rows, a, b);
   } else {
-    if (inputs) stateSensitivities(points, u, h, rates, part, rows, a, b);
-    else stateSensitivitiesA(points, u, h, rates, part, rows, a, b);
+    if (inputs) stateSensitivities(points, directions, u, h, rates, part, rows, a, b);
+    else stateSensitivitiesA(points, directions, u, h, rates, part, rows, a, b);
   }
 }
 
@@ -700,11 +722,12 @@ StateVector discreteStep(const StateVector& x, const InputVector& u, const Frame
   const double h = step_s / substeps;
   StateVector state;  // the one result object of every path (returned in place)
   StateVector points[4];
+  alignas(32) double directions[4][4];  // R(q) e3 at the points (AVX2 variant)
   const bool drag = carriesDrag(frame);  // frameAfter carries it to every later frame
   if (substeps == 1) {
     // One step (the default), from x and the frame as given: no copies of them.
     const StepRates rates = stepRates(frame, h);
-    rk4Points(x, u, h, frame, rates, drag, points, state);  // the points keep what the part below needs
+    rk4Points(x, u, h, frame, rates, drag, points, directions, state);  // the points keep what the part below needs
     if (A == nullptr && B == nullptr) return state;
     // Exact sensitivities through the RK4 stages (plain form: tests/reference/plain_mpc.cpp):
     // the frame part's columns as cached, the state part's straight into A and B, with no
@@ -712,7 +735,7 @@ StateVector discreteStep(const StateVector& x, const InputVector& u, const Frame
     const FramePart& part = framePart(h, frame, rates, drag);
     StateJacobian A_unused;
     StateJacobian& a = A ? *A : A_unused;
-    stateSensitivitiesFor(drag, points, u, h, rates, part, nullptr, a.data(), B ? B->data() : nullptr);
+    stateSensitivitiesFor(drag, points, directions, u, h, rates, part, nullptr, a.data(), B ? B->data() : nullptr);
     return state;
   }
   state = x;
@@ -721,7 +744,7 @@ StateVector discreteStep(const StateVector& x, const InputVector& u, const Frame
   if (A == nullptr && B == nullptr) {
     for (int s = 0; s < substeps; ++s) {
       const StepRates rates = stepRates(start, h);
-      rk4Points(state, u, h, start, rates, drag, points, state);  // reads state only before writing it
+      rk4Points(state, u, h, start, rates, drag, points, directions, state);  // reads state only before writing it
       start.rate_N_radps = Eigen::Vector3d(rates.end[0], rates.end[1], rates.end[2]);
     }
     return state;
@@ -731,12 +754,12 @@ StateVector discreteStep(const StateVector& x, const InputVector& u, const Frame
   alignas(32) Rows step, total;
   for (int s = 0; s < substeps; ++s) {
     const StepRates rates = stepRates(start, h);
-    rk4Points(state, u, h, start, rates, drag, points, state);
+    rk4Points(state, u, h, start, rates, drag, points, directions, state);
     Rows& out = s == 0 ? total : step;
     const FramePart& part = framePart(h, start, rates, drag);
     for (int r = 0; r < kFrameRows; ++r) copy<8>(out[r], part.rows[r]);
     for (int r = kFrameRows; r < kStateSize; ++r) zero<8>(out[r]);
-    stateSensitivitiesFor(drag, points, u, h, rates, part, out, nullptr, nullptr);
+    stateSensitivitiesFor(drag, points, directions, u, h, rates, part, out, nullptr, nullptr);
     if (s > 0) chainSensitivities(step, total);
     start.rate_N_radps = Eigen::Vector3d(rates.end[0], rates.end[1], rates.end[2]);
   }

@@ -115,6 +115,38 @@ TEST(FastKernels, Rk4SensitivitiesEqualThePlainDenseOnes) {
   });
 }
 
+// Without B (the estimator's predictStep), the state part leaves out the columns of T and w,
+// which evolve on their own: A is bit for bit the A of the full path (the same operations),
+// the state too, and so still the plain dense A to round-off. Drag (half the problems) and
+// several substeps (which build B's rows all the same) included; the frame part is reused
+// or not as it comes.
+TEST(FastKernels, Rk4SensitivitiesWithoutBGiveTheFullPathsA) {
+  forEachKernelIsa([&] {
+    std::mt19937_64 engine(74);
+    int with_drag = 0;
+    for (int substeps : {1, 2, 5}) {
+      for (int trial = 0; trial < 50; ++trial) {
+        const Problem p = randomProblem(engine);
+        with_drag += !p.frame.drag_N_per_s.isZero(0.0);
+        StateJacobian A, A_alone, A_plain;
+        InputJacobian B, B_plain;
+        const StateVector next = discreteStep(p.x, p.u, p.frame, 0.1, substeps, &A, &B);
+        const StateVector next_alone = discreteStep(p.x, p.u, p.frame, 0.1, substeps, &A_alone, nullptr);
+        plain::discreteStep(p.x, p.u, p.frame, 0.1, substeps, &A_plain, &B_plain);
+        EXPECT_EQ(next_alone, next) << substeps << " " << trial;
+        EXPECT_EQ(A_alone, A) << substeps << " " << trial;
+        EXPECT_LT(relativeDifference(A_alone, A_plain), kRelative) << substeps << " " << trial;
+        // B alone, without A: the same B as with it.
+        InputJacobian B_alone;
+        discreteStep(p.x, p.u, p.frame, 0.1, substeps, nullptr, &B_alone);
+        EXPECT_EQ(B_alone, B) << substeps << " " << trial;
+      }
+    }
+    EXPECT_GT(with_drag, 30);  // both kernels, with drag and without, are compared
+    EXPECT_LT(with_drag, 120);
+  });
+}
+
 // The frame part of the sensitivities (the p, v columns, a function of Omega and beta alone)
 // is computed once per frame and reused while the frame repeats, as along a horizon with
 // Omega held: reused, it still gives the plain dense Jacobians, and exactly what a fresh
@@ -156,6 +188,15 @@ TEST(FastKernels, Rk4SensitivitiesReuseTheFramePartExactly) {
         plain::discreteStep(turned.x, turned.u, turned.frame, 0.1, substeps, &A_turned_plain, &B_turned_plain);
         EXPECT_LT(relativeDifference(A_turned, A_turned_plain), kRelative);
         EXPECT_GT((A_turned - A_first).cwiseAbs().maxCoeff(), 1e-6);  // beta does enter d(v)/d(p)
+        // So is one that differs only in the drag's last entry (the key's last word).
+        Problem dragged = base;
+        dragged.frame.drag_N_per_s(2, 2) += 0.25;
+        StateJacobian A_dragged, A_dragged_plain;
+        InputJacobian B_dragged, B_dragged_plain;
+        discreteStep(dragged.x, dragged.u, dragged.frame, 0.1, substeps, &A_dragged, &B_dragged);
+        plain::discreteStep(dragged.x, dragged.u, dragged.frame, 0.1, substeps, &A_dragged_plain, &B_dragged_plain);
+        EXPECT_LT(relativeDifference(A_dragged, A_dragged_plain), kRelative);
+        EXPECT_GT((A_dragged - A_first).cwiseAbs().maxCoeff(), 1e-6);  // the drag enters d(v)/d(v)
       }
     }
   });

@@ -140,8 +140,11 @@ RelativeStateEstimator::RelativeStateEstimator(const EstimatorConfig& config, do
       gate_without_velocity_(gateThreshold(6, config.gate_probability)),
       frame_filter_(config.frame),
       nodes_(static_cast<std::size_t>(config.imu_history)),
+      node_capacity_(config.imu_history),
       measurements_(static_cast<std::size_t>(config.measurement_history)),
-      commands_(static_cast<std::size_t>(config.command_history)) {
+      measurement_capacity_(config.measurement_history),
+      commands_(static_cast<std::size_t>(config.command_history)),
+      command_capacity_(config.command_history) {
   last_output_ = uninitialisedOutput(0.0);
 }
 
@@ -181,7 +184,7 @@ void RelativeStateEstimator::addImu(double stamp_s, const mpc::FrameMotion& imu)
   }
   frame_filter_.add(stamp_s, imu);
   ++counts_.imu_samples;
-  if (node_count_ == static_cast<int>(nodes_.size())) dropOldestNode();
+  if (node_count_ == node_capacity_) dropOldestNode();
   Node& n = node(node_count_);
   ++node_count_;
   n.t_s = stamp_s;
@@ -203,20 +206,19 @@ void RelativeStateEstimator::addCommand(double apply_s, const mpc::Command& comm
     return;
   }
   int at = command_count_;
-  while (at > 0 && commands_[at - 1].apply_s > apply_s) --at;
-  if (at > 0 && commands_[at - 1].apply_s == apply_s) {
-    commands_[at - 1].u = u;  // a newer command for the same instant replaces it
+  while (at > 0 && storedCommand(at - 1).apply_s > apply_s) --at;
+  if (at > 0 && storedCommand(at - 1).apply_s == apply_s) {
+    storedCommand(at - 1).u = u;  // a newer command for the same instant replaces it
   } else {
-    if (command_count_ == static_cast<int>(commands_.size())) {  // full: the oldest goes
+    if (command_count_ == command_capacity_) {  // full: the oldest goes
       if (at == 0) return;  // older than everything kept
       // A segment that saw it would now be predicted without it: no prior stands for that.
       for (int i = 0; i < node_count_; ++i) node(i).prior_valid = false;
-      std::move(commands_.begin() + 1, commands_.begin() + command_count_, commands_.begin());
-      --command_count_;
+      dropOldestCommands(1);
       --at;
     }
-    std::move_backward(commands_.begin() + at, commands_.begin() + command_count_, commands_.begin() + command_count_ + 1);
-    commands_[at] = {apply_s, u};
+    for (int i = command_count_; i > at; --i) storedCommand(i) = storedCommand(i - 1);  // usually none: it comes last
+    storedCommand(at) = {apply_s, u};
     ++command_count_;
   }
   // A command that applies inside the propagated history changes it: re-propagate from there.
@@ -245,23 +247,22 @@ void RelativeStateEstimator::addMeasurement(double stamp_s, const mpc::RelativeS
     return;
   }
   int at = measurement_count_;
-  while (at > 0 && measurements_[at - 1].t_s > stamp_s) --at;
-  if (measurement_count_ == static_cast<int>(measurements_.size())) {  // full: the oldest goes
+  while (at > 0 && measurement(at - 1).t_s > stamp_s) --at;
+  if (measurement_count_ == measurement_capacity_) {  // full: the oldest goes
     if (at == 0) {
       ++counts_.measurements_too_old;
       return;
     }
     // The prior of the node after it fused it when it fell inside the segment (one stamped at
     // a node is fused after its prior).
-    const int after = lastNodeBefore(measurements_[0].t_s) + 1;
-    if (after > 0 && after < node_count_ && node(after).t_s != measurements_[0].t_s) node(after).prior_valid = false;
-    std::move(measurements_.begin() + 1, measurements_.begin() + measurement_count_, measurements_.begin());
-    --measurement_count_;
+    const double oldest = measurement(0).t_s;
+    const int after = lastNodeBefore(oldest) + 1;
+    if (after > 0 && after < node_count_ && node(after).t_s != oldest) node(after).prior_valid = false;
+    dropOldestMeasurements(1);
     --at;
   }
-  std::move_backward(measurements_.begin() + at, measurements_.begin() + measurement_count_,
-                     measurements_.begin() + measurement_count_ + 1);
-  measurements_[at] = m;
+  for (int i = measurement_count_; i > at; --i) measurement(i) = measurement(i - 1);  // usually none: it comes last
+  measurement(at) = m;
   ++measurement_count_;
   // Newer than the newest IMU sample: it waits there and is fused when the IMU passes it.
   if (node_count_ == 0 || stamp_s > node(node_count_ - 1).t_s) return;
@@ -286,7 +287,7 @@ int RelativeStateEstimator::activeCommand(double t_s) const {
   int low = 0, high = command_count_;  // the first command applying after t_s
   while (low < high) {
     const int middle = (low + high) / 2;
-    (commands_[middle].apply_s <= t_s ? low = middle + 1 : high = middle);
+    (storedCommand(middle).apply_s <= t_s ? low = middle + 1 : high = middle);
   }
   return low - 1;
 }
@@ -332,10 +333,10 @@ void RelativeStateEstimator::predict(FilterState& s, ErrorMatrix& P, double t_fr
     // Sub-steps end where a command takes effect, so that each holds one command.
     const int c = activeCommand(t);
     double next = std::min(t_to, t + config_.max_step_s);
-    if (c + 1 < command_count_) next = std::min(next, commands_[c + 1].apply_s);
+    if (c + 1 < command_count_) next = std::min(next, storedCommand(c + 1).apply_s);
     const double h = next - t;
     if (h > kTinyStep_s) {
-      const mpc::InputVector u = c >= 0 ? commands_[c].u : mpc::Command{}.toVector();  // hover before any
+      const mpc::InputVector u = c >= 0 ? storedCommand(c).u : mpc::Command{}.toVector();  // hover before any
       mpc::FrameMotion frame;
       frame.specific_force_N_mps2 = line.f0 + line.f_slope * (t + 0.5 * h - line.t0_s);  // exact mean of a linear f
       frame.rate_N_radps = line.omega0 + line.beta * (t - line.t0_s);
@@ -452,10 +453,11 @@ void RelativeStateEstimator::rebuild(int from, bool from_prior) {
   from_prior = from_prior && valid;  // a start made below changes what the prior came from
   double t = start.t_s;
   // The measurements to fuse: those stamped after the start (and at it, while not yet started).
-  int mi = 0;
-  while (mi < measurement_count_ && (valid ? measurements_[mi].t_s <= t : measurements_[mi].t_s < t)) ++mi;
+  // Sorted by stamp, so the first of them is found from the newest end, where it usually is.
+  int mi = measurement_count_;
+  while (mi > 0 && (valid ? measurement(mi - 1).t_s > t : measurement(mi - 1).t_s >= t)) --mi;
   if (!valid) {
-    for (; mi < measurement_count_ && measurements_[mi].t_s == t; ++mi) fuse(measurements_[mi], s, P, valid);
+    for (; mi < measurement_count_ && measurement(mi).t_s == t; ++mi) fuse(measurement(mi), s, P, valid);
     if (valid) {
       start.state = s;
       copyCovariance(P, start.P);
@@ -469,10 +471,10 @@ void RelativeStateEstimator::rebuild(int from, bool from_prior) {
       s = next.prior_state;
       copyCovariance(next.prior_P, P);
       valid = true;
-      while (mi < measurement_count_ && measurements_[mi].t_s < next.t_s) ++mi;  // fused into the prior
+      while (mi < measurement_count_ && measurement(mi).t_s < next.t_s) ++mi;  // fused into the prior
     } else {
-      for (; mi < measurement_count_ && measurements_[mi].t_s < next.t_s; ++mi) {
-        Measurement& m = measurements_[mi];
+      for (; mi < measurement_count_ && measurement(mi).t_s < next.t_s; ++mi) {
+        Measurement& m = measurement(mi);
         if (valid) predict(s, P, t, m.t_s, line);
         t = m.t_s;
         fuse(m, s, P, valid);
@@ -483,7 +485,7 @@ void RelativeStateEstimator::rebuild(int from, bool from_prior) {
       next.prior_valid = valid;
     }
     t = next.t_s;
-    for (; mi < measurement_count_ && measurements_[mi].t_s == next.t_s; ++mi) fuse(measurements_[mi], s, P, valid);
+    for (; mi < measurement_count_ && measurement(mi).t_s == next.t_s; ++mi) fuse(measurement(mi), s, P, valid);
     if (valid) {
       const double dt = next.t_s - line.t0_s;
       // At the node the frame filter's Omega may jump (its correction): v follows.
@@ -507,10 +509,9 @@ void RelativeStateEstimator::reset(ResetReason reason, double t_s) {
   counts_.last_reset_s = t_s;
   for (int i = 0; i < node_count_; ++i) node(i).valid = node(i).prior_valid = false;
   floor_s_ = std::max(floor_s_, t_s);
-  int keep = 0;
-  while (keep < measurement_count_ && measurements_[keep].t_s <= t_s) ++keep;
-  std::move(measurements_.begin() + keep, measurements_.begin() + measurement_count_, measurements_.begin());
-  measurement_count_ -= keep;
+  int drop = 0;
+  while (drop < measurement_count_ && measurement(drop).t_s <= t_s) ++drop;
+  dropOldestMeasurements(drop);
   rejection_streak_ = 0;
   // The IMU stream may be what went wrong: the frame filter starts again from the newest sample.
   if ((reason == ResetReason::kDiverged || reason == ResetReason::kNonFinite) && node_count_ > 0) {
@@ -519,20 +520,26 @@ void RelativeStateEstimator::reset(ResetReason reason, double t_s) {
   }
 }
 
+void RelativeStateEstimator::dropOldestMeasurements(int count) {
+  measurement_start_ = ringIndex(measurement_start_, count, measurement_capacity_);
+  measurement_count_ -= count;
+}
+
+void RelativeStateEstimator::dropOldestCommands(int count) {
+  command_start_ = ringIndex(command_start_, count, command_capacity_);
+  command_count_ -= count;
+}
+
 void RelativeStateEstimator::dropOldestNode() {
-  node_start_ = (node_start_ + 1) % static_cast<int>(nodes_.size());
+  node_start_ = ringIndex(node_start_, 1, node_capacity_);
   --node_count_;
   const double oldest = node(0).t_s;
   // No roll-back reaches before the oldest node: what is older can never be fused again.
   int drop = 0;
-  while (drop < measurement_count_ && measurements_[drop].t_s < oldest) ++drop;
-  std::move(measurements_.begin() + drop, measurements_.begin() + measurement_count_, measurements_.begin());
-  measurement_count_ -= drop;
+  while (drop < measurement_count_ && measurement(drop).t_s < oldest) ++drop;
+  dropOldestMeasurements(drop);
   const int active = activeCommand(oldest);  // the command in force at the oldest node stays
-  if (active > 0) {
-    std::move(commands_.begin() + active, commands_.begin() + command_count_, commands_.begin());
-    command_count_ -= active;
-  }
+  if (active > 0) dropOldestCommands(active);
 }
 
 // ---- the output -----------------------------------------------------------------------

@@ -152,8 +152,19 @@ class RelativeStateEstimator {
     Eigen::Vector3d f0, f_slope, omega0, beta;
   };
 
-  Node& node(int i) { return nodes_[(node_start_ + i) % nodes_.size()]; }
-  const Node& node(int i) const { return nodes_[(node_start_ + i) % nodes_.size()]; }
+  // The three histories are rings: entry i (0 the oldest) sits `start` places on, and
+  // dropping the oldest moves the start, not the entries. i < the ring's size.
+  static int ringIndex(int start, int i, int size) { return start + i < size ? start + i : start + i - size; }
+  Node& node(int i) { return nodes_[ringIndex(node_start_, i, node_capacity_)]; }
+  const Node& node(int i) const { return nodes_[ringIndex(node_start_, i, node_capacity_)]; }
+  Measurement& measurement(int i) { return measurements_[ringIndex(measurement_start_, i, measurement_capacity_)]; }
+  const Measurement& measurement(int i) const {
+    return measurements_[ringIndex(measurement_start_, i, measurement_capacity_)];
+  }
+  StoredCommand& storedCommand(int i) { return commands_[ringIndex(command_start_, i, command_capacity_)]; }
+  const StoredCommand& storedCommand(int i) const { return commands_[ringIndex(command_start_, i, command_capacity_)]; }
+  void dropOldestMeasurements(int count);
+  void dropOldestCommands(int count);
   FrameLine segmentFrame(int j) const;        // between node j and j + 1
   FrameLine extrapolationFrame() const;       // past the newest node
   void predict(FilterState& s, ErrorMatrix& P, double t_from, double t_to, const FrameLine& frame) const;
@@ -180,11 +191,11 @@ class RelativeStateEstimator {
   double gate_with_velocity_, gate_without_velocity_;
   FrameMotionFilter frame_filter_;
   std::vector<Node> nodes_;
-  int node_start_ = 0, node_count_ = 0;
+  int node_capacity_, node_start_ = 0, node_count_ = 0;
   std::vector<Measurement> measurements_;     // sorted by stamp
-  int measurement_count_ = 0;
+  int measurement_capacity_, measurement_start_ = 0, measurement_count_ = 0;
   std::vector<StoredCommand> commands_;       // sorted by apply time
-  int command_count_ = 0;
+  int command_capacity_, command_start_ = 0, command_count_ = 0;
   double floor_s_ = -1e300;                   // measurements stamped at or before it are too old
   int rejection_streak_ = 0;
   double newest_fused_s_ = 0.0;               // stamp of the newest measurement fused (accepted or anchor)

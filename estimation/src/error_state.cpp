@@ -121,15 +121,17 @@ CONI_EST_INLINE void productColumn(const double* phi, const double (*turn)[4], c
 // products skip them). Z = P Phi' first, column i = sum_k Phi(i, k) P(:, k) over the
 // nonzeros of Phi's row i; then P = Phi Z, of which the lower triangle is formed and
 // mirrored, so that P leaves exactly symmetric. At 15 x 15 Eigen's general product spends
-// more on packing than on the arithmetic.
-CONI_EST_INLINE void propagateCovarianceArraysBody(const double* phi, double* p) {
+// more on packing than on the arithmetic. P is read from `from` and written to `p` (the same
+// array or another: every read comes before the first write), which spares a caller that
+// keeps the covariance before the step a copy of it.
+CONI_EST_INLINE void propagateCovarianceArraysBody(const double* phi, const double* from, double* p) {
   constexpr int n = kErrorSize, ld = 16;
   // P's columns padded to whole vectors once, for the twelve reads of each below.
   alignas(32) double padded[n][ld];
 #pragma GCC unroll 15
   for (int k = 0; k < n; ++k) {
     v4 column[4];
-    loadColumn(p + n * k, column);
+    loadColumn(from + n * k, column);
     for (int v = 0; v < 4; ++v) kernels::store(padded[k] + 4 * v, column[v]);
   }
   alignas(32) double Z[n][ld];
@@ -154,7 +156,7 @@ CONI_EST_INLINE void propagateCovarianceArraysBody(const double* phi, double* p)
   mirrorLower(Q, p);
 }
 
-CONI_EST_VARIANTS(void, propagateCovarianceArrays, (const double* phi, double* p), (phi, p))
+CONI_EST_VARIANTS(void, propagateCovarianceArrays, (const double* phi, const double* from, double* p), (phi, from, p))
 
 // Columns [J0, J1) of X - Y K' from vector J0 / 4 (row 4 (J0 / 4)) down, into Q's columns.
 template <int M, int J0, int J1>
@@ -357,7 +359,11 @@ CONI_EST_VARIANTS(void, attitudeBlock, (double* p, const double* E), (p, E))
 
 }  // namespace
 
-void propagateCovariance(const ErrorMatrix& Phi, ErrorMatrix& P) { propagateCovarianceArrays(Phi.data(), P.data()); }
+void propagateCovariance(const ErrorMatrix& Phi, ErrorMatrix& P) { propagateCovarianceArrays(Phi.data(), P.data(), P.data()); }
+
+void propagateCovariance(const ErrorMatrix& Phi, const ErrorMatrix& from, ErrorMatrix& to) {
+  propagateCovarianceArrays(Phi.data(), from.data(), to.data());
+}
 
 bool kalmanUpdate(FilterState& s, ErrorMatrix& P, bool with_velocity, const Eigen::Matrix<double, 9, 1>& y,
                   const Eigen::Matrix<double, 9, 1>& r2, double gate) {

@@ -321,8 +321,9 @@ RelativeStateEstimator::FrameLine RelativeStateEstimator::extrapolationFrame() c
   return line;
 }
 
-void RelativeStateEstimator::predict(FilterState& s, ErrorMatrix& P, double t_from, double t_to,
+void RelativeStateEstimator::predict(FilterState& s, const ErrorMatrix& P_from, ErrorMatrix& P, double t_from, double t_to,
                                      const FrameLine& line) const {
+  const ErrorMatrix* source = &P_from;  // P after the first step
   const double qa2 = config_.accel_noise_mps2_rthz * config_.accel_noise_mps2_rthz;
   const double qw2 = config_.rate_noise_radps_rthz * config_.rate_noise_radps_rthz;
   const double qb2 = config_.estimate_bias ? config_.bias_walk_mps3_rthz * config_.bias_walk_mps3_rthz : 0.0;
@@ -344,7 +345,8 @@ void RelativeStateEstimator::predict(FilterState& s, ErrorMatrix& P, double t_fr
       if (drag_) frame.drag_N_per_s = mpc::rotorDragInN(fromWxyz(s.x.segment<4>(6)), rotor_drag_B_per_s_);
       ErrorMatrix Phi;
       s = predictStep(s, u, frame, h, &Phi);
-      propagateCovariance(Phi, P);
+      propagateCovariance(Phi, *source, P);
+      source = &P;
       // White acceleration integrated exactly into p and v; white rate into dtheta; the bias walk.
       P.block<3, 3>(0, 0).diagonal().array() += qa2 * h * h * h / 3.0;
       P.block<3, 3>(0, 3).diagonal().array() += qa2 * h * h / 2.0;
@@ -358,6 +360,7 @@ void RelativeStateEstimator::predict(FilterState& s, ErrorMatrix& P, double t_fr
     }
     t = next;
   }
+  if (source != &P) copyCovariance(*source, P);  // no step taken
 }
 
 void RelativeStateEstimator::anchor(const Measurement& m, FilterState& s, ErrorMatrix& P) const {
@@ -445,10 +448,13 @@ bool RelativeStateEstimator::sane(const FilterState& s, const ErrorMatrix& P) co
 }
 
 void RelativeStateEstimator::rebuild(int from, bool from_prior) {
+  // The state is carried in s; the covariance is written straight into the nodes' own
+  // (a segment's prediction into the next node's prior, what is fused at the node into its
+  // posterior): one copy a node, from its prior to its posterior, where a working copy
+  // would take three. A covariance of an invalid filter is never read (anchor writes all of
+  // it), nor a node's after a reset.
   Node& start = node(from);
   FilterState s = start.state;
-  ErrorMatrix P;
-  copyCovariance(start.P, P);
   bool valid = start.valid;
   from_prior = from_prior && valid;  // a start made below changes what the prior came from
   double t = start.t_s;
@@ -457,49 +463,52 @@ void RelativeStateEstimator::rebuild(int from, bool from_prior) {
   int mi = measurement_count_;
   while (mi > 0 && (valid ? measurement(mi - 1).t_s > t : measurement(mi - 1).t_s >= t)) --mi;
   if (!valid) {
-    for (; mi < measurement_count_ && measurement(mi).t_s == t; ++mi) fuse(measurement(mi), s, P, valid);
+    for (; mi < measurement_count_ && measurement(mi).t_s == t; ++mi) fuse(measurement(mi), s, start.P, valid);
     if (valid) {
       start.state = s;
-      copyCovariance(P, start.P);
       start.valid = true;
     }
   }
+  const ErrorMatrix* current = &start.P;  // the covariance of s
   for (int j = from; j + 1 < node_count_; ++j) {
     Node& next = node(j + 1);
     const FrameLine line = segmentFrame(j);
     if (j == from && from_prior && next.prior_valid) {
       s = next.prior_state;
-      copyCovariance(next.prior_P, P);
       valid = true;
       while (mi < measurement_count_ && measurement(mi).t_s < next.t_s) ++mi;  // fused into the prior
     } else {
       for (; mi < measurement_count_ && measurement(mi).t_s < next.t_s; ++mi) {
         Measurement& m = measurement(mi);
-        if (valid) predict(s, P, t, m.t_s, line);
+        if (valid) {
+          predict(s, *current, next.prior_P, t, m.t_s, line);
+          current = &next.prior_P;
+        }
         t = m.t_s;
-        fuse(m, s, P, valid);
+        fuse(m, s, next.prior_P, valid);  // an update in place, or an anchor that writes it all
+        if (valid) current = &next.prior_P;
       }
-      if (valid) predict(s, P, t, next.t_s, line);
+      if (valid) predict(s, *current, next.prior_P, t, next.t_s, line);
       next.prior_state = s;
-      copyCovariance(P, next.prior_P);
       next.prior_valid = valid;
     }
+    if (valid) copyCovariance(next.prior_P, next.P);
     t = next.t_s;
-    for (; mi < measurement_count_ && measurement(mi).t_s == next.t_s; ++mi) fuse(measurement(mi), s, P, valid);
+    for (; mi < measurement_count_ && measurement(mi).t_s == next.t_s; ++mi) fuse(measurement(mi), s, next.P, valid);
     if (valid) {
       const double dt = next.t_s - line.t0_s;
       // At the node the frame filter's Omega may jump (its correction): v follows.
-      if (filtered_frame_) estimation::followRateJump(s, P, next.omega_filtered_N_radps - (line.omega0 + line.beta * dt));
-      if (!sane(s, P)) {
-        const bool finite_state = finiteFilter(s, P);
+      if (filtered_frame_) estimation::followRateJump(s, next.P, next.omega_filtered_N_radps - (line.omega0 + line.beta * dt));
+      if (!sane(s, next.P)) {
+        const bool finite_state = finiteFilter(s, next.P);
         reset(finite_state ? ResetReason::kDiverged : ResetReason::kNonFinite, next.t_s);
         return;
       }
     }
     t = next.t_s;
     next.state = s;
-    copyCovariance(P, next.P);
     next.valid = valid;
+    current = &next.P;
   }
 }
 
@@ -574,8 +583,7 @@ EstimatorOutput RelativeStateEstimator::estimate(double t_s) noexcept {
     stale = t_out - newest.t_s > config_.max_extrapolation_s;
     if (stale) t_end = newest.t_s + config_.max_extrapolation_s;
     s = newest.state;
-    copyCovariance(newest.P, P);
-    predict(s, P, newest.t_s, t_end, extrapolationFrame());
+    predict(s, newest.P, P, newest.t_s, t_end, extrapolationFrame());
   } else {
     // Before the newest sample (an IMU stamped ahead of the clock): predicted from the node
     // before, without re-fusing a measurement inside that one interval.
@@ -587,8 +595,8 @@ EstimatorOutput RelativeStateEstimator::estimate(double t_s) noexcept {
       t_end = node(k).t_s;
     }
     s = node(k).state;
-    copyCovariance(node(k).P, P);
-    if (k + 1 < node_count_) predict(s, P, node(k).t_s, t_end, segmentFrame(k));
+    if (k + 1 < node_count_) predict(s, node(k).P, P, node(k).t_s, t_end, segmentFrame(k));
+    else copyCovariance(node(k).P, P);
   }
   if (!sane(s, P)) {
     const bool finite_state = finiteFilter(s, P);

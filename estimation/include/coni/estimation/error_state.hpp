@@ -35,6 +35,8 @@ FilterState predictStep(const FilterState& state, const mpc::InputVector& u, con
 // biases, the bias rows the identity and the turn of b_W), by its blocks: the same to
 // round-off as the dense product, and exactly symmetric.
 void propagateCovariance(const ErrorMatrix& Phi, ErrorMatrix& P);
+// The same from one covariance into another (`to` = Phi `from` Phi'; they may be one).
+void propagateCovariance(const ErrorMatrix& Phi, const ErrorMatrix& from, ErrorMatrix& to);
 
 // One Kalman update by a measurement of p, v and the attitude (with_velocity; y and r2 the
 // innovation and its variances in that order) or of p and the attitude (the first six of y

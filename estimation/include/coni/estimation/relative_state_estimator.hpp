@@ -167,7 +167,10 @@ class RelativeStateEstimator {
   void dropOldestCommands(int count);
   FrameLine segmentFrame(int j) const;        // between node j and j + 1
   FrameLine extrapolationFrame() const;       // past the newest node
-  void predict(FilterState& s, ErrorMatrix& P, double t_from, double t_to, const FrameLine& frame) const;
+  // (s, P) from t_from to t_to, the covariance read from P_from (P itself, or a node's that
+  // stays as it is: no copy of it first) and written to P.
+  void predict(FilterState& s, const ErrorMatrix& P_from, ErrorMatrix& P, double t_from, double t_to,
+               const FrameLine& frame) const;
   // Fuses (or re-fuses, by its recorded decision) a measurement into (s, P); starts an invalid filter.
   void fuse(Measurement& m, FilterState& s, ErrorMatrix& P, bool& valid);
   bool update(const Measurement& m, FilterState& s, ErrorMatrix& P, bool gate) const;

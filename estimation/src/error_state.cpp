@@ -299,17 +299,16 @@ CONI_EST_VARIANTS(bool, kalmanUpdate9, (double* p, const double* y, const double
 CONI_EST_VARIANTS(bool, kalmanUpdate6, (double* p, const double* y, const double* r2, double gate, double* e),
                   (p, y, r2, gate, e))
 
-// Every entry of a 15 x 15 array finite: x - x is 0 for a finite x and NaN for an infinite or
-// NaN one, and sums of zeros stay 0. One pass without branches, where Eigen's allFinite
-// compares each value.
+// Every entry of a 15 x 15 array finite: x 0 is a zero (of either sign) for a finite x and NaN
+// for an infinite or NaN one, and sums of zeros stay 0. One pass without branches, where
+// Eigen's allFinite compares each value; with FMA each vector of four is one instruction
+// (x 0 + acc, the load folded into it).
 CONI_EST_INLINE bool finiteArrayBody(const double* p) {
-  v4 acc[2] = {broadcast(0.0), broadcast(0.0)};
-#pragma GCC unroll 28
-  for (int i = 0; i < 56; ++i) {
-    const v4 a = load(p + 4 * i);
-    acc[i % 2] += a - a;
-  }
-  const v4 both = acc[0] + acc[1];
+  const v4 zero = broadcast(0.0);
+  v4 acc[4] = {zero, zero, zero, zero};
+#pragma GCC unroll 56
+  for (int i = 0; i < 56; ++i) acc[i % 4] += load(p + 4 * i) * zero;
+  const v4 both = (acc[0] + acc[1]) + (acc[2] + acc[3]);
   const double last = p[kErrorSize * kErrorSize - 1];
   return (both[0] + both[1]) + (both[2] + both[3]) + (last - last) == 0.0;
 }

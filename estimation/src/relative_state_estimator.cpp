@@ -3,10 +3,10 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <cstring>
 #include <limits>
 
 #include "coni/common/rotation.hpp"
+#include "kernels.hpp"
 
 namespace coni::estimation {
 namespace {
@@ -25,10 +25,16 @@ const EstimatorConfig& validated(const EstimatorConfig& config, double forward_d
   return config;
 }
 
-// A covariance copied as bytes: the C library's copy moves whole vector registers, where
-// Eigen's assignment of a 15 x 15 (16-byte alignment in the baseline build) moves two
-// doubles an instruction.
-void copyCovariance(const ErrorMatrix& from, ErrorMatrix& to) { std::memcpy(to.data(), from.data(), sizeof(ErrorMatrix)); }
+// A covariance copied four doubles an instruction in the AVX2 build (a whole copy at once,
+// std::memcpy, is inlined as rep movsq: eight bytes an instruction, 225 of them).
+CONI_EST_INLINE void copyCovarianceArraysBody(const double* from, double* to) {
+#pragma GCC unroll 56
+  for (int i = 0; i < 56; ++i) kernels::store(to + 4 * i, kernels::load(from + 4 * i));
+  to[kErrorSize * kErrorSize - 1] = from[kErrorSize * kErrorSize - 1];
+}
+CONI_EST_VARIANTS(void, copyCovarianceArrays, (const double* from, double* to), (from, to))
+
+void copyCovariance(const ErrorMatrix& from, ErrorMatrix& to) { copyCovarianceArrays(from.data(), to.data()); }
 
 double gateThreshold(int dof, double probability) {
   return probability >= 1.0 ? std::numeric_limits<double>::infinity() : chiSquareQuantile(dof, probability);
@@ -576,14 +582,23 @@ EstimatorOutput RelativeStateEstimator::estimate(double t_s) noexcept {
   }
   const Node& newest = node(node_count_ - 1);
   FilterState s;
-  ErrorMatrix P;
+  // The output's covariance: a node's own, or predicted from it. Over no more than a rounding
+  // error predict() would take no step (the usual case: the newest sample is stamped at the
+  // time asked plus the forward delay), so neither the node's covariance is copied nor the
+  // frame for the step made.
+  const ErrorMatrix* P = nullptr;
+  ErrorMatrix predicted;
   double t_end = t_out;
   bool stale = false;
   if (t_out >= newest.t_s) {
     stale = t_out - newest.t_s > config_.max_extrapolation_s;
     if (stale) t_end = newest.t_s + config_.max_extrapolation_s;
     s = newest.state;
-    predict(s, newest.P, P, newest.t_s, t_end, extrapolationFrame());
+    P = &newest.P;
+    if (t_end - newest.t_s > kTinyStep_s) {
+      predict(s, newest.P, predicted, newest.t_s, t_end, extrapolationFrame());
+      P = &predicted;
+    }
   } else {
     // Before the newest sample (an IMU stamped ahead of the clock): predicted from the node
     // before, without re-fusing a measurement inside that one interval.
@@ -595,11 +610,14 @@ EstimatorOutput RelativeStateEstimator::estimate(double t_s) noexcept {
       t_end = node(k).t_s;
     }
     s = node(k).state;
-    if (k + 1 < node_count_) predict(s, node(k).P, P, node(k).t_s, t_end, segmentFrame(k));
-    else copyCovariance(node(k).P, P);
+    P = &node(k).P;
+    if (k + 1 < node_count_ && t_end - node(k).t_s > kTinyStep_s) {
+      predict(s, node(k).P, predicted, node(k).t_s, t_end, segmentFrame(k));
+      P = &predicted;
+    }
   }
-  if (!sane(s, P)) {
-    const bool finite_state = finiteFilter(s, P);
+  if (!sane(s, *P)) {
+    const bool finite_state = finiteFilter(s, *P);
     reset(finite_state ? ResetReason::kDiverged : ResetReason::kNonFinite, newest.t_s);
     last_output_ = uninitialisedOutput(t_out);
     return last_output_;
@@ -609,7 +627,7 @@ EstimatorOutput RelativeStateEstimator::estimate(double t_s) noexcept {
   out.state = mpc::RelativeState::fromVector(s.x);
   out.specific_force_bias_N_mps2 = s.totalBias();
   out.world_bias_N_mps2 = s.world_bias_N_mps2;
-  out.covariance_diagonal = P.diagonal();
+  out.covariance_diagonal = P->diagonal();
   const double ahead = t_end - newest.t_s;
   out.frame.angular_accel_N_radps2 = newest.beta_filtered_N_radps2;
   out.frame.rate_N_radps = (filtered_frame_ ? newest.omega_filtered_N_radps : newest.raw.rate_N_radps) +

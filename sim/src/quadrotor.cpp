@@ -56,6 +56,11 @@ Quadrotor::Quadrotor(const QuadrotorConfig& config, const vehicles::VehicleDescr
   true_allocation_.row(1).array() -= c.y();
   true_allocation_.row(2).array() += c.x();
   true_mass_kg_ = vehicle_.mass_kg * (1.0 + effects_.mismatch.mass_error);
+  use_drag_ = vehicle_.drag.any();
+  gyro_effects_ = effects_.rate_gyro.enabled();
+  mismatch_ = effects_.mismatch.enabled();
+  max_rotor_N_ = vehicle_.maxRotorThrust_N();
+  mass_ratio_ = vehicle_.mass_kg / true_mass_kg_;
   restart(initial);
 }
 
@@ -96,11 +101,11 @@ void Quadrotor::step(const mpc::Command& command, double h_s, const Environment&
   const Eigen::Vector3d g = gravity_W();
   const vehicles::VehicleDrag& drag = vehicle_.drag;
   const ContactConfig& contact = effects_.contact;
-  const bool use_drag = drag.any();
+  const bool use_drag = use_drag_;
   const bool use_deck = environment.deck != nullptr;
   const bool use_ground_effect = use_deck && effects_.ground_effect.enabled;
   const Eigen::Vector3d wind = environment.wind_W_mps;
-  const double mass_ratio = vehicle_.mass_kg / true_mass_kg_;  // nominal over true
+  const double mass_ratio = mass_ratio_;
   const double thrust_factor = 1.0 + effects_.mismatch.thrust_coefficient_error;
 
   // Skids near the deck: contact is evaluated inside the step only then (a skid moves less
@@ -201,7 +206,7 @@ void Quadrotor::step(const mpc::Command& command, double h_s, const Environment&
   const vehicles::RateLoopGains& gains = vehicle_.rate_loop;
   const Eigen::Vector3d rate = state_.rate_B_radps;
   Eigen::Vector3d measured = rate;
-  if (effects_.rate_gyro.enabled())
+  if (gyro_effects_)
     measured += effects_.rate_gyro.bias_B_radps + gyro_noise_.gaussian3(effects_.rate_gyro.noise_radps);
   const Eigen::Vector3d error = command.rate_B_radps - measured;
   rate_error_integral_ = (rate_error_integral_ + h_s * error)
@@ -214,11 +219,11 @@ void Quadrotor::step(const mpc::Command& command, double h_s, const Environment&
   const Eigen::Vector3d torque = J.cwiseProduct(alpha) + measured.cross(J.cwiseProduct(measured));
   Eigen::Vector4d wrench;
   wrench << vehicle_.mass_kg * command.thrust_mps2, torque;
-  const double max_rotor_N = vehicle_.maxRotorThrust_N();
+  const double max_rotor_N = max_rotor_N_;
   const Eigen::Vector4d rotor_command = (allocation_inverse_ * wrench).cwiseMax(0.0).cwiseMin(max_rotor_N);
 
   const double curve = effects_.mismatch.thrust_curve_nonlinearity;
-  const bool exact_rotors = !effects_.mismatch.enabled() && (environment.rotor_factor.array() == 1.0).all();
+  const bool exact_rotors = !mismatch_ && (environment.rotor_factor.array() == 1.0).all();
   const Eigen::Vector4d rotor_factor = environment.rotor_factor * thrust_factor;
   const double mass = true_mass_kg_, tau_motor = vehicle_.motor_time_constant_s;
   double normal = 0.0;
@@ -262,7 +267,7 @@ void Quadrotor::step(const mpc::Command& command, double h_s, const Environment&
 // the body's dynamics above take them (contact adds no thrust).
 double Quadrotor::actualThrust_mps2(const Eigen::Vector4d& rotor_thrust_N, const Eigen::Vector4d& rotor_factor,
                                     double ground_gain) const {
-  const Eigen::Vector4d produced = producedRotorThrust_N(rotor_thrust_N, vehicle_.maxRotorThrust_N(),
+  const Eigen::Vector4d produced = producedRotorThrust_N(rotor_thrust_N, max_rotor_N_,
                                                          effects_.mismatch.thrust_curve_nonlinearity, rotor_factor);
   return ground_gain * produced.sum() / true_mass_kg_;
 }

@@ -118,7 +118,9 @@ Simulator::Simulator(const SimulatorConfig& config, double horizon_s)
       faults_(faultSchedule(config, horizon_s)),
       imu_period_steps_(std::lround(1.0 / (config.imu.rate_hz * config.step_s))),
       gusts_(config.wind.gust_sigma_W_mps, config.wind.gust_time_constant_s, config.step_s, deriveSeed(config.seed, seed_streams::kWindGusts)),
-      delay_draws_(deriveSeed(config.seed, seed_streams::kComputationDelay)) {
+      delay_draws_(deriveSeed(config.seed, seed_streams::kComputationDelay)),
+      wind_(config_.wind.enabled()),
+      deck_effects_(config_.contact.enabled || config_.ground_effect.enabled) {
   imu_.sample(target_, activeFaults(), config_.faults.imu_outlier.accel_mps2, config_.faults.imu_outlier.gyro_radps);
   if (config_.wind.enabled()) wind_W_mps_ = config_.wind.mean_W_mps + gusts_.value();
   applied_.thrust_mps2 = kGravity_mps2;
@@ -176,13 +178,13 @@ void Simulator::worldStep() {
   }
   const unsigned mask = activeFaults();
   Environment environment;
-  if (config_.wind.enabled()) environment.wind_W_mps = wind_W_mps_;
-  if (config_.contact.enabled || config_.ground_effect.enabled) environment.deck = &target_;
+  if (wind_) environment.wind_W_mps = wind_W_mps_;
+  if (deck_effects_) environment.deck = &target_;
   if (mask & kFaultRotorLoss) environment.rotor_factor(config_.faults.rotor_loss.rotor) = 1.0 - config_.faults.rotor_loss.fraction;
   quadrotor_.step(applied_, config_.step_s, environment);
   ++step_count_;
   target_ = motion_.at(time_s());
-  if (config_.wind.enabled()) wind_W_mps_ = config_.wind.mean_W_mps + gusts_.step();
+  if (wind_) wind_W_mps_ = config_.wind.mean_W_mps + gusts_.step();
   const unsigned now_mask = faults_.any() ? faults_.activeMask(time_s()) : 0u;
   if (step_count_ % imu_period_steps_ == 0) {
     imu_.sample(target_, now_mask, config_.faults.imu_outlier.accel_mps2, config_.faults.imu_outlier.gyro_radps);

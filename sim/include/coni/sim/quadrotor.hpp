@@ -86,6 +86,10 @@ class Quadrotor {
   Eigen::Matrix4d allocation_inverse_;
   Eigen::Vector3d rate_error_integral_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d previous_rate_B_radps_ = Eigen::Vector3d::Zero();
+  // What the vehicle and the effects decide for the body's whole life, taken once instead of
+  // at every step (the same values: the description and the effects never change).
+  bool use_drag_ = false, gyro_effects_ = false, mismatch_ = false;
+  double max_rotor_N_ = 0.0, mass_ratio_ = 1.0;  // the nominal mass over the true
   QuadrotorState state_;
 };
 

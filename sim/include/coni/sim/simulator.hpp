@@ -114,6 +114,8 @@ class Simulator {
   RelativeMeasurement newest_;
   bool measurement_arrived_ = false;
   bool keep_imu_samples_ = false;
+  // Of the config, for every world step: taken once (it never changes).
+  bool wind_ = false, deck_effects_ = false;
   std::deque<ImuSample> imu_in_flight_;
 };
 

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <iterator>
 
 #include "small_kernels.hpp"
@@ -130,6 +131,14 @@ CONI_INLINE void clipInputsBody(InputVector* u, int N, const InputVector& lower,
 CONI_KERNEL_VARIANTS(clipInputs, (InputVector* u, int N, const InputVector& lower, const InputVector& upper),
                      (u, N, lower, upper))
 
+// dst = src for two plans of one horizon: their vectors' storage copied whole (Eigen's
+// fixed-size vectors are plain doubles, so the bytes are the values), not vector by vector.
+void copyPlan(const Plan& src, Plan& dst) {
+  static_assert(sizeof(StateVector) == kStateSize * sizeof(double) && sizeof(InputVector) == kInputSize * sizeof(double));
+  std::memcpy(dst.x.front().data(), src.x.front().data(), src.x.size() * sizeof(StateVector));
+  std::memcpy(dst.u.front().data(), src.u.front().data(), src.u.size() * sizeof(InputVector));
+}
+
 void normaliseAttitude(StateVector& x) {
   const double norm = x.segment<4>(6).norm();
   if (norm > 0.0) x.segment<4>(6) /= norm;
@@ -208,7 +217,7 @@ Command Controller::fallback(double t_s, SolveInfo& info, SolveStatus status) {
     return finish(Command{}.toVector());  // hover
   }
   // The last good plan, shifted to now; it also becomes the warm start again.
-  plan_ = good_plan_;
+  copyPlan(good_plan_, plan_);
   plan_time_s_ = good_time_s_;
   shift(t_s - good_time_s_);
   plan_time_s_ = t_s;
@@ -254,7 +263,7 @@ Command Controller::feedback(const RelativeState& estimate, SolveInfo& info) {
   clipInputs(plan_.u.data(), N, c.lowerBound(), c.upperBound());  // the QP keeps inputs within bounds; clip its round-off
   info.cost = ocp_.cost(plan_, references);
   if (!std::isfinite(info.cost) || !plan_.u[0].allFinite()) return fallback(step_time_s_, info, SolveStatus::kNonFinite);
-  good_plan_ = plan_;
+  copyPlan(plan_, good_plan_);
   good_time_s_ = step_time_s_;
   have_good_ = true;
   return finish(plan_.u[0]);

@@ -628,8 +628,11 @@ RiccatiQpSolver::Workspace::PrimalDualEnd RiccatiQpSolver::Workspace::primalDual
     if (violations == 0 || info.iterations == settings.max_iterations) {
       // Optimal (the EQP's solution is feasible and every multiplier has its sign), or out
       // of iterations: the solution is this EQP's.
-      for (int k = 0; k < N; ++k) solution.du[k] = eqp_du[k];
-      for (int k = 0; k <= N; ++k) solution.dx[k] = eqp_dx[k], solution.costate[k] = eqp_costate[k];
+      // Whole arrays of plain doubles: one copy each, not one a stage.
+      static_assert(sizeof(StateVector) == nx * sizeof(double) && sizeof(InputVector) == nu * sizeof(double));
+      std::memcpy(solution.du.front().data(), eqp_du.front().data(), N * sizeof(InputVector));
+      std::memcpy(solution.dx.front().data(), eqp_dx.front().data(), (N + 1) * sizeof(StateVector));
+      std::memcpy(solution.costate.front().data(), eqp_costate.front().data(), (N + 1) * sizeof(StateVector));
       if (violations == 0) info.status = QpStatus::kSolved;
       return PrimalDualEnd::kOptimum;
     }
@@ -670,7 +673,9 @@ void RiccatiQpSolver::Workspace::projectBest(const QpProblem& problem, QpSolutio
 QpInfo RiccatiQpSolver::solve(const QpProblem& problem, QpSolution& solution, const QpSettings& settings) {
   const int N = problem.horizon();
   if (!workspace_ || static_cast<int>(workspace_->stages.size()) != N + 1) resize(N);
-  if (static_cast<int>(solution.du.size()) != N) solution.resize(N);
+  if (static_cast<int>(solution.du.size()) != N || static_cast<int>(solution.dx.size()) != N + 1 ||
+      static_cast<int>(solution.costate.size()) != N + 1)
+    solution.resize(N);
   Workspace& w = *workspace_;
   constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
   QpInfo info;

@@ -139,10 +139,69 @@ void copyPlan(const Plan& src, Plan& dst) {
   std::memcpy(dst.u.front().data(), src.u.front().data(), src.u.size() * sizeof(InputVector));
 }
 
-void normaliseAttitude(StateVector& x) {
-  const double norm = x.segment<4>(6).norm();
-  if (norm > 0.0) x.segment<4>(6) /= norm;
+CONI_INLINE v2 load2(const double* p) {
+  v2 v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
 }
+CONI_INLINE void store2(double* p, v2 v) { std::memcpy(p, &v, sizeof v); }
+
+// q / |q| as Eigen's segment<4>(6).normalize() gives it in the baseline: the squared norm
+// summed two-wide, (q0^2 + q2^2) + (q1^2 + q3^2), its square root, four divisions.
+CONI_INLINE void normaliseAttitudeBody(double& q0, double& q1, double& q2, double& q3) {
+  const double norm = std::sqrt((q0 * q0 + q2 * q2) + (q1 * q1 + q3 * q3));
+  if (norm > 0.0) q0 /= norm, q1 /= norm, q2 /= norm, q3 /= norm;
+}
+
+void normaliseAttitude(StateVector& x) { normaliseAttitudeBody(x(6), x(7), x(8), x(9)); }
+
+// One interpolation of the shift in one pass: x_k = (1 - s) x_k + s x_k+1 (x_N's next is
+// `beyond`), u_k likewise for k < N - 1, each x_k's q normalised right after it when
+// `normalise` (x_k+1 is read before it is touched). Each entry two products and a sum,
+// as Eigen's expression has them.
+CONI_INLINE void interpolatePlanBody(StateVector* x, InputVector* u, const StateVector& beyond, int N, double s,
+                                     bool normalise) {
+  const double r = 1.0 - s;
+  const v4 r4 = broadcast(r), s4 = broadcast(s);
+  const v2 r2 = {r, r}, s2 = {s, s};
+  for (int k = 0; k <= N; ++k) {
+    double* a = x[k].data();
+    const double* b = k < N ? x[k + 1].data() : beyond.data();
+    const v4 lo = r4 * load(a) + s4 * load(b);
+    v4 mid = r4 * load(a + 4) + s4 * load(b + 4);
+    v2 hi = r2 * load2(a + 8) + s2 * load2(b + 8);
+    if (normalise) {
+      double q0 = mid[2], q1 = mid[3], q2 = hi[0], q3 = hi[1];
+      normaliseAttitudeBody(q0, q1, q2, q3);
+      mid[2] = q0, mid[3] = q1, hi[0] = q2, hi[1] = q3;
+    }
+    store(a, lo);
+    store(a + 4, mid);
+    store2(a + 8, hi);
+    if (k + 1 < N) store(u[k].data(), r4 * load(u[k].data()) + s4 * load(u[k + 1].data()));
+  }
+}
+
+// Built for AVX2 without FMA, so that no product and sum is fused: the AVX2 variant gives
+// the baseline's bits (the kernels' AVX2 + FMA variants would not).
+#if CONI_KERNEL_DISPATCH
+__attribute__((target("avx2"), noinline)) void interpolatePlanAvx2(StateVector* x, InputVector* u, const StateVector& beyond,
+                                                                    int N, double s, bool normalise) {
+  interpolatePlanBody(x, u, beyond, N, s, normalise);
+}
+__attribute__((noinline)) void interpolatePlanBaseline(StateVector* x, InputVector* u, const StateVector& beyond, int N,
+                                                       double s, bool normalise) {
+  interpolatePlanBody(x, u, beyond, N, s, normalise);
+}
+void interpolatePlan(StateVector* x, InputVector* u, const StateVector& beyond, int N, double s, bool normalise) {
+  if (avx2Fma()) interpolatePlanAvx2(x, u, beyond, N, s, normalise);
+  else interpolatePlanBaseline(x, u, beyond, N, s, normalise);
+}
+#else
+void interpolatePlan(StateVector* x, InputVector* u, const StateVector& beyond, int N, double s, bool normalise) {
+  interpolatePlanBody(x, u, beyond, N, s, normalise);
+}
+#endif
 
 }  // namespace
 
@@ -177,17 +236,17 @@ void Controller::shift(double elapsed_s) {
   const ControllerConfig& c = ocp_.config();
   const int N = ocp_.horizon();
   double remaining = std::max(0.0, elapsed_s) / c.step_s;
+  if (!(remaining > 1e-12)) {
+    for (auto& x : plan_.x) normaliseAttitude(x);
+    return;
+  }
   while (remaining > 1e-12) {
     const double s = std::min(1.0, remaining);
     remaining -= s;
     const StateVector beyond = discreteStep(plan_.x[N], plan_.u[N - 1], ocp_.frame(N), c.step_s, c.substeps);
-    for (int k = 0; k < N; ++k) {
-      plan_.x[k] = (1.0 - s) * plan_.x[k] + s * plan_.x[k + 1];
-      if (k + 1 < N) plan_.u[k] = (1.0 - s) * plan_.u[k] + s * plan_.u[k + 1];
-    }
-    plan_.x[N] = (1.0 - s) * plan_.x[N] + s * beyond;
+    // The attitudes are normalised once, in the last interpolation's pass.
+    interpolatePlan(plan_.x.data(), plan_.u.data(), beyond, N, s, !(remaining > 1e-12));
   }
-  for (auto& x : plan_.x) normaliseAttitude(x);
 }
 
 void Controller::prepare(double t_s, const FrameMotion& imu, const std::vector<StageReference>& references,

@@ -119,20 +119,26 @@ OptimalControlProblem::OptimalControlProblem(const ControllerConfig& config)
 
 void OptimalControlProblem::setFrame(const FrameMotion& imu, const Eigen::Vector3d& world_fixed_N_mps2) {
   const double h = config_.step_s, hold = config_.beta_hold_s;
+  const bool turned = !world_fixed_N_mps2.isZero(0.0);
+  // One pass, each field of each node written once (no copy of imu then updates in place):
+  // the same sums, so the same values.
   for (int k = 0; k <= N_; ++k) {
     const double t = k * h;
-    frames_[k] = imu;
-    frames_[k].rate_N_radps += std::min(t, hold) * imu.angular_accel_N_radps2;
+    FrameMotion& frame = frames_[k];
+    frame.rate_N_radps = imu.rate_N_radps + std::min(t, hold) * imu.angular_accel_N_radps2;
     // Over stage k only its part before the hold ends: Omega at the stage's end stays exact.
-    frames_[k].angular_accel_N_radps2 = std::clamp((hold - t) / h, 0.0, 1.0) * imu.angular_accel_N_radps2;
-  }
-  if (world_fixed_N_mps2.isZero(0.0)) return;
-  for (int k = 0; k <= N_; ++k) {
+    frame.angular_accel_N_radps2 = std::clamp((hold - t) / h, 0.0, 1.0) * imu.angular_accel_N_radps2;
+    frame.drag_N_per_s = imu.drag_N_per_s;
+    if (!turned) {
+      frame.specific_force_N_mps2 = imu.specific_force_N_mps2;
+      continue;
+    }
     // Held over stage k: the turned value at its middle.
-    const double t = (k + 0.5) * h;
-    const double beta_term = t <= hold ? 0.5 * t * t : hold * (t - 0.5 * hold);  // the integral of min(s, hold)
-    const Eigen::Vector3d theta = imu.rate_N_radps * t + beta_term * imu.angular_accel_N_radps2;
-    frames_[k].specific_force_N_mps2 += world_fixed_N_mps2 - quaternionFromRotationVector(-theta) * world_fixed_N_mps2;
+    const double t_mid = (k + 0.5) * h;
+    const double beta_term = t_mid <= hold ? 0.5 * t_mid * t_mid : hold * (t_mid - 0.5 * hold);  // the integral of min(s, hold)
+    const Eigen::Vector3d theta = imu.rate_N_radps * t_mid + beta_term * imu.angular_accel_N_radps2;
+    frame.specific_force_N_mps2 =
+        imu.specific_force_N_mps2 + (world_fixed_N_mps2 - quaternionFromRotationVector(-theta) * world_fixed_N_mps2);
   }
 }
 

@@ -50,19 +50,6 @@ bool finite(const FrameMotion& f) {
   return f.specific_force_N_mps2.allFinite() && f.rate_N_radps.allFinite() && f.angular_accel_N_radps2.allFinite() &&
          f.drag_N_per_s.allFinite();
 }
-// Every value of every reference finite: 0 x is 0 for a finite x and NaN for an infinity or a
-// NaN, so one sum of them all is 0 exactly when all are finite (two-wide sums, no branch a
-// value, where allFinite() tests each value on its own).
-bool finite(const std::vector<StageReference>& references) {
-  Eigen::Vector4d sum = Eigen::Vector4d::Zero();
-  for (const StageReference& r : references) {
-    sum.head<3>() += 0.0 * r.p_N_m;
-    sum.tail<3>() += 0.0 * r.v_N_mps;
-    sum += 0.0 * r.q_NB.coeffs();
-    sum += 0.0 * r.u;
-  }
-  return (sum.array() == 0.0).all();
-}
 using namespace kernels;
 typedef double v2 __attribute__((vector_size(16)));
 typedef std::int64_t i4 __attribute__((vector_size(32)));
@@ -76,6 +63,68 @@ CONI_INLINE v4 magnitude(v4 a) {
 CONI_INLINE v2 magnitude(v2 a) {
   const i2 no_sign = {INT64_MAX, INT64_MAX};
   return (v2)((i2)a & no_sign);
+}
+
+// Every value of every reference finite: 0 x is 0 for a finite x and NaN for an infinity or a
+// NaN, so one sum of them all is 0 exactly when all are finite, whatever the order of the sum
+// (or an FMA's fusing). A reference is 14 doubles and nothing else (the static_assert), so
+// the window's storage is read as one array, four values a vector.
+static_assert(sizeof(StageReference) == 14 * sizeof(double), "StageReference: p, v, q, u and no padding");
+CONI_INLINE void finiteValuesBody(const unsigned char* bytes, int n, bool& finite) {
+  auto value4 = [&](int i) {
+    v4 v;
+    std::memcpy(&v, bytes + i * sizeof(double), sizeof v);
+    return v;
+  };
+  v4 sum0 = broadcast(0.0), sum1 = broadcast(0.0);
+  int i = 0;
+  for (; i + 8 <= n; i += 8) sum0 += 0.0 * value4(i), sum1 += 0.0 * value4(i + 4);
+  for (; i + 4 <= n; i += 4) sum0 += 0.0 * value4(i);
+  double rest = 0.0;
+  for (; i < n; ++i) {
+    double v;
+    std::memcpy(&v, bytes + i * sizeof(double), sizeof v);
+    rest += 0.0 * v;
+  }
+  const v4 sum = sum0 + sum1;
+  finite = ((sum[0] + sum[1]) + (sum[2] + sum[3])) + rest == 0.0;
+}
+
+CONI_KERNEL_VARIANTS(finiteValues, (const unsigned char* bytes, int n, bool& finite), (bytes, n, finite))
+
+bool finite(const std::vector<StageReference>& references) {
+  bool all = true;
+  if (!references.empty())
+    finiteValues(reinterpret_cast<const unsigned char*>(references.data()), static_cast<int>(references.size()) * 14, all);
+  return all;
+}
+
+// max over k < N of max |d_k|, as the loop of std::max over d.cwiseAbs().maxCoeff() gives it:
+// with every d finite the largest magnitude (a max is exact, so any order), four-wide;
+// otherwise that loop itself, whose NaN handling depends on the order.
+CONI_INLINE void largestGapBody(const QpStage* stages, int N, double& largest) {
+  v4 top = broadcast(0.0), nonfinite = broadcast(0.0);
+  v2 top2 = {0.0, 0.0}, nonfinite2 = {0.0, 0.0};
+  for (int k = 0; k < N; ++k) {
+    const double* d = stages[k].d.data();
+    const v4 a = magnitude(load(d)), b = magnitude(load(d + 4));
+    v2 c;
+    std::memcpy(&c, d + 8, sizeof c);
+    c = magnitude(c);
+    top = top > a ? top : a;
+    top = top > b ? top : b;
+    top2 = top2 > c ? top2 : c;
+    nonfinite += 0.0 * a + 0.0 * b;
+    nonfinite2 += 0.0 * c;
+  }
+  const v2 both = nonfinite2 + v2{nonfinite[0] + nonfinite[1], nonfinite[2] + nonfinite[3]};
+  if (both[0] + both[1] != 0.0) {
+    largest = 0.0;
+    for (int k = 0; k < N; ++k) largest = std::max(largest, stages[k].d.cwiseAbs().maxCoeff());
+    return;
+  }
+  const double t = std::max(std::max(top[0], top[1]), std::max(top[2], top[3]));
+  largest = std::max(t, std::max(top2[0], top2[1]));
 }
 
 // The QP's step added to the plan (x_k += dx_k, u_k += du_k: the same sums, four-wide) and
@@ -111,6 +160,8 @@ CONI_INLINE void applyStepBody(StateVector* x, InputVector* u, const StateVector
   for (int i = 0; i < 4; ++i) result = std::max(result, largest[i]) + nonfinite[i];
   step = result;
 }
+
+CONI_KERNEL_VARIANTS(largestGap, (const QpStage* stages, int N, double& largest), (stages, N, largest))
 
 CONI_KERNEL_VARIANTS(applyStep,
                      (StateVector* x, InputVector* u, const StateVector* dx, const InputVector* du, int N, double& step),
@@ -304,8 +355,7 @@ Command Controller::feedback(const RelativeState& estimate, SolveInfo& info) {
     for (int iteration = 0; iteration < iterations && !converged; ++iteration) {
       if (iteration > 0) ocp_.linearise(plan_, references, x0, qp_);
       qp_.dx0 = x0 - plan_.x[0];
-      info.gap_norm = 0.0;
-      for (int k = 0; k < N; ++k) info.gap_norm = std::max(info.gap_norm, qp_.stages[k].d.cwiseAbs().maxCoeff());
+      largestGap(qp_.stages.data(), N, info.gap_norm);
       const QpInfo qp_info = qp_solver_.solve(qp_, qp_solution_, qp_settings_);
       info.qp_iterations += qp_info.iterations;
       info.sqp_iterations = iteration + 1;

@@ -202,6 +202,32 @@ TEST(FastKernels, Rk4SensitivitiesReuseTheFramePartExactly) {
   });
 }
 
+// sin and cos each in its own function, so that no call site can be made one sincos call.
+[[gnu::noinline]] double sinApart(double x) { return std::sin(x); }
+[[gnu::noinline]] double cosApart(double x) { return std::cos(x); }
+
+// quaternionFromRotationVector takes sin and cos of the half angle together (one sincos
+// call): its quaternion is, bit for bit, the one from the two taken apart, at angles from
+// 1e-9 (the Taylor branch) to 4 pi (half angles on both sides of every branch of the
+// library's reduction), in every direction.
+TEST(FastKernels, TheRotationVectorsQuaternionTakesSinAndCosAsApart) {
+  std::mt19937_64 engine(7);
+  std::uniform_real_distribution<double> exponent(-9.0, std::log10(4.0 * M_PI));
+  std::normal_distribution<double> direction(0.0, 1.0);
+  int differing = 0;
+  for (int trial = 0; trial < 200000; ++trial) {
+    Eigen::Vector3d v(direction(engine), direction(engine), direction(engine));
+    v *= std::pow(10.0, exponent(engine)) / v.norm();
+    const Eigen::Quaterniond q = quaternionFromRotationVector(v);
+    const double angle = v.norm(), half = 0.5 * angle;
+    const double scale = angle < 1e-6 ? 0.5 - angle * angle / 48.0 : sinApart(half) / angle;
+    const Eigen::Vector3d xyz = scale * v;
+    const bool same = q.w() == cosApart(half) && q.x() == xyz.x() && q.y() == xyz.y() && q.z() == xyz.z();
+    if (!same && ++differing <= 3) ADD_FAILURE() << "rotation vector " << v.transpose() << ": not bit for bit";
+  }
+  EXPECT_EQ(differing, 0);
+}
+
 // The step's check of its references (one sum of 0 x over all their values, finite only
 // when every value is) refuses what each value's allFinite() refused: a NaN or an infinity
 // of either sign in any field of any stage; and it takes what that took, a finite value

@@ -15,10 +15,13 @@ Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
 Eigen::Quaterniond quaternionFromRotationVector(const Eigen::Vector3d& rotation_vector_rad) {
   const double angle = rotation_vector_rad.norm();
   const double half = 0.5 * angle;
+  // Both taken before the branch, so that the compiler makes them one sincos call (the
+  // same values as sin and cos apart) rather than two calls.
+  const double sin_half = std::sin(half), cos_half = std::cos(half);
   // sin(half)/angle, by its Taylor series below where the division loses digits.
-  const double scale = angle < 1e-6 ? 0.5 - angle * angle / 48.0 : std::sin(half) / angle;
+  const double scale = angle < 1e-6 ? 0.5 - angle * angle / 48.0 : sin_half / angle;
   const Eigen::Vector3d xyz = scale * rotation_vector_rad;
-  return {std::cos(half), xyz.x(), xyz.y(), xyz.z()};
+  return {cos_half, xyz.x(), xyz.y(), xyz.z()};
 }
 
 Eigen::Vector3d rotationVectorFromQuaternion(const Eigen::Quaterniond& q_in) {

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <iterator>
 
 #include "small_kernels.hpp"
@@ -49,19 +50,6 @@ bool finite(const FrameMotion& f) {
   return f.specific_force_N_mps2.allFinite() && f.rate_N_radps.allFinite() && f.angular_accel_N_radps2.allFinite() &&
          f.drag_N_per_s.allFinite();
 }
-// Every value of every reference finite: 0 x is 0 for a finite x and NaN for an infinity or a
-// NaN, so one sum of them all is 0 exactly when all are finite (two-wide sums, no branch a
-// value, where allFinite() tests each value on its own).
-bool finite(const std::vector<StageReference>& references) {
-  Eigen::Vector4d sum = Eigen::Vector4d::Zero();
-  for (const StageReference& r : references) {
-    sum.head<3>() += 0.0 * r.p_N_m;
-    sum.tail<3>() += 0.0 * r.v_N_mps;
-    sum += 0.0 * r.q_NB.coeffs();
-    sum += 0.0 * r.u;
-  }
-  return (sum.array() == 0.0).all();
-}
 using namespace kernels;
 typedef double v2 __attribute__((vector_size(16)));
 typedef std::int64_t i4 __attribute__((vector_size(32)));
@@ -75,6 +63,68 @@ CONI_INLINE v4 magnitude(v4 a) {
 CONI_INLINE v2 magnitude(v2 a) {
   const i2 no_sign = {INT64_MAX, INT64_MAX};
   return (v2)((i2)a & no_sign);
+}
+
+// Every value of every reference finite: 0 x is 0 for a finite x and NaN for an infinity or a
+// NaN, so one sum of them all is 0 exactly when all are finite, whatever the order of the sum
+// (or an FMA's fusing). A reference is 14 doubles and nothing else (the static_assert), so
+// the window's storage is read as one array, four values a vector.
+static_assert(sizeof(StageReference) == 14 * sizeof(double), "StageReference: p, v, q, u and no padding");
+CONI_INLINE void finiteValuesBody(const unsigned char* bytes, int n, bool& finite) {
+  auto value4 = [&](int i) {
+    v4 v;
+    std::memcpy(&v, bytes + i * sizeof(double), sizeof v);
+    return v;
+  };
+  v4 sum0 = broadcast(0.0), sum1 = broadcast(0.0);
+  int i = 0;
+  for (; i + 8 <= n; i += 8) sum0 += 0.0 * value4(i), sum1 += 0.0 * value4(i + 4);
+  for (; i + 4 <= n; i += 4) sum0 += 0.0 * value4(i);
+  double rest = 0.0;
+  for (; i < n; ++i) {
+    double v;
+    std::memcpy(&v, bytes + i * sizeof(double), sizeof v);
+    rest += 0.0 * v;
+  }
+  const v4 sum = sum0 + sum1;
+  finite = ((sum[0] + sum[1]) + (sum[2] + sum[3])) + rest == 0.0;
+}
+
+CONI_KERNEL_VARIANTS(finiteValues, (const unsigned char* bytes, int n, bool& finite), (bytes, n, finite))
+
+bool finite(const std::vector<StageReference>& references) {
+  bool all = true;
+  if (!references.empty())
+    finiteValues(reinterpret_cast<const unsigned char*>(references.data()), static_cast<int>(references.size()) * 14, all);
+  return all;
+}
+
+// max over k < N of max |d_k|, as the loop of std::max over d.cwiseAbs().maxCoeff() gives it:
+// with every d finite the largest magnitude (a max is exact, so any order), four-wide;
+// otherwise that loop itself, whose NaN handling depends on the order.
+CONI_INLINE void largestGapBody(const QpStage* stages, int N, double& largest) {
+  v4 top = broadcast(0.0), nonfinite = broadcast(0.0);
+  v2 top2 = {0.0, 0.0}, nonfinite2 = {0.0, 0.0};
+  for (int k = 0; k < N; ++k) {
+    const double* d = stages[k].d.data();
+    const v4 a = magnitude(load(d)), b = magnitude(load(d + 4));
+    v2 c;
+    std::memcpy(&c, d + 8, sizeof c);
+    c = magnitude(c);
+    top = top > a ? top : a;
+    top = top > b ? top : b;
+    top2 = top2 > c ? top2 : c;
+    nonfinite += 0.0 * a + 0.0 * b;
+    nonfinite2 += 0.0 * c;
+  }
+  const v2 both = nonfinite2 + v2{nonfinite[0] + nonfinite[1], nonfinite[2] + nonfinite[3]};
+  if (both[0] + both[1] != 0.0) {
+    largest = 0.0;
+    for (int k = 0; k < N; ++k) largest = std::max(largest, stages[k].d.cwiseAbs().maxCoeff());
+    return;
+  }
+  const double t = std::max(std::max(top[0], top[1]), std::max(top[2], top[3]));
+  largest = std::max(t, std::max(top2[0], top2[1]));
 }
 
 // The QP's step added to the plan (x_k += dx_k, u_k += du_k: the same sums, four-wide) and
@@ -111,6 +161,8 @@ CONI_INLINE void applyStepBody(StateVector* x, InputVector* u, const StateVector
   step = result;
 }
 
+CONI_KERNEL_VARIANTS(largestGap, (const QpStage* stages, int N, double& largest), (stages, N, largest))
+
 CONI_KERNEL_VARIANTS(applyStep,
                      (StateVector* x, InputVector* u, const StateVector* dx, const InputVector* du, int N, double& step),
                      (x, u, dx, du, N, step))
@@ -130,10 +182,77 @@ CONI_INLINE void clipInputsBody(InputVector* u, int N, const InputVector& lower,
 CONI_KERNEL_VARIANTS(clipInputs, (InputVector* u, int N, const InputVector& lower, const InputVector& upper),
                      (u, N, lower, upper))
 
-void normaliseAttitude(StateVector& x) {
-  const double norm = x.segment<4>(6).norm();
-  if (norm > 0.0) x.segment<4>(6) /= norm;
+// dst = src for two plans of one horizon: their vectors' storage copied whole (Eigen's
+// fixed-size vectors are plain doubles, so the bytes are the values), not vector by vector.
+void copyPlan(const Plan& src, Plan& dst) {
+  static_assert(sizeof(StateVector) == kStateSize * sizeof(double) && sizeof(InputVector) == kInputSize * sizeof(double));
+  std::memcpy(dst.x.front().data(), src.x.front().data(), src.x.size() * sizeof(StateVector));
+  std::memcpy(dst.u.front().data(), src.u.front().data(), src.u.size() * sizeof(InputVector));
 }
+
+CONI_INLINE v2 load2(const double* p) {
+  v2 v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+CONI_INLINE void store2(double* p, v2 v) { std::memcpy(p, &v, sizeof v); }
+
+// q / |q| as Eigen's segment<4>(6).normalize() gives it in the baseline: the squared norm
+// summed two-wide, (q0^2 + q2^2) + (q1^2 + q3^2), its square root, four divisions.
+CONI_INLINE void normaliseAttitudeBody(double& q0, double& q1, double& q2, double& q3) {
+  const double norm = std::sqrt((q0 * q0 + q2 * q2) + (q1 * q1 + q3 * q3));
+  if (norm > 0.0) q0 /= norm, q1 /= norm, q2 /= norm, q3 /= norm;
+}
+
+void normaliseAttitude(StateVector& x) { normaliseAttitudeBody(x(6), x(7), x(8), x(9)); }
+
+// One interpolation of the shift in one pass: x_k = (1 - s) x_k + s x_k+1 (x_N's next is
+// `beyond`), u_k likewise for k < N - 1, each x_k's q normalised right after it when
+// `normalise` (x_k+1 is read before it is touched). Each entry two products and a sum,
+// as Eigen's expression has them.
+CONI_INLINE void interpolatePlanBody(StateVector* x, InputVector* u, const StateVector& beyond, int N, double s,
+                                     bool normalise) {
+  const double r = 1.0 - s;
+  const v4 r4 = broadcast(r), s4 = broadcast(s);
+  const v2 r2 = {r, r}, s2 = {s, s};
+  for (int k = 0; k <= N; ++k) {
+    double* a = x[k].data();
+    const double* b = k < N ? x[k + 1].data() : beyond.data();
+    const v4 lo = r4 * load(a) + s4 * load(b);
+    v4 mid = r4 * load(a + 4) + s4 * load(b + 4);
+    v2 hi = r2 * load2(a + 8) + s2 * load2(b + 8);
+    if (normalise) {
+      double q0 = mid[2], q1 = mid[3], q2 = hi[0], q3 = hi[1];
+      normaliseAttitudeBody(q0, q1, q2, q3);
+      mid[2] = q0, mid[3] = q1, hi[0] = q2, hi[1] = q3;
+    }
+    store(a, lo);
+    store(a + 4, mid);
+    store2(a + 8, hi);
+    if (k + 1 < N) store(u[k].data(), r4 * load(u[k].data()) + s4 * load(u[k + 1].data()));
+  }
+}
+
+// Built for AVX2 without FMA, so that no product and sum is fused: the AVX2 variant gives
+// the baseline's bits (the kernels' AVX2 + FMA variants would not).
+#if CONI_KERNEL_DISPATCH
+__attribute__((target("avx2"), noinline)) void interpolatePlanAvx2(StateVector* x, InputVector* u, const StateVector& beyond,
+                                                                    int N, double s, bool normalise) {
+  interpolatePlanBody(x, u, beyond, N, s, normalise);
+}
+__attribute__((noinline)) void interpolatePlanBaseline(StateVector* x, InputVector* u, const StateVector& beyond, int N,
+                                                       double s, bool normalise) {
+  interpolatePlanBody(x, u, beyond, N, s, normalise);
+}
+void interpolatePlan(StateVector* x, InputVector* u, const StateVector& beyond, int N, double s, bool normalise) {
+  if (avx2Fma()) interpolatePlanAvx2(x, u, beyond, N, s, normalise);
+  else interpolatePlanBaseline(x, u, beyond, N, s, normalise);
+}
+#else
+void interpolatePlan(StateVector* x, InputVector* u, const StateVector& beyond, int N, double s, bool normalise) {
+  interpolatePlanBody(x, u, beyond, N, s, normalise);
+}
+#endif
 
 }  // namespace
 
@@ -168,17 +287,17 @@ void Controller::shift(double elapsed_s) {
   const ControllerConfig& c = ocp_.config();
   const int N = ocp_.horizon();
   double remaining = std::max(0.0, elapsed_s) / c.step_s;
+  if (!(remaining > 1e-12)) {
+    for (auto& x : plan_.x) normaliseAttitude(x);
+    return;
+  }
   while (remaining > 1e-12) {
     const double s = std::min(1.0, remaining);
     remaining -= s;
     const StateVector beyond = discreteStep(plan_.x[N], plan_.u[N - 1], ocp_.frame(N), c.step_s, c.substeps);
-    for (int k = 0; k < N; ++k) {
-      plan_.x[k] = (1.0 - s) * plan_.x[k] + s * plan_.x[k + 1];
-      if (k + 1 < N) plan_.u[k] = (1.0 - s) * plan_.u[k] + s * plan_.u[k + 1];
-    }
-    plan_.x[N] = (1.0 - s) * plan_.x[N] + s * beyond;
+    // The attitudes are normalised once, in the last interpolation's pass.
+    interpolatePlan(plan_.x.data(), plan_.u.data(), beyond, N, s, !(remaining > 1e-12));
   }
-  for (auto& x : plan_.x) normaliseAttitude(x);
 }
 
 void Controller::prepare(double t_s, const FrameMotion& imu, const std::vector<StageReference>& references,
@@ -208,7 +327,7 @@ Command Controller::fallback(double t_s, SolveInfo& info, SolveStatus status) {
     return finish(Command{}.toVector());  // hover
   }
   // The last good plan, shifted to now; it also becomes the warm start again.
-  plan_ = good_plan_;
+  copyPlan(good_plan_, plan_);
   plan_time_s_ = good_time_s_;
   shift(t_s - good_time_s_);
   plan_time_s_ = t_s;
@@ -236,8 +355,7 @@ Command Controller::feedback(const RelativeState& estimate, SolveInfo& info) {
     for (int iteration = 0; iteration < iterations && !converged; ++iteration) {
       if (iteration > 0) ocp_.linearise(plan_, references, x0, qp_);
       qp_.dx0 = x0 - plan_.x[0];
-      info.gap_norm = 0.0;
-      for (int k = 0; k < N; ++k) info.gap_norm = std::max(info.gap_norm, qp_.stages[k].d.cwiseAbs().maxCoeff());
+      largestGap(qp_.stages.data(), N, info.gap_norm);
       const QpInfo qp_info = qp_solver_.solve(qp_, qp_solution_, qp_settings_);
       info.qp_iterations += qp_info.iterations;
       info.sqp_iterations = iteration + 1;
@@ -254,7 +372,7 @@ Command Controller::feedback(const RelativeState& estimate, SolveInfo& info) {
   clipInputs(plan_.u.data(), N, c.lowerBound(), c.upperBound());  // the QP keeps inputs within bounds; clip its round-off
   info.cost = ocp_.cost(plan_, references);
   if (!std::isfinite(info.cost) || !plan_.u[0].allFinite()) return fallback(step_time_s_, info, SolveStatus::kNonFinite);
-  good_plan_ = plan_;
+  copyPlan(plan_, good_plan_);
   good_time_s_ = step_time_s_;
   have_good_ = true;
   return finish(plan_.u[0]);

@@ -179,24 +179,22 @@ TEST(FastKernels, Rk4SensitivitiesReuseTheFramePartExactly) {
         discreteStep(base.x, base.u, base.frame, 0.1, substeps, &A_again, &B_again);
         EXPECT_EQ(A_again, A_first);
         EXPECT_EQ(B_again, B_first);
-        // A frame that differs only in beta is a different frame part.
+        // A frame that differs from the base's in one entry of the key is a different frame
+        // part: its A is the plain reference's, not the cached one.
+        auto expectNewFramePart = [&](const Problem& changed, const char* what) {
+          StateJacobian A, A_plain;
+          InputJacobian B, B_plain;
+          discreteStep(changed.x, changed.u, changed.frame, 0.1, substeps, &A, &B);
+          plain::discreteStep(changed.x, changed.u, changed.frame, 0.1, substeps, &A_plain, &B_plain);
+          EXPECT_LT(relativeDifference(A, A_plain), kRelative) << what;
+          EXPECT_GT((A - A_first).cwiseAbs().maxCoeff(), 1e-6) << what;
+        };
         Problem turned = base;
         turned.frame.angular_accel_N_radps2.z() += 0.5;
-        StateJacobian A_turned, A_turned_plain;
-        InputJacobian B_turned, B_turned_plain;
-        discreteStep(turned.x, turned.u, turned.frame, 0.1, substeps, &A_turned, &B_turned);
-        plain::discreteStep(turned.x, turned.u, turned.frame, 0.1, substeps, &A_turned_plain, &B_turned_plain);
-        EXPECT_LT(relativeDifference(A_turned, A_turned_plain), kRelative);
-        EXPECT_GT((A_turned - A_first).cwiseAbs().maxCoeff(), 1e-6);  // beta does enter d(v)/d(p)
-        // So is one that differs only in the drag's last entry (the key's last word).
+        expectNewFramePart(turned, "beta alone changed (it enters d(v)/d(p))");
         Problem dragged = base;
         dragged.frame.drag_N_per_s(2, 2) += 0.25;
-        StateJacobian A_dragged, A_dragged_plain;
-        InputJacobian B_dragged, B_dragged_plain;
-        discreteStep(dragged.x, dragged.u, dragged.frame, 0.1, substeps, &A_dragged, &B_dragged);
-        plain::discreteStep(dragged.x, dragged.u, dragged.frame, 0.1, substeps, &A_dragged_plain, &B_dragged_plain);
-        EXPECT_LT(relativeDifference(A_dragged, A_dragged_plain), kRelative);
-        EXPECT_GT((A_dragged - A_first).cwiseAbs().maxCoeff(), 1e-6);  // the drag enters d(v)/d(v)
+        expectNewFramePart(dragged, "the drag's last entry alone changed (the key's last word; it enters d(v)/d(v))");
       }
     }
   });

@@ -211,7 +211,6 @@ void BM_OnboardDefaultPeriod(benchmark::State& state) {
     const std::vector<sim::RelativeMeasurement> measurements = simulator->pollMeasurements();
     const std::vector<sim::ImuSample> samples = simulator->pollImuSamples();
     timer.start();
-    const double input_start = bench::threadCpuSeconds();
     for (const sim::RelativeMeasurement& m : measurements) controller->addMeasurement(m.stamp_s, m.arrival_s, m.state);
     for (const sim::ImuSample& sample : samples) {
       mpc::FrameMotion raw;
@@ -219,7 +218,7 @@ void BM_OnboardDefaultPeriod(benchmark::State& state) {
       raw.rate_N_radps = sample.rate_radps;
       controller->addImu(sample.stamp_s, sample.arrival_s, raw);
     }
-    input_us.push_back(1e6 * (bench::threadCpuSeconds() - input_start));
+    input_us.push_back(1e6 * timer.split());
     const mpc::Command command =
         controller->step(t, simulator->newestMeasurement().state, simulator->imu().filtered(), window, info);
     timer.stop(state);

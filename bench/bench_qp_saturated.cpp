@@ -36,10 +36,11 @@ double quantile(std::vector<double> values, double q) {
 }
 
 // Least CPU time of one solve, in us: `batches` batches of `repeats` solves of the same QP
-// from the same start, the least batch's mean.
+// from the same start, the least batch's mean, the clock's own cost taken off each batch.
 double leastSolveUs(mpc::RiccatiQpSolver& solver, const mpc::QpProblem& qp, const std::vector<mpc::BoundSet>& start,
                     mpc::QpSolution& solution, const mpc::QpSettings& settings) {
   constexpr int kBatches = 5, kRepeats = 8;
+  static const double clock_s = bench::threadClockOverheadSeconds();
   double least = 1e300;
   for (int b = 0; b < kBatches; ++b) {
     const double started = bench::threadCpuSeconds();
@@ -48,7 +49,7 @@ double leastSolveUs(mpc::RiccatiQpSolver& solver, const mpc::QpProblem& qp, cons
       benchmark::DoNotOptimize(solver.solve(qp, solution, settings));
       benchmark::DoNotOptimize(solution.du[0].data());
     }
-    least = std::min(least, (bench::threadCpuSeconds() - started) / kRepeats);
+    least = std::min(least, std::max(0.0, bench::threadCpuSeconds() - started - clock_s) / kRepeats);
   }
   return 1e6 * least;
 }

@@ -19,24 +19,36 @@ inline double threadCpuSeconds() {
 }
 
 // Reading the thread's CPU clock is a system call, which on a virtual machine costs about
-// 1.5 us of CPU time between two readings: that median overhead, measured once, is taken
-// off every iteration (reported as the counter timer_overhead_us).
+// 1.5 us of CPU time between two readings: the median over 1001 pairs of readings, which a
+// timed interval takes off.
+inline double threadClockOverheadSeconds() {
+  std::vector<double> empty(1001);
+  for (double& e : empty) {
+    const double a = threadCpuSeconds();
+    e = threadCpuSeconds() - a;
+  }
+  std::nth_element(empty.begin(), empty.begin() + 500, empty.end());
+  return empty[500];
+}
+
+// The clock's overhead, measured once, is taken off every iteration (reported as the counter
+// timer_overhead_us).
 class StepTimer {
  public:
-  explicit StepTimer(std::size_t expected = 4096) {
-    seconds_.reserve(expected);
-    std::vector<double> empty(1001);
-    for (double& e : empty) {
-      const double a = threadCpuSeconds();
-      e = threadCpuSeconds() - a;
-    }
-    std::nth_element(empty.begin(), empty.begin() + 500, empty.end());
-    overhead_s_ = empty[500];
+  explicit StepTimer(std::size_t expected = 4096) : overhead_s_(threadClockOverheadSeconds()) { seconds_.reserve(expected); }
+  void start() {
+    splits_ = 0;
+    started_ = threadCpuSeconds();
   }
-  void start() { started_ = threadCpuSeconds(); }
+  // The CPU time of the iteration's first part, from start() to now. This reading costs what
+  // the others do, so stop() takes it off the iteration too.
+  double split() {
+    ++splits_;
+    return std::max(0.0, threadCpuSeconds() - started_ - overhead_s_);
+  }
   // Ends the iteration: its CPU time becomes the benchmark's manual time.
   double stop(benchmark::State& state) {
-    const double seconds = std::max(0.0, threadCpuSeconds() - started_ - overhead_s_);
+    const double seconds = std::max(0.0, threadCpuSeconds() - started_ - overhead_s_ * (1 + splits_));
     state.SetIterationTime(seconds);
     seconds_.push_back(seconds);
     return seconds;
@@ -64,7 +76,8 @@ class StepTimer {
 
  private:
   std::vector<double> seconds_;
-  double started_ = 0.0, overhead_s_ = 0.0;
+  double started_ = 0.0, overhead_s_;
+  int splits_ = 0;
 };
 
 }  // namespace coni::bench

@@ -35,3 +35,9 @@ if(CONI_BUILD_TESTS)
   # 77: the counts do not apply here (another compiler, flags or kernel variant): said so, skipped.
   set_tests_properties(instructions PROPERTIES LABELS instructions SKIP_RETURN_CODE 77 TIMEOUT 300)
 endif()
+
+# bench/compare.py (two trees' benchmarks alternated in one run) against stand-in programs
+# whose numbers are known.
+if(CONI_BUILD_TESTS)
+  add_test(NAME bench_compare COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/compare_test.py)
+endif()

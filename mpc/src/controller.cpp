@@ -71,7 +71,7 @@ CONI_INLINE v2 magnitude(v2 a) {
 // the window's storage is read as one array, four values a vector.
 static_assert(sizeof(StageReference) == 14 * sizeof(double), "StageReference: p, v, q, u and no padding");
 CONI_INLINE void finiteValuesBody(const unsigned char* bytes, int n, bool& finite) {
-  auto value4 = [&](int i) {
+  auto value4 = [&](int i) CONI_INLINE_LAMBDA {
     v4 v;
     std::memcpy(&v, bytes + i * sizeof(double), sizeof v);
     return v;
@@ -134,7 +134,7 @@ CONI_INLINE void applyStepBody(StateVector* x, InputVector* u, const StateVector
                                double& step) {
   v4 largest = broadcast(0.0), nonfinite = broadcast(0.0);
   v2 largest2 = {0.0, 0.0}, nonfinite2 = {0.0, 0.0};
-  auto add4 = [&](double* y, const double* d) {
+  auto add4 = [&](double* y, const double* d) CONI_INLINE_LAMBDA {
     const v4 a = load(d);
     store(y, load(y) + a);
     const v4 m = magnitude(a);

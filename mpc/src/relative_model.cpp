@@ -145,9 +145,9 @@ CONI_INLINE void stageJacobian(const StateVector& x, const InputVector& u, const
 template <bool kFirst, bool kNext>
 CONI_INLINE void frameStageRows(const FrameJacobian& F, const double (*Y)[8], double weight, double c, double (*sum)[8],
                                 double (*Y_next)[8]) {
-  auto identity = [](int r, int v) { return stateColumn(r) / 4 == v; };
+  auto identity = [](int r, int v) CONI_INLINE_LAMBDA { return stateColumn(r) / 4 == v; };
   // Rows stay in registers until stored: no narrow store is read back wide (a stall).
-  auto finish = [&](int r, const v4* row) {
+  auto finish = [&](int r, const v4* row) CONI_INLINE_LAMBDA {
     for (int v = 0; v < 2; ++v) {
       if (kFirst) store(sum[r] + 4 * v, row[v]);
       else store(sum[r] + 4 * v, load(sum[r] + 4 * v) + broadcast(weight) * row[v]);
@@ -208,7 +208,7 @@ CONI_INLINE void stateStage(const FrameJacobian* F, const StageJacobian* J, cons
       continue;
     }
     row[0] = row[1] = broadcast(0.0);
-    auto term = [&](double coefficient, const v4* y) {
+    auto term = [&](double coefficient, const v4* y) CONI_INLINE_LAMBDA {
       const v4 a = broadcast(coefficient);
       row[0] += a * y[0];
       if (kInputs) row[1] += a * y[1];

@@ -104,7 +104,7 @@ CONI_INLINE void riccatiStageBody(const QpStage& s, const BoundSet& active, cons
   // The relative model's structure: q_next depends on neither p, v nor T, so rows 6-9 of
   // those columns of [A B] are zero; checked, not assumed (a NaN is not zero).
   bool decoupled = true;
-  auto group = [&](int g, const double* c0, const double* c1, const double* c2, const double* c3) {
+  auto group = [&](int g, const double* c0, const double* c1, const double* c2, const double* c3) CONI_INLINE_LAMBDA {
     if constexpr (kAvx) {
       typedef long long m4 __attribute__((vector_size(32)));
 #pragma GCC unroll 3
@@ -190,7 +190,7 @@ CONI_INLINE void riccatiStageBody(const QpStage& s, const BoundSet& active, cons
   // blocks' lower entries were computed in another order; row 7 is padding: zero).
   for (int c = 1; c < 4; ++c) store(S[7] + 4 * c, zero4);
   if constexpr (kAvx) {
-    auto symmetrise = [&](int I) {  // diagonal block I
+    auto symmetrise = [&](int I) CONI_INLINE_LAMBDA {  // diagonal block I
       const v4 r1 = load(S[4 * I + 1] + 4 * I), r2 = load(S[4 * I + 2] + 4 * I), r3 = load(S[4 * I + 3] + 4 * I);
       v4 t0 = load(S[4 * I] + 4 * I), t1 = r1, t2 = r2, t3 = r3;
       transpose4<kAvx>(t0, t1, t2, t3);
@@ -201,7 +201,7 @@ CONI_INLINE void riccatiStageBody(const QpStage& s, const BoundSet& active, cons
     symmetrise(0);
     symmetrise(1);
     symmetrise(2);
-    auto mirror = [&](int I, int J) {  // block (J, I), J > I, from block (I, J)
+    auto mirror = [&](int I, int J) CONI_INLINE_LAMBDA {  // block (J, I), J > I, from block (I, J)
       v4 b0 = load(S[4 * I] + 4 * J), b1 = load(S[4 * I + 1] + 4 * J), b2 = load(S[4 * I + 2] + 4 * J), b3 = load(S[4 * I + 3] + 4 * J);
       transpose4<kAvx>(b0, b1, b2, b3);
       store(S[4 * J] + 4 * I, b0);
@@ -220,7 +220,7 @@ CONI_INLINE void riccatiStageBody(const QpStage& s, const BoundSet& active, cons
       for (int a = 0; a < b; ++a) S[b][a] = S[a][b];
   }
   // A row of the working layout (its state columns) in the state's order, padded with zeros.
-  auto stateOrder = [&](const double* row, v4& o0, v4& o1, v4& o2) {
+  auto stateOrder = [&](const double* row, v4& o0, v4& o1, v4& o2) CONI_INLINE_LAMBDA {
     o0 = load(row);
     if constexpr (kAvx) {
       const v4 w1 = load(row + 4), w2 = load(row + 8);

@@ -13,6 +13,10 @@
 #include "coni/mpc/kernel_isa.hpp"
 
 #define CONI_INLINE inline __attribute__((always_inline))
+// A lambda inside a kernel body, after its parameters: always inlined too. One that GCC kept
+// out of line would be built for the baseline whatever the variant calling it, and would
+// round as the baseline does; with this, that is a compile error instead.
+#define CONI_INLINE_LAMBDA __attribute__((always_inline))
 
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(__AVX2__) && !defined(CONI_NO_DISPATCH)
 #define CONI_KERNEL_DISPATCH 1

@@ -1,4 +1,4 @@
-// The QP solver under tight bounds (docs/performance.md, "Tight bounds"): every QP of two
+// The QP solver under tight bounds (docs/performance.md, "Tight bounds"): every QP of three
 // closed-loop flights at the thrust and rate bounds (bench/saturated_qps.hpp), solved as the
 // controller solves it (warm: from the working set the controller had) and from a cold start
 // (no bound in the set), by each method. Per set: the iterations' median, p99 and maximum;
@@ -22,7 +22,7 @@ namespace {
 using namespace coni;
 
 const bench::SaturatedSet& savedSet(int which) {
-  static const bench::SaturatedSet sets[2] = {bench::largeStepSet(), bench::aggressiveCircleSet()};
+  static const bench::SaturatedSet sets[3] = {bench::largeStepSet(), bench::aggressiveCircleSet(), bench::wideCircleSet()};
   return sets[which];
 }
 
@@ -54,7 +54,7 @@ double leastSolveUs(mpc::RiccatiQpSolver& solver, const mpc::QpProblem& qp, cons
   return 1e6 * least;
 }
 
-// range(0): the set (0 large_step, 1 aggressive_circle); range(1): 1 warm, 0 cold;
+// range(0): the set (0 large_step, 1 aggressive_circle, 2 wide_circle); range(1): 1 warm, 0 cold;
 // range(2): 0 primal-dual (the default), 1 primal.
 void BM_SaturatedQps(benchmark::State& state) {
   const bench::SaturatedSet& set = savedSet(static_cast<int>(state.range(0)));
@@ -68,15 +68,16 @@ void BM_SaturatedQps(benchmark::State& state) {
   solution.resize(N);
   const std::vector<mpc::BoundSet> cold(N, mpc::BoundSet{0, 0, 0, 0});
   std::vector<double> iterations, passes, solve_us, unconstrained_us, ratio;
-  int unsolved = 0, fallbacks = 0;
+  int unsolved = 0, stalls = 0, fallbacks = 0;
   for (auto _ : state) {
     iterations.clear(), passes.clear(), solve_us.clear(), unconstrained_us.clear(), ratio.clear();
-    unsolved = fallbacks = 0;
+    unsolved = stalls = fallbacks = 0;
     for (const bench::CapturedQp& captured : set.qps) {
       const std::vector<mpc::BoundSet>& start = warm ? captured.warm_start : cold;
       solution.active = start;
       const mpc::QpInfo info = solver.solve(captured.qp, solution, settings);
       unsolved += info.status != mpc::QpStatus::kSolved;
+      stalls += info.least_index_iterations > 0;
       fallbacks += settings.method == mpc::QpMethod::kPrimalDualActiveSet && info.primal_iterations > 0;
       iterations.push_back(info.iterations);
       passes.push_back(static_cast<double>(info.riccati_stages) / N);
@@ -91,6 +92,7 @@ void BM_SaturatedQps(benchmark::State& state) {
   state.counters["qps"] = static_cast<double>(set.qps.size());
   state.counters["saturated"] = set.saturated;
   state.counters["unsolved"] = unsolved;
+  state.counters["stalls"] = stalls;
   state.counters["fallbacks"] = fallbacks;
   state.counters["it_median"] = quantile(iterations, 0.5);
   state.counters["it_p99"] = quantile(iterations, 0.99);
@@ -110,7 +112,7 @@ void BM_SaturatedQps(benchmark::State& state) {
 BENCHMARK(BM_SaturatedQps)
     ->Name("QP/saturated")
     ->ArgNames({"set", "warm", "primal"})
-    ->ArgsProduct({{0, 1}, {1, 0}, {0, 1}})
+    ->ArgsProduct({{0, 1, 2}, {1, 0}, {0, 1}})
     ->Iterations(1)
     ->Unit(benchmark::kMicrosecond);
 

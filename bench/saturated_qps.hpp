@@ -62,21 +62,26 @@ inline StepChanges stepChanges(const SaturatedSet& set) {
   return c;
 }
 
-// A reference beyond the vehicle: a circle in N of radius 2 m at 3 rad/s (18 m/s^2 towards
-// its centre, which with gravity needs T = 20.5 > 20 m/s^2), level, hover input.
-class AggressiveCircle final : public mpc::ReferenceWindow {
+// A reference circle in N about (-1, 0, 2) at 2 m height, level, hover input (the paper's
+// reference inputs). The sets' two are beyond the vehicle: radius 2 m at 3 rad/s (18 m/s^2
+// towards its centre, which with gravity needs T = 20.5 > 20 m/s^2), and radius 3 m at
+// 2 rad/s (12 m/s^2, to which the target's own turn adds its Coriolis term).
+class ReferenceCircle final : public mpc::ReferenceWindow {
  public:
+  ReferenceCircle(double radius_m, double rate_radps) : radius_m_(radius_m), rate_radps_(rate_radps) {}
   void fill(double t_s, double step_s, bool feedforward, std::vector<mpc::StageReference>& out) const override {
     for (std::size_t k = 0; k < out.size(); ++k) out[k] = at(t_s + static_cast<double>(k) * step_s, feedforward);
   }
   mpc::StageReference at(double t_s, bool) const override {
-    constexpr double kRadius_m = 2.0, kRate_radps = 3.0;
     mpc::StageReference r;
-    const double angle = kRate_radps * t_s;
-    r.p_N_m = Eigen::Vector3d(-1.0 + kRadius_m * (std::cos(angle) - 1.0), kRadius_m * std::sin(angle), 2.0);
-    r.v_N_mps = kRadius_m * kRate_radps * Eigen::Vector3d(-std::sin(angle), std::cos(angle), 0.0);
+    const double angle = rate_radps_ * t_s;
+    r.p_N_m = Eigen::Vector3d(-1.0 + radius_m_ * (std::cos(angle) - 1.0), radius_m_ * std::sin(angle), 2.0);
+    r.v_N_mps = radius_m_ * rate_radps_ * Eigen::Vector3d(-std::sin(angle), std::cos(angle), 0.0);
     return r;
   }
+
+ private:
+  double radius_m_, rate_radps_;
 };
 
 namespace detail {
@@ -183,14 +188,18 @@ inline SaturatedSet captureFlight(const std::string& name, const mpc::ReferenceW
   return set;
 }
 
-// The two flights: a 5.2 m step to the paper's fixed point (from 4 m behind, 3 m to the
-// right and 1.5 m above it), and the aggressive circle; 4 s each (400 QPs).
+// The three flights: a 5.2 m step to the paper's fixed point (from 4 m behind, 3 m to the
+// right and 1.5 m above it), the aggressive circle and the wide one; 4 s each (400 QPs).
 inline SaturatedSet largeStepSet(int steps = 400) {
   return captureFlight("large_step", mpc::FixedPointWindow({-1.0, 0.0, 2.0}), Eigen::Vector3d(3.0, -3.0, 3.5), steps);
 }
 inline SaturatedSet aggressiveCircleSet(int steps = 400) {
-  const AggressiveCircle window;
+  const ReferenceCircle window(2.0, 3.0);
   return captureFlight("aggressive_circle", window, window.at(0.0, false).p_N_m, steps);
+}
+inline SaturatedSet wideCircleSet(int steps = 400) {
+  const ReferenceCircle window(3.0, 2.0);
+  return captureFlight("wide_circle", window, window.at(0.0, false).p_N_m, steps);
 }
 
 // The QP with its bounds removed: the unconstrained solve of the same data.

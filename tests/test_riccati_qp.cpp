@@ -330,19 +330,21 @@ int activeCount(const std::vector<BoundSet>& active) {
 }
 
 #if CONI_TESTS_WITH_SIMULATOR
-// The benchmark's QPs (bench/saturated_qps.hpp): two flights of the controller at the thrust
-// and rate bounds. Every QP of both, warm-started as the controller solved it and from a cold
-// start: the primal-dual method solves each, to the primal method's solution (the same EQP,
-// 1e-12 relative: both are exact, the unique optimum); a sample of them (every 40th, and the
-// one with the most bounds active) equals the dense KKT solve to 1e-9. Under the sanitizers,
-// every fourth QP (test::caseStride).
+// The benchmark's QPs (bench/saturated_qps.hpp): three flights of the controller at the
+// thrust and rate bounds. Every QP of each, warm-started as the controller solved it (with
+// the controller's settings: no primal fallback) and from a cold start (the wide circle's
+// longest cold solve takes 123 iterations: a cap of 500): the primal-dual method solves
+// each, to the primal method's solution (the same EQP, 1e-12 relative: both are exact, the
+// unique optimum); a sample of them (every 40th, and the one with the most bounds active)
+// equals the dense KKT solve to 1e-9. Under the sanitizers, every fourth QP
+// (test::caseStride).
 TEST(RiccatiQp, SolvesTheSaturatedFlightsQpsAsTheDenseKkt) {
   const std::size_t stride = test::caseStride(4);
-  for (const bench::SaturatedSet& set : {bench::largeStepSet(), bench::aggressiveCircleSet()}) {
+  for (const bench::SaturatedSet& set : {bench::largeStepSet(), bench::aggressiveCircleSet(), bench::wideCircleSet()}) {
     const int N = set.qps.front().qp.horizon();
     const std::vector<BoundSet> cold(N, BoundSet{0, 0, 0, 0});
     std::size_t most = 0;
-    int most_active = -1, fallbacks = 0, solves = 0;
+    int most_active = -1, stalls = 0, fallbacks = 0, solves = 0;
     double worst_dense = 0.0, worst_methods = 0.0;
     for (std::size_t i = 0; i < set.qps.size(); i += stride) {
       const QpProblem& qp = set.qps[i].qp;
@@ -352,14 +354,18 @@ TEST(RiccatiQp, SolvesTheSaturatedFlightsQpsAsTheDenseKkt) {
         pdas.resize(N);
         primal.resize(N);
         pdas.active = primal.active = warm ? set.qps[i].warm_start : cold;
-        const QpInfo info = solver.solve(qp, pdas);
+        const QpInfo info = solver.solve(qp, pdas, warm ? QpSettings{} : QpSettings{.max_iterations = 500});
         ++solves;
         ASSERT_EQ(info.status, QpStatus::kSolved) << set.name << " " << i << (warm ? " warm" : " cold");
+        if (warm) {
+          EXPECT_EQ(info.primal_iterations, 0) << set.name << " " << i;
+        }
         EXPECT_LE(info.wrong_sign_multiplier, QpSettings{}.multiplier_tolerance);
         // The first iteration is a new problem (a full recursion); each later one redoes at
         // most the whole horizon.
         EXPECT_GE(info.riccati_stages, N);
         EXPECT_LE(info.riccati_stages, info.iterations * N);
+        stalls += info.least_index_iterations > 0;
         fallbacks += info.primal_iterations > 0;
         ASSERT_EQ(solver.solve(qp, primal, QpSettings{.method = QpMethod::kPrimalActiveSet, .max_iterations = 1000}).status,
                   QpStatus::kSolved);
@@ -384,9 +390,9 @@ TEST(RiccatiQp, SolvesTheSaturatedFlightsQpsAsTheDenseKkt) {
     // The sets are what they are for: many QPs hold bounds, some many of them.
     EXPECT_GT(set.saturated, static_cast<int>(set.qps.size()) / 3) << set.name;
     EXPECT_GT(most_active, 20) << set.name;
-    std::printf("%s: %d of %zu QPs saturated, at most %d bounds active; %d primal fallbacks in %d solves; worst "
-                "relative difference to the dense KKT %.2g, to the primal method %.2g\n",
-                set.name.c_str(), set.saturated, set.qps.size(), most_active, fallbacks, solves, worst_dense,
+    std::printf("%s: %d of %zu QPs saturated, at most %d bounds active; %d stalls and %d primal fallbacks in %d "
+                "solves; worst relative difference to the dense KKT %.2g, to the primal method %.2g\n",
+                set.name.c_str(), set.saturated, set.qps.size(), most_active, stalls, fallbacks, solves, worst_dense,
                 worst_methods);
   }
 }
@@ -411,8 +417,8 @@ TEST(RiccatiQp, EqualsTheDenseKktOnRandomQpsFromAnyWarmStart) {
       solution.resize(N);
       for (BoundSet& set : solution.active)
         for (auto& a : set) a = random_start ? static_cast<std::int8_t>(side(engine)) : 0;
-      // A random start can stall the primal-dual update; the primal method then finishes,
-      // one bound an iteration, from its projection (500: as the primal method's test above).
+      // A random start can stall the primal-dual update; the least-index rule then finishes
+      // (500: as the primal method's test above).
       const QpInfo info = solver.solve(qp, solution, QpSettings{.max_iterations = 500});
       ASSERT_EQ(info.status, QpStatus::kSolved) << trial << " after " << info.iterations << " iterations";
       expectTheDenseOptimum(qp, solution, "trial " + std::to_string(trial) + (random_start ? " random start" : " cold"));
@@ -497,9 +503,41 @@ TEST(RiccatiQp, SolvesAWholeHorizonAtTheBounds) {
   EXPECT_LT(iterations[0], iterations[1]);
 }
 
-// The safeguard: with stall_iterations 0 the primal method takes over after the first EQP,
-// from its solution projected onto the bounds (a feasible point that is not du = 0), and
-// still ends at the optimum; the info says how many of the iterations were its.
+// The stall's rule alone: with stall_iterations 0, every iteration after the first EQP
+// changes one entry of the working set, the first violation in stage order (Murty's
+// least-index rule). It ends at the optimum from a cold start and from a random working
+// set, without the primal method, and the info counts its iterations.
+TEST(RiccatiQp, TheLeastIndexRuleAloneEndsAtTheOptimum) {
+  std::mt19937_64 engine(45);
+  std::uniform_int_distribution<int> side(-1, 1);
+  ControllerConfig config;
+  config.rate_max_xy_radps = 0.6;
+  config.thrust_max_mps2 = 11.0;
+  for (int trial = 0; trial < 4; ++trial) {
+    const QpProblem qp = realisticQp(engine, config);
+    for (const bool random_start : {false, true}) {
+      RiccatiQpSolver solver;
+      QpSolution solution;
+      solution.resize(qp.horizon());
+      for (BoundSet& set : solution.active)
+        for (auto& a : set) a = random_start ? static_cast<std::int8_t>(side(engine)) : 0;
+      const QpInfo info =
+          solver.solve(qp, solution, QpSettings{.max_iterations = 1000, .stall_iterations = 0, .least_index_iterations = 1000});
+      ASSERT_EQ(info.status, QpStatus::kSolved) << trial;
+      EXPECT_EQ(info.primal_iterations, 0) << trial;
+      EXPECT_EQ(info.least_index_iterations, info.iterations - 1) << trial;
+      EXPECT_LE(info.wrong_sign_multiplier, QpSettings{}.multiplier_tolerance);
+      expectTheDenseOptimum(qp, solution, "least-index rule, trial " + std::to_string(trial) + (random_start ? " random" : " cold"));
+      std::printf("least-index rule, trial %d, %s: %d iterations, %d bounds at the optimum\n", trial,
+                  random_start ? "random start" : "cold", info.iterations, activeCount(solution.active));
+    }
+  }
+}
+
+// The last safeguard: with stall_iterations 0 and least_index_iterations 0 the primal method
+// takes over after the first EQP, from its solution projected onto the bounds (a feasible
+// point that is not du = 0), and still ends at the optimum; the info says how many of the
+// iterations were its.
 TEST(RiccatiQp, AStallHandsOverToThePrimalMethodFromTheProjectedIterate) {
   std::mt19937_64 engine(44);
   ControllerConfig config;
@@ -510,8 +548,10 @@ TEST(RiccatiQp, AStallHandsOverToThePrimalMethodFromTheProjectedIterate) {
     RiccatiQpSolver solver;
     QpSolution solution;
     solution.resize(qp.horizon());
-    const QpInfo info = solver.solve(qp, solution, QpSettings{.max_iterations = 500, .stall_iterations = 0});
+    const QpInfo info =
+        solver.solve(qp, solution, QpSettings{.max_iterations = 500, .stall_iterations = 0, .least_index_iterations = 0});
     ASSERT_EQ(info.status, QpStatus::kSolved) << trial;
+    EXPECT_EQ(info.least_index_iterations, 0) << trial;
     EXPECT_GT(info.primal_iterations, 0) << trial;
     EXPECT_EQ(info.iterations, info.primal_iterations + 1) << trial;
     EXPECT_LE(info.wrong_sign_multiplier, QpSettings{}.multiplier_tolerance);

@@ -361,7 +361,7 @@ struct RiccatiQpSolver::Workspace {
   std::vector<StateVector> eqp_dx, eqp_costate;  // the EQP's solution, N + 1
   std::vector<InputVector> eqp_du;               // N
   // The primal-dual method's next working set, and its best iterate (fewest KKT
-  // violations), where the primal method takes over after a stall.
+  // violations), where the primal method takes over after the least-index rule.
   std::vector<BoundSet> next_active, best_active;  // N
   std::vector<InputVector> best_du;                // N
 
@@ -397,7 +397,7 @@ struct RiccatiQpSolver::Workspace {
   // The primal-dual active-set method from the working set in solution.active. kOptimum:
   // the solution is the last EQP's (kSolved, or kMaxIterations at the cap).
   PrimalDualEnd primalDual(const QpProblem& problem, QpSolution& solution, const QpSettings& settings, QpInfo& info);
-  // After a stall: the primal method's feasible start from the best iterate.
+  // After the least-index rule: the primal method's feasible start from the best iterate.
   void projectBest(const QpProblem& problem, QpSolution& solution) const;
 };
 
@@ -643,7 +643,18 @@ RiccatiQpSolver::Workspace::PrimalDualEnd RiccatiQpSolver::Workspace::primalDual
     } else {
       ++since_fewest;
     }
-    if (since_fewest >= settings.stall_iterations) return PrimalDualEnd::kStalled;
+    if (since_fewest >= settings.stall_iterations) {
+      // Stalled: Murty's least-index rule, until a new least count or its budget is spent.
+      if (since_fewest - settings.stall_iterations >= settings.least_index_iterations) return PrimalDualEnd::kStalled;
+      ++info.least_index_iterations;
+      int k = 0;  // violations > 0: some entry changes
+      while (next_active[k] == active[k]) ++k;
+      int j = 0;
+      while (next_active[k][j] == active[k][j]) ++j;
+      active[k][j] = next_active[k][j];
+      first_stale = k;
+      continue;
+    }
     active.swap(next_active);  // both N long: no allocation
     first_stale = last_changed;
   }

@@ -10,9 +10,11 @@
 // principal pivoting for box constraints): the equality-constrained QP (EQP) of the working
 // set, then the whole set updated at once from the primal violations of the free inputs and
 // the multipliers' signs of the fixed ones; from a warm start a handful of iterations. It
-// is safeguarded: when the count of violations stops falling, the primal active-set method
-// (one bound in or out an iteration, finite) takes over from the best iterate projected onto
-// the bounds. The primal method alone is kept as QpMethod::kPrimalActiveSet.
+// is safeguarded: when the count of violations stops falling, one entry changes an
+// iteration (Murty's least-index rule) until the count reaches a new least; after a budget
+// of those, the primal active-set method (one bound in or out an iteration, finite) takes
+// over from the best iterate projected onto the bounds. The primal method alone is kept as
+// QpMethod::kPrimalActiveSet.
 //
 // The interface is hpipm's and OSQP's: settings with named defaults, an info struct, an
 // opaque workspace. Everything is sized once: a solve allocates nothing.
@@ -65,9 +67,16 @@ struct QpSettings {
   int max_iterations = 100;
   // kPrimalDualActiveSet: iterations in a row without a new least count of KKT violations
   // (free inputs beyond a bound, fixed ones with a wrong-signed multiplier) before the
-  // primal method takes over (0: at once, from the first EQP's projection). The primal-dual
-  // update can cycle on a general QP; a count that falls every few iterations cannot.
+  // update changes one entry an iteration (a stall). The primal-dual update can cycle on a
+  // general QP; a count that falls every few iterations cannot.
   int stall_iterations = 6;
+  // kPrimalDualActiveSet, after a stall: iterations of Murty's least-index rule (only the
+  // first violation in stage order changes; the whole update again at a new least count)
+  // before the primal method takes over from the best iterate's projection (0: at the stall).
+  // The rule does not cycle where the whole update does, and each of its recursions runs
+  // only from the changed stage down. The default leaves the primal method to a larger
+  // max_iterations: on the saturated flights it needed more iterations than the rule.
+  int least_index_iterations = 100;
   // kPrimalActiveSet: a warm-start working-set entry is kept only if its bound is this close
   // to du = 0, where the method starts (it must hold there); the shifted plan's inputs sit
   // on their bounds to round-off.
@@ -89,7 +98,8 @@ enum class QpStatus { kSolved, kMaxIterations, kNonFinite };
 struct QpInfo {
   QpStatus status = QpStatus::kSolved;
   int iterations = 0;          // Riccati recursions (EQP solves), both methods together
-  int primal_iterations = 0;   // of them, the primal active-set method's (kPrimalDualActiveSet: after a stall)
+  int least_index_iterations = 0;  // of them, kPrimalDualActiveSet's after a stall, one change each
+  int primal_iterations = 0;   // of them, the primal active-set method's (kPrimalDualActiveSet: after the least-index rule)
   // Riccati stage steps, both methods together: an iteration redoes the recursion only from
   // the last stage whose working set changed down to stage 0, so this over the horizon is the
   // solve's work in full recursions (an unconstrained solve: horizon, one recursion).

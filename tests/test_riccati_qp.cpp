@@ -27,6 +27,10 @@ namespace {
 QpProblem realisticQp(std::mt19937_64& engine, ControllerConfig config,
                       const Eigen::Vector3d& target = Eigen::Vector3d(1.5, -1.0, 1.0)) {
   std::normal_distribution<double> noise(0.0, 1.0);
+  // Uniform in [-1, 1] from the engine (not Eigen's Random, whose global state would make a
+  // test's QPs depend on the tests that ran before it).
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  auto uniformState = [&] { return StateVector(StateVector::NullaryExpr([&] { return unit(engine); })); };
   OptimalControlProblem ocp(config);
   const int N = ocp.horizon();
   FrameMotion frame;
@@ -42,13 +46,32 @@ QpProblem realisticQp(std::mt19937_64& engine, ControllerConfig config,
   for (int k = 0; k < N; ++k) {
     t.u[k] = InputVector(9.81 + 2.0 * noise(engine), 0.5 * noise(engine), 0.5 * noise(engine), 0.5 * noise(engine))
                  .cwiseMax(config.lowerBound()).cwiseMin(config.upperBound());
-    t.x[k + 1] = discreteStep(t.x[k], t.u[k], ocp.frame(k), config.step_s, 1) + 0.01 * StateVector::Random();
+    t.x[k + 1] = discreteStep(t.x[k], t.u[k], ocp.frame(k), config.step_s, 1) + 0.01 * uniformState();
   }
   std::vector<StageReference> references(N + 1);
   for (auto& r : references) r.p_N_m = target;  // far: large inputs wanted
   QpProblem qp;
-  ocp.linearise(t, references, t.x[0] + 0.05 * StateVector::Random(), qp);
+  ocp.linearise(t, references, t.x[0] + 0.05 * uniformState(), qp);
   return qp;
+}
+
+// The default config with tighter rate and thrust bounds, so that many bounds are active.
+ControllerConfig tightBounds(double rate_max_xy_radps, double thrust_max_mps2) {
+  ControllerConfig config;
+  config.rate_max_xy_radps = rate_max_xy_radps;
+  config.thrust_max_mps2 = thrust_max_mps2;
+  return config;
+}
+
+// A warm start: no bound (cold), or each entry drawn from {-1, 0, +1}: bounds the solution
+// leaves, on either side, bounds not active at du = 0.
+std::vector<BoundSet> startingSet(std::mt19937_64& engine, int horizon, bool random) {
+  std::uniform_int_distribution<int> side(-1, 1);
+  std::vector<BoundSet> sets(horizon, BoundSet{0, 0, 0, 0});
+  if (random)
+    for (BoundSet& set : sets)
+      for (auto& a : set) a = static_cast<std::int8_t>(side(engine));
+  return sets;
 }
 
 struct DenseResult {
@@ -403,10 +426,7 @@ TEST(RiccatiQp, SolvesTheSaturatedFlightsQpsAsTheDenseKkt) {
 // start: bounds the solution leaves, on either side, bounds not active at du = 0).
 TEST(RiccatiQp, EqualsTheDenseKktOnRandomQpsFromAnyWarmStart) {
   std::mt19937_64 engine(41);
-  std::uniform_int_distribution<int> side(-1, 1);
-  ControllerConfig config;
-  config.rate_max_xy_radps = 0.8;
-  config.thrust_max_mps2 = 12.0;
+  const ControllerConfig config = tightBounds(0.8, 12.0);
   int total_active = 0;
   for (int trial = 0; trial < 8; ++trial) {
     const QpProblem qp = realisticQp(engine, config);
@@ -415,8 +435,7 @@ TEST(RiccatiQp, EqualsTheDenseKktOnRandomQpsFromAnyWarmStart) {
       RiccatiQpSolver solver;
       QpSolution solution;
       solution.resize(N);
-      for (BoundSet& set : solution.active)
-        for (auto& a : set) a = random_start ? static_cast<std::int8_t>(side(engine)) : 0;
+      solution.active = startingSet(engine, N, random_start);
       // A random start can stall the primal-dual update; the least-index rule then finishes
       // (500: as the primal method's test above).
       const QpInfo info = solver.solve(qp, solution, QpSettings{.max_iterations = 500});
@@ -509,18 +528,13 @@ TEST(RiccatiQp, SolvesAWholeHorizonAtTheBounds) {
 // set, without the primal method, and the info counts its iterations.
 TEST(RiccatiQp, TheLeastIndexRuleAloneEndsAtTheOptimum) {
   std::mt19937_64 engine(45);
-  std::uniform_int_distribution<int> side(-1, 1);
-  ControllerConfig config;
-  config.rate_max_xy_radps = 0.6;
-  config.thrust_max_mps2 = 11.0;
   for (int trial = 0; trial < 4; ++trial) {
-    const QpProblem qp = realisticQp(engine, config);
+    const QpProblem qp = realisticQp(engine, tightBounds(0.6, 11.0));
     for (const bool random_start : {false, true}) {
       RiccatiQpSolver solver;
       QpSolution solution;
       solution.resize(qp.horizon());
-      for (BoundSet& set : solution.active)
-        for (auto& a : set) a = random_start ? static_cast<std::int8_t>(side(engine)) : 0;
+      solution.active = startingSet(engine, qp.horizon(), random_start);
       const QpInfo info =
           solver.solve(qp, solution, QpSettings{.max_iterations = 1000, .stall_iterations = 0, .least_index_iterations = 1000});
       ASSERT_EQ(info.status, QpStatus::kSolved) << trial;
@@ -540,11 +554,8 @@ TEST(RiccatiQp, TheLeastIndexRuleAloneEndsAtTheOptimum) {
 // iterations were its.
 TEST(RiccatiQp, AStallHandsOverToThePrimalMethodFromTheProjectedIterate) {
   std::mt19937_64 engine(44);
-  ControllerConfig config;
-  config.rate_max_xy_radps = 0.6;
-  config.thrust_max_mps2 = 11.0;
   for (int trial = 0; trial < 4; ++trial) {
-    const QpProblem qp = realisticQp(engine, config);
+    const QpProblem qp = realisticQp(engine, tightBounds(0.6, 11.0));
     RiccatiQpSolver solver;
     QpSolution solution;
     solution.resize(qp.horizon());

@@ -11,6 +11,7 @@
 
 #include "coni/minco/extrema.hpp"
 #include "coni/minco/minco.hpp"
+#include "support/uniform.hpp"
 
 namespace coni::minco {
 namespace {
@@ -196,7 +197,8 @@ TEST(Minco, GradientsAgreeWithCentralDifferences) {
   for (int pieces : {1, 2, 3, 7}) {
     if (periodic && pieces < 2) continue;
     RandomProblem p = randomProblem(pieces, engine);
-    TestCost cost{0.01 * Eigen::MatrixX3d::Random(6 * pieces, 3).cwiseAbs(), Eigen::VectorXd::Random(pieces)};
+    TestCost cost{0.01 * test::uniformMatrix<Eigen::MatrixX3d>(engine, 6 * pieces, 3).cwiseAbs(),
+                  test::uniformMatrix<Eigen::VectorXd>(engine, pieces, 1)};
     MinimumJerk minco;
     solveEither(minco, p, periodic);
     const MinimumJerk::Gradient gradient = cost.gradient(minco);

@@ -4,21 +4,24 @@
 
 #include <cstdlib>
 #include <new>
+#include <random>
 #include <string>
 
 #include "coni/minco/minco.hpp"
 #include "support/counting_new.hpp"
+#include "support/uniform.hpp"
 
 namespace coni::minco {
 namespace {
 
 TEST(MincoHotPath, AllocatesNothingOnceSized) {
   ASSERT_TRUE(test::counterSeesAllocations());
+  std::mt19937_64 engine(3);
   for (bool periodic : {false, true}) {
     const int pieces = 12;
     BoundaryState head, tail;
     tail.position = {3.0, 1.0, 1.0};
-    Eigen::Matrix3Xd waypoints = Eigen::Matrix3Xd::Random(3, pieces - 1);
+    Eigen::Matrix3Xd waypoints = test::uniformMatrix<Eigen::Matrix3Xd>(engine, 3, pieces - 1);
     Eigen::VectorXd durations = Eigen::VectorXd::Constant(pieces, 0.8);
     Eigen::MatrixX3d dF_dc = Eigen::MatrixX3d::Ones(6 * pieces, 3);
     Eigen::VectorXd dF_dT = Eigen::VectorXd::Ones(pieces);

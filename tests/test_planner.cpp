@@ -17,6 +17,7 @@
 #include "coni/flatness/flatness.hpp"
 #include "coni/minco/planner.hpp"
 #include "coni/trajectories/spec.hpp"
+#include "support/uniform.hpp"
 
 namespace coni::minco {
 namespace {
@@ -247,8 +248,9 @@ TEST(Planner, ATotalTimeTooShortNamesTheBindingLimitAndTheShortestFeasibleTime) 
 }
 
 TEST(Planner, WorkOverABudgetIsRefusedUpFrontWithTheLimitNamed) {
+  std::mt19937_64 engine(11);
   PlanProblem problem = restToRest({0.0, 0.0, 0.0}, {4.0, 0.0, 0.0});
-  problem.waypoints = Eigen::Matrix3Xd::Random(3, 1000);
+  problem.waypoints = test::uniformMatrix<Eigen::Matrix3Xd>(engine, 3, 1000);
   EXPECT_NE(errorOf(problem).find("waypoints: 1000 waypoints exceed the budget of 500"), std::string::npos) << errorOf(problem);
   problem.waypoints.resize(3, 0);
   problem.time_mode = TimeMode::kFixed;
@@ -272,7 +274,8 @@ TEST(Planner, EveryKeyItsErrorsNameIsATrajectorySpecKey) {
     change(problem);
     problems.push_back(problem);
   };
-  add([](PlanProblem& p) { p.waypoints = Eigen::Matrix3Xd::Random(3, 1000); });
+  std::mt19937_64 engine(13);
+  add([&](PlanProblem& p) { p.waypoints = test::uniformMatrix<Eigen::Matrix3Xd>(engine, 3, 1000); });
   add([](PlanProblem& p) { p.periodic = true; });
   add([](PlanProblem& p) { p.free_waypoints = true, p.free_radius_m = 1000.0; });
   add([](PlanProblem& p) { p.free_waypoints = true, p.free_radius_m = 4.5; });  // the 4 m piece's ends could meet

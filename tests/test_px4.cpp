@@ -11,6 +11,7 @@
 #include "coni/common/physics.hpp"
 #include "coni/px4/modes.hpp"
 #include "coni/px4/wire_frames.hpp"
+#include "support/uniform.hpp"
 
 namespace {
 
@@ -56,8 +57,8 @@ TEST(Px4Frames, TheRelativeOdometryIsTheStateInFrdAxesAndRoundTrips) {
   std::mt19937_64 rng(7);
   for (int trial = 0; trial < 50; ++trial) {
     mpc::RelativeState state;
-    state.p_N_m = Eigen::Vector3d::Random() * 3.0;
-    state.v_N_mps = Eigen::Vector3d::Random();
+    state.p_N_m = test::uniformVector3(rng) * 3.0;
+    state.v_N_mps = test::uniformVector3(rng);
     state.q_NB = randomQuaternion(rng);
     const mavlink::Odometry odometry = px4::odometryFromRelativeState(state, 42);
     // Independently: FRD position = S p; the FRD bodies' rotation = S R S.

@@ -18,6 +18,7 @@
 #include "../bench/saturated_qps.hpp"
 #endif
 #include "support/sanitizers.hpp"
+#include "support/uniform.hpp"
 
 namespace coni::mpc {
 namespace {
@@ -27,10 +28,7 @@ namespace {
 QpProblem realisticQp(std::mt19937_64& engine, ControllerConfig config,
                       const Eigen::Vector3d& target = Eigen::Vector3d(1.5, -1.0, 1.0)) {
   std::normal_distribution<double> noise(0.0, 1.0);
-  // Uniform in [-1, 1] from the engine (not Eigen's Random, whose global state would make a
-  // test's QPs depend on the tests that ran before it).
-  std::uniform_real_distribution<double> unit(-1.0, 1.0);
-  auto uniformState = [&] { return StateVector(StateVector::NullaryExpr([&] { return unit(engine); })); };
+  auto uniformState = [&] { return test::uniformMatrix<StateVector>(engine, kStateSize, 1); };
   OptimalControlProblem ocp(config);
   const int N = ocp.horizon();
   FrameMotion frame;

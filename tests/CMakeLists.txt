@@ -174,6 +174,9 @@ if(TARGET coni_python)
     "PYTHONPATH=${PROJECT_BINARY_DIR}/python;CONI_BIN=$<TARGET_FILE:coni>;CONI_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 endif()
 
+# Every random draw of the sources from a seeded generator: none from a global state.
+add_test(NAME seeded_draws COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/seeded_draws_test.sh ${PROJECT_SOURCE_DIR})
+
 # Every coni command shown in README.md and docs/ parses as the program's --help says.
 add_test(NAME docs_commands COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/docs_commands_test.py $<TARGET_FILE:coni> ${PROJECT_SOURCE_DIR})
 

@@ -16,7 +16,7 @@ search() {  # PATTERN INCLUDE...: the matching lines that are not comments
 hits=$(
   search '(::Random\(|\.setRandom\(|\bstd::rand\(|\bsrand\(|\brand\(\)|random_device|Math\.random\()' \
     --include='*.cpp' --include='*.hpp' --include='*.h' --include='*.c' --include='*.js' --include='*.mjs'
-  search '(\bnp\.random\.|\bnumpy\.random\.|^ *import random|^ *from random import)' --include='*.py' | grep -v 'default_rng('
+  search '(\bnp\.random\.|\bnumpy\.random\.|^ *import random|^ *from random import)' --include='*.py' | grep -vE 'default_rng\([^)]'
 )
 if [[ -n "$hits" ]]; then
   echo "seeded_draws_test: draws from a global or unseeded generator (C++: the caller's std::mt19937_64, in tests tests/support/uniform.hpp; Python: numpy.random.default_rng(seed)):"
